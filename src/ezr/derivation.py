@@ -1,0 +1,228 @@
+"""Symbolic derivation of the single-support dynamics, and generation of ``_generated.py``.
+
+The derivation follows the paper's equations, read as the notes in
+``shared/papers/ezr-notes.md`` advise:
+
+* (3)-(5): the CoM in spherical coordinates about the support foot's sole center,
+  ``x = r sinθ``, ``y = r cosθ sinφ``, ``z = r cosθ cosφ`` with ``r = z secθ secφ`` so that
+  the CoM height ``z`` is constant and ``z̈ = 0`` exactly.
+* (7), (8): the angular velocity ``ω = (−φ̇, θ̇ cosφ, −θ̇ sinφ)`` of ``R = Rx(−φ)·Ry(θ)``.
+* (11): the inertia about the CoM updated along the CoM path,
+  ``J = J_init + m[(R·R)E₃ − R⊗R]`` with ``R`` the CoM displacement from ``(x0, y0, z0)``.
+* Euler's equations in tensor form, ``L̇ = J ω̇ + ω × (J ω)`` (the printed (6) and (12)
+  disagree on the sign of the products of inertia), and, for footnote 1's reading of the
+  IAMR as ``d/dt{J ω}``, the extra term ``J̇ ω``.
+* (13): ``m X g = m x g − m z ẍ − L̇y`` and ``m Y g = m y g − m z ÿ + L̇x`` with ``z̈ = 0``.
+
+Both ZMP equations are linear in ``θ̈`` and ``φ̈``, so each evaluation solves a 2×2 system
+``A [θ̈, φ̈]ᵀ = b``. The IAMR terms enter with two weights, ``w_euler`` (Euler's
+equations) and ``w_rate`` (``J̇ ω``), which select the three IAMR modes at run time.
+
+Run ``python -m ezr.derivation`` to rewrite ``_generated.py``; a test fails if the file
+in the repository differs from what this module generates.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import sympy as sp
+from sympy.printing.pycode import PythonCodePrinter
+
+__all__ = ["Derivation", "derive", "generate_source", "write_generated"]
+
+GENERATED_PATH = Path(__file__).with_name("_generated.py")
+
+# Argument order of every generated function, after the state (and accelerations).
+PARAMETER_NAMES = (
+    "z",
+    "x0",
+    "y0",
+    "z0",
+    "m",
+    "g",
+    "jxx",
+    "jyy",
+    "jzz",
+    "jxy",
+    "jxz",
+    "jyz",
+    "zmp_x",
+    "zmp_y",
+    "w_euler",
+    "w_rate",
+)
+
+
+@dataclass(frozen=True)
+class Derivation:
+    """The symbolic results of the derivation.
+
+    Attributes:
+        state: symbols (θ, φ, θ̇, φ̇).
+        accel: symbols (θ̈, φ̈).
+        params: symbols in :data:`PARAMETER_NAMES` order.
+        position: (x, y, z) of the CoM in the support-foot frame.
+        velocity: its first time derivative.
+        acceleration: its second time derivative.
+        omega: ω of (7).
+        inertia: J of (11), a 3×3 matrix.
+        iamr_euler: ``J ω̇ + ω × (J ω)``.
+        iamr_rate: ``J̇ ω``.
+        residual: the two ZMP equations (13) written as ``F = 0``.
+        matrix: A with ``A [θ̈, φ̈]ᵀ = b``.
+        rhs: b.
+    """
+
+    state: tuple[sp.Symbol, ...]
+    accel: tuple[sp.Symbol, ...]
+    params: tuple[sp.Symbol, ...]
+    position: sp.Matrix
+    velocity: sp.Matrix
+    acceleration: sp.Matrix
+    omega: sp.Matrix
+    inertia: sp.Matrix
+    iamr_euler: sp.Matrix
+    iamr_rate: sp.Matrix
+    residual: sp.Matrix
+    matrix: sp.Matrix
+    rhs: sp.Matrix
+
+
+def derive() -> Derivation:
+    """Derive the single-support ZMP equations from the paper's (3)-(8), (11), (13)."""
+    t = sp.Symbol("t")
+    th_f, ph_f = sp.Function("theta")(t), sp.Function("phi")(t)
+    th, ph, dth, dph, ddth, ddph = sp.symbols("theta phi dtheta dphi ddtheta ddphi")
+    params = sp.symbols(" ".join(PARAMETER_NAMES))
+    z, x0, y0, z0, m, g, jxx, jyy, jzz, jxy, jxz, jyz, zmp_x, zmp_y, w_euler, w_rate = params
+
+    to_symbols = {
+        th_f.diff(t, 2): ddth,
+        ph_f.diff(t, 2): ddph,
+        th_f.diff(t): dth,
+        ph_f.diff(t): dph,
+        th_f: th,
+        ph_f: ph,
+    }
+
+    def sym(expr: sp.Expr) -> sp.Expr:
+        return expr.subs(to_symbols)
+
+    # (3)-(5) with r = z secθ secφ: the CoM height z is a constant.
+    r = z / (sp.cos(th_f) * sp.cos(ph_f))
+    p = sp.Matrix(
+        [r * sp.sin(th_f), r * sp.cos(th_f) * sp.sin(ph_f), r * sp.cos(th_f) * sp.cos(ph_f)]
+    )
+    dp = p.diff(t)
+    ddp = dp.diff(t)
+
+    # (7): ω of R = Rx(−φ)·Ry(θ); ω̇ by differentiation, which gives (8).
+    omega = sp.Matrix([-ph_f.diff(t), th_f.diff(t) * sp.cos(ph_f), -th_f.diff(t) * sp.sin(ph_f)])
+    domega = omega.diff(t)
+
+    # (11): J = J_init + m[(R·R)E₃ − R⊗R], R the displacement from (x0, y0, z0).
+    j_init = sp.Matrix([[jxx, jxy, jxz], [jxy, jyy, jyz], [jxz, jyz, jzz]])
+    disp = p - sp.Matrix([x0, y0, z0])
+    inertia = j_init + m * ((disp.dot(disp)) * sp.eye(3) - disp * disp.T)
+    inertia_rate = inertia.diff(t)
+
+    iamr_euler = inertia * domega + omega.cross(inertia * omega)
+    iamr_rate = inertia_rate * omega
+    iamr = w_euler * iamr_euler + w_rate * iamr_rate
+
+    # (13) with z̈ = 0, written as F = 0.
+    x, y = p[0], p[1]
+    residual = sp.Matrix(
+        [
+            m * x * g - m * z * ddp[0] - iamr[1] - m * g * zmp_x,
+            m * y * g - m * z * ddp[1] + iamr[0] - m * g * zmp_y,
+        ]
+    )
+    residual = residual.applyfunc(sym)
+    matrix = residual.jacobian([ddth, ddph])
+    rhs = -residual.subs({ddth: 0, ddph: 0})
+
+    return Derivation(
+        state=(th, ph, dth, dph),
+        accel=(ddth, ddph),
+        params=tuple(params),
+        position=p.applyfunc(sym),
+        velocity=dp.applyfunc(sym),
+        acceleration=ddp.applyfunc(sym),
+        omega=omega.applyfunc(sym),
+        inertia=inertia.applyfunc(sym),
+        iamr_euler=iamr_euler.applyfunc(sym),
+        iamr_rate=iamr_rate.applyfunc(sym),
+        residual=residual,
+        matrix=matrix,
+        rhs=rhs,
+    )
+
+
+def _function_source(
+    name: str, args: list[sp.Symbol], outputs: list[sp.Expr], doc: str, returns: list[str]
+) -> str:
+    replacements, reduced = sp.cse(outputs, symbols=sp.numbered_symbols("c"), optimizations=None)
+    printer = PythonCodePrinter({"standard": "python3", "fully_qualified_modules": True})
+    lines = [f"def {name}({', '.join(str(a) for a in args)}):"]
+    lines.append(f'    """{doc}"""')
+    for symbol, expr in replacements:
+        lines.append(f"    {symbol} = {printer.doprint(expr)}")
+    for out_name, expr in zip(returns, reduced, strict=True):
+        lines.append(f"    {out_name} = {printer.doprint(expr)}")
+    lines.append(f"    return ({', '.join(returns)})")
+    return "\n".join(lines) + "\n"
+
+
+def generate_source(derivation: Derivation | None = None) -> str:
+    """Return the text of ``_generated.py`` from the derivation."""
+    d = derive() if derivation is None else derivation
+    params = list(d.params)
+    state = list(d.state)
+    accel = list(d.accel)
+    iamr = [
+        (d.params[-2] * d.iamr_euler[i] + d.params[-1] * d.iamr_rate[i]) for i in range(3)
+    ]
+    header = (
+        '"""Single-support dynamics generated by ``python -m ezr.derivation``. Do not edit.\n\n'
+        f"Generated with sympy {sp.__version__} from ``ezr/derivation.py``.\n"
+        '"""\n\n'
+        "# ruff: noqa\n"
+        "# mypy: ignore-errors\n"
+        "import math\n\n\n"
+    )
+    system = _function_source(
+        "ss_system",
+        state + params,
+        [d.matrix[0, 0], d.matrix[0, 1], d.matrix[1, 0], d.matrix[1, 1], d.rhs[0], d.rhs[1]],
+        "Coefficients of A [ddtheta, ddphi] = b: returns (a11, a12, a21, a22, b1, b2).",
+        ["a11", "a12", "a21", "a22", "b1", "b2"],
+    )
+    iamr_fn = _function_source(
+        "ss_iamr",
+        state + accel + params,
+        iamr,
+        "IAMR about the CoM, w_euler (J dω + ω × Jω) + w_rate (dJ ω): (ldx, ldy, ldz) [N m].",
+        ["ldx", "ldy", "ldz"],
+    )
+    z = d.params[0]
+    kinematics = _function_source(
+        "ss_kinematics",
+        state + accel + [z],
+        [*d.position[:2], *d.velocity[:2], *d.acceleration[:2]],
+        "CoM (x, y, dx, dy, ddx, ddy) in the support-foot frame [m, m/s, m/s^2].",
+        ["x", "y", "dx", "dy", "ddx", "ddy"],
+    )
+    return header + system + "\n\n" + iamr_fn + "\n\n" + kinematics
+
+
+def write_generated(path: Path = GENERATED_PATH) -> Path:
+    """Write the generated module to ``path`` and return it."""
+    path.write_text(generate_source(), encoding="utf-8")
+    return path
+
+
+if __name__ == "__main__":
+    print(f"wrote {write_generated()}")

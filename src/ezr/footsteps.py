@@ -1,0 +1,159 @@
+"""Footsteps of a straight walk and the gait designer's boundary targets.
+
+The walk starts with both feet side by side at x = 0, y = ±step_width/2. Step k
+(k = 0 … steps−1) is a single support on foot ``k`` at x = k·stride; the swing foot goes
+from its previous footstep to (k+1)·stride, except in the last step, where it lands
+beside the support foot so that the robot ends standing with its feet side by side.
+
+The designer chooses the CoM position in the support-foot frame at the start and end of
+every single support from the closed-form 3-D linear inverted pendulum (LIPM) gait with
+time constant Tc = sqrt(z/g), the ZMP fixed at the reference (X, Y):
+
+* sagittal: the CoM passes symmetrically over the ZMP, from X − a to X + a, with the
+  double support covering the rest of the stride at the boundary speed v:
+  ``a = stride / (2 + T_ds·coth(T_ss/2Tc)/Tc)`` and ``v = a·coth(T_ss/2Tc)/Tc``;
+* lateral: the CoM stays a distance c inside the ZMP at both ends, turning back at
+  mid-phase, with ``c = (step_width − 2Y) / (2 + T_ds·tanh(T_ss/2Tc)/Tc)``;
+* the first step starts, and the last step ends, with the LIPM CoM at rest: at
+  ``X + a/cosh(T_ss/Tc)`` (and ``c/cosh(T_ss/Tc)`` inside the ZMP), so that the walk can
+  start from and stop at standing.
+
+The single-support solver then finds the initial velocities that take the Eulerian
+dynamics between these positions (shooting), starting from the LIPM velocities.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ezr.errors import ConfigError
+from ezr.params import Config
+
+__all__ = ["StepDesign", "design_steps"]
+
+
+@dataclass(frozen=True)
+class StepDesign:
+    """One single-support phase as the gait designer lays it out.
+
+    Attributes:
+        index: step number, from 0.
+        support: ``"left"`` or ``"right"``.
+        sole_world: (3,) sole center of the support foot, world frame [m].
+        swing_from_world: (3,) swing foot's sole center at lift-off, world frame [m].
+        swing_to_world: (3,) swing foot's sole center at touch-down, world frame [m].
+        zmp_support: (2,) ZMP reference in the support-foot frame [m].
+        com_start_support: (2,) CoM (x, y) at the start, support-foot frame [m].
+        com_end_support: (2,) CoM (x, y) at the end, support-foot frame [m].
+        lipm_velocity_start: (2,) LIPM CoM velocity at the start (the shooting guess) [m/s].
+    """
+
+    index: int
+    support: str
+    sole_world: NDArray[np.float64]
+    swing_from_world: NDArray[np.float64]
+    swing_to_world: NDArray[np.float64]
+    zmp_support: NDArray[np.float64]
+    com_start_support: NDArray[np.float64]
+    com_end_support: NDArray[np.float64]
+    lipm_velocity_start: NDArray[np.float64]
+
+
+def _side(support: str) -> float:
+    return 1.0 if support == "left" else -1.0
+
+
+def design_steps(config: Config) -> list[StepDesign]:
+    """Lay out the footsteps and the single-support boundary targets of a walk.
+
+    Raises:
+        ConfigError: the stride or step width is out of the leg's reach.
+    """
+    g, robot = config.gait, config.robot
+    z = robot.com_height_m
+    tc = math.sqrt(z / config.planner.gravity_mps2)
+    t_ss, t_ds = g.single_support_s, g.double_support_s
+    half = t_ss / (2.0 * tc)
+    a = g.stride_m / (2.0 + t_ds / (tc * math.tanh(half)))
+    c = (g.step_width_m - 2.0 * g.zmp_y_m) / (2.0 + t_ds * math.tanh(half) / tc)
+    rest = 1.0 / math.cosh(t_ss / tc)
+
+    def lipm_v0(x_start: float, x_end: float, zmp: float) -> float:
+        # Velocity that takes the LIPM from x_start to x_end in t_ss.
+        s0 = x_start - zmp
+        return ((x_end - zmp) - s0 * math.cosh(2 * half)) / (tc * math.sinh(2 * half))
+
+    designs = []
+    first = g.first_support
+    other = "left" if first == "right" else "right"
+    feet_x = {"left": 0.0, "right": 0.0}
+    for k in range(g.steps):
+        support = first if k % 2 == 0 else other
+        swing = other if support == first else first
+        side = _side(support)
+        sole = np.array([k * g.stride_m, side * g.step_width_m / 2, 0.0])
+        land_x = (k + 1) * g.stride_m if k < g.steps - 1 else k * g.stride_m
+        swing_from = np.array([feet_x[swing], -side * g.step_width_m / 2, 0.0])
+        swing_to = np.array([land_x, -side * g.step_width_m / 2, 0.0])
+        feet_x[support] = sole[0]
+        feet_x[swing] = land_x
+
+        zmp = np.array([g.zmp_x_m, -side * g.zmp_y_m])
+        inward = -side
+        x_start, x_end = g.zmp_x_m - a, g.zmp_x_m + a
+        y_start = y_end = zmp[1] + inward * c
+        if k == 0:
+            x_start = g.zmp_x_m + a * rest
+            y_start = zmp[1] + inward * c * rest
+        if k == g.steps - 1:
+            x_end = g.zmp_x_m - a * rest
+            y_end = zmp[1] + inward * c * rest
+        v0 = np.array([lipm_v0(x_start, x_end, zmp[0]), lipm_v0(y_start, y_end, zmp[1])])
+        designs.append(
+            StepDesign(
+                index=k,
+                support=support,
+                sole_world=sole,
+                swing_from_world=swing_from,
+                swing_to_world=swing_to,
+                zmp_support=zmp,
+                com_start_support=np.array([x_start, y_start]),
+                com_end_support=np.array([x_end, y_end]),
+                lipm_velocity_start=v0,
+            )
+        )
+    _check_reach(config, designs)
+    return designs
+
+
+def _check_reach(config: Config, designs: list[StepDesign]) -> None:
+    """Check that both legs reach their feet at every single-support boundary.
+
+    The hips are taken at the CoM's horizontal position, ``com_above_hip_m`` below it and
+    ``hip_width_m/2`` to each side; a leg may stretch to 98 % of ``leg_length_m`` (a
+    straight knee is a singular configuration for the inverse kinematics).
+    """
+    robot, g = config.robot, config.gait
+    limit = 0.98 * robot.leg_length_m
+    hip_z = robot.com_height_m - robot.com_above_hip_m
+    for d in designs:
+        side = _side(d.support)
+        for com_support in (d.com_start_support, d.com_end_support):
+            com = d.sole_world[:2] + com_support
+            for foot, foot_side in ((d.sole_world, side), (None, -side)):
+                if foot is None:
+                    # The other foot: where it is at this boundary (lift-off or touch-down).
+                    foot = d.swing_from_world if com_support is d.com_start_support else d.swing_to_world
+                hip = np.array([com[0], com[1] + foot_side * robot.hip_width_m / 2, hip_z])
+                reach = float(np.linalg.norm(hip - foot))
+                if reach > limit:
+                    raise ConfigError(
+                        f"stride_m={g.stride_m} is out of reach: step {d.index} needs "
+                        f"{reach:.3f} m from hip to sole but the leg reaches at most "
+                        f"{limit:.3f} m (98 % of leg_length_m={robot.leg_length_m}) at "
+                        f"com_height_m={robot.com_height_m}"
+                    )

@@ -1,0 +1,644 @@
+"""CoM-based inverse kinematics (paper Sec. II-C, equations (17)-(19)).
+
+The heuristic (17) fixes the orientation of both feet to that of the pelvis (straight
+walking on flat ground): both hip yaws and the waist are zero, ``q_hip_roll +
+q_ankle_roll = 0`` and ``q_hip_pitch + q_knee + q_ankle_pitch = 0`` in each leg. The pelvis
+then stays level (identity orientation) and six joint angles remain,
+
+    Q = [q2 q3 q5 q8 q9 q11]
+      = [right hip roll, right hip pitch, right ankle pitch,
+         left hip roll, left hip pitch, left ankle pitch]  [rad],
+
+which are found by Newton-Raphson so that
+
+    P = [P_CR, P_LR]  [m]
+
+matches its target (18): ``P_CR`` is the true multibody CoM relative to the right sole
+center and ``P_LR`` the left sole center relative to the right sole center, both in world
+axes. Left support targets ``P_CL, P_RL`` are converted with (19).
+
+Forward kinematics, the whole-body CoM and the analytic Jacobian are computed in numba
+from the kinematic tree extracted from the ``MjModel`` (body offsets, joint axes, masses,
+CoMs); ``tests/test_ik.py`` checks them against MuJoCo's ``mj_kinematics``,
+``mj_jacSubtreeCom`` and ``mj_jacSite``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numba
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ezr.errors import KinematicsError
+
+if TYPE_CHECKING:
+    import mujoco
+
+__all__ = [
+    "HEURISTIC_MAP",
+    "CoMIK",
+    "IKResult",
+    "expand_heuristic",
+    "reduce_heuristic",
+]
+
+_FloatArray = NDArray[np.float64]
+
+#: Indices into the 13 model joints (see :data:`ezr.robot.JOINT_NAMES`).
+_R_HIP_YAW, _R_HIP_ROLL, _R_HIP_PITCH, _R_KNEE, _R_ANKLE_PITCH, _R_ANKLE_ROLL = range(6)
+_L_HIP_YAW, _L_HIP_ROLL, _L_HIP_PITCH, _L_KNEE, _L_ANKLE_PITCH, _L_ANKLE_ROLL = range(6, 12)
+_WAIST_YAW = 12
+
+
+def _heuristic_map() -> _FloatArray:
+    h = np.zeros((13, 6))
+    for leg, base in ((0, 0), (1, 6)):
+        roll, hip, ankle = 3 * leg, 3 * leg + 1, 3 * leg + 2
+        h[base + 1, roll] = 1.0  # hip roll
+        h[base + 5, roll] = -1.0  # ankle roll = -hip roll
+        h[base + 2, hip] = 1.0  # hip pitch
+        h[base + 4, ankle] = 1.0  # ankle pitch
+        h[base + 3, hip] = -1.0  # knee = -(hip pitch + ankle pitch)
+        h[base + 3, ankle] = -1.0
+    h.setflags(write=False)
+    return h
+
+
+#: (13, 6) linear map dq13/dQ of the heuristic (17): ``q13 = HEURISTIC_MAP @ Q``.
+HEURISTIC_MAP: _FloatArray = _heuristic_map()
+
+_STATUS_OK = 0
+_STATUS_NO_CONVERGENCE = 1
+_STATUS_KNEE_STRAIGHT = 2
+_STATUS_ILL_CONDITIONED = 3
+_STATUS_TEXT = {
+    _STATUS_NO_CONVERGENCE: "Newton-Raphson did not converge",
+    _STATUS_KNEE_STRAIGHT: "a knee is (nearly) straight or hyper-extended",
+    _STATUS_ILL_CONDITIONED: "the Jacobian is ill-conditioned (singular configuration)",
+}
+
+
+def expand_heuristic(q6: ArrayLike) -> _FloatArray:
+    """Joint angles of all 13 joints from the six free ones under the heuristic (17).
+
+    Args:
+        q6: (6,) ``Q = [q2 q3 q5 q8 q9 q11]`` [rad].
+
+    Returns:
+        (13,) joint angles in model joint order [rad]; yaws and waist are 0, each ankle
+        roll is minus its hip roll (exactly) and each knee is minus the sum of its hip and
+        ankle pitch.
+    """
+    q6 = np.asarray(q6, dtype=float)
+    if q6.shape != (6,):
+        raise KinematicsError(f"q6 has shape {q6.shape}: expected (6,)")
+    return _expand(q6)
+
+
+def reduce_heuristic(q13: ArrayLike) -> _FloatArray:
+    """The six free joint angles ``Q`` of a 13-joint configuration (inverse of (17)).
+
+    Args:
+        q13: (13,) joint angles in model joint order [rad].
+
+    Returns:
+        (6,) ``Q = [q2 q3 q5 q8 q9 q11]`` [rad].
+    """
+    q13 = np.asarray(q13, dtype=float)
+    if q13.shape != (13,):
+        raise KinematicsError(f"q13 has shape {q13.shape}: expected (13,)")
+    return q13[[_R_HIP_ROLL, _R_HIP_PITCH, _R_ANKLE_PITCH, _L_HIP_ROLL, _L_HIP_PITCH,
+                _L_ANKLE_PITCH]].copy()  # fmt: skip
+
+
+# --------------------------------------------------------------------------- numba core
+
+
+@numba.njit(cache=True)
+def _expand(q6: _FloatArray) -> _FloatArray:
+    q = np.zeros(13)
+    for base, k in ((0, 0), (6, 3)):
+        q[base + 1] = q6[k]
+        q[base + 5] = -q6[k]
+        q[base + 2] = q6[k + 1]
+        q[base + 4] = q6[k + 2]
+        q[base + 3] = -(q6[k + 1] + q6[k + 2])
+    return q
+
+
+@numba.njit(cache=True)
+def _kinematics(
+    q13: _FloatArray,
+    parent: NDArray[np.int64],
+    body_pos: _FloatArray,
+    body_rot: _FloatArray,
+    body_jnt: NDArray[np.int64],
+    jnt_axis: _FloatArray,
+    jnt_pos: _FloatArray,
+    mass: _FloatArray,
+    ipos: _FloatArray,
+    site_body: NDArray[np.int64],
+    site_pos: _FloatArray,
+    want_jac: bool,
+) -> tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray]:
+    """CoM, the two sole sites and their 13-joint Jacobians, pelvis at the origin, level.
+
+    Returns ``com (3,)``, ``sites (2, 3)`` (right, left), ``jac_com (3, 13)`` and
+    ``jac_sites (2, 3, 13)``. Body 1 is the floating pelvis.
+    """
+    nb = parent.shape[0]
+    xpos = np.zeros((nb, 3))
+    xmat = np.zeros((nb, 3, 3))
+    anchor = np.zeros((nb, 3))
+    axis = np.zeros((nb, 3))
+    for i in range(3):
+        xmat[0, i, i] = 1.0
+        xmat[1, i, i] = 1.0
+    for b in range(2, nb):
+        p = parent[b]
+        rot = np.zeros((3, 3))
+        for i in range(3):
+            acc = xpos[p, i]
+            for k in range(3):
+                acc += xmat[p, i, k] * body_pos[b, k]
+                for c in range(3):
+                    rot[i, c] += xmat[p, i, k] * body_rot[b, k, c]
+            xpos[b, i] = acc
+        j = body_jnt[b]
+        if j >= 0:
+            for i in range(3):
+                a = xpos[b, i]
+                w = 0.0
+                for k in range(3):
+                    a += rot[i, k] * jnt_pos[b, k]
+                    w += rot[i, k] * jnt_axis[b, k]
+                anchor[b, i] = a
+                axis[b, i] = w
+            # Rodrigues rotation about the world axis through the anchor.
+            ux, uy, uz = axis[b, 0], axis[b, 1], axis[b, 2]
+            c_ = np.cos(q13[j])
+            s_ = np.sin(q13[j])
+            v = 1.0 - c_
+            rj = np.empty((3, 3))
+            rj[0, 0] = c_ + ux * ux * v
+            rj[0, 1] = ux * uy * v - uz * s_
+            rj[0, 2] = ux * uz * v + uy * s_
+            rj[1, 0] = uy * ux * v + uz * s_
+            rj[1, 1] = c_ + uy * uy * v
+            rj[1, 2] = uy * uz * v - ux * s_
+            rj[2, 0] = uz * ux * v - uy * s_
+            rj[2, 1] = uz * uy * v + ux * s_
+            rj[2, 2] = c_ + uz * uz * v
+            d = xpos[b] - anchor[b]
+            for i in range(3):
+                xpos[b, i] = anchor[b, i] + rj[i, 0] * d[0] + rj[i, 1] * d[1] + rj[i, 2] * d[2]
+                for c in range(3):
+                    xmat[b, i, c] = (
+                        rj[i, 0] * rot[0, c] + rj[i, 1] * rot[1, c] + rj[i, 2] * rot[2, c]
+                    )
+        else:
+            xmat[b] = rot
+    # Body CoMs and subtree masses / CoMs.
+    sub_m = np.zeros(nb)
+    sub_mc = np.zeros((nb, 3))
+    for b in range(1, nb):
+        sub_m[b] = mass[b]
+        for i in range(3):
+            c = xpos[b, i]
+            for k in range(3):
+                c += xmat[b, i, k] * ipos[b, k]
+            sub_mc[b, i] = mass[b] * c
+    for b in range(nb - 1, 1, -1):
+        p = parent[b]
+        sub_m[p] += sub_m[b]
+        sub_mc[p] += sub_mc[b]
+    total = sub_m[1]
+    com = sub_mc[1] / total
+    sites = np.zeros((2, 3))
+    for s in range(2):
+        b = site_body[s]
+        for i in range(3):
+            acc = xpos[b, i]
+            for k in range(3):
+                acc += xmat[b, i, k] * site_pos[s, k]
+            sites[s, i] = acc
+    jac_com = np.zeros((3, 13))
+    jac_sites = np.zeros((2, 3, 13))
+    if want_jac:
+        for b in range(2, nb):
+            j = body_jnt[b]
+            if j < 0:
+                continue
+            w = axis[b]
+            r = sub_mc[b] / sub_m[b] - anchor[b]
+            f = sub_m[b] / total
+            jac_com[0, j] = f * (w[1] * r[2] - w[2] * r[1])
+            jac_com[1, j] = f * (w[2] * r[0] - w[0] * r[2])
+            jac_com[2, j] = f * (w[0] * r[1] - w[1] * r[0])
+        for s in range(2):
+            b = site_body[s]
+            while b > 1:
+                j = body_jnt[b]
+                if j >= 0:
+                    w = axis[b]
+                    r = sites[s] - anchor[b]
+                    jac_sites[s, 0, j] = w[1] * r[2] - w[2] * r[1]
+                    jac_sites[s, 1, j] = w[2] * r[0] - w[0] * r[2]
+                    jac_sites[s, 2, j] = w[0] * r[1] - w[1] * r[0]
+                b = parent[b]
+    return com, sites, jac_com, jac_sites
+
+
+@numba.njit(cache=True)
+def _residual_jacobian(
+    q6: _FloatArray,
+    target: _FloatArray,
+    hmap: _FloatArray,
+    parent: NDArray[np.int64],
+    body_pos: _FloatArray,
+    body_rot: _FloatArray,
+    body_jnt: NDArray[np.int64],
+    jnt_axis: _FloatArray,
+    jnt_pos: _FloatArray,
+    mass: _FloatArray,
+    ipos: _FloatArray,
+    site_body: NDArray[np.int64],
+    site_pos: _FloatArray,
+) -> tuple[_FloatArray, _FloatArray, _FloatArray]:
+    """Residual ``P(Q) - target`` (6,), Jacobian dP/dQ (6, 6), right sole in pelvis frame."""
+    q13 = _expand(q6)
+    com, sites, jc, js = _kinematics(
+        q13, parent, body_pos, body_rot, body_jnt, jnt_axis, jnt_pos, mass, ipos,
+        site_body, site_pos, True,
+    )  # fmt: skip
+    res = np.empty(6)
+    jac = np.zeros((6, 6))
+    for i in range(3):
+        res[i] = com[i] - sites[0, i] - target[i]
+        res[3 + i] = sites[1, i] - sites[0, i] - target[3 + i]
+        for c in range(6):
+            a = 0.0
+            b = 0.0
+            for k in range(13):
+                h = hmap[k, c]
+                if h != 0.0:
+                    a += (jc[i, k] - js[0, i, k]) * h
+                    b += (js[1, i, k] - js[0, i, k]) * h
+            jac[i, c] = a
+            jac[3 + i, c] = b
+    return res, jac, sites[0].copy()
+
+
+@numba.njit(cache=True)
+def _solve_series(
+    targets: _FloatArray,
+    q6_start: _FloatArray,
+    tol: float,
+    max_iter: int,
+    max_step: float,
+    min_knee: float,
+    max_cond: float,
+    predict: bool,
+    hmap: _FloatArray,
+    parent: NDArray[np.int64],
+    body_pos: _FloatArray,
+    body_rot: _FloatArray,
+    body_jnt: NDArray[np.int64],
+    jnt_axis: _FloatArray,
+    jnt_pos: _FloatArray,
+    mass: _FloatArray,
+    ipos: _FloatArray,
+    site_body: NDArray[np.int64],
+    site_pos: _FloatArray,
+) -> tuple[_FloatArray, NDArray[np.int64], _FloatArray, int, int, float]:
+    """Warm-started Newton-Raphson over a series of targets.
+
+    Returns ``Q (N, 6)``, ``iterations (N,)``, ``right sole in the pelvis frame (N, 3)``,
+    the index of the first failed sample (-1 if none), its status code and its residual.
+    """
+    n = targets.shape[0]
+    q_out = np.zeros((n, 6))
+    iters = np.zeros(n, dtype=np.int64)
+    sole = np.zeros((n, 3))
+    q = q6_start.copy()
+    for s in range(n):
+        if predict and s >= 2:
+            q = 2.0 * q_out[s - 1] - q_out[s - 2]
+        elif s >= 1:
+            q = q_out[s - 1].copy()
+        status = _STATUS_NO_CONVERGENCE
+        err = np.inf
+        for it in range(max_iter + 1):
+            res, jac, rs = _residual_jacobian(
+                q, targets[s], hmap, parent, body_pos, body_rot, body_jnt, jnt_axis,
+                jnt_pos, mass, ipos, site_body, site_pos,
+            )  # fmt: skip
+            err = np.max(np.abs(res))
+            if err < tol:
+                status = _STATUS_OK
+                iters[s] = it
+                sole[s] = rs
+                break
+            if it == max_iter or not np.isfinite(err):
+                break
+            dq = np.linalg.solve(jac, res)
+            step = np.max(np.abs(dq))
+            if step > max_step:
+                dq *= max_step / step
+            q = q - dq
+        if status == _STATUS_OK:
+            if -(q[1] + q[2]) < min_knee or -(q[4] + q[5]) < min_knee:
+                status = _STATUS_KNEE_STRAIGHT
+            elif np.linalg.cond(jac) > max_cond:
+                status = _STATUS_ILL_CONDITIONED
+        if status != _STATUS_OK:
+            q_out[s] = q
+            return q_out, iters, sole, s, status, err
+        q_out[s] = q
+    return q_out, iters, sole, -1, _STATUS_OK, 0.0
+
+
+# --------------------------------------------------------------------------- public API
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """Joint motion of a whole walking pattern.
+
+    Attributes:
+        t: (N,) sample times [s].
+        q: (N, 13) joint angles in model joint order (:data:`ezr.robot.JOINT_NAMES`) [rad].
+        base_pos: (N, 3) pelvis (free joint ``root``) position in the world frame [m].
+        base_quat: (N, 4) pelvis orientation (w, x, y, z) in the world frame; identity
+            under the heuristic (17).
+        iterations: (N,) Newton-Raphson iterations used per sample.
+    """
+
+    t: _FloatArray
+    q: _FloatArray
+    base_pos: _FloatArray
+    base_quat: _FloatArray
+    iterations: NDArray[np.int64]
+
+    @property
+    def qpos(self) -> _FloatArray:
+        """(N, 20) MuJoCo ``qpos`` rows: base position, base quaternion, joint angles."""
+        return np.hstack([self.base_pos, self.base_quat, self.q])
+
+
+class CoMIK:
+    """CoM-based inverse kinematics of the MARI-3 model under the heuristic (17).
+
+    Args:
+        model: the MuJoCo model (``ezr.robot.load_model()`` when omitted): a floating
+            pelvis (body 1, free joint first) followed by the 13 hinges of
+            :data:`ezr.robot.JOINT_NAMES`, and sites ``right_sole`` and ``left_sole``.
+        tol_m: convergence threshold on the largest residual component [m].
+        max_iter: Newton-Raphson iterations allowed per sample.
+        max_step_rad: largest joint change of one Newton step [rad] (step clipping).
+        min_knee_rad: smallest knee flexion accepted; straighter knees are singular [rad].
+        max_cond: largest accepted condition number of the (6, 6) Jacobian.
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel | None = None,
+        *,
+        tol_m: float = 1e-9,
+        max_iter: int = 50,
+        max_step_rad: float = 0.3,
+        min_knee_rad: float = 0.05,
+        max_cond: float = 1e4,
+    ) -> None:
+        import mujoco
+
+        from ezr.robot import JOINT_NAMES, load_model
+
+        if model is None:
+            model = load_model(scene=False)
+        self.model = model
+        self.tol_m = float(tol_m)
+        self.max_iter = int(max_iter)
+        self.max_step_rad = float(max_step_rad)
+        self.min_knee_rad = float(min_knee_rad)
+        self.max_cond = float(max_cond)
+
+        names = tuple(model.joint(i).name for i in range(1, model.njnt))
+        if model.jnt_type[0] != mujoco.mjtJoint.mjJNT_FREE or names != JOINT_NAMES:
+            raise KinematicsError(
+                f"model joints are {names}: expected a free joint followed by {JOINT_NAMES}"
+            )
+        nb = model.nbody
+        body_jnt = np.full(nb, -1, dtype=np.int64)
+        jnt_axis = np.zeros((nb, 3))
+        jnt_pos = np.zeros((nb, 3))
+        for j in range(1, model.njnt):
+            b = int(model.jnt_bodyid[j])
+            if body_jnt[b] >= 0 or b < 2:
+                raise KinematicsError(f"body {model.body(b).name!r}: expected one hinge per body")
+            body_jnt[b] = j - 1
+            jnt_axis[b] = model.jnt_axis[j]
+            jnt_pos[b] = model.jnt_pos[j]
+        body_rot = np.zeros((nb, 3, 3))
+        for b in range(nb):
+            mat = np.zeros(9)
+            mujoco.mju_quat2Mat(mat, model.body_quat[b])
+            body_rot[b] = mat.reshape(3, 3)
+        site_ids = [model.site("right_sole").id, model.site("left_sole").id]
+        self._tree = (
+            model.body_parentid.astype(np.int64),
+            model.body_pos.copy(),
+            body_rot,
+            body_jnt,
+            jnt_axis,
+            jnt_pos,
+            model.body_mass.copy(),
+            model.body_ipos.copy(),
+            model.site_bodyid[site_ids].astype(np.int64),
+            model.site_pos[site_ids].copy(),
+        )
+        self._hmap = np.ascontiguousarray(HEURISTIC_MAP)
+        key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "stand")
+        if key >= 0:
+            self.q_stand = model.key_qpos[key, 7:].copy()
+        else:
+            self.q_stand = expand_heuristic([0.0, -0.4, -0.4, 0.0, -0.4, -0.4])
+
+    # ---------------------------------------------------------------- kinematics
+    def fk(self, q13: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
+        """Forward kinematics of ``P`` with the pelvis level (any 13 joint angles).
+
+        Args:
+            q13: (13,) joint angles in model joint order [rad].
+
+        Returns:
+            ``p_cr`` (3,): whole-body CoM relative to the right sole center [m] and
+            ``p_lr`` (3,): left sole center relative to the right sole center [m], both
+            in world axes.
+        """
+        q13 = np.asarray(q13, dtype=float)
+        if q13.shape != (13,):
+            raise KinematicsError(f"q13 has shape {q13.shape}: expected (13,)")
+        com, sites, _, _ = _kinematics(q13, *self._tree, False)
+        return com - sites[0], sites[1] - sites[0]
+
+    def com_and_soles(self, q13: ArrayLike) -> tuple[_FloatArray, _FloatArray, _FloatArray]:
+        """Whole-body CoM and sole centers in the pelvis frame (pelvis at the origin, level).
+
+        Args:
+            q13: (13,) joint angles in model joint order [rad].
+
+        Returns:
+            ``com`` (3,), ``right_sole`` (3,) and ``left_sole`` (3,) [m].
+        """
+        q13 = np.asarray(q13, dtype=float)
+        if q13.shape != (13,):
+            raise KinematicsError(f"q13 has shape {q13.shape}: expected (13,)")
+        com, sites, _, _ = _kinematics(q13, *self._tree, False)
+        return com, sites[0], sites[1]
+
+    def jacobian(self, q6: ArrayLike) -> _FloatArray:
+        """Analytic Jacobian dP/dQ of (18) at ``Q``.
+
+        Args:
+            q6: (6,) ``Q = [q2 q3 q5 q8 q9 q11]`` [rad].
+
+        Returns:
+            (6, 6) Jacobian [m/rad]; rows ``[P_CR, P_LR]``, columns ``Q``.
+        """
+        q6 = np.asarray(q6, dtype=float)
+        if q6.shape != (6,):
+            raise KinematicsError(f"q6 has shape {q6.shape}: expected (6,)")
+        _, jac, _ = _residual_jacobian(q6, np.zeros(6), self._hmap, *self._tree)
+        return jac
+
+    # ---------------------------------------------------------------- solving
+    def _run(
+        self, targets: _FloatArray, q6_start: _FloatArray, t: _FloatArray | None, predict: bool
+    ) -> tuple[_FloatArray, NDArray[np.int64], _FloatArray]:
+        q6, iters, sole, fail, status, err = _solve_series(
+            targets, q6_start, self.tol_m, self.max_iter, self.max_step_rad,
+            self.min_knee_rad, self.max_cond, predict, self._hmap, *self._tree,
+        )  # fmt: skip
+        if fail >= 0:
+            when = f"t={t[fail]:.4f} s (sample {fail})" if t is not None else "the single solve"
+            p = targets[fail]
+            raise KinematicsError(
+                f"IK failed at {when}: target P_CR={np.round(p[:3], 6).tolist()} m, "
+                f"P_LR={np.round(p[3:], 6).tolist()} m is unreachable or singular: "
+                f"{_STATUS_TEXT[status]} (residual {err:.3g} m after {self.max_iter} "
+                f"iterations at most; need knee >= {self.min_knee_rad} rad and Jacobian "
+                f"condition <= {self.max_cond:g})"
+            )
+        return q6, iters, sole
+
+    def _start(self, q0: ArrayLike | None) -> _FloatArray:
+        q0 = self.q_stand if q0 is None else np.asarray(q0, dtype=float)
+        if q0.shape != (13,):
+            raise KinematicsError(f"q0 has shape {q0.shape}: expected (13,)")
+        return reduce_heuristic(q0)
+
+    def solve(
+        self, p_cr: ArrayLike, p_lr: ArrayLike, q0: ArrayLike | None = None
+    ) -> tuple[_FloatArray, int]:
+        """Solve (18) for the joint angles, right foot as reference.
+
+        Args:
+            p_cr: (3,) target CoM relative to the right sole center, world axes [m].
+            p_lr: (3,) target left sole center relative to the right sole center [m].
+            q0: (13,) initial guess in model joint order [rad]; the ``stand`` keyframe
+                when omitted. Only its heuristic coordinates ``Q`` are used.
+
+        Returns:
+            ``q13`` (13,) joint angles in model joint order satisfying (17) [rad], and the
+            number of Newton-Raphson iterations.
+
+        Raises:
+            KinematicsError: the target is unreachable or the solution singular.
+        """
+        target = np.concatenate([_vec3("p_cr", p_cr), _vec3("p_lr", p_lr)])
+        q6, iters, _ = self._run(target[None, :], self._start(q0), None, False)
+        return _expand(q6[0]), int(iters[0])
+
+    def solve_left(
+        self, p_cl: ArrayLike, p_rl: ArrayLike, q0: ArrayLike | None = None
+    ) -> tuple[_FloatArray, int]:
+        """Solve with the left foot as reference, converting the target with (19).
+
+        Args:
+            p_cl: (3,) target CoM relative to the left sole center, world axes [m].
+            p_rl: (3,) target right sole center relative to the left sole center [m].
+            q0: (13,) initial guess in model joint order [rad] (``stand`` when omitted).
+
+        Returns:
+            ``q13`` (13,) joint angles [rad] and the number of iterations.
+
+        Raises:
+            KinematicsError: the target is unreachable or the solution singular.
+        """
+        p_cl = _vec3("p_cl", p_cl)
+        p_rl = _vec3("p_rl", p_rl)
+        return self.solve(p_cl - p_rl, -p_rl, q0)
+
+    def solve_pattern(
+        self,
+        t: ArrayLike,
+        com_pos: ArrayLike,
+        foot_left: ArrayLike,
+        foot_right: ArrayLike,
+        q0: ArrayLike | None = None,
+    ) -> IKResult:
+        """Joint motion of a whole pattern, warm-started sample to sample.
+
+        Each sample is solved from a linear extrapolation of the two previous solutions;
+        the first from ``q0`` (the ``stand`` keyframe by default).
+
+        Args:
+            t: (N,) sample times [s].
+            com_pos: (N, 3) whole-body CoM in the world frame [m].
+            foot_left: (N, 3) left sole center in the world frame [m].
+            foot_right: (N, 3) right sole center in the world frame [m].
+            q0: (13,) initial guess for the first sample [rad].
+
+        Returns:
+            The joint angles and the pelvis pose of every sample: MuJoCo's forward
+            kinematics of ``IKResult.qpos`` reproduces ``com_pos``, ``foot_left`` and
+            ``foot_right``.
+
+        Raises:
+            KinematicsError: a sample is unreachable or singular (the message names its
+                time and target).
+        """
+        t = np.asarray(t, dtype=float)
+        if t.ndim != 1:
+            raise KinematicsError(f"t has shape {t.shape}: expected (N,)")
+        n = t.shape[0]
+        arrays = []
+        for name, value in (("com_pos", com_pos), ("foot_left", foot_left),
+                            ("foot_right", foot_right)):  # fmt: skip
+            a = np.asarray(value, dtype=float)
+            if a.shape != (n, 3):
+                raise KinematicsError(f"{name} has shape {a.shape}: expected ({n}, 3)")
+            if not np.all(np.isfinite(a)):
+                raise KinematicsError(f"{name} contains non-finite values")
+            arrays.append(a)
+        com, left, right = arrays
+        targets = np.ascontiguousarray(np.hstack([com - right, left - right]))
+        q6, iters, sole = self._run(targets, self._start(q0), t, True)
+        q = (self._hmap @ q6.T).T
+        # Exact heuristic: ankle rolls are the negated hip rolls.
+        q[:, _R_ANKLE_ROLL] = -q[:, _R_HIP_ROLL]
+        q[:, _L_ANKLE_ROLL] = -q[:, _L_HIP_ROLL]
+        base_quat = np.zeros((n, 4))
+        base_quat[:, 0] = 1.0
+        return IKResult(t=t, q=q, base_pos=right - sole, base_quat=base_quat, iterations=iters)
+
+
+def _vec3(name: str, value: ArrayLike) -> _FloatArray:
+    a = np.asarray(value, dtype=float)
+    if a.shape != (3,) or not np.all(np.isfinite(a)):
+        raise KinematicsError(f"{name}={a.tolist()} must be a finite 3-vector [m]")
+    return a

@@ -1,0 +1,348 @@
+"""Robot, gait and planner parameters, and their loading from TOML files.
+
+All parameters are frozen dataclasses validated in ``__post_init__``: a bad value raises
+:class:`~ezr.errors.ConfigError` naming the parameter, the value and what is valid.
+Lengths are in metres, times in seconds, masses in kilograms, angles in radians.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal, get_args
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ezr.errors import ConfigError
+
+__all__ = [
+    "IAMR_MODES",
+    "Config",
+    "GaitParams",
+    "IamrMode",
+    "PlannerParams",
+    "RobotParams",
+    "config_from_dict",
+    "load_config",
+]
+
+IamrMode = Literal["euler", "euler_inertia_rate", "zero"]
+IAMR_MODES: tuple[str, ...] = get_args(IamrMode)
+
+
+def _check_finite(name: str, value: float) -> None:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ConfigError(f"{name}={value!r} must be a number")
+    if not math.isfinite(value):
+        raise ConfigError(f"{name}={value!r} must be a finite number")
+
+
+def _check_positive(name: str, value: float) -> None:
+    _check_finite(name, value)
+    if value <= 0.0:
+        raise ConfigError(f"{name}={value!r} must be > 0")
+
+
+def _check_range(name: str, value: float, low: float, high: float) -> None:
+    _check_finite(name, value)
+    if not low <= value <= high:
+        raise ConfigError(f"{name}={value!r} is out of range: valid is [{low}, {high}]")
+
+
+@dataclass(frozen=True)
+class RobotParams:
+    """What the planner needs to know of the robot.
+
+    Attributes:
+        mass_kg: total mass m [kg].
+        com_height_m: CoM height above the sole plane at the standing posture, held
+            constant by the planner [m].
+        inertia_kgm2: (3, 3) inertia tensor about the CoM at the standing posture, world
+            axes [kg·m²] (tensor form: off-diagonal entries are -∫xy dm).
+        foot_length_m: length of the rectangular sole along x [m]; the sole center is the
+            rectangle's center.
+        foot_width_m: width of the rectangular sole along y [m].
+        hip_width_m: lateral distance between the two hip joints [m].
+        leg_length_m: distance from the hip joint to the sole with the knee straight [m].
+        com_above_hip_m: height of the CoM above the hip joints at the standing posture [m].
+    """
+
+    mass_kg: float = 40.0
+    com_height_m: float = 0.62
+    inertia_kgm2: tuple[tuple[float, float, float], ...] = (
+        (2.0, 0.0, 0.0),
+        (0.0, 1.8, 0.0),
+        (0.0, 0.0, 0.4),
+    )
+    foot_length_m: float = 0.22
+    foot_width_m: float = 0.12
+    hip_width_m: float = 0.16
+    leg_length_m: float = 0.59
+    com_above_hip_m: float = 0.07
+
+    def __post_init__(self) -> None:
+        for name in (
+            "mass_kg",
+            "com_height_m",
+            "foot_length_m",
+            "foot_width_m",
+            "hip_width_m",
+            "leg_length_m",
+        ):
+            _check_positive(name, getattr(self, name))
+        _check_finite("com_above_hip_m", self.com_above_hip_m)
+        inertia = np.asarray(self.inertia_kgm2, dtype=float)
+        if inertia.shape != (3, 3):
+            raise ConfigError(f"inertia_kgm2 has shape {inertia.shape}: expected (3, 3)")
+        if not np.all(np.isfinite(inertia)):
+            raise ConfigError(f"inertia_kgm2={inertia.tolist()} must be finite")
+        if not np.allclose(inertia, inertia.T, atol=1e-12):
+            raise ConfigError(f"inertia_kgm2={inertia.tolist()} must be symmetric")
+        if np.linalg.eigvalsh(inertia).min() <= 0.0:
+            raise ConfigError(f"inertia_kgm2={inertia.tolist()} must be positive definite")
+        object.__setattr__(self, "inertia_kgm2", tuple(tuple(map(float, r)) for r in inertia))
+        hip_height = self.com_height_m - self.com_above_hip_m
+        if hip_height >= self.leg_length_m:
+            raise ConfigError(
+                f"com_height_m={self.com_height_m} is above leg reach: the hips would be at "
+                f"{hip_height:.3f} m but leg_length_m={self.leg_length_m} (valid: "
+                f"com_height_m < {self.leg_length_m + self.com_above_hip_m:.3f})"
+            )
+
+    @property
+    def inertia(self) -> NDArray[np.float64]:
+        """(3, 3) inertia tensor about the CoM at the standing posture [kg·m²]."""
+        return np.array(self.inertia_kgm2, dtype=float)
+
+
+@dataclass(frozen=True)
+class GaitParams:
+    """A straight walk from standing to standing.
+
+    Attributes:
+        steps: number of single-support phases (steps), at least 2.
+        stride_m: step length, the forward distance between consecutive footsteps [m].
+        step_width_m: lateral distance between the two feet's sole centers [m].
+        single_support_s: duration of each single-support phase [s].
+        double_support_s: duration of each double-support phase between steps [s].
+        start_s: duration of the first double support, from standing to the first step [s].
+        stop_s: duration of the last double support, from the last step to standing [s].
+        zmp_x_m: ZMP reference ahead of the sole center in single support [m].
+        zmp_y_m: ZMP reference offset from the sole center towards the other foot
+            (inward) in single support [m]; negative values point outward.
+        foot_height_m: peak height of the swing foot's sole above the floor [m].
+        first_support: which foot supports the first step, ``"right"`` or ``"left"``.
+        double_support_order: 5 (position, velocity and acceleration at both ends) or 6
+            (also the point-mass ZMP at mid-phase on the midpoint of the two adjacent ZMP
+            references).
+    """
+
+    steps: int = 10
+    stride_m: float = 0.15
+    step_width_m: float = 0.16
+    single_support_s: float = 0.4
+    double_support_s: float = 0.2
+    start_s: float = 1.0
+    stop_s: float = 1.0
+    zmp_x_m: float = 0.045
+    zmp_y_m: float = 0.02
+    foot_height_m: float = 0.04
+    first_support: Literal["right", "left"] = "right"
+    double_support_order: int = 5
+
+    def __post_init__(self) -> None:
+        if isinstance(self.steps, bool) or not isinstance(self.steps, int):
+            raise ConfigError(f"steps={self.steps!r} must be an integer")
+        if not 2 <= self.steps <= 1000:
+            raise ConfigError(f"steps={self.steps} is out of range: valid is [2, 1000]")
+        _check_range("stride_m", self.stride_m, 0.0, 2.0)
+        _check_positive("step_width_m", self.step_width_m)
+        for name in ("single_support_s", "double_support_s", "start_s", "stop_s"):
+            _check_positive(name, getattr(self, name))
+        _check_finite("zmp_x_m", self.zmp_x_m)
+        _check_finite("zmp_y_m", self.zmp_y_m)
+        _check_range("foot_height_m", self.foot_height_m, 0.0, 0.5)
+        if self.first_support not in ("right", "left"):
+            raise ConfigError(
+                f"first_support={self.first_support!r} is not valid: use 'right' or 'left'"
+            )
+        if self.double_support_order not in (5, 6) or isinstance(self.double_support_order, bool):
+            raise ConfigError(
+                f"double_support_order={self.double_support_order!r} is not valid: use 5 or 6"
+            )
+
+
+@dataclass(frozen=True)
+class PlannerParams:
+    """Numerical settings of the planner.
+
+    Attributes:
+        dt_s: control period and integration step [s].
+        iamr_mode: ``euler`` (Euler's equations with the current inertia, the paper's
+            Section II-A-2, the default), ``euler_inertia_rate`` (adds J̇·ω, footnote 1's
+            d/dt{J·ω}) or ``zero`` (IAMR set to zero: the 3-D linear inverted pendulum).
+        gravity_mps2: gravitational acceleration g [m/s²].
+        shooting_tol_m: end-position tolerance of the boundary-value solver [m].
+        shooting_max_iter: iteration limit of the boundary-value solver.
+    """
+
+    dt_s: float = 0.001
+    iamr_mode: IamrMode = "euler"
+    gravity_mps2: float = 9.81
+    shooting_tol_m: float = 1e-9
+    shooting_max_iter: int = 50
+
+    def __post_init__(self) -> None:
+        _check_range("dt_s", self.dt_s, 1e-5, 0.05)
+        if self.iamr_mode not in IAMR_MODES:
+            raise ConfigError(
+                f"iamr_mode={self.iamr_mode!r} is not valid: use one of {', '.join(IAMR_MODES)}"
+            )
+        _check_range("gravity_mps2", self.gravity_mps2, 0.1, 100.0)
+        _check_range("shooting_tol_m", self.shooting_tol_m, 1e-14, 1e-3)
+        if isinstance(self.shooting_max_iter, bool) or not isinstance(self.shooting_max_iter, int):
+            raise ConfigError(f"shooting_max_iter={self.shooting_max_iter!r} must be an integer")
+        if self.shooting_max_iter < 1:
+            raise ConfigError(f"shooting_max_iter={self.shooting_max_iter} must be >= 1")
+
+
+@dataclass(frozen=True)
+class Config:
+    """Everything a plan needs: the robot, the gait and the planner settings."""
+
+    robot: RobotParams = field(default_factory=RobotParams)
+    gait: GaitParams = field(default_factory=GaitParams)
+    planner: PlannerParams = field(default_factory=PlannerParams)
+
+    def __post_init__(self) -> None:
+        g, r = self.gait, self.robot
+        for name in ("single_support_s", "double_support_s", "start_s", "stop_s"):
+            ratio = getattr(g, name) / self.planner.dt_s
+            if abs(ratio - round(ratio)) > 1e-6:
+                raise ConfigError(
+                    f"{name}={getattr(g, name)} is not a whole number of control periods "
+                    f"dt_s={self.planner.dt_s}"
+                )
+        if abs(g.zmp_x_m) >= r.foot_length_m / 2:
+            raise ConfigError(
+                f"zmp_x_m={g.zmp_x_m} is outside the foot: valid is |zmp_x_m| < "
+                f"{r.foot_length_m / 2} (half of foot_length_m={r.foot_length_m})"
+            )
+        if abs(g.zmp_y_m) >= r.foot_width_m / 2:
+            raise ConfigError(
+                f"zmp_y_m={g.zmp_y_m} is outside the foot: valid is |zmp_y_m| < "
+                f"{r.foot_width_m / 2} (half of foot_width_m={r.foot_width_m})"
+            )
+        if g.step_width_m < r.foot_width_m:
+            raise ConfigError(
+                f"step_width_m={g.step_width_m} makes the feet overlap: valid is >= "
+                f"foot_width_m={r.foot_width_m}"
+            )
+        if g.step_width_m - 2 * g.zmp_y_m <= 0.0:
+            raise ConfigError(
+                f"zmp_y_m={g.zmp_y_m} puts the ZMP references past each other: valid is "
+                f"zmp_y_m < step_width_m / 2 = {g.step_width_m / 2}"
+            )
+
+    def replace(self, **sections: Any) -> Config:
+        """Return a copy with fields of sections replaced, e.g. ``gait={"steps": 4}``."""
+        changes = {}
+        for section, values in sections.items():
+            changes[section] = dataclasses.replace(getattr(self, section), **values)
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, dict[str, Any]]:
+        """All parameters as plain data, by section (as written in a TOML file)."""
+        out: dict[str, dict[str, Any]] = {}
+        for section in ("robot", "gait", "planner"):
+            values = dataclasses.asdict(getattr(self, section))
+            out[section] = {
+                k: [list(row) for row in v] if isinstance(v, tuple) else v
+                for k, v in values.items()
+            }
+        return out
+
+
+_SECTIONS: dict[str, type] = {"robot": RobotParams, "gait": GaitParams, "planner": PlannerParams}
+
+
+def _coerce(section: str, key: str, value: Any, default: Any) -> Any:
+    where = f"[{section}] {key}"
+    if isinstance(default, bool) or isinstance(value, bool):
+        if type(value) is not type(default):
+            raise ConfigError(f"{where}={value!r} has the wrong type: expected {type(default).__name__}")
+        return value
+    if isinstance(default, int) and not isinstance(default, bool):
+        if not isinstance(value, int):
+            raise ConfigError(f"{where}={value!r} has the wrong type: expected an integer")
+        return value
+    if isinstance(default, float):
+        if not isinstance(value, int | float):
+            raise ConfigError(f"{where}={value!r} has the wrong type: expected a number")
+        return float(value)
+    if isinstance(default, str):
+        if not isinstance(value, str):
+            raise ConfigError(f"{where}={value!r} has the wrong type: expected a string")
+        return value
+    if isinstance(default, tuple):
+        arr = np.asarray(value, dtype=object)
+        if arr.shape != (3, 3) or not all(
+            isinstance(v, int | float) and not isinstance(v, bool) for v in arr.ravel()
+        ):
+            raise ConfigError(f"{where}={value!r} has the wrong type: expected a 3x3 array of numbers")
+        return tuple(tuple(float(v) for v in row) for row in value)
+    raise ConfigError(f"{where} cannot be set from a file")  # pragma: no cover
+
+
+def config_from_dict(data: Mapping[str, Any], base: Config | None = None) -> Config:
+    """Build a :class:`Config` from nested mappings, rejecting unknown keys and bad types.
+
+    Args:
+        data: ``{"robot": {...}, "gait": {...}, "planner": {...}}``; every section and key
+            is optional.
+        base: the configuration the values override (default: the built-in defaults).
+    """
+    base = Config() if base is None else base
+    sections: dict[str, Any] = {}
+    for section, values in data.items():
+        if section not in _SECTIONS:
+            raise ConfigError(
+                f"unknown section [{section}]: valid sections are {', '.join(_SECTIONS)}"
+            )
+        if not isinstance(values, Mapping):
+            raise ConfigError(f"[{section}] must be a table of parameters")
+        current = getattr(base, section)
+        names = {f.name for f in dataclasses.fields(current)}
+        checked = {}
+        for key, value in values.items():
+            if key not in names:
+                raise ConfigError(
+                    f"unknown parameter [{section}] {key}: valid are {', '.join(sorted(names))}"
+                )
+            checked[key] = _coerce(section, key, value, getattr(current, key))
+        sections[section] = dataclasses.replace(current, **checked)
+    return dataclasses.replace(base, **sections)
+
+
+def load_config(path: str | Path, base: Config | None = None) -> Config:
+    """Load a TOML configuration file (see ``examples/paper.toml``).
+
+    Raises:
+        ConfigError: the file is missing or not valid TOML, or a key is unknown, of the
+            wrong type or out of range.
+    """
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigError(f"config file {str(path)!r} does not exist") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"config file {str(path)!r} cannot be read: {exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"config file {str(path)!r} is not valid TOML: {exc}") from None
+    return config_from_dict(data, base)

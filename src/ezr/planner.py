@@ -1,0 +1,195 @@
+"""The whole walk: a start, single supports joined by double supports, and a stop.
+
+:func:`plan` runs the gait designer (:mod:`ezr.footsteps`), solves every single support
+(:mod:`ezr.single_support`), joins consecutive ones with polynomial double supports
+(:mod:`ezr.double_support`) and samples everything, swing feet included
+(:mod:`ezr.swing`), into one :class:`~ezr.pattern.Pattern`.
+
+Timeline: a starting double support of ``start_s`` from standing at rest (CoM over the
+midpoint of the sole centers), then ``steps`` single supports of ``single_support_s``
+separated by double supports of ``double_support_s``, then a stopping double support of
+``stop_s`` that ends at rest with the feet side by side. Every join is C²: each double
+support matches position, velocity and acceleration of the states on either side.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ezr import __version__
+from ezr.double_support import DoubleSupport, plan_double_support
+from ezr.footsteps import StepDesign, design_steps
+from ezr.params import Config
+from ezr.pattern import SUPPORT_DOUBLE, SUPPORT_LEFT, SUPPORT_RIGHT, Pattern
+from ezr.single_support import SingleSupport, solve_single_support
+from ezr.swing import swing_trajectory
+
+__all__ = ["plan"]
+
+
+def _world_state(design: StepDesign, ss: SingleSupport, index: int) -> NDArray[np.float64]:
+    """(3, 2) world position, velocity, acceleration of the CoM's (x, y) at a sample."""
+    out = ss.com_support[index, :, :2].copy()
+    out[0] += design.sole_world[:2]
+    return out
+
+
+def _point_mass_zmp(state: NDArray[np.float64], z: float, g: float) -> NDArray[np.float64]:
+    return state[0] - z / g * state[2]  # type: ignore[no-any-return]
+
+
+def plan(config: Config | None = None) -> Pattern:
+    """Plan a straight walk from standing to standing.
+
+    Args:
+        config: robot, gait and planner parameters (default: the paper's setting).
+
+    Returns:
+        The sampled pattern, without joint angles (see :mod:`ezr.ik`).
+
+    Raises:
+        ConfigError: a parameter makes the walk impossible (e.g. out of reach).
+        ConvergenceError: a single-support boundary-value problem has no solution.
+    """
+    config = Config() if config is None else config
+    gait, robot, planner = config.gait, config.robot, config.planner
+    z, g, dt = robot.com_height_m, planner.gravity_mps2, planner.dt_s
+    designs = design_steps(config)
+    singles = [
+        solve_single_support(
+            config, d.com_start_support, d.com_end_support, d.zmp_support, d.lipm_velocity_start
+        )
+        for d in designs
+    ]
+
+    standing_start = np.zeros((3, 2))
+    last = designs[-1]
+    standing_end = np.zeros((3, 2))
+    standing_end[0] = [last.sole_world[0], 0.0]
+
+    def transition(start: NDArray[np.float64], end: NDArray[np.float64], T: float) -> DoubleSupport:
+        mid = None
+        if gait.double_support_order == 6:
+            mid = 0.5 * (_point_mass_zmp(start, z, g) + _point_mass_zmp(end, z, g))
+        return plan_double_support(start, end, T, com_height=z, gravity=g, mid_zmp=mid)
+
+    # Phase list: ("double", DoubleSupport) or ("single", index).
+    phases: list[tuple[str, Any]] = [
+        ("double", transition(standing_start, _world_state(designs[0], singles[0], 0), gait.start_s))
+    ]
+    for k, (d, ss) in enumerate(zip(designs, singles, strict=True)):
+        phases.append(("single", k))
+        if k + 1 < len(designs):
+            nxt = _world_state(designs[k + 1], singles[k + 1], 0)
+            phases.append(("double", transition(_world_state(d, ss, -1), nxt, gait.double_support_s)))
+    phases.append(("double", transition(_world_state(last, singles[-1], -1), standing_end, gait.stop_s)))
+
+    n_total = sum(
+        round((p.duration if kind == "double" else gait.single_support_s) / dt) for kind, p in phases
+    )
+    n = n_total + 1
+    t = np.arange(n) * dt
+    com_pos = np.zeros((n, 3))
+    com_pos[:, 2] = z
+    com_vel = np.zeros((n, 3))
+    com_acc = np.zeros((n, 3))
+    zmp_ref = np.zeros((n, 2))
+    iamr = np.zeros((n, 2))
+    support = np.zeros(n, dtype=np.int64)
+    feet = {
+        "left": np.tile([0.0, gait.step_width_m / 2, 0.0], (n, 1)),
+        "right": np.tile([0.0, -gait.step_width_m / 2, 0.0], (n, 1)),
+    }
+    current = {"left": feet["left"][0].copy(), "right": feet["right"][0].copy()}
+    meta_phases: list[dict[str, Any]] = []
+
+    i0 = 0
+    for idx, (kind, item) in enumerate(phases):
+        final = idx == len(phases) - 1
+        if kind == "double":
+            ds: DoubleSupport = item
+            m = round(ds.duration / dt)
+            count = m + 1 if final else m
+            state = ds.evaluate(np.arange(count) * dt)
+            sl = slice(i0, i0 + count)
+            com_pos[sl, :2], com_vel[sl, :2], com_acc[sl, :2] = state[:, 0], state[:, 1], state[:, 2]
+            zmp_ref[sl] = state[:, 0] - z / g * state[:, 2]
+            support[sl] = SUPPORT_DOUBLE
+            for side in ("left", "right"):
+                feet[side][sl] = current[side]
+            meta_phases.append(
+                {
+                    "kind": "double",
+                    "t_start": i0 * dt,
+                    "t_end": (i0 + m) * dt,
+                    "support": None,
+                    "sole_center": None,
+                    "order": gait.double_support_order,
+                }
+            )
+        else:
+            d, ss = designs[item], singles[item]
+            m = round(gait.single_support_s / dt)
+            sl = slice(i0, i0 + m)
+            com_pos[sl, :2] = ss.com_support[:m, 0, :2] + d.sole_world[:2]
+            com_vel[sl, :2] = ss.com_support[:m, 1, :2]
+            com_acc[sl, :2] = ss.com_support[:m, 2, :2]
+            zmp_ref[sl] = d.zmp_support + d.sole_world[:2]
+            iamr[sl] = ss.iamr[:m, :2]
+            support[sl] = SUPPORT_LEFT if d.support == "left" else SUPPORT_RIGHT
+            swing_side = "right" if d.support == "left" else "left"
+            feet[d.support][sl] = d.sole_world
+            swing = swing_trajectory(
+                d.swing_from_world, d.swing_to_world, gait.foot_height_m, gait.single_support_s,
+                np.arange(m) * dt,
+            )  # fmt: skip
+            feet[swing_side][sl] = swing[:, 0]
+            current[d.support] = d.sole_world.copy()
+            current[swing_side] = d.swing_to_world.copy()
+            th0, ph0, dth0, dph0 = ss.spherical[0, :4]
+            meta_phases.append(
+                {
+                    "kind": "single",
+                    "t_start": i0 * dt,
+                    "t_end": (i0 + m) * dt,
+                    "support": d.support,
+                    "sole_center": d.sole_world.tolist(),
+                    "zmp_support": d.zmp_support.tolist(),
+                    "com_init_support": ss.com_init_support.tolist(),
+                    "com_end_support": d.com_end_support.tolist(),
+                    "theta0": float(th0),
+                    "phi0": float(ph0),
+                    "dtheta0": float(dth0),
+                    "dphi0": float(dph0),
+                    "shooting_evaluations": ss.iterations,
+                }
+            )
+        i0 += count if kind == "double" and final else m
+
+    meta = {
+        "version": __version__,
+        "iamr_mode": planner.iamr_mode,
+        "dt": dt,
+        "gravity": g,
+        "mass": robot.mass_kg,
+        "com_height": z,
+        "inertia_init": [list(row) for row in robot.inertia_kgm2],
+        "steps": gait.steps,
+        "phases": meta_phases,
+        "config": config.to_dict(),
+    }
+    return Pattern(
+        t=t,
+        com_pos=com_pos,
+        com_vel=com_vel,
+        com_acc=com_acc,
+        zmp_ref=zmp_ref,
+        foot_left=feet["left"],
+        foot_right=feet["right"],
+        support=support,
+        iamr=iamr,
+        meta=meta,
+    )

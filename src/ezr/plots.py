@@ -1,0 +1,155 @@
+"""Figures of patterns and simulations (matplotlib, non-interactive backend).
+
+Every function takes the data to draw and a path, writes a PNG atomically and returns
+the path. Angles are shown in degrees, lengths in metres.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ezr.io import write_atomic
+from ezr.pattern import SUPPORT_DOUBLE, SUPPORT_LEFT, SUPPORT_RIGHT, Pattern
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+__all__ = ["plot_lines", "plot_pattern_timeseries", "plot_pattern_xy", "save_figure", "shade_phases"]
+
+_LEFT_COLOR = "tab:blue"
+_RIGHT_COLOR = "tab:red"
+
+
+def _figure(*args: Any, **kwargs: Any) -> tuple[Figure, Any]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt.subplots(*args, **kwargs)
+
+
+def save_figure(fig: Figure, path: str | Path) -> Path:
+    """Save ``fig`` as a PNG at ``path`` (atomically), close it and return the path."""
+    import matplotlib.pyplot as plt
+
+    def write(tmp: Path) -> None:
+        fig.savefig(tmp, format="png", dpi=130, bbox_inches="tight")
+
+    try:
+        return write_atomic(path, write)
+    finally:
+        plt.close(fig)
+
+
+def shade_phases(ax: Axes, t: np.ndarray, support: np.ndarray, label: bool = True) -> None:
+    """Shade single-support intervals: left support blue, right support red."""
+    edges = np.flatnonzero(np.diff(support) != 0) + 1
+    starts = np.r_[0, edges]
+    ends = np.r_[edges, len(t) - 1]
+    seen: set[int] = set()
+    for s, e in zip(starts, ends, strict=True):
+        kind = int(support[s])
+        if kind == SUPPORT_DOUBLE:
+            continue
+        color = _LEFT_COLOR if kind == SUPPORT_LEFT else _RIGHT_COLOR
+        name = "left support" if kind == SUPPORT_LEFT else "right support"
+        ax.axvspan(
+            t[s], t[e], color=color, alpha=0.08, lw=0,
+            label=name if label and kind not in seen else None,
+        )  # fmt: skip
+        seen.add(kind)
+
+
+def _foot_rectangles(ax: Axes, pattern: Pattern, length: float, width: float) -> None:
+    from matplotlib.patches import Rectangle
+
+    for phase in pattern.phases:
+        if phase["kind"] != "single":
+            continue
+        cx, cy = phase["sole_center"][:2]
+        color = _LEFT_COLOR if phase["support"] == "left" else _RIGHT_COLOR
+        ax.add_patch(
+            Rectangle((cx - length / 2, cy - width / 2), length, width, fill=False, ec=color, lw=1)
+        )
+    for foot, color in ((pattern.foot_left, _LEFT_COLOR), (pattern.foot_right, _RIGHT_COLOR)):
+        for p in (foot[0], foot[-1]):
+            ax.add_patch(
+                Rectangle(
+                    (p[0] - length / 2, p[1] - width / 2), length, width,
+                    fill=False, ec=color, lw=1, ls=":",
+                )
+            )  # fmt: skip
+
+
+def plot_pattern_xy(pattern: Pattern, path: str | Path) -> Path:
+    """CoM, ZMP reference and footprints in the x-y plane."""
+    robot = pattern.meta["config"]["robot"]
+    fig, ax = _figure(figsize=(10, 3.6))
+    _foot_rectangles(ax, pattern, robot["foot_length_m"], robot["foot_width_m"])
+    ax.plot(pattern.com_pos[:, 0], pattern.com_pos[:, 1], color="k", lw=1.5, label="CoM")
+    ax.plot(pattern.zmp_ref[:, 0], pattern.zmp_ref[:, 1], color="tab:green", lw=1.0,
+            label="ZMP reference")  # fmt: skip
+    ax.plot([], [], color=_LEFT_COLOR, lw=1, label="left footprints")
+    ax.plot([], [], color=_RIGHT_COLOR, lw=1, label="right footprints")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title(f"EZR walking pattern, IAMR mode '{pattern.meta['iamr_mode']}'")
+    ax.legend(loc="upper left", fontsize=8, ncols=4)
+    ax.grid(alpha=0.3)
+    return save_figure(fig, path)
+
+
+def plot_pattern_timeseries(pattern: Pattern, path: str | Path) -> Path:
+    """CoM and ZMP reference x and y against time, feet x and z, phases shaded."""
+    fig, axes = _figure(3, 1, figsize=(10, 8), sharex=True)
+    t = pattern.t
+    for ax, axis, name in ((axes[0], 0, "x"), (axes[1], 1, "y")):
+        shade_phases(ax, t, pattern.support, label=axis == 0)
+        ax.plot(t, pattern.com_pos[:, axis], color="k", lw=1.5, label=f"CoM {name}")
+        ax.plot(t, pattern.zmp_ref[:, axis], color="tab:green", lw=1, label=f"ZMP ref {name}")
+        ax.plot(t, pattern.foot_left[:, axis], color=_LEFT_COLOR, lw=0.8, ls="--",
+                label=f"left sole {name}")  # fmt: skip
+        ax.plot(t, pattern.foot_right[:, axis], color=_RIGHT_COLOR, lw=0.8, ls="--",
+                label=f"right sole {name}")  # fmt: skip
+        ax.set_ylabel(f"{name} [m]")
+        ax.legend(loc="upper left", fontsize=8, ncols=3)
+        ax.grid(alpha=0.3)
+    shade_phases(axes[2], t, pattern.support, label=False)
+    axes[2].plot(t, pattern.foot_left[:, 2], color=_LEFT_COLOR, label="left sole z")
+    axes[2].plot(t, pattern.foot_right[:, 2], color=_RIGHT_COLOR, label="right sole z")
+    axes[2].set_ylabel("z [m]")
+    axes[2].set_xlabel("t [s]")
+    axes[2].legend(loc="upper left", fontsize=8)
+    axes[2].grid(alpha=0.3)
+    axes[0].set_title(f"CoM, ZMP reference and feet, IAMR mode '{pattern.meta['iamr_mode']}'")
+    return save_figure(fig, path)
+
+
+def plot_lines(
+    t: np.ndarray,
+    series: Sequence[tuple[np.ndarray, str]],
+    path: str | Path,
+    *,
+    ylabel: str,
+    title: str,
+    support: np.ndarray | None = None,
+) -> Path:
+    """A simple time plot of labelled series, optionally with the phases shaded."""
+    fig, ax = _figure(figsize=(10, 3.6))
+    if support is not None:
+        shade_phases(ax, t, support)
+    for values, label in series:
+        ax.plot(t, values, lw=1.2, label=label)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.legend(loc="upper left", fontsize=8, ncols=3)
+    ax.grid(alpha=0.3)
+    return save_figure(fig, path)

@@ -1,0 +1,200 @@
+"""The MARI-3-class MuJoCo model: loading it and its standing-posture figures.
+
+The model files live in the package (``ezr/models/mari3``) and are found through
+:mod:`importlib.resources`, never through the working directory.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ezr.errors import SimulationError
+from ezr.params import RobotParams
+
+if TYPE_CHECKING:
+    import mujoco
+
+__all__ = [
+    "HIP_HEIGHT_STAND_M",
+    "JOINT_NAMES",
+    "centroidal_inertia",
+    "compute_stand_qpos",
+    "load_model",
+    "standing_robot_params",
+]
+
+#: The 13 hinge joints in model order: the paper's q1..q6 (right leg), q7..q12 (left
+#: leg), then the waist.
+JOINT_NAMES: tuple[str, ...] = (
+    "right_hip_yaw",
+    "right_hip_roll",
+    "right_hip_pitch",
+    "right_knee",
+    "right_ankle_pitch",
+    "right_ankle_roll",
+    "left_hip_yaw",
+    "left_hip_roll",
+    "left_hip_pitch",
+    "left_knee",
+    "left_ankle_pitch",
+    "left_ankle_roll",
+    "waist_yaw",
+)
+
+#: Pelvis (hip joint) height above the floor in the ``stand`` keyframe [m].
+HIP_HEIGHT_STAND_M = 0.55
+
+_MODEL_DIR = "models/mari3"
+
+
+def load_model(scene: bool = True) -> mujoco.MjModel:
+    """Load the MARI-3 model from the package.
+
+    Args:
+        scene: load ``scene.xml`` (robot, floor and light) when true, else the bare
+            robot ``mari3.xml``.
+
+    Returns:
+        The compiled model.
+
+    Raises:
+        SimulationError: the model file is missing or does not compile.
+    """
+    import mujoco
+
+    name = "scene.xml" if scene else "mari3.xml"
+    root = resources.files("ezr").joinpath(_MODEL_DIR)
+    try:
+        with resources.as_file(root) as folder:
+            return mujoco.MjModel.from_xml_path(str(folder / name))
+    except (ValueError, FileNotFoundError) as exc:
+        raise SimulationError(f"cannot load model {_MODEL_DIR}/{name}: {exc}") from exc
+
+
+def _stand_data(model: mujoco.MjModel) -> mujoco.MjData:
+    import mujoco
+
+    key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "stand")
+    if key < 0:
+        raise SimulationError("the model has no 'stand' keyframe")
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, key)
+    mujoco.mj_forward(model, data)
+    return data
+
+
+def centroidal_inertia(model: mujoco.MjModel, data: mujoco.MjData) -> NDArray[np.float64]:
+    """Whole-body inertia tensor about the whole-body CoM, world axes.
+
+    ``sum_i R_i I_i R_i^T + m_i ((d_i . d_i) E - d_i d_i^T)`` with ``d_i`` the offset of
+    body i's CoM from the whole-body CoM. Needs ``mj_kinematics`` (and ``mj_comPos``) run
+    on ``data``.
+
+    Args:
+        model: the model.
+        data: its data after forward kinematics.
+
+    Returns:
+        (3, 3) inertia tensor [kg·m²].
+    """
+    com = np.asarray(data.subtree_com[0])
+    inertia = np.zeros((3, 3))
+    for b in range(1, model.nbody):
+        rot = np.asarray(data.ximat[b]).reshape(3, 3)
+        d = np.asarray(data.xipos[b]) - com
+        m = float(model.body_mass[b])
+        inertia += rot @ np.diag(model.body_inertia[b]) @ rot.T
+        inertia += m * (float(d @ d) * np.eye(3) - np.outer(d, d))
+    return inertia
+
+
+def standing_robot_params(model: mujoco.MjModel | None = None) -> RobotParams:
+    """The planner's robot figures, computed by MuJoCo at the ``stand`` keyframe.
+
+    Args:
+        model: the MARI-3 model (``load_model()`` when omitted).
+
+    Returns:
+        Total mass, CoM height above the sole plane, centroidal inertia (world axes),
+        foot length and width (the collision box), hip width, straight-leg length (hip
+        point to sole) and CoM height above the hip points.
+    """
+    import mujoco
+
+    if model is None:
+        model = load_model()
+    data = _stand_data(model)
+    com = np.asarray(data.subtree_com[0]).copy()
+    right = np.asarray(data.site("right_sole").xpos)
+    left = np.asarray(data.site("left_sole").xpos)
+    sole_z = 0.5 * (right[2] + left[2])
+    hip_r = np.asarray(data.xanchor[model.joint("right_hip_pitch").id])
+    hip_l = np.asarray(data.xanchor[model.joint("left_hip_pitch").id])
+    foot_half = model.geom_size[model.geom("right_foot_collision").id]
+    # Straight leg: hip point to sole along the chain with all joints at zero.
+    zero = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, zero)
+    leg = float(
+        np.linalg.norm(
+            zero.xanchor[model.joint("right_hip_pitch").id] - zero.site("right_sole").xpos
+        )
+    )
+    inertia = centroidal_inertia(model, data)
+    rows = tuple((float(r[0]), float(r[1]), float(r[2])) for r in inertia)
+    return RobotParams(
+        mass_kg=float(mujoco.mj_getTotalmass(model)),
+        com_height_m=float(com[2] - sole_z),
+        inertia_kgm2=rows,
+        foot_length_m=float(2.0 * foot_half[0]),
+        foot_width_m=float(2.0 * foot_half[1]),
+        hip_width_m=float(np.linalg.norm(hip_l - hip_r)),
+        leg_length_m=leg,
+        com_above_hip_m=float(com[2] - 0.5 * (hip_r[2] + hip_l[2])),
+    )
+
+
+def compute_stand_qpos(
+    model: mujoco.MjModel | None = None, hip_height_m: float = HIP_HEIGHT_STAND_M
+) -> NDArray[np.float64]:
+    """The ``stand`` keyframe: knees bent, feet flat at x=0, y=±hip/2, CoM over their middle.
+
+    Solves the CoM-based IK for the CoM height whose hip height is ``hip_height_m`` (a
+    secant iteration on the CoM height). Used to write the keyframe into ``mari3.xml``.
+
+    Args:
+        model: the model (the bare robot when omitted).
+        hip_height_m: pelvis / hip joint height above the floor [m].
+
+    Returns:
+        (20,) ``qpos``: pelvis position, identity quaternion and the 13 joint angles.
+    """
+    from ezr.ik import CoMIK
+
+    ik = CoMIK(model if model is not None else load_model(scene=False))
+    ik.q_stand = np.asarray(
+        [0.0, 0.0, -0.4, 0.8, -0.4, 0.0, 0.0, 0.0, -0.4, 0.8, -0.4, 0.0, 0.0]
+    )  # a bent-knee start, independent of the keyframe being computed
+    _, right0, left0 = ik.com_and_soles(ik.q_stand)
+    half = 0.5 * (left0[1] - right0[1])
+
+    def hip_height(com_z: float) -> tuple[float, NDArray[np.float64]]:
+        q, _ = ik.solve([0.0, half, com_z], [0.0, 2.0 * half, 0.0])
+        _, right, _ = ik.com_and_soles(q)
+        return float(-right[2]), q
+
+    z0, z1 = 0.5, 0.55
+    h0, _ = hip_height(z0)
+    h1, q = hip_height(z1)
+    for _ in range(30):
+        if abs(h1 - hip_height_m) < 1e-12:
+            break
+        z0, z1, h0 = z1, z1 + (hip_height_m - h1) * (z1 - z0) / (h1 - h0), h1
+        h1, q = hip_height(z1)
+    else:
+        raise SimulationError(f"no standing posture with hip_height_m={hip_height_m}")
+    _, right, _ = ik.com_and_soles(q)
+    return np.concatenate([[-right[0], -half - right[1], -right[2]], [1.0, 0.0, 0.0, 0.0], q])

@@ -1,0 +1,176 @@
+"""Single-support phases: Runge-Kutta integration and the boundary-value solver.
+
+A phase is set up either as in the paper, from explicit θ0, φ0, θ̇0, φ̇0
+(:func:`integrate_single_support`), or by the gait designer (:func:`solve_single_support`),
+which fixes the CoM positions at both ends of the phase and finds θ̇0, φ̇0 by shooting,
+starting from the linear-inverted-pendulum velocities.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ezr import dynamics
+from ezr.errors import ConvergenceError
+from ezr.params import Config
+
+__all__ = ["SingleSupport", "integrate_single_support", "solve_single_support"]
+
+#: Finite-difference step of the shooting Jacobian [rad/s].
+_FD_STEP = 1e-7
+
+
+@dataclass(frozen=True)
+class SingleSupport:
+    """One integrated single-support phase, sampled every ``dt`` including both ends.
+
+    Attributes:
+        spherical: (n+1, 6) samples of (θ, φ, θ̇, φ̇, θ̈, φ̈) [rad, rad/s, rad/s²].
+        com_support: (n+1, 3, 3) CoM position, velocity and acceleration (axis 1) in the
+            support-foot frame [m, m/s, m/s²] (z is constant).
+        iamr: (n+1, 3) IAMR (L̇x, L̇y, L̇z) about the CoM used by the ZMP equations [N·m].
+        com_init_support: (3,) (x0, y0, z0) of the inertia update [m].
+        zmp_support: (2,) the constant ZMP reference in the support-foot frame [m].
+        iterations: shooting iterations (function evaluations); 0 for explicit initial values.
+    """
+
+    spherical: NDArray[np.float64]
+    com_support: NDArray[np.float64]
+    iamr: NDArray[np.float64]
+    com_init_support: NDArray[np.float64]
+    zmp_support: NDArray[np.float64]
+    iterations: int
+
+
+def _params(config: Config, com_init: ArrayLike, zmp: ArrayLike) -> NDArray[np.float64]:
+    return dynamics.pack_params(
+        com_height=config.robot.com_height_m,
+        com_init=com_init,
+        mass=config.robot.mass_kg,
+        gravity=config.planner.gravity_mps2,
+        inertia_init=config.robot.inertia,
+        zmp=zmp,
+        iamr_mode=config.planner.iamr_mode,
+    )
+
+
+def _n_samples(config: Config) -> int:
+    return round(config.gait.single_support_s / config.planner.dt_s)
+
+
+def _finish(
+    config: Config, state0: NDArray[np.float64], params: NDArray[np.float64], iterations: int
+) -> SingleSupport:
+    traj = dynamics.integrate(state0, params, config.planner.dt_s, _n_samples(config))
+    kin = dynamics.com_kinematics(traj, config.robot.com_height_m)
+    n = traj.shape[0]
+    com = np.zeros((n, 3, 3))
+    com[:, 0, 0], com[:, 0, 1], com[:, 0, 2] = kin[:, 0], kin[:, 1], config.robot.com_height_m
+    com[:, 1, 0], com[:, 1, 1] = kin[:, 2], kin[:, 3]
+    com[:, 2, 0], com[:, 2, 1] = kin[:, 4], kin[:, 5]
+    if not np.all(np.isfinite(traj)):
+        raise ConvergenceError(
+            "single support diverged: the 2x2 ZMP system became singular or the state "
+            f"non-finite (initial state {state0.tolist()})"
+        )
+    return SingleSupport(
+        spherical=traj,
+        com_support=com,
+        iamr=dynamics.iamr(traj, params),
+        com_init_support=params[1:4].copy(),
+        zmp_support=params[12:14].copy(),
+        iterations=iterations,
+    )
+
+
+def integrate_single_support(
+    config: Config,
+    initial: ArrayLike,
+    zmp_support: ArrayLike,
+    com_init_support: ArrayLike | None = None,
+) -> SingleSupport:
+    """Integrate one single support from explicit initial values, as in the paper.
+
+    Args:
+        config: robot, gait (the phase lasts ``single_support_s``) and planner settings.
+        initial: (θ0, φ0, θ̇0, φ̇0) [rad, rad, rad/s, rad/s].
+        zmp_support: (2,) constant ZMP reference in the support-foot frame [m].
+        com_init_support: (3,) (x0, y0, z0) of the inertia update [m]; by default the CoM
+            position at θ0, φ0.
+    """
+    state0 = np.asarray(initial, dtype=float).reshape(4)
+    if com_init_support is None:
+        kin = dynamics.com_kinematics(np.r_[state0, 0.0, 0.0][None, :], config.robot.com_height_m)
+        com_init_support = [kin[0, 0], kin[0, 1], config.robot.com_height_m]
+    return _finish(config, state0, _params(config, com_init_support, zmp_support), 0)
+
+
+def solve_single_support(
+    config: Config,
+    com_start: ArrayLike,
+    com_end: ArrayLike,
+    zmp_support: ArrayLike,
+    velocity_guess: ArrayLike,
+) -> SingleSupport:
+    """Solve the two-point boundary-value problem of one single support by shooting.
+
+    Args:
+        config: robot, gait and planner settings.
+        com_start: (2,) CoM (x, y) at the start, support-foot frame [m].
+        com_end: (2,) CoM (x, y) the phase must end at [m].
+        zmp_support: (2,) constant ZMP reference in the support-foot frame [m].
+        velocity_guess: (2,) CoM (ẋ, ẏ) at the start to begin the search from [m/s].
+
+    Raises:
+        ConvergenceError: no initial velocity reaches ``com_end`` within
+            ``shooting_tol_m``; the message gives the residual.
+    """
+    z = config.robot.com_height_m
+    start = np.asarray(com_start, dtype=float).reshape(2)
+    end = np.asarray(com_end, dtype=float).reshape(2)
+    th0, ph0 = dynamics.cartesian_to_spherical(start[0], start[1], z)
+    params = _params(config, [start[0], start[1], z], zmp_support)
+    dt, n = config.planner.dt_s, _n_samples(config)
+
+    # Initial guess: the spherical rates of the LIPM velocity (dx, dy) at (θ0, φ0).
+    jac = dynamics.com_kinematics(np.array([[th0, ph0, 1.0, 0.0, 0, 0], [th0, ph0, 0, 1, 0, 0]]), z)
+    d_xy = np.column_stack([jac[0, 2:4], jac[1, 2:4]])  # d(x, y)/d(θ̇, φ̇)
+    guess = np.linalg.solve(d_xy, np.asarray(velocity_guess, dtype=float).reshape(2))
+
+    def residual(rates: NDArray[np.float64]) -> NDArray[np.float64]:
+        x, y = dynamics.end_position([th0, ph0, rates[0], rates[1]], params, dt, n)
+        return np.array([x - end[0], y - end[1]])
+
+    # Newton-Raphson on (θ̇0, φ̇0) with a forward-difference Jacobian (absolute step) and
+    # step halving. Two unknowns and a smooth, well-conditioned map: MINPACK's hybrid
+    # method adds nothing here, and its relative steps degenerate for a start from rest.
+    rates = guess
+    res = residual(rates)
+    evaluations = 1
+    for _ in range(config.planner.shooting_max_iter):
+        if np.max(np.abs(res)) <= config.planner.shooting_tol_m:
+            break
+        cols = [(residual(rates + h) - res) / _FD_STEP for h in np.eye(2) * _FD_STEP]
+        evaluations += 2
+        step = np.linalg.solve(np.column_stack(cols), -res)
+        for _halving in range(20):
+            trial = rates + step
+            trial_res = residual(trial)
+            evaluations += 1
+            if np.all(np.isfinite(trial_res)) and np.max(np.abs(trial_res)) < np.max(np.abs(res)):
+                break
+            step = step / 2
+        rates, res = trial, trial_res
+    err = float(np.max(np.abs(res)))
+    if not np.all(np.isfinite(res)) or err > config.planner.shooting_tol_m:
+        raise ConvergenceError(
+            f"single-support shooting did not converge: end-position residual {err:.3g} m "
+            f"> shooting_tol_m={config.planner.shooting_tol_m} after {evaluations} "
+            f"evaluations (start {start.tolist()}, end {end.tolist()}, "
+            f"zmp {np.asarray(zmp_support).tolist()})"
+        )
+    state0 = np.array([th0, ph0, rates[0], rates[1]])
+    return _finish(config, state0, params, evaluations)
