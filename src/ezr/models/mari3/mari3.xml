@@ -120,8 +120,8 @@
       <body name="torso" pos="0 0 0.10">
         <inertial pos="0 0 0.25" mass="14.4" diaginertia="0.398 0.292 0.203"/>
         <joint name="waist_yaw" class="waist_yaw"/>
-        <geom class="visual" type="box" size="0.10 0.15 0.20" pos="0 0 0.25"/>
-        <geom class="visual" type="sphere" size="0.09" pos="0 0 0.55"/>
+        <geom class="visual" type="box" size="0.10 0.15 0.18" pos="0 0 0.22"/>
+        <geom class="visual" type="sphere" size="0.08" pos="0 0 0.46"/>
         <geom class="visual" type="capsule" size="0.035" fromto="0 0.19 0.40 0 0.19 0.10"/>
         <geom class="visual" type="capsule" size="0.035" fromto="0 -0.19 0.40 0 -0.19 0.10"/>
         <site name="torso" pos="0 0 0.25"/>
