@@ -80,7 +80,20 @@ def design_steps(config: Config) -> list[StepDesign]:
     half = t_ss / (2.0 * tc)
     a = g.stride_m / (2.0 + t_ds / (tc * math.tanh(half)))
     c = (g.step_width_m - 2.0 * g.zmp_y_m) / (2.0 + t_ds * math.tanh(half) / tc)
+    # Boundary speeds of the steady steps: sagittal v at ±a, lateral v_y at c.
+    v = a / (tc * math.tanh(half))
+    v_y = c * math.tanh(half) / tc
+    # A first step that starts from LIPM rest at X + a0 ends at X + b = X + a0·cosh(T/Tc)
+    # with speed k·b, k = tanh(T/Tc)/Tc (the last step mirrors it). b is chosen so that the
+    # neighbouring double support covers its distance at the mean of its end speeds.
+    k = math.tanh(t_ss / tc) / tc
     rest = 1.0 / math.cosh(t_ss / tc)
+    if g.steps == 2:
+        b = g.stride_m / (2.0 + t_ds * k)
+        u = (g.step_width_m - 2.0 * g.zmp_y_m) / (2.0 + t_ds * k)
+    else:
+        b = (g.stride_m - a - t_ds * v / 2) / (1.0 + t_ds * k / 2)
+        u = (g.step_width_m - 2.0 * g.zmp_y_m - c - t_ds * v_y / 2) / (1.0 + t_ds * k / 2)
 
     def lipm_v0(x_start: float, x_end: float, zmp: float) -> float:
         # Velocity that takes the LIPM from x_start to x_end in t_ss.
@@ -91,12 +104,12 @@ def design_steps(config: Config) -> list[StepDesign]:
     first = g.first_support
     other = "left" if first == "right" else "right"
     feet_x = {"left": 0.0, "right": 0.0}
-    for k in range(g.steps):
-        support = first if k % 2 == 0 else other
+    for step in range(g.steps):
+        support = first if step % 2 == 0 else other
         swing = other if support == first else first
         side = _side(support)
-        sole = np.array([k * g.stride_m, side * g.step_width_m / 2, 0.0])
-        land_x = (k + 1) * g.stride_m if k < g.steps - 1 else k * g.stride_m
+        sole = np.array([step * g.stride_m, side * g.step_width_m / 2, 0.0])
+        land_x = (step + 1) * g.stride_m if step < g.steps - 1 else step * g.stride_m
         swing_from = np.array([feet_x[swing], -side * g.step_width_m / 2, 0.0])
         swing_to = np.array([land_x, -side * g.step_width_m / 2, 0.0])
         feet_x[support] = sole[0]
@@ -106,16 +119,16 @@ def design_steps(config: Config) -> list[StepDesign]:
         inward = -side
         x_start, x_end = g.zmp_x_m - a, g.zmp_x_m + a
         y_start = y_end = zmp[1] + inward * c
-        if k == 0:
-            x_start = g.zmp_x_m + a * rest
-            y_start = zmp[1] + inward * c * rest
-        if k == g.steps - 1:
-            x_end = g.zmp_x_m - a * rest
-            y_end = zmp[1] + inward * c * rest
+        if step == 0:
+            x_start, x_end = g.zmp_x_m + b * rest, g.zmp_x_m + b
+            y_start, y_end = zmp[1] + inward * u * rest, zmp[1] + inward * u
+        if step == g.steps - 1:
+            x_start, x_end = g.zmp_x_m - b, g.zmp_x_m - b * rest
+            y_start, y_end = zmp[1] + inward * u, zmp[1] + inward * u * rest
         v0 = np.array([lipm_v0(x_start, x_end, zmp[0]), lipm_v0(y_start, y_end, zmp[1])])
         designs.append(
             StepDesign(
-                index=k,
+                index=step,
                 support=support,
                 sole_world=sole,
                 swing_from_world=swing_from,

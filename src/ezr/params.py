@@ -8,6 +8,7 @@ Lengths are in metres, times in seconds, masses in kilograms, angles in radians.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import tomllib
 from collections.abc import Mapping
@@ -29,6 +30,7 @@ __all__ = [
     "RobotParams",
     "config_from_dict",
     "load_config",
+    "model_robot_params",
 ]
 
 IamrMode = Literal["euler", "euler_inertia_rate", "zero"]
@@ -211,11 +213,27 @@ class PlannerParams:
             raise ConfigError(f"shooting_max_iter={self.shooting_max_iter} must be >= 1")
 
 
+@functools.cache
+def model_robot_params() -> RobotParams:
+    """The packaged MARI-3-class model's figures at its ``stand`` keyframe (MuJoCo).
+
+    Computed once per process by :func:`ezr.robot.standing_robot_params`; this is the
+    default robot of :class:`Config`.
+    """
+    from ezr.robot import standing_robot_params
+
+    return standing_robot_params()
+
+
 @dataclass(frozen=True)
 class Config:
-    """Everything a plan needs: the robot, the gait and the planner settings."""
+    """Everything a plan needs: the robot, the gait and the planner settings.
 
-    robot: RobotParams = field(default_factory=RobotParams)
+    The default robot is the packaged MARI-3-class model, its mass, CoM height and CoM
+    inertia computed by MuJoCo (:func:`model_robot_params`).
+    """
+
+    robot: RobotParams = field(default_factory=model_robot_params)
     gait: GaitParams = field(default_factory=GaitParams)
     planner: PlannerParams = field(default_factory=PlannerParams)
 
