@@ -79,8 +79,12 @@ def test_swing_foot_boundary_conditions():
     np.testing.assert_allclose(s[2, 0], [0.3, 0.08, 0.0], atol=1e-12)
     np.testing.assert_allclose(s[[0, 2], 1:], 0.0, atol=1e-12)  # velocity and acceleration
     np.testing.assert_allclose(s[1, 0], [0.15, 0.08, 0.04], atol=1e-12)
-    fine = swing_trajectory([0.0, 0.08, 0.0], [0.3, 0.08, 0.0], 0.04, 0.4, np.linspace(0, 0.4, 4001))
-    np.testing.assert_allclose(np.gradient(fine[:, 0], 1e-4, axis=0)[5:-5], fine[5:-5, 1], atol=1e-5)
+    fine = swing_trajectory(
+        [0.0, 0.08, 0.0], [0.3, 0.08, 0.0], 0.04, 0.4, np.linspace(0, 0.4, 4001)
+    )
+    np.testing.assert_allclose(
+        np.gradient(fine[:, 0], 1e-4, axis=0)[5:-5], fine[5:-5, 1], atol=1e-5
+    )
     assert fine[:, 0, 2].min() >= 0.0 and fine[:, 0, 2].max() == pytest.approx(0.04)
 
 
@@ -88,7 +92,9 @@ def test_feet_flat_on_the_floor_except_the_swing_foot(patterns):
     p = patterns["euler"]
     for foot, swinging in ((p.foot_left, p.support == 2), (p.foot_right, p.support == 1)):
         assert np.all(foot[~swinging, 2] == 0.0)
-        assert foot[swinging, 2].max() == pytest.approx(p.meta["config"]["gait"]["foot_height_m"], rel=1e-3)
+        assert foot[swinging, 2].max() == pytest.approx(
+            p.meta["config"]["gait"]["foot_height_m"], rel=1e-3
+        )
         # A foot only moves while it swings.
         moving = np.any(np.abs(np.diff(foot, axis=0)) > 0, axis=1)
         assert np.all(swinging[1:][moving] | swinging[:-1][moving])
@@ -106,7 +112,12 @@ def test_starts_and_ends_standing_at_rest(patterns):
 
 def _inside_rectangles_hull(point, centers, length, width):
     corners = np.array(
-        [c[:2] + [sx * length / 2, sy * width / 2] for c in centers for sx in (-1, 1) for sy in (-1, 1)]
+        [
+            np.add(c[:2], [sx * length / 2, sy * width / 2])
+            for c in centers
+            for sx in (-1, 1)
+            for sy in (-1, 1)
+        ]
     )
     from scipy.spatial import ConvexHull
 
@@ -143,10 +154,21 @@ def test_save_load_round_trip_and_determinism(tmp_path, default_config, patterns
     for name, value in p.arrays().items():
         np.testing.assert_array_equal(back.arrays()[name], value)
     assert back.meta == p.meta
-    for key in ("version", "iamr_mode", "dt", "gravity", "mass", "com_height", "inertia_init", "phases"):
+    for key in (
+        "version",
+        "iamr_mode",
+        "dt",
+        "gravity",
+        "mass",
+        "com_height",
+        "inertia_init",
+        "phases",
+    ):
         assert key in back.meta
     single = [ph for ph in back.phases if ph["kind"] == "single"]
-    assert {"com_init_support", "theta0", "phi0", "dtheta0", "dphi0", "sole_center"} <= set(single[0])
+    assert {"com_init_support", "theta0", "phi0", "dtheta0", "dphi0", "sole_center"} <= set(
+        single[0]
+    )
     again = plan(default_config.replace(gait={"steps": 4}))
     for name, value in p.arrays().items():
         np.testing.assert_array_equal(getattr(again, name), value)

@@ -7,6 +7,7 @@ A thin layer: it parses arguments, calls the library and prints. Any
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -56,9 +57,12 @@ def _build_parser() -> argparse.ArgumentParser:
         help="plan a walk and write pattern.npz, pattern.csv and figures",
         description=(
             "Plan a straight walk from standing to standing: CoM, ZMP reference, feet and "
-            "support phases sampled at the control period. Writes DIR/pattern.npz, "
-            "DIR/pattern.csv, DIR/pattern_xy.png and DIR/pattern_time.png and prints a "
-            "summary."
+            "support phases sampled at the control period; the joint motion of the "
+            "MARI-3-class model by CoM-based inverse kinematics; and the ZMP of the whole "
+            "multibody motion (MuJoCo inverse dynamics) against the reference, for every "
+            "IAMR mode. Writes DIR/pattern.npz, DIR/pattern.csv, DIR/metrics.json and "
+            "figures (pattern_xy, pattern_time, joints, snapshots, multibody_zmp .png) and "
+            "prints a summary."
         ),
     )
     _add_config_args(p)
@@ -84,19 +88,23 @@ def _config(args: argparse.Namespace) -> Config:
 
 
 def _cmd_plan(args: argparse.Namespace) -> None:
-    from ezr.planner import plan
-    from ezr.report import pattern_summary, write_pattern_outputs
+    from ezr.pipeline import plan_and_check
+    from ezr.report import multibody_table, pattern_summary, write_pattern_outputs
 
     config = _config(args)
-    pattern = plan(config)
-    paths = write_pattern_outputs(pattern, args.out)
+    pattern, multibody = plan_and_check(config)
+    metrics = {"iamr_mode": config.planner.iamr_mode, "multibody_zmp": multibody}
+    paths = write_pattern_outputs(pattern, args.out, metrics)
     print(pattern_summary(pattern))
-    for path in paths:
-        print(f"  wrote {path}")
+    print(multibody_table(multibody))
+    print(f"  wrote {len(paths)} files to {args.out}: {', '.join(p.name for p in paths)}")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``ezr`` command line; return the exit status."""
+    # Offscreen rendering needs an OpenGL platform chosen before MuJoCo is imported;
+    # EGL renders on the CPU without a display.
+    os.environ.setdefault("MUJOCO_GL", "egl")
     parser = _build_parser()
     args = parser.parse_args(argv)
     try:

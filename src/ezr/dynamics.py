@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import Any, TypeVar
+from typing import Any, TypeVar, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -46,7 +46,7 @@ try:
     import numba
 
     def _jit(fn: F) -> F:
-        return numba.njit(cache=True, fastmath=False)(fn)  # type: ignore[no-any-return]
+        return cast(F, numba.njit(cache=True, fastmath=False)(fn))
 
 except ImportError:  # pragma: no cover - numba is a declared dependency
 
@@ -196,7 +196,7 @@ def _iamr_many(traj: NDArray[np.float64], p: NDArray[np.float64]) -> NDArray[np.
 def accelerations(state: ArrayLike, params: NDArray[np.float64]) -> tuple[float, float]:
     """Solve the 2×2 ZMP system for (θ̈, φ̈) [rad/s²] at one state (θ, φ, θ̇, φ̇)."""
     th, ph, dth, dph = np.asarray(state, dtype=float).reshape(4)
-    return _accel(th, ph, dth, dph, params)  # type: ignore[no-any-return]
+    return _accel(th, ph, dth, dph, params)
 
 
 def integrate(
@@ -208,7 +208,7 @@ def integrate(
         (n + 1, 6) samples of (θ, φ, θ̇, φ̇, θ̈, φ̈), the first being ``state0``.
     """
     s0 = np.asarray(state0, dtype=float).reshape(4)
-    return _rk4(s0, params, float(dt), int(n))  # type: ignore[no-any-return]
+    return _rk4(s0, params, float(dt), int(n))
 
 
 def end_position(
@@ -216,17 +216,17 @@ def end_position(
 ) -> tuple[float, float]:
     """CoM (x, y) [m] in the support-foot frame after ``n`` RK4 steps from ``state0``."""
     s0 = np.asarray(state0, dtype=float).reshape(4)
-    return _rk4_end(s0, params, float(dt), int(n))  # type: ignore[no-any-return]
+    return _rk4_end(s0, params, float(dt), int(n))
 
 
 def com_kinematics(traj: NDArray[np.float64], com_height: float) -> NDArray[np.float64]:
     """CoM (x, y, ẋ, ẏ, ẍ, ÿ) in the support-foot frame for (θ, φ, θ̇, φ̇, θ̈, φ̈) samples."""
-    return _kinematics_many(np.ascontiguousarray(traj, dtype=float), float(com_height))  # type: ignore[no-any-return]
+    return _kinematics_many(np.ascontiguousarray(traj, dtype=float), float(com_height))
 
 
 def iamr(traj: NDArray[np.float64], params: NDArray[np.float64]) -> NDArray[np.float64]:
     """IAMR (L̇x, L̇y, L̇z) about the CoM [N·m] at (θ, φ, θ̇, φ̇, θ̈, φ̈) samples."""
-    return _iamr_many(np.ascontiguousarray(traj, dtype=float), params)  # type: ignore[no-any-return]
+    return _iamr_many(np.ascontiguousarray(traj, dtype=float), params)
 
 
 def cartesian_to_spherical(x: float, y: float, com_height: float) -> tuple[float, float]:

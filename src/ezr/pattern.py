@@ -120,12 +120,12 @@ class Pattern:
 
     def save(self, path: str | Path) -> Path:
         """Write ``pattern.npz`` (atomically) and return its path."""
-        arrays = self.arrays()
-        meta = json.dumps(self.meta, sort_keys=True)
+        payload: dict[str, Any] = {"meta": np.array(json.dumps(self.meta, sort_keys=True))}
+        payload.update(self.arrays())
 
         def write(tmp: Path) -> None:
             with tmp.open("wb") as fh:
-                np.savez_compressed(fh, meta=np.array(meta), **arrays)
+                np.savez_compressed(fh, **payload)
 
         return write_atomic(path, write)
 

@@ -38,7 +38,7 @@ def _world_state(design: StepDesign, ss: SingleSupport, index: int) -> NDArray[n
 
 
 def _point_mass_zmp(state: NDArray[np.float64], z: float, g: float) -> NDArray[np.float64]:
-    return state[0] - z / g * state[2]  # type: ignore[no-any-return]
+    return state[0] - z / g * state[2]
 
 
 def plan(config: Config | None = None) -> Pattern:
@@ -78,17 +78,25 @@ def plan(config: Config | None = None) -> Pattern:
 
     # Phase list: ("double", DoubleSupport) or ("single", index).
     phases: list[tuple[str, Any]] = [
-        ("double", transition(standing_start, _world_state(designs[0], singles[0], 0), gait.start_s))
+        (
+            "double",
+            transition(standing_start, _world_state(designs[0], singles[0], 0), gait.start_s),
+        )
     ]
     for k, (d, ss) in enumerate(zip(designs, singles, strict=True)):
         phases.append(("single", k))
         if k + 1 < len(designs):
             nxt = _world_state(designs[k + 1], singles[k + 1], 0)
-            phases.append(("double", transition(_world_state(d, ss, -1), nxt, gait.double_support_s)))
-    phases.append(("double", transition(_world_state(last, singles[-1], -1), standing_end, gait.stop_s)))
+            phases.append(
+                ("double", transition(_world_state(d, ss, -1), nxt, gait.double_support_s))
+            )
+    phases.append(
+        ("double", transition(_world_state(last, singles[-1], -1), standing_end, gait.stop_s))
+    )
 
     n_total = sum(
-        round((p.duration if kind == "double" else gait.single_support_s) / dt) for kind, p in phases
+        round((p.duration if kind == "double" else gait.single_support_s) / dt)
+        for kind, p in phases
     )
     n = n_total + 1
     t = np.arange(n) * dt
@@ -115,7 +123,11 @@ def plan(config: Config | None = None) -> Pattern:
             count = m + 1 if final else m
             state = ds.evaluate(np.arange(count) * dt)
             sl = slice(i0, i0 + count)
-            com_pos[sl, :2], com_vel[sl, :2], com_acc[sl, :2] = state[:, 0], state[:, 1], state[:, 2]
+            com_pos[sl, :2], com_vel[sl, :2], com_acc[sl, :2] = (
+                state[:, 0],
+                state[:, 1],
+                state[:, 2],
+            )
             zmp_ref[sl] = state[:, 0] - z / g * state[:, 2]
             support[sl] = SUPPORT_DOUBLE
             for side in ("left", "right"):

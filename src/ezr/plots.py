@@ -13,13 +13,19 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ezr.io import write_atomic
-from ezr.pattern import SUPPORT_DOUBLE, SUPPORT_LEFT, SUPPORT_RIGHT, Pattern
+from ezr.pattern import SUPPORT_DOUBLE, SUPPORT_LEFT, Pattern
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-__all__ = ["plot_lines", "plot_pattern_timeseries", "plot_pattern_xy", "save_figure", "shade_phases"]
+__all__ = [
+    "plot_lines",
+    "plot_pattern_timeseries",
+    "plot_pattern_xy",
+    "save_figure",
+    "shade_phases",
+]
 
 _LEFT_COLOR = "tab:blue"
 _RIGHT_COLOR = "tab:red"
@@ -152,4 +158,52 @@ def plot_lines(
     ax.set_title(title)
     ax.legend(loc="upper left", fontsize=8, ncols=3)
     ax.grid(alpha=0.3)
+    return save_figure(fig, path)
+
+
+def plot_joints(pattern: Pattern, path: str | Path) -> Path:
+    """Joint angles of both legs against time [deg], phases shaded."""
+    if pattern.q is None or pattern.joint_names is None:
+        raise ValueError("the pattern has no joint motion")
+    names = [str(n) for n in pattern.joint_names]
+    fig, axes = _figure(2, 1, figsize=(10, 6.5), sharex=True)
+    for ax, side in zip(axes, ("right", "left"), strict=True):
+        shade_phases(ax, pattern.t, pattern.support, label=side == "right")
+        for i, name in enumerate(names):
+            if name.startswith(side):
+                ax.plot(pattern.t, np.degrees(pattern.q[:, i]), lw=1.1,
+                        label=name.removeprefix(f"{side}_"))  # fmt: skip
+        ax.set_ylabel(f"{side} leg [deg]")
+        ax.legend(loc="upper left", fontsize=8, ncols=4)
+        ax.grid(alpha=0.3)
+    axes[1].set_xlabel("t [s]")
+    axes[0].set_title("Joint angles from the CoM-based inverse kinematics (heuristic (17))")
+    return save_figure(fig, path)
+
+
+def plot_multibody_zmp(pattern: Pattern, path: str | Path) -> Path:
+    """ZMP reference against the ZMP of the whole multibody motion, x and y."""
+    mb = pattern.extra["multibody_zmp"]
+    fig, axes = _figure(3, 1, figsize=(10, 8), sharex=True)
+    t = pattern.t
+    for ax, axis in zip(axes[:2], (0, 1), strict=True):
+        shade_phases(ax, t, pattern.support, label=axis == 0)
+        ax.plot(t, pattern.zmp_ref[:, axis], color="tab:green", lw=1.2, label="ZMP reference")
+        ax.plot(t, mb[:, axis], color="k", lw=0.9, label="multibody ZMP (inverse dynamics)")
+        ax.set_ylabel(f"{'xy'[axis]} [m]")
+        ax.legend(loc="upper left", fontsize=8, ncols=3)
+        ax.grid(alpha=0.3)
+    shade_phases(axes[2], t, pattern.support, label=False)
+    l_mb = pattern.extra["multibody_angmom_rate"]
+    axes[2].plot(t, pattern.iamr[:, 0], color="tab:red", lw=1.2, label="planner L̇x")
+    axes[2].plot(t, pattern.iamr[:, 1], color="tab:blue", lw=1.2, label="planner L̇y")
+    axes[2].plot(t, l_mb[:, 0], color="tab:red", lw=0.8, ls=":", label="multibody L̇x")
+    axes[2].plot(t, l_mb[:, 1], color="tab:blue", lw=0.8, ls=":", label="multibody L̇y")
+    axes[2].set_ylabel("L̇ about CoM [N·m]")
+    axes[2].set_xlabel("t [s]")
+    axes[2].legend(loc="upper left", fontsize=8, ncols=4)
+    axes[2].grid(alpha=0.3)
+    axes[0].set_title(
+        f"Planned ZMP against the multibody motion, IAMR mode '{pattern.meta['iamr_mode']}'"
+    )
     return save_figure(fig, path)

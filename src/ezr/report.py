@@ -2,18 +2,46 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from ezr.io import staged_directory
 from ezr.pattern import SUPPORT_DOUBLE, Pattern
 
-__all__ = ["pattern_summary", "write_pattern_outputs"]
+__all__ = ["multibody_table", "pattern_summary", "write_json", "write_pattern_outputs"]
+
+#: Frames in the snapshot strip of a walk.
+SNAPSHOTS = 10
 
 
-def write_pattern_outputs(pattern: Pattern, out_dir: str | Path) -> list[Path]:
-    """Write ``pattern.npz``, ``pattern.csv`` and the pattern figures into ``out_dir``.
+def write_json(path: Path, data: Any) -> None:
+    """Write ``data`` as indented JSON (inside a staging folder or via ``write_atomic``)."""
+    path.write_text(json.dumps(data, indent=2, sort_keys=True) + "\n", encoding="utf-8")
+
+
+def _snapshots(pattern: Pattern, path: Path) -> None:
+    from ezr.render import render_poses, save_snapshot_strip
+    from ezr.robot import load_model
+
+    assert pattern.q is not None and pattern.base_pos is not None
+    assert pattern.base_quat is not None
+    idx = np.linspace(0, len(pattern) - 1, SNAPSHOTS).round().astype(int)
+    qpos = np.hstack([pattern.base_pos, pattern.base_quat, pattern.q])[idx]
+    images = render_poses(load_model(), qpos)
+    title = f"Planned walk (kinematic replay), IAMR mode '{pattern.meta['iamr_mode']}'"
+    save_snapshot_strip(images, pattern.t[idx].tolist(), path, title)
+
+
+def write_pattern_outputs(
+    pattern: Pattern, out_dir: str | Path, metrics: dict[str, Any] | None = None
+) -> list[Path]:
+    """Write ``pattern.npz``, ``pattern.csv``, the figures and ``metrics.json``.
+
+    The joint figures and the snapshot strip are written when the pattern has joint
+    angles; the multibody figure when it carries the multibody arrays.
 
     Returns:
         The paths written, in ``out_dir``.
@@ -21,17 +49,29 @@ def write_pattern_outputs(pattern: Pattern, out_dir: str | Path) -> list[Path]:
     from ezr import plots
 
     out = Path(out_dir)
-    names = ["pattern.npz", "pattern.csv", "pattern_xy.png", "pattern_time.png"]
+    written: list[str] = []
     with staged_directory(out) as stage:
-        pattern.save(stage / names[0])
-        pattern.save_csv(stage / names[1])
-        plots.plot_pattern_xy(pattern, stage / names[2])
-        plots.plot_pattern_timeseries(pattern, stage / names[3])
-    return [out / n for n in names]
+
+        def put(name: str) -> Path:
+            written.append(name)
+            return stage / name
+
+        pattern.save(put("pattern.npz"))
+        pattern.save_csv(put("pattern.csv"))
+        plots.plot_pattern_xy(pattern, put("pattern_xy.png"))
+        plots.plot_pattern_timeseries(pattern, put("pattern_time.png"))
+        if pattern.q is not None:
+            plots.plot_joints(pattern, put("joints.png"))
+            _snapshots(pattern, put("snapshots.png"))
+        if "multibody_zmp" in pattern.extra:
+            plots.plot_multibody_zmp(pattern, put("multibody_zmp.png"))
+        if metrics is not None:
+            write_json(put("metrics.json"), metrics)
+    return [out / n for n in written]
 
 
 def pattern_summary(pattern: Pattern) -> str:
-    """A few lines describing the walk: mode, steps, duration, distance, ZMP range."""
+    """A few lines describing the walk: mode, steps, duration, distance, IAMR range."""
     meta = pattern.meta
     gait = meta["config"]["gait"]
     distance = float(pattern.com_pos[-1, 0] - pattern.com_pos[0, 0])
@@ -46,4 +86,18 @@ def pattern_summary(pattern: Pattern) -> str:
         f"  peak |IAMR| in single support: L̇x {np.abs(pattern.iamr[single, 0]).max():.3f} N·m, "
         f"L̇y {np.abs(pattern.iamr[single, 1]).max():.3f} N·m",
     ]
+    return "\n".join(lines)
+
+
+def multibody_table(results: dict[str, dict[str, Any]]) -> str:
+    """A text table of the multibody ZMP error per IAMR mode (single support) [mm]."""
+    lines = [
+        "  multibody ZMP vs reference, single support [mm]:",
+        f"    {'IAMR mode':<20}{'RMS x':>8}{'RMS y':>8}{'max x':>8}{'max y':>8}",
+    ]
+    for mode, m in results.items():
+        lines.append(
+            f"    {mode:<20}{m['rms_x_m'] * 1e3:8.2f}{m['rms_y_m'] * 1e3:8.2f}"
+            f"{m['max_x_m'] * 1e3:8.2f}{m['max_y_m'] * 1e3:8.2f}"
+        )
     return "\n".join(lines)
