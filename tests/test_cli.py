@@ -1,0 +1,94 @@
+"""The command line: outputs, help, and one-line errors with exit status 2."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from ezr.cli import main
+from ezr.pattern import Pattern
+
+
+def test_plan_writes_pattern_figures_and_metrics(tmp_path, capsys):
+    out = tmp_path / "plan"
+    assert main(["plan", "--steps", "3", "--iamr", "zero", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "IAMR mode 'zero'" in printed and "multibody ZMP" in printed
+    names = {p.name for p in out.iterdir()}
+    assert {"pattern.npz", "pattern.csv", "pattern_xy.png", "pattern_time.png", "joints.png",
+            "snapshots.png", "multibody_zmp.png", "metrics.json"} <= names  # fmt: skip
+    assert not [n for n in names if n.startswith(".")]
+    for png in out.glob("*.png"):
+        assert png.stat().st_size > 10_000
+    pattern = Pattern.load(out / "pattern.npz")
+    assert pattern.meta["iamr_mode"] == "zero" and pattern.meta["steps"] == 3
+    assert pattern.q.shape == (len(pattern), 13)
+    assert pattern.extra["multibody_zmp"].shape == (len(pattern), 2)
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert set(metrics["multibody_zmp"]) == {"euler", "euler_inertia_rate", "zero"}
+    for m in metrics["multibody_zmp"].values():
+        assert {"rms_x_m", "rms_y_m", "max_x_m", "max_y_m"} <= set(m)
+        assert np.isfinite(m["rms_x_m"])
+
+
+@pytest.mark.parametrize(
+    ("args", "match"),
+    [
+        (["plan", "--steps", "0"], "steps=0 is out of range"),
+        (["plan", "--iamr", "bogus"], "invalid choice: 'bogus'"),
+        (["plan", "--config", "missing.toml"], "does not exist"),
+    ],
+)
+def test_errors_are_one_line_and_exit_2(tmp_path, capsys, args, match):
+    out = tmp_path / "o"
+    with pytest.raises(SystemExit) if "--iamr" in args else _nothing():
+        code = main([*args, "--out", str(out)])
+        assert code == 2
+    err = capsys.readouterr().err
+    assert match in err
+    assert len(err.strip().splitlines()) == 1
+    assert "Traceback" not in err
+    assert not out.exists() or not any(out.iterdir())
+
+
+def test_bad_toml_value_from_the_shell(tmp_path):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[gait]\nsingle_support_s = -1.0\n")
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "ezr.cli",
+            "plan",
+            "--config",
+            str(cfg),
+            "--out",
+            str(tmp_path / "o"),
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert proc.returncode == 2
+    assert proc.stderr.strip() == "ezr plan: error: single_support_s=-1.0 must be > 0"
+    assert not (tmp_path / "o" / "pattern.npz").exists()
+
+
+def test_help_is_complete(capsys):
+    for args in (["--help"], ["plan", "--help"]):
+        with pytest.raises(SystemExit) as exc:
+            main(args)
+        assert exc.value.code == 0
+    text = capsys.readouterr().out
+    for word in ("plan", "--config", "--iamr", "--steps", "--out", "euler_inertia_rate"):
+        assert word in text
+
+
+class _nothing:
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
