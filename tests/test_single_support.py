@@ -16,7 +16,9 @@ def _single_support_blocks(pattern):
     for phase in pattern.phases:
         if phase["kind"] != "single":
             continue
-        idx = np.flatnonzero((pattern.t >= phase["t_start"] - 1e-9) & (pattern.t < phase["t_end"] - 1e-9))
+        idx = np.flatnonzero(
+            (pattern.t >= phase["t_start"] - 1e-9) & (pattern.t < phase["t_end"] - 1e-9)
+        )
         yield idx, phase
 
 
@@ -48,12 +50,20 @@ def _independent_zmp(pattern, idx, phase):
     # (7), (8)
     w = np.stack([-dph, dth * np.cos(phi), -dth * np.sin(phi)], axis=1)
     dw = np.stack(
-        [-ddph, ddth * np.cos(phi) - dth * dph * np.sin(phi), -ddth * np.sin(phi) - dth * dph * np.cos(phi)],
+        [
+            -ddph,
+            ddth * np.cos(phi) - dth * dph * np.sin(phi),
+            -ddth * np.sin(phi) - dth * dph * np.cos(phi),
+        ],
         axis=1,
     )
     # (12), component form, with r = z secθ secφ
     r = z / (np.cos(theta) * np.cos(phi))
-    rx, ry, rz = r * np.sin(theta) - x0, r * np.cos(theta) * np.sin(phi) - y0, r * np.cos(theta) * np.cos(phi) - z0
+    rx, ry, rz = (
+        r * np.sin(theta) - x0,
+        r * np.cos(theta) * np.sin(phi) - y0,
+        r * np.cos(theta) * np.cos(phi) - z0,
+    )
     jj = np.empty((len(idx), 3, 3))
     jj[:, 0, 0] = j0[0, 0] + m * (ry**2 + rz**2)
     jj[:, 1, 1] = j0[1, 1] + m * (rz**2 + rx**2)
@@ -105,13 +115,17 @@ def test_rk4_converges_at_fourth_order(default_config):
     ends = []
     for dt in (0.004, 0.002, 0.001):
         cfg = default_config.replace(planner={"dt_s": dt})
-        ends.append(integrate_single_support(cfg, [0.0, 0.05, 0.4, -0.1], [0.045, 0.02]).spherical[-1, :2])
+        ends.append(
+            integrate_single_support(cfg, [0.0, 0.05, 0.4, -0.1], [0.045, 0.02]).spherical[-1, :2]
+        )
     ratio = np.linalg.norm(ends[0] - ends[1]) / np.linalg.norm(ends[1] - ends[2])
     assert 12 < ratio < 20  # 2^4 = 16
 
 
 def test_shooting_hits_the_end_target(default_config):
-    ss = solve_single_support(default_config, [0.0, 0.06], [0.09, 0.06], [0.045, 0.02], [0.28, -0.12])
+    ss = solve_single_support(
+        default_config, [0.0, 0.06], [0.09, 0.06], [0.045, 0.02], [0.28, -0.12]
+    )
     np.testing.assert_allclose(ss.com_support[-1, 0, :2], [0.09, 0.06], atol=1e-9)
 
 

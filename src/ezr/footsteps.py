@@ -160,7 +160,11 @@ def _check_reach(config: Config, designs: list[StepDesign]) -> None:
             for foot, foot_side in ((d.sole_world, side), (None, -side)):
                 if foot is None:
                     # The other foot: where it is at this boundary (lift-off or touch-down).
-                    foot = d.swing_from_world if com_support is d.com_start_support else d.swing_to_world
+                    foot = (
+                        d.swing_from_world
+                        if com_support is d.com_start_support
+                        else d.swing_to_world
+                    )
                 hip = np.array([com[0], com[1] + foot_side * robot.hip_width_m / 2, hip_z])
                 reach = float(np.linalg.norm(hip - foot))
                 if reach > limit:

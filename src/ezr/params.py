@@ -293,7 +293,9 @@ def _coerce(section: str, key: str, value: Any, default: Any) -> Any:
     where = f"[{section}] {key}"
     if isinstance(default, bool) or isinstance(value, bool):
         if type(value) is not type(default):
-            raise ConfigError(f"{where}={value!r} has the wrong type: expected {type(default).__name__}")
+            raise ConfigError(
+                f"{where}={value!r} has the wrong type: expected {type(default).__name__}"
+            )
         return value
     if isinstance(default, int) and not isinstance(default, bool):
         if not isinstance(value, int):
@@ -312,7 +314,9 @@ def _coerce(section: str, key: str, value: Any, default: Any) -> Any:
         if arr.shape != (3, 3) or not all(
             isinstance(v, int | float) and not isinstance(v, bool) for v in arr.ravel()
         ):
-            raise ConfigError(f"{where}={value!r} has the wrong type: expected a 3x3 array of numbers")
+            raise ConfigError(
+                f"{where}={value!r} has the wrong type: expected a 3x3 array of numbers"
+            )
         return tuple(tuple(float(v) for v in row) for row in value)
     raise ConfigError(f"{where} cannot be set from a file")  # pragma: no cover
 

@@ -40,13 +40,18 @@ def swing_trajectory(
         ],
         axis=1,
     )
-    lift = height * 64 * np.stack(
-        [
-            s**3 * (1 - s) ** 3,
-            (3 * s**2 * (1 - s) ** 3 - 3 * s**3 * (1 - s) ** 2) / duration,
-            (6 * s * (1 - s) ** 3 - 18 * s**2 * (1 - s) ** 2 + 6 * s**3 * (1 - s)) / duration**2,
-        ],
-        axis=1,
+    lift = (
+        height
+        * 64
+        * np.stack(
+            [
+                s**3 * (1 - s) ** 3,
+                (3 * s**2 * (1 - s) ** 3 - 3 * s**3 * (1 - s) ** 2) / duration,
+                (6 * s * (1 - s) ** 3 - 18 * s**2 * (1 - s) ** 2 + 6 * s**3 * (1 - s))
+                / duration**2,
+            ],
+            axis=1,
+        )
     )
     out = blend[:, :, None] * (p1 - p0)[None, None, :]
     out[:, 0, :] += p0
