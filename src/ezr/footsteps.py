@@ -155,22 +155,20 @@ def _check_reach(config: Config, designs: list[StepDesign]) -> None:
     hip_z = robot.com_height_m - robot.com_above_hip_m
     for d in designs:
         side = _side(d.support)
-        for com_support in (d.com_start_support, d.com_end_support):
+        boundaries = (
+            (d.com_start_support, d.swing_from_world),
+            (d.com_end_support, d.swing_to_world),
+        )
+        for com_support, other_foot in boundaries:
             com = d.sole_world[:2] + com_support
-            for foot, foot_side in ((d.sole_world, side), (None, -side)):
-                if foot is None:
-                    # The other foot: where it is at this boundary (lift-off or touch-down).
-                    foot = (
-                        d.swing_from_world
-                        if com_support is d.com_start_support
-                        else d.swing_to_world
-                    )
+            for foot, foot_side in ((d.sole_world, side), (other_foot, -side)):
                 hip = np.array([com[0], com[1] + foot_side * robot.hip_width_m / 2, hip_z])
                 reach = float(np.linalg.norm(hip - foot))
                 if reach > limit:
                     raise ConfigError(
-                        f"stride_m={g.stride_m} is out of reach: step {d.index} needs "
-                        f"{reach:.3f} m from hip to sole but the leg reaches at most "
-                        f"{limit:.3f} m (98 % of leg_length_m={robot.leg_length_m}) at "
-                        f"com_height_m={robot.com_height_m}"
+                        f"stride_m={g.stride_m} is out of reach (step_width_m="
+                        f"{g.step_width_m}): step {d.index} needs {reach:.3f} m from hip to "
+                        f"sole but the leg reaches at most {limit:.3f} m (98 % of "
+                        f"leg_length_m={robot.leg_length_m:.3f}) at "
+                        f"com_height_m={robot.com_height_m:.4f}"
                     )
