@@ -100,3 +100,12 @@ def test_partial_toml_overrides_only_its_keys(tmp_path):
     assert cfg.planner.iamr_mode == "zero"
     assert cfg.gait.single_support_s == 0.4
     assert cfg.robot == Config().robot
+
+
+def test_stride_the_model_cannot_reach_names_stride(default_config):
+    from ezr.errors import KinematicsError
+    from ezr.pipeline import plan_pattern
+
+    # Passes the planner's geometric check but straightens a knee in the IK.
+    with pytest.raises(KinematicsError, match=r"stride_m=0.19 is out of reach .* IK failed at t="):
+        plan_pattern(default_config.replace(gait={"stride_m": 0.19}))

@@ -35,15 +35,25 @@ def add_joints(pattern: Pattern, model: mujoco.MjModel | None = None) -> Pattern
     """Solve the CoM-based inverse kinematics of every sample and add ``q`` and the pelvis.
 
     Raises:
-        KinematicsError: a sample is unreachable or singular.
+        KinematicsError: a sample is unreachable or singular; the message names the gait
+            parameters that set the reach (stride, step width, CoM height) and the sample.
     """
+    from ezr.errors import KinematicsError
     from ezr.ik import CoMIK
     from ezr.robot import JOINT_NAMES, load_model
 
     model = load_model() if model is None else model
-    result = CoMIK(model).solve_pattern(
-        pattern.t, pattern.com_pos, pattern.foot_left, pattern.foot_right
-    )
+    try:
+        result = CoMIK(model).solve_pattern(
+            pattern.t, pattern.com_pos, pattern.foot_left, pattern.foot_right
+        )
+    except KinematicsError as exc:
+        cfg = pattern.meta["config"]
+        raise KinematicsError(
+            f"stride_m={cfg['gait']['stride_m']} is out of reach for the model (step_width_m="
+            f"{cfg['gait']['step_width_m']}, com_height_m={cfg['robot']['com_height_m']:.4f}): "
+            f"{exc}"
+        ) from exc
     return pattern.with_joints(result.q, JOINT_NAMES, result.base_pos, result.base_quat)
 
 
