@@ -1,3 +1,46 @@
-"""ezr: biped walking patterns by Eulerian ZMP Resolution."""
+"""ezr: biped walking patterns by Eulerian ZMP Resolution.
+
+Plan a straight walk whose single supports solve the ZMP equations with the intrinsic
+angular momentum rate change (IAMR) about the CoM (Ugurlu & Kawamura, ICRA 2010), turn
+it into joint motion for a MARI-3-class biped, and check it in MuJoCo::
+
+    from ezr import Config, plan
+    pattern = plan(Config().replace(gait={"steps": 6}))
+    pattern.save("out/pattern.npz")
+
+The planning core (this namespace) needs numpy and scipy (numba speeds it up); the
+model, inverse kinematics and simulation modules import MuJoCo where they are used.
+"""
 
 __version__ = "0.1.0"
+
+from ezr.errors import ConfigError, ConvergenceError, EzrError, KinematicsError, SimulationError
+from ezr.params import (
+    IAMR_MODES,
+    Config,
+    GaitParams,
+    PlannerParams,
+    RobotParams,
+    config_from_dict,
+    load_config,
+)
+from ezr.pattern import Pattern
+from ezr.planner import plan
+
+__all__ = [
+    "IAMR_MODES",
+    "Config",
+    "ConfigError",
+    "ConvergenceError",
+    "EzrError",
+    "GaitParams",
+    "KinematicsError",
+    "Pattern",
+    "PlannerParams",
+    "RobotParams",
+    "SimulationError",
+    "__version__",
+    "config_from_dict",
+    "load_config",
+    "plan",
+]
