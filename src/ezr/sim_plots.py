@@ -1,0 +1,205 @@
+"""Figures of a closed-loop simulation, after the paper's Figs. 5-10 (matplotlib, Agg).
+
+Every function takes a :class:`~ezr.simulate.SimulationResult` (or several) and a path,
+writes a PNG atomically and returns the path. Angles are shown in degrees, lengths in
+metres, forces in newtons; single-support phases are shaded (left blue, right red) and a
+fall is marked by a vertical line.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ezr.pattern import SUPPORT_LEFT, SUPPORT_RIGHT
+from ezr.plots import save_figure, shade_phases
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from ezr.simulate import SimulationResult
+
+__all__ = [
+    "FIGURE_NAMES",
+    "plot_com",
+    "plot_grf",
+    "plot_simulation",
+    "plot_torso",
+    "plot_torso_compare",
+    "plot_zmp",
+]
+
+#: The figures :func:`plot_simulation` writes.
+FIGURE_NAMES: tuple[str, ...] = ("grf.png", "torso.png", "com.png", "zmp.png")
+
+_LEFT = "tab:blue"
+_RIGHT = "tab:red"
+
+
+def _figure(*args: Any, **kwargs: Any) -> tuple[Figure, Any]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt.subplots(*args, **kwargs)
+
+
+def _label(result: SimulationResult) -> str:
+    """``IAMR mode 'euler'`` plus the stabilizer, if any."""
+    text = f"IAMR mode '{result.iamr_mode}'"
+    stabilizer = result.meta.get("stabilizer")
+    text += f", stabilizer '{stabilizer}'" if stabilizer else ", no stabilizer"
+    if result.fell:
+        text += f", FELL at t={result.fall_time:.2f} s"
+    return text
+
+
+def _decorate(
+    ax: Axes, result: SimulationResult, *, shade: bool = True, label: bool = True
+) -> None:
+    if shade:
+        shade_phases(ax, result.t, result.support, label=label)
+    if result.fell and result.fall_time is not None:
+        ax.axvline(result.fall_time, color="k", lw=1.2, ls="-.",
+                   label="fall detected" if label else None)  # fmt: skip
+    ax.grid(alpha=0.3)
+
+
+def _only(values: NDArray[np.float64], mask: NDArray[np.bool_]) -> NDArray[np.float64]:
+    """``values`` with NaN where ``mask`` is false (breaks the plotted line)."""
+    out = np.array(values, dtype=float)
+    out[~mask] = np.nan
+    return out
+
+
+def plot_grf(result: SimulationResult, path: str | Path) -> Path:
+    """Fig. 5: normal ground reaction force of each foot against time, with m·g."""
+    fig, ax = _figure(figsize=(10, 3.8))
+    _decorate(ax, result)
+    ax.plot(result.t, result.grf_right, color=_RIGHT, lw=1.2, label="right foot")
+    ax.plot(result.t, result.grf_left, color=_LEFT, lw=1.2, label="left foot")
+    mg = float(result.meta.get("mass", np.nan)) * float(result.meta.get("gravity", 9.81))
+    if np.isfinite(mg):
+        ax.axhline(mg, color="k", lw=0.9, ls="--", label=f"m·g = {mg:.0f} N")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("normal force [N]")
+    ax.set_ylim(bottom=min(0.0, float(np.nanmin(result.grf_left)) - 5.0))
+    ax.set_title(f"Ground reaction force (simulation), {_label(result)}")
+    ax.legend(loc="upper right", fontsize=8, ncols=3)
+    return save_figure(fig, path)
+
+
+def plot_torso(result: SimulationResult, path: str | Path) -> Path:
+    """Fig. 6: torso roll and pitch angles against time [deg]."""
+    fig, ax = _figure(figsize=(10, 3.8))
+    _decorate(ax, result)
+    ax.plot(result.t, np.degrees(result.torso_roll), color="tab:red", lw=1.2, label="roll")
+    ax.plot(result.t, np.degrees(result.torso_pitch), color="tab:blue", lw=1.2, label="pitch")
+    ax.axhline(0.0, color="k", lw=0.6)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("torso angle [deg]")
+    ax.set_title(f"Torso angles (simulation), {_label(result)}")
+    ax.legend(loc="upper left", fontsize=8, ncols=4)
+    return save_figure(fig, path)
+
+
+def plot_torso_compare(results: Mapping[str, SimulationResult], path: str | Path) -> Path:
+    """Fig. 6 overlay: torso roll and pitch of several IAMR modes on one axis.
+
+    The paper's mode (``euler``) is drawn solid (roll red, pitch blue); the others
+    dotted (``zero``: roll green, pitch magenta, as in the paper).
+    """
+    fig, ax = _figure(figsize=(10, 4.2))
+    extra = [("tab:green", "tab:pink"), ("tab:orange", "tab:cyan"), ("tab:olive", "tab:purple")]
+    first = next(iter(results.values()))
+    shade_phases(ax, first.t, first.support)
+    others = 0
+    for mode, result in results.items():
+        if mode == "euler":
+            colors, ls = ("tab:red", "tab:blue"), "-"
+        elif mode == "zero":
+            colors, ls = ("tab:green", "m"), ":"
+        else:
+            colors, ls = extra[others % len(extra)], "--"
+            others += 1
+        tag = f"{mode}" + (f" (fell {result.fall_time:.2f} s)" if result.fell else "")
+        ax.plot(result.t, np.degrees(result.torso_roll), color=colors[0], ls=ls, lw=1.3,
+                label=f"roll, {tag}")  # fmt: skip
+        ax.plot(result.t, np.degrees(result.torso_pitch), color=colors[1], ls=ls, lw=1.3,
+                label=f"pitch, {tag}")  # fmt: skip
+        if result.fell and result.fall_time is not None:
+            ax.axvline(result.fall_time, color=colors[0], lw=0.8, ls="-.")
+    ax.axhline(0.0, color="k", lw=0.6)
+    ax.grid(alpha=0.3)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("torso angle [deg]")
+    stabilizers = {str(r.meta.get("stabilizer")) for r in results.values()}
+    stab = "no stabilizer" if stabilizers == {"None"} else f"stabilizer {', '.join(stabilizers)}"
+    ax.set_title(f"Torso angles by IAMR mode (simulation, {stab})")
+    ax.legend(loc="upper left", fontsize=8, ncols=3)
+    return save_figure(fig, path)
+
+
+def plot_com(result: SimulationResult, path: str | Path) -> Path:
+    """Figs. 7-8: CoM x and y, reference and response, in the support-foot frame."""
+    fig, axes = _figure(2, 1, figsize=(10, 6.4), sharex=True)
+    t = result.t
+    for row, (ax, axis) in enumerate(zip(axes, "xy", strict=True)):
+        _decorate(ax, result, label=row == 0)
+        i = "xy".index(axis)
+        for foot, name, ref_color, resp_color in (
+            (SUPPORT_RIGHT, "right", "tab:red", "tab:green"),
+            (SUPPORT_LEFT, "left", "tab:blue", "m"),
+        ):
+            mask = result.frame_foot == foot
+            ax.plot(t, _only(result.com_ref_support[:, i], mask), color=ref_color, lw=1.4,
+                    label=f"reference, {name} foot frame")  # fmt: skip
+            ax.plot(t, _only(result.com_support[:, i], mask), color=resp_color, lw=1.4, ls=":",
+                    label=f"response, {name} foot frame")  # fmt: skip
+        ax.set_ylabel(f"CoM {axis} [m]")
+        ax.legend(loc="upper left", fontsize=8, ncols=3)
+    axes[-1].set_xlabel("t [s]")
+    axes[0].set_title(f"CoM in the support-foot frame (simulation), {_label(result)}")
+    return save_figure(fig, path)
+
+
+def plot_zmp(result: SimulationResult, path: str | Path) -> Path:
+    """Figs. 9-10: measured ZMP x and y in the support-foot frame, with the polygon bounds."""
+    fig, axes = _figure(2, 1, figsize=(10, 6.4), sharex=True)
+    t = result.t
+    bounds = result.polygon_support_bounds
+    for row, (ax, axis) in enumerate(zip(axes, "xy", strict=True)):
+        _decorate(ax, result, label=row == 0)
+        i = "xy".index(axis)
+        lo, hi = bounds[:, 2 * i], bounds[:, 2 * i + 1]
+        ax.plot(t, lo, color="k", lw=1.0, label="support polygon bounds" if row == 0 else None)
+        ax.plot(t, hi, color="k", lw=1.0)
+        ax.plot(t, result.zmp_ref_support[:, i], color="tab:green", lw=1.0, ls="--",
+                label="ZMP reference")  # fmt: skip
+        ax.plot(t, result.zmp_support[:, i], color="tab:orange", lw=1.2, label="ZMP measured")
+        finite = np.isfinite(result.zmp_support[:, i])
+        if finite.any():
+            span = np.nanmax(np.abs(np.r_[lo, hi, result.zmp_support[finite, i]]))
+            ax.set_ylim(-1.1 * span, 1.1 * span)
+        ax.set_ylabel(f"ZMP {axis} [m]")
+        ax.legend(loc="upper left", fontsize=8, ncols=3)
+    axes[-1].set_xlabel("t [s]")
+    axes[0].set_title(f"ZMP in the support-foot frame (simulation), {_label(result)}")
+    return save_figure(fig, path)
+
+
+def plot_simulation(result: SimulationResult, out_dir: str | Path) -> list[Path]:
+    """Write every single-run figure (:data:`FIGURE_NAMES`) into ``out_dir``."""
+    out = Path(out_dir)
+    return [
+        plot_grf(result, out / "grf.png"),
+        plot_torso(result, out / "torso.png"),
+        plot_com(result, out / "com.png"),
+        plot_zmp(result, out / "zmp.png"),
+    ]

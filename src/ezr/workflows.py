@@ -1,0 +1,326 @@
+"""End-to-end simulation jobs behind ``ezr simulate``, ``ezr compare`` and ``ezr demo``.
+
+Each job writes its outputs through :func:`ezr.io.staged_directory`: files appear in the
+output folder only once the whole job has succeeded.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from collections.abc import Callable, Collection, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from ezr.errors import EzrError
+from ezr.io import staged_directory, write_atomic
+from ezr.params import IAMR_MODES, Config
+from ezr.pattern import Pattern
+
+__all__ = [
+    "SUMMARY_ROWS",
+    "compare",
+    "demo",
+    "format_table",
+    "simulate_pattern_file",
+    "write_metrics",
+]
+
+#: The figures of merit shown by :func:`format_table`: key, label, unit, scale, format.
+SUMMARY_ROWS: tuple[tuple[str, str, str, float, str], ...] = (
+    ("fell", "fell", "", 1.0, ""),
+    ("time_walked_s", "time walked", "s", 1.0, ".2f"),
+    ("distance_m", "distance (CoM x)", "m", 1.0, ".3f"),
+    ("mean_speed_mps", "mean speed", "m/s", 1.0, ".3f"),
+    ("zmp_inside_support_ratio", "ZMP inside support polygon", "%", 100.0, ".1f"),
+    ("zmp_on_edge_ratio", "ZMP on polygon edge (tipping)", "%", 100.0, ".1f"),
+    ("zmp_min_margin_m", "ZMP min margin", "mm", 1000.0, ".1f"),
+    ("torso_roll_pp_deg", "torso roll p-p (steady)", "deg", 1.0, ".2f"),
+    ("torso_pitch_pp_deg", "torso pitch p-p (steady)", "deg", 1.0, ".2f"),
+    ("torso_roll_max_deg", "torso |roll| max", "deg", 1.0, ".2f"),
+    ("torso_pitch_max_deg", "torso |pitch| max", "deg", 1.0, ".2f"),
+    ("com_rms_error_m", "CoM RMS error (horizontal)", "mm", 1000.0, ".1f"),
+    ("slip_max_m", "max foot slip", "mm", 1000.0, ".1f"),
+)
+
+#: ``progress(fraction_done, what)``, fraction in [0, 1].
+JobProgress = Callable[[float, str], None]
+
+
+def _clean(value: Any) -> Any:
+    """JSON-safe copy: NaN and infinities become None."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, Mapping):
+        return {str(k): _clean(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_clean(v) for v in value]
+    return value
+
+
+def write_metrics(metrics: Mapping[str, Any], path: str | Path) -> Path:
+    """Write metrics as indented JSON (atomically); NaN becomes null."""
+    text = json.dumps(_clean(metrics), indent=2, sort_keys=False, allow_nan=False) + "\n"
+    return write_atomic(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+
+
+def _cell(value: Any, scale: float, fmt: str) -> str:
+    if value is None:
+        return "n/a"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, int | float):
+        return format(float(value) * scale, fmt) if fmt else str(value)
+    return str(value)
+
+
+def format_table(
+    metrics_by_mode: Mapping[str, Mapping[str, Any]], *, markdown: bool = False
+) -> str:
+    """A table of the main metrics, one column per IAMR mode.
+
+    Args:
+        metrics_by_mode: ``{mode: SimulationResult.metrics()}``.
+        markdown: a Markdown table instead of aligned plain text.
+
+    Returns:
+        The table, without a trailing newline.
+    """
+    modes = list(metrics_by_mode)
+    header = ["metric", *modes]
+    rows = []
+    for key, label, unit, scale, fmt in SUMMARY_ROWS:
+        name = f"{label} [{unit}]" if unit else label
+        cells = [_cell(metrics_by_mode[m].get(key), scale, fmt) for m in modes]
+        if key == "fell":
+            cells = [
+                c + (f" (t={metrics_by_mode[m]['fall_time_s']:.2f} s)" if c == "yes" else "")
+                for c, m in zip(cells, modes, strict=True)
+            ]
+        rows.append([name, *cells])
+    stabilizers = [str(metrics_by_mode[m].get("stabilizer")) for m in modes]
+    rows.append(["stabilizer", *("none" if s == "None" else s for s in stabilizers)])
+    rows.append(["steps", *(_cell(metrics_by_mode[m].get("steps"), 1.0, "") for m in modes)])
+    if markdown:
+        lines = [
+            "| " + " | ".join(header) + " |",
+            "|" + "|".join(["---"] + [":-:"] * len(modes)) + "|",
+        ]
+        lines += ["| " + " | ".join(r) + " |" for r in rows]
+        return "\n".join(lines)
+    widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
+    fmt_row = "  ".join(
+        f"{{:<{widths[0]}}}" if i == 0 else f"{{:>{w}}}" for i, w in enumerate(widths)
+    )
+    lines = [fmt_row.format(*header), "  ".join("-" * w for w in widths)]
+    lines += [fmt_row.format(*r) for r in rows]
+    return "\n".join(lines)
+
+
+def _write_run(result: Any, folder: Path) -> dict[str, Any]:
+    """``sim.npz``, ``metrics.json`` and the figures of one run into ``folder``."""
+    from ezr.sim_plots import plot_simulation
+
+    folder.mkdir(parents=True, exist_ok=True)
+    result.save(folder / "sim.npz")
+    metrics: dict[str, Any] = result.metrics()
+    metrics["video"] = (
+        Path(result.meta["video_path"]).name if result.meta.get("video_path") else None
+    )
+    write_metrics(metrics, folder / "metrics.json")
+    plot_simulation(result, folder)
+    return metrics
+
+
+def simulate_pattern_file(
+    pattern_path: str | Path, out_dir: str | Path, *, video: bool = True, viewer: bool = False
+) -> dict[str, Any]:
+    """Simulate a saved pattern and write its measurements.
+
+    Writes into ``out_dir``: ``sim.npz``, ``metrics.json``, ``grf.png``, ``torso.png``,
+    ``com.png``, ``zmp.png`` and, with ``video``, ``walk.mp4`` (``walk.gif`` if MP4
+    writing fails). With ``viewer`` the walk is then replayed in the interactive viewer.
+
+    Returns:
+        The metrics (:meth:`ezr.simulate.SimulationResult.metrics`).
+
+    Raises:
+        EzrError: the pattern cannot be read or has no joint angles.
+        SimulationError: the simulation, the video or the viewer failed.
+    """
+    from ezr.simulate import simulate, view
+
+    pattern = Pattern.load(pattern_path)
+    if pattern.q is None:
+        raise EzrError(
+            f"pattern file {str(pattern_path)!r} has no joint angles (q): run `ezr plan` first "
+            "to compute them by inverse kinematics"
+        )
+    with staged_directory(out_dir) as stage:
+        result = simulate(pattern, video_path=stage / "walk.mp4" if video else None)
+        metrics = _write_run(result, stage)
+    if viewer:
+        view(pattern)
+    return metrics
+
+
+def _video_modes(video: bool | Collection[str], modes: Sequence[str]) -> set[str]:
+    if isinstance(video, bool):
+        return set(modes) if video else set()
+    return set(video)
+
+
+def compare(
+    config: Config | None,
+    out_dir: str | Path,
+    *,
+    modes: Sequence[str] = ("euler", "zero"),
+    video: bool | Collection[str] = False,
+    progress: JobProgress | None = None,
+) -> dict[str, dict[str, Any]]:
+    """Plan and simulate the same walk in each IAMR mode, everything else equal.
+
+    Writes ``out_dir/<mode>/`` (``pattern.npz``, ``sim.npz``, ``metrics.json``, the
+    figures, ``walk.mp4`` for the modes in ``video``), ``out_dir/torso_compare.png``,
+    ``out_dir/comparison.md`` and ``out_dir/metrics.json`` (one entry per mode).
+
+    Args:
+        config: the parameters (the paper's when None); its IAMR mode is replaced.
+        out_dir: output folder.
+        modes: IAMR modes to compare, the paper's (``euler``) first by convention.
+        video: True for a video of every mode, False for none, or the modes to film.
+        progress: called as ``progress(fraction_done, what)``.
+
+    Returns:
+        ``{mode: metrics}``.
+
+    Raises:
+        ConfigError: an unknown mode.
+        EzrError: planning or simulation failed.
+    """
+    from ezr.errors import ConfigError
+    from ezr.pipeline import plan_pattern
+    from ezr.sim_plots import plot_torso_compare
+    from ezr.simulate import simulate
+
+    modes = list(modes)
+    if not modes:
+        raise ConfigError("modes=() is empty: give at least one IAMR mode")
+    unknown = [m for m in modes if m not in IAMR_MODES]
+    if unknown:
+        raise ConfigError(f"modes={unknown} unknown: valid are {', '.join(IAMR_MODES)}")
+    if len(set(modes)) != len(modes):
+        raise ConfigError(f"modes={modes} has duplicates")
+    config = Config() if config is None else config
+    filmed = _video_modes(video, modes)
+    share = 1.0 / len(modes)
+
+    def report(i: int, within: float, what: str) -> None:
+        if progress is not None:
+            progress(min(1.0, (i + within) * share), what)
+
+    results: dict[str, Any] = {}
+    metrics: dict[str, dict[str, Any]] = {}
+    with staged_directory(out_dir) as stage:
+        for i, mode in enumerate(modes):
+            report(i, 0.0, f"{mode}: planning")
+            pattern = plan_pattern(config.replace(planner={"iamr_mode": mode}))
+            folder = stage / mode
+            folder.mkdir(parents=True, exist_ok=True)
+            pattern.save(folder / "pattern.npz")
+
+            def sim_progress(done: float, total: float, i: int = i, mode: str = mode) -> None:
+                report(i, 0.1 + 0.7 * done / max(total, 1e-12), f"{mode}: simulating")
+
+            result = simulate(
+                pattern,
+                video_path=folder / "walk.mp4" if mode in filmed else None,
+                progress=sim_progress,
+            )
+            report(i, 0.8, f"{mode}: writing")
+            metrics[mode] = _write_run(result, folder)
+            results[mode] = result
+        plot_torso_compare(results, stage / "torso_compare.png")
+        write_metrics(metrics, stage / "metrics.json")
+        (stage / "comparison.md").write_text(_comparison_md(metrics, config), encoding="utf-8")
+        report(len(modes), 0.0, "done")
+    return metrics
+
+
+def _comparison_md(metrics: Mapping[str, Mapping[str, Any]], config: Config) -> str:
+    gait = config.gait
+    fell = [m for m, v in metrics.items() if v.get("fell")]
+    lines = [
+        "# Closed-loop comparison of IAMR modes",
+        "",
+        f"Straight walk of {gait.steps} steps, stride {gait.stride_m} m, single support "
+        f"{gait.single_support_s} s, double support {gait.double_support_s} s, ZMP reference "
+        f"({gait.zmp_x_m}, ±{gait.zmp_y_m}) m from the sole center; MuJoCo, 1 ms physics and "
+        "control, position servos tracking the pattern's joint angles, no feedback "
+        "stabilizer. Everything but the IAMR mode is equal.",
+        "",
+        format_table(metrics, markdown=True),
+        "",
+        "Peak-to-peak torso angles are taken from the start of the 2nd single support to "
+        "the end of the second-to-last (or over what was walked before a fall). The ZMP "
+        "ratios count single-support samples; 'on edge' means within 1 mm of the support "
+        "polygon's edge, where the foot rotates about that edge.",
+        "",
+    ]
+    if fell:
+        lines += [f"**The robot fell in mode(s): {', '.join(fell)}.**", ""]
+    lines += ["Figures: `torso_compare.png`, and per mode `<mode>/grf.png`, `torso.png`, "
+              "`com.png`, `zmp.png`.", ""]  # fmt: skip
+    return "\n".join(lines)
+
+
+def demo(
+    out_dir: str | Path = "out/demo", steps: int = 10, progress: bool = True
+) -> dict[str, Any]:
+    """The paper's walk in both IAMR modes (euler and zero), with a video of the paper's.
+
+    Writes everything :func:`compare` writes into ``out_dir``, with ``walk.mp4`` for
+    mode ``euler``; shows a progress bar on stderr while it works.
+
+    Returns:
+        ``metrics`` (``{mode: metrics}``), ``table`` (:func:`format_table`),
+        ``out_dir`` and ``wall_time_s``.
+    """
+    from ezr.errors import ConfigError
+
+    if isinstance(steps, bool) or not isinstance(steps, int) or steps < 2:
+        raise ConfigError(f"steps={steps!r} must be an integer >= 2")
+    config = Config().replace(gait={"steps": steps})
+    start = time.perf_counter()
+    bar: Any = None
+    callback: JobProgress | None = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(
+            total=100,
+            unit="%",
+            desc="ezr demo",
+            file=sys.stderr,
+            leave=True,
+            bar_format="{desc:<30} {percentage:3.0f}%|{bar}| {elapsed}<{remaining}",
+        )
+
+        def callback(fraction: float, what: str) -> None:
+            bar.set_description_str(f"ezr demo: {what}", refresh=False)
+            bar.update(max(0, round(100 * fraction) - bar.n))
+
+    try:
+        metrics = compare(config, out_dir, modes=("euler", "zero"), video={"euler"},
+                          progress=callback)  # fmt: skip
+    finally:
+        if bar is not None:
+            bar.close()
+    return {
+        "metrics": metrics,
+        "table": format_table(metrics),
+        "out_dir": str(out_dir),
+        "wall_time_s": time.perf_counter() - start,
+    }
