@@ -763,6 +763,10 @@ class _Video:
             raise SimulationError(
                 f"cannot render offscreen ({exc}); set MUJOCO_GL=egl or osmesa"
             ) from exc
+        # Shadows and the floor's reflection make a software-rendered (llvmpipe) frame
+        # ~5x slower (150 ms against 25 ms at 640x360); they are visual only.
+        self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+        self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
         self.camera = mujoco.MjvCamera()
         self.camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
         self.camera.trackbodyid = model.body("pelvis").id
@@ -864,6 +868,7 @@ def simulate(
     video_fps: float = 30,
     stabilizer: Stabilizer | None = None,
     progress: ProgressCallback | None = None,
+    stop_on_fall: bool = True,
 ) -> SimulationResult:
     """Run the pattern in closed loop on the MuJoCo model and measure the walk.
 
@@ -879,6 +884,8 @@ def simulate(
             open-loop pattern tracking) by default.
         progress: called as ``progress(t_done_s, t_total_s)`` about every 0.1 s of
             simulated time.
+        stop_on_fall: stop at the first detected fall (the default); when false the
+            fall is recorded and the run goes on to the end (for benchmarks).
 
     Returns:
         The measurements. A fall (torso tilt above 30° or CoM below 60 % of the
@@ -934,13 +941,15 @@ def simulate(
             raw["geom_pos"][k] = d.geom_xpos[geoms]
             raw["geom_mat"][k] = d.geom_xmat[geoms]
             n = k + 1
-            if torso[8] < loop.cos_tilt:
-                fell, fall_reason = True, "torso tilt above 30 deg"
-            elif raw["com"][k, 2] < FALL_COM_HEIGHT_RATIO * loop.com_ref[k, 2]:
-                fell, fall_reason = True, "CoM below 60 % of the reference height"
-            if fell:
-                fall_time = float(loop.t[k])
-                break
+            if not fell:
+                if torso[8] < loop.cos_tilt:
+                    fell, fall_reason = True, "torso tilt above 30 deg"
+                elif raw["com"][k, 2] < FALL_COM_HEIGHT_RATIO * loop.com_ref[k, 2]:
+                    fell, fall_reason = True, "CoM below 60 % of the reference height"
+                if fell:
+                    fall_time = float(loop.t[k])
+                    if stop_on_fall:
+                        break
             loop.finish_step()
             if progress is not None and (k % report_every == 0 or k == n_total - 1):
                 progress(float(loop.t[k] - loop.t[0]), t_total)

@@ -1,0 +1,226 @@
+"""Closed-loop simulation: measurements checked against physics, not against themselves."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+
+import numpy as np
+import pytest
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from ezr.errors import EzrError, SimulationError
+from ezr.params import Config
+from ezr.pattern import SUPPORT_DOUBLE, Pattern
+from ezr.pipeline import plan_pattern
+from ezr.simulate import (
+    METRIC_KEYS,
+    TAIL_S,
+    SimulationResult,
+    _convex_hull,
+    signed_distance_to_polygon,
+    simulate,
+)
+
+#: Total normal force of a robot standing still, relative to m·g.
+GRF_REL_TOL = 0.01
+#: Standing: mean CoP under the mean CoM [m].
+COP_MEAN_TOL_M = 0.002
+#: Standing: instantaneous CoP against the point-mass ZMP of the measured CoM [m].
+COP_DYNAMIC_TOL_M = 0.005
+#: Contact forces settle this long after the start on an undeformed floor [s].
+SETTLE_S = 0.3
+
+
+@pytest.fixture(scope="module")
+def walk3() -> Pattern:
+    return plan_pattern(Config().replace(gait={"steps": 3}))
+
+
+def _standing(pattern: Pattern, duration_s: float) -> Pattern:
+    """The pattern's first sample (the stand posture) held for ``duration_s``."""
+    n = round(duration_s / pattern.dt) + 1
+
+    def hold(a: np.ndarray) -> np.ndarray:
+        return np.repeat(a[:1], n, axis=0)
+
+    assert pattern.q is not None and pattern.base_pos is not None
+    assert pattern.base_quat is not None
+    return dataclasses.replace(
+        pattern,
+        t=pattern.dt * np.arange(n),
+        com_pos=hold(pattern.com_pos),
+        com_vel=np.zeros((n, 3)),
+        com_acc=np.zeros((n, 3)),
+        zmp_ref=hold(pattern.zmp_ref),
+        foot_left=hold(pattern.foot_left),
+        foot_right=hold(pattern.foot_right),
+        support=np.zeros(n, dtype=np.int64),
+        iamr=np.zeros((n, 2)),
+        q=hold(pattern.q),
+        base_pos=hold(pattern.base_pos),
+        base_quat=hold(pattern.base_quat),
+        meta=dict(pattern.meta, phases=[]),
+    )
+
+
+@pytest.fixture(scope="module")
+def standing(walk3: Pattern) -> SimulationResult:
+    return simulate(_standing(walk3, 1.0))
+
+
+# ---- geometry ------------------------------------------------------------------------
+
+
+def test_signed_distance_square() -> None:
+    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    points = np.array([[0.5, 0.5], [0.9, 0.5], [1.5, 0.5], [2.0, 2.0], [0.0, 0.3]])
+    d = signed_distance_to_polygon(points, np.broadcast_to(square, (5, 4, 2)))
+    np.testing.assert_allclose(d, [0.5, 0.1, -0.5, -math.sqrt(2.0), 0.0], atol=1e-12)
+
+
+def test_signed_distance_nan_padding_and_missing_point() -> None:
+    tri = np.full((8, 2), np.nan)
+    tri[:3] = [[0.0, 0.0], [2.0, 0.0], [0.0, 2.0]]
+    d = signed_distance_to_polygon([[0.5, 0.5], [np.nan, 0.0]], np.stack([tri, tri]))
+    assert d[0] == pytest.approx(0.5)
+    assert np.isnan(d[1])
+
+
+def test_convex_hull_of_two_feet_is_ccw_and_drops_inner_points() -> None:
+    a = np.array([[0.11, 0.14], [-0.11, 0.14], [-0.11, 0.02], [0.11, 0.02]])
+    b = a + np.array([0.15, -0.16])
+    hull = _convex_hull(np.concatenate([a, b]))
+    assert len(hull) == 6
+    x, y = hull[:, 0], hull[:, 1]
+    assert 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y) > 0.0  # counter-clockwise
+    assert signed_distance_to_polygon([0.075, 0.0], hull) > 0.0
+
+
+# ---- standing: the contact measurements against statics ------------------------------
+
+
+def test_standing_total_normal_force_is_weight(standing: SimulationResult) -> None:
+    mg = standing.meta["mass"] * standing.meta["gravity"]
+    total = (standing.grf_left + standing.grf_right)[standing.t >= SETTLE_S]
+    assert not standing.fell
+    np.testing.assert_allclose(total / mg, 1.0, atol=GRF_REL_TOL)
+    # Symmetric posture: each foot carries half the weight.
+    half = standing.grf_left[-1] / (standing.grf_left[-1] + standing.grf_right[-1])
+    assert half == pytest.approx(0.5, abs=0.01)
+
+
+def test_standing_cop_lies_under_the_com(standing: SimulationResult) -> None:
+    sel = standing.t >= SETTLE_S
+    cop = standing.zmp[sel]
+    com = standing.com[sel]
+    np.testing.assert_allclose(cop.mean(axis=0), com[:, :2].mean(axis=0), atol=COP_MEAN_TOL_M)
+    # The residual sway obeys the point-mass ZMP equation p = c - z c'' / (g + z'').
+    dt = standing.t[1] - standing.t[0]
+    acc = np.gradient(np.gradient(standing.com, dt, axis=0), dt, axis=0)
+    g = standing.meta["gravity"]
+    zmp = standing.com[:, :2] - standing.com[:, 2:] * acc[:, :2] / (g + acc[:, 2:])
+    inner = sel & (standing.t <= standing.t[-3])
+    np.testing.assert_allclose(standing.zmp[inner], zmp[inner], atol=COP_DYNAMIC_TOL_M)
+
+
+def test_standing_feet_do_not_slip_and_zmp_is_inside(standing: SimulationResult) -> None:
+    m = standing.metrics()
+    assert m["slip_max_m"] < 1e-3
+    assert np.all(standing.zmp_margin > 0.05)  # near the middle of the double support polygon
+    assert len(standing) == round((1.0 + TAIL_S) / 0.001) + 1
+
+
+# ---- walking -------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def walk3_result(walk3: Pattern) -> SimulationResult:
+    return simulate(walk3)
+
+
+def test_metrics_have_every_key(walk3_result: SimulationResult) -> None:
+    m = walk3_result.metrics()
+    assert list(m) == list(METRIC_KEYS)
+    assert m["iamr_mode"] == "euler"
+    assert m["steps"] == 3
+    assert m["stabilizer"] is None
+    assert m["parameters"]["gait"]["steps"] == 3
+
+
+def test_grf_switches_between_feet(walk3_result: SimulationResult) -> None:
+    # In the first single support (right foot) the left foot is in the air.
+    r = walk3_result
+    first = r.single_support_intervals()[0]
+    mid = np.abs(r.t - 0.5 * (first[0] + first[1])) < 0.05
+    assert np.all(r.grf_left[mid] == 0.0)
+    assert np.all(r.grf_right[mid] > 0.5 * r.meta["mass"] * r.meta["gravity"])
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason=(
+        "open-loop MuJoCo walk of the default pattern tips over: the multibody ZMP of the "
+        "IK motion (ezr.multibody) already reaches 0.14 m ahead of the sole center (toe "
+        "edge at 0.11 m) in single support, the measured ZMP sits on the toe edge and the "
+        "robot falls in the 3rd-4th step; reported to the planner/model owners"
+    ),
+)
+def test_short_walk_does_not_fall_and_keeps_zmp_inside(walk3_result: SimulationResult) -> None:
+    m = walk3_result.metrics()
+    assert not m["fell"], f"fell at t={m['fall_time_s']} s"
+    assert m["zmp_inside_support_ratio"] == 1.0
+    assert m["zmp_min_margin_m"] > 0.0
+
+
+def test_result_save_load_roundtrip(walk3_result: SimulationResult, tmp_path) -> None:
+    path = walk3_result.save(tmp_path / "sim.npz")
+    back = SimulationResult.load(path)
+    for name, value in walk3_result.arrays().items():
+        np.testing.assert_array_equal(getattr(back, name), value, err_msg=name)
+    assert back.fell == walk3_result.fell
+    assert back.fall_time == walk3_result.fall_time
+    assert back.metrics() == walk3_result.metrics()
+
+
+def test_load_missing_file(tmp_path) -> None:
+    with pytest.raises(EzrError, match="does not exist"):
+        SimulationResult.load(tmp_path / "nope.npz")
+
+
+def test_pattern_without_joints_is_refused(walk3: Pattern) -> None:
+    bare = dataclasses.replace(walk3, q=None, joint_names=None, base_pos=None, base_quat=None)
+    with pytest.raises(SimulationError, match="ezr plan"):
+        simulate(bare)
+
+
+def test_fall_detector_stops_a_tilted_start(walk3: Pattern) -> None:
+    pattern = _standing(walk3, 0.5)
+    tilt = math.radians(40.0)
+    assert pattern.base_quat is not None
+    pattern.base_quat[:] = [math.cos(tilt / 2), math.sin(tilt / 2), 0.0, 0.0]
+    result = simulate(pattern)
+    assert result.fell
+    assert result.fall_time == pytest.approx(0.0)
+    assert result.meta["fall_reason"].startswith("torso tilt")
+    assert len(result) == 1
+
+
+def test_video_is_written_and_does_not_change_the_physics(walk3: Pattern, tmp_path) -> None:
+    short = _standing(walk3, 0.1)
+    short.support[:] = SUPPORT_DOUBLE
+    plain = simulate(short)
+    filmed = simulate(short, video_path=tmp_path / "walk.mp4", video_fps=10)
+    video = tmp_path / "walk.mp4"
+    assert filmed.meta["video_path"] == str(video)
+    assert video.stat().st_size > 1000
+    for name, value in plain.arrays().items():
+        np.testing.assert_array_equal(getattr(filmed, name), value, err_msg=name)
+    import imageio.v3 as iio
+
+    frames = iio.imread(video)
+    assert frames.shape[0] == 7  # t = 0, 0.1, ..., 0.6 s at 10 frames/s
+    assert frames.shape[1:] == (360, 640, 3)
+    assert frames[-1].std() > 5.0  # not a blank image
