@@ -224,3 +224,15 @@ def test_video_is_written_and_does_not_change_the_physics(walk3: Pattern, tmp_pa
     assert frames.shape[0] == 7  # t = 0, 0.1, ..., 0.6 s at 10 frames/s
     assert frames.shape[1:] == (360, 640, 3)
     assert frames[-1].std() > 5.0  # not a blank image
+
+
+def test_viewer_without_display_says_so(walk3: Pattern, monkeypatch: pytest.MonkeyPatch) -> None:
+    import sys
+
+    from ezr.simulate import view
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setattr(sys, "platform", "linux")
+    with pytest.raises(SimulationError, match="no display"):
+        view(walk3)

@@ -148,7 +148,7 @@ def plot_torso_compare(results: Mapping[str, SimulationResult], path: str | Path
 
 def plot_com(result: SimulationResult, path: str | Path) -> Path:
     """Figs. 7-8: CoM x and y, reference and response, in the support-foot frame."""
-    fig, axes = _figure(2, 1, figsize=(10, 6.4), sharex=True)
+    fig, axes = _figure(2, 1, figsize=(12, 6.4), sharex=True)
     t = result.t
     for row, (ax, axis) in enumerate(zip(axes, "xy", strict=True)):
         _decorate(ax, result, label=row == 0)
@@ -163,7 +163,7 @@ def plot_com(result: SimulationResult, path: str | Path) -> Path:
             ax.plot(t, _only(result.com_support[:, i], mask), color=resp_color, lw=1.4, ls=":",
                     label=f"response, {name} foot frame")  # fmt: skip
         ax.set_ylabel(f"CoM {axis} [m]")
-        ax.legend(loc="upper left", fontsize=8, ncols=3)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, borderaxespad=0.0)
     axes[-1].set_xlabel("t [s]")
     axes[0].set_title(f"CoM in the support-foot frame (simulation), {_label(result)}")
     return save_figure(fig, path)
@@ -171,7 +171,7 @@ def plot_com(result: SimulationResult, path: str | Path) -> Path:
 
 def plot_zmp(result: SimulationResult, path: str | Path) -> Path:
     """Figs. 9-10: measured ZMP x and y in the support-foot frame, with the polygon bounds."""
-    fig, axes = _figure(2, 1, figsize=(10, 6.4), sharex=True)
+    fig, axes = _figure(2, 1, figsize=(12, 6.4), sharex=True)
     t = result.t
     bounds = result.polygon_support_bounds
     for row, (ax, axis) in enumerate(zip(axes, "xy", strict=True)):
@@ -188,7 +188,7 @@ def plot_zmp(result: SimulationResult, path: str | Path) -> Path:
             span = np.nanmax(np.abs(np.r_[lo, hi, result.zmp_support[finite, i]]))
             ax.set_ylim(-1.1 * span, 1.1 * span)
         ax.set_ylabel(f"ZMP {axis} [m]")
-        ax.legend(loc="upper left", fontsize=8, ncols=3)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, borderaxespad=0.0)
     axes[-1].set_xlabel("t [s]")
     axes[0].set_title(f"ZMP in the support-foot frame (simulation), {_label(result)}")
     return save_figure(fig, path)

@@ -14,8 +14,12 @@ Frames and conventions:
   axes of that site. The frame foot is the supporting foot in single support; in double
   support it is the foot of the next single support (the previous one in the final
   double support), so a curve changes frame at the start of each single support;
-* torso roll and pitch: the Z-Y-X Euler angles (yaw, pitch, roll) of the ``torso``
-  site [rad];
+* torso roll, pitch and yaw: the Z-Y-X Euler angles of the ``torso`` site [rad]:
+  positive roll leans the torso to the right (-y), positive pitch forward (+x);
+* foot slip: a foot is a planned support foot while the pattern has it on the floor
+  (its single support and the double supports around it); its slip is the horizontal
+  distance of its sole site from where it was at the start of that interval
+  (touch-down), which also counts a foot that lifts off or rotates when it should not;
 * ZMP: the center of pressure of the contact normal forces on the floor plane,
   ``Σ f_n p / Σ f_n`` over contact points ``p`` [m]; NaN when nothing touches.
 """
@@ -129,6 +133,7 @@ class SimulationResult:
         grf_right: (M,) the same for the right foot [N].
         torso_roll: (M,) torso roll angle [rad].
         torso_pitch: (M,) torso pitch angle [rad].
+        torso_yaw: (M,) torso yaw angle [rad] (heading; not in the paper's figures).
         com: (M, 3) measured whole-body CoM (``subtree_com`` of the pelvis), world [m].
         com_ref: (M, 3) the pattern's CoM reference, world [m].
         com_support: (M, 3) measured CoM in the support-foot frame (actual sole pose) [m].
@@ -168,6 +173,7 @@ class SimulationResult:
     grf_right: NDArray[np.float64]
     torso_roll: NDArray[np.float64]
     torso_pitch: NDArray[np.float64]
+    torso_yaw: NDArray[np.float64]
     com: NDArray[np.float64]
     com_ref: NDArray[np.float64]
     com_support: NDArray[np.float64]
@@ -264,8 +270,9 @@ class SimulationResult:
 
         From the start of single support number ``steady_from`` (0-based, so 1 is the
         second) to the end of the single support ``steady_from`` places before the last
-        (1: the second-to-last). Falls back to the whole walk when that is empty (too
-        few steps).
+        (1: the second-to-last). After a fall it ends instead with the last single
+        support completed before the fall, leaving the tumble out. Falls back to the
+        whole walk (up to the fall) when that is empty (too few steps).
         """
         singles = self.single_support_intervals()
         mask = np.zeros(len(self), dtype=bool)
@@ -274,6 +281,9 @@ class SimulationResult:
         if len(singles) > 2 * steady_from:
             t0 = singles[steady_from][0]
             t1 = singles[len(singles) - 1 - steady_from][1]
+            if self.fell and self.fall_time is not None:
+                done = [end for _, end, _ in singles if end <= self.fall_time]
+                t1 = min(t1, done[-1]) if done else t0 - 1.0
             mask = (self.t >= t0) & (self.t <= t1)
         if not mask.any():
             mask = self.t <= float(self.meta.get("t_walk_end", self.t[-1]))
@@ -413,10 +423,17 @@ def signed_distance_to_polygon(point: ArrayLike, polygon: ArrayLike) -> NDArray[
     return np.where(bad, np.nan, dist)
 
 
-def _roll_pitch(xmat: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Roll and pitch (Z-Y-X Euler) of (M, 9) row-major rotation matrices [rad]."""
+def _roll_pitch_yaw(
+    xmat: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Roll, pitch and yaw (Z-Y-X Euler) of (M, 9) row-major rotation matrices [rad].
+
+    ``R = Rz(yaw) Ry(pitch) Rx(roll)``: positive roll leans the torso towards -y
+    (right), positive pitch towards +x (forward).
+    """
+    r10, r00 = xmat[:, 3], xmat[:, 0]
     r20, r21, r22 = xmat[:, 6], xmat[:, 7], xmat[:, 8]
-    return np.arctan2(r21, r22), np.arctan2(-r20, np.hypot(r21, r22))
+    return np.arctan2(r21, r22), np.arctan2(-r20, np.hypot(r21, r22)), np.arctan2(r10, r00)
 
 
 def _to_frame(
@@ -665,7 +682,7 @@ def _measurements(
     zmp_right = cop(c[:, 3], c[:, 4], c[:, 5])
     zmp = cop(c[:, 6], c[:, 7], c[:, 8])
 
-    roll, pitch = _roll_pitch(raw["torso_xmat"][sl])
+    roll, pitch, yaw = _roll_pitch_yaw(raw["torso_xmat"][sl])
     sole_pos = raw["sole_pos"][sl]  # (M, 2, 3): left, right
     sole_mat = raw["sole_mat"][sl]
     is_left = (frame == SUPPORT_LEFT)[:, None]
@@ -715,6 +732,7 @@ def _measurements(
         grf_right=c[:, 3].copy(),
         torso_roll=roll,
         torso_pitch=pitch,
+        torso_yaw=yaw,
         com=com.copy(),
         com_ref=com_ref.copy(),
         com_support=com_support,
@@ -767,12 +785,14 @@ class _Video:
         # ~5x slower (150 ms against 25 ms at 640x360); they are visual only.
         self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
         self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
+        # A camera that looks at the pelvis in every frame (set explicitly rather than
+        # MuJoCo's tracking mode, which keeps the offset of an initial look-at point).
+        self.pelvis = model.body("pelvis").id
         self.camera = mujoco.MjvCamera()
-        self.camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-        self.camera.trackbodyid = model.body("pelvis").id
-        self.camera.distance = 2.4
+        self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
+        self.camera.distance = 2.8
         self.camera.azimuth = 135.0
-        self.camera.elevation = -15.0
+        self.camera.elevation = -12.0
         self.fps = float(fps)
         self.period = 1.0 / self.fps
         self.next_t = -math.inf
@@ -806,6 +826,8 @@ class _Video:
         if t + 1e-9 < self.next_t:
             return
         self.next_t = (t if self.next_t == -math.inf else self.next_t) + self.period
+        pelvis = data.xpos[self.pelvis]
+        self.camera.lookat[:] = (pelvis[0], pelvis[1], 0.5)
         self.renderer.update_scene(data, camera=self.camera)
         frame = self.renderer.render()
         try:
