@@ -30,6 +30,8 @@ GRF_REL_TOL = 0.01
 COP_MEAN_TOL_M = 0.002
 #: Standing: instantaneous CoP against the point-mass ZMP of the measured CoM [m].
 COP_DYNAMIC_TOL_M = 0.005
+#: Measured CoP against the multibody ZMP of the simulated motion [m].
+ZMP_MULTIBODY_TOL_M = 0.002
 #: Contact forces settle this long after the start on an undeformed floor [s].
 SETTLE_S = 0.3
 
@@ -159,13 +161,42 @@ def test_grf_switches_between_feet(walk3_result: SimulationResult) -> None:
     assert np.all(r.grf_right[mid] > 0.5 * r.meta["mass"] * r.meta["gravity"])
 
 
+def test_measured_zmp_equals_multibody_zmp_of_the_simulated_motion(
+    walk3_result: SimulationResult,
+) -> None:
+    """The CoP of the contact forces against inverse dynamics of the motion (ezr.multibody).
+
+    Independent routes to the same point: contact normal forces on one side, the
+    Newton-Euler wrench of the recorded motion (finite differences, no contacts) on the
+    other. Compared while the robot is on the floor (until it first leaves it).
+    """
+    from ezr.multibody import multibody_zmp
+    from ezr.robot import load_model
+
+    r = walk3_result
+    total = r.grf_left + r.grf_right
+    airborne = np.flatnonzero((r.t > SETTLE_S) & (total < 0.05 * r.meta["mass"] * 9.81))
+    end = (airborne[0] if airborne.size else len(r)) - 20
+    assert r.t[end] > 2.0, "too short a walk on the floor to compare"
+    sel = slice(0, end)
+    labels = np.array(["double", "left", "right"])[r.support[sel]]
+    mb = multibody_zmp(
+        load_model(), r.t[sel], r.qpos[sel, 7:], r.qpos[sel, :3], r.qpos[sel, 3:7],
+        r.sole_left[sel], r.sole_right[sel], labels,
+    )  # fmt: skip
+    inner = (r.t[sel] >= SETTLE_S) & (r.t[sel] <= r.t[end - 2])
+    np.testing.assert_allclose(r.zmp[sel][inner], mb.zmp[inner], atol=ZMP_MULTIBODY_TOL_M)
+
+
 @pytest.mark.xfail(
     strict=True,
     reason=(
-        "open-loop MuJoCo walk of the default pattern tips over: the multibody ZMP of the "
-        "IK motion (ezr.multibody) already reaches 0.14 m ahead of the sole center (toe "
-        "edge at 0.11 m) in single support, the measured ZMP sits on the toe edge and the "
-        "robot falls in the 3rd-4th step; reported to the planner/model owners"
+        "the default pattern is not walkable open loop on this model: the multibody ZMP "
+        "of the IK motion (ezr.multibody) reaches 0.14 m ahead of the sole center (toe "
+        "edge at 0.11 m) in single support; in MuJoCo the measured ZMP sits on the toe "
+        "edge for ~40 % of single support, swing feet land early and the 3-step walk "
+        "falls (torso roll > 30 deg, to the right) at t=3.9 s, after its last step. "
+        "Reported to the planner and model owners"
     ),
 )
 def test_short_walk_does_not_fall_and_keeps_zmp_inside(walk3_result: SimulationResult) -> None:

@@ -160,6 +160,8 @@ class SimulationResult:
         slip_left: (M,) horizontal displacement of the left sole since its touch-down
             while it is a planned support foot, NaN while it swings [m].
         slip_right: (M,) the same for the right sole [m].
+        qpos: (M, nq) the model's generalized positions (pelvis position, quaternion,
+            joint angles in model order) [m, -, rad].
         fell: whether the fall detector stopped the run.
         fall_time: time of the fall [s], None if none.
         meta: ``iamr_mode``, ``steps``, ``parameters`` (the pattern's config),
@@ -193,6 +195,7 @@ class SimulationResult:
     sole_right: NDArray[np.float64]
     slip_left: NDArray[np.float64]
     slip_right: NDArray[np.float64]
+    qpos: NDArray[np.float64]
     fell: bool
     fall_time: float | None
     meta: dict[str, Any] = field(default_factory=dict)
@@ -752,6 +755,7 @@ def _measurements(
         sole_right=sole_pos[:, 1].copy(),
         slip_left=slip_left,
         slip_right=slip_right,
+        qpos=raw["qpos"][sl].copy(),
         fell=fell,
         fall_time=fall_time,
         meta=meta,
@@ -933,6 +937,7 @@ def simulate(
         "sole_mat": np.zeros((n_total, 2, 9)),
         "geom_pos": np.zeros((n_total, 2, 3)),
         "geom_mat": np.zeros((n_total, 2, 9)),
+        "qpos": np.zeros((n_total, loop.model.nq)),
     }
     d = loop.data
     sites = list(loop.sole_sites)
@@ -948,6 +953,7 @@ def simulate(
         for k in range(n_total):
             if video is not None:
                 video.maybe_frame(d, float(loop.t[k]))
+            qpos_before = d.qpos.copy()
             loop.step()
             # Derived quantities now describe the state at t[k] (see _ClosedLoop.step).
             if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
@@ -955,6 +961,7 @@ def simulate(
                     f"the simulation became unstable at t={loop.t[k]:.3f} s (bad accelerations)"
                 )
             raw["cop"][k] = loop.contact_cop()
+            raw["qpos"][k] = qpos_before
             torso = d.site_xmat[loop.torso_site]
             raw["torso_xmat"][k] = torso
             raw["com"][k] = d.subtree_com[loop.pelvis]
