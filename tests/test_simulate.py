@@ -267,3 +267,24 @@ def test_viewer_without_display_says_so(walk3: Pattern, monkeypatch: pytest.Monk
     monkeypatch.setattr(sys, "platform", "linux")
     with pytest.raises(SimulationError, match="no display"):
         view(walk3)
+
+
+def test_video_falls_back_to_gif_when_mp4_fails(
+    walk3: Pattern, tmp_path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import imageio.v2 as imageio
+
+    real = imageio.get_writer
+
+    def no_ffmpeg(uri, *args, **kwargs):
+        if kwargs.get("format") == "FFMPEG":
+            raise RuntimeError("ffmpeg is not available")
+        return real(uri, *args, **kwargs)
+
+    monkeypatch.setattr(imageio, "get_writer", no_ffmpeg)
+    result = simulate(_standing(walk3, 0.1), video_path=tmp_path / "walk.mp4", video_fps=5)
+    gif = tmp_path / "walk.gif"
+    assert result.meta["video_path"] == str(gif)
+    assert gif.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
+    assert not (tmp_path / "walk.mp4").exists()
+    assert not list(tmp_path.glob(".*")), "partial files left behind"
