@@ -288,3 +288,10 @@ def test_video_falls_back_to_gif_when_mp4_fails(
     assert gif.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
     assert not (tmp_path / "walk.mp4").exists()
     assert not list(tmp_path.glob(".*")), "partial files left behind"
+
+
+def test_model_without_floor_is_refused(walk3: Pattern) -> None:
+    from ezr.robot import load_model
+
+    with pytest.raises(SimulationError, match="floor"):
+        simulate(walk3, model=load_model(scene=False))

@@ -542,11 +542,19 @@ class _ClosedLoop:
         self.data.ctrl[:] = self.q_ctrl[0, self.act_cols]
         mujoco.mj_forward(m, self.data)
 
-        self.floor = m.geom("floor").id
-        self.foot_geoms = (m.geom("left_foot_collision").id, m.geom("right_foot_collision").id)
-        self.sole_sites = (m.site("left_sole").id, m.site("right_sole").id)
-        self.torso_site = m.site("torso").id
-        self.pelvis = m.body("pelvis").id
+        try:
+            self.floor = m.geom("floor").id
+            self.foot_geoms = (
+                m.geom("left_foot_collision").id,
+                m.geom("right_foot_collision").id,
+            )
+            self.sole_sites = (m.site("left_sole").id, m.site("right_sole").id)
+            self.torso_site = m.site("torso").id
+            self.pelvis = m.body("pelvis").id
+        except KeyError as exc:
+            raise SimulationError(
+                f"the model lacks {exc}: expected the MARI-3 scene (ezr.robot.load_model())"
+            ) from None
         self.cos_tilt = math.cos(FALL_TILT_RAD)
         self._force = np.zeros(6)
         self.k = 0
@@ -557,9 +565,10 @@ class _ClosedLoop:
     def step(self) -> None:
         """Apply the servo targets of control step ``k`` and step the physics.
 
-        After the first substep the data's derived quantities (kinematics, contacts,
-        contact forces) are those of time ``t[k]``; they are what :meth:`measure` reads,
-        so it is called between the first and the remaining substeps by :meth:`run`.
+        Only the first physics substep is taken: afterwards the data's derived
+        quantities (kinematics, contacts, contact forces) are still those of the state
+        at time ``t[k]``, which :func:`simulate` records before :meth:`finish_step`
+        takes the remaining substeps.
         """
         import mujoco
 
