@@ -91,6 +91,7 @@ METRIC_KEYS: tuple[str, ...] = (
     "torso_pitch_pp_deg",
     "torso_roll_max_deg",
     "torso_pitch_max_deg",
+    "torso_yaw_max_deg",
     "com_rms_error_m",
     "slip_max_m",
     "iamr_mode",
@@ -309,7 +310,8 @@ class SimulationResult:
             whose ZMP is within :data:`ZMP_EDGE_BAND_M` of the edge: the foot rotates
             about it), ``torso_roll_pp_deg``, ``torso_pitch_pp_deg``
             (peak-to-peak over the steady walk), ``torso_roll_max_deg``,
-            ``torso_pitch_max_deg`` (max |angle| over the run), ``com_rms_error_m``
+            ``torso_pitch_max_deg`` (max |angle| over the run), ``torso_yaw_max_deg``
+            (largest heading change, unwrapped), ``com_rms_error_m``
             (horizontal RMS of response minus reference), ``slip_max_m``, ``iamr_mode``,
             ``steps``, ``stabilizer`` and ``parameters``.
         """
@@ -340,6 +342,7 @@ class SimulationResult:
             "torso_pitch_pp_deg": float(np.ptp(pitch[steady])),
             "torso_roll_max_deg": float(np.max(np.abs(roll))),
             "torso_pitch_max_deg": float(np.max(np.abs(pitch))),
+            "torso_yaw_max_deg": float(np.max(np.abs(np.degrees(np.unwrap(self.torso_yaw))))),
             "com_rms_error_m": float(np.sqrt(np.mean(np.sum(err**2, axis=1)))),
             "slip_max_m": float(np.nanmax(slip)) if np.isfinite(slip).any() else 0.0,
             "iamr_mode": self.iamr_mode,

@@ -41,6 +41,7 @@ SUMMARY_ROWS: tuple[tuple[str, str, str, float, str], ...] = (
     ("torso_pitch_pp_deg", "torso pitch p-p (steady)", "deg", 1.0, ".2f"),
     ("torso_roll_max_deg", "torso |roll| max", "deg", 1.0, ".2f"),
     ("torso_pitch_max_deg", "torso |pitch| max", "deg", 1.0, ".2f"),
+    ("torso_yaw_max_deg", "torso |yaw| max (heading)", "deg", 1.0, ".1f"),
     ("com_rms_error_m", "CoM RMS error (horizontal)", "mm", 1000.0, ".1f"),
     ("slip_max_m", "max foot slip", "mm", 1000.0, ".1f"),
 )
