@@ -103,9 +103,14 @@ def test_partial_toml_overrides_only_its_keys(tmp_path):
 
 
 def test_stride_the_model_cannot_reach_names_stride(default_config):
+    import dataclasses
+
     from ezr.errors import KinematicsError
     from ezr.pipeline import plan_pattern
 
-    # Passes the planner's geometric check but straightens a knee in the IK.
-    with pytest.raises(KinematicsError, match=r"stride_m=0.19 is out of reach .* IK failed at t="):
-        plan_pattern(default_config.replace(gait={"stride_m": 0.19}))
+    # A robot description that puts the hips too low passes the planner's geometric
+    # check; the inverse kinematics of the real model then finds the knee straight.
+    robot = dataclasses.replace(default_config.robot, com_above_hip_m=0.08)
+    cfg = dataclasses.replace(default_config, robot=robot).replace(gait={"stride_m": 0.2})
+    with pytest.raises(KinematicsError, match=r"stride_m=0.2 is out of reach .* IK failed at t="):
+        plan_pattern(cfg)

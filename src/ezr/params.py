@@ -138,6 +138,9 @@ class GaitParams:
         zmp_y_m: ZMP reference offset from the sole center towards the other foot
             (inward) in single support [m]; negative values point outward.
         foot_height_m: peak height of the swing foot's sole above the floor [m].
+        swing_rise_s: time the swing foot takes to rise to ``foot_height_m`` after
+            lift-off (and to come down before touch-down) [s]; at most half of
+            ``single_support_s``.
         first_support: which foot supports the first step, ``"right"`` or ``"left"``.
         double_support_order: 5 (position, velocity and acceleration at both ends) or 6
             (also the point-mass ZMP at mid-phase on the midpoint of the two adjacent ZMP
@@ -145,7 +148,7 @@ class GaitParams:
     """
 
     steps: int = 10
-    stride_m: float = 0.15
+    stride_m: float = 0.08
     step_width_m: float = 0.16
     single_support_s: float = 0.4
     double_support_s: float = 0.2
@@ -154,6 +157,7 @@ class GaitParams:
     zmp_x_m: float = 0.045
     zmp_y_m: float = 0.02
     foot_height_m: float = 0.04
+    swing_rise_s: float = 0.1
     first_support: Literal["right", "left"] = "right"
     double_support_order: int = 5
 
@@ -169,6 +173,12 @@ class GaitParams:
         _check_finite("zmp_x_m", self.zmp_x_m)
         _check_finite("zmp_y_m", self.zmp_y_m)
         _check_range("foot_height_m", self.foot_height_m, 0.0, 0.5)
+        _check_positive("swing_rise_s", self.swing_rise_s)
+        if self.swing_rise_s > self.single_support_s / 2 + 1e-12:
+            raise ConfigError(
+                f"swing_rise_s={self.swing_rise_s} is too long: valid is at most "
+                f"single_support_s / 2 = {self.single_support_s / 2}"
+            )
         if self.first_support not in ("right", "left"):
             raise ConfigError(
                 f"first_support={self.first_support!r} is not valid: use 'right' or 'left'"

@@ -155,9 +155,13 @@ def plan(config: Config | None = None) -> Pattern:
             swing_side = "right" if d.support == "left" else "left"
             feet[d.support][sl] = d.sole_world
             swing = swing_trajectory(
-                d.swing_from_world, d.swing_to_world, gait.foot_height_m, gait.single_support_s,
+                d.swing_from_world,
+                d.swing_to_world,
+                gait.foot_height_m,
+                gait.single_support_s,
                 np.arange(m) * dt,
-            )  # fmt: skip
+                rise=gait.swing_rise_s / gait.single_support_s,
+            )
             feet[swing_side][sl] = swing[:, 0]
             current[d.support] = d.sole_world.copy()
             current[swing_side] = d.swing_to_world.copy()

@@ -1,8 +1,14 @@
 """Swing-foot trajectories: foot flat, from one footstep to the next.
 
-The horizontal motion is the quintic smoothstep ``10s³ − 15s⁴ + 6s⁵`` of the phase
-``s = τ/T`` and the height is ``h·64·s³(1 − s)³``, which peaks at ``h`` at mid-swing. Both
-have zero velocity and acceleration at lift-off and touch-down.
+The horizontal motion follows the quintic smoothstep ``σ(s) = 10s³ − 15s⁴ + 6s⁵`` of the
+phase ``s = τ/T``. The height rises to ``h`` during the first ``rise`` fraction of the
+swing, holds it, and comes down during the last ``rise`` fraction, each with the same
+smoothstep; ``rise = 0.5`` gives a single bump. Position, velocity and acceleration are
+continuous, and velocity and acceleration are zero at lift-off and touch-down.
+
+A short rise clears the floor quickly: with the cubic onset that zero velocity and
+acceleration impose, a swing foot spends ``∝ rise`` of the phase within a millimetre of
+the floor, where a compliant robot (and a soft contact model) still touches it.
 """
 
 from __future__ import annotations
@@ -10,11 +16,28 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["swing_trajectory"]
+__all__ = ["smoothstep", "swing_trajectory"]
+
+
+def smoothstep(u: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(3, N) value, first and second derivative of ``10u³ − 15u⁴ + 6u⁵`` on [0, 1]."""
+    u = np.clip(u, 0.0, 1.0)
+    return np.stack(
+        [
+            10 * u**3 - 15 * u**4 + 6 * u**5,
+            30 * u**2 - 60 * u**3 + 30 * u**4,
+            60 * u - 180 * u**2 + 120 * u**3,
+        ]
+    )
 
 
 def swing_trajectory(
-    start: ArrayLike, end: ArrayLike, height: float, duration: float, tau: ArrayLike
+    start: ArrayLike,
+    end: ArrayLike,
+    height: float,
+    duration: float,
+    tau: ArrayLike,
+    rise: float = 0.5,
 ) -> NDArray[np.float64]:
     """Sole-center position of the swing foot.
 
@@ -24,36 +47,32 @@ def swing_trajectory(
         height: peak height of the sole above the straight line between them [m].
         duration: swing time T [s].
         tau: (N,) local times in [0, T] [s].
+        rise: fraction of the swing spent lifting (and, at the end, lowering) the
+            foot, in (0, 0.5].
 
     Returns:
         (N, 3, 3): position, velocity and acceleration (axis 1) of the sole center
         [m, m/s, m/s²].
     """
+    if not 0.0 < rise <= 0.5:
+        raise ValueError(f"rise={rise} must be in (0, 0.5]")
     p0 = np.asarray(start, dtype=float).reshape(3)
     p1 = np.asarray(end, dtype=float).reshape(3)
     s = np.clip(np.asarray(tau, dtype=float) / duration, 0.0, 1.0)
-    blend = np.stack(
+    blend = smoothstep(s) / np.array([1.0, duration, duration**2])[:, None]
+    up = smoothstep(s / rise) / np.array([1.0, rise * duration, (rise * duration) ** 2])[:, None]
+    down = smoothstep((1.0 - s) / rise)
+    down = down * np.array([1.0, -1.0 / (rise * duration), 1.0 / (rise * duration) ** 2])[:, None]
+    # Rise, plateau, descent: the product of a rising and a falling step (they overlap
+    # only for rise = 0.5, where the product is the single bump).
+    lift = height * np.stack(
         [
-            10 * s**3 - 15 * s**4 + 6 * s**5,
-            (30 * s**2 - 60 * s**3 + 30 * s**4) / duration,
-            (60 * s - 180 * s**2 + 120 * s**3) / duration**2,
-        ],
-        axis=1,
+            up[0] * down[0],
+            up[1] * down[0] + up[0] * down[1],
+            up[2] * down[0] + 2 * up[1] * down[1] + up[0] * down[2],
+        ]
     )
-    lift = (
-        height
-        * 64
-        * np.stack(
-            [
-                s**3 * (1 - s) ** 3,
-                (3 * s**2 * (1 - s) ** 3 - 3 * s**3 * (1 - s) ** 2) / duration,
-                (6 * s * (1 - s) ** 3 - 18 * s**2 * (1 - s) ** 2 + 6 * s**3 * (1 - s))
-                / duration**2,
-            ],
-            axis=1,
-        )
-    )
-    out = blend[:, :, None] * (p1 - p0)[None, None, :]
+    out = blend.T[:, :, None] * (p1 - p0)[None, None, :]
     out[:, 0, :] += p0
-    out[:, :, 2] += lift
+    out[:, :, 2] += lift.T
     return out

@@ -18,31 +18,31 @@
       </default>
       <default class="hip_yaw">
         <joint axis="0 0 1" range="-0.6 0.6"/>
-        <position kp="300" forcerange="-60 60"/>
+        <position kp="6000" forcerange="-60 60"/>
       </default>
       <default class="hip_roll">
         <joint axis="1 0 0" range="-0.5 0.5"/>
-        <position kp="500" forcerange="-120 120"/>
+        <position kp="10000" forcerange="-120 120"/>
       </default>
       <default class="hip_pitch">
         <joint axis="0 1 0" range="-1.8 0.8" damping="10"/>
-        <position kp="1500" forcerange="-150 150"/>
+        <position kp="30000" forcerange="-150 150"/>
       </default>
       <default class="knee">
         <joint axis="0 1 0" range="-0.05 2.4" damping="10"/>
-        <position kp="3000" forcerange="-150 150"/>
+        <position kp="60000" forcerange="-150 150"/>
       </default>
       <default class="ankle_pitch">
         <joint axis="0 1 0" range="-1.0 1.0" damping="10"/>
-        <position kp="1500" forcerange="-100 100"/>
+        <position kp="30000" forcerange="-100 100"/>
       </default>
       <default class="ankle_roll">
         <joint axis="1 0 0" range="-0.5 0.5"/>
-        <position kp="400" forcerange="-80 80"/>
+        <position kp="8000" forcerange="-80 80"/>
       </default>
       <default class="waist_yaw">
         <joint axis="0 0 1" range="-1.0 1.0"/>
-        <position kp="300" forcerange="-60 60"/>
+        <position kp="6000" forcerange="-60 60"/>
       </default>
     </default>
   </default>
