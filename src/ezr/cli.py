@@ -73,6 +73,63 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
     p.set_defaults(func=_cmd_plan)
+
+    p = sub.add_parser(
+        "simulate",
+        help="simulate a planned walk in MuJoCo and write measurements, figures and a video",
+        description=(
+            "Play a pattern written by `ezr plan` on the MARI-3-class model in MuJoCo: the "
+            "robot starts at its stand posture on a flat floor and its position servos "
+            "track the planned joint angles at 1 ms (no fixed base, no external forces, no "
+            "feedback stabilizer). Writes DIR/sim.npz, DIR/metrics.json, grf.png, "
+            "torso.png, com.png, zmp.png and walk.mp4, and prints the metrics."
+        ),
+    )
+    p.add_argument("--pattern", type=Path, required=True, metavar="FILE.npz",
+                   help="pattern.npz written by ezr plan")  # fmt: skip
+    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    p.add_argument("--no-video", action="store_true", help="skip the MP4 video")
+    p.add_argument(
+        "--viewer",
+        action="store_true",
+        help="then replay the walk in MuJoCo's interactive viewer (needs a display)",
+    )
+    p.set_defaults(func=_cmd_simulate)
+
+    p = sub.add_parser(
+        "compare",
+        help="plan and simulate the same walk with and without the IAMR terms",
+        description=(
+            "Plan and simulate the same walk in several IAMR modes, everything else equal "
+            "(the paper's central comparison: 'euler' against 'zero'). Writes DIR/<mode>/ "
+            "(pattern, simulation, figures), DIR/torso_compare.png (the paper's Fig. 6 "
+            "overlay), DIR/comparison.md and DIR/metrics.json, and prints a table."
+        ),
+    )
+    _add_config_args(p)
+    p.add_argument("--modes", nargs="+", choices=IAMR_MODES, default=["euler", "zero"],
+                   metavar="MODE", help="IAMR modes to compare (default: euler zero)")  # fmt: skip
+    p.add_argument("--video", action="store_true", help="also write a video of every mode")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    p.set_defaults(func=_cmd_compare)
+
+    p = sub.add_parser(
+        "demo",
+        help="the paper's walk in both IAMR modes, simulated, with figures and a video",
+        description=(
+            "The main job on the built-in defaults (the paper's setting): plan, simulate and "
+            "compare the walk with the IAMR terms ('euler') and without ('zero'), with a "
+            "video of the paper's mode. Writes everything into --out and prints a summary "
+            "table."
+        ),
+    )
+    p.add_argument(
+        "--steps", type=int, default=10, metavar="N", help="number of steps (default: 10)"
+    )
+    p.add_argument("--out", type=Path, default=Path("out/demo"), metavar="DIR",
+                   help="output folder (default: out/demo)")  # fmt: skip
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_demo)
     return parser
 
 
@@ -98,6 +155,35 @@ def _cmd_plan(args: argparse.Namespace) -> None:
     print(pattern_summary(pattern))
     print(multibody_table(multibody))
     print(f"  wrote {len(paths)} files to {args.out}: {', '.join(p.name for p in paths)}")
+
+
+def _cmd_simulate(args: argparse.Namespace) -> None:
+    from ezr.workflows import format_table, simulate_pattern_file
+
+    metrics = simulate_pattern_file(
+        args.pattern, args.out, video=not args.no_video, viewer=args.viewer
+    )
+    print(format_table({metrics["iamr_mode"]: metrics}))
+    print(f"  wrote {args.out}")
+
+
+def _cmd_compare(args: argparse.Namespace) -> None:
+    from ezr.workflows import compare, format_table
+
+    metrics = compare(_config(args), args.out, modes=args.modes, video=args.video)
+    print(format_table(metrics))
+    print(f"  wrote {args.out} (comparison.md, metrics.json, torso_compare.png, per-mode folders)")
+
+
+def _cmd_demo(args: argparse.Namespace) -> None:
+    from ezr.workflows import demo
+
+    result = demo(args.out, steps=args.steps, progress=not args.no_progress)
+    print(result["table"])
+    print(
+        f"  wrote {result['out_dir']} in {result['wall_time_s']:.1f} s (comparison.md, "
+        "metrics.json, torso_compare.png, euler/walk.mp4, per-mode figures)"
+    )
 
 
 def main(argv: Sequence[str] | None = None) -> int:

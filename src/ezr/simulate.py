@@ -76,6 +76,8 @@ ZMP_EDGE_TOL_M = 1e-6
 ZMP_EDGE_BAND_M = 1e-3
 #: Most vertices a support polygon can have (the hull of two rectangles).
 _MAX_VERTICES = 8
+#: A planned swing foot counts as touching the floor above this share of the weight.
+SWING_CONTACT_FORCE_RATIO = 0.01
 
 #: Keys of :meth:`SimulationResult.metrics`, in this order.
 METRIC_KEYS: tuple[str, ...] = (
@@ -87,6 +89,7 @@ METRIC_KEYS: tuple[str, ...] = (
     "zmp_inside_support_ratio",
     "zmp_min_margin_m",
     "zmp_on_edge_ratio",
+    "swing_contact_ratio",
     "torso_roll_pp_deg",
     "torso_pitch_pp_deg",
     "torso_roll_max_deg",
@@ -308,7 +311,11 @@ class SimulationResult:
             ``zmp_min_margin_m`` (smallest signed distance over single-support samples,
             negative outside), ``zmp_on_edge_ratio`` (share of single-support samples
             whose ZMP is within :data:`ZMP_EDGE_BAND_M` of the edge: the foot rotates
-            about it), ``torso_roll_pp_deg``, ``torso_pitch_pp_deg``
+            about it), ``swing_contact_ratio`` (share of single-support samples in
+            which the planned swing foot still carries more than
+            :data:`SWING_CONTACT_FORCE_RATIO` of the weight: lift-off late or touch-down
+            early; the measured ZMP then lies between the feet, outside the planned
+            polygon), ``torso_roll_pp_deg``, ``torso_pitch_pp_deg``
             (peak-to-peak over the steady walk), ``torso_roll_max_deg``,
             ``torso_pitch_max_deg`` (max |angle| over the run), ``torso_yaw_max_deg``
             (largest heading change, unwrapped), ``com_rms_error_m``
@@ -322,6 +329,9 @@ class SimulationResult:
         inside = np.nan_to_num(margin, nan=-np.inf) >= -ZMP_EDGE_TOL_M
         on_edge = np.abs(np.nan_to_num(margin, nan=np.inf)) <= ZMP_EDGE_BAND_M
         steady = self.steady_mask(steady_from)
+        weight = float(self.meta.get("mass", 0.0)) * float(self.meta.get("gravity", 9.81))
+        swing_force = np.where(self.support == SUPPORT_LEFT, self.grf_right, self.grf_left)
+        swing_contact = swing_force[single] > SWING_CONTACT_FORCE_RATIO * weight
         roll = np.degrees(self.torso_roll)
         pitch = np.degrees(self.torso_pitch)
         t_walk_end = float(self.meta.get("t_walk_end", self.t[-1]))
@@ -338,6 +348,7 @@ class SimulationResult:
             "zmp_inside_support_ratio": float(np.mean(inside)) if margin.size else 0.0,
             "zmp_min_margin_m": float(np.min(finite)) if finite.size else None,
             "zmp_on_edge_ratio": float(np.mean(on_edge)) if margin.size else 0.0,
+            "swing_contact_ratio": float(np.mean(swing_contact)) if margin.size else 0.0,
             "torso_roll_pp_deg": float(np.ptp(roll[steady])),
             "torso_pitch_pp_deg": float(np.ptp(pitch[steady])),
             "torso_roll_max_deg": float(np.max(np.abs(roll))),

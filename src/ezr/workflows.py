@@ -37,6 +37,7 @@ SUMMARY_ROWS: tuple[tuple[str, str, str, float, str], ...] = (
     ("zmp_inside_support_ratio", "ZMP inside support polygon", "%", 100.0, ".1f"),
     ("zmp_on_edge_ratio", "ZMP on polygon edge (tipping)", "%", 100.0, ".1f"),
     ("zmp_min_margin_m", "ZMP min margin", "mm", 1000.0, ".1f"),
+    ("swing_contact_ratio", "swing foot on the floor", "%", 100.0, ".1f"),
     ("torso_roll_pp_deg", "torso roll p-p (steady)", "deg", 1.0, ".2f"),
     ("torso_pitch_pp_deg", "torso pitch p-p (steady)", "deg", 1.0, ".2f"),
     ("torso_roll_max_deg", "torso |roll| max", "deg", 1.0, ".2f"),
@@ -120,13 +121,14 @@ def format_table(
     return "\n".join(lines)
 
 
-def _write_run(result: Any, folder: Path) -> dict[str, Any]:
-    """``sim.npz``, ``metrics.json`` and the figures of one run into ``folder``."""
+def _write_run(result: Any, folder: Path, extra: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """``sim.npz``, ``metrics.json`` (with ``extra`` entries) and the figures into ``folder``."""
     from ezr.sim_plots import plot_simulation
 
     folder.mkdir(parents=True, exist_ok=True)
     result.save(folder / "sim.npz")
-    metrics: dict[str, Any] = result.metrics()
+    metrics: dict[str, Any] = dict(extra or {})
+    metrics.update(result.metrics())
     metrics["video"] = (
         Path(result.meta["video_path"]).name if result.meta.get("video_path") else None
     )
@@ -159,9 +161,18 @@ def simulate_pattern_file(
             f"pattern file {str(pattern_path)!r} has no joint angles (q): run `ezr plan` first "
             "to compute them by inverse kinematics"
         )
+    # Keep what `ezr plan` measured (the multibody ZMP) when simulating into its folder.
+    previous = Path(out_dir) / "metrics.json"
+    planned: dict[str, Any] = {}
+    if previous.is_file():
+        try:
+            planned = {k: v for k, v in json.loads(previous.read_text()).items()
+                       if k == "multibody_zmp"}  # fmt: skip
+        except (OSError, ValueError):
+            planned = {}
     with staged_directory(out_dir) as stage:
         result = simulate(pattern, video_path=stage / "walk.mp4" if video else None)
-        metrics = _write_run(result, stage)
+        metrics = _write_run(result, stage, planned)
     if viewer:
         view(pattern)
     return metrics
@@ -202,7 +213,8 @@ def compare(
         EzrError: planning or simulation failed.
     """
     from ezr.errors import ConfigError
-    from ezr.pipeline import plan_pattern
+    from ezr.pipeline import plan_and_check
+    from ezr.report import write_pattern_outputs
     from ezr.sim_plots import plot_torso_compare
     from ezr.simulate import simulate
 
@@ -227,10 +239,11 @@ def compare(
     with staged_directory(out_dir) as stage:
         for i, mode in enumerate(modes):
             report(i, 0.0, f"{mode}: planning")
-            pattern = plan_pattern(config.replace(planner={"iamr_mode": mode}))
+            pattern, multibody = plan_and_check(
+                config.replace(planner={"iamr_mode": mode}), modes=(mode,)
+            )
             folder = stage / mode
-            folder.mkdir(parents=True, exist_ok=True)
-            pattern.save(folder / "pattern.npz")
+            write_pattern_outputs(pattern, folder)
 
             def sim_progress(done: float, total: float, i: int = i, mode: str = mode) -> None:
                 report(i, 0.1 + 0.7 * done / max(total, 1e-12), f"{mode}: simulating")
@@ -241,7 +254,7 @@ def compare(
                 progress=sim_progress,
             )
             report(i, 0.8, f"{mode}: writing")
-            metrics[mode] = _write_run(result, folder)
+            metrics[mode] = _write_run(result, folder, {"multibody_zmp": multibody[mode]})
             results[mode] = result
         plot_torso_compare(results, stage / "torso_compare.png")
         write_metrics(metrics, stage / "metrics.json")
