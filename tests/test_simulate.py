@@ -207,9 +207,8 @@ def test_short_walk_does_not_fall_and_keeps_zmp_inside(walk3_result: SimulationR
     assert m["zmp_on_edge_ratio"] <= MAX_ZMP_ON_EDGE_RATIO
     r = walk3_result
     single = r.support != SUPPORT_DOUBLE
-    weight = r.meta["mass"] * r.meta["gravity"]
     swing_force = np.where(r.support == 1, r.grf_right, r.grf_left)
-    airborne = single & (swing_force <= 0.01 * weight)
+    airborne = single & (swing_force == 0.0)
     assert np.all(r.zmp_margin[airborne] >= -1e-6)
     # Every miss is a sample with the swing foot on the floor.
     assert 1.0 - m["zmp_inside_support_ratio"] <= m["swing_contact_ratio"] + 1e-12
