@@ -76,8 +76,6 @@ ZMP_EDGE_TOL_M = 1e-6
 ZMP_EDGE_BAND_M = 1e-3
 #: Most vertices a support polygon can have (the hull of two rectangles).
 _MAX_VERTICES = 8
-#: A planned swing foot counts as touching the floor above this share of the weight.
-SWING_CONTACT_FORCE_RATIO = 0.01
 
 #: Keys of :meth:`SimulationResult.metrics`, in this order.
 METRIC_KEYS: tuple[str, ...] = (
@@ -312,10 +310,9 @@ class SimulationResult:
             negative outside), ``zmp_on_edge_ratio`` (share of single-support samples
             whose ZMP is within :data:`ZMP_EDGE_BAND_M` of the edge: the foot rotates
             about it), ``swing_contact_ratio`` (share of single-support samples in
-            which the planned swing foot still carries more than
-            :data:`SWING_CONTACT_FORCE_RATIO` of the weight: lift-off late or touch-down
-            early; the measured ZMP then lies between the feet, outside the planned
-            polygon), ``torso_roll_pp_deg``, ``torso_pitch_pp_deg``
+            which the planned swing foot still touches the floor (any normal force):
+            lift-off late or touch-down early; the measured ZMP then lies between the
+            feet, outside the planned polygon), ``torso_roll_pp_deg``, ``torso_pitch_pp_deg``
             (peak-to-peak over the steady walk), ``torso_roll_max_deg``,
             ``torso_pitch_max_deg`` (max |angle| over the run), ``torso_yaw_max_deg``
             (largest heading change, unwrapped), ``com_rms_error_m``
@@ -329,9 +326,8 @@ class SimulationResult:
         inside = np.nan_to_num(margin, nan=-np.inf) >= -ZMP_EDGE_TOL_M
         on_edge = np.abs(np.nan_to_num(margin, nan=np.inf)) <= ZMP_EDGE_BAND_M
         steady = self.steady_mask(steady_from)
-        weight = float(self.meta.get("mass", 0.0)) * float(self.meta.get("gravity", 9.81))
         swing_force = np.where(self.support == SUPPORT_LEFT, self.grf_right, self.grf_left)
-        swing_contact = swing_force[single] > SWING_CONTACT_FORCE_RATIO * weight
+        swing_contact = swing_force[single] > 0.0
         roll = np.degrees(self.torso_roll)
         pitch = np.degrees(self.torso_pitch)
         t_walk_end = float(self.meta.get("t_walk_end", self.t[-1]))
@@ -380,25 +376,11 @@ def _json_default(obj: object) -> object:
 
 
 def _convex_hull(points: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Counter-clockwise convex hull (Andrew's monotone chain), collinear points dropped."""
-    pts = sorted({(float(x), float(y)) for x, y in points})
-    if len(pts) <= 2:
-        return np.asarray(pts, dtype=float)
+    """Counter-clockwise convex hull of 2-D points (scipy's Qhull), collinear points dropped."""
+    from scipy.spatial import ConvexHull
 
-    def cross(o: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-    lower: list[tuple[float, float]] = []
-    for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 1e-15:
-            lower.pop()
-        lower.append(p)
-    upper: list[tuple[float, float]] = []
-    for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 1e-15:
-            upper.pop()
-        upper.append(p)
-    return np.asarray(lower[:-1] + upper[:-1], dtype=float)
+    hull = ConvexHull(points)
+    return np.asarray(points[hull.vertices], dtype=float)  # 2-D vertices are CCW
 
 
 def signed_distance_to_polygon(point: ArrayLike, polygon: ArrayLike) -> NDArray[np.float64]:
