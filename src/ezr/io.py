@@ -1,14 +1,19 @@
-"""Atomic file writing: outputs appear whole or not at all."""
+"""File writing and reading: outputs appear whole or not at all; ``.npz`` with JSON meta."""
 
 from __future__ import annotations
 
+import json
 import os
 import tempfile
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
-__all__ = ["atomic_path", "staged_directory", "write_atomic"]
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["atomic_path", "load_npz", "save_npz", "staged_directory", "write_atomic"]
 
 
 def _umask() -> int:
@@ -61,3 +66,44 @@ def staged_directory(out_dir: str | Path) -> Iterator[Path]:
         for item in sorted(stage.rglob("*"), reverse=True):
             item.rmdir() if item.is_dir() else item.unlink()
         stage.rmdir()
+
+
+def save_npz(path: str | Path, arrays: Mapping[str, Any], meta: str) -> Path:
+    """Write ``arrays`` and a JSON ``meta`` string to a compressed ``.npz`` (atomically)."""
+    payload: dict[str, Any] = {"meta": np.array(meta), **arrays}
+
+    def write(tmp: Path) -> None:
+        with tmp.open("wb") as fh:
+            np.savez_compressed(fh, **payload)
+
+    return write_atomic(path, write)
+
+
+def load_npz(
+    path: str | Path, what: str, required: Iterable[str]
+) -> tuple[dict[str, NDArray[Any]], dict[str, Any]]:
+    """Read an ``.npz`` written by :func:`save_npz`: its arrays and its decoded ``meta``.
+
+    Args:
+        path: the file.
+        what: what the file is, for messages (``"pattern"``, ``"simulation"``).
+        required: array names that must be present.
+
+    Raises:
+        EzrError: the file is missing, unreadable or lacks a required array.
+    """
+    from ezr.errors import EzrError
+
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {k: data[k] for k in data.files}
+    except FileNotFoundError:
+        raise EzrError(f"{what} file {str(path)!r} does not exist") from None
+    except (OSError, ValueError) as exc:
+        raise EzrError(f"{what} file {str(path)!r} cannot be read: {exc}") from None
+    missing = [k for k in (*required, "meta") if k not in arrays]
+    if missing:
+        raise EzrError(f"{what} file {str(path)!r} lacks {', '.join(missing)}")
+    meta = json.loads(str(arrays.pop("meta")))
+    return arrays, meta

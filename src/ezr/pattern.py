@@ -15,8 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ezr.errors import EzrError
-from ezr.io import write_atomic
+from ezr.io import load_npz, save_npz, write_atomic
 
 __all__ = ["SUPPORT_DOUBLE", "SUPPORT_LEFT", "SUPPORT_RIGHT", "Pattern"]
 
@@ -120,14 +119,7 @@ class Pattern:
 
     def save(self, path: str | Path) -> Path:
         """Write ``pattern.npz`` (atomically) and return its path."""
-        payload: dict[str, Any] = {"meta": np.array(json.dumps(self.meta, sort_keys=True))}
-        payload.update(self.arrays())
-
-        def write(tmp: Path) -> None:
-            with tmp.open("wb") as fh:
-                np.savez_compressed(fh, **payload)
-
-        return write_atomic(path, write)
+        return save_npz(path, self.arrays(), json.dumps(self.meta, sort_keys=True))
 
     def save_csv(self, path: str | Path) -> Path:
         """Write the sampled pattern as CSV with a header row (atomically)."""
@@ -161,18 +153,7 @@ class Pattern:
         Raises:
             EzrError: the file is missing, unreadable or lacks a required array.
         """
-        path = Path(path)
-        try:
-            with np.load(path, allow_pickle=False) as data:
-                arrays = {k: data[k] for k in data.files}
-        except FileNotFoundError:
-            raise EzrError(f"pattern file {str(path)!r} does not exist") from None
-        except (OSError, ValueError) as exc:
-            raise EzrError(f"pattern file {str(path)!r} cannot be read: {exc}") from None
-        missing = [k for k in (*_REQUIRED, "meta") if k not in arrays]
-        if missing:
-            raise EzrError(f"pattern file {str(path)!r} lacks {', '.join(missing)}")
-        meta = json.loads(str(arrays.pop("meta")))
-        fields = {k: arrays.pop(k) for k in _REQUIRED}
-        joints = {k: arrays.pop(k, None) for k in _JOINTS}
+        arrays, meta = load_npz(path, "pattern", _REQUIRED)
+        fields: dict[str, Any] = {k: arrays.pop(k) for k in _REQUIRED}
+        joints: dict[str, Any] = {k: arrays.pop(k, None) for k in _JOINTS}
         return cls(**fields, meta=meta, **joints, extra=arrays)

@@ -41,7 +41,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ezr.errors import EzrError, SimulationError
-from ezr.io import write_atomic
+from ezr.io import load_npz, save_npz
 from ezr.pattern import SUPPORT_DOUBLE, SUPPORT_LEFT, SUPPORT_RIGHT, Pattern
 
 if TYPE_CHECKING:
@@ -222,13 +222,7 @@ class SimulationResult:
         """Write ``sim.npz`` (atomically) and return its path."""
         header = dict(self.meta, fell=self.fell, fall_time=self.fall_time)
         meta = json.dumps(header, sort_keys=True, default=_json_default)
-        payload: dict[str, Any] = {"meta": np.array(meta), **self.arrays()}
-
-        def write(tmp: Path) -> None:
-            with tmp.open("wb") as fh:
-                np.savez_compressed(fh, **payload)
-
-        return write_atomic(path, write)
+        return save_npz(path, self.arrays(), meta)
 
     @classmethod
     def load(cls, path: str | Path) -> SimulationResult:
@@ -237,19 +231,8 @@ class SimulationResult:
         Raises:
             EzrError: the file is missing, unreadable or lacks an array.
         """
-        path = Path(path)
-        try:
-            with np.load(path, allow_pickle=False) as data:
-                arrays = {k: data[k] for k in data.files}
-        except FileNotFoundError:
-            raise EzrError(f"simulation file {str(path)!r} does not exist") from None
-        except (OSError, ValueError) as exc:
-            raise EzrError(f"simulation file {str(path)!r} cannot be read: {exc}") from None
         names = [f.name for f in dataclasses.fields(cls) if f.name not in _SCALARS]
-        missing = [n for n in (*names, "meta") if n not in arrays]
-        if missing:
-            raise EzrError(f"simulation file {str(path)!r} lacks {', '.join(missing)}")
-        meta = json.loads(str(arrays.pop("meta")))
+        arrays, meta = load_npz(path, "simulation", names)
         fell = bool(meta.pop("fell"))
         fall_time = meta.pop("fall_time")
         return cls(
