@@ -92,3 +92,43 @@ class _nothing:
 
     def __exit__(self, *exc):
         return False
+
+
+def test_plan_then_simulate_from_the_command_line(tmp_path, capsys):
+    out = tmp_path / "walk"
+    assert main(["plan", "--steps", "2", "--out", str(out)]) == 0
+    assert main(["simulate", "--pattern", str(out / "pattern.npz"), "--out", str(out),
+                 "--no-video"]) == 0  # fmt: skip
+    printed = capsys.readouterr().out
+    assert "fell" in printed and "euler" in printed
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["fell"] is False
+    assert "multibody_zmp" in metrics  # kept from `ezr plan`
+    for name in ("sim.npz", "grf.png", "torso.png", "com.png", "zmp.png"):
+        assert (out / name).stat().st_size > 0
+
+
+def test_simulate_errors_are_one_line(tmp_path, capsys):
+    assert main(["simulate", "--pattern", str(tmp_path / "none.npz"), "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("ezr simulate: error: pattern file") and "does not exist" in err
+    assert len(err.strip().splitlines()) == 1
+    from ezr.params import Config
+    from ezr.planner import plan
+
+    plan(Config().replace(gait={"steps": 2})).save(tmp_path / "nojoints.npz")
+    assert main(["simulate", "--pattern", str(tmp_path / "nojoints.npz"),
+                 "--out", str(tmp_path / "o")]) == 2  # fmt: skip
+    err = capsys.readouterr().err
+    assert "has no joint angles (q): run `ezr plan` first" in err
+    assert len(err.strip().splitlines()) == 1
+
+
+def test_every_subcommand_has_help(capsys):
+    for cmd in ("plan", "simulate", "compare", "demo"):
+        with pytest.raises(SystemExit) as exc:
+            main([cmd, "--help"])
+        assert exc.value.code == 0
+    text = capsys.readouterr().out
+    for word in ("--pattern", "--viewer", "--no-video", "--modes", "--video", "--no-progress"):
+        assert word in text
