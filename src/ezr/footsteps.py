@@ -14,9 +14,12 @@ time constant Tc = sqrt(z/g), the ZMP fixed at the reference (X, Y):
   ``a = stride / (2 + T_ds·coth(T_ss/2Tc)/Tc)`` and ``v = a·coth(T_ss/2Tc)/Tc``;
 * lateral: the CoM stays a distance c inside the ZMP at both ends, turning back at
   mid-phase, with ``c = (step_width − 2Y) / (2 + T_ds·tanh(T_ss/2Tc)/Tc)``;
-* the first step starts, and the last step ends, with the LIPM CoM at rest: at
-  ``X + a/cosh(T_ss/Tc)`` (and ``c/cosh(T_ss/Tc)`` inside the ZMP), so that the walk can
-  start from and stop at standing.
+* the first step starts, and the last step ends, with the LIPM CoM at rest: from rest
+  at ``X + b/cosh(T_ss/Tc)`` the first step reaches ``X + b`` with speed
+  ``b·tanh(T_ss/Tc)/Tc`` (the last step mirrors it), and ``b`` is chosen so that the
+  neighbouring double support covers its distance at the mean of its two end speeds
+  (likewise ``u`` laterally); the walk can so start from and stop at standing, and the
+  double supports next to the first and last steps keep their ZMP inside the feet.
 
 The single-support solver then finds the initial velocities that take the Eulerian
 dynamics between these positions (shooting), starting from the LIPM velocities.

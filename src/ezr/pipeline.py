@@ -7,6 +7,7 @@ These functions join the planner (:mod:`ezr.planner`), the robot model
 
 from __future__ import annotations
 
+import dataclasses
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -115,9 +116,7 @@ def with_multibody(pattern: Pattern, mb: MultibodyZmp) -> Pattern:
     extra = dict(pattern.extra)
     extra["multibody_zmp"] = mb.zmp
     extra["multibody_angmom_rate"] = mb.angmom_rate
-    from dataclasses import replace
-
-    return replace(pattern, extra=extra)
+    return dataclasses.replace(pattern, extra=extra)
 
 
 def plan_pattern(config: Config | None = None, *, joints: bool = True) -> Pattern:

@@ -183,7 +183,7 @@ def plan(config: Config | None = None) -> Pattern:
                     "shooting_evaluations": ss.iterations,
                 }
             )
-        i0 += count if kind == "double" and final else m
+        i0 += m
 
     meta = {
         "version": __version__,
