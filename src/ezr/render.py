@@ -18,15 +18,15 @@ __all__ = ["render_poses", "save_snapshot_strip", "side_camera"]
 
 
 def side_camera(lookat: Sequence[float], distance: float = 2.2) -> mujoco.MjvCamera:
-    """A free camera looking at ``lookat`` from the robot's left, slightly from the front."""
+    """A free camera looking at ``lookat`` from the robot's left side (walking to the right)."""
     import mujoco
 
     cam = mujoco.MjvCamera()
     cam.type = mujoco.mjtCamera.mjCAMERA_FREE
     cam.lookat[:] = lookat
     cam.distance = distance
-    cam.azimuth = 120.0
-    cam.elevation = -12.0
+    cam.azimuth = 90.0
+    cam.elevation = -10.0
     return cam
 
 

@@ -28,7 +28,13 @@ def _snapshots(pattern: Pattern, path: Path) -> None:
 
     assert pattern.q is not None and pattern.base_pos is not None
     assert pattern.base_quat is not None
-    idx = np.linspace(0, len(pattern) - 1, SNAPSHOTS).round().astype(int)
+    # Standing, then lift-off, mid-swing and touch-down of the first steps, then the end.
+    singles = [ph for ph in pattern.phases if ph["kind"] == "single"]
+    times = [0.0]
+    for ph in singles:
+        times += [ph["t_start"], 0.5 * (ph["t_start"] + ph["t_end"])]
+    times = [*sorted(times)[: SNAPSHOTS - 2], singles[-1]["t_end"], float(pattern.t[-1])]
+    idx = np.searchsorted(pattern.t, np.array(times) - 1e-9).clip(0, len(pattern) - 1)
     qpos = np.hstack([pattern.base_pos, pattern.base_quat, pattern.q])[idx]
     images = render_poses(load_model(), qpos)
     title = f"Planned walk (kinematic replay), IAMR mode '{pattern.meta['iamr_mode']}'"
