@@ -22,7 +22,7 @@
       </default>
       <default class="hip_roll">
         <joint axis="1 0 0" range="-0.5 0.5"/>
-        <position kp="10000" forcerange="-120 120"/>
+        <position kp="30000" forcerange="-120 120"/>
       </default>
       <default class="hip_pitch">
         <joint axis="0 1 0" range="-1.8 0.8" damping="10"/>
@@ -38,7 +38,7 @@
       </default>
       <default class="ankle_roll">
         <joint axis="1 0 0" range="-0.5 0.5"/>
-        <position kp="8000" forcerange="-80 80"/>
+        <position kp="30000" forcerange="-80 80"/>
       </default>
       <default class="waist_yaw">
         <joint axis="0 0 1" range="-1.0 1.0"/>
