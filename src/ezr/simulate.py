@@ -360,10 +360,7 @@ def _json_default(obj: object) -> object:
 
 def _convex_hull(points: NDArray[np.float64]) -> NDArray[np.float64]:
     """Counter-clockwise convex hull of 2-D points (scipy's Qhull), collinear points dropped."""
-    from scipy.spatial import ConvexHull
-
-    hull = ConvexHull(points)
-    return np.asarray(points[hull.vertices], dtype=float)  # 2-D vertices are CCW
+    return np.asarray(points[_hull_vertices(points)], dtype=float)
 
 
 def signed_distance_to_polygon(point: ArrayLike, polygon: ArrayLike) -> NDArray[np.float64]:
@@ -641,10 +638,33 @@ def _support_polygons(
     is_right = support == SUPPORT_RIGHT
     poly[is_left, :4] = left[is_left]
     poly[is_right, :4] = right[is_right]
-    for i in np.flatnonzero(support == SUPPORT_DOUBLE):
-        hull = _convex_hull(np.concatenate([left[i], right[i]]))
-        poly[i, : len(hull)] = hull
+    double = np.flatnonzero(support == SUPPORT_DOUBLE)
+    corners = np.concatenate([left, right], axis=1)  # (M, 8, 2)
+    # The feet hardly move in a double support, so the hull's vertices are the same
+    # corners from sample to sample: take them from the previous sample when all eight
+    # corners are still inside or on that polygon, else ask Qhull again.
+    vertices: NDArray[np.intp] | None = None
+    for i in double:
+        pts = corners[i]
+        if vertices is None or not _all_inside(pts, pts[vertices]):
+            vertices = _hull_vertices(pts)
+        poly[i, : len(vertices)] = pts[vertices]
     return poly
+
+
+def _hull_vertices(points: NDArray[np.float64]) -> NDArray[np.intp]:
+    """Indices of the counter-clockwise convex hull of 2-D points (scipy's Qhull)."""
+    from scipy.spatial import ConvexHull
+
+    return np.asarray(ConvexHull(points).vertices, dtype=np.intp)
+
+
+def _all_inside(points: NDArray[np.float64], polygon: NDArray[np.float64]) -> bool:
+    """Whether every point lies inside or on a counter-clockwise convex polygon."""
+    edge = np.roll(polygon, -1, axis=0) - polygon  # (K, 2)
+    rel = points[None, :, :] - polygon[:, None, :]  # (K, P, 2)
+    cross = edge[:, None, 0] * rel[..., 1] - edge[:, None, 1] * rel[..., 0]
+    return bool(np.all(cross >= -1e-12))
 
 
 def _measurements(
