@@ -35,6 +35,7 @@ __all__ = [
     "accelerations",
     "cartesian_to_spherical",
     "com_kinematics",
+    "end_position",
     "iamr",
     "integrate",
     "pack_params",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import tempfile
 from collections.abc import Callable, Iterable, Iterator, Mapping
@@ -13,7 +14,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["atomic_path", "load_npz", "save_npz", "staged_directory", "write_atomic"]
+__all__ = [
+    "atomic_path",
+    "load_npz",
+    "save_npz",
+    "staged_directory",
+    "write_atomic",
+    "write_json",
+]
 
 
 def _umask() -> int:
@@ -107,3 +115,20 @@ def load_npz(
         raise EzrError(f"{what} file {str(path)!r} lacks {', '.join(missing)}")
     meta = json.loads(str(arrays.pop("meta")))
     return arrays, meta
+
+
+def _json_safe(value: Any) -> Any:
+    """JSON-safe copy: NaN and infinities become None."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, Mapping):
+        return {str(k): _json_safe(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_json_safe(v) for v in value]
+    return value
+
+
+def write_json(path: str | Path, data: Mapping[str, Any]) -> Path:
+    """Write ``data`` as indented JSON (atomically); NaN and infinities become null."""
+    text = json.dumps(_json_safe(data), indent=2, allow_nan=False) + "\n"
+    return write_atomic(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))

@@ -6,7 +6,6 @@ the path. Angles are shown in degrees, lengths in metres.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -20,7 +19,6 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 __all__ = [
-    "plot_lines",
     "plot_pattern_timeseries",
     "plot_pattern_xy",
     "save_figure",
@@ -135,29 +133,6 @@ def plot_pattern_timeseries(pattern: Pattern, path: str | Path) -> Path:
     axes[2].legend(loc="upper left", fontsize=8)
     axes[2].grid(alpha=0.3)
     axes[0].set_title(f"CoM, ZMP reference and feet, IAMR mode '{pattern.meta['iamr_mode']}'")
-    return save_figure(fig, path)
-
-
-def plot_lines(
-    t: np.ndarray,
-    series: Sequence[tuple[np.ndarray, str]],
-    path: str | Path,
-    *,
-    ylabel: str,
-    title: str,
-    support: np.ndarray | None = None,
-) -> Path:
-    """A simple time plot of labelled series, optionally with the phases shaded."""
-    fig, ax = _figure(figsize=(10, 3.6))
-    if support is not None:
-        shade_phases(ax, t, support)
-    for values, label in series:
-        ax.plot(t, values, lw=1.2, label=label)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel(ylabel)
-    ax.set_title(title)
-    ax.legend(loc="upper left", fontsize=8, ncols=3)
-    ax.grid(alpha=0.3)
     return save_figure(fig, path)
 
 

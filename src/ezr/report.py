@@ -2,24 +2,18 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ezr.io import staged_directory
+from ezr.io import staged_directory, write_json
 from ezr.pattern import SUPPORT_DOUBLE, Pattern
 
-__all__ = ["multibody_table", "pattern_summary", "write_json", "write_pattern_outputs"]
+__all__ = ["multibody_table", "pattern_summary", "write_pattern_outputs"]
 
 #: Frames in the snapshot strip of a walk.
 SNAPSHOTS = 10
-
-
-def write_json(path: Path, data: Any) -> None:
-    """Write ``data`` as indented JSON (inside a staging folder or via ``write_atomic``)."""
-    path.write_text(json.dumps(data, indent=2, sort_keys=True) + "\n", encoding="utf-8")
 
 
 def _snapshots(pattern: Pattern, path: Path) -> None:

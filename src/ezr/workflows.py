@@ -7,7 +7,6 @@ output folder only once the whole job has succeeded.
 from __future__ import annotations
 
 import json
-import math
 import sys
 import time
 from collections.abc import Callable, Collection, Mapping, Sequence
@@ -15,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from ezr.errors import EzrError
-from ezr.io import staged_directory, write_atomic
+from ezr.io import staged_directory, write_json
 from ezr.params import IAMR_MODES, Config
 from ezr.pattern import Pattern
 
@@ -25,7 +24,6 @@ __all__ = [
     "demo",
     "format_table",
     "simulate_pattern_file",
-    "write_metrics",
 ]
 
 #: The figures of merit shown by :func:`format_table`: key, label, unit, scale, format.
@@ -49,23 +47,6 @@ SUMMARY_ROWS: tuple[tuple[str, str, str, float, str], ...] = (
 
 #: ``progress(fraction_done, what)``, fraction in [0, 1].
 JobProgress = Callable[[float, str], None]
-
-
-def _clean(value: Any) -> Any:
-    """JSON-safe copy: NaN and infinities become None."""
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, Mapping):
-        return {str(k): _clean(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_clean(v) for v in value]
-    return value
-
-
-def write_metrics(metrics: Mapping[str, Any], path: str | Path) -> Path:
-    """Write metrics as indented JSON (atomically); NaN becomes null."""
-    text = json.dumps(_clean(metrics), indent=2, sort_keys=False, allow_nan=False) + "\n"
-    return write_atomic(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
 
 
 def _cell(value: Any, scale: float, fmt: str) -> str:
@@ -132,7 +113,7 @@ def _write_run(result: Any, folder: Path, extra: Mapping[str, Any] | None = None
     metrics["video"] = (
         Path(result.meta["video_path"]).name if result.meta.get("video_path") else None
     )
-    write_metrics(metrics, folder / "metrics.json")
+    write_json(folder / "metrics.json", metrics)
     plot_simulation(result, folder)
     return metrics
 
@@ -257,7 +238,7 @@ def compare(
             metrics[mode] = _write_run(result, folder, {"multibody_zmp": multibody[mode]})
             results[mode] = result
         plot_torso_compare(results, stage / "torso_compare.png")
-        write_metrics(metrics, stage / "metrics.json")
+        write_json(stage / "metrics.json", metrics)
         (stage / "comparison.md").write_text(_comparison_md(metrics, config), encoding="utf-8")
         report(len(modes), 0.0, "done")
     return metrics
