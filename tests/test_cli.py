@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from ezr.cli import main
+from ezr.params import IAMR_MODES
 from ezr.pattern import Pattern
 
 
@@ -27,10 +28,32 @@ def test_plan_writes_pattern_figures_and_metrics(tmp_path, capsys):
     assert pattern.q.shape == (len(pattern), 13)
     assert pattern.extra["multibody_zmp"].shape == (len(pattern), 2)
     metrics = json.loads((out / "metrics.json").read_text())
-    assert set(metrics["multibody_zmp"]) == {"euler", "euler_inertia_rate", "zero"}
-    for m in metrics["multibody_zmp"].values():
-        assert {"rms_x_m", "rms_y_m", "max_x_m", "max_y_m"} <= set(m)
-        assert np.isfinite(m["rms_x_m"])
+    # `ezr plan` checks its own mode only; --all-modes adds the others.
+    assert set(metrics["multibody_zmp"]) == {"zero"}
+    m = metrics["multibody_zmp"]["zero"]
+    assert {"rms_x_m", "rms_y_m", "max_x_m", "max_y_m", "double_support_margin_min_m"} <= set(m)
+    assert np.isfinite(m["rms_x_m"])
+
+
+def test_plan_all_modes_checks_every_mode(tmp_path, capsys):
+    out = tmp_path / "plan"
+    assert main(["plan", "--steps", "2", "--all-modes", "--out", str(out)]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert set(metrics["multibody_zmp"]) == set(IAMR_MODES)
+    printed = capsys.readouterr().out
+    for mode in IAMR_MODES:
+        assert mode in printed
+
+
+def test_plan_multibody_records_its_iteration(tmp_path):
+    out = tmp_path / "plan"
+    assert main(["plan", "--steps", "2", "--iamr", "multibody", "--out", str(out)]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())["multibody_zmp"]["multibody"]
+    pattern = Pattern.load(out / "pattern.npz")
+    passes = pattern.meta["multibody"]["history"]
+    assert metrics["iterations"] == len(passes) == pattern.meta["multibody"]["passes"] >= 2
+    assert metrics["iteration_history"] == passes
+    assert metrics["rms_x_m"] < 2e-3 and metrics["max_x_m"] < 5e-3
 
 
 @pytest.mark.parametrize(

@@ -77,5 +77,12 @@ def test_zmp_equations_are_linear_in_the_angular_accelerations():
         for acc in d.accel:
             assert sp.diff(eq, acc, 2) == 0
     # IAMR zero: the system is the 3-D LIPM, whose matrix is independent of the inertia.
-    lipm = d.matrix.subs({d.params[-2]: 0, d.params[-1]: 0})
+    names = dict(zip(derivation.PARAMETER_NAMES, d.params, strict=True))
+    lipm = d.matrix.subs({names["w_euler"]: 0, names["w_rate"]: 0})
     assert all(sp.diff(lipm, s) == sp.zeros(2, 2) for s in d.params[6:12])
+    # The IAMR input enters the right-hand side only, linearly, as in (13): b gains
+    # (-L̇y_in, +L̇x_in) and A does not depend on it.
+    ldx, ldy = names["ldx_in"], names["ldy_in"]
+    assert sp.diff(d.matrix, ldx) == sp.zeros(2, 2) == sp.diff(d.matrix, ldy)
+    assert sp.simplify(sp.diff(d.rhs, ldy) - sp.Matrix([1, 0])) == sp.zeros(2, 1)
+    assert sp.simplify(sp.diff(d.rhs, ldx) - sp.Matrix([0, -1])) == sp.zeros(2, 1)

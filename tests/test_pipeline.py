@@ -4,7 +4,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from ezr.params import Config
+from ezr.params import IAMR_MODES, Config
 from ezr.pipeline import plan_and_check, plan_pattern
 from ezr.robot import load_model
 
@@ -42,8 +42,8 @@ def test_joint_pattern_keeps_the_heuristic_and_joint_names(walk):
 
 
 def test_multibody_check_per_mode():
-    pattern, results = plan_and_check(Config().replace(gait={"steps": 3}))
-    assert set(results) == {"euler", "euler_inertia_rate", "zero"}
+    pattern, results = plan_and_check(Config().replace(gait={"steps": 3}), IAMR_MODES)
+    assert set(results) == set(IAMR_MODES)
     mb = pattern.extra["multibody_zmp"]
     assert mb.shape == (len(pattern), 2)
     assert pattern.extra["multibody_angmom_rate"].shape == (len(pattern), 3)

@@ -87,8 +87,8 @@ def test_compare_unknown_mode(tmp_path: Path) -> None:
 def test_demo_two_steps_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "demo"
     summary = demo(out_dir=out, steps=2, progress=True)
-    assert set(summary["metrics"]) == {"euler", "zero"}
-    for mode in ("euler", "zero"):
+    assert set(summary["metrics"]) == {"euler", "zero", "multibody"}
+    for mode in ("euler", "zero", "multibody"):
         for name in FIGURES:
             _check_png(out / mode / name)
         _check_metrics(out / mode / "metrics.json")
@@ -98,9 +98,9 @@ def test_demo_two_steps_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture
     assert not (out / "zero" / "walk.mp4").exists()
     _check_png(out / "torso_compare.png")
     both = json.loads((out / "metrics.json").read_text())
-    assert set(both) == {"euler", "zero"}
+    assert set(both) == {"euler", "zero", "multibody"}
     table = (out / "comparison.md").read_text()
-    assert "| metric | euler | zero |" in table
+    assert "| metric | euler | zero | multibody |" in table
     assert "torso roll p-p" in summary["table"]
     assert "ezr demo" in capsys.readouterr().err  # the progress bar goes to stderr
 

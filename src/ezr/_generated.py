@@ -8,7 +8,7 @@ Generated with sympy 1.14.0 from ``ezr/derivation.py``.
 import math
 
 
-def ss_system(theta, phi, dtheta, dphi, z, x0, y0, z0, m, g, jxx, jyy, jzz, jxy, jxz, jyz, zmp_x, zmp_y, w_euler, w_rate):
+def ss_system(theta, phi, dtheta, dphi, z, x0, y0, z0, m, g, jxx, jyy, jzz, jxy, jxz, jyz, zmp_x, zmp_y, w_euler, w_rate, ldx_in, ldy_in):
     """Coefficients of A [ddtheta, ddphi] = b: returns (a11, a12, a21, a22, b1, b2)."""
     c0 = math.cos(phi)
     c1 = 1/c0
@@ -64,13 +64,13 @@ def ss_system(theta, phi, dtheta, dphi, z, x0, y0, z0, m, g, jxx, jyy, jzz, jxy,
     a12 = -c20*m*z**2 + c21*w_euler
     a21 = w_euler*(c0*c21 - c24)
     a22 = -c28*w_euler - c6*(c26*z + z)
-    b1 = -c29*c30 + c29*zmp_x + c6*(c19*c25*c38 + c2*c36*c4**3/c3**3 + c30*c35 + c30*c36 + c34*c5 + c34) + w_euler*(-c11*c43*dphi - c17*c31*dphi - c31*(c0*c21*dtheta - c24*dtheta - c28*dphi) + c47*dphi) + w_rate*(c22*c43*(c20*c33 + c42*c5 + c42) + c39*c40 - c45*dphi)
-    b2 = -c29*c48 + g*m*zmp_y + m*z*(c37*c48 + c38*c7**3) - w_euler*(c0*c47*dtheta - c31*c49 - c43*c46 + c7*dtheta*(c0*c17*dtheta - c12*dtheta - c49)) - w_rate*(-c10*dphi*(c26*c33 + c33) + c40*c44 + c43*c45)
+    b1 = -c29*c30 + c29*zmp_x + c6*(c19*c25*c38 + c2*c36*c4**3/c3**3 + c30*c35 + c30*c36 + c34*c5 + c34) + ldy_in + w_euler*(-c11*c43*dphi - c17*c31*dphi - c31*(c0*c21*dtheta - c24*dtheta - c28*dphi) + c47*dphi) + w_rate*(c22*c43*(c20*c33 + c42*c5 + c42) + c39*c40 - c45*dphi)
+    b2 = -c29*c48 + g*m*zmp_y - ldx_in + m*z*(c37*c48 + c38*c7**3) - w_euler*(c0*c47*dtheta - c31*c49 - c43*c46 + c7*dtheta*(c0*c17*dtheta - c12*dtheta - c49)) - w_rate*(-c10*dphi*(c26*c33 + c33) + c40*c44 + c43*c45)
     return (a11, a12, a21, a22, b1, b2)
 
 
-def ss_iamr(theta, phi, dtheta, dphi, ddtheta, ddphi, z, x0, y0, z0, m, g, jxx, jyy, jzz, jxy, jxz, jyz, zmp_x, zmp_y, w_euler, w_rate):
-    """IAMR about the CoM, w_euler (J dω + ω × Jω) + w_rate (dJ ω): (ldx, ldy, ldz) [N m]."""
+def ss_iamr(theta, phi, dtheta, dphi, ddtheta, ddphi, z, x0, y0, z0, m, g, jxx, jyy, jzz, jxy, jxz, jyz, zmp_x, zmp_y, w_euler, w_rate, ldx_in, ldy_in):
+    """IAMR about the CoM, w_euler (J dω + ω × Jω) + w_rate (dJ ω) + (ldx_in, ldy_in, 0): (ldx, ldy, ldz) [N m]."""
     c0 = math.sin(phi)
     c1 = math.cos(phi)
     c2 = 1/c1
@@ -115,8 +115,8 @@ def ss_iamr(theta, phi, dtheta, dphi, ddtheta, ddphi, z, x0, y0, z0, m, g, jxx, 
     c41 = c20*(c13*c40 + c15*c5 + c40)
     c42 = c24*m
     c43 = c1*c32*dtheta - c17*c30 - c27*dphi
-    ldx = w_euler*(c17*c36 + c24*c38 - c27*ddphi + c29*c30 + c31*c32) + w_rate*(c16*c18*c9 + c23*c24 - c8*dphi*m)
-    ldy = w_euler*(-c17*c43 + c29*c33 + c31*c35 - c32*ddphi + c38*dphi) + w_rate*(c18*c39 - c23*dphi + c41*c42)
+    ldx = ldx_in + w_euler*(c17*c36 + c24*c38 - c27*ddphi + c29*c30 + c31*c32) + w_rate*(c16*c18*c9 + c23*c24 - c8*dphi*m)
+    ldy = ldy_in + w_euler*(-c17*c43 + c29*c33 + c31*c35 - c32*ddphi + c38*dphi) + w_rate*(c18*c39 - c23*dphi + c41*c42)
     ldz = w_euler*(-c24*c43 + c29*c37 - c30*ddphi + c31*c33 - c36*dphi) + w_rate*(c16*c9*dphi*m - c18*(c41 + c8) - c39*c42)
     return (ldx, ldy, ldz)
 

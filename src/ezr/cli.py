@@ -16,6 +16,7 @@ from typing import NoReturn
 from ezr import __version__
 from ezr.errors import EzrError
 from ezr.params import IAMR_MODES, Config, load_config
+from ezr.workflows import COMPARE_MODES
 
 __all__ = ["main"]
 
@@ -59,17 +60,23 @@ def _build_parser() -> argparse.ArgumentParser:
             "Plan a straight walk from standing to standing: CoM, ZMP reference, feet and "
             "support phases sampled at the control period; the joint motion of the "
             "MARI-3-class model by CoM-based inverse kinematics; and the ZMP of the whole "
-            "multibody motion (MuJoCo inverse dynamics) against the reference, for every "
-            "IAMR mode. Writes DIR/pattern.npz, DIR/pattern.csv, DIR/metrics.json and "
-            "figures (pattern_xy, pattern_time, joints, snapshots, multibody_zmp .png) and "
-            "prints a summary."
+            "multibody motion (MuJoCo inverse dynamics) against the reference, for the "
+            "plan's IAMR mode (every mode with --all-modes). Writes DIR/pattern.npz, "
+            "DIR/pattern.csv, DIR/metrics.json and figures (pattern_xy, pattern_time, "
+            "joints, snapshots, multibody_zmp .png) and prints a summary."
         ),
     )
     _add_config_args(p)
     p.add_argument(
         "--iamr",
         choices=IAMR_MODES,
-        help="IAMR mode: euler (paper, default), euler_inertia_rate, zero (3-D LIPM)",
+        help="IAMR mode: euler (paper, default), euler_inertia_rate, zero (3-D LIPM), "
+        "multibody (the whole robot's L̇, iterated to consistency)",
+    )
+    p.add_argument(
+        "--all-modes",
+        action="store_true",
+        help="also plan and check the same walk in every other IAMR mode (the table)",
     )
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
     p.set_defaults(func=_cmd_plan)
@@ -101,26 +108,28 @@ def _build_parser() -> argparse.ArgumentParser:
         help="plan and simulate the same walk with and without the IAMR terms",
         description=(
             "Plan and simulate the same walk in several IAMR modes, everything else equal "
-            "(the paper's central comparison: 'euler' against 'zero'). Writes DIR/<mode>/ "
+            "(the paper's central comparison: 'euler' against 'zero', and 'multibody', the "
+            "plan that is consistent with the whole robot). Writes DIR/<mode>/ "
             "(pattern, simulation, figures), DIR/torso_compare.png (the paper's Fig. 6 "
             "overlay), DIR/comparison.md and DIR/metrics.json, and prints a table."
         ),
     )
     _add_config_args(p)
-    p.add_argument("--modes", nargs="+", choices=IAMR_MODES, default=["euler", "zero"],
-                   metavar="MODE", help="IAMR modes to compare (default: euler zero)")  # fmt: skip
+    p.add_argument("--modes", nargs="+", choices=IAMR_MODES, default=list(COMPARE_MODES),
+                   metavar="MODE",
+                   help=f"IAMR modes to compare (default: {' '.join(COMPARE_MODES)})")  # fmt: skip
     p.add_argument("--video", action="store_true", help="also write a video of every mode")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
     p.set_defaults(func=_cmd_compare)
 
     p = sub.add_parser(
         "demo",
-        help="the paper's walk in both IAMR modes, simulated, with figures and a video",
+        help="the paper's walk in three IAMR modes, simulated, with figures and a video",
         description=(
             "The main job on the built-in defaults (the paper's setting): plan, simulate and "
-            "compare the walk with the IAMR terms ('euler') and without ('zero'), with a "
-            "video of the paper's mode. Writes everything into --out and prints a summary "
-            "table."
+            "compare the walk with the paper's IAMR terms ('euler'), without them ('zero') "
+            "and with the whole robot's ('multibody'), with a video of the paper's mode. "
+            "Writes everything into --out and prints a summary table."
         ),
     )
     p.add_argument(
@@ -149,7 +158,7 @@ def _cmd_plan(args: argparse.Namespace) -> None:
     from ezr.report import multibody_table, pattern_summary, write_pattern_outputs
 
     config = _config(args)
-    pattern, multibody = plan_and_check(config)
+    pattern, multibody = plan_and_check(config, IAMR_MODES if args.all_modes else ())
     metrics = {"iamr_mode": config.planner.iamr_mode, "multibody_zmp": multibody}
     paths = write_pattern_outputs(pattern, args.out, metrics)
     print(pattern_summary(pattern))

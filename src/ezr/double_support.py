@@ -34,9 +34,10 @@ class DoubleSupport:
         tau = np.asarray(tau, dtype=float)
         out = np.empty((tau.size, 3, 2))
         for axis, poly in enumerate(self.polys):
-            out[:, 0, axis] = poly(tau)
-            out[:, 1, axis] = poly.deriv(1)(tau)
-            out[:, 2, axis] = poly.deriv(2)(tau)
+            c = poly.coef
+            for order in range(3):
+                out[:, order, axis] = np.polynomial.polynomial.polyval(tau, c)
+                c = np.polynomial.polynomial.polyder(c)
         return out
 
 

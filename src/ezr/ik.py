@@ -41,16 +41,27 @@ __all__ = [
     "HEURISTIC_MAP",
     "CoMIK",
     "IKResult",
+    "KinematicTree",
     "expand_heuristic",
+    "kinematic_tree",
     "reduce_heuristic",
 ]
 
 _FloatArray = NDArray[np.float64]
+_IntArray = NDArray[np.int64]
+
+#: The arrays of :func:`kinematic_tree`, in the compiled functions' argument order.
+KinematicTree = tuple[
+    _IntArray, _FloatArray, _FloatArray, _IntArray, _FloatArray, _FloatArray, _FloatArray,
+    _FloatArray, _IntArray, _FloatArray,
+]  # fmt: skip
 
 #: Indices into the 13 model joints (see :data:`ezr.robot.JOINT_NAMES`).
 _R_HIP_YAW, _R_HIP_ROLL, _R_HIP_PITCH, _R_KNEE, _R_ANKLE_PITCH, _R_ANKLE_ROLL = range(6)
 _L_HIP_YAW, _L_HIP_ROLL, _L_HIP_PITCH, _L_KNEE, _L_ANKLE_PITCH, _L_ANKLE_ROLL = range(6, 12)
 _WAIST_YAW = 12
+#: The six free joints ``Q`` of the heuristic (17), as indices into the 13.
+_FREE = (_R_HIP_ROLL, _R_HIP_PITCH, _R_ANKLE_PITCH, _L_HIP_ROLL, _L_HIP_PITCH, _L_ANKLE_PITCH)
 
 
 def _heuristic_map() -> _FloatArray:
@@ -110,8 +121,7 @@ def reduce_heuristic(q13: ArrayLike) -> _FloatArray:
     q13 = np.asarray(q13, dtype=float)
     if q13.shape != (13,):
         raise KinematicsError(f"q13 has shape {q13.shape}: expected (13,)")
-    return q13[[_R_HIP_ROLL, _R_HIP_PITCH, _R_ANKLE_PITCH, _L_HIP_ROLL, _L_HIP_PITCH,
-                _L_ANKLE_PITCH]].copy()  # fmt: skip
+    return q13[list(_FREE)].copy()
 
 
 # --------------------------------------------------------------------------- numba core
@@ -147,26 +157,32 @@ def _kinematics(
     """CoM, the two sole sites and their 13-joint Jacobians, pelvis at the origin, level.
 
     Returns ``com (3,)``, ``sites (2, 3)`` (right, left), ``jac_com (3, 13)`` and
-    ``jac_sites (2, 3, 13)``. Body 1 is the floating pelvis.
+    ``jac_sites (2, 3, 13)``. Body 1 is the floating pelvis. Scalar loops throughout:
+    the tree is small, so array temporaries would cost more than the arithmetic.
     """
     nb = parent.shape[0]
     xpos = np.zeros((nb, 3))
     xmat = np.zeros((nb, 3, 3))
     anchor = np.zeros((nb, 3))
     axis = np.zeros((nb, 3))
+    rot = np.empty((3, 3))
+    rj = np.empty((3, 3))
     for i in range(3):
         xmat[0, i, i] = 1.0
         xmat[1, i, i] = 1.0
     for b in range(2, nb):
         p = parent[b]
-        rot = np.zeros((3, 3))
         for i in range(3):
             acc = xpos[p, i]
             for k in range(3):
                 acc += xmat[p, i, k] * body_pos[b, k]
-                for c in range(3):
-                    rot[i, c] += xmat[p, i, k] * body_rot[b, k, c]
             xpos[b, i] = acc
+            for c in range(3):
+                rot[i, c] = (
+                    xmat[p, i, 0] * body_rot[b, 0, c]
+                    + xmat[p, i, 1] * body_rot[b, 1, c]
+                    + xmat[p, i, 2] * body_rot[b, 2, c]
+                )
         j = body_jnt[b]
         if j >= 0:
             for i in range(3):
@@ -182,7 +198,6 @@ def _kinematics(
             c_ = np.cos(q13[j])
             s_ = np.sin(q13[j])
             v = 1.0 - c_
-            rj = np.empty((3, 3))
             rj[0, 0] = c_ + ux * ux * v
             rj[0, 1] = ux * uy * v - uz * s_
             rj[0, 2] = ux * uz * v + uy * s_
@@ -192,15 +207,19 @@ def _kinematics(
             rj[2, 0] = uz * ux * v - uy * s_
             rj[2, 1] = uz * uy * v + ux * s_
             rj[2, 2] = c_ + uz * uz * v
-            d = xpos[b] - anchor[b]
+            d0 = xpos[b, 0] - anchor[b, 0]
+            d1 = xpos[b, 1] - anchor[b, 1]
+            d2 = xpos[b, 2] - anchor[b, 2]
             for i in range(3):
-                xpos[b, i] = anchor[b, i] + rj[i, 0] * d[0] + rj[i, 1] * d[1] + rj[i, 2] * d[2]
+                xpos[b, i] = anchor[b, i] + rj[i, 0] * d0 + rj[i, 1] * d1 + rj[i, 2] * d2
                 for c in range(3):
                     xmat[b, i, c] = (
                         rj[i, 0] * rot[0, c] + rj[i, 1] * rot[1, c] + rj[i, 2] * rot[2, c]
                     )
         else:
-            xmat[b] = rot
+            for i in range(3):
+                for c in range(3):
+                    xmat[b, i, c] = rot[i, c]
     # Body CoMs and subtree masses / CoMs.
     sub_m = np.zeros(nb)
     sub_mc = np.zeros((nb, 3))
@@ -214,9 +233,12 @@ def _kinematics(
     for b in range(nb - 1, 1, -1):
         p = parent[b]
         sub_m[p] += sub_m[b]
-        sub_mc[p] += sub_mc[b]
+        for i in range(3):
+            sub_mc[p, i] += sub_mc[b, i]
     total = sub_m[1]
-    com = sub_mc[1] / total
+    com = np.empty(3)
+    for i in range(3):
+        com[i] = sub_mc[1, i] / total
     sites = np.zeros((2, 3))
     for s in range(2):
         b = site_body[s]
@@ -232,24 +254,76 @@ def _kinematics(
             j = body_jnt[b]
             if j < 0:
                 continue
-            w = axis[b]
-            r = sub_mc[b] / sub_m[b] - anchor[b]
+            w0, w1, w2 = axis[b, 0], axis[b, 1], axis[b, 2]
+            r0 = sub_mc[b, 0] / sub_m[b] - anchor[b, 0]
+            r1 = sub_mc[b, 1] / sub_m[b] - anchor[b, 1]
+            r2 = sub_mc[b, 2] / sub_m[b] - anchor[b, 2]
             f = sub_m[b] / total
-            jac_com[0, j] = f * (w[1] * r[2] - w[2] * r[1])
-            jac_com[1, j] = f * (w[2] * r[0] - w[0] * r[2])
-            jac_com[2, j] = f * (w[0] * r[1] - w[1] * r[0])
+            jac_com[0, j] = f * (w1 * r2 - w2 * r1)
+            jac_com[1, j] = f * (w2 * r0 - w0 * r2)
+            jac_com[2, j] = f * (w0 * r1 - w1 * r0)
         for s in range(2):
             b = site_body[s]
             while b > 1:
                 j = body_jnt[b]
                 if j >= 0:
-                    w = axis[b]
-                    r = sites[s] - anchor[b]
-                    jac_sites[s, 0, j] = w[1] * r[2] - w[2] * r[1]
-                    jac_sites[s, 1, j] = w[2] * r[0] - w[0] * r[2]
-                    jac_sites[s, 2, j] = w[0] * r[1] - w[1] * r[0]
+                    w0, w1, w2 = axis[b, 0], axis[b, 1], axis[b, 2]
+                    r0 = sites[s, 0] - anchor[b, 0]
+                    r1 = sites[s, 1] - anchor[b, 1]
+                    r2 = sites[s, 2] - anchor[b, 2]
+                    jac_sites[s, 0, j] = w1 * r2 - w2 * r1
+                    jac_sites[s, 1, j] = w2 * r0 - w0 * r2
+                    jac_sites[s, 2, j] = w0 * r1 - w1 * r0
                 b = parent[b]
     return com, sites, jac_com, jac_sites
+
+
+@numba.njit(cache=True)
+def _inverse(a: _FloatArray) -> tuple[_FloatArray, bool]:
+    """Inverse of a small square matrix by Gauss-Jordan elimination, partial pivoting.
+
+    Returns the inverse and whether ``a`` was invertible (a zero pivot makes it false).
+    A hand-written loop: for a 6×6 matrix LAPACK's call overhead is most of the cost.
+    """
+    n = a.shape[0]
+    m = a.copy()
+    inv = np.eye(n)
+    for col in range(n):
+        piv = col
+        big = abs(m[col, col])
+        for r in range(col + 1, n):
+            if abs(m[r, col]) > big:
+                big = abs(m[r, col])
+                piv = r
+        if big == 0.0 or not np.isfinite(big):
+            return inv, False
+        if piv != col:
+            for c in range(n):
+                m[col, c], m[piv, c] = m[piv, c], m[col, c]
+                inv[col, c], inv[piv, c] = inv[piv, c], inv[col, c]
+        d = 1.0 / m[col, col]
+        for c in range(n):
+            m[col, c] *= d
+            inv[col, c] *= d
+        for r in range(n):
+            if r != col:
+                f = m[r, col]
+                if f != 0.0:
+                    for c in range(n):
+                        m[r, c] -= f * m[col, c]
+                        inv[r, c] -= f * inv[col, c]
+    return inv, True
+
+
+@numba.njit(cache=True)
+def _norm1(a: _FloatArray) -> float:
+    best = 0.0
+    for c in range(a.shape[1]):
+        s = 0.0
+        for r in range(a.shape[0]):
+            s += abs(a[r, c])
+        best = max(best, s)
+    return best
 
 
 @numba.njit(cache=True)
@@ -267,8 +341,11 @@ def _residual_jacobian(
     ipos: _FloatArray,
     site_body: NDArray[np.int64],
     site_pos: _FloatArray,
-) -> tuple[_FloatArray, _FloatArray, _FloatArray]:
-    """Residual ``P(Q) - target`` (6,), Jacobian dP/dQ (6, 6), right sole in pelvis frame."""
+) -> tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray]:
+    """Residual ``P(Q) - target`` (6,), Jacobian dP/dQ (6, 6), right sole in pelvis frame.
+
+    Also returns the Jacobian (3, 6) of the right sole (pelvis frame) with respect to Q.
+    """
     q13 = _expand(q6)
     com, sites, jc, js = _kinematics(
         q13, parent, body_pos, body_rot, body_jnt, jnt_axis, jnt_pos, mass, ipos,
@@ -276,26 +353,31 @@ def _residual_jacobian(
     )  # fmt: skip
     res = np.empty(6)
     jac = np.zeros((6, 6))
+    jac_sole = np.zeros((3, 6))
     for i in range(3):
         res[i] = com[i] - sites[0, i] - target[i]
         res[3 + i] = sites[1, i] - sites[0, i] - target[3 + i]
         for c in range(6):
             a = 0.0
             b = 0.0
+            r = 0.0
             for k in range(13):
                 h = hmap[k, c]
                 if h != 0.0:
                     a += (jc[i, k] - js[0, i, k]) * h
                     b += (js[1, i, k] - js[0, i, k]) * h
+                    r += js[0, i, k] * h
             jac[i, c] = a
             jac[3 + i, c] = b
-    return res, jac, sites[0].copy()
+            jac_sole[i, c] = r
+    return res, jac, sites[0].copy(), jac_sole
 
 
 @numba.njit(cache=True)
 def _solve_series(
     targets: _FloatArray,
     q6_start: _FloatArray,
+    guesses: _FloatArray,
     tol: float,
     max_iter: int,
     max_step: float,
@@ -316,6 +398,10 @@ def _solve_series(
 ) -> tuple[_FloatArray, NDArray[np.int64], _FloatArray, int, int, float]:
     """Warm-started Newton-Raphson over a series of targets.
 
+    Each sample starts from ``guesses[s]`` when ``guesses`` has a row per sample (e.g. the
+    solution of a nearby motion), otherwise from the previous solutions (linearly
+    extrapolated with ``predict``), the first from ``q6_start``.
+
     Returns ``Q (N, 6)``, ``iterations (N,)``, ``right sole in the pelvis frame (N, 3)``,
     the index of the first failed sample (-1 if none), its status code and its residual.
     """
@@ -324,15 +410,18 @@ def _solve_series(
     iters = np.zeros(n, dtype=np.int64)
     sole = np.zeros((n, 3))
     q = q6_start.copy()
+    per_sample = guesses.shape[0] == n
     for s in range(n):
-        if predict and s >= 2:
+        if per_sample:
+            q = guesses[s].copy()
+        elif predict and s >= 2:
             q = 2.0 * q_out[s - 1] - q_out[s - 2]
         elif s >= 1:
             q = q_out[s - 1].copy()
         status = _STATUS_NO_CONVERGENCE
         err = np.inf
         for it in range(max_iter + 1):
-            res, jac, rs = _residual_jacobian(
+            res, jac, rs, _ = _residual_jacobian(
                 q, targets[s], hmap, parent, body_pos, body_rot, body_jnt, jnt_axis,
                 jnt_pos, mass, ipos, site_body, site_pos,
             )  # fmt: skip
@@ -344,21 +433,116 @@ def _solve_series(
                 break
             if it == max_iter or not np.isfinite(err):
                 break
-            dq = np.linalg.solve(jac, res)
+            inv, ok = _inverse(jac)
+            if not ok:
+                status = _STATUS_ILL_CONDITIONED
+                break
+            dq = inv @ res
             step = np.max(np.abs(dq))
             if step > max_step:
                 dq *= max_step / step
             q = q - dq
         if status == _STATUS_OK:
+            inv, ok = _inverse(jac)
             if -(q[1] + q[2]) < min_knee or -(q[4] + q[5]) < min_knee:
                 status = _STATUS_KNEE_STRAIGHT
-            elif np.linalg.cond(jac) > max_cond:
+            elif not ok or _norm1(jac) * _norm1(inv) > max_cond:
                 status = _STATUS_ILL_CONDITIONED
         if status != _STATUS_OK:
             q_out[s] = q
             return q_out, iters, sole, s, status, err
         q_out[s] = q
     return q_out, iters, sole, -1, _STATUS_OK, 0.0
+
+
+def kinematic_tree(model: mujoco.MjModel) -> KinematicTree:
+    """The kinematic tree of a floating biped as arrays for the compiled kinematics.
+
+    Body 1 is the floating base (free joint first); every other body has at most one
+    hinge. Returns, per body: parent index, position and rotation (3, 3) in the parent,
+    joint index among the hinges (-1 for none), joint axis and anchor in the body frame,
+    mass and CoM offset; then the body and position of the sites ``right_sole`` and
+    ``left_sole``.
+
+    Raises:
+        KinematicsError: a body carries more than one joint, or a joint is on the base.
+    """
+    import mujoco
+
+    nb = model.nbody
+    body_jnt = np.full(nb, -1, dtype=np.int64)
+    jnt_axis = np.zeros((nb, 3))
+    jnt_pos = np.zeros((nb, 3))
+    for j in range(1, model.njnt):
+        b = int(model.jnt_bodyid[j])
+        if body_jnt[b] >= 0 or b < 2:
+            raise KinematicsError(f"body {model.body(b).name!r}: expected one hinge per body")
+        body_jnt[b] = j - 1
+        jnt_axis[b] = model.jnt_axis[j]
+        jnt_pos[b] = model.jnt_pos[j]
+    body_rot = np.zeros((nb, 3, 3))
+    for b in range(nb):
+        mat = np.zeros(9)
+        mujoco.mju_quat2Mat(mat, model.body_quat[b])
+        body_rot[b] = mat.reshape(3, 3)
+    site_ids = [model.site("right_sole").id, model.site("left_sole").id]
+    return (
+        model.body_parentid.astype(np.int64),
+        model.body_pos.copy(),
+        body_rot,
+        body_jnt,
+        jnt_axis,
+        jnt_pos,
+        model.body_mass.copy(),
+        model.body_ipos.copy(),
+        model.site_bodyid[site_ids].astype(np.int64),
+        model.site_pos[site_ids].copy(),
+    )
+
+
+@numba.njit(cache=True)
+def _newton_series(
+    targets: _FloatArray,
+    guesses: _FloatArray,
+    max_step: float,
+    hmap: _FloatArray,
+    parent: NDArray[np.int64],
+    body_pos: _FloatArray,
+    body_rot: _FloatArray,
+    body_jnt: NDArray[np.int64],
+    jnt_axis: _FloatArray,
+    jnt_pos: _FloatArray,
+    mass: _FloatArray,
+    ipos: _FloatArray,
+    site_body: NDArray[np.int64],
+    site_pos: _FloatArray,
+) -> tuple[_FloatArray, _FloatArray, float]:
+    """One Newton-Raphson step per sample from ``guesses`` towards ``targets``.
+
+    Returns ``Q (N, 6)`` after the step, the right sole in the pelvis frame after it (to
+    first order) ``(N, 3)``, and the largest residual at the guesses (before the step) [m]; NaN when
+    a Jacobian is singular.
+    """
+    n = targets.shape[0]
+    q_out = np.empty((n, 6))
+    sole = np.empty((n, 3))
+    worst = 0.0
+    for s in range(n):
+        res, jac, rs, jac_sole = _residual_jacobian(
+            guesses[s], targets[s], hmap, parent, body_pos, body_rot, body_jnt, jnt_axis,
+            jnt_pos, mass, ipos, site_body, site_pos,
+        )  # fmt: skip
+        worst = max(worst, np.max(np.abs(res)))
+        inv, ok = _inverse(jac)
+        if not ok:
+            return q_out, sole, np.nan
+        dq = inv @ res
+        step = np.max(np.abs(dq))
+        if step > max_step:
+            dq *= max_step / step
+        q_out[s] = guesses[s] - dq
+        sole[s] = rs - jac_sole @ dq  # to first order, like the step itself
+    return q_out, sole, worst
 
 
 # --------------------------------------------------------------------------- public API
@@ -400,7 +584,8 @@ class CoMIK:
         max_iter: Newton-Raphson iterations allowed per sample.
         max_step_rad: largest joint change of one Newton step [rad] (step clipping).
         min_knee_rad: smallest knee flexion accepted; straighter knees are singular [rad].
-        max_cond: largest accepted condition number of the (6, 6) Jacobian.
+        max_cond: largest accepted condition number of the (6, 6) Jacobian, in the
+            1-norm ``‖J‖₁ ‖J⁻¹‖₁`` (within a factor of 6 of the 2-norm one, and cheap).
     """
 
     def __init__(
@@ -431,35 +616,7 @@ class CoMIK:
             raise KinematicsError(
                 f"model joints are {names}: expected a free joint followed by {JOINT_NAMES}"
             )
-        nb = model.nbody
-        body_jnt = np.full(nb, -1, dtype=np.int64)
-        jnt_axis = np.zeros((nb, 3))
-        jnt_pos = np.zeros((nb, 3))
-        for j in range(1, model.njnt):
-            b = int(model.jnt_bodyid[j])
-            if body_jnt[b] >= 0 or b < 2:
-                raise KinematicsError(f"body {model.body(b).name!r}: expected one hinge per body")
-            body_jnt[b] = j - 1
-            jnt_axis[b] = model.jnt_axis[j]
-            jnt_pos[b] = model.jnt_pos[j]
-        body_rot = np.zeros((nb, 3, 3))
-        for b in range(nb):
-            mat = np.zeros(9)
-            mujoco.mju_quat2Mat(mat, model.body_quat[b])
-            body_rot[b] = mat.reshape(3, 3)
-        site_ids = [model.site("right_sole").id, model.site("left_sole").id]
-        self._tree = (
-            model.body_parentid.astype(np.int64),
-            model.body_pos.copy(),
-            body_rot,
-            body_jnt,
-            jnt_axis,
-            jnt_pos,
-            model.body_mass.copy(),
-            model.body_ipos.copy(),
-            model.site_bodyid[site_ids].astype(np.int64),
-            model.site_pos[site_ids].copy(),
-        )
+        self._tree = kinematic_tree(model)
         self._hmap = np.ascontiguousarray(HEURISTIC_MAP)
         key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "stand")
         if key >= 0:
@@ -512,15 +669,21 @@ class CoMIK:
         q6 = np.asarray(q6, dtype=float)
         if q6.shape != (6,):
             raise KinematicsError(f"q6 has shape {q6.shape}: expected (6,)")
-        _, jac, _ = _residual_jacobian(q6, np.zeros(6), self._hmap, *self._tree)
+        _, jac, _, _ = _residual_jacobian(q6, np.zeros(6), self._hmap, *self._tree)
         return jac
 
     # ---------------------------------------------------------------- solving
     def _run(
-        self, targets: _FloatArray, q6_start: _FloatArray, t: _FloatArray | None, predict: bool
+        self,
+        targets: _FloatArray,
+        q6_start: _FloatArray,
+        t: _FloatArray | None,
+        predict: bool,
+        guesses: _FloatArray | None = None,
     ) -> tuple[_FloatArray, NDArray[np.int64], _FloatArray]:
+        guesses = np.zeros((0, 6)) if guesses is None else guesses
         q6, iters, sole, fail, status, err = _solve_series(
-            targets, q6_start, self.tol_m, self.max_iter, self.max_step_rad,
+            targets, q6_start, guesses, self.tol_m, self.max_iter, self.max_step_rad,
             self.min_knee_rad, self.max_cond, predict, self._hmap, *self._tree,
         )  # fmt: skip
         if fail >= 0:
@@ -590,11 +753,14 @@ class CoMIK:
         foot_left: ArrayLike,
         foot_right: ArrayLike,
         q0: ArrayLike | None = None,
+        q_guess: ArrayLike | None = None,
     ) -> IKResult:
         """Joint motion of a whole pattern, warm-started sample to sample.
 
         Each sample is solved from a linear extrapolation of the two previous solutions;
-        the first from ``q0`` (the ``stand`` keyframe by default).
+        the first from ``q0`` (the ``stand`` keyframe by default). With ``q_guess``, every
+        sample starts from its own row instead (the joint motion of a nearby pattern, as
+        in the ``multibody`` iteration).
 
         Args:
             t: (N,) sample times [s].
@@ -602,6 +768,8 @@ class CoMIK:
             foot_left: (N, 3) left sole center in the world frame [m].
             foot_right: (N, 3) right sole center in the world frame [m].
             q0: (13,) initial guess for the first sample [rad].
+            q_guess: (N, 13) initial guess of every sample [rad]; only its heuristic
+                coordinates ``Q`` are used.
 
         Returns:
             The joint angles and the pelvis pose of every sample: MuJoCo's forward
@@ -627,7 +795,13 @@ class CoMIK:
             arrays.append(a)
         com, left, right = arrays
         targets = np.ascontiguousarray(np.hstack([com - right, left - right]))
-        q6, iters, sole = self._run(targets, self._start(q0), t, True)
+        guesses = None
+        if q_guess is not None:
+            qg = np.asarray(q_guess, dtype=float)
+            if qg.shape != (n, 13):
+                raise KinematicsError(f"q_guess has shape {qg.shape}: expected ({n}, 13)")
+            guesses = np.ascontiguousarray(qg[:, list(_FREE)])
+        q6, iters, sole = self._run(targets, self._start(q0), t, True, guesses)
         q = (self._hmap @ q6.T).T
         # Exact heuristic: ankle rolls are the negated hip rolls.
         q[:, _R_ANKLE_ROLL] = -q[:, _R_HIP_ROLL]
@@ -635,6 +809,47 @@ class CoMIK:
         base_quat = np.zeros((n, 4))
         base_quat[:, 0] = 1.0
         return IKResult(t=t, q=q, base_pos=right - sole, base_quat=base_quat, iterations=iters)
+
+    def newton_step(
+        self,
+        com_pos: ArrayLike,
+        foot_left: ArrayLike,
+        foot_right: ArrayLike,
+        q_guess: ArrayLike,
+    ) -> tuple[_FloatArray, _FloatArray, float]:
+        """One Newton-Raphson step per sample from a nearby joint motion, unchecked.
+
+        For iterations in which the targets move a little from pass to pass (the
+        ``multibody`` planning iteration): the error after the step is of second order in
+        the target change. Use :meth:`solve_pattern` for a verified solution.
+
+        Args:
+            com_pos: (N, 3) whole-body CoM targets in the world frame [m].
+            foot_left: (N, 3) left sole centers [m].
+            foot_right: (N, 3) right sole centers [m].
+            q_guess: (N, 13) joint motion to step from [rad].
+
+        Returns:
+            ``q`` (N, 13) after the step [rad], the pelvis position ``base_pos`` (N, 3)
+            that puts the right sole on ``foot_right`` (to first order in the step) [m],
+            and the largest residual of ``q_guess`` against the targets [m].
+
+        Raises:
+            KinematicsError: a Jacobian along the motion is singular.
+        """
+        com, left, right = (np.asarray(a, dtype=float) for a in (com_pos, foot_left, foot_right))
+        qg = np.asarray(q_guess, dtype=float)
+        targets = np.ascontiguousarray(np.hstack([com - right, left - right]))
+        q6, sole, worst = _newton_series(
+            targets, np.ascontiguousarray(qg[:, list(_FREE)]), self.max_step_rad,
+            self._hmap, *self._tree,
+        )  # fmt: skip
+        if not np.isfinite(worst):
+            raise KinematicsError("a Jacobian along the motion is singular (Newton step)")
+        q = (self._hmap @ q6.T).T
+        q[:, _R_ANKLE_ROLL] = -q[:, _R_HIP_ROLL]
+        q[:, _L_ANKLE_ROLL] = -q[:, _L_HIP_ROLL]
+        return q, right - sole, float(worst)
 
 
 def _vec3(name: str, value: ArrayLike) -> _FloatArray:

@@ -33,7 +33,7 @@ __all__ = [
     "model_robot_params",
 ]
 
-IamrMode = Literal["euler", "euler_inertia_rate", "zero"]
+IamrMode = Literal["euler", "euler_inertia_rate", "zero", "multibody"]
 IAMR_MODES: tuple[str, ...] = get_args(IamrMode)
 
 
@@ -197,10 +197,21 @@ class PlannerParams:
         dt_s: control period and integration step [s].
         iamr_mode: ``euler`` (Euler's equations with the current inertia, the paper's
             Section II-A-2, the default), ``euler_inertia_rate`` (adds J̇·ω, footnote 1's
-            d/dt{J·ω}) or ``zero`` (IAMR set to zero: the 3-D linear inverted pendulum).
+            d/dt{J·ω}), ``zero`` (IAMR set to zero: the 3-D linear inverted pendulum) or
+            ``multibody`` (the IAMR is the whole robot's centroidal angular momentum rate
+            along the planned joint motion, iterated to consistency; see
+            :mod:`ezr.consistency`).
         gravity_mps2: gravitational acceleration g [m/s²].
         shooting_tol_m: end-position tolerance of the boundary-value solver [m].
         shooting_max_iter: iteration limit of the boundary-value solver.
+        multibody_tol_m: the ``multibody`` iteration stops when the IAMR it planned with
+            and the robot's centroidal L̇ along the resulting motion differ by at most
+            this much, expressed as the ZMP shift ``|ΔL̇| / (m g)`` [m].
+        multibody_max_iter: passes (plan, IK, centroidal dynamics) the ``multibody``
+            iteration may take.
+        multibody_anderson_depth: how many earlier passes Anderson acceleration combines
+            to choose the next IAMR input; 0 is the plain fixed point (plan again with
+            the robot's L̇ of the last pass).
     """
 
     dt_s: float = 0.001
@@ -208,6 +219,9 @@ class PlannerParams:
     gravity_mps2: float = 9.81
     shooting_tol_m: float = 1e-9
     shooting_max_iter: int = 50
+    multibody_tol_m: float = 5e-5
+    multibody_max_iter: int = 15
+    multibody_anderson_depth: int = 2
 
     def __post_init__(self) -> None:
         _check_range("dt_s", self.dt_s, 1e-5, 0.05)
@@ -221,6 +235,26 @@ class PlannerParams:
             raise ConfigError(f"shooting_max_iter={self.shooting_max_iter!r} must be an integer")
         if self.shooting_max_iter < 1:
             raise ConfigError(f"shooting_max_iter={self.shooting_max_iter} must be >= 1")
+        _check_range("multibody_tol_m", self.multibody_tol_m, 1e-9, 0.01)
+        if isinstance(self.multibody_max_iter, bool) or not isinstance(
+            self.multibody_max_iter, int
+        ):
+            raise ConfigError(f"multibody_max_iter={self.multibody_max_iter!r} must be an integer")
+        if isinstance(self.multibody_anderson_depth, bool) or not isinstance(
+            self.multibody_anderson_depth, int
+        ):
+            raise ConfigError(
+                f"multibody_anderson_depth={self.multibody_anderson_depth!r} must be an integer"
+            )
+        if not 0 <= self.multibody_anderson_depth <= 10:
+            raise ConfigError(
+                f"multibody_anderson_depth={self.multibody_anderson_depth} is out of range: "
+                "valid is [0, 10]"
+            )
+        if not 1 <= self.multibody_max_iter <= 100:
+            raise ConfigError(
+                f"multibody_max_iter={self.multibody_max_iter} is out of range: valid is [1, 100]"
+            )
 
 
 @functools.cache

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ezr.params import IAMR_MODES, Config
+from ezr.params import Config
 from ezr.pattern import SUPPORT_DOUBLE, SUPPORT_LEFT, SUPPORT_RIGHT, Pattern
 from ezr.planner import plan
 
@@ -28,6 +28,7 @@ __all__ = [
     "plan_and_check",
     "plan_pattern",
     "support_labels",
+    "support_margin",
     "with_multibody",
 ]
 
@@ -97,7 +98,11 @@ def multibody_check(
     )
     single = pattern.support != SUPPORT_DOUBLE
     err = mb.error(pattern.zmp_ref, single)
+    margin = support_margin(pattern, mb.zmp)
+    robot_ldot = mb.angmom_rate[single, :2]
+    planner_ldot = pattern.iamr[single]
     metrics = {
+        "iamr_mode": pattern.meta.get("iamr_mode"),
         "rms_x_m": float(err.rms_m[0]),
         "rms_y_m": float(err.rms_m[1]),
         "max_x_m": float(err.max_m[0]),
@@ -106,9 +111,48 @@ def multibody_check(
         "max_norm_m": err.max_norm_m,
         "samples": err.count,
         "angmom_rate_max_nm": np.abs(mb.angmom_rate[single]).max(axis=0).tolist(),
-        "planner_iamr_max_nm": np.abs(pattern.iamr[single]).max(axis=0).tolist(),
+        "planner_iamr_max_nm": np.abs(planner_ldot).max(axis=0).tolist(),
+        "iamr_correlation": [_correlation(planner_ldot[:, i], robot_ldot[:, i]) for i in (0, 1)],
+        "iamr_rms_error_nm": np.sqrt(np.mean((planner_ldot - robot_ldot) ** 2, axis=0)).tolist(),
+        "single_support_margin_min_m": float(np.min(margin[single])),
+        "double_support_margin_min_m": float(np.min(margin[~single])),
     }
+    if "multibody" in pattern.meta:
+        history = pattern.meta["multibody"]
+        metrics["iterations"] = history["passes"]
+        metrics["iteration_history"] = history["history"]
     return mb, metrics
+
+
+def _correlation(a: NDArray[np.float64], b: NDArray[np.float64]) -> float | None:
+    """Pearson correlation of two series; None when either is constant."""
+    if np.std(a) < 1e-12 or np.std(b) < 1e-12:
+        return None
+    return float(np.corrcoef(a, b)[0, 1])
+
+
+def support_margin(pattern: Pattern, zmp: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Signed distance of a ZMP series to the planned support polygon, positive inside [m].
+
+    The polygon is the support foot's sole rectangle (``foot_length_m`` ×
+    ``foot_width_m`` of the pattern's robot, level, facing +x) in single support and the
+    convex hull of both soles in double support.
+
+    Args:
+        pattern: the pattern whose feet and support phases define the polygons.
+        zmp: (N, 2) ZMP in the world frame [m].
+    """
+    from ezr.simulate import signed_distance_to_polygon, support_polygons
+
+    robot = pattern.meta["config"]["robot"]
+    half = np.array([robot["foot_length_m"], robot["foot_width_m"]]) / 2
+    signs = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
+
+    def rect(sole: NDArray[np.float64]) -> NDArray[np.float64]:
+        return sole[:, None, :2] + signs * half
+
+    polygons = support_polygons(pattern.support, rect(pattern.foot_left), rect(pattern.foot_right))
+    return signed_distance_to_polygon(zmp, polygons)
 
 
 def with_multibody(pattern: Pattern, mb: MultibodyZmp) -> Pattern:
@@ -119,21 +163,37 @@ def with_multibody(pattern: Pattern, mb: MultibodyZmp) -> Pattern:
     return dataclasses.replace(pattern, extra=extra)
 
 
-def plan_pattern(config: Config | None = None, *, joints: bool = True) -> Pattern:
-    """Plan a walk and, with ``joints``, add its joint motion for the packaged model."""
+def plan_pattern(
+    config: Config | None = None, *, joints: bool = True, model: mujoco.MjModel | None = None
+) -> Pattern:
+    """Plan a walk and, with ``joints``, add its joint motion for the packaged model.
+
+    The ``multibody`` IAMR mode always has its joint motion: its plan is iterated with it.
+    """
+    config = Config() if config is None else config
+    if config.planner.iamr_mode == "multibody":
+        from ezr.consistency import plan_multibody
+
+        return plan_multibody(config, model).pattern
     pattern = plan(config)
-    return add_joints(pattern) if joints else pattern
+    return add_joints(pattern, model) if joints else pattern
 
 
 def plan_and_check(
-    config: Config, modes: tuple[str, ...] = IAMR_MODES
+    config: Config, modes: tuple[str, ...] = ()
 ) -> tuple[Pattern, dict[str, dict[str, Any]]]:
-    """Plan ``config`` with joints and multibody figures, and check every IAMR mode.
+    """Plan ``config`` with joints and multibody figures, and check it (and other modes).
+
+    Args:
+        config: the parameters.
+        modes: further IAMR modes to plan and check the same walk in (e.g.
+            :data:`ezr.params.IAMR_MODES` for the all-modes table); ``config``'s own mode is
+            always checked.
 
     Returns:
         The pattern of ``config``'s own IAMR mode (with ``multibody_zmp`` and
         ``multibody_angmom_rate`` among its extra arrays), and the multibody ZMP metrics
-        of each mode in ``modes``, the walk otherwise the same.
+        of each mode checked, the walk otherwise the same.
     """
     from ezr.robot import load_model
 
@@ -142,7 +202,7 @@ def plan_and_check(
     results: dict[str, dict[str, Any]] = {}
     main: Pattern | None = None
     for mode in dict.fromkeys((own, *modes)):
-        pattern = add_joints(plan(config.replace(planner={"iamr_mode": mode})), model)
+        pattern = plan_pattern(config.replace(planner={"iamr_mode": mode}), model=model)
         mb, metrics = multibody_check(pattern, model)
         results[mode] = metrics
         if mode == own:

@@ -17,7 +17,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from ezr import __version__
 from ezr.double_support import DoubleSupport, plan_double_support
@@ -27,7 +27,7 @@ from ezr.pattern import SUPPORT_DOUBLE, SUPPORT_LEFT, SUPPORT_RIGHT, Pattern
 from ezr.single_support import SingleSupport, solve_single_support
 from ezr.swing import swing_trajectory
 
-__all__ = ["plan"]
+__all__ = ["plan", "sample_count"]
 
 
 def _world_state(design: StepDesign, ss: SingleSupport, index: int) -> NDArray[np.float64]:
@@ -41,28 +41,64 @@ def _point_mass_zmp(state: NDArray[np.float64], z: float, g: float) -> NDArray[n
     return state[0] - z / g * state[2]
 
 
-def plan(config: Config | None = None) -> Pattern:
+def sample_count(config: Config) -> int:
+    """Number of samples of the planned walk, both ends included."""
+    g, dt = config.gait, config.planner.dt_s
+    durations = [g.start_s, g.stop_s, *[g.single_support_s] * g.steps]
+    durations += [g.double_support_s] * (g.steps - 1)
+    return sum(round(d / dt) for d in durations) + 1
+
+
+def plan(config: Config | None = None, iamr_input: ArrayLike | None = None) -> Pattern:
     """Plan a straight walk from standing to standing.
+
+    In the ``multibody`` IAMR mode without ``iamr_input`` this is the whole iteration of
+    :func:`ezr.consistency.plan_multibody` (which needs the robot model and returns the
+    pattern with its joint motion); otherwise one pass of the planner.
 
     Args:
         config: robot, gait and planner parameters (default: the paper's setting).
+        iamr_input: (N, 2) IAMR input (L̇x, L̇y) about the CoM at every sample of the walk
+            (:func:`sample_count`), world axes [N·m], added to the mode's own IAMR in single
+            support. In double support, where the CoM polynomial is fixed, it shifts the
+            reported ``zmp_ref`` to the ZMP that CoM motion has with this IAMR.
 
     Returns:
-        The sampled pattern, without joint angles (see :mod:`ezr.ik`).
+        The sampled pattern, without joint angles (see :mod:`ezr.ik`) unless planned by
+        the ``multibody`` iteration.
 
     Raises:
         ConfigError: a parameter makes the walk impossible (e.g. out of reach).
-        ConvergenceError: a single-support boundary-value problem has no solution.
+        ConvergenceError: a single-support boundary-value problem has no solution, or the
+            ``multibody`` iteration does not converge.
     """
     config = Config() if config is None else config
+    if config.planner.iamr_mode == "multibody" and iamr_input is None:
+        from ezr.consistency import plan_multibody
+
+        return plan_multibody(config).pattern
     gait, robot, planner = config.gait, config.robot, config.planner
     z, g, dt = robot.com_height_m, planner.gravity_mps2, planner.dt_s
+    n = sample_count(config)
+    u = np.zeros((n, 2)) if iamr_input is None else np.asarray(iamr_input, dtype=float)
+    if u.shape != (n, 2) or not np.all(np.isfinite(u)):
+        raise ValueError(f"iamr_input must be finite of shape ({n}, 2): got {u.shape}")
     designs = design_steps(config)
+    m_ss = round(gait.single_support_s / dt)
+    starts = [
+        round((gait.start_s + k * (gait.single_support_s + gait.double_support_s)) / dt)
+        for k in range(gait.steps)
+    ]
     singles = [
         solve_single_support(
-            config, d.com_start_support, d.com_end_support, d.zmp_support, d.lipm_velocity_start
+            config,
+            d.com_start_support,
+            d.com_end_support,
+            d.zmp_support,
+            d.lipm_velocity_start,
+            u[i0 : i0 + m_ss + 1],
         )
-        for d in designs
+        for d, i0 in zip(designs, starts, strict=True)
     ]
 
     standing_start = np.zeros((3, 2))
@@ -94,12 +130,7 @@ def plan(config: Config | None = None) -> Pattern:
         ("double", transition(_world_state(last, singles[-1], -1), standing_end, gait.stop_s))
     )
 
-    n_total = sum(
-        round((p.duration if kind == "double" else gait.single_support_s) / dt)
-        for kind, p in phases
-    )
-    n = n_total + 1
-    t = np.arange(n) * dt
+    t = np.arange(n, dtype=float) * dt
     com_pos = np.zeros((n, 3))
     com_pos[:, 2] = z
     com_vel = np.zeros((n, 3))
@@ -128,7 +159,11 @@ def plan(config: Config | None = None) -> Pattern:
                 state[:, 1],
                 state[:, 2],
             )
+            # The ZMP of the polynomial CoM motion with the IAMR input, (13).
             zmp_ref[sl] = state[:, 0] - z / g * state[:, 2]
+            zmp_ref[sl, 0] -= u[sl, 1] / (robot.mass_kg * g)
+            zmp_ref[sl, 1] += u[sl, 0] / (robot.mass_kg * g)
+            iamr[sl] = u[sl]
             support[sl] = SUPPORT_DOUBLE
             for side in ("left", "right"):
                 feet[side][sl] = current[side]
@@ -144,7 +179,8 @@ def plan(config: Config | None = None) -> Pattern:
             )
         else:
             d, ss = designs[item], singles[item]
-            m = round(gait.single_support_s / dt)
+            m = m_ss
+            assert i0 == starts[item]
             sl = slice(i0, i0 + m)
             com_pos[sl, :2] = ss.com_support[:m, 0, :2] + d.sole_world[:2]
             com_vel[sl, :2] = ss.com_support[:m, 1, :2]

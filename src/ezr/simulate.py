@@ -59,6 +59,7 @@ __all__ = [
     "Stabilizer",
     "signed_distance_to_polygon",
     "simulate",
+    "support_polygons",
     "view",
 ]
 
@@ -95,6 +96,7 @@ METRIC_KEYS: tuple[str, ...] = (
     "torso_yaw_max_deg",
     "com_rms_error_m",
     "slip_max_m",
+    "foot_tilt_max_deg",
     "iamr_mode",
     "steps",
     "stabilizer",
@@ -162,6 +164,8 @@ class SimulationResult:
         slip_left: (M,) horizontal displacement of the left sole since its touch-down
             while it is a planned support foot, NaN while it swings [m].
         slip_right: (M,) the same for the right sole [m].
+        foot_tilt: (M,) tilt of the planned support foot's sole from the horizontal, the
+            larger of the two feet in double support [rad].
         qpos: (M, nq) the model's generalized positions (pelvis position, quaternion,
             joint angles in model order) [m, -, rad].
         fell: whether the fall detector stopped the run.
@@ -197,6 +201,7 @@ class SimulationResult:
     sole_right: NDArray[np.float64]
     slip_left: NDArray[np.float64]
     slip_right: NDArray[np.float64]
+    foot_tilt: NDArray[np.float64]
     qpos: NDArray[np.float64]
     fell: bool
     fall_time: float | None
@@ -299,7 +304,10 @@ class SimulationResult:
             (peak-to-peak over the steady walk), ``torso_roll_max_deg``,
             ``torso_pitch_max_deg`` (max |angle| over the run), ``torso_yaw_max_deg``
             (largest heading change, unwrapped), ``com_rms_error_m``
-            (horizontal RMS of response minus reference), ``slip_max_m``, ``iamr_mode``,
+            (horizontal RMS of response minus reference), ``slip_max_m``,
+            ``foot_tilt_max_deg`` (largest tilt of a planned support foot's sole from the
+            horizontal over the walk, before a fall: the foot rolling over an edge),
+            ``iamr_mode``,
             ``steps``, ``stabilizer`` and ``parameters``.
         """
         single = self.support != SUPPORT_DOUBLE
@@ -318,6 +326,8 @@ class SimulationResult:
         distance = float(self.com[-1, 0] - self.com[0, 0])
         err = self.com[:, :2] - self.com_ref[:, :2]
         slip = np.concatenate([self.slip_left, self.slip_right])
+        walking = self.t <= walked
+        tilt = self.foot_tilt[walking] if walking.any() else self.foot_tilt
         return {
             "fell": bool(self.fell),
             "fall_time_s": None if self.fall_time is None else float(self.fall_time),
@@ -335,6 +345,7 @@ class SimulationResult:
             "torso_yaw_max_deg": float(np.max(np.abs(np.degrees(np.unwrap(self.torso_yaw))))),
             "com_rms_error_m": float(np.sqrt(np.mean(np.sum(err**2, axis=1)))),
             "slip_max_m": float(np.nanmax(slip)) if np.isfinite(slip).any() else 0.0,
+            "foot_tilt_max_deg": float(np.degrees(np.max(tilt))) if tilt.size else 0.0,
             "iamr_mode": self.iamr_mode,
             "steps": self.meta.get("steps"),
             "stabilizer": self.meta.get("stabilizer"),
@@ -628,10 +639,14 @@ def _foot_corners(
     return world[..., :2]
 
 
-def _support_polygons(
+def support_polygons(
     support: NDArray[np.int64], left: NDArray[np.float64], right: NDArray[np.float64]
 ) -> NDArray[np.float64]:
-    """(M, 8, 2) NaN-padded support polygons from the (M, 4, 2) foot rectangles."""
+    """(M, 8, 2) NaN-padded support polygons from the (M, 4, 2) foot rectangles.
+
+    The support foot's rectangle in single support, the convex hull of both in double
+    support (``support`` codes of :mod:`ezr.pattern`); counter-clockwise.
+    """
     m = support.shape[0]
     poly = np.full((m, _MAX_VERTICES, 2), np.nan)
     is_left = support == SUPPORT_LEFT
@@ -716,7 +731,7 @@ def _measurements(
     gmat = raw["geom_mat"][sl]
     left_rect = _foot_corners(gpos[:, 0], gmat[:, 0], left_half)
     right_rect = _foot_corners(gpos[:, 1], gmat[:, 1], right_half)
-    polygon = _support_polygons(support, left_rect, right_rect)
+    polygon = support_polygons(support, left_rect, right_rect)
     margin = signed_distance_to_polygon(zmp, polygon)
     poly3 = np.concatenate([polygon, np.zeros((*polygon.shape[:2], 1))], axis=-1)
     rot = frame_mat.reshape(-1, 3, 3)
@@ -736,6 +751,10 @@ def _measurements(
     right_ground = support != SUPPORT_LEFT
     slip_left = _slip(sole_pos[:, 0], left_ground)
     slip_right = _slip(sole_pos[:, 1], right_ground)
+    # Tilt of a sole: the angle between its z axis (row-major entry 8) and the vertical.
+    tilt = np.arccos(np.clip(sole_mat[:, :, 8], -1.0, 1.0))  # (M, 2): left, right
+    foot_tilt = np.maximum(np.where(left_ground, tilt[:, 0], 0.0),
+                           np.where(right_ground, tilt[:, 1], 0.0))  # fmt: skip
 
     return SimulationResult(
         t=t.copy(),
@@ -763,6 +782,7 @@ def _measurements(
         sole_right=sole_pos[:, 1].copy(),
         slip_left=slip_left,
         slip_right=slip_right,
+        foot_tilt=foot_tilt,
         qpos=raw["qpos"][sl].copy(),
         fell=fell,
         fall_time=fall_time,

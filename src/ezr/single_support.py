@@ -61,10 +61,24 @@ def _n_samples(config: Config) -> int:
     return round(config.gait.single_support_s / config.planner.dt_s)
 
 
+def _iamr_input(config: Config, iamr_input: ArrayLike | None) -> NDArray[np.float64]:
+    n = _n_samples(config)
+    if iamr_input is None:
+        return np.zeros((n + 1, 2))
+    u = np.ascontiguousarray(iamr_input, dtype=float)
+    if u.shape != (n + 1, 2) or not np.all(np.isfinite(u)):
+        raise ValueError(f"iamr_input must be finite of shape ({n + 1}, 2): got {u.shape}")
+    return u
+
+
 def _finish(
-    config: Config, state0: NDArray[np.float64], params: NDArray[np.float64], iterations: int
+    config: Config,
+    state0: NDArray[np.float64],
+    params: NDArray[np.float64],
+    iterations: int,
+    u: NDArray[np.float64],
 ) -> SingleSupport:
-    traj = dynamics.integrate(state0, params, config.planner.dt_s, _n_samples(config))
+    traj = dynamics.integrate(state0, params, config.planner.dt_s, _n_samples(config), u)
     kin = dynamics.com_kinematics(traj, config.robot.com_height_m)
     n = traj.shape[0]
     com = np.zeros((n, 3, 3))
@@ -79,7 +93,7 @@ def _finish(
     return SingleSupport(
         spherical=traj,
         com_support=com,
-        iamr=dynamics.iamr(traj, params),
+        iamr=dynamics.iamr(traj, params, u),
         com_init_support=params[1:4].copy(),
         zmp_support=params[12:14].copy(),
         iterations=iterations,
@@ -91,6 +105,7 @@ def integrate_single_support(
     initial: ArrayLike,
     zmp_support: ArrayLike,
     com_init_support: ArrayLike | None = None,
+    iamr_input: ArrayLike | None = None,
 ) -> SingleSupport:
     """Integrate one single support from explicit initial values, as in the paper.
 
@@ -100,12 +115,15 @@ def integrate_single_support(
         zmp_support: (2,) constant ZMP reference in the support-foot frame [m].
         com_init_support: (3,) (x0, y0, z0) of the inertia update [m]; by default the CoM
             position at θ0, φ0.
+        iamr_input: (n+1, 2) IAMR input (L̇x, L̇y) about the CoM at the phase's samples,
+            added to the mode's own IAMR [N·m] (see :func:`ezr.dynamics.integrate`).
     """
     state0 = np.asarray(initial, dtype=float).reshape(4)
     if com_init_support is None:
         kin = dynamics.com_kinematics(np.r_[state0, 0.0, 0.0][None, :], config.robot.com_height_m)
         com_init_support = [kin[0, 0], kin[0, 1], config.robot.com_height_m]
-    return _finish(config, state0, _params(config, com_init_support, zmp_support), 0)
+    params = _params(config, com_init_support, zmp_support)
+    return _finish(config, state0, params, 0, _iamr_input(config, iamr_input))
 
 
 def solve_single_support(
@@ -114,6 +132,7 @@ def solve_single_support(
     com_end: ArrayLike,
     zmp_support: ArrayLike,
     velocity_guess: ArrayLike,
+    iamr_input: ArrayLike | None = None,
 ) -> SingleSupport:
     """Solve the two-point boundary-value problem of one single support by shooting.
 
@@ -123,6 +142,8 @@ def solve_single_support(
         com_end: (2,) CoM (x, y) the phase must end at [m].
         zmp_support: (2,) constant ZMP reference in the support-foot frame [m].
         velocity_guess: (2,) CoM (ẋ, ẏ) at the start to begin the search from [m/s].
+        iamr_input: (n+1, 2) IAMR input (L̇x, L̇y) about the CoM at the phase's samples,
+            added to the mode's own IAMR [N·m]; the ``multibody`` mode's whole-robot L̇.
 
     Raises:
         ConvergenceError: no initial velocity reaches ``com_end`` within
@@ -134,6 +155,7 @@ def solve_single_support(
     th0, ph0 = dynamics.cartesian_to_spherical(start[0], start[1], z)
     params = _params(config, [start[0], start[1], z], zmp_support)
     dt, n = config.planner.dt_s, _n_samples(config)
+    u = _iamr_input(config, iamr_input)
 
     # Initial guess: the spherical rates of the LIPM velocity (dx, dy) at (θ0, φ0).
     jac = dynamics.com_kinematics(np.array([[th0, ph0, 1.0, 0.0, 0, 0], [th0, ph0, 0, 1, 0, 0]]), z)
@@ -141,7 +163,7 @@ def solve_single_support(
     guess = np.linalg.solve(d_xy, np.asarray(velocity_guess, dtype=float).reshape(2))
 
     def residual(rates: NDArray[np.float64]) -> NDArray[np.float64]:
-        x, y = dynamics.end_position([th0, ph0, rates[0], rates[1]], params, dt, n)
+        x, y = dynamics.end_position([th0, ph0, rates[0], rates[1]], params, dt, n, u)
         return np.array([x - end[0], y - end[1]])
 
     # Newton-Raphson on (θ̇0, φ̇0) with a forward-difference Jacobian (absolute step) and
@@ -173,4 +195,4 @@ def solve_single_support(
             f"zmp {np.asarray(zmp_support).tolist()})"
         )
     state0 = np.array([th0, ph0, rates[0], rates[1]])
-    return _finish(config, state0, params, evaluations)
+    return _finish(config, state0, params, evaluations, u)

@@ -19,6 +19,7 @@ from ezr.params import IAMR_MODES, Config
 from ezr.pattern import Pattern
 
 __all__ = [
+    "COMPARE_MODES",
     "SUMMARY_ROWS",
     "compare",
     "demo",
@@ -43,7 +44,12 @@ SUMMARY_ROWS: tuple[tuple[str, str, str, float, str], ...] = (
     ("torso_yaw_max_deg", "torso |yaw| max (heading)", "deg", 1.0, ".1f"),
     ("com_rms_error_m", "CoM RMS error (horizontal)", "mm", 1000.0, ".1f"),
     ("slip_max_m", "max foot slip", "mm", 1000.0, ".1f"),
+    ("foot_tilt_max_deg", "support foot tilt max", "deg", 1.0, ".2f"),
 )
+
+#: The IAMR modes :func:`compare` and :func:`demo` show by default: the paper's, its
+#: baseline, and the plan consistent with the whole robot.
+COMPARE_MODES: tuple[str, ...] = ("euler", "zero", "multibody")
 
 #: ``progress(fraction_done, what)``, fraction in [0, 1].
 JobProgress = Callable[[float, str], None]
@@ -169,7 +175,7 @@ def compare(
     config: Config | None,
     out_dir: str | Path,
     *,
-    modes: Sequence[str] = ("euler", "zero"),
+    modes: Sequence[str] = COMPARE_MODES,
     video: bool | Collection[str] = False,
     progress: JobProgress | None = None,
 ) -> dict[str, dict[str, Any]]:
@@ -220,9 +226,7 @@ def compare(
     with staged_directory(out_dir) as stage:
         for i, mode in enumerate(modes):
             report(i, 0.0, f"{mode}: planning")
-            pattern, multibody = plan_and_check(
-                config.replace(planner={"iamr_mode": mode}), modes=(mode,)
-            )
+            pattern, multibody = plan_and_check(config.replace(planner={"iamr_mode": mode}))
             folder = stage / mode
             write_pattern_outputs(pattern, folder)
 
@@ -274,7 +278,7 @@ def _comparison_md(metrics: Mapping[str, Mapping[str, Any]], config: Config) -> 
 def demo(
     out_dir: str | Path = "out/demo", steps: int = 10, progress: bool = True
 ) -> dict[str, Any]:
-    """The paper's walk in both IAMR modes (euler and zero), with a video of the paper's.
+    """The paper's walk in the IAMR modes of :data:`COMPARE_MODES`, with a video of ``euler``.
 
     Writes everything :func:`compare` writes into ``out_dir``, with ``walk.mp4`` for
     mode ``euler``; shows a progress bar on stderr while it works.
@@ -308,7 +312,7 @@ def demo(
             bar.update(max(0, round(100 * fraction) - bar.n))
 
     try:
-        metrics = compare(config, out_dir, modes=("euler", "zero"), video={"euler"},
+        metrics = compare(config, out_dir, modes=COMPARE_MODES, video={"euler"},
                           progress=callback)  # fmt: skip
     finally:
         if bar is not None:

@@ -1,0 +1,204 @@
+"""Multibody-consistent EZR: the whole robot's IAMR in the ZMP equations, iterated.
+
+The one-body IAMR of the paper (Euler's equations of a rigid body about the CoM) is a
+tenth of the angular momentum rate a biped really has: the swing leg lifting and
+swinging dominates it. The ``multibody`` IAMR mode puts the true one into the ZMP
+equations (13) as an input, ``L̇ = L̇_robot(t)``, and finds it by a fixed-point iteration
+on the L̇ series of the whole walk:
+
+1. plan with the input ``u_k`` (pass 1: ``u_1 = 0``, the 3-D LIPM);
+2. solve the CoM-based IK of the planned CoM and feet (warm-started from the previous
+   pass's joint motion, which is close);
+3. evaluate the robot's centroidal ``L̇`` along that joint motion
+   (:class:`ezr.centroidal.Centroidal`, which agrees with MuJoCo's inverse dynamics);
+4. stop when ``max |L̇ − u_k| / (m g)``, the ZMP shift the mismatch causes, is at most
+   ``multibody_tol_m``; otherwise ``u_{k+1} = L̇`` (a full step; the map is a contraction
+   with a factor of about 0.2 on the default walk, because the legs' momentum depends
+   only weakly on where the CoM goes) and go back to 1.
+
+Because the IK reproduces the planned CoM exactly, the converged pattern's multibody ZMP
+equals its ``zmp_ref`` up to ``multibody_tol_m`` and the finite differences of the
+motion. In double support the CoM polynomial is not changed; the pattern's ``zmp_ref``
+there is the ZMP of that polynomial with the robot's L̇ (see :func:`ezr.planner.plan`),
+whose margin inside the two-foot support polygon the multibody check reports.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ezr.errors import ConvergenceError, KinematicsError
+from ezr.params import Config
+from ezr.pattern import SUPPORT_DOUBLE, Pattern
+
+if TYPE_CHECKING:
+    import mujoco
+
+__all__ = ["MultibodyPlan", "plan_multibody"]
+
+
+@dataclass(frozen=True)
+class MultibodyPlan:
+    """The outcome of the ``multibody`` iteration.
+
+    Attributes:
+        pattern: the consistent pattern, with its joint motion (``q``, pelvis pose); its
+            ``iamr`` is the robot's L̇ it was planned with, and ``meta["multibody"]``
+            records the iteration.
+        passes: one dict per pass: ``pass``, ``iamr_change_m`` (``max |L̇ − u| / (m g)``
+            [m]), and the multibody ZMP error against ``zmp_ref`` in single support by the
+            compiled centroidal dynamics: ``rms_x_m``, ``rms_y_m``, ``max_x_m``,
+            ``max_y_m`` [m], and ``ik_iterations`` (mean Newton iterations per sample).
+    """
+
+    pattern: Pattern
+    passes: list[dict[str, Any]] = field(default_factory=list)
+
+
+def _stats(err: NDArray[np.float64]) -> dict[str, float]:
+    rms = np.sqrt(np.mean(err**2, axis=0))
+    peak = np.max(np.abs(err), axis=0)
+    return {
+        "rms_x_m": float(rms[0]),
+        "rms_y_m": float(rms[1]),
+        "max_x_m": float(peak[0]),
+        "max_y_m": float(peak[1]),
+    }
+
+
+class _Anderson:
+    """Anderson acceleration (type II) of a fixed-point map ``u ↦ G(u)`` on a flat vector.
+
+    With ``depth`` 0 it is the plain fixed point ``u_{k+1} = G(u_k)``.
+    """
+
+    def __init__(self, depth: int) -> None:
+        self.depth = depth
+        self._g: list[NDArray[np.float64]] = []
+        self._f: list[NDArray[np.float64]] = []
+
+    def __call__(self, u: NDArray[np.float64], g: NDArray[np.float64]) -> NDArray[np.float64]:
+        self._g.append(g.ravel().copy())
+        self._f.append((g - u).ravel())
+        self._g = self._g[-(self.depth + 1) :]
+        self._f = self._f[-(self.depth + 1) :]
+        if self.depth == 0 or len(self._f) < 2:
+            return g.copy()
+        d_f = np.column_stack([b - a for a, b in zip(self._f[:-1], self._f[1:], strict=True)])
+        d_g = np.column_stack([b - a for a, b in zip(self._g[:-1], self._g[1:], strict=True)])
+        gamma, *_ = np.linalg.lstsq(d_f, self._f[-1], rcond=None)
+        return (self._g[-1] - d_g @ gamma).reshape(g.shape)
+
+
+def plan_multibody(config: Config, model: mujoco.MjModel | None = None) -> MultibodyPlan:
+    """Plan a walk whose own multibody ZMP is its reference (``multibody`` IAMR mode).
+
+    Pass 1 solves the IK of the whole walk; later passes take one Newton step per sample
+    from the previous pass's joint motion (the targets move little, so its error is of
+    second order and the next pass corrects it). Once the IAMR change is within
+    tolerance the IK is solved to its full tolerance, the change is measured again on
+    that motion, and the iteration ends if it still holds.
+
+    Args:
+        config: the parameters; its IAMR mode is taken as ``multibody`` whatever it says.
+            ``[planner] multibody_tol_m``, ``multibody_max_iter`` and
+            ``multibody_anderson_depth`` control the iteration.
+        model: the robot's MuJoCo model (the packaged MARI-3 model when omitted).
+
+    Returns:
+        The consistent pattern, with joints, and the record of every pass.
+
+    Raises:
+        ConvergenceError: the iteration did not reach ``multibody_tol_m`` within
+            ``multibody_max_iter`` passes (or diverged); the message gives the last
+            change and the parameters to change.
+        KinematicsError: a planned sample is out of the legs' reach.
+    """
+    from ezr.centroidal import Centroidal
+    from ezr.ik import CoMIK
+    from ezr.planner import plan, sample_count
+    from ezr.robot import JOINT_NAMES, load_model
+
+    config = config.replace(planner={"iamr_mode": "multibody"})
+    planner, gait = config.planner, config.gait
+    model = load_model() if model is None else model
+    ik = CoMIK(model)
+    dynamics = Centroidal(model)
+    weight = config.robot.mass_kg * planner.gravity_mps2
+    update = _Anderson(planner.multibody_anderson_depth)
+    n = sample_count(config)
+    u = np.zeros((n, 2))
+    level = np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))  # the heuristic (17) keeps the pelvis level
+    q: NDArray[np.float64] | None = None
+    passes: list[dict[str, Any]] = []
+
+    def reach_error(k: int, exc: KinematicsError) -> KinematicsError:
+        return KinematicsError(
+            f"stride_m={gait.stride_m} is out of reach for the model (step_width_m="
+            f"{gait.step_width_m}, com_height_m={config.robot.com_height_m:.4f}) in pass "
+            f"{k} of the multibody iteration: {exc}"
+        )
+
+    for k in range(1, planner.multibody_max_iter + 1):
+        pattern = plan(config, iamr_input=u)
+        targets = (pattern.com_pos, pattern.foot_left, pattern.foot_right)
+        exact = q is None
+        try:
+            if q is None:
+                motion = ik.solve_pattern(pattern.t, *targets)
+                q, base = motion.q, motion.base_pos
+            else:
+                q, base, _ = ik.newton_step(*targets, q)
+            for attempt in range(2):
+                qpos = np.hstack([base, level, q])
+                centroidal = dynamics.evaluate(pattern.t, qpos)
+                change = float(np.max(np.abs(centroidal.angmom_rate[:, :2] - u)) / weight)
+                if change > planner.multibody_tol_m or exact or attempt == 1:
+                    break
+                # Within tolerance on the one-step motion: solve the IK fully and re-check.
+                motion = ik.solve_pattern(pattern.t, *targets, q_guess=q)
+                q, base, exact = motion.q, motion.base_pos, True
+        except KinematicsError as exc:
+            raise reach_error(k, exc) from exc
+        if not np.all(np.isfinite(centroidal.zmp)):
+            raise ConvergenceError(
+                f"multibody iteration, pass {k}: the planned motion needs the floor to pull "
+                "(no ZMP); the gait is too fast for the robot (lower stride_m or lengthen "
+                "single_support_s)"
+            )
+        single = pattern.support != SUPPORT_DOUBLE
+        passes.append(
+            {
+                "pass": k,
+                "iamr_change_m": change,
+                **_stats(centroidal.zmp[single] - pattern.zmp_ref[single]),
+            }
+        )
+        if exact and change <= planner.multibody_tol_m:
+            meta = dict(pattern.meta)
+            meta["multibody"] = {
+                "converged": True,
+                "passes": k,
+                "tol_m": planner.multibody_tol_m,
+                "max_iter": planner.multibody_max_iter,
+                "anderson_depth": planner.multibody_anderson_depth,
+                "history": passes,
+            }
+            pattern = pattern.with_joints(q, JOINT_NAMES, base, level)
+            pattern.meta = meta
+            return MultibodyPlan(pattern=pattern, passes=passes)
+        if k >= 3 and change > passes[-2]["iamr_change_m"] > passes[-3]["iamr_change_m"]:
+            break  # growing twice in a row: diverging
+        u = update(u, centroidal.angmom_rate[:, :2])
+    history = ", ".join(f"{p['iamr_change_m'] * 1e3:.3g}" for p in passes)
+    raise ConvergenceError(
+        f"multibody iteration did not converge: after {len(passes)} passes the IAMR still "
+        f"changes by {passes[-1]['iamr_change_m'] * 1e3:.3g} mm of ZMP > multibody_tol_m="
+        f"{planner.multibody_tol_m} m (change per pass [mm]: {history}); raise "
+        "multibody_max_iter or multibody_tol_m, or make the gait gentler (stride_m, "
+        "single_support_s, foot_height_m)"
+    )
