@@ -38,7 +38,18 @@ from ezr.pattern import SUPPORT_DOUBLE, Pattern
 if TYPE_CHECKING:
     import mujoco
 
+    from ezr.ik import IKResult
+
 __all__ = ["MultibodyPlan", "plan_multibody"]
+
+#: A pass's IK takes Newton steps from the last pass's joint motion until the residual
+#: of the guess is at most this [m] (the step's error is of second order in it) …
+_ONE_STEP_M = 1e-3
+#: … but at most this many.
+_MAX_STEPS = 4
+#: The final joint motion is one Newton step from a guess within this residual [m]:
+#: the step's error is about 2.9 r² / m (measured), below the IK tolerance of 1e-9 m.
+_VERIFIED_M = 1.5e-5
 
 
 @dataclass(frozen=True)
@@ -97,11 +108,12 @@ class _Anderson:
 def plan_multibody(config: Config, model: mujoco.MjModel | None = None) -> MultibodyPlan:
     """Plan a walk whose own multibody ZMP is its reference (``multibody`` IAMR mode).
 
-    Pass 1 solves the IK of the whole walk; later passes take one Newton step per sample
-    from the previous pass's joint motion (the targets move little, so its error is of
-    second order and the next pass corrects it). Once the IAMR change is within
-    tolerance the IK is solved to its full tolerance, the change is measured again on
-    that motion, and the iteration ends if it still holds.
+    Pass 1 solves the IK of the whole walk; later passes take Newton steps per sample
+    from the previous pass's joint motion (the targets move little: one step, two in the
+    first passes, whose error is of second order and which the next pass corrects). Once
+    the IAMR change is within tolerance on a motion whose last step started within 15 µm of
+    its targets (so that the step left less than 1e-9 m, the IK tolerance; one more step
+    is taken and the change measured again if not), the iteration ends.
 
     Args:
         config: the parameters; its IAMR mode is taken as ``multibody`` whatever it says.
@@ -133,7 +145,7 @@ def plan_multibody(config: Config, model: mujoco.MjModel | None = None) -> Multi
     n = sample_count(config)
     u = np.zeros((n, 2))
     level = np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))  # the heuristic (17) keeps the pelvis level
-    q: NDArray[np.float64] | None = None
+    motion: IKResult | None = None
     passes: list[dict[str, Any]] = []
 
     def reach_error(k: int, exc: KinematicsError) -> KinematicsError:
@@ -145,23 +157,27 @@ def plan_multibody(config: Config, model: mujoco.MjModel | None = None) -> Multi
 
     for k in range(1, planner.multibody_max_iter + 1):
         pattern = plan(config, iamr_input=u)
-        targets = (pattern.com_pos, pattern.foot_left, pattern.foot_right)
-        exact = q is None
+        targets = (pattern.t, pattern.com_pos, pattern.foot_left, pattern.foot_right)
         try:
-            if q is None:
-                motion = ik.solve_pattern(pattern.t, *targets)
-                q, base = motion.q, motion.base_pos
+            if motion is None:
+                motion, exact = ik.solve_pattern(*targets), True
             else:
-                q, base, _ = ik.newton_step(*targets, q)
-            for attempt in range(2):
-                qpos = np.hstack([base, level, q])
-                centroidal = dynamics.evaluate(pattern.t, qpos)
+                # Newton steps from the last pass's joint motion until the targets have
+                # moved less than _ONE_STEP_M from it; then the motion is within ~10 µm.
+                for _ in range(_MAX_STEPS):
+                    motion, residual = ik.newton_step(*targets, motion.q)
+                    if residual.max() <= _ONE_STEP_M:
+                        break
+                exact = bool(residual.max() <= _VERIFIED_M)
+            for _ in range(2):
+                centroidal = dynamics.evaluate(pattern.t, motion.qpos)
                 change = float(np.max(np.abs(centroidal.angmom_rate[:, :2] - u)) / weight)
-                if change > planner.multibody_tol_m or exact or attempt == 1:
+                if exact or change > planner.multibody_tol_m:
                     break
-                # Within tolerance on the one-step motion: solve the IK fully and re-check.
-                motion = ik.solve_pattern(pattern.t, *targets, q_guess=q)
-                q, base, exact = motion.q, motion.base_pos, True
+                # Within tolerance but stepped from too far: one more step, whose guess is
+                # now within _VERIFIED_M, and measure the change again on that motion.
+                motion, residual = ik.newton_step(*targets, motion.q)
+                exact = bool(residual.max() <= _VERIFIED_M)
         except KinematicsError as exc:
             raise reach_error(k, exc) from exc
         if not np.all(np.isfinite(centroidal.zmp)):
@@ -188,7 +204,7 @@ def plan_multibody(config: Config, model: mujoco.MjModel | None = None) -> Multi
                 "anderson_depth": planner.multibody_anderson_depth,
                 "history": passes,
             }
-            pattern = pattern.with_joints(q, JOINT_NAMES, base, level)
+            pattern = pattern.with_joints(motion.q, JOINT_NAMES, motion.base_pos, level)
             pattern.meta = meta
             return MultibodyPlan(pattern=pattern, passes=passes)
         if k >= 3 and change > passes[-2]["iamr_change_m"] > passes[-3]["iamr_change_m"]:

@@ -4,6 +4,13 @@ Each horizontal CoM coordinate follows a polynomial in time that matches positio
 velocity and acceleration at both ends (5th order), optionally with one more condition
 (6th order): the point-mass ZMP ``p − z·p̈/g`` at mid-phase equal to a given point, which
 keeps the ZMP near the middle of the support polygon. The CoM height is constant.
+
+:func:`fit_double_support` is the ``multibody`` mode's version: a polynomial of higher
+order (9th by default) that matches the same six boundary conditions and spends its
+remaining coefficients on a least-squares fit of its ZMP, with the whole robot's IAMR
+included, to a path between the two single-support ZMP references. With short double
+supports or fast gaits the swing leg's momentum and the boundary accelerations push the
+5th-order polynomial's ZMP far outside the feet; the fit keeps it inside.
 """
 
 from __future__ import annotations
@@ -14,7 +21,7 @@ import numpy as np
 from numpy.polynomial import Polynomial
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["DoubleSupport", "plan_double_support"]
+__all__ = ["DoubleSupport", "fit_double_support", "plan_double_support"]
 
 
 @dataclass(frozen=True)
@@ -86,3 +93,65 @@ def plan_double_support(
             rhs.append(float(np.asarray(mid_zmp, dtype=float)[axis]))
         polys.append(Polynomial(np.linalg.solve(a, np.array(rhs))))
     return DoubleSupport(polys=(polys[0], polys[1]), duration=float(duration))
+
+
+def fit_double_support(
+    start: ArrayLike,
+    end: ArrayLike,
+    duration: float,
+    *,
+    com_height: float,
+    gravity: float,
+    tau: ArrayLike,
+    zmp_target: ArrayLike,
+    order: int = 9,
+) -> DoubleSupport:
+    """A CoM polynomial of one double support whose point-mass ZMP follows a target.
+
+    The polynomial matches position, velocity and acceleration of (x, y) at both ends
+    (six conditions per axis, so the phase joins its neighbours C²); its other
+    ``order − 5`` coefficients minimize ``Σ |p(τ) − z p̈(τ)/g − target(τ)|²`` over the
+    samples ``τ``. The boundary conditions are met exactly (null-space method); time is
+    scaled to [0, 1] inside for conditioning.
+
+    Args:
+        start: (3, 2) position, velocity and acceleration of (x, y) at the start, world
+            frame [m, m/s, m/s²].
+        end: (3, 2) the same at the end.
+        duration: phase length T [s].
+        com_height: constant CoM height z [m].
+        gravity: g [m/s²].
+        tau: (K,) local sample times in [0, T] [s].
+        zmp_target: (K, 2) the point-mass ZMP ``p − z p̈ / g`` wanted at ``tau`` [m]
+            (for a ZMP path ``r(τ)`` with the IAMR ``L̇``: ``r + (L̇y, −L̇x) / (m g)``).
+        order: polynomial order, at least 6.
+
+    Returns:
+        The fitted polynomials, in local time τ [s].
+    """
+    if order < 6:
+        raise ValueError(f"order={order} must be >= 6 (5 leaves nothing to fit)")
+    s = np.asarray(start, dtype=float).reshape(3, 2)
+    e = np.asarray(end, dtype=float).reshape(3, 2)
+    tau = np.asarray(tau, dtype=float).ravel()
+    target = np.asarray(zmp_target, dtype=float).reshape(tau.size, 2)
+    big_t = float(duration)
+    # In scaled time σ = τ/T: dp/dτ = (dp/dσ)/T, d²p/dτ² = (d²p/dσ²)/T².
+    scale = np.array([1.0, 1.0 / big_t, 1.0 / big_t**2])[:, None]
+    bc = np.vstack([_boundary_rows(0.0, order) * scale, _boundary_rows(1.0, order) * scale])
+    k = np.arange(order + 1, dtype=float)
+    sigma = (tau / big_t)[:, None]
+    power = sigma**k
+    second = np.where(k >= 2, k * (k - 1) * sigma ** np.maximum(k - 2, 0), 0.0) / big_t**2
+    zmp_rows = power - com_height / gravity * second
+    # Null space of the boundary conditions: c = c_bc + N y.
+    _, sv, vt = np.linalg.svd(bc)
+    null = vt[len(sv) :].T
+    polys = []
+    for axis in range(2):
+        rhs = np.array([*s[:, axis], *e[:, axis]])
+        c_bc = np.linalg.lstsq(bc, rhs, rcond=None)[0]
+        y = np.linalg.lstsq(zmp_rows @ null, target[:, axis] - zmp_rows @ c_bc, rcond=None)[0]
+        c_sigma = c_bc + null @ y
+        polys.append(Polynomial(c_sigma / big_t**k))  # back to local time τ
+    return DoubleSupport(polys=(polys[0], polys[1]), duration=big_t)

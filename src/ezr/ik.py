@@ -140,7 +140,8 @@ def _expand(q6: _FloatArray) -> _FloatArray:
 
 
 @numba.njit(cache=True)
-def _kinematics(
+def _kinematics_into(
+    ws: tuple[_FloatArray, ...],
     q13: _FloatArray,
     parent: NDArray[np.int64],
     body_pos: _FloatArray,
@@ -153,20 +154,19 @@ def _kinematics(
     site_body: NDArray[np.int64],
     site_pos: _FloatArray,
     want_jac: bool,
-) -> tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray]:
+) -> None:
     """CoM, the two sole sites and their 13-joint Jacobians, pelvis at the origin, level.
 
-    Returns ``com (3,)``, ``sites (2, 3)`` (right, left), ``jac_com (3, 13)`` and
-    ``jac_sites (2, 3, 13)``. Body 1 is the floating pelvis. Scalar loops throughout:
-    the tree is small, so array temporaries would cost more than the arithmetic.
+    Writes into the workspace ``ws`` (:func:`_workspace`): ``com (3,)``, ``sites (2, 3)``
+    (right, left), ``jac_com (3, 13)`` and ``jac_sites (2, 3, 13)`` (only with
+    ``want_jac``). Body 1 is the floating pelvis. Scalar loops and a reused workspace
+    throughout: the tree is small, so allocations and array temporaries would cost
+    more than the arithmetic.
     """
     nb = parent.shape[0]
-    xpos = np.zeros((nb, 3))
-    xmat = np.zeros((nb, 3, 3))
-    anchor = np.zeros((nb, 3))
-    axis = np.zeros((nb, 3))
-    rot = np.empty((3, 3))
-    rj = np.empty((3, 3))
+    xpos, xmat, anchor, axis, rot, rj, sub_m, sub_mc, com, sites, jac_com, jac_sites = ws
+    xpos[:] = 0.0
+    xmat[:] = 0.0
     for i in range(3):
         xmat[0, i, i] = 1.0
         xmat[1, i, i] = 1.0
@@ -221,8 +221,8 @@ def _kinematics(
                 for c in range(3):
                     xmat[b, i, c] = rot[i, c]
     # Body CoMs and subtree masses / CoMs.
-    sub_m = np.zeros(nb)
-    sub_mc = np.zeros((nb, 3))
+    sub_m[0] = 0.0
+    sub_mc[0] = 0.0
     for b in range(1, nb):
         sub_m[b] = mass[b]
         for i in range(3):
@@ -236,10 +236,8 @@ def _kinematics(
         for i in range(3):
             sub_mc[p, i] += sub_mc[b, i]
     total = sub_m[1]
-    com = np.empty(3)
     for i in range(3):
         com[i] = sub_mc[1, i] / total
-    sites = np.zeros((2, 3))
     for s in range(2):
         b = site_body[s]
         for i in range(3):
@@ -247,9 +245,9 @@ def _kinematics(
             for k in range(3):
                 acc += xmat[b, i, k] * site_pos[s, k]
             sites[s, i] = acc
-    jac_com = np.zeros((3, 13))
-    jac_sites = np.zeros((2, 3, 13))
     if want_jac:
+        jac_com[:] = 0.0
+        jac_sites[:] = 0.0
         for b in range(2, nb):
             j = body_jnt[b]
             if j < 0:
@@ -275,19 +273,72 @@ def _kinematics(
                     jac_sites[s, 1, j] = w2 * r0 - w0 * r2
                     jac_sites[s, 2, j] = w0 * r1 - w1 * r0
                 b = parent[b]
-    return com, sites, jac_com, jac_sites
+
+
+@numba.njit(cache=True)
+def _workspace(nb: int) -> tuple[_FloatArray, ...]:
+    """Scratch arrays of :func:`_kinematics_into` for a tree of ``nb`` bodies."""
+    return (
+        np.zeros((nb, 3)),  # xpos
+        np.zeros((nb, 3, 3)),  # xmat
+        np.zeros((nb, 3)),  # anchor
+        np.zeros((nb, 3)),  # axis
+        np.zeros((3, 3)),  # rot
+        np.zeros((3, 3)),  # rj
+        np.zeros(nb),  # sub_m
+        np.zeros((nb, 3)),  # sub_mc
+        np.zeros(3),  # com
+        np.zeros((2, 3)),  # sites
+        np.zeros((3, 13)),  # jac_com
+        np.zeros((2, 3, 13)),  # jac_sites
+    )
+
+
+@numba.njit(cache=True)
+def _kinematics(
+    q13: _FloatArray,
+    parent: NDArray[np.int64],
+    body_pos: _FloatArray,
+    body_rot: _FloatArray,
+    body_jnt: NDArray[np.int64],
+    jnt_axis: _FloatArray,
+    jnt_pos: _FloatArray,
+    mass: _FloatArray,
+    ipos: _FloatArray,
+    site_body: NDArray[np.int64],
+    site_pos: _FloatArray,
+    want_jac: bool,
+) -> tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray]:
+    """:func:`_kinematics_into` with fresh arrays: ``com, sites, jac_com, jac_sites``."""
+    ws = _workspace(parent.shape[0])
+    _kinematics_into(
+        ws, q13, parent, body_pos, body_rot, body_jnt, jnt_axis, jnt_pos, mass, ipos,
+        site_body, site_pos, want_jac,
+    )  # fmt: skip
+    return ws[8], ws[9], ws[10], ws[11]
 
 
 @numba.njit(cache=True)
 def _inverse(a: _FloatArray) -> tuple[_FloatArray, bool]:
-    """Inverse of a small square matrix by Gauss-Jordan elimination, partial pivoting.
+    """Inverse of a small square matrix; returns it and whether ``a`` was invertible."""
+    inv = np.empty_like(a)
+    ok = _inverse_into(a, a.copy(), inv)
+    return inv, ok
 
-    Returns the inverse and whether ``a`` was invertible (a zero pivot makes it false).
-    A hand-written loop: for a 6×6 matrix LAPACK's call overhead is most of the cost.
+
+@numba.njit(cache=True)
+def _inverse_into(a: _FloatArray, m: _FloatArray, inv: _FloatArray) -> bool:
+    """Invert ``a`` into ``inv`` by Gauss-Jordan elimination with partial pivoting.
+
+    ``m`` is scratch of ``a``'s shape. Returns whether ``a`` was invertible (a zero pivot
+    makes it false). A hand-written loop: for a 6×6 matrix LAPACK's call overhead and
+    the allocations are most of the cost.
     """
     n = a.shape[0]
-    m = a.copy()
-    inv = np.eye(n)
+    for r in range(n):
+        for c in range(n):
+            m[r, c] = a[r, c]
+            inv[r, c] = 1.0 if r == c else 0.0
     for col in range(n):
         piv = col
         big = abs(m[col, col])
@@ -296,7 +347,7 @@ def _inverse(a: _FloatArray) -> tuple[_FloatArray, bool]:
                 big = abs(m[r, col])
                 piv = r
         if big == 0.0 or not np.isfinite(big):
-            return inv, False
+            return False
         if piv != col:
             for c in range(n):
                 m[col, c], m[piv, c] = m[piv, c], m[col, c]
@@ -312,7 +363,7 @@ def _inverse(a: _FloatArray) -> tuple[_FloatArray, bool]:
                     for c in range(n):
                         m[r, c] -= f * m[col, c]
                         inv[r, c] -= f * inv[col, c]
-    return inv, True
+    return True
 
 
 @numba.njit(cache=True)
@@ -324,6 +375,68 @@ def _norm1(a: _FloatArray) -> float:
             s += abs(a[r, c])
         best = max(best, s)
     return best
+
+
+@numba.njit(cache=True)
+def _residual_jacobian_into(
+    ws: tuple[_FloatArray, ...],
+    out: tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray, _FloatArray],
+    q6: _FloatArray,
+    target: _FloatArray,
+    hmap: _FloatArray,
+    parent: NDArray[np.int64],
+    body_pos: _FloatArray,
+    body_rot: _FloatArray,
+    body_jnt: NDArray[np.int64],
+    jnt_axis: _FloatArray,
+    jnt_pos: _FloatArray,
+    mass: _FloatArray,
+    ipos: _FloatArray,
+    site_body: NDArray[np.int64],
+    site_pos: _FloatArray,
+) -> None:
+    """Residual ``P(Q) - target`` (6,), Jacobian dP/dQ (6, 6), right sole in pelvis frame.
+
+    Writes into ``out = (q13, res, jac, right_sole, jac_sole)``, ``jac_sole`` (3, 6) being
+    the Jacobian of the right sole (pelvis frame) with respect to Q.
+    """
+    q13, res, jac, sole, jac_sole = out
+    for base, k in ((0, 0), (6, 3)):
+        q13[base] = 0.0
+        q13[base + 1] = q6[k]
+        q13[base + 5] = -q6[k]
+        q13[base + 2] = q6[k + 1]
+        q13[base + 4] = q6[k + 2]
+        q13[base + 3] = -(q6[k + 1] + q6[k + 2])
+    q13[12] = 0.0
+    _kinematics_into(
+        ws, q13, parent, body_pos, body_rot, body_jnt, jnt_axis, jnt_pos, mass, ipos,
+        site_body, site_pos, True,
+    )  # fmt: skip
+    com, sites, jc, js = ws[8], ws[9], ws[10], ws[11]
+    for i in range(3):
+        sole[i] = sites[0, i]
+        res[i] = com[i] - sites[0, i] - target[i]
+        res[3 + i] = sites[1, i] - sites[0, i] - target[3 + i]
+        for c in range(6):
+            a = 0.0
+            b = 0.0
+            r = 0.0
+            for k in range(13):
+                h = hmap[k, c]
+                if h != 0.0:
+                    a += (jc[i, k] - js[0, i, k]) * h
+                    b += (js[1, i, k] - js[0, i, k]) * h
+                    r += js[0, i, k] * h
+            jac[i, c] = a
+            jac[3 + i, c] = b
+            jac_sole[i, c] = r
+
+
+@numba.njit(cache=True)
+def _outputs() -> tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray, _FloatArray]:
+    """Output arrays of :func:`_residual_jacobian_into`."""
+    return np.zeros(13), np.zeros(6), np.zeros((6, 6)), np.zeros(3), np.zeros((3, 6))
 
 
 @numba.njit(cache=True)
@@ -342,35 +455,13 @@ def _residual_jacobian(
     site_body: NDArray[np.int64],
     site_pos: _FloatArray,
 ) -> tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray]:
-    """Residual ``P(Q) - target`` (6,), Jacobian dP/dQ (6, 6), right sole in pelvis frame.
-
-    Also returns the Jacobian (3, 6) of the right sole (pelvis frame) with respect to Q.
-    """
-    q13 = _expand(q6)
-    com, sites, jc, js = _kinematics(
-        q13, parent, body_pos, body_rot, body_jnt, jnt_axis, jnt_pos, mass, ipos,
-        site_body, site_pos, True,
+    """:func:`_residual_jacobian_into` with fresh arrays: ``res, jac, sole, jac_sole``."""
+    out = _outputs()
+    _residual_jacobian_into(
+        _workspace(parent.shape[0]), out, q6, target, hmap, parent, body_pos, body_rot,
+        body_jnt, jnt_axis, jnt_pos, mass, ipos, site_body, site_pos,
     )  # fmt: skip
-    res = np.empty(6)
-    jac = np.zeros((6, 6))
-    jac_sole = np.zeros((3, 6))
-    for i in range(3):
-        res[i] = com[i] - sites[0, i] - target[i]
-        res[3 + i] = sites[1, i] - sites[0, i] - target[3 + i]
-        for c in range(6):
-            a = 0.0
-            b = 0.0
-            r = 0.0
-            for k in range(13):
-                h = hmap[k, c]
-                if h != 0.0:
-                    a += (jc[i, k] - js[0, i, k]) * h
-                    b += (js[1, i, k] - js[0, i, k]) * h
-                    r += js[0, i, k] * h
-            jac[i, c] = a
-            jac[3 + i, c] = b
-            jac_sole[i, c] = r
-    return res, jac, sites[0].copy(), jac_sole
+    return out[1], out[2], out[3], out[4]
 
 
 @numba.njit(cache=True)
@@ -411,19 +502,25 @@ def _solve_series(
     sole = np.zeros((n, 3))
     q = q6_start.copy()
     per_sample = guesses.shape[0] == n
+    ws = _workspace(parent.shape[0])
+    out = _outputs()
+    res, jac, rs = out[1], out[2], out[3]
+    scratch = np.empty((6, 6))
+    inv = np.empty((6, 6))
+    dq = np.empty(6)
     for s in range(n):
         if per_sample:
-            q = guesses[s].copy()
+            q[:] = guesses[s]
         elif predict and s >= 2:
-            q = 2.0 * q_out[s - 1] - q_out[s - 2]
+            q[:] = 2.0 * q_out[s - 1] - q_out[s - 2]
         elif s >= 1:
-            q = q_out[s - 1].copy()
+            q[:] = q_out[s - 1]
         status = _STATUS_NO_CONVERGENCE
         err = np.inf
         for it in range(max_iter + 1):
-            res, jac, rs, _ = _residual_jacobian(
-                q, targets[s], hmap, parent, body_pos, body_rot, body_jnt, jnt_axis,
-                jnt_pos, mass, ipos, site_body, site_pos,
+            _residual_jacobian_into(
+                ws, out, q, targets[s], hmap, parent, body_pos, body_rot, body_jnt,
+                jnt_axis, jnt_pos, mass, ipos, site_body, site_pos,
             )  # fmt: skip
             err = np.max(np.abs(res))
             if err < tol:
@@ -433,17 +530,19 @@ def _solve_series(
                 break
             if it == max_iter or not np.isfinite(err):
                 break
-            inv, ok = _inverse(jac)
-            if not ok:
+            if not _inverse_into(jac, scratch, inv):
                 status = _STATUS_ILL_CONDITIONED
                 break
-            dq = inv @ res
+            for i in range(6):
+                dq[i] = 0.0
+                for c in range(6):
+                    dq[i] += inv[i, c] * res[c]
             step = np.max(np.abs(dq))
-            if step > max_step:
-                dq *= max_step / step
-            q = q - dq
+            scale = max_step / step if step > max_step else 1.0
+            for i in range(6):
+                q[i] -= scale * dq[i]
         if status == _STATUS_OK:
-            inv, ok = _inverse(jac)
+            ok = _inverse_into(jac, scratch, inv)
             if -(q[1] + q[2]) < min_knee or -(q[4] + q[5]) < min_knee:
                 status = _STATUS_KNEE_STRAIGHT
             elif not ok or _norm1(jac) * _norm1(inv) > max_cond:
@@ -505,6 +604,8 @@ def _newton_series(
     targets: _FloatArray,
     guesses: _FloatArray,
     max_step: float,
+    min_knee: float,
+    max_cond: float,
     hmap: _FloatArray,
     parent: NDArray[np.int64],
     body_pos: _FloatArray,
@@ -516,33 +617,58 @@ def _newton_series(
     ipos: _FloatArray,
     site_body: NDArray[np.int64],
     site_pos: _FloatArray,
-) -> tuple[_FloatArray, _FloatArray, float]:
+) -> tuple[_FloatArray, _FloatArray, _FloatArray, int, int]:
     """One Newton-Raphson step per sample from ``guesses`` towards ``targets``.
 
     Returns ``Q (N, 6)`` after the step, the right sole in the pelvis frame after it (to
-    first order) ``(N, 3)``, and the largest residual at the guesses (before the step) [m]; NaN when
-    a Jacobian is singular.
+    first order) ``(N, 3)``, the residual of every guess (before its step) ``(N,)`` [m],
+    and the first sample whose guess is singular (straight knee, ill-conditioned or
+    singular Jacobian; -1 if none) with its status code.
     """
     n = targets.shape[0]
     q_out = np.empty((n, 6))
     sole = np.empty((n, 3))
-    worst = 0.0
+    residual = np.empty(n)
+    status = np.zeros(n, dtype=np.int64)
+    ws = _workspace(parent.shape[0])
+    out = _outputs()
+    res, jac, rs, jac_sole = out[1], out[2], out[3], out[4]
+    scratch = np.empty((6, 6))
+    inv = np.empty((6, 6))
+    dq = np.empty(6)
     for s in range(n):
-        res, jac, rs, jac_sole = _residual_jacobian(
-            guesses[s], targets[s], hmap, parent, body_pos, body_rot, body_jnt, jnt_axis,
+        g = guesses[s]
+        _residual_jacobian_into(
+            ws, out, g, targets[s], hmap, parent, body_pos, body_rot, body_jnt, jnt_axis,
             jnt_pos, mass, ipos, site_body, site_pos,
         )  # fmt: skip
-        worst = max(worst, np.max(np.abs(res)))
-        inv, ok = _inverse(jac)
-        if not ok:
-            return q_out, sole, np.nan
-        dq = inv @ res
+        residual[s] = np.max(np.abs(res))
+        ok = _inverse_into(jac, scratch, inv)
+        if -(g[1] + g[2]) < min_knee or -(g[4] + g[5]) < min_knee:
+            status[s] = _STATUS_KNEE_STRAIGHT
+            continue
+        if not ok or _norm1(jac) * _norm1(inv) > max_cond:
+            status[s] = _STATUS_ILL_CONDITIONED
+            continue
+        scale = 1.0
+        for i in range(6):
+            dq[i] = 0.0
+            for c in range(6):
+                dq[i] += inv[i, c] * res[c]
         step = np.max(np.abs(dq))
         if step > max_step:
-            dq *= max_step / step
-        q_out[s] = guesses[s] - dq
-        sole[s] = rs - jac_sole @ dq  # to first order, like the step itself
-    return q_out, sole, worst
+            scale = max_step / step
+        for i in range(6):
+            q_out[s, i] = g[i] - scale * dq[i]
+        for i in range(3):
+            acc = rs[i]
+            for c in range(6):
+                acc -= jac_sole[i, c] * scale * dq[c]  # to first order, like the step
+            sole[s, i] = acc
+    for s in range(n):
+        if status[s] != _STATUS_OK:
+            return q_out, sole, residual, s, status[s]
+    return q_out, sole, residual, -1, _STATUS_OK
 
 
 # --------------------------------------------------------------------------- public API
@@ -812,44 +938,62 @@ class CoMIK:
 
     def newton_step(
         self,
+        t: ArrayLike,
         com_pos: ArrayLike,
         foot_left: ArrayLike,
         foot_right: ArrayLike,
         q_guess: ArrayLike,
-    ) -> tuple[_FloatArray, _FloatArray, float]:
-        """One Newton-Raphson step per sample from a nearby joint motion, unchecked.
+    ) -> tuple[IKResult, _FloatArray]:
+        """One Newton-Raphson step per sample from a nearby joint motion.
 
         For iterations in which the targets move a little from pass to pass (the
         ``multibody`` planning iteration): the error after the step is of second order in
-        the target change. Use :meth:`solve_pattern` for a verified solution.
+        the guess's residual, which is returned, so a step from a guess whose residual is
+        ``r`` leaves an error of about ``r² / 0.1 m``. The guesses are checked like
+        :meth:`solve_pattern`'s solutions (knee flexion, Jacobian condition).
 
         Args:
+            t: (N,) sample times [s] (for the error message).
             com_pos: (N, 3) whole-body CoM targets in the world frame [m].
             foot_left: (N, 3) left sole centers [m].
             foot_right: (N, 3) right sole centers [m].
             q_guess: (N, 13) joint motion to step from [rad].
 
         Returns:
-            ``q`` (N, 13) after the step [rad], the pelvis position ``base_pos`` (N, 3)
-            that puts the right sole on ``foot_right`` (to first order in the step) [m],
-            and the largest residual of ``q_guess`` against the targets [m].
+            The joint motion after the step (its ``base_pos`` puts the right sole on
+            ``foot_right`` to first order in the step; ``iterations`` is 1) and the residual
+            (N,) of each guess against its target [m].
 
         Raises:
-            KinematicsError: a Jacobian along the motion is singular.
+            KinematicsError: a guess is at a straight knee or singular.
         """
+        t = np.asarray(t, dtype=float)
         com, left, right = (np.asarray(a, dtype=float) for a in (com_pos, foot_left, foot_right))
         qg = np.asarray(q_guess, dtype=float)
+        n = t.shape[0]
         targets = np.ascontiguousarray(np.hstack([com - right, left - right]))
-        q6, sole, worst = _newton_series(
+        q6, sole, residual, fail, status = _newton_series(
             targets, np.ascontiguousarray(qg[:, list(_FREE)]), self.max_step_rad,
-            self._hmap, *self._tree,
+            self.min_knee_rad, self.max_cond, self._hmap, *self._tree,
         )  # fmt: skip
-        if not np.isfinite(worst):
-            raise KinematicsError("a Jacobian along the motion is singular (Newton step)")
+        if fail >= 0:
+            p = targets[fail]
+            raise KinematicsError(
+                f"IK failed at t={t[fail]:.4f} s (sample {fail}): target "
+                f"P_CR={np.round(p[:3], 6).tolist()} m, P_LR={np.round(p[3:], 6).tolist()} m "
+                f"is unreachable or singular: {_STATUS_TEXT[status]} (need knee >= "
+                f"{self.min_knee_rad} rad and Jacobian condition <= {self.max_cond:g})"
+            )
         q = (self._hmap @ q6.T).T
         q[:, _R_ANKLE_ROLL] = -q[:, _R_HIP_ROLL]
         q[:, _L_ANKLE_ROLL] = -q[:, _L_HIP_ROLL]
-        return q, right - sole, float(worst)
+        base_quat = np.zeros((n, 4))
+        base_quat[:, 0] = 1.0
+        result = IKResult(
+            t=t, q=q, base_pos=right - sole, base_quat=base_quat,
+            iterations=np.ones(n, dtype=np.int64),
+        )  # fmt: skip
+        return result, residual
 
 
 def _vec3(name: str, value: ArrayLike) -> _FloatArray:

@@ -14,18 +14,19 @@ support matches position, velocity and acceleration of the states on either side
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ezr import __version__
-from ezr.double_support import DoubleSupport, plan_double_support
+from ezr.double_support import DoubleSupport, fit_double_support, plan_double_support
 from ezr.footsteps import StepDesign, design_steps
 from ezr.params import Config
 from ezr.pattern import SUPPORT_DOUBLE, SUPPORT_LEFT, SUPPORT_RIGHT, Pattern
 from ezr.single_support import SingleSupport, solve_single_support
-from ezr.swing import swing_trajectory
+from ezr.swing import smoothstep, swing_trajectory
 
 __all__ = ["plan", "sample_count"]
 
@@ -39,6 +40,82 @@ def _world_state(design: StepDesign, ss: SingleSupport, index: int) -> NDArray[n
 
 def _point_mass_zmp(state: NDArray[np.float64], z: float, g: float) -> NDArray[np.float64]:
     return state[0] - z / g * state[2]
+
+
+def _zmp_path(
+    n: int, starts: list[int], m_ss: int, refs: list[NDArray[np.float64]]
+) -> NDArray[np.float64]:
+    """(n, 2) continuous ZMP reference: constant in single support, smoothstep between."""
+    path = np.empty((n, 2))
+    ends = [0, *[i + m_ss for i in starts]]
+    begins = [*starts, n - 1]
+    for k, (a, b) in enumerate(zip(ends, begins, strict=True)):
+        blend = smoothstep((np.arange(a, b + 1) - a) / max(b - a, 1))[0][:, None]
+        path[a : b + 1] = (1.0 - blend) * refs[k] + blend * refs[k + 1]
+        if k < len(starts):
+            path[b : b + m_ss + 1] = refs[k + 1]
+    return path
+
+
+def _lipm_boundaries(
+    config: Config,
+    designs: list[StepDesign],
+    starts: list[int],
+    m_ss: int,
+    refs: list[NDArray[np.float64]],
+    shift: NDArray[np.float64],
+) -> list[StepDesign]:
+    """Single-support boundaries of the ``multibody`` mode from the whole walk's LIPM.
+
+    With the robot's IAMR as an input and no one-body term, the single-support ZMP
+    equations (13) are the linear inverted pendulum ``x − (z/g) ẍ = X + L̇y/(m g)``. This
+    solves that equation over the whole walk at once (second-order differences, the ends
+    at the standing ZMP) for a ZMP reference that is constant in single support and
+    moves smoothly between the feet in double support, and takes the CoM at the start
+    and end of every single support from it. A double support whose ends come from this
+    solution can keep its ZMP on that path (:func:`ezr.double_support.fit_double_support`);
+    the gait designer's boundaries, made for a ZMP that jumps between the feet, cannot
+    when the double support is short or the swing leg's momentum large.
+
+    Args:
+        config: the parameters.
+        designs: the gait designer's steps (footsteps and ZMP references are kept).
+        starts: first sample of each single support.
+        m_ss: samples per single support.
+        refs: ZMP references, standing start, each step, standing end (world) [m].
+        shift: (N, 2) ZMP shift of the IAMR input, ``(L̇x, L̇y) / (m g)`` [m].
+
+    Returns:
+        The designs with new ``com_start_support``, ``com_end_support`` and
+        ``lipm_velocity_start``.
+    """
+    from scipy.linalg import solve_banded
+
+    z, g, dt = config.robot.com_height_m, config.planner.gravity_mps2, config.planner.dt_s
+    n = shift.shape[0]
+    target = _zmp_path(n, starts, m_ss, refs)
+    target[:, 0] += shift[:, 1]
+    target[:, 1] -= shift[:, 0]
+    c = z / (g * dt * dt)
+    bands = np.zeros((3, n))
+    bands[0, 2:] = -c
+    bands[1, 1:-1] = 1.0 + 2.0 * c
+    bands[2, :-2] = -c
+    bands[1, 0] = bands[1, -1] = 1.0  # standing: the CoM over the ZMP at both ends
+    com = solve_banded((1, 1), bands, target)
+    out = []
+    for d, i0 in zip(designs, starts, strict=True):
+        sole = d.sole_world[:2]
+        velocity = (com[i0 + 1] - com[i0 - 1]) / (2.0 * dt)
+        out.append(
+            dataclasses.replace(
+                d,
+                com_start_support=com[i0] - sole,
+                com_end_support=com[i0 + m_ss] - sole,
+                lipm_velocity_start=velocity,
+            )
+        )
+    return out
 
 
 def sample_count(config: Config) -> int:
@@ -89,6 +166,15 @@ def plan(config: Config | None = None, iamr_input: ArrayLike | None = None) -> P
         round((gait.start_s + k * (gait.single_support_s + gait.double_support_s)) / dt)
         for k in range(gait.steps)
     ]
+    standing_end = np.zeros((3, 2))
+    standing_end[0] = [designs[-1].sole_world[0], 0.0]
+    # ZMP references at the ends of every double support, world frame: standing over the
+    # midpoint of the soles, then each single support's constant reference.
+    refs = [np.zeros(2), *[d.zmp_support + d.sole_world[:2] for d in designs]]
+    refs.append(standing_end[0].copy())
+    weight = robot.mass_kg * g
+    if planner.iamr_mode == "multibody":
+        designs = _lipm_boundaries(config, designs, starts, m_ss, refs, u / weight)
     singles = [
         solve_single_support(
             config,
@@ -106,29 +192,47 @@ def plan(config: Config | None = None, iamr_input: ArrayLike | None = None) -> P
     standing_end = np.zeros((3, 2))
     standing_end[0] = [last.sole_world[0], 0.0]
 
-    def transition(start: NDArray[np.float64], end: NDArray[np.float64], T: float) -> DoubleSupport:
+    weight = robot.mass_kg * g
+    # ZMP references at the ends of every double support, world frame: standing over the
+    # midpoint of the soles, then each single support's constant reference.
+    refs = [np.zeros(2), *[d.zmp_support + d.sole_world[:2] for d in designs]]
+    refs.append(standing_end[0].copy())
+
+    def transition(
+        start: NDArray[np.float64], end: NDArray[np.float64], T: float, i0: int, k: int
+    ) -> DoubleSupport:
+        if planner.iamr_mode == "multibody":
+            # Fit the ZMP, with the robot's L̇, to a smooth path between the references.
+            m = round(T / dt)
+            tau = np.arange(m + 1) * dt
+            blend = smoothstep(tau / T)[0][:, None]
+            path = (1.0 - blend) * refs[k] + blend * refs[k + 1]
+            ldot = u[i0 : i0 + m + 1]
+            target = path + np.column_stack([ldot[:, 1], -ldot[:, 0]]) / weight
+            return fit_double_support(
+                start, end, T, com_height=z, gravity=g, tau=tau, zmp_target=target
+            )
         mid = None
         if gait.double_support_order == 6:
             mid = 0.5 * (_point_mass_zmp(start, z, g) + _point_mass_zmp(end, z, g))
         return plan_double_support(start, end, T, com_height=z, gravity=g, mid_zmp=mid)
 
     # Phase list: ("double", DoubleSupport) or ("single", index).
+    first = _world_state(designs[0], singles[0], 0)
     phases: list[tuple[str, Any]] = [
-        (
-            "double",
-            transition(standing_start, _world_state(designs[0], singles[0], 0), gait.start_s),
-        )
+        ("double", transition(standing_start, first, gait.start_s, 0, 0))
     ]
     for k, (d, ss) in enumerate(zip(designs, singles, strict=True)):
         phases.append(("single", k))
+        i_end = starts[k] + m_ss
         if k + 1 < len(designs):
             nxt = _world_state(designs[k + 1], singles[k + 1], 0)
-            phases.append(
-                ("double", transition(_world_state(d, ss, -1), nxt, gait.double_support_s))
-            )
-    phases.append(
-        ("double", transition(_world_state(last, singles[-1], -1), standing_end, gait.stop_s))
-    )
+            ds = transition(_world_state(d, ss, -1), nxt, gait.double_support_s, i_end, k + 1)
+            phases.append(("double", ds))
+    i_end = starts[-1] + m_ss
+    stop = transition(_world_state(last, singles[-1], -1), standing_end, gait.stop_s, i_end,
+                      len(designs))  # fmt: skip
+    phases.append(("double", stop))
 
     t = np.arange(n, dtype=float) * dt
     com_pos = np.zeros((n, 3))
@@ -174,7 +278,7 @@ def plan(config: Config | None = None, iamr_input: ArrayLike | None = None) -> P
                     "t_end": (i0 + m) * dt,
                     "support": None,
                     "sole_center": None,
-                    "order": gait.double_support_order,
+                    "order": int(ds.polys[0].degree()),
                 }
             )
         else:
