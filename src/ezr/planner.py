@@ -205,7 +205,7 @@ def plan(config: Config | None = None, iamr_input: ArrayLike | None = None) -> P
             # Fit the ZMP, with the robot's L̇, to a smooth path between the references.
             m = round(T / dt)
             tau = np.arange(m + 1) * dt
-            blend = smoothstep(tau / T)[0][:, None]
+            blend = smoothstep(np.arange(m + 1, dtype=float) / m)[0][:, None]
             path = (1.0 - blend) * refs[k] + blend * refs[k + 1]
             ldot = u[i0 : i0 + m + 1]
             target = path + np.column_stack([ldot[:, 1], -ldot[:, 0]]) / weight
@@ -227,8 +227,8 @@ def plan(config: Config | None = None, iamr_input: ArrayLike | None = None) -> P
         i_end = starts[k] + m_ss
         if k + 1 < len(designs):
             nxt = _world_state(designs[k + 1], singles[k + 1], 0)
-            ds = transition(_world_state(d, ss, -1), nxt, gait.double_support_s, i_end, k + 1)
-            phases.append(("double", ds))
+            between = transition(_world_state(d, ss, -1), nxt, gait.double_support_s, i_end, k + 1)
+            phases.append(("double", between))
     i_end = starts[-1] + m_ss
     stop = transition(_world_state(last, singles[-1], -1), standing_end, gait.stop_s, i_end,
                       len(designs))  # fmt: skip
