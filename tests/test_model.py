@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from ezr.robot import JOINT_NAMES, load_model, standing_robot_params
+from ezr.robot import HIP_HEIGHT_STAND_M, JOINT_NAMES, load_model, standing_robot_params
 
 STAND_SECONDS = 2.0
 MAX_DROP_M = 0.01
@@ -50,7 +50,7 @@ def test_stand_keyframe_geometry() -> None:
     np.testing.assert_allclose(right, [0.0, -0.08, 0.0], atol=COM_TOL_M)
     np.testing.assert_allclose(left, [0.0, 0.08, 0.0], atol=COM_TOL_M)
     np.testing.assert_allclose(data.subtree_com[0][:2], 0.5 * (left + right)[:2], atol=COM_TOL_M)
-    assert data.qpos[2] == pytest.approx(0.55, abs=1e-6)
+    assert data.qpos[2] == pytest.approx(HIP_HEIGHT_STAND_M, abs=1e-6)
     np.testing.assert_allclose(data.ctrl, data.qpos[7:], atol=1e-12)
     # feet flat, pelvis level
     for body in ("pelvis", "right_foot", "left_foot"):
@@ -94,4 +94,6 @@ def test_standing_params_match_mujoco() -> None:
     assert params.foot_width_m == pytest.approx(0.12)
     assert params.hip_width_m == pytest.approx(0.16)
     assert params.leg_length_m == pytest.approx(0.59)
-    assert params.com_above_hip_m == pytest.approx(params.com_height_m - 0.55, abs=1e-6)
+    assert params.com_above_hip_m == pytest.approx(
+        params.com_height_m - HIP_HEIGHT_STAND_M, abs=1e-6
+    )

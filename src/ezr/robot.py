@@ -46,7 +46,7 @@ JOINT_NAMES: tuple[str, ...] = (
 )
 
 #: Pelvis (hip joint) height above the floor in the ``stand`` keyframe [m].
-HIP_HEIGHT_STAND_M = 0.55
+HIP_HEIGHT_STAND_M = 0.525
 
 _MODEL_DIR = "models/mari3"
 

@@ -48,7 +48,7 @@
   </default>
 
   <worldbody>
-    <body name="pelvis" pos="0 0 0.55" childclass="mari3">
+    <body name="pelvis" pos="0 0 0.525" childclass="mari3">
       <inertial pos="0 0 0.03" mass="6.0" diaginertia="0.041 0.020 0.047"/>
       <freejoint name="root"/>
       <geom class="visual" type="box" size="0.08 0.13 0.06" pos="0 0 0.03"/>
@@ -152,15 +152,15 @@
   </sensor>
 
   <keyframe>
-    <!-- Computed by ezr.robot.compute_stand_qpos(): hip height 0.55 m, soles flat at
+    <!-- Computed by ezr.robot.compute_stand_qpos(): hip height 0.525 m, soles flat at
          x=0, y=±0.08, whole-body CoM over their midpoint. -->
     <key name="stand"
-         qpos="-0.0194937050059099 0 0.549999999999914 1 0 0 0
-               0 0 -0.433397604420862 0.785616048650637 -0.352218444229775 0
-               0 0 -0.433397604420862 0.785616048650637 -0.352218444229775 0
+         qpos="-0.024278031334846698 0 0.524999999999999 1 0 0 0
+               0 0 -0.5560911706954145 1.0055668254422296 -0.44947565474681517 0
+               0 0 -0.5560911706954145 1.0055668254422296 -0.44947565474681517 0
                0"
-         ctrl="0 0 -0.433397604420862 0.785616048650637 -0.352218444229775 0
-               0 0 -0.433397604420862 0.785616048650637 -0.352218444229775 0
+         ctrl="0 0 -0.5560911706954145 1.0055668254422296 -0.44947565474681517 0
+               0 0 -0.5560911706954145 1.0055668254422296 -0.44947565474681517 0
                0"/>
   </keyframe>
 </mujoco>
