@@ -127,7 +127,8 @@ def test_solve_pattern_reproduces_targets_in_mujoco(ik: CoMIK) -> None:
     com = np.zeros((n, 3))
     com[:, 0] = 0.03 * np.sin(2 * np.pi * t)
     com[:, 1] = 0.06 * np.sin(np.pi * t)
-    com[:, 2] = 0.5746787 - 0.01 * (1 - np.cos(2 * np.pi * t))
+    stand_z = ik.com_and_soles(ik.q_stand)[0][2] - ik.com_and_soles(ik.q_stand)[1][2]
+    com[:, 2] = stand_z - 0.01 * (1 - np.cos(2 * np.pi * t))
     right = np.tile([0.0, -0.08, 0.0], (n, 1))
     left = np.tile([0.0, 0.08, 0.0], (n, 1))
     swing = (t > 0.3) & (t < 0.9)

@@ -111,6 +111,6 @@ def test_stride_the_model_cannot_reach_names_stride(default_config):
     # A robot description that puts the hips too low passes the planner's geometric
     # check; the inverse kinematics of the real model then finds the knee straight.
     robot = dataclasses.replace(default_config.robot, com_above_hip_m=0.08)
-    cfg = dataclasses.replace(default_config, robot=robot).replace(gait={"stride_m": 0.2})
-    with pytest.raises(KinematicsError, match=r"stride_m=0.2 is out of reach .* IK failed at t="):
+    cfg = dataclasses.replace(default_config, robot=robot).replace(gait={"stride_m": 0.3})
+    with pytest.raises(KinematicsError, match=r"stride_m=0.3 is out of reach .* IK failed at t="):
         plan_pattern(cfg)

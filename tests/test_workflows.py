@@ -97,11 +97,16 @@ def test_demo_two_steps_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture
     assert (out / "euler" / "walk.mp4").stat().st_size > 10_000  # video of the paper's mode
     assert not (out / "zero" / "walk.mp4").exists()
     _check_png(out / "torso_compare.png")
+    _check_png(out / "iamr_compare.png")
+    _check_png(out / "steps.png")
     both = json.loads((out / "metrics.json").read_text())
     assert set(both) == {"euler", "zero", "multibody"}
     table = (out / "comparison.md").read_text()
     assert "| metric | euler | zero | multibody |" in table
     assert "torso roll p-p" in summary["table"]
+    assert "plan: multibody ZMP error RMS x" in summary["table"]
+    assert both["multibody"]["multibody_zmp"]["iterations"] >= 2
+    assert both["multibody"]["multibody_zmp"]["iamr_correlation"][1] > 0.999
     assert "ezr demo" in capsys.readouterr().err  # the progress bar goes to stderr
 
 

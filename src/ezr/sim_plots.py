@@ -22,13 +22,16 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
+    from ezr.pattern import Pattern
     from ezr.simulate import SimulationResult
 
 __all__ = [
     "FIGURE_NAMES",
     "plot_com",
     "plot_grf",
+    "plot_iamr_compare",
     "plot_simulation",
+    "plot_step_traces",
     "plot_torso",
     "plot_torso_compare",
     "plot_zmp",
@@ -143,6 +146,96 @@ def plot_torso_compare(results: Mapping[str, SimulationResult], path: str | Path
     stab = "no stabilizer" if stabilizers == {"None"} else f"stabilizer {', '.join(stabilizers)}"
     ax.set_title(f"Torso angles by IAMR mode (simulation, {stab})")
     ax.legend(loc="upper left", fontsize=8, ncols=3)
+    return save_figure(fig, path)
+
+
+def _mode_color(i: int) -> str:
+    return ("tab:red", "tab:green", "tab:blue", "tab:orange", "tab:purple")[i % 5]
+
+
+def plot_iamr_compare(patterns: Mapping[str, Pattern], path: str | Path, steps: int = 3) -> Path:
+    """Each planner's IAMR against the robot's true centroidal L̇ along its own plan.
+
+    Two panels (L̇x, L̇y) over ``steps`` steps from the second single support: per mode,
+    the IAMR its ZMP equations used (``pattern.iamr``, dashed) and the whole robot's
+    centroidal angular momentum rate along the planned joint motion (MuJoCo inverse
+    dynamics, ``pattern.extra["multibody_angmom_rate"]``, solid); the legend gives their
+    correlation over single support.
+    """
+    fig, axes = _figure(2, 1, figsize=(10, 6), sharex=True)
+    first = next(iter(patterns.values()))
+    singles = [ph for ph in first.phases if ph["kind"] == "single"]
+    t0 = singles[min(1, len(singles) - 1)]["t_start"]
+    t1 = singles[min(steps, len(singles) - 1)]["t_end"]
+    window = (first.t >= t0) & (first.t <= t1)
+    for ax in axes:
+        shade_phases(ax, first.t[window], first.support[window])
+    for i, (mode, pattern) in enumerate(patterns.items()):
+        robot = pattern.extra.get("multibody_angmom_rate")
+        if robot is None:
+            continue
+        single = pattern.support != 0
+        for axis, ax in enumerate(axes):
+            a, b = pattern.iamr[single, axis], robot[single, axis]
+            corr = np.corrcoef(a, b)[0, 1] if np.std(a) > 1e-12 else float("nan")
+            color = _mode_color(i)
+            ax.plot(pattern.t[window], robot[window, axis], color=color, lw=1.0,
+                    label=f"robot L̇ along the '{mode}' plan")  # fmt: skip
+            ax.plot(pattern.t[window], pattern.iamr[window, axis], color=color, lw=1.6,
+                    ls="--", label=f"'{mode}' planner IAMR (corr {corr:+.2f})")  # fmt: skip
+    for axis, ax in enumerate(axes):
+        ax.set_ylabel(f"L̇{'xy'[axis]} about the CoM [N·m]")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8)
+    axes[-1].set_xlabel("t [s]")
+    axes[0].set_title("Planner IAMR against the whole robot's centroidal L̇ (planned motion)")
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def plot_step_traces(results: Mapping[str, SimulationResult], path: str | Path) -> Path:
+    """Per-step traces: torso roll and the measured lateral CoP over every steady step.
+
+    Each steady single support (the 2nd to the second-to-last; all of them in walks of
+    fewer than three steps) is drawn from its start,
+    one thin line per step and the mean thick, with the sign mirrored for left-foot steps
+    so that + is towards the outer edge of the support sole. The torso roll follows the
+    lateral CoP across the sole: the support foot rocks on its (soft) contact.
+    """
+    fig, axes = _figure(2, 1, figsize=(10, 6), sharex=True)
+    for i, (mode, result) in enumerate(results.items()):
+        color = _mode_color(i)
+        singles = [(a, b, s) for a, b, s in result.single_support_intervals()]
+        traces_roll, traces_cop = [], []
+        steady = singles[1:-1] if len(singles) >= 3 else singles
+        for a, b, support in steady:
+            if result.fell and result.fall_time is not None and b > result.fall_time:
+                break
+            sel = (result.t >= a) & (result.t < b)
+            outward = 1.0 if support == SUPPORT_LEFT else -1.0
+            traces_roll.append(np.degrees(result.torso_roll[sel]) * outward)
+            traces_cop.append(result.zmp_support[sel, 1] * outward * 1e3)
+        if not traces_roll:
+            continue
+        length = min(len(r) for r in traces_roll)
+        tau = result.t[:length] - result.t[0]
+        for roll, cop in zip(traces_roll, traces_cop, strict=True):
+            axes[0].plot(tau, roll[:length], color=color, lw=0.4, alpha=0.4)
+            axes[1].plot(tau, cop[:length], color=color, lw=0.4, alpha=0.4)
+        mean_roll = np.mean([r[:length] for r in traces_roll], axis=0)
+        mean_cop = np.nanmean([c[:length] for c in traces_cop], axis=0)
+        axes[0].plot(tau, mean_roll, color=color, lw=2.0,
+                     label=f"{mode}: p-p {np.ptp(mean_roll):.2f}°")  # fmt: skip
+        travel = np.nanmax(mean_cop) - np.nanmin(mean_cop)
+        axes[1].plot(tau, mean_cop, color=color, lw=2.0, label=f"{mode}: p-p {travel:.0f} mm")
+    axes[0].set_ylabel("torso roll, + outward [deg]")
+    axes[1].set_ylabel("lateral CoP in the sole,\n+ outward [mm]")
+    axes[1].set_xlabel("time since the start of the single support [s]")
+    axes[0].set_title("Steady steps overlaid (thin: each step, thick: mean)")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8)
+    fig.tight_layout()
     return save_figure(fig, path)
 
 

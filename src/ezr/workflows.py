@@ -20,6 +20,7 @@ from ezr.pattern import Pattern
 
 __all__ = [
     "COMPARE_MODES",
+    "PLAN_ROWS",
     "SUMMARY_ROWS",
     "compare",
     "demo",
@@ -45,6 +46,16 @@ SUMMARY_ROWS: tuple[tuple[str, str, str, float, str], ...] = (
     ("com_rms_error_m", "CoM RMS error (horizontal)", "mm", 1000.0, ".1f"),
     ("slip_max_m", "max foot slip", "mm", 1000.0, ".1f"),
     ("foot_tilt_max_deg", "support foot tilt max", "deg", 1.0, ".2f"),
+)
+
+#: Rows of :func:`format_table` from the plan's multibody check: key, label, axis.
+PLAN_ROWS: tuple[tuple[str, str, int], ...] = (
+    ("rms_x_m", "plan: multibody ZMP error RMS x [mm]", 0),
+    ("rms_y_m", "plan: multibody ZMP error RMS y [mm]", 0),
+    ("max_x_m", "plan: multibody ZMP error max x [mm]", 0),
+    ("double_support_margin_min_m", "plan: double-support ZMP margin [mm]", 0),
+    ("iamr_correlation", "plan: IAMR vs robot L̇x, correlation", 0),
+    ("iamr_correlation", "plan: IAMR vs robot L̇y, correlation", 1),
 )
 
 #: The IAMR modes :func:`compare` and :func:`demo` show by default: the paper's, its
@@ -89,6 +100,20 @@ def format_table(
                 for c, m in zip(cells, modes, strict=True)
             ]
         rows.append([name, *cells])
+    for key, label, axis in PLAN_ROWS:
+        cells = []
+        for m in modes:
+            value = metrics_by_mode[m].get("multibody_zmp", {}).get(key)
+            if isinstance(value, list):
+                value = value[axis]
+            if value is None:
+                cells.append("n/a")
+            elif key.endswith("_m"):
+                cells.append(f"{value * 1000:.2f}")
+            else:
+                cells.append(f"{value:+.3f}")
+        if any(c != "n/a" for c in cells):
+            rows.append([label, *cells])
     stabilizers = [str(metrics_by_mode[m].get("stabilizer")) for m in modes]
     rows.append(["stabilizer", *("none" if s == "None" else s for s in stabilizers)])
     rows.append(["steps", *(_cell(metrics_by_mode[m].get("steps"), 1.0, "") for m in modes)])
@@ -183,6 +208,8 @@ def compare(
 
     Writes ``out_dir/<mode>/`` (``pattern.npz``, ``sim.npz``, ``metrics.json``, the
     figures, ``walk.mp4`` for the modes in ``video``), ``out_dir/torso_compare.png``,
+    ``out_dir/iamr_compare.png`` (each planner's IAMR against the robot's centroidal L̇),
+    ``out_dir/steps.png`` (torso roll and lateral CoP over the steady steps),
     ``out_dir/comparison.md`` and ``out_dir/metrics.json`` (one entry per mode).
 
     Args:
@@ -202,7 +229,7 @@ def compare(
     from ezr.errors import ConfigError
     from ezr.pipeline import plan_and_check
     from ezr.report import write_pattern_outputs
-    from ezr.sim_plots import plot_torso_compare
+    from ezr.sim_plots import plot_iamr_compare, plot_step_traces, plot_torso_compare
     from ezr.simulate import simulate
 
     modes = list(modes)
@@ -222,6 +249,7 @@ def compare(
             progress(min(1.0, (i + within) * share), what)
 
     results: dict[str, Any] = {}
+    patterns: dict[str, Pattern] = {}
     metrics: dict[str, dict[str, Any]] = {}
     with staged_directory(out_dir) as stage:
         for i, mode in enumerate(modes):
@@ -241,7 +269,10 @@ def compare(
             report(i, 0.8, f"{mode}: writing")
             metrics[mode] = _write_run(result, folder, {"multibody_zmp": multibody[mode]})
             results[mode] = result
+            patterns[mode] = pattern
         plot_torso_compare(results, stage / "torso_compare.png")
+        plot_iamr_compare(patterns, stage / "iamr_compare.png")
+        plot_step_traces(results, stage / "steps.png")
         write_json(stage / "metrics.json", metrics)
         (stage / "comparison.md").write_text(_comparison_md(metrics, config), encoding="utf-8")
         report(len(modes), 0.0, "done")
@@ -270,8 +301,18 @@ def _comparison_md(metrics: Mapping[str, Mapping[str, Any]], config: Config) -> 
     ]
     if fell:
         lines += [f"**The robot fell in mode(s): {', '.join(fell)}.**", ""]
-    lines += ["Figures: `torso_compare.png`, and per mode `<mode>/grf.png`, `torso.png`, "
-              "`com.png`, `zmp.png`.", ""]  # fmt: skip
+    lines += [
+        "The `plan:` rows are the planned motion's own multibody ZMP (MuJoCo inverse "
+        "dynamics of the joint pattern) against its reference in single support, the "
+        "smallest margin of that ZMP inside both feet in double support, and how well the "
+        "planner's IAMR correlates with the robot's true centroidal L̇ (n/a: the planner "
+        "has none).",
+        "",
+        "Figures: `torso_compare.png`, `iamr_compare.png` (planner IAMR against the "
+        "robot's L̇), `steps.png` (torso roll and lateral CoP over the steady steps), and "
+        "per mode `<mode>/grf.png`, `torso.png`, `com.png`, `zmp.png`.",
+        "",
+    ]
     return "\n".join(lines)
 
 
