@@ -74,6 +74,10 @@ def walk(point: tuple[str, float, float, float]) -> dict[str, Any]:
     return row
 
 
+def _key(row: dict[str, Any]) -> tuple[str, float, float, float]:
+    return (row["mode"], row["stride_m"], row["single_support_s"], row["double_support_s"])
+
+
 def cell(row: dict[str, Any]) -> str:
     if row["error"]:
         return "reach" if row["error"] == "KinematicsError" else "plan fails"
@@ -101,8 +105,8 @@ def report(rows: list[dict[str, Any]]) -> str:
         for stride in STRIDES:
             cells = []
             for t_ss, t_ds in TIMINGS:
-                match = [r for r in rows if r["mode"] == mode and r["stride_m"] == stride
-                         and r["single_support_s"] == t_ss and r["double_support_s"] == t_ds]  # fmt: skip
+                key = (mode, stride, t_ss, t_ds)
+                match = [r for r in rows if _key(r) == key]
                 cells.append(cell(match[0]) if match else "")
             lines.append(f"| {stride:.2f} | " + " | ".join(cells) + " |")
         lines.append("")
