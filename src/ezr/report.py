@@ -92,12 +92,17 @@ def pattern_summary(pattern: Pattern) -> str:
 def multibody_table(results: dict[str, dict[str, Any]]) -> str:
     """A text table of the multibody ZMP error per IAMR mode (single support) [mm]."""
     lines = [
-        "  multibody ZMP vs reference, single support [mm]:",
-        f"    {'IAMR mode':<20}{'RMS x':>8}{'RMS y':>8}{'max x':>8}{'max y':>8}",
+        "  multibody ZMP vs reference, single support [mm]; its margin inside both feet in "
+        "double support [mm]:",
+        f"    {'IAMR mode':<20}{'RMS x':>8}{'RMS y':>8}{'max x':>8}{'max y':>8}"
+        f"{'DS margin':>11}{'passes':>8}",
     ]
     for mode, m in results.items():
+        passes = m.get("iterations")
         lines.append(
             f"    {mode:<20}{m['rms_x_m'] * 1e3:8.2f}{m['rms_y_m'] * 1e3:8.2f}"
             f"{m['max_x_m'] * 1e3:8.2f}{m['max_y_m'] * 1e3:8.2f}"
+            f"{m['double_support_margin_min_m'] * 1e3:11.1f}"
+            f"{'' if passes is None else passes:>8}"
         )
     return "\n".join(lines)
