@@ -132,11 +132,12 @@ def plan_multibody(config: Config, model: mujoco.MjModel | None = None) -> Multi
     """
     from ezr.centroidal import Centroidal
     from ezr.ik import CoMIK
+    from ezr.pipeline import reach_hint
     from ezr.planner import plan, sample_count
     from ezr.robot import JOINT_NAMES, load_model
 
     config = config.replace(planner={"iamr_mode": "multibody"})
-    planner, gait = config.planner, config.gait
+    planner = config.planner
     model = load_model() if model is None else model
     ik = CoMIK(model)
     dynamics = Centroidal(model)
@@ -149,11 +150,8 @@ def plan_multibody(config: Config, model: mujoco.MjModel | None = None) -> Multi
     passes: list[dict[str, Any]] = []
 
     def reach_error(k: int, exc: KinematicsError) -> KinematicsError:
-        return KinematicsError(
-            f"stride_m={gait.stride_m} is out of reach for the model (step_width_m="
-            f"{gait.step_width_m}, com_height_m={config.robot.com_height_m:.4f}) in pass "
-            f"{k} of the multibody iteration: {exc}"
-        )
+        hint = reach_hint(config.to_dict())
+        return KinematicsError(f"{hint}, in pass {k} of the multibody iteration: {exc}")
 
     for k in range(1, planner.multibody_max_iter + 1):
         pattern = plan(config, iamr_input=u)
@@ -183,8 +181,8 @@ def plan_multibody(config: Config, model: mujoco.MjModel | None = None) -> Multi
         if not np.all(np.isfinite(centroidal.zmp)):
             raise ConvergenceError(
                 f"multibody iteration, pass {k}: the planned motion needs the floor to pull "
-                "(no ZMP); the gait is too fast for the robot (lower stride_m or lengthen "
-                "single_support_s)"
+                "(no ZMP); the gait is too fast for the robot (lower stride_m or "
+                "foot_height_m, or lengthen single_support_s or swing_rise_s)"
             )
         single = pattern.support != SUPPORT_DOUBLE
         passes.append(

@@ -6,7 +6,14 @@ input also derive from :class:`ValueError`, so ``except ValueError`` keeps worki
 
 from __future__ import annotations
 
-__all__ = ["ConfigError", "ConvergenceError", "EzrError", "KinematicsError", "SimulationError"]
+__all__ = [
+    "ConfigError",
+    "ConvergenceError",
+    "EzrError",
+    "KinematicsError",
+    "PatternError",
+    "SimulationError",
+]
 
 
 class EzrError(Exception):
@@ -27,3 +34,7 @@ class KinematicsError(EzrError, ValueError):
 
 class SimulationError(EzrError):
     """The MuJoCo simulation could not be set up or run."""
+
+
+class PatternError(EzrError, ValueError):
+    """A pattern (file or object) lacks an array or has one of the wrong kind or values."""

@@ -169,9 +169,13 @@ def _check_reach(config: Config, designs: list[StepDesign]) -> None:
                 reach = float(np.linalg.norm(hip - foot))
                 if reach > limit:
                     raise ConfigError(
-                        f"stride_m={g.stride_m} is out of reach (step_width_m="
-                        f"{g.step_width_m}): step {d.index} needs {reach:.3f} m from hip to "
-                        f"sole but the leg reaches at most {limit:.3f} m (98 % of "
-                        f"leg_length_m={robot.leg_length_m:.3f}) at "
-                        f"com_height_m={robot.com_height_m:.4f}"
+                        f"stride_m={g.stride_m} is out of reach: step {d.index} needs "
+                        f"{reach:.3f} m from hip to sole but the leg reaches at most "
+                        f"{limit:.3f} m (98 % of leg_length_m={robot.leg_length_m:.3f}); the "
+                        f"reach is set by stride_m, step_width_m={g.step_width_m}, zmp_x_m="
+                        f"{g.zmp_x_m}, zmp_y_m={g.zmp_y_m}, single_support_s="
+                        f"{g.single_support_s}, double_support_s={g.double_support_s}, "
+                        f"hip_width_m={robot.hip_width_m:.4g}, com_height_m="
+                        f"{robot.com_height_m:.4f} and com_above_hip_m="
+                        f"{robot.com_above_hip_m:.4g}"
                     )

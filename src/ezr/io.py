@@ -98,22 +98,40 @@ def load_npz(
         required: array names that must be present.
 
     Raises:
-        EzrError: the file is missing, unreadable or lacks a required array.
+        PatternError: the file is missing, unreadable, lacks a required array, or its
+            ``meta`` is not a JSON object.
     """
-    from ezr.errors import EzrError
+    import zipfile
+
+    from ezr.errors import PatternError
 
     path = Path(path)
+    if path.is_dir():
+        raise PatternError(f"{what} file {str(path)!r} is a directory, not an .npz file")
     try:
         with np.load(path, allow_pickle=False) as data:
+            if not hasattr(data, "files"):
+                raise ValueError("it holds a single array, not an .npz archive")
             arrays = {k: data[k] for k in data.files}
     except FileNotFoundError:
-        raise EzrError(f"{what} file {str(path)!r} does not exist") from None
-    except (OSError, ValueError) as exc:
-        raise EzrError(f"{what} file {str(path)!r} cannot be read: {exc}") from None
+        raise PatternError(f"{what} file {str(path)!r} does not exist") from None
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
+        reason = str(exc) or type(exc).__name__
+        raise PatternError(f"{what} file {str(path)!r} cannot be read: {reason}") from None
     missing = [k for k in (*required, "meta") if k not in arrays]
     if missing:
-        raise EzrError(f"{what} file {str(path)!r} lacks {', '.join(missing)}")
-    meta = json.loads(str(arrays.pop("meta")))
+        raise PatternError(f"{what} file {str(path)!r} lacks {', '.join(missing)}")
+    raw = arrays.pop("meta")
+    if raw.dtype.kind not in "US" or raw.shape != ():
+        raise PatternError(f"{what} file {str(path)!r}: meta must be one JSON string")
+    try:
+        meta = json.loads(str(raw))
+    except ValueError as exc:
+        raise PatternError(f"{what} file {str(path)!r}: meta is not JSON ({exc})") from None
+    if not isinstance(meta, dict):
+        raise PatternError(
+            f"{what} file {str(path)!r}: meta must be a JSON object, got {type(meta).__name__}"
+        )
     return arrays, meta
 
 

@@ -36,6 +36,21 @@ __all__ = [
 IamrMode = Literal["euler", "euler_inertia_rate", "zero", "multibody"]
 IAMR_MODES: tuple[str, ...] = get_args(IamrMode)
 
+#: Fewest control periods a phase (single, double, start and stop support) may last: a
+#: phase must be resolved by the samples for its joins to be C² and its start and end
+#: at rest.
+MIN_PHASE_SAMPLES = 20
+#: Fewest control periods of the swing foot's rise (and descent).
+MIN_RISE_SAMPLES = 10
+#: Most samples a planned walk may have (both ends included): about 10 kB of memory per
+#: sample are needed from plan to simulation, so this is about 4 GB at the peak.
+MAX_SAMPLES = 400_000
+#: Longest single support in units of the pendulum's time constant sqrt(z/g): beyond it
+#: the shooting problem is too ill-conditioned (its sensitivity grows like e^(ωT)).
+MAX_SINGLE_SUPPORT_OMEGA_T = 12.0
+#: Longest double, start and stop support [s].
+MAX_DOUBLE_SUPPORT_S = 100.0
+
 
 def _check_finite(name: str, value: float) -> None:
     if isinstance(value, bool) or not isinstance(value, int | float):
@@ -54,6 +69,19 @@ def _check_range(name: str, value: float, low: float, high: float) -> None:
     _check_finite(name, value)
     if not low <= value <= high:
         raise ConfigError(f"{name}={value!r} is out of range: valid is [{low}, {high}]")
+
+
+#: Valid ranges of the robot's scalar figures (SI units): wide enough for any humanoid,
+#: narrow enough that the arithmetic cannot overflow or divide by (almost) zero.
+_ROBOT_RANGES: dict[str, tuple[float, float]] = {
+    "mass_kg": (0.1, 1000.0),
+    "com_height_m": (0.05, 5.0),
+    "foot_length_m": (0.01, 1.0),
+    "foot_width_m": (0.01, 1.0),
+    "hip_width_m": (0.01, 2.0),
+    "leg_length_m": (0.05, 5.0),
+    "com_above_hip_m": (-1.0, 1.0),
+}
 
 
 @dataclass(frozen=True)
@@ -88,21 +116,15 @@ class RobotParams:
     com_above_hip_m: float = 0.07
 
     def __post_init__(self) -> None:
-        for name in (
-            "mass_kg",
-            "com_height_m",
-            "foot_length_m",
-            "foot_width_m",
-            "hip_width_m",
-            "leg_length_m",
-        ):
-            _check_positive(name, getattr(self, name))
-        _check_finite("com_above_hip_m", self.com_above_hip_m)
+        for name, (low, high) in _ROBOT_RANGES.items():
+            _check_range(name, getattr(self, name), low, high)
         inertia = np.asarray(self.inertia_kgm2, dtype=float)
         if inertia.shape != (3, 3):
             raise ConfigError(f"inertia_kgm2 has shape {inertia.shape}: expected (3, 3)")
-        if not np.all(np.isfinite(inertia)):
-            raise ConfigError(f"inertia_kgm2={inertia.tolist()} must be finite")
+        if not np.all(np.isfinite(inertia)) or np.abs(inertia).max() > 1e4:
+            raise ConfigError(
+                f"inertia_kgm2={inertia.tolist()} must be finite, entries within ±1e4 kg·m²"
+            )
         if not np.allclose(inertia, inertia.T, atol=1e-12):
             raise ConfigError(f"inertia_kgm2={inertia.tolist()} must be symmetric")
         if np.linalg.eigvalsh(inertia).min() <= 0.0:
@@ -168,10 +190,12 @@ class GaitParams:
             raise ConfigError(f"steps={self.steps} is out of range: valid is [2, 1000]")
         _check_range("stride_m", self.stride_m, 0.0, 2.0)
         _check_positive("step_width_m", self.step_width_m)
+        _check_range("step_width_m", self.step_width_m, 0.0, 2.0)
         for name in ("single_support_s", "double_support_s", "start_s", "stop_s"):
             _check_positive(name, getattr(self, name))
-        _check_finite("zmp_x_m", self.zmp_x_m)
-        _check_finite("zmp_y_m", self.zmp_y_m)
+            _check_range(name, getattr(self, name), 0.0, MAX_DOUBLE_SUPPORT_S)
+        _check_range("zmp_x_m", self.zmp_x_m, -1.0, 1.0)
+        _check_range("zmp_y_m", self.zmp_y_m, -1.0, 1.0)
         _check_range("foot_height_m", self.foot_height_m, 0.0, 0.5)
         _check_positive("swing_rise_s", self.swing_rise_s)
         if self.swing_rise_s > self.single_support_s / 2 + 1e-12:
@@ -282,14 +306,46 @@ class Config:
     planner: PlannerParams = field(default_factory=PlannerParams)
 
     def __post_init__(self) -> None:
-        g, r = self.gait, self.robot
+        g, r, dt = self.gait, self.robot, self.planner.dt_s
         for name in ("single_support_s", "double_support_s", "start_s", "stop_s"):
-            ratio = getattr(g, name) / self.planner.dt_s
+            ratio = getattr(g, name) / dt
             if abs(ratio - round(ratio)) > 1e-6:
                 raise ConfigError(
                     f"{name}={getattr(g, name)} is not a whole number of control periods "
-                    f"dt_s={self.planner.dt_s}"
+                    f"dt_s={dt}"
                 )
+            if round(ratio) < MIN_PHASE_SAMPLES:
+                raise ConfigError(
+                    f"{name}={getattr(g, name)} is too short: a phase needs at least "
+                    f"{MIN_PHASE_SAMPLES} control periods, {MIN_PHASE_SAMPLES * dt:g} s at "
+                    f"dt_s={dt}"
+                )
+        if g.swing_rise_s < MIN_RISE_SAMPLES * dt - 1e-12:
+            raise ConfigError(
+                f"swing_rise_s={g.swing_rise_s} is too short: the swing foot needs at least "
+                f"{MIN_RISE_SAMPLES} control periods to rise, {MIN_RISE_SAMPLES * dt:g} s at "
+                f"dt_s={dt}"
+            )
+        omega_t = g.single_support_s * math.sqrt(self.planner.gravity_mps2 / r.com_height_m)
+        if omega_t > MAX_SINGLE_SUPPORT_OMEGA_T:
+            longest = MAX_SINGLE_SUPPORT_OMEGA_T * math.sqrt(
+                r.com_height_m / self.planner.gravity_mps2
+            )
+            raise ConfigError(
+                f"single_support_s={g.single_support_s} is too long for the pendulum: "
+                f"valid is at most {longest:.3g} s ({MAX_SINGLE_SUPPORT_OMEGA_T:g} time "
+                f"constants sqrt(com_height_m/gravity_mps2) at com_height_m="
+                f"{r.com_height_m:.4g}); its boundary-value problem is too ill-conditioned"
+            )
+        durations = [g.start_s, g.stop_s, *[g.single_support_s] * g.steps]
+        durations += [g.double_support_s] * (g.steps - 1)
+        samples = sum(round(d / dt) for d in durations) + 1
+        if samples > MAX_SAMPLES:
+            raise ConfigError(
+                f"the walk would have {samples} samples (steps={g.steps}, {sum(durations):g} s "
+                f"at dt_s={dt}): at most {MAX_SAMPLES} are allowed; lower steps or the phase "
+                "durations, or raise dt_s"
+            )
         if abs(g.zmp_x_m) >= r.foot_length_m / 2:
             raise ConfigError(
                 f"zmp_x_m={g.zmp_x_m} is outside the foot: valid is |zmp_x_m| < "
@@ -333,6 +389,11 @@ class Config:
 _SECTIONS: dict[str, type] = {"robot": RobotParams, "gait": GaitParams, "planner": PlannerParams}
 
 
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else f"{text[:20]}…({len(text)} characters)"
+
+
 def _coerce(section: str, key: str, value: Any, default: Any) -> Any:
     where = f"[{section}] {key}"
     if isinstance(default, bool) or isinstance(value, bool):
@@ -343,12 +404,17 @@ def _coerce(section: str, key: str, value: Any, default: Any) -> Any:
         return value
     if isinstance(default, int) and not isinstance(default, bool):
         if not isinstance(value, int):
-            raise ConfigError(f"{where}={value!r} has the wrong type: expected an integer")
+            raise ConfigError(f"{where}={_short(value)} has the wrong type: expected an integer")
+        if abs(value) > 10**9:
+            raise ConfigError(f"{where}={_short(value)} is out of range")
         return value
     if isinstance(default, float):
         if not isinstance(value, int | float):
             raise ConfigError(f"{where}={value!r} has the wrong type: expected a number")
-        return float(value)
+        try:
+            return float(value)
+        except OverflowError:
+            raise ConfigError(f"{where}={_short(value)} is too large for a number") from None
     if isinstance(default, str):
         if not isinstance(value, str):
             raise ConfigError(f"{where}={value!r} has the wrong type: expected a string")
@@ -361,7 +427,10 @@ def _coerce(section: str, key: str, value: Any, default: Any) -> Any:
             raise ConfigError(
                 f"{where}={value!r} has the wrong type: expected a 3x3 array of numbers"
             )
-        return tuple(tuple(float(v) for v in row) for row in value)
+        try:
+            return tuple(tuple(float(v) for v in row) for row in value)
+        except OverflowError:
+            raise ConfigError(f"{where} has a value too large for a number") from None
     raise ConfigError(f"{where} cannot be set from a file")  # pragma: no cover
 
 
@@ -411,4 +480,6 @@ def load_config(path: str | Path, base: Config | None = None) -> Config:
         raise ConfigError(f"config file {str(path)!r} cannot be read: {exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"config file {str(path)!r} is not valid TOML: {exc}") from None
+    except (ValueError, RecursionError) as exc:  # e.g. an integer of over 4300 digits
+        raise ConfigError(f"config file {str(path)!r} cannot be parsed: {exc}") from None
     return config_from_dict(data, base)

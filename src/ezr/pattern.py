@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ezr.errors import PatternError
 from ezr.io import load_npz, save_npz, write_atomic
 
 __all__ = ["SUPPORT_DOUBLE", "SUPPORT_LEFT", "SUPPORT_RIGHT", "Pattern"]
@@ -35,6 +36,33 @@ _REQUIRED = (
     "iamr",
 )
 _JOINTS = ("q", "joint_names", "base_pos", "base_quat")
+#: Second dimension of each required array (0: one-dimensional), ``support`` aside.
+_SHAPES = {
+    "com_pos": 3,
+    "com_vel": 3,
+    "com_acc": 3,
+    "zmp_ref": 2,
+    "foot_left": 3,
+    "foot_right": 3,
+    "iamr": 2,
+}
+_SUPPORT_CODES = (0, 1, 2)
+
+
+def _check_array(name: str, value: Any, shape: tuple[int | None, ...] | None) -> int:
+    """Check a real, finite array of ``shape`` (None: any); return its first dimension."""
+    a = np.asarray(value)
+    if a.dtype.kind not in "fiu" or a.dtype.kind == "b":
+        raise PatternError(f"{name} must hold real numbers, got dtype {a.dtype}")
+    if shape is not None and (
+        a.ndim != len(shape)
+        or any(e is not None and e != d for e, d in zip(shape, a.shape, strict=True))
+    ):
+        expected = "(" + ", ".join("N" if e is None else str(e) for e in shape) + ")"
+        raise PatternError(f"{name} has shape {a.shape}: expected {expected}")
+    if not np.all(np.isfinite(a)):
+        raise PatternError(f"{name} holds non-finite values (NaN or infinity)")
+    return int(a.shape[0]) if a.ndim else 0
 
 
 @dataclass
@@ -148,12 +176,83 @@ class Pattern:
 
     @classmethod
     def load(cls, path: str | Path) -> Pattern:
-        """Load a ``pattern.npz`` written by :meth:`save`.
+        """Load a ``pattern.npz`` written by :meth:`save`, validated (:meth:`validate`).
 
         Raises:
-            EzrError: the file is missing, unreadable or lacks a required array.
+            PatternError: the file is missing or unreadable, or an array or ``meta`` is
+                missing, of the wrong type or shape, or holds invalid values; the message
+                names the key.
         """
         arrays, meta = load_npz(path, "pattern", _REQUIRED)
         fields: dict[str, Any] = {k: arrays.pop(k) for k in _REQUIRED}
         joints: dict[str, Any] = {k: arrays.pop(k, None) for k in _JOINTS}
-        return cls(**fields, meta=meta, **joints, extra=arrays)
+        pattern = cls(**fields, meta=meta, **joints, extra=arrays)
+        try:
+            pattern.validate()
+        except PatternError as exc:
+            raise PatternError(f"pattern file {str(path)!r}: {exc}") from None
+        return pattern
+
+    def validate(self) -> None:
+        """Check every array and the meta a consumer of the pattern relies on.
+
+        Keys, dtypes (real numbers; integer support codes; string joint names), shapes
+        (``(N,)``, ``(N, 3)``, ``(N, 2)``, ``q`` ``(N, len(joint_names))``), ``t`` strictly
+        increasing, every value finite, support codes in {0, 1, 2}, pelvis quaternions of
+        unit norm, and ``meta`` with ``dt`` > 0, ``iamr_mode`` and a list of ``phases``.
+
+        Raises:
+            PatternError: the first problem found, naming the key.
+        """
+        n = _check_array("t", self.t, (None,))
+        if n < 3:
+            raise PatternError(f"t has {n} samples: expected at least 3")
+        if not np.all(np.diff(self.t) > 0.0):
+            bad = int(np.flatnonzero(np.diff(self.t) <= 0.0)[0])
+            raise PatternError(f"t is not strictly increasing (sample {bad + 1})")
+        for name, width in _SHAPES.items():
+            _check_array(name, getattr(self, name), (n, width) if width else (n,))
+        _check_array("support", self.support, (n,))
+        support = np.asarray(self.support)
+        if support.dtype.kind not in "iu" or not np.isin(support, _SUPPORT_CODES).all():
+            raise PatternError(
+                f"support must hold the integer codes 0, 1, 2 (dtype {support.dtype})"
+            )
+        joints = [self.q, self.joint_names, self.base_pos, self.base_quat]
+        if any(j is not None for j in joints) and any(j is None for j in joints):
+            missing = [k for k, j in zip(_JOINTS, joints, strict=True) if j is None]
+            raise PatternError(f"the joint motion is incomplete: {', '.join(missing)} missing")
+        if self.q is not None:
+            names = np.asarray(self.joint_names)
+            if names.ndim != 1 or names.dtype.kind not in "US" or names.size == 0:
+                raise PatternError(
+                    f"joint_names must be a 1-D array of names, got {names.dtype}{names.shape}"
+                )
+            _check_array("q", self.q, (n, names.size))
+            _check_array("base_pos", self.base_pos, (n, 3))
+            _check_array("base_quat", self.base_quat, (n, 4))
+            norm = np.linalg.norm(np.asarray(self.base_quat, dtype=float), axis=1)
+            if np.abs(norm - 1.0).max() > 1e-6:
+                raise PatternError("base_quat must hold unit quaternions (w, x, y, z)")
+        for name, value in self.extra.items():
+            if np.asarray(value).dtype.kind in "fc":
+                _check_array(name, value, None)
+        meta = self.meta
+        if not isinstance(meta, dict):
+            raise PatternError(f"meta must be a JSON object, got {type(meta).__name__}")
+        dt = meta.get("dt")
+        if isinstance(dt, bool) or not isinstance(dt, int | float) or not 0.0 < dt < 1.0:
+            raise PatternError(f"meta dt={dt!r} must be a number in (0, 1) s")
+        if not isinstance(meta.get("iamr_mode"), str):
+            raise PatternError(f"meta iamr_mode={meta.get('iamr_mode')!r} must be a string")
+        phases = meta.get("phases")
+        if not isinstance(phases, list) or not all(
+            isinstance(p, dict)
+            and p.get("kind") in ("single", "double")
+            and all(isinstance(p.get(k), int | float) for k in ("t_start", "t_end"))
+            and (p.get("kind") == "double" or p.get("support") in ("left", "right"))
+            for p in phases
+        ):
+            raise PatternError(
+                "meta phases must be a list of {kind, t_start, t_end, support} objects"
+            )

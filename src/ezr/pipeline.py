@@ -27,6 +27,7 @@ __all__ = [
     "multibody_check",
     "plan_and_check",
     "plan_pattern",
+    "reach_hint",
     "support_labels",
     "support_margin",
     "with_multibody",
@@ -50,13 +51,23 @@ def add_joints(pattern: Pattern, model: mujoco.MjModel | None = None) -> Pattern
             pattern.t, pattern.com_pos, pattern.foot_left, pattern.foot_right
         )
     except KinematicsError as exc:
-        cfg = pattern.meta["config"]
-        raise KinematicsError(
-            f"stride_m={cfg['gait']['stride_m']} is out of reach for the model (step_width_m="
-            f"{cfg['gait']['step_width_m']}, com_height_m={cfg['robot']['com_height_m']:.4f}): "
-            f"{exc}"
-        ) from exc
+        raise KinematicsError(f"{reach_hint(pattern.meta['config'])}: {exc}") from exc
     return pattern.with_joints(result.q, JOINT_NAMES, result.base_pos, result.base_quat)
+
+
+def reach_hint(config: dict[str, Any]) -> str:
+    """The gait and robot parameters that set the legs' reach, for an IK failure message.
+
+    Args:
+        config: :meth:`ezr.params.Config.to_dict` of the walk.
+    """
+    gait, robot = config["gait"], config["robot"]
+    return (
+        f"stride_m={gait['stride_m']} is out of reach for the model (the reach is set by "
+        f"stride_m, step_width_m={gait['step_width_m']}, foot_height_m="
+        f"{gait['foot_height_m']}, zmp_x_m={gait['zmp_x_m']}, zmp_y_m={gait['zmp_y_m']} and "
+        f"com_height_m={robot['com_height_m']:.4f})"
+    )
 
 
 def support_labels(support: NDArray[np.int64]) -> NDArray[np.str_]:
@@ -80,22 +91,35 @@ def multibody_check(
         The multibody figures and a metrics dict (RMS and maximum error per axis and of
         the planar norm [m], sample count, and the largest centroidal L̇ per axis [N·m]).
     """
+    from ezr.errors import ConfigError, SimulationError
     from ezr.multibody import multibody_zmp
     from ezr.robot import load_model
 
     if pattern.q is None or pattern.base_pos is None or pattern.base_quat is None:
         raise ValueError("the pattern has no joint motion: call add_joints first")
     model = load_model() if model is None else model
-    mb = multibody_zmp(
-        model,
-        pattern.t,
-        pattern.q,
-        pattern.base_pos,
-        pattern.base_quat,
-        pattern.foot_left,
-        pattern.foot_right,
-        support_labels(pattern.support),
-    )
+    try:
+        mb = multibody_zmp(
+            model,
+            pattern.t,
+            pattern.q,
+            pattern.base_pos,
+            pattern.base_quat,
+            pattern.foot_left,
+            pattern.foot_right,
+            support_labels(pattern.support),
+        )
+    except SimulationError as exc:
+        if "floor would have to pull" not in str(exc):
+            raise
+        gait = pattern.meta["config"]["gait"]
+        raise ConfigError(
+            f"the planned motion is not realizable on the floor ({exc}); its accelerations "
+            f"are set by swing_rise_s={gait['swing_rise_s']}, foot_height_m="
+            f"{gait['foot_height_m']}, single_support_s={gait['single_support_s']}, "
+            f"double_support_s={gait['double_support_s']} and stride_m={gait['stride_m']}: "
+            "make the swing slower or lower"
+        ) from exc
     single = pattern.support != SUPPORT_DOUBLE
     err = mb.error(pattern.zmp_ref, single)
     margin = support_margin(pattern, mb.zmp)

@@ -459,6 +459,7 @@ class _ClosedLoop:
             )
         if pattern.base_quat is None:
             raise SimulationError("the pattern has joint angles but no pelvis orientation")
+        pattern.validate()  # finite joint targets, shapes, monotonic time: or PatternError
         self.model = load_model(scene=True) if model is None else model
         m = self.model
         timestep = float(m.opt.timestep)
@@ -946,6 +947,8 @@ def simulate(
         reference height) stops the run and sets ``fell`` and ``fall_time``.
 
     Raises:
+        PatternError: the pattern's arrays or meta are invalid (non-finite joint
+            targets, wrong shapes, time not increasing, …).
         SimulationError: the pattern has no joint angles, the model does not fit it, or
             the simulation became unstable.
     """

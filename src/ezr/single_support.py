@@ -88,7 +88,9 @@ def _finish(
     if not np.all(np.isfinite(traj)):
         raise ConvergenceError(
             "single support diverged: the 2x2 ZMP system became singular or the state "
-            f"non-finite (initial state {state0.tolist()})"
+            f"non-finite (initial state {state0.tolist()}); the gait is too extreme for "
+            f"single_support_s={config.gait.single_support_s} and com_height_m="
+            f"{config.robot.com_height_m:.4g}"
         )
     return SingleSupport(
         spherical=traj,
@@ -177,7 +179,15 @@ def solve_single_support(
             break
         cols = [(residual(rates + h) - res) / _FD_STEP for h in np.eye(2) * _FD_STEP]
         evaluations += 2
-        step = np.linalg.solve(np.column_stack(cols), -res)
+        jac = np.column_stack(cols)
+        if not np.all(np.isfinite(jac)) or np.linalg.cond(jac) > 1e12:
+            raise ConvergenceError(
+                f"single-support shooting is singular (end position insensitive to the "
+                f"initial velocity) after {evaluations} evaluations: single_support_s="
+                f"{config.gait.single_support_s} with com_height_m="
+                f"{config.robot.com_height_m:.4g} is too long or the gait too extreme"
+            )
+        step = np.linalg.solve(jac, -res)
         for _halving in range(20):
             trial = rates + step
             trial_res = residual(trial)
@@ -192,7 +202,9 @@ def solve_single_support(
             f"single-support shooting did not converge: end-position residual {err:.3g} m "
             f"> shooting_tol_m={config.planner.shooting_tol_m} after {evaluations} "
             f"evaluations (start {start.tolist()}, end {end.tolist()}, "
-            f"zmp {np.asarray(zmp_support).tolist()})"
+            f"zmp {np.asarray(zmp_support).tolist()}); raise shooting_max_iter="
+            f"{config.planner.shooting_max_iter} or shooting_tol_m, or shorten "
+            f"single_support_s={config.gait.single_support_s}"
         )
     state0 = np.array([th0, ph0, rates[0], rates[1]])
     return _finish(config, state0, params, evaluations, u)
