@@ -155,3 +155,54 @@ def test_every_subcommand_has_help(capsys):
     text = capsys.readouterr().out
     for word in ("--pattern", "--viewer", "--no-video", "--modes", "--video", "--no-progress"):
         assert word in text
+
+
+def test_out_paths_are_checked_before_any_work(tmp_path, capsys):
+    import time
+
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    for out, match in (("", "'' is empty"), (str(afile), "is a file, not a folder"),
+                       (str(afile / "sub"), "is a file, not a folder")):  # fmt: skip
+        t0 = time.perf_counter()
+        with pytest.raises(SystemExit) if out == "" else _nothing():
+            assert main(["plan", "--steps", "20", "--out", out]) == 2
+        assert time.perf_counter() - t0 < 1.0  # refused before planning
+        err = capsys.readouterr().err
+        assert match in err and len(err.strip().splitlines()) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
+
+
+def test_failed_runs_leave_no_folder_behind(tmp_path, capsys):
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"not a zip file")
+    assert main(["simulate", "--pattern", str(bad), "--out", str(tmp_path / "s")]) == 2
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[gait]\nstride_m = 0.6\n")
+    assert main(["compare", "--config", str(cfg), "--steps", "2",
+                 "--out", str(tmp_path / "c" / "d")]) == 2  # fmt: skip
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.npz", "c.toml"]
+    err = capsys.readouterr().err
+    assert "cannot be read" in err and "stride_m=0.6" in err
+
+
+@pytest.mark.slow
+def test_sigterm_cleans_up(tmp_path):
+    import signal
+    import time
+
+    out = tmp_path / "o"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "ezr.cli", "compare", "--steps", "4", "--out", str(out)],
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.time() + 60
+    while not out.exists() and time.time() < deadline:  # the staging folder is made
+        time.sleep(0.05)
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143, err
+    assert err.strip().endswith("terminated")
+    assert not out.exists()

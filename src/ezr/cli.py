@@ -8,13 +8,16 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
+import threading
 from collections.abc import Sequence
 from pathlib import Path
 from typing import NoReturn
 
 from ezr import __version__
 from ezr.errors import EzrError
+from ezr.io import check_out_dir
 from ezr.params import IAMR_MODES, Config, load_config
 from ezr.workflows import COMPARE_MODES
 
@@ -26,6 +29,13 @@ EXIT_ERROR = 2
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> NoReturn:
         self.exit(EXIT_ERROR, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _out_dir(value: str) -> Path:
+    """``--out``: a folder path; the empty string is not the current folder."""
+    if not value.strip():
+        raise argparse.ArgumentTypeError("'' is empty: give the output folder")
+    return Path(value)
 
 
 def _add_config_args(p: argparse.ArgumentParser, steps_default: str = "from the config") -> None:
@@ -78,7 +88,7 @@ def _build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="also plan and check the same walk in every other IAMR mode (the table)",
     )
-    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    p.add_argument("--out", type=_out_dir, required=True, metavar="DIR", help="output folder")
     p.set_defaults(func=_cmd_plan)
 
     p = sub.add_parser(
@@ -94,7 +104,7 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--pattern", type=Path, required=True, metavar="FILE.npz",
                    help="pattern.npz written by ezr plan")  # fmt: skip
-    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    p.add_argument("--out", type=_out_dir, required=True, metavar="DIR", help="output folder")
     p.add_argument("--no-video", action="store_true", help="skip the MP4 video")
     p.add_argument(
         "--viewer",
@@ -119,7 +129,7 @@ def _build_parser() -> argparse.ArgumentParser:
                    metavar="MODE",
                    help=f"IAMR modes to compare (default: {' '.join(COMPARE_MODES)})")  # fmt: skip
     p.add_argument("--video", action="store_true", help="also write a video of every mode")
-    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    p.add_argument("--out", type=_out_dir, required=True, metavar="DIR", help="output folder")
     p.set_defaults(func=_cmd_compare)
 
     p = sub.add_parser(
@@ -135,7 +145,7 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--steps", type=int, default=10, metavar="N", help="number of steps (default: 10)"
     )
-    p.add_argument("--out", type=Path, default=Path("out/demo"), metavar="DIR",
+    p.add_argument("--out", type=_out_dir, default=Path("out/demo"), metavar="DIR",
                    help="output folder (default: out/demo)")  # fmt: skip
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_demo)
@@ -195,6 +205,14 @@ def _cmd_demo(args: argparse.Namespace) -> None:
     )
 
 
+class _Terminated(Exception):
+    """SIGTERM, raised where the process is so that every cleanup runs."""
+
+
+def _on_sigterm(signum: int, frame: object) -> None:
+    raise _Terminated
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``ezr`` command line; return the exit status."""
     # Offscreen rendering needs an OpenGL platform chosen before MuJoCo is imported;
@@ -202,7 +220,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
     parser = _build_parser()
     args = parser.parse_args(argv)
+    previous = signal.getsignal(signal.SIGTERM)
+    in_main_thread = threading.current_thread() is threading.main_thread()
+    if in_main_thread:
+        signal.signal(signal.SIGTERM, _on_sigterm)
     try:
+        if getattr(args, "out", None) is not None:
+            check_out_dir(args.out)  # before any work
         args.func(args)
     except EzrError as exc:
         print(f"ezr {args.command}: error: {exc}", file=sys.stderr)
@@ -213,6 +237,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"ezr {args.command}: interrupted", file=sys.stderr)
         return 130
+    except _Terminated:
+        print(f"ezr {args.command}: terminated", file=sys.stderr)
+        return 143
+    finally:
+        if in_main_thread:
+            signal.signal(signal.SIGTERM, previous)
     return 0
 
 

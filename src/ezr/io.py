@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 
 __all__ = [
     "atomic_path",
+    "check_out_dir",
     "load_npz",
     "save_npz",
     "staged_directory",
@@ -58,11 +59,18 @@ def write_atomic(path: str | Path, write: Callable[[Path], object]) -> Path:
 def staged_directory(out_dir: str | Path) -> Iterator[Path]:
     """Yield a staging folder whose files move into ``out_dir`` only if the block succeeds.
 
-    A failure part-way leaves ``out_dir`` as it was: nothing half-written appears there.
+    A failure part-way (an exception, Ctrl-C, or SIGTERM once the CLI has turned it into
+    an exception) leaves ``out_dir`` as it was: nothing half-written appears there, and an
+    ``out_dir`` this call created is removed again.
+
+    Raises:
+        EzrError: ``out_dir`` is empty or names an existing file.
     """
-    target = Path(out_dir)
+    target = check_out_dir(out_dir)
+    created = [p for p in (target, *target.parents) if not p.exists()]
     target.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix=".staging-", dir=target))
+    ok = False
     try:
         yield stage
         for item in sorted(stage.rglob("*")):
@@ -70,10 +78,35 @@ def staged_directory(out_dir: str | Path) -> Iterator[Path]:
                 dest = target / item.relative_to(stage)
                 dest.parent.mkdir(parents=True, exist_ok=True)
                 os.replace(item, dest)
+        ok = True
     finally:
         for item in sorted(stage.rglob("*"), reverse=True):
             item.rmdir() if item.is_dir() else item.unlink()
         stage.rmdir()
+        if not ok:
+            for folder in created:  # deepest first
+                try:
+                    folder.rmdir()
+                except OSError:
+                    break
+
+
+def check_out_dir(out_dir: str | Path) -> Path:
+    """An output folder path that can be used: not empty, not an existing file.
+
+    Raises:
+        EzrError: the path is empty or names an existing file (or a file is where one of
+            its parent folders would be).
+    """
+    from ezr.errors import EzrError
+
+    if str(out_dir).strip() == "":
+        raise EzrError("--out '' is empty: give the output folder")
+    target = Path(out_dir)
+    for p in (target, *target.parents):
+        if p.exists() and not p.is_dir():
+            raise EzrError(f"--out {str(target)!r}: {str(p)!r} is a file, not a folder")
+    return target
 
 
 def save_npz(path: str | Path, arrays: Mapping[str, Any], meta: str) -> Path:

@@ -42,8 +42,9 @@ IAMR_MODES: tuple[str, ...] = get_args(IamrMode)
 MIN_PHASE_SAMPLES = 20
 #: Fewest control periods of the swing foot's rise (and descent).
 MIN_RISE_SAMPLES = 10
-#: Most samples a planned walk may have (both ends included): about 10 kB of memory per
-#: sample are needed from plan to simulation, so this is about 4 GB at the peak.
+#: Most samples a planned walk may have (both ends included): about 5 kB of memory per
+#: sample are needed from plan to simulation (396 MB peak for a 100-step `multibody` walk
+#: of 61,801 samples, planned, checked and simulated), so this is about 2 GB at the peak.
 MAX_SAMPLES = 400_000
 #: Longest single support in units of the pendulum's time constant sqrt(z/g): beyond it
 #: the shooting problem is too ill-conditioned (its sensitivity grows like e^(ωT)).
@@ -311,8 +312,7 @@ class Config:
             ratio = getattr(g, name) / dt
             if abs(ratio - round(ratio)) > 1e-6:
                 raise ConfigError(
-                    f"{name}={getattr(g, name)} is not a whole number of control periods "
-                    f"dt_s={dt}"
+                    f"{name}={getattr(g, name)} is not a whole number of control periods dt_s={dt}"
                 )
             if round(ratio) < MIN_PHASE_SAMPLES:
                 raise ConfigError(
