@@ -7,6 +7,7 @@ A thin layer: it parses arguments, calls the library and prints. Any
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import signal
 import sys
@@ -19,6 +20,7 @@ from ezr import __version__
 from ezr.errors import EzrError
 from ezr.io import check_out_dir
 from ezr.params import IAMR_MODES, Config, load_config
+from ezr.robots import robot_names
 from ezr.workflows import COMPARE_MODES
 
 __all__ = ["main"]
@@ -47,6 +49,16 @@ def _add_config_args(p: argparse.ArgumentParser, steps_default: str = "from the 
     )
     p.add_argument(
         "--steps", type=int, metavar="N", help=f"number of steps (default: {steps_default})"
+    )
+    _add_robot_arg(p, "from the config, else mari3")
+
+
+def _add_robot_arg(p: argparse.ArgumentParser, default: str) -> None:
+    p.add_argument(
+        "--robot",
+        choices=robot_names(),
+        help=f"packaged robot (see `ezr robots`; default: {default}); its figures replace the "
+        "config's [robot] figures",
     )
 
 
@@ -148,12 +160,27 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=_out_dir, default=Path("out/demo"), metavar="DIR",
                    help="output folder (default: out/demo)")  # fmt: skip
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _add_robot_arg(p, "mari3")
     p.set_defaults(func=_cmd_demo)
+
+    p = sub.add_parser(
+        "robots",
+        help="list the packaged robots and their planner figures",
+        description=(
+            "List the packaged robots (--robot NAME, [robot] name in a config) with the "
+            "planner's figures at their standing posture, as stored beside each model."
+        ),
+    )
+    p.set_defaults(func=_cmd_robots)
     return parser
 
 
 def _config(args: argparse.Namespace) -> Config:
-    config = load_config(args.config) if args.config is not None else Config()
+    base = None if getattr(args, "robot", None) is None else Config.for_robot(args.robot)
+    config = load_config(args.config, base) if args.config is not None else (base or Config())
+    if getattr(args, "robot", None) is not None and config.robot.name != args.robot:
+        # --robot wins over a config file's [robot] name, with that robot's figures.
+        config = dataclasses.replace(config, robot=Config.for_robot(args.robot).robot)
     gait = {}
     if getattr(args, "steps", None) is not None:
         gait["steps"] = args.steps
@@ -197,7 +224,8 @@ def _cmd_compare(args: argparse.Namespace) -> None:
 def _cmd_demo(args: argparse.Namespace) -> None:
     from ezr.workflows import demo
 
-    result = demo(args.out, steps=args.steps, progress=not args.no_progress)
+    result = demo(args.out, steps=args.steps, progress=not args.no_progress,
+                  robot=args.robot or "mari3")  # fmt: skip
     print(result["table"])
     print(
         f"  wrote {result['out_dir']} in {result['wall_time_s']:.1f} s (comparison.md, "
@@ -211,6 +239,26 @@ class _Terminated(Exception):
 
 def _on_sigterm(signum: int, frame: object) -> None:
     raise _Terminated
+
+
+def _cmd_robots(args: argparse.Namespace) -> None:
+    from ezr.params import model_robot_params
+    from ezr.robots import get_robot
+
+    for name in robot_names():
+        robot, figures = get_robot(name), model_robot_params(name)
+        inertia = figures.inertia
+        print(f"{name}: {robot.title}")
+        print(
+            f"  mass {figures.mass_kg:.2f} kg, CoM height {figures.com_height_m:.4f} m, leg "
+            f"{figures.leg_length_m:.3f} m, hip width {figures.hip_width_m:.3f} m, foot "
+            f"{figures.foot_length_m:.3f} x {figures.foot_width_m:.3f} m"
+        )
+        print(
+            f"  CoM inertia Ixx {inertia[0, 0]:.3f}, Iyy {inertia[1, 1]:.3f}, Izz "
+            f"{inertia[2, 2]:.3f} kg m^2; {len(robot.joint_names)} joints; IK {robot.ik}; "
+            f"model {robot.model_dir}/{robot.scene_file} ({robot.source})"
+        )
 
 
 def main(argv: Sequence[str] | None = None) -> int:

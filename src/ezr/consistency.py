@@ -138,7 +138,7 @@ def plan_multibody(config: Config, model: mujoco.MjModel | None = None) -> Multi
 
     config = config.replace(planner={"iamr_mode": "multibody"})
     planner = config.planner
-    model = load_model() if model is None else model
+    model = load_model(robot=config.robot.name) if model is None else model
     ik = CoMIK(model)
     dynamics = Centroidal(model)
     weight = config.robot.mass_kg * planner.gravity_mps2

@@ -101,6 +101,10 @@ class RobotParams:
         hip_width_m: lateral distance between the two hip joints [m].
         leg_length_m: distance from the hip joint to the sole with the knee straight [m].
         com_above_hip_m: height of the CoM above the hip joints at the standing posture [m].
+        name: the packaged robot (:mod:`ezr.robots`) whose MuJoCo model the joint motion,
+            the multibody check and the simulation use; in a TOML file, ``[robot] name``
+            also takes that robot's figures before the other ``[robot]`` keys override
+            them.
     """
 
     mass_kg: float = 40.0
@@ -115,8 +119,12 @@ class RobotParams:
     hip_width_m: float = 0.16
     leg_length_m: float = 0.59
     com_above_hip_m: float = 0.07
+    name: str = "mari3"
 
     def __post_init__(self) -> None:
+        from ezr.robots import get_robot
+
+        get_robot(self.name)
         for name, (low, high) in _ROBOT_RANGES.items():
             _check_range(name, getattr(self, name), low, high)
         inertia = np.asarray(self.inertia_kgm2, dtype=float)
@@ -282,16 +290,31 @@ class PlannerParams:
             )
 
 
-@functools.cache
-def model_robot_params() -> RobotParams:
-    """The packaged MARI-3-class model's figures at its ``stand`` keyframe (MuJoCo).
+def model_robot_params(name: str = "mari3") -> RobotParams:
+    """A packaged robot's figures at its standing keyframe, as stored beside its model.
 
-    Computed once per process by :func:`ezr.robot.standing_robot_params`; this is the
-    default robot of :class:`Config`.
+    The figures were computed by MuJoCo (:func:`ezr.robot.standing_robot_params`) and are
+    read from the robot's ``figures.json`` (a test checks them against the model), so
+    planning needs no MuJoCo. ``mari3`` is the default robot of :class:`Config`.
+
+    Raises:
+        ConfigError: ``name`` is not a packaged robot.
     """
-    from ezr.robot import standing_robot_params
+    return _stored_robot_params(name)
 
-    return standing_robot_params()
+
+@functools.cache
+def _stored_robot_params(name: str) -> RobotParams:
+    from ezr.robots import get_robot
+
+    figures = get_robot(name).figures()
+    fields = {f.name for f in dataclasses.fields(RobotParams)} - {"name"}
+    values = {k: figures[k] for k in fields if k in figures}
+    if "inertia_kgm2" in values:
+        values["inertia_kgm2"] = tuple(
+            tuple(float(v) for v in row) for row in values["inertia_kgm2"]
+        )
+    return RobotParams(**values, name=name)
 
 
 @dataclass(frozen=True)
@@ -366,6 +389,11 @@ class Config:
                 f"zmp_y_m={g.zmp_y_m} puts the ZMP references past each other: valid is "
                 f"zmp_y_m < step_width_m / 2 = {g.step_width_m / 2}"
             )
+
+    @classmethod
+    def for_robot(cls, name: str) -> Config:
+        """The built-in defaults with a packaged robot's figures (:mod:`ezr.robots`)."""
+        return cls(robot=model_robot_params(name))
 
     def replace(self, **sections: Any) -> Config:
         """Return a copy with fields of sections replaced, e.g. ``gait={"steps": 4}``."""
@@ -443,6 +471,12 @@ def config_from_dict(data: Mapping[str, Any], base: Config | None = None) -> Con
         base: the configuration the values override (default: the built-in defaults).
     """
     base = Config() if base is None else base
+    robot = data.get("robot")
+    if isinstance(robot, Mapping) and "name" in robot:
+        name = robot["name"]
+        if not isinstance(name, str):
+            raise ConfigError(f"[robot] name={name!r} has the wrong type: expected a string")
+        base = dataclasses.replace(base, robot=model_robot_params(name))
     sections: dict[str, Any] = {}
     for section, values in data.items():
         if section not in _SECTIONS:

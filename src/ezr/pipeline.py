@@ -28,6 +28,7 @@ __all__ = [
     "plan_and_check",
     "plan_pattern",
     "reach_hint",
+    "robot_name",
     "support_labels",
     "support_margin",
     "with_multibody",
@@ -45,7 +46,7 @@ def add_joints(pattern: Pattern, model: mujoco.MjModel | None = None) -> Pattern
     from ezr.ik import CoMIK
     from ezr.robot import JOINT_NAMES, load_model
 
-    model = load_model() if model is None else model
+    model = load_model(robot=robot_name(pattern)) if model is None else model
     try:
         result = CoMIK(model).solve_pattern(
             pattern.t, pattern.com_pos, pattern.foot_left, pattern.foot_right
@@ -53,6 +54,11 @@ def add_joints(pattern: Pattern, model: mujoco.MjModel | None = None) -> Pattern
     except KinematicsError as exc:
         raise KinematicsError(f"{reach_hint(pattern.meta['config'])}: {exc}") from exc
     return pattern.with_joints(result.q, JOINT_NAMES, result.base_pos, result.base_quat)
+
+
+def robot_name(pattern: Pattern) -> str:
+    """The packaged robot a pattern was planned for (``mari3`` for older files)."""
+    return str(pattern.meta.get("config", {}).get("robot", {}).get("name", "mari3"))
 
 
 def reach_hint(config: dict[str, Any]) -> str:
@@ -97,7 +103,7 @@ def multibody_check(
 
     if pattern.q is None or pattern.base_pos is None or pattern.base_quat is None:
         raise ValueError("the pattern has no joint motion: call add_joints first")
-    model = load_model() if model is None else model
+    model = load_model(robot=robot_name(pattern)) if model is None else model
     try:
         mb = multibody_zmp(
             model,
@@ -221,7 +227,7 @@ def plan_and_check(
     """
     from ezr.robot import load_model
 
-    model = load_model()
+    model = load_model(robot=config.robot.name)
     own = config.planner.iamr_mode
     results: dict[str, dict[str, Any]] = {}
     main: Pattern | None = None

@@ -6,7 +6,10 @@ The model files live in the package (``ezr/models/mari3``) and are found through
 
 from __future__ import annotations
 
+import dataclasses
+import json
 from importlib import resources
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -14,6 +17,7 @@ from numpy.typing import NDArray
 
 from ezr.errors import SimulationError
 from ezr.params import RobotParams
+from ezr.robots import get_robot
 
 if TYPE_CHECKING:
     import mujoco
@@ -23,8 +27,10 @@ __all__ = [
     "JOINT_NAMES",
     "centroidal_inertia",
     "compute_stand_qpos",
+    "figures_path",
     "load_model",
     "standing_robot_params",
+    "write_figures",
 ]
 
 #: The 13 hinge joints in model order: the paper's q1..q6 (right leg), q7..q12 (left
@@ -48,31 +54,32 @@ JOINT_NAMES: tuple[str, ...] = (
 #: Pelvis (hip joint) height above the floor in the ``stand`` keyframe [m].
 HIP_HEIGHT_STAND_M = 0.525
 
-_MODEL_DIR = "models/mari3"
 
-
-def load_model(scene: bool = True) -> mujoco.MjModel:
-    """Load the MARI-3 model from the package.
+def load_model(scene: bool = True, robot: str = "mari3") -> mujoco.MjModel:
+    """Load a packaged robot's MuJoCo model (:mod:`ezr.robots`).
 
     Args:
-        scene: load ``scene.xml`` (robot, floor and light) when true, else the bare
-            robot ``mari3.xml``.
+        scene: load its ``scene.xml`` (robot, floor and light) when true, else the bare
+            robot (``mari3.xml``).
+        robot: the robot's registry name.
 
     Returns:
         The compiled model.
 
     Raises:
+        ConfigError: no packaged robot of that name.
         SimulationError: the model file is missing or does not compile.
     """
     import mujoco
 
-    name = "scene.xml" if scene else "mari3.xml"
-    root = resources.files("ezr").joinpath(_MODEL_DIR)
+    entry = get_robot(robot)
+    name = entry.scene_file if scene else entry.robot_file
+    root = resources.files("ezr").joinpath(entry.model_dir)
     try:
         with resources.as_file(root) as folder:
             return mujoco.MjModel.from_xml_path(str(folder / name))
     except (ValueError, FileNotFoundError) as exc:
-        raise SimulationError(f"cannot load model {_MODEL_DIR}/{name}: {exc}") from exc
+        raise SimulationError(f"cannot load model {entry.model_dir}/{name}: {exc}") from exc
 
 
 def _stand_data(model: mujoco.MjModel) -> mujoco.MjData:
@@ -198,3 +205,32 @@ def compute_stand_qpos(
         raise SimulationError(f"no standing posture with hip_height_m={hip_height_m}")
     _, right, _ = ik.com_and_soles(q)
     return np.concatenate([[-right[0], -half - right[1], -right[2]], [1.0, 0.0, 0.0, 0.0], q])
+
+
+def figures_path(robot: str = "mari3") -> Path:
+    """Where a packaged robot's stored planner figures are (``figures.json``)."""
+    entry = get_robot(robot)
+    return Path(str(resources.files("ezr").joinpath(entry.model_dir, "figures.json")))
+
+
+def write_figures(robot: str = "mari3") -> Path:
+    """Compute a robot's planner figures with MuJoCo and store them as ``figures.json``.
+
+    Run ``python -m ezr.robot`` after changing a model; a test fails while the stored
+    figures differ from the model's.
+    """
+    from ezr.io import write_atomic
+
+    params = standing_robot_params(load_model(robot=robot))
+    data = {k: v for k, v in dataclasses.asdict(params).items() if k != "name"}
+    data["inertia_kgm2"] = [list(row) for row in params.inertia_kgm2]
+    text = json.dumps(data, indent=2) + "\n"
+    path = figures_path(robot)
+    return write_atomic(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+
+
+if __name__ == "__main__":
+    from ezr.robots import robot_names
+
+    for _name in robot_names():
+        print(f"wrote {write_figures(_name)}")

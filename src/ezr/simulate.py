@@ -460,7 +460,11 @@ class _ClosedLoop:
         if pattern.base_quat is None:
             raise SimulationError("the pattern has joint angles but no pelvis orientation")
         pattern.validate()  # finite joint targets, shapes, monotonic time: or PatternError
-        self.model = load_model(scene=True) if model is None else model
+        from ezr.pipeline import robot_name
+
+        if model is None:
+            model = load_model(scene=True, robot=robot_name(pattern))
+        self.model = model
         m = self.model
         timestep = float(m.opt.timestep)
         if timestep > CONTROL_DT_S + 1e-12:

@@ -317,12 +317,13 @@ def _comparison_md(metrics: Mapping[str, Mapping[str, Any]], config: Config) -> 
 
 
 def demo(
-    out_dir: str | Path = "out/demo", steps: int = 10, progress: bool = True
+    out_dir: str | Path = "out/demo", steps: int = 10, progress: bool = True, robot: str = "mari3"
 ) -> dict[str, Any]:
     """The paper's walk in the IAMR modes of :data:`COMPARE_MODES`, with a video of ``euler``.
 
     Writes everything :func:`compare` writes into ``out_dir``, with ``walk.mp4`` for
-    mode ``euler``; shows a progress bar on stderr while it works.
+    mode ``euler``; shows a progress bar on stderr while it works. ``robot`` is the
+    packaged robot (:mod:`ezr.robots`).
 
     Returns:
         ``metrics`` (``{mode: metrics}``), ``table`` (:func:`format_table`),
@@ -332,7 +333,7 @@ def demo(
 
     if isinstance(steps, bool) or not isinstance(steps, int) or steps < 2:
         raise ConfigError(f"steps={steps!r} must be an integer >= 2")
-    config = Config().replace(gait={"steps": steps})
+    config = Config.for_robot(robot).replace(gait={"steps": steps})
     start = time.perf_counter()
     bar: Any = None
     callback: JobProgress | None = None

@@ -1,0 +1,116 @@
+"""The robot layer: one :class:`Robot` per biped, and the registry of packaged robots.
+
+A robot is its MuJoCo model (a folder under ``ezr/models/`` in MuJoCo Menagerie's layout:
+``<robot>.xml``, ``scene.xml``, ``README.md``), the joints the planner and the IK drive,
+the sole sites and foot rectangles, the standing keyframe, and the planner's figures at
+standing (mass, CoM height, CoM inertia, …). Those figures are computed by MuJoCo once
+(:func:`ezr.robot.standing_robot_params`) and stored beside the model as
+``figures.json``, so that planning imports neither MuJoCo nor matplotlib; a test checks
+the stored figures against the model.
+
+Select a robot with ``[robot] name = "mari3"`` in a TOML file (other ``[robot]`` keys
+still override its figures), ``--robot NAME`` on the command line, or
+``Config.for_robot("mari3")``; ``ezr robots`` lists them.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from importlib import resources
+from typing import Any
+
+from ezr.errors import ConfigError
+
+__all__ = ["ROBOTS", "Robot", "get_robot", "robot_names"]
+
+
+@dataclass(frozen=True)
+class Robot:
+    """A packaged biped.
+
+    Attributes:
+        name: registry key, as in ``[robot] name``.
+        title: one line for listings.
+        model_dir: the model folder inside the package (``models/<name>``).
+        robot_file: the bare robot's MJCF file in ``model_dir``.
+        scene_file: the robot with floor and light.
+        joint_names: the actuated hinges in the pattern's ``q`` order.
+        leg_joints: per side (``"right"``, ``"left"``), the six leg joints from the hip
+            down: hip yaw, roll, pitch, knee, ankle pitch, roll.
+        sole_sites: per side, the site at the sole's center, z up, x forward.
+        stand_key: the standing keyframe's name.
+        ik: the inverse kinematics it uses: ``"heuristic17"`` (the paper's (17)-(19)).
+        source: where the model and its figures come from.
+    """
+
+    name: str
+    title: str
+    model_dir: str
+    robot_file: str
+    scene_file: str
+    joint_names: tuple[str, ...]
+    leg_joints: dict[str, tuple[str, ...]]
+    sole_sites: dict[str, str]
+    stand_key: str
+    ik: str
+    source: str
+
+    def figures(self) -> dict[str, Any]:
+        """The planner's figures at standing, as stored in ``figures.json``.
+
+        Raises:
+            ConfigError: the stored file is missing or unreadable.
+        """
+        path = resources.files("ezr").joinpath(self.model_dir, "figures.json")
+        try:
+            data = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError) as exc:
+            raise ConfigError(f"robot {self.name!r}: cannot read its figures: {exc}") from None
+        if not isinstance(data, dict):
+            raise ConfigError(f"robot {self.name!r}: figures.json must hold an object")
+        return data
+
+
+_MARI3_LEGS = {
+    side: tuple(
+        f"{side}_{j}"
+        for j in ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
+    )
+    for side in ("right", "left")
+}
+
+#: The packaged robots by name.
+ROBOTS: dict[str, Robot] = {
+    "mari3": Robot(
+        name="mari3",
+        title="MARI-3-class biped, 13 joints, 40 kg, 1.2 m (ezr's model)",
+        model_dir="models/mari3",
+        robot_file="mari3.xml",
+        scene_file="scene.xml",
+        joint_names=(*_MARI3_LEGS["right"], *_MARI3_LEGS["left"], "waist_yaw"),
+        leg_joints=_MARI3_LEGS,
+        sole_sites={"right": "right_sole", "left": "left_sole"},
+        stand_key="stand",
+        ik="heuristic17",
+        source="src/ezr/models/mari3/README.md",
+    ),
+}
+
+
+def robot_names() -> tuple[str, ...]:
+    """Names of the packaged robots, sorted."""
+    return tuple(sorted(ROBOTS))
+
+
+def get_robot(name: str) -> Robot:
+    """The packaged robot called ``name``.
+
+    Raises:
+        ConfigError: no robot of that name; the message lists the valid ones.
+    """
+    if not isinstance(name, str) or name not in ROBOTS:
+        raise ConfigError(
+            f"robot name={name!r} is not a packaged robot: valid are {', '.join(robot_names())}"
+        )
+    return ROBOTS[name]

@@ -1,0 +1,82 @@
+"""The robot layer: registry, stored planner figures, robot selection, light planning."""
+
+import dataclasses
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from ezr.cli import main
+from ezr.errors import ConfigError
+from ezr.params import Config, config_from_dict, model_robot_params
+from ezr.robot import load_model, standing_robot_params
+from ezr.robots import ROBOTS, get_robot, robot_names
+
+FIGURES_TOL = 1e-9
+
+
+@pytest.mark.parametrize("name", sorted(ROBOTS))
+def test_stored_figures_equal_what_mujoco_computes(name):
+    stored = model_robot_params(name)
+    computed = standing_robot_params(load_model(robot=name))
+    for field in dataclasses.fields(stored):
+        a, b = getattr(stored, field.name), getattr(computed, field.name)
+        if field.name == "name":
+            continue
+        np.testing.assert_allclose(a, b, rtol=0, atol=FIGURES_TOL, err_msg=field.name)
+    assert stored.name == name
+
+
+@pytest.mark.parametrize("name", sorted(ROBOTS))
+def test_registry_matches_the_model(name):
+    robot = get_robot(name)
+    model = load_model(robot=name)
+    joints = tuple(model.joint(i).name for i in range(model.njnt) if model.jnt_type[i] != 0)
+    assert joints == robot.joint_names
+    for side in ("left", "right"):
+        assert len(robot.leg_joints[side]) == 6
+        assert set(robot.leg_joints[side]) <= set(robot.joint_names)
+        model.site(robot.sole_sites[side])  # exists
+    assert model.key(robot.stand_key).id >= 0
+
+
+def test_planning_imports_neither_mujoco_nor_matplotlib():
+    code = (
+        "import sys\n"
+        "from ezr import Config, plan\n"
+        "p = plan(Config().replace(gait={'steps': 2}))\n"
+        "assert len(p) > 100\n"
+        "bad = [m for m in ('mujoco', 'matplotlib') if m in sys.modules]\n"
+        "assert not bad, bad\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=False)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+
+
+def test_robot_name_in_toml_takes_its_figures_and_keys_still_override():
+    config = config_from_dict({"robot": {"name": "mari3", "com_height_m": 0.54}})
+    assert config.robot.name == "mari3"
+    assert config.robot.com_height_m == 0.54
+    assert config.robot.mass_kg == model_robot_params("mari3").mass_kg
+    assert Config.for_robot("mari3") == Config()
+
+
+def test_unknown_robot_is_refused_with_the_valid_names(capsys):
+    with pytest.raises(ConfigError, match=r"name='talos' is not a packaged robot: valid are mari3"):
+        config_from_dict({"robot": {"name": "talos"}})
+    with pytest.raises(ConfigError, match=r"name=3 has the wrong type"):
+        config_from_dict({"robot": {"name": 3}})
+    with pytest.raises(SystemExit):
+        main(["plan", "--robot", "atlas", "--out", "x"])
+    assert "invalid choice: 'atlas'" in capsys.readouterr().err
+
+
+def test_ezr_robots_lists_every_robot_with_its_figures(capsys):
+    assert main(["robots"]) == 0
+    text = capsys.readouterr().out
+    for name in robot_names():
+        figures = model_robot_params(name)
+        assert f"{name}: " in text
+        assert f"CoM height {figures.com_height_m:.4f} m" in text
