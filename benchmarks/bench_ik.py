@@ -10,8 +10,8 @@ import time
 
 import numpy as np
 
-from ezr.ik import CoMIK
-from ezr.robot import load_model, standing_robot_params
+from ezr.robots.ik import CoMIK
+from ezr.robots.model import load_model, standing_robot_params
 
 DT = 0.001
 STEPS = 20

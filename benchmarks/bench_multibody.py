@@ -4,7 +4,7 @@ Run: ``.venv/bin/python benchmarks/bench_multibody.py``. Prints the best of seve
 repeats (after a warm-up call that loads numba's cache) of the whole iteration (plan,
 CoM-based IK and compiled centroidal dynamics per pass), its pass count and the time per
 1 ms sample; then the parts of one pass, and the compiled centroidal dynamics against
-MuJoCo's inverse dynamics (:mod:`ezr.multibody`) on the same motion.
+MuJoCo's inverse dynamics (:mod:`ezr.robots.multibody`) on the same motion.
 """
 
 from __future__ import annotations
@@ -14,13 +14,13 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ezr.centroidal import Centroidal
 from ezr.consistency import plan_multibody
-from ezr.ik import CoMIK
 from ezr.params import Config
 from ezr.pipeline import multibody_check
-from ezr.planner import plan
-from ezr.robot import load_model
+from ezr.planning.planner import plan
+from ezr.robots.centroidal import Centroidal
+from ezr.robots.ik import CoMIK
+from ezr.robots.model import load_model
 
 
 def best(fn: Callable[[], object], repeats: int = 5) -> float:

@@ -9,13 +9,13 @@ import time
 
 import numpy as np
 
-from ezr import dynamics
-from ezr.footsteps import design_steps
 from ezr.params import Config
 from ezr.pipeline import add_joints
-from ezr.planner import plan
-from ezr.robot import load_model
-from ezr.single_support import solve_single_support
+from ezr.planning import dynamics
+from ezr.planning.footsteps import design_steps
+from ezr.planning.planner import plan
+from ezr.planning.single_support import solve_single_support
+from ezr.robots.model import load_model
 
 
 def best(fn, repeats=7):

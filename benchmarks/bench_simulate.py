@@ -4,7 +4,7 @@ Run: ``MUJOCO_GL=egl .venv/bin/python benchmarks/bench_simulate.py``. Prints the
 and the real-time factor (simulated seconds per wall second) of
 
 1. the physics alone (servo targets and ``mj_step``, 1 ms step; no measurement),
-2. :func:`ezr.simulate.simulate` with every measurement, no video,
+2. :func:`ezr.sim.simulate.simulate` with every measurement, no video,
 3. the same with the 640x360, 30 frame/s MP4 video.
 
 The fall detector is told not to stop the run, so every variant simulates the whole walk
@@ -22,7 +22,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 from ezr.params import Config
 from ezr.pipeline import plan_pattern
-from ezr.simulate import _ClosedLoop, simulate
+from ezr.sim.simulate import _ClosedLoop, simulate
 
 STEPS = 13  # 1 + 13*0.4 + 12*0.2 + 1 = 9.6 s of walk
 REPEAT = 3

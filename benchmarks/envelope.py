@@ -33,8 +33,8 @@ def walk(point: tuple[str, float, float, float]) -> dict[str, Any]:
     from ezr.errors import EzrError
     from ezr.params import Config
     from ezr.pipeline import multibody_check, plan_pattern
-    from ezr.robot import load_model
-    from ezr.simulate import simulate
+    from ezr.robots.model import load_model
+    from ezr.sim.simulate import simulate
 
     mode, stride, t_ss, t_ds = point
     row: dict[str, Any] = {"mode": mode, "stride_m": stride, "single_support_s": t_ss,

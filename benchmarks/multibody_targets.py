@@ -8,7 +8,7 @@ the smallest double-support margin inside both feet and the passes of the iterat
 from ezr.consistency import plan_multibody
 from ezr.params import Config
 from ezr.pipeline import multibody_check
-from ezr.robot import load_model
+from ezr.robots.model import load_model
 
 GAITS = ((0.08, 0.4, 0.2), (0.16, 0.3, 0.1), (0.16, 0.5, 0.2), (0.16, 0.4, 0.2))
 

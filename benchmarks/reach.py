@@ -16,7 +16,7 @@ import numpy as np
 from ezr.errors import EzrError
 from ezr.params import Config
 from ezr.pipeline import plan_pattern
-from ezr.robot import load_model
+from ezr.robots.model import load_model
 
 MODES = ("euler", "zero", "multibody")
 

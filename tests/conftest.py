@@ -31,7 +31,7 @@ def default_config():
 def patterns(default_config):
     """One 4-step plan per IAMR mode (planner only, no IK)."""
     from ezr.params import IAMR_MODES
-    from ezr.planner import plan
+    from ezr.planning.planner import plan
 
     return {
         mode: plan(default_config.replace(gait={"steps": 4}, planner={"iamr_mode": mode}))

@@ -4,11 +4,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from ezr.centroidal import Centroidal, differentiate
-from ezr.multibody import motion_derivatives, multibody_zmp
 from ezr.params import Config
 from ezr.pipeline import plan_pattern, support_labels
-from ezr.robot import load_model
+from ezr.robots.centroidal import Centroidal, differentiate
+from ezr.robots.model import load_model
+from ezr.robots.multibody import motion_derivatives, multibody_zmp
 
 REL_TOL = 1e-6
 

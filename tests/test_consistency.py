@@ -10,8 +10,8 @@ from ezr.errors import ConvergenceError
 from ezr.params import Config
 from ezr.pattern import SUPPORT_DOUBLE
 from ezr.pipeline import multibody_check, support_margin
-from ezr.robot import load_model
-from ezr.single_support import integrate_single_support, solve_single_support
+from ezr.planning.single_support import integrate_single_support, solve_single_support
+from ezr.robots.model import load_model
 
 #: Targets of the multibody check in single support [m].
 RMS_TARGET_M = 2e-3
@@ -130,7 +130,7 @@ def test_deterministic(model):
 
 @pytest.mark.slow
 def test_short_multibody_walk_does_not_fall_in_closed_loop(short_walk):
-    from ezr.simulate import simulate
+    from ezr.sim.simulate import simulate
 
     result = simulate(short_walk.pattern)
     metrics = result.metrics()

@@ -2,13 +2,13 @@
 
 import sympy as sp
 
-from ezr import derivation
+from ezr.planning import derivation
 
 
 def test_generated_code_is_up_to_date():
     committed = derivation.GENERATED_PATH.read_text(encoding="utf-8")
     assert committed == derivation.generate_source(), (
-        "src/ezr/_generated.py differs from the derivation: run python -m ezr.derivation"
+        "src/ezr/_generated.py differs from the derivation: run python -m ezr.planning.derivation"
     )
 
 

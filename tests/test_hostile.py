@@ -23,7 +23,7 @@ from hypothesis import strategies as st
 from ezr.errors import EzrError, PatternError
 from ezr.params import Config, GaitParams, PlannerParams, RobotParams, config_from_dict
 from ezr.pattern import Pattern
-from ezr.planner import plan
+from ezr.planning.planner import plan
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "paper.toml"
 #: Wall-clock bound of one example: a plan or its refusal [s].
@@ -247,7 +247,7 @@ def _mutate(path: Path, out: Path, mutation: str, key: str, seed: int) -> None:
 def test_any_pattern_file_loads_and_simulates_or_names_the_key(
     real_pattern, tmp_path_factory, mutation, key, seed
 ):
-    from ezr.simulate import simulate
+    from ezr.sim.simulate import simulate
 
     out = tmp_path_factory.mktemp("m") / "pattern.npz"
     _mutate(real_pattern, out, mutation, key, seed)
@@ -292,7 +292,7 @@ def test_reported_pattern_files_name_the_key(real_pattern, tmp_path):
 
 
 def test_non_finite_joint_targets_are_not_simulated(real_pattern):
-    from ezr.simulate import simulate
+    from ezr.sim.simulate import simulate
 
     pattern = Pattern.load(real_pattern)
     pattern.q = pattern.q.copy()

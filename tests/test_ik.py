@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from ezr.errors import KinematicsError
-from ezr.ik import HEURISTIC_MAP, CoMIK, expand_heuristic, reduce_heuristic
-from ezr.robot import load_model
+from ezr.robots.ik import HEURISTIC_MAP, CoMIK, expand_heuristic, reduce_heuristic
+from ezr.robots.model import load_model
 
 SEED = 20100503
 FK_TOL_M = 1e-10

@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from ezr.robot import HIP_HEIGHT_STAND_M, JOINT_NAMES, load_model, standing_robot_params
+from ezr.robots.model import HIP_HEIGHT_STAND_M, JOINT_NAMES, load_model, standing_robot_params
 
 STAND_SECONDS = 2.0
 MAX_DROP_M = 0.01

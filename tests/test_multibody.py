@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from ezr.errors import SimulationError
-from ezr.ik import CoMIK
-from ezr.multibody import multibody_zmp
-from ezr.robot import load_model
+from ezr.robots.ik import CoMIK
+from ezr.robots.model import load_model
+from ezr.robots.multibody import multibody_zmp
 
 STATIC_ZMP_TOL_M = 1e-6
 FORCE_RTOL = 1e-9

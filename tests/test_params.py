@@ -7,7 +7,7 @@ import pytest
 
 from ezr.errors import ConfigError, EzrError
 from ezr.params import Config, GaitParams, PlannerParams, RobotParams, load_config
-from ezr.planner import plan
+from ezr.planning.planner import plan
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "paper.toml"
 

@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from ezr.double_support import plan_double_support
 from ezr.params import IAMR_MODES
 from ezr.pattern import Pattern
-from ezr.planner import plan
-from ezr.swing import swing_trajectory
+from ezr.planning.double_support import plan_double_support
+from ezr.planning.planner import plan
+from ezr.planning.swing import swing_trajectory
 
 JOIN_TOL = 1e-9
 
@@ -50,9 +50,9 @@ def test_double_support_matches_both_ends_exactly():
 
 
 def test_single_support_ends_join_the_double_support_polynomials(default_config):
-    from ezr.footsteps import design_steps
-    from ezr.planner import _world_state
-    from ezr.single_support import solve_single_support
+    from ezr.planning.footsteps import design_steps
+    from ezr.planning.planner import _world_state
+    from ezr.planning.single_support import solve_single_support
 
     cfg = default_config.replace(gait={"steps": 3})
     p = plan(cfg)

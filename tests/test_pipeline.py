@@ -6,7 +6,7 @@ import pytest
 
 from ezr.params import IAMR_MODES, Config
 from ezr.pipeline import plan_and_check, plan_pattern
-from ezr.robot import load_model
+from ezr.robots.model import load_model
 
 FK_TOL_M = 1e-5
 

@@ -10,8 +10,8 @@ import pytest
 from ezr.cli import main
 from ezr.errors import ConfigError
 from ezr.params import Config, config_from_dict, model_robot_params
-from ezr.robot import load_model, standing_robot_params
 from ezr.robots import ROBOTS, get_robot, robot_names
+from ezr.robots.model import load_model, standing_robot_params
 
 FIGURES_TOL = 1e-9
 

@@ -15,7 +15,7 @@ from ezr.errors import EzrError, SimulationError
 from ezr.params import Config
 from ezr.pattern import SUPPORT_DOUBLE, Pattern
 from ezr.pipeline import plan_pattern
-from ezr.simulate import (
+from ezr.sim.simulate import (
     METRIC_KEYS,
     TAIL_S,
     SimulationResult,
@@ -164,14 +164,14 @@ def test_grf_switches_between_feet(walk3_result: SimulationResult) -> None:
 def test_measured_zmp_equals_multibody_zmp_of_the_simulated_motion(
     walk3_result: SimulationResult,
 ) -> None:
-    """The CoP of the contact forces against inverse dynamics of the motion (ezr.multibody).
+    """The CoP of the contact forces against inverse dynamics of the motion (ezr.robots.multibody).
 
     Independent routes to the same point: contact normal forces on one side, the
     Newton-Euler wrench of the recorded motion (finite differences, no contacts) on the
     other. Compared while the robot is on the floor (until it first leaves it).
     """
-    from ezr.multibody import multibody_zmp
-    from ezr.robot import load_model
+    from ezr.robots.model import load_model
+    from ezr.robots.multibody import multibody_zmp
 
     r = walk3_result
     total = r.grf_left + r.grf_right
@@ -268,7 +268,7 @@ def test_video_is_written_and_does_not_change_the_physics(walk3: Pattern, tmp_pa
 def test_viewer_without_display_says_so(walk3: Pattern, monkeypatch: pytest.MonkeyPatch) -> None:
     import sys
 
-    from ezr.simulate import view
+    from ezr.sim.simulate import view
 
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
@@ -299,7 +299,7 @@ def test_video_falls_back_to_gif_when_mp4_fails(
 
 
 def test_model_without_floor_is_refused(walk3: Pattern) -> None:
-    from ezr.robot import load_model
+    from ezr.robots.model import load_model
 
     with pytest.raises(SimulationError, match="floor"):
         simulate(walk3, model=load_model(scene=False))

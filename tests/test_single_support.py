@@ -5,7 +5,7 @@ import pytest
 
 from ezr.errors import ConvergenceError
 from ezr.params import IAMR_MODES
-from ezr.single_support import integrate_single_support, solve_single_support
+from ezr.planning.single_support import integrate_single_support, solve_single_support
 
 ZERO_MODE_TOL_M = 1e-6
 EULER_MODE_TOL_M = 1e-4

@@ -16,7 +16,7 @@ from ezr.errors import ConfigError, EzrError
 from ezr.params import Config
 from ezr.pattern import Pattern
 from ezr.pipeline import plan_pattern
-from ezr.simulate import METRIC_KEYS, SimulationResult
+from ezr.sim.simulate import METRIC_KEYS, SimulationResult
 from ezr.workflows import compare, demo, format_table, simulate_pattern_file
 
 FIGURES = ("grf.png", "torso.png", "com.png", "zmp.png")

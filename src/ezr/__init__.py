@@ -25,7 +25,7 @@ from ezr.params import (
     load_config,
 )
 from ezr.pattern import Pattern
-from ezr.planner import plan
+from ezr.planning.planner import plan
 
 __all__ = [
     "IAMR_MODES",

@@ -192,7 +192,7 @@ def _config(args: argparse.Namespace) -> Config:
 
 def _cmd_plan(args: argparse.Namespace) -> None:
     from ezr.pipeline import plan_and_check
-    from ezr.report import multibody_table, pattern_summary, write_pattern_outputs
+    from ezr.report.outputs import multibody_table, pattern_summary, write_pattern_outputs
 
     config = _config(args)
     pattern, multibody = plan_and_check(config, IAMR_MODES if args.all_modes else ())

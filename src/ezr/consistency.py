@@ -10,7 +10,7 @@ on the L̇ series of the whole walk:
 2. solve the CoM-based IK of the planned CoM and feet (warm-started from the previous
    pass's joint motion, which is close);
 3. evaluate the robot's centroidal ``L̇`` along that joint motion
-   (:class:`ezr.centroidal.Centroidal`, which agrees with MuJoCo's inverse dynamics);
+   (:class:`ezr.robots.centroidal.Centroidal`, which agrees with MuJoCo's inverse dynamics);
 4. stop when ``max |L̇ − u_k| / (m g)``, the ZMP shift the mismatch causes, is at most
    ``multibody_tol_m``; otherwise ``u_{k+1} = L̇`` (a full step; the map is a contraction
    with a factor of about 0.2 on the default walk, because the legs' momentum depends
@@ -19,7 +19,7 @@ on the L̇ series of the whole walk:
 Because the IK reproduces the planned CoM exactly, the converged pattern's multibody ZMP
 equals its ``zmp_ref`` up to ``multibody_tol_m`` and the finite differences of the
 motion. In double support the CoM polynomial is not changed; the pattern's ``zmp_ref``
-there is the ZMP of that polynomial with the robot's L̇ (see :func:`ezr.planner.plan`),
+there is the ZMP of that polynomial with the robot's L̇ (see :func:`ezr.planning.planner.plan`),
 whose margin inside the two-foot support polygon the multibody check reports.
 """
 
@@ -38,7 +38,7 @@ from ezr.pattern import SUPPORT_DOUBLE, Pattern
 if TYPE_CHECKING:
     import mujoco
 
-    from ezr.ik import IKResult
+    from ezr.robots.ik import IKResult
 
 __all__ = ["MultibodyPlan", "plan_multibody"]
 
@@ -130,11 +130,11 @@ def plan_multibody(config: Config, model: mujoco.MjModel | None = None) -> Multi
             change and the parameters to change.
         KinematicsError: a planned sample is out of the legs' reach.
     """
-    from ezr.centroidal import Centroidal
-    from ezr.ik import CoMIK
     from ezr.pipeline import reach_hint
-    from ezr.planner import plan, sample_count
-    from ezr.robot import JOINT_NAMES, load_model
+    from ezr.planning.planner import plan, sample_count
+    from ezr.robots.centroidal import Centroidal
+    from ezr.robots.ik import CoMIK
+    from ezr.robots.model import JOINT_NAMES, load_model
 
     config = config.replace(planner={"iamr_mode": "multibody"})
     planner = config.planner

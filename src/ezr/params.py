@@ -293,7 +293,7 @@ class PlannerParams:
 def model_robot_params(name: str = "mari3") -> RobotParams:
     """A packaged robot's figures at its standing keyframe, as stored beside its model.
 
-    The figures were computed by MuJoCo (:func:`ezr.robot.standing_robot_params`) and are
+    The figures were computed by MuJoCo (:func:`ezr.robots.model.standing_robot_params`) and are
     read from the robot's ``figures.json`` (a test checks them against the model), so
     planning needs no MuJoCo. ``mari3`` is the default robot of :class:`Config`.
 

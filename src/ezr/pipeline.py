@@ -1,8 +1,8 @@
 """The main jobs, end to end: plan, add the joint motion, check against the multibody ZMP.
 
-These functions join the planner (:mod:`ezr.planner`), the robot model
-(:mod:`ezr.robot`), the inverse kinematics (:mod:`ezr.ik`) and MuJoCo inverse dynamics
-(:mod:`ezr.multibody`); the CLI calls them.
+These functions join the planner (:mod:`ezr.planning.planner`), the robot model
+(:mod:`ezr.robots.model`), the inverse kinematics (:mod:`ezr.robots.ik`) and MuJoCo inverse dynamics
+(:mod:`ezr.robots.multibody`); the CLI calls them.
 """
 
 from __future__ import annotations
@@ -15,12 +15,12 @@ from numpy.typing import NDArray
 
 from ezr.params import Config
 from ezr.pattern import SUPPORT_DOUBLE, SUPPORT_LEFT, SUPPORT_RIGHT, Pattern
-from ezr.planner import plan
+from ezr.planning.planner import plan
 
 if TYPE_CHECKING:
     import mujoco
 
-    from ezr.multibody import MultibodyZmp
+    from ezr.robots.multibody import MultibodyZmp
 
 __all__ = [
     "add_joints",
@@ -43,8 +43,8 @@ def add_joints(pattern: Pattern, model: mujoco.MjModel | None = None) -> Pattern
             parameters that set the reach (stride, step width, CoM height) and the sample.
     """
     from ezr.errors import KinematicsError
-    from ezr.ik import CoMIK
-    from ezr.robot import JOINT_NAMES, load_model
+    from ezr.robots.ik import CoMIK
+    from ezr.robots.model import JOINT_NAMES, load_model
 
     model = load_model(robot=robot_name(pattern)) if model is None else model
     try:
@@ -98,8 +98,8 @@ def multibody_check(
         the planar norm [m], sample count, and the largest centroidal L̇ per axis [N·m]).
     """
     from ezr.errors import ConfigError, SimulationError
-    from ezr.multibody import multibody_zmp
-    from ezr.robot import load_model
+    from ezr.robots.model import load_model
+    from ezr.robots.multibody import multibody_zmp
 
     if pattern.q is None or pattern.base_pos is None or pattern.base_quat is None:
         raise ValueError("the pattern has no joint motion: call add_joints first")
@@ -172,7 +172,7 @@ def support_margin(pattern: Pattern, zmp: NDArray[np.float64]) -> NDArray[np.flo
         pattern: the pattern whose feet and support phases define the polygons.
         zmp: (N, 2) ZMP in the world frame [m].
     """
-    from ezr.simulate import signed_distance_to_polygon, support_polygons
+    from ezr.sim.simulate import signed_distance_to_polygon, support_polygons
 
     robot = pattern.meta["config"]["robot"]
     half = np.array([robot["foot_length_m"], robot["foot_width_m"]]) / 2
@@ -225,7 +225,7 @@ def plan_and_check(
         ``multibody_angmom_rate`` among its extra arrays), and the multibody ZMP metrics
         of each mode checked, the walk otherwise the same.
     """
-    from ezr.robot import load_model
+    from ezr.robots.model import load_model
 
     model = load_model(robot=config.robot.name)
     own = config.planner.iamr_mode

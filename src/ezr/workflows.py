@@ -135,7 +135,7 @@ def format_table(
 
 def _write_run(result: Any, folder: Path, extra: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """``sim.npz``, ``metrics.json`` (with ``extra`` entries) and the figures into ``folder``."""
-    from ezr.sim_plots import plot_simulation
+    from ezr.report.sim_plots import plot_simulation
 
     folder.mkdir(parents=True, exist_ok=True)
     result.save(folder / "sim.npz")
@@ -159,13 +159,13 @@ def simulate_pattern_file(
     writing fails). With ``viewer`` the walk is then replayed in the interactive viewer.
 
     Returns:
-        The metrics (:meth:`ezr.simulate.SimulationResult.metrics`).
+        The metrics (:meth:`ezr.sim.simulate.SimulationResult.metrics`).
 
     Raises:
         EzrError: the pattern cannot be read or has no joint angles.
         SimulationError: the simulation, the video or the viewer failed.
     """
-    from ezr.simulate import simulate, view
+    from ezr.sim.simulate import simulate, view
 
     pattern = Pattern.load(pattern_path)
     if pattern.q is None:
@@ -228,9 +228,9 @@ def compare(
     """
     from ezr.errors import ConfigError
     from ezr.pipeline import plan_and_check
-    from ezr.report import write_pattern_outputs
-    from ezr.sim_plots import plot_iamr_compare, plot_step_traces, plot_torso_compare
-    from ezr.simulate import simulate
+    from ezr.report.outputs import write_pattern_outputs
+    from ezr.report.sim_plots import plot_iamr_compare, plot_step_traces, plot_torso_compare
+    from ezr.sim.simulate import simulate
 
     modes = list(modes)
     if not modes:

@@ -78,7 +78,7 @@ def save_snapshot_strip(
     images: Sequence[NDArray[np.uint8]], times: Sequence[float], path: str | Path, title: str
 ) -> Path:
     """Lay rendered frames side by side with their times and save them as one PNG."""
-    from ezr.plots import _figure, save_figure
+    from ezr.report.plots import _figure, save_figure
 
     fig, axes = _figure(1, len(images), figsize=(1.6 * len(images), 2.6))
     for ax, img, t in zip(np.atleast_1d(axes), images, times, strict=True):

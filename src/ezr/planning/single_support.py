@@ -13,9 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ezr import dynamics
 from ezr.errors import ConvergenceError
 from ezr.params import Config
+from ezr.planning import dynamics
 
 __all__ = ["SingleSupport", "integrate_single_support", "solve_single_support"]
 
@@ -118,7 +118,7 @@ def integrate_single_support(
         com_init_support: (3,) (x0, y0, z0) of the inertia update [m]; by default the CoM
             position at θ0, φ0.
         iamr_input: (n+1, 2) IAMR input (L̇x, L̇y) about the CoM at the phase's samples,
-            added to the mode's own IAMR [N·m] (see :func:`ezr.dynamics.integrate`).
+            added to the mode's own IAMR [N·m] (see :func:`ezr.planning.dynamics.integrate`).
     """
     state0 = np.asarray(initial, dtype=float).reshape(4)
     if com_init_support is None:

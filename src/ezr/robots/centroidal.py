@@ -1,11 +1,11 @@
 """The whole robot's centroidal dynamics along a sampled motion, compiled.
 
-For a floating-base tree of hinges (the kinematic tree of :func:`ezr.ik.kinematic_tree`)
+For a floating-base tree of hinges (the kinematic tree of :func:`ezr.robots.ik.kinematic_tree`)
 and a motion sampled as ``qpos`` rows, this module computes at every sample what
-:mod:`ezr.multibody` gets from MuJoCo's inverse dynamics, but in one compiled pass:
+:mod:`ezr.robots.multibody` gets from MuJoCo's inverse dynamics, but in one compiled pass:
 
 * generalized velocities and accelerations by the same finite differences as
-  :func:`ezr.multibody.motion_derivatives` (central, second order on a uniform grid,
+  :func:`ezr.robots.multibody.motion_derivatives` (central, second order on a uniform grid,
   the base rotation through the quaternion's relative rotation in the base frame);
 * a forward recursion over the tree for each body's angular velocity ``ω_b``, angular
   acceleration ``α_b`` and CoM acceleration ``a_b``;
@@ -75,7 +75,7 @@ def _quat_log_rate(q0: _FloatArray, q1: _FloatArray, h: _FloatArray) -> _FloatAr
 def differentiate(t: ArrayLike, qpos: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
     """Generalized velocities and accelerations of a floating-base motion.
 
-    The same scheme as :func:`ezr.multibody.motion_derivatives`, vectorized: central
+    The same scheme as :func:`ezr.robots.multibody.motion_derivatives`, vectorized: central
     differences on the (possibly non-uniform) grid, the base's angular velocity in the
     base frame from consecutive quaternions, one-sided at the ends (the end accelerations
     repeat their neighbours).
@@ -324,8 +324,8 @@ class Centroidal:
     def __init__(self, model: mujoco.MjModel | None = None) -> None:
         import mujoco
 
-        from ezr.ik import kinematic_tree
-        from ezr.robot import load_model
+        from ezr.robots.ik import kinematic_tree
+        from ezr.robots.model import load_model
 
         model = load_model(scene=False) if model is None else model
         tree = kinematic_tree(model)

@@ -1,6 +1,6 @@
 """Figures of a closed-loop simulation, after the paper's Figs. 5-10 (matplotlib, Agg).
 
-Every function takes a :class:`~ezr.simulate.SimulationResult` (or several) and a path,
+Every function takes a :class:`~ezr.sim.simulate.SimulationResult` (or several) and a path,
 writes a PNG atomically and returns the path. Angles are shown in degrees, lengths in
 metres, forces in newtons; single-support phases are shaded (left blue, right red) and a
 fall is marked by a vertical line.
@@ -16,14 +16,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ezr.pattern import SUPPORT_LEFT, SUPPORT_RIGHT
-from ezr.plots import save_figure, shade_phases
+from ezr.report.plots import save_figure, shade_phases
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
     from ezr.pattern import Pattern
-    from ezr.simulate import SimulationResult
+    from ezr.sim.simulate import SimulationResult
 
 __all__ = [
     "FIGURE_NAMES",

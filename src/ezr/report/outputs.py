@@ -17,8 +17,8 @@ SNAPSHOTS = 10
 
 
 def _snapshots(pattern: Pattern, path: Path) -> None:
-    from ezr.render import render_poses, save_snapshot_strip
-    from ezr.robot import load_model
+    from ezr.report.render import render_poses, save_snapshot_strip
+    from ezr.robots.model import load_model
 
     assert pattern.q is not None and pattern.base_pos is not None
     assert pattern.base_quat is not None
@@ -48,7 +48,7 @@ def write_pattern_outputs(
     Returns:
         The paths written, in ``out_dir``.
     """
-    from ezr import plots
+    from ezr.report import plots
 
     out = Path(out_dir)
     written: list[str] = []

@@ -1,9 +1,9 @@
 """The whole walk: a start, single supports joined by double supports, and a stop.
 
-:func:`plan` runs the gait designer (:mod:`ezr.footsteps`), solves every single support
-(:mod:`ezr.single_support`), joins consecutive ones with polynomial double supports
-(:mod:`ezr.double_support`) and samples everything, swing feet included
-(:mod:`ezr.swing`), into one :class:`~ezr.pattern.Pattern`.
+:func:`plan` runs the gait designer (:mod:`ezr.planning.footsteps`), solves every single support
+(:mod:`ezr.planning.single_support`), joins consecutive ones with polynomial double supports
+(:mod:`ezr.planning.double_support`) and samples everything, swing feet included
+(:mod:`ezr.planning.swing`), into one :class:`~ezr.pattern.Pattern`.
 
 Timeline: a starting double support of ``start_s`` from standing at rest (CoM over the
 midpoint of the sole centers), then ``steps`` single supports of ``single_support_s``
@@ -21,12 +21,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ezr import __version__
-from ezr.double_support import DoubleSupport, fit_double_support, plan_double_support
-from ezr.footsteps import StepDesign, design_steps
 from ezr.params import Config
 from ezr.pattern import SUPPORT_DOUBLE, SUPPORT_LEFT, SUPPORT_RIGHT, Pattern
-from ezr.single_support import SingleSupport, solve_single_support
-from ezr.swing import smoothstep, swing_trajectory
+from ezr.planning.double_support import DoubleSupport, fit_double_support, plan_double_support
+from ezr.planning.footsteps import StepDesign, design_steps
+from ezr.planning.single_support import SingleSupport, solve_single_support
+from ezr.planning.swing import smoothstep, swing_trajectory
 
 __all__ = ["plan", "sample_count"]
 
@@ -73,7 +73,7 @@ def _lipm_boundaries(
     at the standing ZMP) for a ZMP reference that is constant in single support and
     moves smoothly between the feet in double support, and takes the CoM at the start
     and end of every single support from it. A double support whose ends come from this
-    solution can keep its ZMP on that path (:func:`ezr.double_support.fit_double_support`);
+    solution can keep its ZMP on that path (:func:`ezr.planning.double_support.fit_double_support`);
     the gait designer's boundaries, made for a ZMP that jumps between the feet, cannot
     when the double support is short or the swing leg's momentum large.
 
@@ -141,7 +141,7 @@ def plan(config: Config | None = None, iamr_input: ArrayLike | None = None) -> P
             reported ``zmp_ref`` to the ZMP that CoM motion has with this IAMR.
 
     Returns:
-        The sampled pattern, without joint angles (see :mod:`ezr.ik`) unless planned by
+        The sampled pattern, without joint angles (see :mod:`ezr.robots.ik`) unless planned by
         the ``multibody`` iteration.
 
     Raises:

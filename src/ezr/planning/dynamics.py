@@ -3,7 +3,7 @@
 The CoM is described in spherical coordinates (θ, φ) about the support foot's sole
 center at a constant height ``z`` (paper (3)-(5)). Given a constant ZMP reference, the
 ZMP equations (13) with the IAMR from Euler's equations are linear in θ̈ and φ̈; the
-coefficients come from the sympy derivation in :mod:`ezr.derivation`, generated into
+coefficients come from the sympy derivation in :mod:`ezr.planning.derivation`, generated into
 ``_generated.py``. This module compiles those functions with numba (when it is
 installed; otherwise they run as plain Python) and integrates them with a fixed-step
 4th-order Runge-Kutta scheme whose every stage uses the inertia at that stage's state.
@@ -15,7 +15,7 @@ microsecond. Compiled functions are cached on disk after the first run.
 
 State vectors are ``(θ, φ, θ̇, φ̇)`` [rad, rad, rad/s, rad/s]. The parameter vector
 ``params`` is packed by :func:`pack_params` in the order of
-:data:`ezr.derivation.PARAMETER_NAMES`. An IAMR *input* (L̇x, L̇y), a time series given
+:data:`ezr.planning.derivation.PARAMETER_NAMES`. An IAMR *input* (L̇x, L̇y), a time series given
 from outside (the whole robot's centroidal angular momentum rate in the ``multibody``
 mode), is added to the mode's own IAMR; the RK4 stages between samples use its cubic
 interpolation.
@@ -30,8 +30,8 @@ from typing import Any, TypeVar, cast
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ezr import _generated
 from ezr.params import IamrMode
+from ezr.planning import _generated
 
 __all__ = [
     "IAMR_WEIGHTS",

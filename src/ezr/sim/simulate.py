@@ -450,7 +450,7 @@ class _ClosedLoop:
     ) -> None:
         import mujoco
 
-        from ezr.robot import load_model
+        from ezr.robots.model import load_model
 
         if pattern.q is None or pattern.joint_names is None or pattern.base_pos is None:
             raise SimulationError(
@@ -545,7 +545,7 @@ class _ClosedLoop:
             self.pelvis = m.body("pelvis").id
         except KeyError as exc:
             raise SimulationError(
-                f"the model lacks {exc}: expected the MARI-3 scene (ezr.robot.load_model())"
+                f"the model lacks {exc}: expected the MARI-3 scene (ezr.robots.model.load_model())"
             ) from None
         self.cos_tilt = math.cos(FALL_TILT_RAD)
         self._force = np.zeros(6)
@@ -933,7 +933,7 @@ def simulate(
 
     Args:
         pattern: a pattern with joint angles (``q``) and the pelvis pose.
-        model: the MuJoCo scene (``ezr.robot.load_model()`` when omitted); its timestep
+        model: the MuJoCo scene (``ezr.robots.model.load_model()`` when omitted); its timestep
             must divide the 1 ms control period.
         video_path: write a video of a camera tracking the pelvis here (MP4; a ``.gif``
             if MP4 writing fails or the name ends in ``.gif``). The actual path is in

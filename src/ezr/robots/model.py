@@ -1,6 +1,6 @@
 """The MARI-3-class MuJoCo model: loading it and its standing-posture figures.
 
-The model files live in the package (``ezr/models/mari3``) and are found through
+The model files live in the package (``ezr/robots/models/mari3``) and are found through
 :mod:`importlib.resources`, never through the working directory.
 """
 
@@ -179,7 +179,7 @@ def compute_stand_qpos(
     Returns:
         (20,) ``qpos``: pelvis position, identity quaternion and the 13 joint angles.
     """
-    from ezr.ik import CoMIK
+    from ezr.robots.ik import CoMIK
 
     ik = CoMIK(model if model is not None else load_model(scene=False))
     ik.q_stand = np.asarray(
@@ -216,7 +216,7 @@ def figures_path(robot: str = "mari3") -> Path:
 def write_figures(robot: str = "mari3") -> Path:
     """Compute a robot's planner figures with MuJoCo and store them as ``figures.json``.
 
-    Run ``python -m ezr.robot`` after changing a model; a test fails while the stored
+    Run ``python -m ezr.robots.model`` after changing a model; a test fails while the stored
     figures differ from the model's.
     """
     from ezr.io import write_atomic

@@ -56,7 +56,7 @@ KinematicTree = tuple[
     _FloatArray, _IntArray, _FloatArray,
 ]  # fmt: skip
 
-#: Indices into the 13 model joints (see :data:`ezr.robot.JOINT_NAMES`).
+#: Indices into the 13 model joints (see :data:`ezr.robots.model.JOINT_NAMES`).
 _R_HIP_YAW, _R_HIP_ROLL, _R_HIP_PITCH, _R_KNEE, _R_ANKLE_PITCH, _R_ANKLE_ROLL = range(6)
 _L_HIP_YAW, _L_HIP_ROLL, _L_HIP_PITCH, _L_KNEE, _L_ANKLE_PITCH, _L_ANKLE_ROLL = range(6, 12)
 _WAIST_YAW = 12
@@ -680,7 +680,7 @@ class IKResult:
 
     Attributes:
         t: (N,) sample times [s].
-        q: (N, 13) joint angles in model joint order (:data:`ezr.robot.JOINT_NAMES`) [rad].
+        q: (N, 13) joint angles in model joint order (:data:`ezr.robots.model.JOINT_NAMES`) [rad].
         base_pos: (N, 3) pelvis (free joint ``root``) position in the world frame [m].
         base_quat: (N, 4) pelvis orientation (w, x, y, z) in the world frame; identity
             under the heuristic (17).
@@ -703,9 +703,9 @@ class CoMIK:
     """CoM-based inverse kinematics of the MARI-3 model under the heuristic (17).
 
     Args:
-        model: the MuJoCo model (``ezr.robot.load_model()`` when omitted): a floating
+        model: the MuJoCo model (``ezr.robots.model.load_model()`` when omitted): a floating
             pelvis (body 1, free joint first) followed by the 13 hinges of
-            :data:`ezr.robot.JOINT_NAMES`, and sites ``right_sole`` and ``left_sole``.
+            :data:`ezr.robots.model.JOINT_NAMES`, and sites ``right_sole`` and ``left_sole``.
         tol_m: convergence threshold on the largest residual component [m].
         max_iter: Newton-Raphson iterations allowed per sample.
         max_step_rad: largest joint change of one Newton step [rad] (step clipping).
@@ -726,7 +726,7 @@ class CoMIK:
     ) -> None:
         import mujoco
 
-        from ezr.robot import JOINT_NAMES, load_model
+        from ezr.robots.model import JOINT_NAMES, load_model
 
         if model is None:
             model = load_model(scene=False)

@@ -1,10 +1,10 @@
 """The robot layer: one :class:`Robot` per biped, and the registry of packaged robots.
 
-A robot is its MuJoCo model (a folder under ``ezr/models/`` in MuJoCo Menagerie's layout:
+A robot is its MuJoCo model (a folder under ``ezr/robots/models/`` in MuJoCo Menagerie's layout:
 ``<robot>.xml``, ``scene.xml``, ``README.md``), the joints the planner and the IK drive,
 the sole sites and foot rectangles, the standing keyframe, and the planner's figures at
 standing (mass, CoM height, CoM inertia, …). Those figures are computed by MuJoCo once
-(:func:`ezr.robot.standing_robot_params`) and stored beside the model as
+(:func:`ezr.robots.model.standing_robot_params`) and stored beside the model as
 ``figures.json``, so that planning imports neither MuJoCo nor matplotlib; a test checks
 the stored figures against the model.
 
@@ -32,7 +32,7 @@ class Robot:
     Attributes:
         name: registry key, as in ``[robot] name``.
         title: one line for listings.
-        model_dir: the model folder inside the package (``models/<name>``).
+        model_dir: the model folder inside the package (``robots/models/<name>``).
         robot_file: the bare robot's MJCF file in ``model_dir``.
         scene_file: the robot with floor and light.
         joint_names: the actuated hinges in the pattern's ``q`` order.
@@ -85,7 +85,7 @@ ROBOTS: dict[str, Robot] = {
     "mari3": Robot(
         name="mari3",
         title="MARI-3-class biped, 13 joints, 40 kg, 1.2 m (ezr's model)",
-        model_dir="models/mari3",
+        model_dir="robots/models/mari3",
         robot_file="mari3.xml",
         scene_file="scene.xml",
         joint_names=(*_MARI3_LEGS["right"], *_MARI3_LEGS["left"], "waist_yaw"),
@@ -93,7 +93,7 @@ ROBOTS: dict[str, Robot] = {
         sole_sites={"right": "right_sole", "left": "left_sole"},
         stand_key="stand",
         ik="heuristic17",
-        source="src/ezr/models/mari3/README.md",
+        source="src/ezr/robots/models/mari3/README.md",
     ),
 }
 

@@ -1,0 +1,1 @@
+"""Figures, renders and the output files of a pattern."""
