@@ -22,7 +22,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 from ezr.params import Config
 from ezr.pipeline import plan_pattern
-from ezr.sim.simulate import _ClosedLoop, simulate
+from ezr.sim.loop import _ClosedLoop
+from ezr.sim.simulate import simulate
 
 STEPS = 13  # 1 + 13*0.4 + 12*0.2 + 1 = 9.6 s of walk
 REPEAT = 3

@@ -1,0 +1,385 @@
+"""The MuJoCo closed loop of a walking pattern and what it measures (the paper's Section III).
+
+The robot starts at the ``stand`` keyframe placed where the pattern's first sample puts
+it, on the flat floor of ``scene.xml``, free-floating, with the model's own friction and
+no help of any kind (no weld, no fixed base, no external force). Every control period
+(1 ms) the position servos receive the pattern's joint angles at the current time; the
+walk is followed by :data:`TAIL_S` of standing. No feedback stabilizer is applied unless
+one is passed explicitly (the paper uses none).
+
+Frames and conventions:
+
+* world: z up, the floor is the plane z = 0, the walk goes along +x;
+* support-foot frame: the sole site (sole center) of the *frame foot* of a sample,
+  axes of that site. The frame foot is the supporting foot in single support; in double
+  support it is the foot of the next single support (the previous one in the final
+  double support), so a curve changes frame at the start of each single support;
+* torso roll, pitch and yaw: the Z-Y-X Euler angles of the ``torso`` site [rad]:
+  positive roll leans the torso to the right (-y), positive pitch forward (+x);
+* foot slip: a foot is a planned support foot while the pattern has it on the floor
+  (its single support and the double supports around it); its slip is the horizontal
+  distance of its sole site from where it was at the start of that interval
+  (touch-down), which also counts a foot that lifts off or rotates when it should not;
+* ZMP: the center of pressure of the contact normal forces on the floor plane,
+  ``Σ f_n p / Σ f_n`` over contact points ``p`` [m]; NaN when nothing touches.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ezr.errors import SimulationError
+from ezr.pattern import SUPPORT_DOUBLE, SUPPORT_LEFT, SUPPORT_RIGHT, Pattern
+from ezr.sim.geometry import (
+    _foot_corners,
+    _roll_pitch_yaw,
+    _to_frame,
+    signed_distance_to_polygon,
+    support_polygons,
+)
+from ezr.sim.result import SimulationResult
+
+if TYPE_CHECKING:
+    import mujoco
+
+__all__ = [
+    "CONTROL_DT_S",
+    "FALL_COM_HEIGHT_RATIO",
+    "FALL_TILT_RAD",
+    "TAIL_S",
+    "ProgressCallback",
+    "Stabilizer",
+]
+
+#: Control period: the servo targets are updated this often [s].
+CONTROL_DT_S = 0.001
+#: Standing time simulated after the end of the pattern [s].
+TAIL_S = 0.5
+#: Fall: the torso's z axis tilts more than this from the vertical [rad] (30°).
+FALL_TILT_RAD = math.radians(30.0)
+#: Fall: the CoM height drops below this share of the reference CoM height.
+FALL_COM_HEIGHT_RATIO = 0.6
+
+ProgressCallback = Callable[[float, float], None]
+
+
+class Stabilizer(Protocol):
+    """A feedback term added to the servo targets (none is part of the paper).
+
+    Attributes:
+        name: a short name, written into every output of a run that uses it.
+    """
+
+    name: str
+
+    def __call__(
+        self, model: mujoco.MjModel, data: mujoco.MjData, t: float, ctrl: NDArray[np.float64]
+    ) -> None:
+        """Modify ``ctrl`` (the (nu,) servo targets [rad]) in place at time ``t`` [s]."""
+
+
+class _ClosedLoop:
+    """The model, its data and the pattern's servo targets at the control period."""
+
+    def __init__(
+        self,
+        pattern: Pattern,
+        model: mujoco.MjModel | None,
+        stabilizer: Stabilizer | None,
+    ) -> None:
+        import mujoco
+
+        from ezr.robots.model import load_model
+
+        if pattern.q is None or pattern.joint_names is None or pattern.base_pos is None:
+            raise SimulationError(
+                "the pattern has no joint angles (q): run `ezr plan` (or "
+                "ezr.pipeline.plan_pattern) to add them by inverse kinematics first"
+            )
+        if pattern.base_quat is None:
+            raise SimulationError("the pattern has joint angles but no pelvis orientation")
+        pattern.validate()  # finite joint targets, shapes, monotonic time: or PatternError
+        from ezr.pipeline import robot_name
+
+        if model is None:
+            model = load_model(scene=True, robot=robot_name(pattern))
+        self.model = model
+        m = self.model
+        timestep = float(m.opt.timestep)
+        if timestep > CONTROL_DT_S + 1e-12:
+            raise SimulationError(
+                f"model timestep={timestep} s is too long: the physics step must be "
+                f"<= {CONTROL_DT_S} s"
+            )
+        self.substeps = round(CONTROL_DT_S / timestep)
+        if abs(self.substeps * timestep - CONTROL_DT_S) > 1e-9:
+            raise SimulationError(
+                f"model timestep={timestep} s does not divide the control period {CONTROL_DT_S} s"
+            )
+        self.stabilizer = stabilizer
+        self.pattern = pattern
+
+        names = [str(n) for n in pattern.joint_names]
+        try:
+            self.qpos_adr = np.array([m.jnt_qposadr[m.joint(n).id] for n in names])
+        except KeyError as exc:
+            raise SimulationError(f"pattern joint {exc} is not a joint of the model") from None
+        column = {n: i for i, n in enumerate(names)}
+        act_cols = []
+        for a in range(m.nu):
+            joint = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, int(m.actuator_trnid[a, 0]))
+            if joint not in column:
+                raise SimulationError(
+                    f"actuator {a} drives joint {joint!r}, absent from the pattern"
+                )
+            act_cols.append(column[joint])
+        self.act_cols = np.asarray(act_cols)
+
+        # Servo targets at the control times: the walk, then TAIL_S of standing.
+        t_pat = np.asarray(pattern.t, dtype=float)
+        self.t_walk_end = float(t_pat[-1])
+        n_ctrl = round((self.t_walk_end - t_pat[0] + TAIL_S) / CONTROL_DT_S) + 1
+        self.t = t_pat[0] + CONTROL_DT_S * np.arange(n_ctrl)
+        tc = np.minimum(self.t, self.t_walk_end)
+        q = np.asarray(pattern.q, dtype=float)
+        self.q_ctrl = np.column_stack([np.interp(tc, t_pat, q[:, j]) for j in range(q.shape[1])])
+        self.com_ref = np.column_stack(
+            [np.interp(tc, t_pat, pattern.com_pos[:, j]) for j in range(3)]
+        )
+        self.zmp_ref = np.column_stack(
+            [np.interp(tc, t_pat, pattern.zmp_ref[:, j]) for j in range(2)]
+        )
+        self.foot_left_ref = np.column_stack(
+            [np.interp(tc, t_pat, pattern.foot_left[:, j]) for j in range(3)]
+        )
+        self.foot_right_ref = np.column_stack(
+            [np.interp(tc, t_pat, pattern.foot_right[:, j]) for j in range(3)]
+        )
+        idx = np.clip(np.searchsorted(t_pat, self.t - 1e-9), 0, len(t_pat) - 1)
+        support = np.asarray(pattern.support, dtype=np.int64)[idx]
+        support[self.t > self.t_walk_end + 1e-9] = SUPPORT_DOUBLE
+        self.support = support
+
+        self.data = mujoco.MjData(m)
+        key = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "stand")
+        if key < 0:
+            raise SimulationError("the model has no 'stand' keyframe")
+        mujoco.mj_resetDataKeyframe(m, self.data, key)
+        self.data.qpos[0:3] = pattern.base_pos[0]
+        self.data.qpos[3:7] = pattern.base_quat[0]
+        self.data.qpos[self.qpos_adr] = q[0]
+        self.data.qvel[:] = 0.0
+        self.data.time = float(self.t[0])
+        self.data.ctrl[:] = self.q_ctrl[0, self.act_cols]
+        mujoco.mj_forward(m, self.data)
+
+        try:
+            self.floor = m.geom("floor").id
+            self.foot_geoms = (
+                m.geom("left_foot_collision").id,
+                m.geom("right_foot_collision").id,
+            )
+            self.sole_sites = (m.site("left_sole").id, m.site("right_sole").id)
+            self.torso_site = m.site("torso").id
+            self.pelvis = m.body("pelvis").id
+        except KeyError as exc:
+            raise SimulationError(
+                f"the model lacks {exc}: expected the MARI-3 scene (ezr.robots.model.load_model())"
+            ) from None
+        self.cos_tilt = math.cos(FALL_TILT_RAD)
+        self._force = np.zeros(6)
+        self.k = 0
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    def step(self) -> None:
+        """Apply the servo targets of control step ``k`` and step the physics.
+
+        Only the first physics substep is taken: afterwards the data's derived
+        quantities (kinematics, contacts, contact forces) are still those of the state
+        at time ``t[k]``, which :func:`simulate` records before :meth:`finish_step`
+        takes the remaining substeps.
+        """
+        import mujoco
+
+        ctrl = self.q_ctrl[self.k, self.act_cols]
+        if self.stabilizer is not None:
+            ctrl = ctrl.copy()
+            self.stabilizer(self.model, self.data, float(self.t[self.k]), ctrl)
+        self.data.ctrl[:] = ctrl
+        mujoco.mj_step(self.model, self.data)
+
+    def finish_step(self) -> None:
+        """The remaining substeps of the control period."""
+        import mujoco
+
+        for _ in range(self.substeps - 1):
+            mujoco.mj_step(self.model, self.data)
+        self.k += 1
+
+    def contact_cop(self) -> tuple[float, float, float, float, float, float, float, float, float]:
+        """Normal force and force-weighted x, y sums: left, right, whole robot [N, N·m]."""
+        import mujoco
+
+        d = self.data
+        left, right = self.foot_geoms
+        fl = xl = yl = fr = xr = yr = fa = xa = ya = 0.0
+        force = self._force
+        for i in range(d.ncon):
+            con = d.contact[i]
+            g1, g2 = int(con.geom1), int(con.geom2)
+            if self.floor not in (g1, g2):
+                continue
+            mujoco.mj_contactForce(self.model, d, i, force)
+            fn = float(force[0])
+            px, py = float(con.pos[0]), float(con.pos[1])
+            fa += fn
+            xa += fn * px
+            ya += fn * py
+            other = g2 if g1 == self.floor else g1
+            if other == left:
+                fl += fn
+                xl += fn * px
+                yl += fn * py
+            elif other == right:
+                fr += fn
+                xr += fn * px
+                yr += fn * py
+        return fl, xl, yl, fr, xr, yr, fa, xa, ya
+
+
+def _frame_foot(support: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Frame foot per sample: the support foot, else the next (or last) support foot."""
+    out = np.array(support, dtype=np.int64)
+    single = np.flatnonzero(out != SUPPORT_DOUBLE)
+    if single.size == 0:
+        return np.full_like(out, SUPPORT_RIGHT)
+    nxt = np.searchsorted(single, np.arange(out.size))
+    nxt = np.minimum(nxt, single.size - 1)
+    return np.asarray(out[single[nxt]], dtype=np.int64)
+
+
+def _slip(sole: NDArray[np.float64], on_ground: NDArray[np.bool_]) -> NDArray[np.float64]:
+    """Horizontal displacement from the touch-down position over each on-ground interval."""
+    slip = np.full(sole.shape[0], np.nan)
+    edges = np.flatnonzero(np.diff(on_ground.astype(np.int8)) != 0) + 1
+    starts = np.r_[0, edges]
+    ends = np.r_[edges, on_ground.size]
+    for s, e in zip(starts, ends, strict=True):
+        if on_ground[s]:
+            slip[s:e] = np.linalg.norm(sole[s:e, :2] - sole[s, :2], axis=1)
+    return slip
+
+
+def _measurements(
+    loop: _ClosedLoop,
+    n: int,
+    raw: dict[str, NDArray[np.float64]],
+    fell: bool,
+    fall_time: float | None,
+    meta: dict[str, Any],
+) -> SimulationResult:
+    """Turn the raw per-step records into a :class:`SimulationResult`."""
+    m = loop.model
+    sl = slice(0, n)
+    t = loop.t[sl]
+    support = loop.support[sl]
+    frame = _frame_foot(loop.support)[sl]
+
+    def cop(f: NDArray[np.float64], x: NDArray[np.float64], y: NDArray[np.float64]) -> Any:
+        with np.errstate(invalid="ignore", divide="ignore"):
+            ok = f > 1e-9
+            return np.where(ok[:, None], np.column_stack([x, y]) / np.where(ok, f, 1.0)[:, None],
+                            np.nan)  # fmt: skip
+
+    c = raw["cop"][sl]
+    zmp_left = cop(c[:, 0], c[:, 1], c[:, 2])
+    zmp_right = cop(c[:, 3], c[:, 4], c[:, 5])
+    zmp = cop(c[:, 6], c[:, 7], c[:, 8])
+
+    roll, pitch, yaw = _roll_pitch_yaw(raw["torso_xmat"][sl])
+    sole_pos = raw["sole_pos"][sl]  # (M, 2, 3): left, right
+    sole_mat = raw["sole_mat"][sl]
+    is_left = (frame == SUPPORT_LEFT)[:, None]
+    frame_pos = np.where(is_left, sole_pos[:, 0], sole_pos[:, 1])
+    frame_mat = np.where(is_left, sole_mat[:, 0], sole_mat[:, 1])
+    frame_ref = np.where(is_left, loop.foot_left_ref[sl], loop.foot_right_ref[sl])
+
+    com = raw["com"][sl]
+    com_ref = loop.com_ref[sl]
+    zmp_ref = loop.zmp_ref[sl]
+    com_support = _to_frame(com, frame_pos, frame_mat)
+    com_ref_support = com_ref - frame_ref  # the planned soles are level and face +x
+    zmp3 = np.column_stack([zmp, np.zeros(n)])
+    zmp_support = _to_frame(zmp3, frame_pos, frame_mat)[:, :2]
+    zmp_ref_support = zmp_ref - frame_ref[:, :2]
+
+    left_half = m.geom_size[loop.foot_geoms[0]]
+    right_half = m.geom_size[loop.foot_geoms[1]]
+    gpos = raw["geom_pos"][sl]
+    gmat = raw["geom_mat"][sl]
+    left_rect = _foot_corners(gpos[:, 0], gmat[:, 0], left_half)
+    right_rect = _foot_corners(gpos[:, 1], gmat[:, 1], right_half)
+    polygon = support_polygons(support, left_rect, right_rect)
+    margin = signed_distance_to_polygon(zmp, polygon)
+    poly3 = np.concatenate([polygon, np.zeros((*polygon.shape[:2], 1))], axis=-1)
+    rot = frame_mat.reshape(-1, 3, 3)
+    poly_local = np.einsum("mji,mkj->mki", rot, poly3 - frame_pos[:, None, :])
+    with np.errstate(invalid="ignore"):
+        bounds = np.column_stack(
+            [
+                np.nanmin(poly_local[..., 0], axis=1),
+                np.nanmax(poly_local[..., 0], axis=1),
+                np.nanmin(poly_local[..., 1], axis=1),
+                np.nanmax(poly_local[..., 1], axis=1),
+            ]
+        )
+
+    # A foot is a planned support foot while the pattern has it on the ground.
+    left_ground = support != SUPPORT_RIGHT
+    right_ground = support != SUPPORT_LEFT
+    slip_left = _slip(sole_pos[:, 0], left_ground)
+    slip_right = _slip(sole_pos[:, 1], right_ground)
+    # Tilt of a sole: the angle between its z axis (row-major entry 8) and the vertical.
+    tilt = np.arccos(np.clip(sole_mat[:, :, 8], -1.0, 1.0))  # (M, 2): left, right
+    foot_tilt = np.maximum(np.where(left_ground, tilt[:, 0], 0.0),
+                           np.where(right_ground, tilt[:, 1], 0.0))  # fmt: skip
+
+    return SimulationResult(
+        t=t.copy(),
+        grf_left=c[:, 0].copy(),
+        grf_right=c[:, 3].copy(),
+        torso_roll=roll,
+        torso_pitch=pitch,
+        torso_yaw=yaw,
+        com=com.copy(),
+        com_ref=com_ref.copy(),
+        com_support=com_support,
+        com_ref_support=com_ref_support,
+        support=support.copy(),
+        frame_foot=frame,
+        zmp=zmp,
+        zmp_left=zmp_left,
+        zmp_right=zmp_right,
+        zmp_ref=zmp_ref.copy(),
+        zmp_support=zmp_support,
+        zmp_ref_support=zmp_ref_support,
+        polygon=polygon,
+        polygon_support_bounds=bounds,
+        zmp_margin=margin,
+        sole_left=sole_pos[:, 0].copy(),
+        sole_right=sole_pos[:, 1].copy(),
+        slip_left=slip_left,
+        slip_right=slip_right,
+        foot_tilt=foot_tilt,
+        qpos=raw["qpos"][sl].copy(),
+        fell=fell,
+        fall_time=fall_time,
+        meta=meta,
+    )

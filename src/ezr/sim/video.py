@@ -1,0 +1,165 @@
+"""Video of a closed-loop run (offscreen, camera following the pelvis) and the viewer."""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from ezr.errors import SimulationError
+from ezr.pattern import Pattern
+from ezr.sim.loop import Stabilizer, _ClosedLoop
+
+if TYPE_CHECKING:
+    import mujoco
+
+__all__ = ["view"]
+
+
+class _Video:
+    """Offscreen frames of a camera tracking the pelvis, streamed to MP4 (GIF fallback)."""
+
+    def __init__(
+        self, model: mujoco.MjModel, path: Path, fps: float, width: int = 640, height: int = 360
+    ) -> None:
+        import mujoco
+
+        if fps <= 0:
+            raise SimulationError(f"video_fps={fps} must be > 0")
+        width = min(width, int(model.vis.global_.offwidth))
+        height = min(height, int(model.vis.global_.offheight))
+        try:
+            self.renderer = mujoco.Renderer(model, height=height, width=width)
+        except Exception as exc:
+            raise SimulationError(
+                f"cannot render offscreen ({exc}); set MUJOCO_GL=egl or osmesa"
+            ) from exc
+        # Shadows and the floor's reflection make a software-rendered (llvmpipe) frame
+        # ~5x slower (150 ms against 25 ms at 640x360); they are visual only.
+        self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+        self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
+        # A camera that looks at the pelvis in every frame (set explicitly rather than
+        # MuJoCo's tracking mode, which keeps the offset of an initial look-at point).
+        self.pelvis = model.body("pelvis").id
+        self.camera = mujoco.MjvCamera()
+        self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
+        self.camera.distance = 2.8
+        self.camera.azimuth = 135.0
+        self.camera.elevation = -12.0
+        self.fps = float(fps)
+        self.period = 1.0 / self.fps
+        self.next_t = -math.inf
+        self.target = path
+        self.path = path
+        self.tmp = path.with_name(f".{path.stem}-partial{path.suffix}")
+        self.writer: Any = None
+        self.frames = 0
+        self._open(path.suffix.lower() != ".gif")
+
+    def _open(self, mp4: bool) -> None:
+        import imageio.v2 as imageio
+
+        if mp4:
+            try:
+                self.path = self.target.with_suffix(".mp4")
+                self.tmp = self.path.with_name(f".{self.path.stem}-partial.mp4")
+                self.writer = imageio.get_writer(
+                    self.tmp, fps=self.fps, codec="libx264", quality=7, macro_block_size=8,
+                    format="FFMPEG",
+                )  # fmt: skip
+                return
+            except Exception as exc:
+                print(f"ezr: MP4 writing failed ({exc}); writing a GIF instead", file=sys.stderr)
+        self.path = self.target.with_suffix(".gif")
+        self.tmp = self.path.with_name(f".{self.path.stem}-partial.gif")
+        self.writer = imageio.get_writer(self.tmp, duration=1000.0 / self.fps, loop=0)
+
+    def maybe_frame(self, data: mujoco.MjData, t: float) -> None:
+        """Render a frame if one is due at time ``t`` [s]."""
+        if t + 1e-9 < self.next_t:
+            return
+        self.next_t = (t if self.next_t == -math.inf else self.next_t) + self.period
+        pelvis = data.xpos[self.pelvis]
+        self.camera.lookat[:] = (pelvis[0], pelvis[1], 0.5)
+        self.renderer.update_scene(data, camera=self.camera)
+        frame = self.renderer.render()
+        try:
+            self.writer.append_data(frame)
+        except Exception as exc:
+            if self.frames == 0 and self.path.suffix == ".mp4":
+                self._discard()
+                self._open(False)
+                self.writer.append_data(frame)
+            else:
+                raise SimulationError(f"writing video {str(self.path)!r} failed: {exc}") from exc
+        self.frames += 1
+
+    def _discard(self) -> None:
+        try:
+            self.writer.close()
+        except Exception:
+            pass
+        self.tmp.unlink(missing_ok=True)
+
+    def close(self, keep: bool) -> Path | None:
+        """Finish the file; move it into place when ``keep``; return its path."""
+        self.renderer.close()
+        if not keep or self.frames == 0:
+            self._discard()
+            return None
+        self.writer.close()
+        os.replace(self.tmp, self.path)
+        return self.path
+
+
+def _has_display() -> bool:
+    if sys.platform in ("darwin", "win32"):
+        return True
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def view(
+    pattern: Pattern,
+    *,
+    model: mujoco.MjModel | None = None,
+    stabilizer: Stabilizer | None = None,
+) -> None:
+    """Replay the closed loop in real time in the interactive MuJoCo viewer.
+
+    The same physics as :func:`simulate` (nothing is measured); the replay stops at the
+    end of the walk plus the standing tail, at a fall, or when the window is closed.
+
+    Raises:
+        SimulationError: no display is available, or the viewer cannot open.
+    """
+    if not _has_display():
+        raise SimulationError(
+            "no display: the viewer needs an X11 or Wayland session (DISPLAY is unset); "
+            "use the video instead"
+        )
+    import mujoco.viewer
+
+    loop = _ClosedLoop(pattern, model, stabilizer)
+    try:
+        handle = mujoco.viewer.launch_passive(loop.model, loop.data)
+    except Exception as exc:
+        raise SimulationError(f"no display: the viewer cannot open ({exc})") from exc
+    with handle as viewer:
+        viewer.cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+        viewer.cam.trackbodyid = loop.pelvis
+        viewer.cam.distance = 2.4
+        start = time.perf_counter()
+        for k in range(len(loop)):
+            if not viewer.is_running():
+                break
+            loop.step()
+            loop.finish_step()
+            if loop.data.site_xmat[loop.torso_site][8] < loop.cos_tilt:
+                break
+            viewer.sync()
+            ahead = (loop.t[k] - loop.t[0]) - (time.perf_counter() - start)
+            if ahead > 0:
+                time.sleep(ahead)
