@@ -1,0 +1,351 @@
+"""The compiled core of the CoM-based IK: residual, Jacobian and Newton-Raphson series.
+
+Used by :class:`ezr.robots.ik.CoMIK`; the kinematics come from :mod:`ezr.robots.tree`.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+from ezr.robots.tree import _kinematics_into, _workspace
+
+_FloatArray = NDArray[np.float64]
+
+#: Indices into the 13 model joints (see :data:`ezr.robots.model.JOINT_NAMES`).
+_R_HIP_YAW, _R_HIP_ROLL, _R_HIP_PITCH, _R_KNEE, _R_ANKLE_PITCH, _R_ANKLE_ROLL = range(6)
+_L_HIP_YAW, _L_HIP_ROLL, _L_HIP_PITCH, _L_KNEE, _L_ANKLE_PITCH, _L_ANKLE_ROLL = range(6, 12)
+_WAIST_YAW = 12
+#: The six free joints ``Q`` of the heuristic (17), as indices into the 13.
+_FREE = (_R_HIP_ROLL, _R_HIP_PITCH, _R_ANKLE_PITCH, _L_HIP_ROLL, _L_HIP_PITCH, _L_ANKLE_PITCH)
+
+_STATUS_OK = 0
+_STATUS_NO_CONVERGENCE = 1
+_STATUS_KNEE_STRAIGHT = 2
+_STATUS_ILL_CONDITIONED = 3
+_STATUS_TEXT = {
+    _STATUS_NO_CONVERGENCE: "Newton-Raphson did not converge",
+    _STATUS_KNEE_STRAIGHT: "a knee is (nearly) straight or hyper-extended",
+    _STATUS_ILL_CONDITIONED: "the Jacobian is ill-conditioned (singular configuration)",
+}
+
+
+@numba.njit(cache=True)
+def _expand(q6: _FloatArray) -> _FloatArray:
+    q = np.zeros(13)
+    for base, k in ((0, 0), (6, 3)):
+        q[base + 1] = q6[k]
+        q[base + 5] = -q6[k]
+        q[base + 2] = q6[k + 1]
+        q[base + 4] = q6[k + 2]
+        q[base + 3] = -(q6[k + 1] + q6[k + 2])
+    return q
+
+
+@numba.njit(cache=True)
+def _inverse(a: _FloatArray) -> tuple[_FloatArray, bool]:
+    """Inverse of a small square matrix; returns it and whether ``a`` was invertible."""
+    inv = np.empty_like(a)
+    ok = _inverse_into(a, a.copy(), inv)
+    return inv, ok
+
+
+@numba.njit(cache=True)
+def _inverse_into(a: _FloatArray, m: _FloatArray, inv: _FloatArray) -> bool:
+    """Invert ``a`` into ``inv`` by Gauss-Jordan elimination with partial pivoting.
+
+    ``m`` is scratch of ``a``'s shape. Returns whether ``a`` was invertible (a zero pivot
+    makes it false). A hand-written loop: for a 6×6 matrix LAPACK's call overhead and
+    the allocations are most of the cost.
+    """
+    n = a.shape[0]
+    for r in range(n):
+        for c in range(n):
+            m[r, c] = a[r, c]
+            inv[r, c] = 1.0 if r == c else 0.0
+    for col in range(n):
+        piv = col
+        big = abs(m[col, col])
+        for r in range(col + 1, n):
+            if abs(m[r, col]) > big:
+                big = abs(m[r, col])
+                piv = r
+        if big == 0.0 or not np.isfinite(big):
+            return False
+        if piv != col:
+            for c in range(n):
+                m[col, c], m[piv, c] = m[piv, c], m[col, c]
+                inv[col, c], inv[piv, c] = inv[piv, c], inv[col, c]
+        d = 1.0 / m[col, col]
+        for c in range(n):
+            m[col, c] *= d
+            inv[col, c] *= d
+        for r in range(n):
+            if r != col:
+                f = m[r, col]
+                if f != 0.0:
+                    for c in range(n):
+                        m[r, c] -= f * m[col, c]
+                        inv[r, c] -= f * inv[col, c]
+    return True
+
+
+@numba.njit(cache=True)
+def _norm1(a: _FloatArray) -> float:
+    best = 0.0
+    for c in range(a.shape[1]):
+        s = 0.0
+        for r in range(a.shape[0]):
+            s += abs(a[r, c])
+        best = max(best, s)
+    return best
+
+
+@numba.njit(cache=True)
+def _residual_jacobian_into(
+    ws: tuple[_FloatArray, ...],
+    out: tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray, _FloatArray],
+    q6: _FloatArray,
+    target: _FloatArray,
+    hmap: _FloatArray,
+    parent: NDArray[np.int64],
+    body_pos: _FloatArray,
+    body_rot: _FloatArray,
+    body_jnt: NDArray[np.int64],
+    jnt_axis: _FloatArray,
+    jnt_pos: _FloatArray,
+    mass: _FloatArray,
+    ipos: _FloatArray,
+    site_body: NDArray[np.int64],
+    site_pos: _FloatArray,
+) -> None:
+    """Residual ``P(Q) - target`` (6,), Jacobian dP/dQ (6, 6), right sole in pelvis frame.
+
+    Writes into ``out = (q13, res, jac, right_sole, jac_sole)``, ``jac_sole`` (3, 6) being
+    the Jacobian of the right sole (pelvis frame) with respect to Q.
+    """
+    q13, res, jac, sole, jac_sole = out
+    for base, k in ((0, 0), (6, 3)):
+        q13[base] = 0.0
+        q13[base + 1] = q6[k]
+        q13[base + 5] = -q6[k]
+        q13[base + 2] = q6[k + 1]
+        q13[base + 4] = q6[k + 2]
+        q13[base + 3] = -(q6[k + 1] + q6[k + 2])
+    q13[12] = 0.0
+    _kinematics_into(
+        ws, q13, parent, body_pos, body_rot, body_jnt, jnt_axis, jnt_pos, mass, ipos,
+        site_body, site_pos, True,
+    )  # fmt: skip
+    com, sites, jc, js = ws[8], ws[9], ws[10], ws[11]
+    for i in range(3):
+        sole[i] = sites[0, i]
+        res[i] = com[i] - sites[0, i] - target[i]
+        res[3 + i] = sites[1, i] - sites[0, i] - target[3 + i]
+        for c in range(6):
+            a = 0.0
+            b = 0.0
+            r = 0.0
+            for k in range(13):
+                h = hmap[k, c]
+                if h != 0.0:
+                    a += (jc[i, k] - js[0, i, k]) * h
+                    b += (js[1, i, k] - js[0, i, k]) * h
+                    r += js[0, i, k] * h
+            jac[i, c] = a
+            jac[3 + i, c] = b
+            jac_sole[i, c] = r
+
+
+@numba.njit(cache=True)
+def _outputs() -> tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray, _FloatArray]:
+    """Output arrays of :func:`_residual_jacobian_into`."""
+    return np.zeros(13), np.zeros(6), np.zeros((6, 6)), np.zeros(3), np.zeros((3, 6))
+
+
+@numba.njit(cache=True)
+def _residual_jacobian(
+    q6: _FloatArray,
+    target: _FloatArray,
+    hmap: _FloatArray,
+    parent: NDArray[np.int64],
+    body_pos: _FloatArray,
+    body_rot: _FloatArray,
+    body_jnt: NDArray[np.int64],
+    jnt_axis: _FloatArray,
+    jnt_pos: _FloatArray,
+    mass: _FloatArray,
+    ipos: _FloatArray,
+    site_body: NDArray[np.int64],
+    site_pos: _FloatArray,
+) -> tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray]:
+    """:func:`_residual_jacobian_into` with fresh arrays: ``res, jac, sole, jac_sole``."""
+    out = _outputs()
+    _residual_jacobian_into(
+        _workspace(parent.shape[0]), out, q6, target, hmap, parent, body_pos, body_rot,
+        body_jnt, jnt_axis, jnt_pos, mass, ipos, site_body, site_pos,
+    )  # fmt: skip
+    return out[1], out[2], out[3], out[4]
+
+
+@numba.njit(cache=True)
+def _solve_series(
+    targets: _FloatArray,
+    q6_start: _FloatArray,
+    guesses: _FloatArray,
+    tol: float,
+    max_iter: int,
+    max_step: float,
+    min_knee: float,
+    max_cond: float,
+    predict: bool,
+    hmap: _FloatArray,
+    parent: NDArray[np.int64],
+    body_pos: _FloatArray,
+    body_rot: _FloatArray,
+    body_jnt: NDArray[np.int64],
+    jnt_axis: _FloatArray,
+    jnt_pos: _FloatArray,
+    mass: _FloatArray,
+    ipos: _FloatArray,
+    site_body: NDArray[np.int64],
+    site_pos: _FloatArray,
+) -> tuple[_FloatArray, NDArray[np.int64], _FloatArray, int, int, float]:
+    """Warm-started Newton-Raphson over a series of targets.
+
+    Each sample starts from ``guesses[s]`` when ``guesses`` has a row per sample (e.g. the
+    solution of a nearby motion), otherwise from the previous solutions (linearly
+    extrapolated with ``predict``), the first from ``q6_start``.
+
+    Returns ``Q (N, 6)``, ``iterations (N,)``, ``right sole in the pelvis frame (N, 3)``,
+    the index of the first failed sample (-1 if none), its status code and its residual.
+    """
+    n = targets.shape[0]
+    q_out = np.zeros((n, 6))
+    iters = np.zeros(n, dtype=np.int64)
+    sole = np.zeros((n, 3))
+    q = q6_start.copy()
+    per_sample = guesses.shape[0] == n
+    ws = _workspace(parent.shape[0])
+    out = _outputs()
+    res, jac, rs = out[1], out[2], out[3]
+    scratch = np.empty((6, 6))
+    inv = np.empty((6, 6))
+    dq = np.empty(6)
+    for s in range(n):
+        if per_sample:
+            q[:] = guesses[s]
+        elif predict and s >= 2:
+            q[:] = 2.0 * q_out[s - 1] - q_out[s - 2]
+        elif s >= 1:
+            q[:] = q_out[s - 1]
+        status = _STATUS_NO_CONVERGENCE
+        err = np.inf
+        for it in range(max_iter + 1):
+            _residual_jacobian_into(
+                ws, out, q, targets[s], hmap, parent, body_pos, body_rot, body_jnt,
+                jnt_axis, jnt_pos, mass, ipos, site_body, site_pos,
+            )  # fmt: skip
+            err = np.max(np.abs(res))
+            if err < tol:
+                status = _STATUS_OK
+                iters[s] = it
+                sole[s] = rs
+                break
+            if it == max_iter or not np.isfinite(err):
+                break
+            if not _inverse_into(jac, scratch, inv):
+                status = _STATUS_ILL_CONDITIONED
+                break
+            for i in range(6):
+                dq[i] = 0.0
+                for c in range(6):
+                    dq[i] += inv[i, c] * res[c]
+            step = np.max(np.abs(dq))
+            scale = max_step / step if step > max_step else 1.0
+            for i in range(6):
+                q[i] -= scale * dq[i]
+        if status == _STATUS_OK:
+            ok = _inverse_into(jac, scratch, inv)
+            if -(q[1] + q[2]) < min_knee or -(q[4] + q[5]) < min_knee:
+                status = _STATUS_KNEE_STRAIGHT
+            elif not ok or _norm1(jac) * _norm1(inv) > max_cond:
+                status = _STATUS_ILL_CONDITIONED
+        if status != _STATUS_OK:
+            q_out[s] = q
+            return q_out, iters, sole, s, status, err
+        q_out[s] = q
+    return q_out, iters, sole, -1, _STATUS_OK, 0.0
+
+
+@numba.njit(cache=True)
+def _newton_series(
+    targets: _FloatArray,
+    guesses: _FloatArray,
+    max_step: float,
+    min_knee: float,
+    max_cond: float,
+    hmap: _FloatArray,
+    parent: NDArray[np.int64],
+    body_pos: _FloatArray,
+    body_rot: _FloatArray,
+    body_jnt: NDArray[np.int64],
+    jnt_axis: _FloatArray,
+    jnt_pos: _FloatArray,
+    mass: _FloatArray,
+    ipos: _FloatArray,
+    site_body: NDArray[np.int64],
+    site_pos: _FloatArray,
+) -> tuple[_FloatArray, _FloatArray, _FloatArray, int, int]:
+    """One Newton-Raphson step per sample from ``guesses`` towards ``targets``.
+
+    Returns ``Q (N, 6)`` after the step, the right sole in the pelvis frame after it (to
+    first order) ``(N, 3)``, the residual of every guess (before its step) ``(N,)`` [m],
+    and the first sample whose guess is singular (straight knee, ill-conditioned or
+    singular Jacobian; -1 if none) with its status code.
+    """
+    n = targets.shape[0]
+    q_out = np.empty((n, 6))
+    sole = np.empty((n, 3))
+    residual = np.empty(n)
+    status = np.zeros(n, dtype=np.int64)
+    ws = _workspace(parent.shape[0])
+    out = _outputs()
+    res, jac, rs, jac_sole = out[1], out[2], out[3], out[4]
+    scratch = np.empty((6, 6))
+    inv = np.empty((6, 6))
+    dq = np.empty(6)
+    for s in range(n):
+        g = guesses[s]
+        _residual_jacobian_into(
+            ws, out, g, targets[s], hmap, parent, body_pos, body_rot, body_jnt, jnt_axis,
+            jnt_pos, mass, ipos, site_body, site_pos,
+        )  # fmt: skip
+        residual[s] = np.max(np.abs(res))
+        ok = _inverse_into(jac, scratch, inv)
+        if -(g[1] + g[2]) < min_knee or -(g[4] + g[5]) < min_knee:
+            status[s] = _STATUS_KNEE_STRAIGHT
+            continue
+        if not ok or _norm1(jac) * _norm1(inv) > max_cond:
+            status[s] = _STATUS_ILL_CONDITIONED
+            continue
+        scale = 1.0
+        for i in range(6):
+            dq[i] = 0.0
+            for c in range(6):
+                dq[i] += inv[i, c] * res[c]
+        step = np.max(np.abs(dq))
+        if step > max_step:
+            scale = max_step / step
+        for i in range(6):
+            q_out[s, i] = g[i] - scale * dq[i]
+        for i in range(3):
+            acc = rs[i]
+            for c in range(6):
+                acc -= jac_sole[i, c] * scale * dq[c]  # to first order, like the step
+            sole[s, i] = acc
+    for s in range(n):
+        if status[s] != _STATUS_OK:
+            return q_out, sole, residual, s, status[s]
+    return q_out, sole, residual, -1, _STATUS_OK
