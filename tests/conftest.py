@@ -30,8 +30,8 @@ def default_config():
 @pytest.fixture(scope="session")
 def patterns(default_config):
     """One 4-step plan per IAMR mode (planner only, no IK)."""
+    from ezr import plan
     from ezr.params import IAMR_MODES
-    from ezr.planning.planner import plan
 
     return {
         mode: plan(default_config.replace(gait={"steps": 4}, planner={"iamr_mode": mode}))

@@ -136,8 +136,8 @@ def test_simulate_errors_are_one_line(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.startswith("ezr simulate: error: pattern file") and "does not exist" in err
     assert len(err.strip().splitlines()) == 1
+    from ezr import plan
     from ezr.params import Config
-    from ezr.planning.planner import plan
 
     plan(Config().replace(gait={"steps": 2})).save(tmp_path / "nojoints.npz")
     assert main(["simulate", "--pattern", str(tmp_path / "nojoints.npz"),

@@ -20,10 +20,11 @@ import pytest
 from hypothesis import event, given
 from hypothesis import strategies as st
 
+from ezr import plan
+from ezr.config_file import config_from_dict
 from ezr.errors import EzrError, PatternError
-from ezr.params import Config, GaitParams, PlannerParams, RobotParams, config_from_dict
+from ezr.params import Config, GaitParams, PlannerParams, RobotParams
 from ezr.pattern import Pattern
-from ezr.planning.planner import plan
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "paper.toml"
 #: Wall-clock bound of one example: a plan or its refusal [s].
@@ -149,8 +150,8 @@ def test_any_config_plans_soundly_or_names_a_parameter(data):
     ],
 )
 def test_reported_configs_are_refused_naming_the_parameter(tmp_path, text, match):
+    from ezr.config_file import load_config
     from ezr.errors import ConfigError
-    from ezr.params import load_config
 
     path = tmp_path / "c.toml"
     path.write_text(text)

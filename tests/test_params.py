@@ -5,9 +5,10 @@ from pathlib import Path
 
 import pytest
 
+from ezr import plan
+from ezr.config_file import load_config
 from ezr.errors import ConfigError, EzrError
-from ezr.params import Config, GaitParams, PlannerParams, RobotParams, load_config
-from ezr.planning.planner import plan
+from ezr.params import Config, GaitParams, PlannerParams, RobotParams
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "paper.toml"
 

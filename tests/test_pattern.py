@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
+from ezr import plan
 from ezr.params import IAMR_MODES
 from ezr.pattern import Pattern
 from ezr.planning.double_support import plan_double_support
-from ezr.planning.planner import plan
 from ezr.planning.swing import swing_trajectory
 
 JOIN_TOL = 1e-9

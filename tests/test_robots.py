@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from ezr.cli import main
+from ezr.config_file import config_from_dict
 from ezr.errors import ConfigError
-from ezr.params import Config, config_from_dict, model_robot_params
+from ezr.params import Config, model_robot_params
 from ezr.robots import ROBOTS, get_robot, robot_names
 from ezr.robots.model import load_model, standing_robot_params
 

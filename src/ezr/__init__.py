@@ -14,18 +14,18 @@ model, inverse kinematics and simulation modules import MuJoCo where they are us
 
 __version__ = "0.1.0"
 
-from ezr.errors import ConfigError, ConvergenceError, EzrError, KinematicsError, SimulationError
-from ezr.params import (
-    IAMR_MODES,
-    Config,
-    GaitParams,
-    PlannerParams,
-    RobotParams,
-    config_from_dict,
-    load_config,
+from ezr.config_file import config_from_dict, load_config
+from ezr.errors import (
+    ConfigError,
+    ConvergenceError,
+    EzrError,
+    KinematicsError,
+    PatternError,
+    SimulationError,
 )
+from ezr.params import IAMR_MODES, Config, GaitParams, PlannerParams, RobotParams
 from ezr.pattern import Pattern
-from ezr.planning.planner import plan
+from ezr.pipeline import plan
 
 __all__ = [
     "IAMR_MODES",
@@ -36,6 +36,7 @@ __all__ = [
     "GaitParams",
     "KinematicsError",
     "Pattern",
+    "PatternError",
     "PlannerParams",
     "RobotParams",
     "SimulationError",

@@ -17,9 +17,10 @@ from pathlib import Path
 from typing import NoReturn
 
 from ezr import __version__
+from ezr.config_file import load_config
 from ezr.errors import EzrError
 from ezr.io import check_out_dir
-from ezr.params import IAMR_MODES, Config, load_config
+from ezr.params import IAMR_MODES, Config
 from ezr.robots import robot_names
 from ezr.workflows import COMPARE_MODES
 
@@ -288,6 +289,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     except _Terminated:
         print(f"ezr {args.command}: terminated", file=sys.stderr)
         return 143
+    except SystemError as exc:
+        # A signal that arrives inside compiled (numba) code surfaces as a SystemError
+        # whose context is the handler's exception.
+        cause = exc.__cause__ or exc.__context__
+        if isinstance(cause, _Terminated):
+            print(f"ezr {args.command}: terminated", file=sys.stderr)
+            return 143
+        if isinstance(cause, KeyboardInterrupt):
+            print(f"ezr {args.command}: interrupted", file=sys.stderr)
+            return 130
+        raise
     finally:
         if in_main_thread:
             signal.signal(signal.SIGTERM, previous)

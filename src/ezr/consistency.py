@@ -130,10 +130,9 @@ def plan_multibody(config: Config, model: mujoco.MjModel | None = None) -> Multi
             change and the parameters to change.
         KinematicsError: a planned sample is out of the legs' reach.
     """
-    from ezr.pipeline import reach_hint
     from ezr.planning.planner import plan, sample_count
     from ezr.robots.centroidal import Centroidal
-    from ezr.robots.ik import CoMIK
+    from ezr.robots.ik import CoMIK, reach_hint
     from ezr.robots.model import JOINT_NAMES, load_model
 
     config = config.replace(planner={"iamr_mode": "multibody"})

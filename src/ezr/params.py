@@ -10,10 +10,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-import tomllib
-from collections.abc import Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Literal, get_args
 
 import numpy as np
@@ -28,8 +25,6 @@ __all__ = [
     "IamrMode",
     "PlannerParams",
     "RobotParams",
-    "config_from_dict",
-    "load_config",
     "model_robot_params",
 ]
 
@@ -412,108 +407,3 @@ class Config:
                 for k, v in values.items()
             }
         return out
-
-
-_SECTIONS: dict[str, type] = {"robot": RobotParams, "gait": GaitParams, "planner": PlannerParams}
-
-
-def _short(value: Any) -> str:
-    text = repr(value)
-    return text if len(text) <= 40 else f"{text[:20]}…({len(text)} characters)"
-
-
-def _coerce(section: str, key: str, value: Any, default: Any) -> Any:
-    where = f"[{section}] {key}"
-    if isinstance(default, bool) or isinstance(value, bool):
-        if type(value) is not type(default):
-            raise ConfigError(
-                f"{where}={value!r} has the wrong type: expected {type(default).__name__}"
-            )
-        return value
-    if isinstance(default, int) and not isinstance(default, bool):
-        if not isinstance(value, int):
-            raise ConfigError(f"{where}={_short(value)} has the wrong type: expected an integer")
-        if abs(value) > 10**9:
-            raise ConfigError(f"{where}={_short(value)} is out of range")
-        return value
-    if isinstance(default, float):
-        if not isinstance(value, int | float):
-            raise ConfigError(f"{where}={value!r} has the wrong type: expected a number")
-        try:
-            return float(value)
-        except OverflowError:
-            raise ConfigError(f"{where}={_short(value)} is too large for a number") from None
-    if isinstance(default, str):
-        if not isinstance(value, str):
-            raise ConfigError(f"{where}={value!r} has the wrong type: expected a string")
-        return value
-    if isinstance(default, tuple):
-        arr = np.asarray(value, dtype=object)
-        if arr.shape != (3, 3) or not all(
-            isinstance(v, int | float) and not isinstance(v, bool) for v in arr.ravel()
-        ):
-            raise ConfigError(
-                f"{where}={value!r} has the wrong type: expected a 3x3 array of numbers"
-            )
-        try:
-            return tuple(tuple(float(v) for v in row) for row in value)
-        except OverflowError:
-            raise ConfigError(f"{where} has a value too large for a number") from None
-    raise ConfigError(f"{where} cannot be set from a file")  # pragma: no cover
-
-
-def config_from_dict(data: Mapping[str, Any], base: Config | None = None) -> Config:
-    """Build a :class:`Config` from nested mappings, rejecting unknown keys and bad types.
-
-    Args:
-        data: ``{"robot": {...}, "gait": {...}, "planner": {...}}``; every section and key
-            is optional.
-        base: the configuration the values override (default: the built-in defaults).
-    """
-    base = Config() if base is None else base
-    robot = data.get("robot")
-    if isinstance(robot, Mapping) and "name" in robot:
-        name = robot["name"]
-        if not isinstance(name, str):
-            raise ConfigError(f"[robot] name={name!r} has the wrong type: expected a string")
-        base = dataclasses.replace(base, robot=model_robot_params(name))
-    sections: dict[str, Any] = {}
-    for section, values in data.items():
-        if section not in _SECTIONS:
-            raise ConfigError(
-                f"unknown section [{section}]: valid sections are {', '.join(_SECTIONS)}"
-            )
-        if not isinstance(values, Mapping):
-            raise ConfigError(f"[{section}] must be a table of parameters")
-        current = getattr(base, section)
-        names = {f.name for f in dataclasses.fields(current)}
-        checked = {}
-        for key, value in values.items():
-            if key not in names:
-                raise ConfigError(
-                    f"unknown parameter [{section}] {key}: valid are {', '.join(sorted(names))}"
-                )
-            checked[key] = _coerce(section, key, value, getattr(current, key))
-        sections[section] = dataclasses.replace(current, **checked)
-    return dataclasses.replace(base, **sections)
-
-
-def load_config(path: str | Path, base: Config | None = None) -> Config:
-    """Load a TOML configuration file (see ``examples/paper.toml``).
-
-    Raises:
-        ConfigError: the file is missing or not valid TOML, or a key is unknown, of the
-            wrong type or out of range.
-    """
-    path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ConfigError(f"config file {str(path)!r} does not exist") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"config file {str(path)!r} cannot be read: {exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"config file {str(path)!r} is not valid TOML: {exc}") from None
-    except (ValueError, RecursionError) as exc:  # e.g. an integer of over 4300 digits
-        raise ConfigError(f"config file {str(path)!r} cannot be parsed: {exc}") from None
-    return config_from_dict(data, base)

@@ -115,6 +115,13 @@ class Pattern:
         return list(self.meta["phases"])
 
     @property
+    def robot(self) -> str:
+        """The packaged robot the pattern was planned for (``mari3`` for older files)."""
+        config = self.meta.get("config", {})
+        robot = config.get("robot", {}) if isinstance(config, dict) else {}
+        return str(robot.get("name", "mari3")) if isinstance(robot, dict) else "mari3"
+
+    @property
     def dt(self) -> float:
         """Sampling period [s]."""
         return float(self.meta["dt"])

@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 
 from ezr.params import Config
 from ezr.pattern import SUPPORT_DOUBLE, SUPPORT_LEFT, SUPPORT_RIGHT, Pattern
-from ezr.planning.planner import plan
+from ezr.planning.planner import plan as plan_one_pass
 
 if TYPE_CHECKING:
     import mujoco
@@ -25,10 +25,9 @@ if TYPE_CHECKING:
 __all__ = [
     "add_joints",
     "multibody_check",
+    "plan",
     "plan_and_check",
     "plan_pattern",
-    "reach_hint",
-    "robot_name",
     "support_labels",
     "support_margin",
     "with_multibody",
@@ -43,10 +42,10 @@ def add_joints(pattern: Pattern, model: mujoco.MjModel | None = None) -> Pattern
             parameters that set the reach (stride, step width, CoM height) and the sample.
     """
     from ezr.errors import KinematicsError
-    from ezr.robots.ik import CoMIK
+    from ezr.robots.ik import CoMIK, reach_hint
     from ezr.robots.model import JOINT_NAMES, load_model
 
-    model = load_model(robot=robot_name(pattern)) if model is None else model
+    model = load_model(robot=pattern.robot) if model is None else model
     try:
         result = CoMIK(model).solve_pattern(
             pattern.t, pattern.com_pos, pattern.foot_left, pattern.foot_right
@@ -54,26 +53,6 @@ def add_joints(pattern: Pattern, model: mujoco.MjModel | None = None) -> Pattern
     except KinematicsError as exc:
         raise KinematicsError(f"{reach_hint(pattern.meta['config'])}: {exc}") from exc
     return pattern.with_joints(result.q, JOINT_NAMES, result.base_pos, result.base_quat)
-
-
-def robot_name(pattern: Pattern) -> str:
-    """The packaged robot a pattern was planned for (``mari3`` for older files)."""
-    return str(pattern.meta.get("config", {}).get("robot", {}).get("name", "mari3"))
-
-
-def reach_hint(config: dict[str, Any]) -> str:
-    """The gait and robot parameters that set the legs' reach, for an IK failure message.
-
-    Args:
-        config: :meth:`ezr.params.Config.to_dict` of the walk.
-    """
-    gait, robot = config["gait"], config["robot"]
-    return (
-        f"stride_m={gait['stride_m']} is out of reach for the model (the reach is set by "
-        f"stride_m, step_width_m={gait['step_width_m']}, foot_height_m="
-        f"{gait['foot_height_m']}, zmp_x_m={gait['zmp_x_m']}, zmp_y_m={gait['zmp_y_m']} and "
-        f"com_height_m={robot['com_height_m']:.4f})"
-    )
 
 
 def support_labels(support: NDArray[np.int64]) -> NDArray[np.str_]:
@@ -103,7 +82,7 @@ def multibody_check(
 
     if pattern.q is None or pattern.base_pos is None or pattern.base_quat is None:
         raise ValueError("the pattern has no joint motion: call add_joints first")
-    model = load_model(robot=robot_name(pattern)) if model is None else model
+    model = load_model(robot=pattern.robot) if model is None else model
     try:
         mb = multibody_zmp(
             model,
@@ -193,6 +172,28 @@ def with_multibody(pattern: Pattern, mb: MultibodyZmp) -> Pattern:
     return dataclasses.replace(pattern, extra=extra)
 
 
+def plan(config: Config | None = None) -> Pattern:
+    """Plan a straight walk from standing to standing, in the config's IAMR mode.
+
+    The one-body modes (``euler``, ``euler_inertia_rate``, ``zero``) are the planner
+    alone (:func:`ezr.planning.planner.plan`: numpy and numba, no robot model); the
+    ``multibody`` mode is the whole iteration with the robot's model
+    (:func:`ezr.consistency.plan_multibody`), whose pattern has its joint motion.
+
+    Raises:
+        ConfigError: a parameter makes the walk impossible (e.g. out of reach).
+        ConvergenceError: a boundary-value problem or the ``multibody`` iteration does
+            not converge.
+        KinematicsError: (``multibody``) a planned sample is out of the legs' reach.
+    """
+    config = Config() if config is None else config
+    if config.planner.iamr_mode == "multibody":
+        from ezr.consistency import plan_multibody
+
+        return plan_multibody(config).pattern
+    return plan_one_pass(config)
+
+
 def plan_pattern(
     config: Config | None = None, *, joints: bool = True, model: mujoco.MjModel | None = None
 ) -> Pattern:
@@ -205,7 +206,7 @@ def plan_pattern(
         from ezr.consistency import plan_multibody
 
         return plan_multibody(config, model).pattern
-    pattern = plan(config)
+    pattern = plan_one_pass(config)
     return add_joints(pattern, model) if joints else pattern
 
 

@@ -21,6 +21,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ezr import __version__
+from ezr.errors import ConfigError
 from ezr.params import Config
 from ezr.pattern import SUPPORT_DOUBLE, SUPPORT_LEFT, SUPPORT_RIGHT, Pattern
 from ezr.planning.double_support import DoubleSupport, fit_double_support, plan_double_support
@@ -129,9 +130,9 @@ def sample_count(config: Config) -> int:
 def plan(config: Config | None = None, iamr_input: ArrayLike | None = None) -> Pattern:
     """Plan a straight walk from standing to standing.
 
-    In the ``multibody`` IAMR mode without ``iamr_input`` this is the whole iteration of
-    :func:`ezr.consistency.plan_multibody` (which needs the robot model and returns the
-    pattern with its joint motion); otherwise one pass of the planner.
+    One pass of the planner. The ``multibody`` IAMR mode needs the robot's L̇ as
+    ``iamr_input``: its whole iteration, with the robot model, is
+    :func:`ezr.consistency.plan_multibody` (and :func:`ezr.plan` calls it).
 
     Args:
         config: robot, gait and planner parameters (default: the paper's setting).
@@ -141,19 +142,18 @@ def plan(config: Config | None = None, iamr_input: ArrayLike | None = None) -> P
             reported ``zmp_ref`` to the ZMP that CoM motion has with this IAMR.
 
     Returns:
-        The sampled pattern, without joint angles (see :mod:`ezr.robots.ik`) unless planned by
-        the ``multibody`` iteration.
+        The sampled pattern, without joint angles (see :mod:`ezr.robots.ik`).
 
     Raises:
         ConfigError: a parameter makes the walk impossible (e.g. out of reach).
-        ConvergenceError: a single-support boundary-value problem has no solution, or the
-            ``multibody`` iteration does not converge.
+        ConvergenceError: a single-support boundary-value problem has no solution.
     """
     config = Config() if config is None else config
     if config.planner.iamr_mode == "multibody" and iamr_input is None:
-        from ezr.consistency import plan_multibody
-
-        return plan_multibody(config).pattern
+        raise ConfigError(
+            "iamr_mode='multibody' needs the robot's centroidal L̇ as iamr_input: plan it with "
+            "ezr.plan or ezr.consistency.plan_multibody, which iterate with the robot model"
+        )
     gait, robot, planner = config.gait, config.robot, config.planner
     z, g, dt = robot.com_height_m, planner.gravity_mps2, planner.dt_s
     n = sample_count(config)

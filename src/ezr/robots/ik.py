@@ -26,7 +26,7 @@ CoMs); ``tests/test_ik.py`` checks them against MuJoCo's ``mj_kinematics``,
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -56,6 +56,7 @@ __all__ = [
     "KinematicTree",
     "expand_heuristic",
     "kinematic_tree",
+    "reach_hint",
     "reduce_heuristic",
 ]
 
@@ -435,6 +436,21 @@ class CoMIK:
             iterations=np.ones(n, dtype=np.int64),
         )  # fmt: skip
         return result, residual
+
+
+def reach_hint(config: dict[str, Any]) -> str:
+    """The gait and robot parameters that set the legs' reach, for an IK failure message.
+
+    Args:
+        config: :meth:`ezr.params.Config.to_dict` of the walk.
+    """
+    gait, robot = config["gait"], config["robot"]
+    return (
+        f"stride_m={gait['stride_m']} is out of reach for the model (the reach is set by "
+        f"stride_m, step_width_m={gait['step_width_m']}, foot_height_m="
+        f"{gait['foot_height_m']}, zmp_x_m={gait['zmp_x_m']}, zmp_y_m={gait['zmp_y_m']} and "
+        f"com_height_m={robot['com_height_m']:.4f})"
+    )
 
 
 def _vec3(name: str, value: ArrayLike) -> _FloatArray:

@@ -104,10 +104,8 @@ class _ClosedLoop:
         if pattern.base_quat is None:
             raise SimulationError("the pattern has joint angles but no pelvis orientation")
         pattern.validate()  # finite joint targets, shapes, monotonic time: or PatternError
-        from ezr.pipeline import robot_name
-
         if model is None:
-            model = load_model(scene=True, robot=robot_name(pattern))
+            model = load_model(scene=True, robot=pattern.robot)
         self.model = model
         m = self.model
         timestep = float(m.opt.timestep)

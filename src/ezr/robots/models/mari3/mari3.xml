@@ -152,7 +152,7 @@
   </sensor>
 
   <keyframe>
-    <!-- Computed by ezr.robot.compute_stand_qpos(): hip height 0.525 m, soles flat at
+    <!-- Computed by ezr.robots.stand.compute_stand_qpos(): hip height 0.525 m, soles flat at
          x=0, y=±0.08, whole-body CoM over their midpoint. -->
     <key name="stand"
          qpos="-0.024278031334846698 0 0.524999999999999 1 0 0 0
