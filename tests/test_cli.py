@@ -204,5 +204,5 @@ def test_sigterm_cleans_up(tmp_path):
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 143, err
-    assert err.strip().endswith("terminated")
+    assert "terminated" in err and "Traceback" not in err, err
     assert not out.exists()

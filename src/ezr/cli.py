@@ -19,7 +19,7 @@ from typing import NoReturn
 from ezr import __version__
 from ezr.config_file import load_config
 from ezr.errors import EzrError
-from ezr.io import check_out_dir
+from ezr.io import Aborted, abort_requested, check_out_dir, request_abort
 from ezr.params import IAMR_MODES, Config
 from ezr.robots import robot_names
 from ezr.workflows import COMPARE_MODES
@@ -239,6 +239,7 @@ class _Terminated(Exception):
 
 
 def _on_sigterm(signum: int, frame: object) -> None:
+    request_abort()  # holds even if the exception below is swallowed somewhere
     raise _Terminated
 
 
@@ -277,6 +278,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         if getattr(args, "out", None) is not None:
             check_out_dir(args.out)  # before any work
         args.func(args)
+        if abort_requested():
+            raise _Terminated
+    except Aborted:
+        print(f"ezr {args.command}: terminated", file=sys.stderr)
+        return 143
     except EzrError as exc:
         print(f"ezr {args.command}: error: {exc}", file=sys.stderr)
         return EXIT_ERROR
@@ -293,7 +299,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         # A signal that arrives inside compiled (numba) code surfaces as a SystemError
         # whose context is the handler's exception.
         cause = exc.__cause__ or exc.__context__
-        if isinstance(cause, _Terminated):
+        if isinstance(cause, _Terminated | Aborted):
             print(f"ezr {args.command}: terminated", file=sys.stderr)
             return 143
         if isinstance(cause, KeyboardInterrupt):

@@ -6,6 +6,7 @@ import json
 import math
 import os
 import tempfile
+import threading
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
@@ -15,14 +16,38 @@ import numpy as np
 from numpy.typing import NDArray
 
 __all__ = [
+    "Aborted",
+    "abort_requested",
     "atomic_path",
     "check_out_dir",
     "load_npz",
+    "request_abort",
     "save_npz",
     "staged_directory",
     "write_atomic",
     "write_json",
 ]
+
+
+class Aborted(Exception):
+    """A termination was requested (:func:`request_abort`): nothing is committed."""
+
+
+_abort = threading.Event()
+
+
+def request_abort() -> None:
+    """Ask every later :func:`staged_directory` commit to fail (a signal handler's job).
+
+    A signal handler's exception can be lost (raised inside a destructor it is only
+    printed); this flag makes sure the outputs of an interrupted run never appear.
+    """
+    _abort.set()
+
+
+def abort_requested() -> bool:
+    """Whether :func:`request_abort` was called in this process."""
+    return _abort.is_set()
 
 
 def _umask() -> int:
@@ -73,6 +98,8 @@ def staged_directory(out_dir: str | Path) -> Iterator[Path]:
     ok = False
     try:
         yield stage
+        if _abort.is_set():
+            raise Aborted("terminated: the outputs are not committed")
         for item in sorted(stage.rglob("*")):
             if item.is_file():
                 dest = target / item.relative_to(stage)
