@@ -19,7 +19,7 @@ from typing import NoReturn
 from ezr import __version__
 from ezr.config_file import load_config
 from ezr.errors import EzrError
-from ezr.io import Aborted, abort_requested, check_out_dir, request_abort
+from ezr.io import Aborted, abort_requested, check_out_dir, clear_abort, request_abort
 from ezr.params import IAMR_MODES, Config
 from ezr.robots import robot_names
 from ezr.workflows import COMPARE_MODES
@@ -274,6 +274,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     in_main_thread = threading.current_thread() is threading.main_thread()
     if in_main_thread:
         signal.signal(signal.SIGTERM, _on_sigterm)
+    clear_abort()
     try:
         if getattr(args, "out", None) is not None:
             check_out_dir(args.out)  # before any work

@@ -20,6 +20,7 @@ __all__ = [
     "abort_requested",
     "atomic_path",
     "check_out_dir",
+    "clear_abort",
     "load_npz",
     "request_abort",
     "save_npz",
@@ -43,6 +44,11 @@ def request_abort() -> None:
     printed); this flag makes sure the outputs of an interrupted run never appear.
     """
     _abort.set()
+
+
+def clear_abort() -> None:
+    """Forget an earlier :func:`request_abort` (at the start of a new job)."""
+    _abort.clear()
 
 
 def abort_requested() -> bool:
