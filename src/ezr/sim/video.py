@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import math
 import os
 import sys
@@ -31,14 +32,19 @@ class _Video:
             raise SimulationError(f"video_fps={fps} must be > 0")
         width = min(width, int(model.vis.global_.offwidth))
         height = min(height, int(model.vis.global_.offheight))
+        # A copy for rendering, without multisample anti-aliasing: in software (llvmpipe)
+        # 4x MSAA makes a 640x360 frame 29-32 ms instead of 13 ms; the simulated model is
+        # not touched.
+        render_model = copy.copy(model)
+        render_model.vis.quality.offsamples = 0
         try:
-            self.renderer = mujoco.Renderer(model, height=height, width=width)
+            self.renderer = mujoco.Renderer(render_model, height=height, width=width)
         except Exception as exc:
             raise SimulationError(
                 f"cannot render offscreen ({exc}); set MUJOCO_GL=egl or osmesa"
             ) from exc
         # Shadows and the floor's reflection make a software-rendered (llvmpipe) frame
-        # ~5x slower (150 ms against 25 ms at 640x360); they are visual only.
+        # ~5x slower (150 ms against 30 ms at 640x360); they are visual only.
         self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
         self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
         # A camera that looks at the pelvis in every frame (set explicitly rather than
