@@ -33,7 +33,7 @@ from ezr.errors import SimulationError
 if TYPE_CHECKING:
     import mujoco
 
-__all__ = ["Centroidal", "CentroidalMotion", "differentiate"]
+__all__ = ["Centroidal", "CentroidalMotion", "central_differences", "differentiate"]
 
 _FloatArray = NDArray[np.float64]
 
@@ -95,9 +95,25 @@ def differentiate(t: ArrayLike, qpos: ArrayLike) -> tuple[_FloatArray, _FloatArr
     vmid[:, :3] = np.diff(qpos[:, :3], axis=0) / h[:, None]
     vmid[:, 3:6] = _quat_log_rate(qpos[:-1, 3:7], qpos[1:, 3:7], h)
     vmid[:, 6:] = np.diff(qpos[:, 7:], axis=0) / h[:, None]
-    qvel = np.empty((qpos.shape[0], vmid.shape[1]))
+    return central_differences(vmid, h)
+
+
+def central_differences(vmid: _FloatArray, h: _FloatArray) -> tuple[_FloatArray, _FloatArray]:
+    """Sample velocities and accelerations from the mean velocities over the intervals.
+
+    Args:
+        vmid: (N-1, nv) velocity over each interval between samples.
+        h: (N-1,) interval lengths [s].
+
+    Returns:
+        ``qvel`` (N, nv): the non-uniform central difference (one-sided at the ends), and
+        ``qacc`` (N, nv): second order on a uniform grid, the ends repeating their
+        neighbours.
+    """
+    n = vmid.shape[0] + 1
+    qvel = np.empty((n, vmid.shape[1]))
     qacc = np.empty_like(qvel)
-    w0 = h[1:][:, None]
+    w0 = h[1:][:, None]  # weights of the non-uniform central difference
     w1 = h[:-1][:, None]
     qvel[1:-1] = (w0 * vmid[:-1] + w1 * vmid[1:]) / (w0 + w1)
     qvel[0] = vmid[0]

@@ -136,22 +136,14 @@ def motion_derivatives(
     """
     import mujoco
 
+    from ezr.robots.centroidal import central_differences
+
     n = t.shape[0]
     h = np.diff(t)
     vmid = np.zeros((n - 1, model.nv))  # velocity over each interval
     for k in range(n - 1):
         mujoco.mj_differentiatePos(model, vmid[k], h[k], qpos[k], qpos[k + 1])
-    qvel = np.zeros((n, model.nv))
-    qacc = np.zeros((n, model.nv))
-    w0 = h[1:][:, None]  # weights of the non-uniform central difference
-    w1 = h[:-1][:, None]
-    qvel[1:-1] = (w0 * vmid[:-1] + w1 * vmid[1:]) / (w0 + w1)
-    qvel[0] = vmid[0]
-    qvel[-1] = vmid[-1]
-    qacc[1:-1] = (vmid[1:] - vmid[:-1]) / (0.5 * (w0 + w1))
-    qacc[0] = qacc[1]
-    qacc[-1] = qacc[-2]
-    return qvel, qacc
+    return central_differences(vmid, h)
 
 
 def multibody_zmp(

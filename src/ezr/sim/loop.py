@@ -1,27 +1,8 @@
-"""The MuJoCo closed loop of a walking pattern and what it measures (the paper's Section III).
+"""The closed loop: servo targets at the control period, physics, and the raw records.
 
-The robot starts at the ``stand`` keyframe placed where the pattern's first sample puts
-it, on the flat floor of ``scene.xml``, free-floating, with the model's own friction and
-no help of any kind (no weld, no fixed base, no external force). Every control period
-(1 ms) the position servos receive the pattern's joint angles at the current time; the
-walk is followed by :data:`TAIL_S` of standing. No feedback stabilizer is applied unless
-one is passed explicitly (the paper uses none).
-
-Frames and conventions:
-
-* world: z up, the floor is the plane z = 0, the walk goes along +x;
-* support-foot frame: the sole site (sole center) of the *frame foot* of a sample,
-  axes of that site. The frame foot is the supporting foot in single support; in double
-  support it is the foot of the next single support (the previous one in the final
-  double support), so a curve changes frame at the start of each single support;
-* torso roll, pitch and yaw: the Z-Y-X Euler angles of the ``torso`` site [rad]:
-  positive roll leans the torso to the right (-y), positive pitch forward (+x);
-* foot slip: a foot is a planned support foot while the pattern has it on the floor
-  (its single support and the double supports around it); its slip is the horizontal
-  distance of its sole site from where it was at the start of that interval
-  (touch-down), which also counts a foot that lifts off or rotates when it should not;
-* ZMP: the center of pressure of the contact normal forces on the floor plane,
-  ``Σ f_n p / Σ f_n`` over contact points ``p`` [m]; NaN when nothing touches.
+:func:`ezr.sim.simulate.simulate` drives it (its docstring gives the frames and
+conventions of every measurement); :func:`_measurements` turns the raw records into a
+:class:`~ezr.sim.result.SimulationResult`.
 """
 
 from __future__ import annotations
