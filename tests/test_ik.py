@@ -163,3 +163,20 @@ def test_unreachable_target_names_time_and_target(ik: CoMIK) -> None:
 def test_bad_shapes_are_reported(ik: CoMIK) -> None:
     with pytest.raises(KinematicsError, match=r"com_pos has shape \(2, 2\)"):
         ik.solve_pattern([0.0, 1.0], np.zeros((2, 2)), np.zeros((2, 3)), np.zeros((2, 3)))
+
+
+def test_generic_leg_ik_reproduces_the_heuristic_solution_on_mari3(ik: CoMIK) -> None:
+    """Pelvis upright and feet level are the heuristic's (17) own constraints: the generic
+    IK of a 6-DOF-leg biped must find the same joint motion on the MARI-3 model."""
+    from ezr import Config
+    from ezr.planning.planner import plan
+    from ezr.robots import get_robot
+    from ezr.robots.leg_ik import LegIK
+
+    pattern = plan(Config().replace(gait={"steps": 2}))
+    sl = slice(900, 1300)  # standing start into the first single support
+    args = (pattern.t[sl], pattern.com_pos[sl], pattern.foot_left[sl], pattern.foot_right[sl])
+    heuristic = ik.solve_pattern(*args)
+    generic = LegIK(load_model(), get_robot("mari3")).solve_pattern(*args)
+    np.testing.assert_allclose(generic.q, heuristic.q, atol=1e-7)
+    np.testing.assert_allclose(generic.base_pos, heuristic.base_pos, atol=1e-7)

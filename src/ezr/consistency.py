@@ -162,7 +162,7 @@ def plan_multibody(config: Config, model: mujoco.MjModel | None = None) -> Multi
                 # Newton steps from the last pass's joint motion until the targets have
                 # moved less than _ONE_STEP_M from it; then the motion is within ~10 µm.
                 for _ in range(_MAX_STEPS):
-                    motion, residual = ik.newton_step(*targets, motion.q)
+                    motion, residual = ik.newton_step(*targets, motion.q, motion.base_pos)
                     if residual.max() <= _ONE_STEP_M:
                         break
                 exact = bool(residual.max() <= _VERIFIED_M)
@@ -173,7 +173,7 @@ def plan_multibody(config: Config, model: mujoco.MjModel | None = None) -> Multi
                     break
                 # Within tolerance but stepped from too far: one more step, whose guess is
                 # now within _VERIFIED_M, and measure the change again on that motion.
-                motion, residual = ik.newton_step(*targets, motion.q)
+                motion, residual = ik.newton_step(*targets, motion.q, motion.base_pos)
                 exact = bool(residual.max() <= _VERIFIED_M)
         except KinematicsError as exc:
             raise reach_error(k, exc) from exc

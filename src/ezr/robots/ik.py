@@ -385,6 +385,7 @@ class CoMIK:
         foot_left: ArrayLike,
         foot_right: ArrayLike,
         q_guess: ArrayLike,
+        base_guess: ArrayLike | None = None,
     ) -> tuple[IKResult, _FloatArray]:
         """One Newton-Raphson step per sample from a nearby joint motion.
 
@@ -400,6 +401,8 @@ class CoMIK:
             foot_left: (N, 3) left sole centers [m].
             foot_right: (N, 3) right sole centers [m].
             q_guess: (N, 13) joint motion to step from [rad].
+            base_guess: its pelvis positions; not needed here (the pelvis follows from
+                the right sole), accepted for the interface of the generic leg IK.
 
         Returns:
             The joint motion after the step (its ``base_pos`` puts the right sole on

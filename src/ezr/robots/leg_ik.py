@@ -1,0 +1,220 @@
+"""CoM-based IK for any biped with two 6-DOF legs, by Newton-Raphson on MuJoCo's Jacobians.
+
+For a robot without the MARI-3 heuristic (17): the pelvis stays upright and faces +x,
+the upper-body joints hold their standing angles, and the fifteen unknowns
+
+    x = [pelvis position (3), right leg (6), left leg (6)]
+
+solve the fifteen equations
+
+    CoM(x) = CoM target (3),   sole pose(x) = sole target, level, facing +x (6 per foot),
+
+the CoM being the true multibody CoM. The Jacobian is exact: MuJoCo's
+``mj_jacSubtreeCom`` and ``mj_jacSite`` (position and rotation) restricted to the free
+joint's translation and the twelve leg joints; the orientation residual of a sole is the
+rotation vector of ``R_target^T R``, whose Jacobian is the site's rotational Jacobian to
+first order (Newton then still converges quadratically, as the error vanishes).
+
+It is slower than the compiled MARI-3 IK (tens of microseconds per sample against a few)
+but needs nothing of the robot beyond the joint names of its legs and its sole sites.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ezr.errors import KinematicsError
+from ezr.robots.ik import IKResult
+
+if TYPE_CHECKING:
+    import mujoco
+
+    from ezr.robots.registry import Robot
+
+__all__ = ["LegIK"]
+
+_FloatArray = NDArray[np.float64]
+
+
+def _rotation_error(rot: _FloatArray) -> _FloatArray:
+    """Rotation vector (3,) of a rotation matrix close to the identity (world axes)."""
+    skew = 0.5 * (rot - rot.T)
+    vec = np.array([skew[2, 1], skew[0, 2], skew[1, 0]])
+    s = np.linalg.norm(vec)
+    if s < 1e-12:
+        return vec
+    c = 0.5 * (np.trace(rot) - 1.0)
+    return vec * (np.arctan2(s, c) / s)
+
+
+class LegIK:
+    """CoM-based IK of a biped with 6-DOF legs (see the module docstring).
+
+    Args:
+        model: the robot's MuJoCo model (a free joint first).
+        robot: its registry entry (leg joints, sole sites, standing keyframe).
+        tol_m: convergence threshold on the largest residual component [m, rad].
+        max_iter: Newton-Raphson iterations allowed per sample.
+        max_step: largest change of one Newton step [m or rad].
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        robot: Robot,
+        *,
+        tol_m: float = 1e-10,
+        max_iter: int = 30,
+        max_step: float = 0.2,
+    ) -> None:
+        import mujoco
+
+        self.model = model
+        self.data = mujoco.MjData(model)
+        self.robot = robot
+        self.tol_m, self.max_iter, self.max_step = float(tol_m), int(max_iter), float(max_step)
+        key = model.key(robot.stand_key).id
+        self.q_stand = model.key_qpos[key].copy()
+        names = list(robot.joint_names)
+        self.joint_qadr = np.array([model.jnt_qposadr[model.joint(n).id] for n in names])
+        legs = [*robot.leg_joints["right"], *robot.leg_joints["left"]]
+        self.leg_qadr = np.array([model.jnt_qposadr[model.joint(n).id] for n in legs])
+        leg_dof = [model.jnt_dofadr[model.joint(n).id] for n in legs]
+        self.dofs = np.array([0, 1, 2, *leg_dof])  # free-joint translation, then the legs
+        self.sites = [model.site(robot.sole_sites[side]).id for side in ("right", "left")]
+        self._jp = np.zeros((3, model.nv))
+        self._jr = np.zeros((3, model.nv))
+        self.data.qpos[:] = self.q_stand
+        mujoco.mj_kinematics(model, self.data)
+        mujoco.mj_comPos(model, self.data)
+        self._com_stand = self.data.subtree_com[0].copy()
+
+    def _residual(
+        self, qpos: _FloatArray, target: _FloatArray, want_jac: bool
+    ) -> tuple[_FloatArray, _FloatArray]:
+        import mujoco
+
+        m, d = self.model, self.data
+        d.qpos[:] = qpos
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        res = np.empty(15)
+        res[0:3] = d.subtree_com[0] - target[0:3]
+        jac = np.zeros((15, 15))
+        if want_jac:
+            mujoco.mj_jacSubtreeCom(m, d, self._jp, 0)
+            jac[0:3] = self._jp[:, self.dofs]
+        for k, site in enumerate(self.sites):
+            row = 3 + 6 * k
+            res[row : row + 3] = d.site_xpos[site] - target[row : row + 3]
+            res[row + 3 : row + 6] = _rotation_error(d.site_xmat[site].reshape(3, 3))
+            if want_jac:
+                mujoco.mj_jacSite(m, d, self._jp, self._jr, site)
+                jac[row : row + 3] = self._jp[:, self.dofs]
+                jac[row + 3 : row + 6] = self._jr[:, self.dofs]
+        return res, jac
+
+    def _step(self, qpos: _FloatArray, target: _FloatArray) -> tuple[_FloatArray, float]:
+        res, jac = self._residual(qpos, target, True)
+        try:
+            dx = np.linalg.solve(jac, res)
+        except np.linalg.LinAlgError:
+            raise KinematicsError("the leg Jacobian is singular (a knee straight?)") from None
+        step = np.max(np.abs(dx))
+        if step > self.max_step:
+            dx *= self.max_step / step
+        out = qpos.copy()
+        out[0:3] -= dx[0:3]
+        out[self.leg_qadr] -= dx[3:]
+        return out, float(np.max(np.abs(res)))
+
+    def _targets(
+        self, com_pos: ArrayLike, foot_left: ArrayLike, foot_right: ArrayLike
+    ) -> _FloatArray:
+        com, left, right = (np.asarray(a, dtype=float) for a in (com_pos, foot_left, foot_right))
+        targets = np.zeros((com.shape[0], 15))
+        targets[:, 0:3] = com
+        targets[:, 3:6] = right
+        targets[:, 9:12] = left
+        return targets
+
+    def _result(self, t: _FloatArray, qpos: _FloatArray, iters: NDArray[np.int64]) -> IKResult:
+        return IKResult(
+            t=t, q=qpos[:, self.joint_qadr], base_pos=qpos[:, 0:3].copy(),
+            base_quat=qpos[:, 3:7].copy(), iterations=iters,
+        )  # fmt: skip
+
+    def solve_pattern(
+        self,
+        t: ArrayLike,
+        com_pos: ArrayLike,
+        foot_left: ArrayLike,
+        foot_right: ArrayLike,
+        q_guess: ArrayLike | None = None,
+    ) -> IKResult:
+        """Joint motion of a whole pattern, each sample from the previous (or its guess).
+
+        Arguments and result as :meth:`ezr.robots.ik.CoMIK.solve_pattern`.
+
+        Raises:
+            KinematicsError: a sample does not converge (out of reach or singular).
+        """
+        t = np.asarray(t, dtype=float)
+        targets = self._targets(com_pos, foot_left, foot_right)
+        n = t.shape[0]
+        qpos = np.tile(self.q_stand, (n, 1))
+        qpos[:, 3:7] = [1.0, 0.0, 0.0, 0.0]
+        guess = None if q_guess is None else np.asarray(q_guess, dtype=float)
+        iters = np.zeros(n, dtype=np.int64)
+        current = qpos[0].copy()
+        current[0:3] += targets[0, 0:3] - self._com_stand  # the stand posture under the CoM
+        for s in range(n):
+            if guess is not None:
+                current[self.joint_qadr] = guess[s]
+            for it in range(self.max_iter + 1):
+                res, _ = self._residual(current, targets[s], False)
+                if np.max(np.abs(res)) < self.tol_m:
+                    iters[s] = it
+                    break
+                if it == self.max_iter:
+                    raise KinematicsError(
+                        f"IK failed at t={t[s]:.4f} s (sample {s}): residual "
+                        f"{np.max(np.abs(res)):.3g} after {self.max_iter} iterations "
+                        "(target out of the legs' reach?)"
+                    )
+                current, _ = self._step(current, targets[s])
+            qpos[s] = current
+        return self._result(t, qpos, iters)
+
+    def newton_step(
+        self,
+        t: ArrayLike,
+        com_pos: ArrayLike,
+        foot_left: ArrayLike,
+        foot_right: ArrayLike,
+        q_guess: ArrayLike,
+        base_guess: ArrayLike | None = None,
+    ) -> tuple[IKResult, _FloatArray]:
+        """One Newton step per sample from a nearby joint motion (as CoMIK's).
+
+        ``base_guess`` (N, 3) is the pelvis position of that motion (by default the
+        stand posture's pelvis under the CoM targets).
+        """
+        t = np.asarray(t, dtype=float)
+        targets = self._targets(com_pos, foot_left, foot_right)
+        guess = np.asarray(q_guess, dtype=float)
+        n = t.shape[0]
+        qpos = np.tile(self.q_stand, (n, 1))
+        qpos[:, 3:7] = [1.0, 0.0, 0.0, 0.0]
+        if base_guess is None:
+            qpos[:, 0:3] += targets[:, 0:3] - self._com_stand
+        else:
+            qpos[:, 0:3] = np.asarray(base_guess, dtype=float)
+        qpos[:, self.joint_qadr] = guess
+        residual = np.empty(n)
+        for s in range(n):
+            qpos[s], residual[s] = self._step(qpos[s], targets[s])
+        return self._result(t, qpos, np.ones(n, dtype=np.int64)), residual
