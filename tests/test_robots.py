@@ -20,7 +20,7 @@ FIGURES_TOL = 1e-9
 @pytest.mark.parametrize("name", sorted(ROBOTS))
 def test_stored_figures_equal_what_mujoco_computes(name):
     stored = model_robot_params(name)
-    computed = standing_robot_params(load_model(robot=name))
+    computed = standing_robot_params(load_model(robot=name), name)
     for field in dataclasses.fields(stored):
         a, b = getattr(stored, field.name), getattr(computed, field.name)
         if field.name == "name":
@@ -65,7 +65,7 @@ def test_robot_name_in_toml_takes_its_figures_and_keys_still_override():
 
 
 def test_unknown_robot_is_refused_with_the_valid_names(capsys):
-    with pytest.raises(ConfigError, match=r"name='talos' is not a packaged robot: valid are mari3"):
+    with pytest.raises(ConfigError, match=r"name='talos' is not a packaged robot: valid are g1"):
         config_from_dict({"robot": {"name": "talos"}})
     with pytest.raises(ConfigError, match=r"name=3 has the wrong type"):
         config_from_dict({"robot": {"name": 3}})
@@ -81,3 +81,55 @@ def test_ezr_robots_lists_every_robot_with_its_figures(capsys):
         figures = model_robot_params(name)
         assert f"{name}: " in text
         assert f"CoM height {figures.com_height_m:.4f} m" in text
+
+
+@pytest.mark.parametrize("name", sorted(ROBOTS))
+def test_model_compiles_and_stands_for_two_seconds(name):
+    import mujoco
+
+    model = load_model(robot=name)
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key(get_robot(name).stand_key).id)
+    mujoco.mj_forward(model, data)
+    com0 = data.subtree_com[0].copy()
+    for _ in range(round(2.0 / model.opt.timestep)):
+        mujoco.mj_step(model, data)
+    pelvis = data.xmat[model.body("pelvis").id].reshape(3, 3)
+    assert np.degrees(np.arccos(pelvis[2, 2])) < 1.0
+    assert np.linalg.norm(data.subtree_com[0] - com0) < 0.01
+    assert all(w.number == 0 for w in data.warning)
+
+
+@pytest.mark.parametrize("name", sorted(ROBOTS))
+def test_fk_of_ik_on_a_planned_walk(name):
+    import mujoco
+
+    from ezr.pipeline import plan_pattern
+
+    config = Config.for_robot(name).replace(gait={"steps": 2, "start_s": 0.3, "stop_s": 0.3})
+    pattern = plan_pattern(config)
+    model = load_model(robot=name)
+    data = mujoco.MjData(model)
+    robot = get_robot(name)
+    adr = [model.jnt_qposadr[model.joint(n).id] for n in robot.joint_names]
+    for k in range(0, len(pattern), 7):
+        data.qpos[0:3], data.qpos[3:7] = pattern.base_pos[k], pattern.base_quat[k]
+        data.qpos[adr] = pattern.q[k]
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        assert np.max(np.abs(data.subtree_com[0] - pattern.com_pos[k])) < 1e-6, k
+        for side, feet in (("left", pattern.foot_left), ("right", pattern.foot_right)):
+            sole = data.site(robot.sole_sites[side]).xpos
+            assert np.max(np.abs(sole - feet[k])) < 1e-6, (k, side)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sorted(ROBOTS))
+def test_four_multibody_steps_in_closed_loop_without_a_fall(name):
+    from ezr import plan
+    from ezr.sim.simulate import simulate
+
+    config = Config.for_robot(name).replace(gait={"steps": 4}, planner={"iamr_mode": "multibody"})
+    result = simulate(plan(config))
+    assert not result.fell
+    assert result.metrics()["distance_m"] > 2.5 * config.gait.stride_m  # 3 strides planned

@@ -76,12 +76,14 @@ def config_from_dict(data: Mapping[str, Any], base: Config | None = None) -> Con
             is optional.
         base: the configuration the values override (default: the built-in defaults).
     """
-    base = Config() if base is None else base
     robot = data.get("robot")
-    if isinstance(robot, Mapping) and "name" in robot:
-        name = robot["name"]
-        if not isinstance(name, str):
-            raise ConfigError(f"[robot] name={name!r} has the wrong type: expected a string")
+    name = robot.get("name") if isinstance(robot, Mapping) else None
+    if name is not None and not isinstance(name, str):
+        raise ConfigError(f"[robot] name={name!r} has the wrong type: expected a string")
+    if base is None:
+        # A named robot brings its figures and the default gait scaled to it.
+        base = Config() if name is None else Config.for_robot(name)
+    elif name is not None:
         base = dataclasses.replace(base, robot=model_robot_params(name))
     sections: dict[str, Any] = {}
     for section, values in data.items():

@@ -132,13 +132,15 @@ def plan_multibody(config: Config, model: mujoco.MjModel | None = None) -> Multi
     """
     from ezr.planning.planner import plan, sample_count
     from ezr.robots.centroidal import Centroidal
-    from ezr.robots.ik import CoMIK, reach_hint
-    from ezr.robots.model import JOINT_NAMES, load_model
+    from ezr.robots.ik import reach_hint
+    from ezr.robots.leg_ik import make_ik
+    from ezr.robots.model import load_model
+    from ezr.robots.registry import get_robot
 
     config = config.replace(planner={"iamr_mode": "multibody"})
     planner = config.planner
     model = load_model(robot=config.robot.name) if model is None else model
-    ik = CoMIK(model)
+    ik = make_ik(model, config.robot.name)
     dynamics = Centroidal(model)
     weight = config.robot.mass_kg * planner.gravity_mps2
     update = _Anderson(planner.multibody_anderson_depth)
@@ -201,7 +203,8 @@ def plan_multibody(config: Config, model: mujoco.MjModel | None = None) -> Multi
                 "anderson_depth": planner.multibody_anderson_depth,
                 "history": passes,
             }
-            pattern = pattern.with_joints(motion.q, JOINT_NAMES, motion.base_pos, level)
+            names = get_robot(config.robot.name).joint_names
+            pattern = pattern.with_joints(motion.q, names, motion.base_pos, level)
             pattern.meta = meta
             return MultibodyPlan(pattern=pattern, passes=passes)
         if k >= 3 and change > passes[-2]["iamr_change_m"] > passes[-3]["iamr_change_m"]:

@@ -285,6 +285,36 @@ class PlannerParams:
             )
 
 
+def scaled_gait(robot: RobotParams, reference: RobotParams | None = None) -> GaitParams:
+    """The default gait (made for MARI-3) scaled to another robot, Froude-matched.
+
+    Lengths (stride, foot height) scale with the leg length ``L``, times with ``sqrt(L)``
+    (so that the Froude number v²/(g L) is MARI-3's), rounded to 10 ms; the step width
+    is the robot's hip width and the ZMP offsets scale with its foot. The reference is
+    the packaged MARI-3 model.
+    """
+    ref = model_robot_params("mari3") if reference is None else reference
+    base = GaitParams()
+    if robot == ref:
+        return base
+    s = robot.leg_length_m / ref.leg_length_m
+
+    def duration(value: float) -> float:
+        return max(0.02, round(value * math.sqrt(s), 2))
+
+    return dataclasses.replace(
+        base,
+        stride_m=round(base.stride_m * s, 4),
+        step_width_m=round(max(robot.hip_width_m, robot.foot_width_m * 1.2), 4),
+        single_support_s=duration(base.single_support_s),
+        double_support_s=duration(base.double_support_s),
+        swing_rise_s=duration(base.swing_rise_s),
+        zmp_x_m=round(base.zmp_x_m * robot.foot_length_m / ref.foot_length_m, 4),
+        zmp_y_m=round(base.zmp_y_m * robot.foot_width_m / ref.foot_width_m, 4),
+        foot_height_m=round(base.foot_height_m * s, 4),
+    )
+
+
 def model_robot_params(name: str = "mari3") -> RobotParams:
     """A packaged robot's figures at its standing keyframe, as stored beside its model.
 
@@ -387,8 +417,13 @@ class Config:
 
     @classmethod
     def for_robot(cls, name: str) -> Config:
-        """The built-in defaults with a packaged robot's figures (:mod:`ezr.robots`)."""
-        return cls(robot=model_robot_params(name))
+        """The built-in defaults for a packaged robot (:mod:`ezr.robots`).
+
+        Its figures, and the default gait scaled to it (:func:`scaled_gait`); ``mari3``
+        gets the built-in defaults unchanged.
+        """
+        robot = model_robot_params(name)
+        return cls(robot=robot, gait=scaled_gait(robot))
 
     def replace(self, **sections: Any) -> Config:
         """Return a copy with fields of sections replaced, e.g. ``gait={"steps": 4}``."""

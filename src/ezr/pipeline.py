@@ -42,17 +42,20 @@ def add_joints(pattern: Pattern, model: mujoco.MjModel | None = None) -> Pattern
             parameters that set the reach (stride, step width, CoM height) and the sample.
     """
     from ezr.errors import KinematicsError
-    from ezr.robots.ik import CoMIK, reach_hint
-    from ezr.robots.model import JOINT_NAMES, load_model
+    from ezr.robots.ik import reach_hint
+    from ezr.robots.leg_ik import make_ik
+    from ezr.robots.model import load_model
+    from ezr.robots.registry import get_robot
 
     model = load_model(robot=pattern.robot) if model is None else model
     try:
-        result = CoMIK(model).solve_pattern(
+        result = make_ik(model, pattern.robot).solve_pattern(
             pattern.t, pattern.com_pos, pattern.foot_left, pattern.foot_right
         )
     except KinematicsError as exc:
         raise KinematicsError(f"{reach_hint(pattern.meta['config'])}: {exc}") from exc
-    return pattern.with_joints(result.q, JOINT_NAMES, result.base_pos, result.base_quat)
+    names = get_robot(pattern.robot).joint_names
+    return pattern.with_joints(result.q, names, result.base_pos, result.base_quat)
 
 
 def support_labels(support: NDArray[np.int64]) -> NDArray[np.str_]:

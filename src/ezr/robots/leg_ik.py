@@ -27,14 +27,14 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ezr.errors import KinematicsError
-from ezr.robots.ik import IKResult
+from ezr.robots.ik import CoMIK, IKResult
 
 if TYPE_CHECKING:
     import mujoco
 
     from ezr.robots.registry import Robot
 
-__all__ = ["LegIK"]
+__all__ = ["LegIK", "make_ik"]
 
 _FloatArray = NDArray[np.float64]
 
@@ -218,3 +218,13 @@ class LegIK:
         for s in range(n):
             qpos[s], residual[s] = self._step(qpos[s], targets[s])
         return self._result(t, qpos, np.ones(n, dtype=np.int64)), residual
+
+
+def make_ik(model: mujoco.MjModel, robot: str) -> CoMIK | LegIK:
+    """The CoM-based IK of a packaged robot: the paper's heuristic or the generic one."""
+    from ezr.robots.registry import get_robot
+
+    entry = get_robot(robot)
+    if entry.ik == "heuristic17":
+        return CoMIK(model)
+    return LegIK(model, entry)

@@ -6,7 +6,9 @@ The model files live in the package (``ezr/robots/models/mari3``) and are found 
 
 from __future__ import annotations
 
+import copy
 import dataclasses
+import functools
 import json
 from importlib import resources
 from pathlib import Path
@@ -72,6 +74,8 @@ def load_model(scene: bool = True, robot: str = "mari3") -> mujoco.MjModel:
     import mujoco
 
     entry = get_robot(robot)
+    if entry.builder is not None:
+        return copy.copy(_built(robot, scene))
     name = entry.scene_file if scene else entry.robot_file
     root = resources.files("ezr").joinpath(entry.model_dir)
     try:
@@ -79,6 +83,21 @@ def load_model(scene: bool = True, robot: str = "mari3") -> mujoco.MjModel:
             return mujoco.MjModel.from_xml_path(str(folder / name))
     except (ValueError, FileNotFoundError) as exc:
         raise SimulationError(f"cannot load model {entry.model_dir}/{name}: {exc}") from exc
+
+
+@functools.cache
+def _built(robot: str, scene: bool) -> mujoco.MjModel:
+    """A robot assembled by its builder, once per process (callers get copies)."""
+    import importlib
+
+    entry = get_robot(robot)
+    assert entry.builder is not None
+    module, function = entry.builder.split(":")
+    try:
+        model: mujoco.MjModel = getattr(importlib.import_module(module), function)(scene)
+    except (ValueError, FileNotFoundError) as exc:
+        raise SimulationError(f"cannot assemble the model of robot {robot!r}: {exc}") from exc
+    return model
 
 
 def _stand_data(model: mujoco.MjModel) -> mujoco.MjData:
@@ -118,11 +137,13 @@ def centroidal_inertia(model: mujoco.MjModel, data: mujoco.MjData) -> NDArray[np
     return inertia
 
 
-def standing_robot_params(model: mujoco.MjModel | None = None) -> RobotParams:
+def standing_robot_params(model: mujoco.MjModel | None = None, robot: str = "mari3") -> RobotParams:
     """The planner's robot figures, computed by MuJoCo at the ``stand`` keyframe.
 
     Args:
-        model: the MARI-3 model (``load_model()`` when omitted).
+        model: the robot's model (``load_model(robot=robot)`` when omitted), with the
+            porting conventions' names (sole sites, foot collision boxes).
+        robot: its registry name (for its hip pitch joints).
 
     Returns:
         Total mass, CoM height above the sole plane, centroidal inertia (world axes),
@@ -132,26 +153,27 @@ def standing_robot_params(model: mujoco.MjModel | None = None) -> RobotParams:
     import mujoco
 
     if model is None:
-        model = load_model()
+        model = load_model(robot=robot)
+    entry = get_robot(robot)
+    hip = {side: entry.leg_joints[side][2] for side in ("right", "left")}
     data = _stand_data(model)
     com = np.asarray(data.subtree_com[0]).copy()
     right = np.asarray(data.site("right_sole").xpos)
     left = np.asarray(data.site("left_sole").xpos)
     sole_z = 0.5 * (right[2] + left[2])
-    hip_r = np.asarray(data.xanchor[model.joint("right_hip_pitch").id])
-    hip_l = np.asarray(data.xanchor[model.joint("left_hip_pitch").id])
+    hip_r = np.asarray(data.xanchor[model.joint(hip["right"]).id])
+    hip_l = np.asarray(data.xanchor[model.joint(hip["left"]).id])
     foot_half = model.geom_size[model.geom("right_foot_collision").id]
     # Straight leg: hip point to sole along the chain with all joints at zero.
     zero = mujoco.MjData(model)
     mujoco.mj_kinematics(model, zero)
     leg = float(
-        np.linalg.norm(
-            zero.xanchor[model.joint("right_hip_pitch").id] - zero.site("right_sole").xpos
-        )
+        np.linalg.norm(zero.xanchor[model.joint(hip["right"]).id] - zero.site("right_sole").xpos)
     )
     inertia = centroidal_inertia(model, data)
     rows = tuple((float(r[0]), float(r[1]), float(r[2])) for r in inertia)
     return RobotParams(
+        name=robot,
         mass_kg=float(mujoco.mj_getTotalmass(model)),
         com_height_m=float(com[2] - sole_z),
         inertia_kgm2=rows,
@@ -177,7 +199,7 @@ def write_figures(robot: str = "mari3") -> Path:
     """
     from ezr.io import write_atomic
 
-    params = standing_robot_params(load_model(robot=robot))
+    params = standing_robot_params(load_model(robot=robot), robot)
     data = {k: v for k, v in dataclasses.asdict(params).items() if k != "name"}
     data["inertia_kgm2"] = [list(row) for row in params.inertia_kgm2]
     text = json.dumps(data, indent=2) + "\n"

@@ -40,8 +40,13 @@ class Robot:
             down: hip yaw, roll, pitch, knee, ankle pitch, roll.
         sole_sites: per side, the site at the sole's center, z up, x forward.
         stand_key: the standing keyframe's name.
-        ik: the inverse kinematics it uses: ``"heuristic17"`` (the paper's (17)-(19)).
+        ik: the inverse kinematics it uses: ``"heuristic17"`` (the paper's (17)-(19),
+            :class:`ezr.robots.ik.CoMIK`) or ``"legs6"`` (any two 6-DOF legs,
+            :class:`ezr.robots.leg_ik.LegIK`).
         source: where the model and its figures come from.
+        builder: ``"module:function"`` that assembles the model (``function(scene)``
+            returns an ``MjModel``) when it is not an MJCF file in ``model_dir``.
+        extra: the pip extra its model needs (``pip install 'ezr[extra]'``), if any.
     """
 
     name: str
@@ -55,6 +60,8 @@ class Robot:
     stand_key: str
     ik: str
     source: str
+    builder: str | None = None
+    extra: str | None = None
 
     def figures(self) -> dict[str, Any]:
         """The planner's figures at standing, as stored in ``figures.json``.
@@ -80,6 +87,31 @@ _MARI3_LEGS = {
     for side in ("right", "left")
 }
 
+_G1_LEGS = {
+    side: tuple(
+        f"{side}_{j}_joint"
+        for j in ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
+    )
+    for side in ("right", "left")
+}
+#: The G1's hinges in its URDF's (and so the model's) order.
+_G1_JOINTS = (
+    *(
+        f"{side}_{j}_joint"
+        for side in ("left", "right")
+        for j in ("hip_pitch", "hip_roll", "hip_yaw", "knee", "ankle_pitch", "ankle_roll")
+    ),
+    "waist_yaw_joint",
+    "waist_roll_joint",
+    "waist_pitch_joint",
+    *(
+        f"{side}_{j}_joint"
+        for side in ("left", "right")
+        for j in ("shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow", "wrist_roll",
+                  "wrist_pitch", "wrist_yaw")
+    ),
+)  # fmt: skip
+
 #: The packaged robots by name.
 ROBOTS: dict[str, Robot] = {
     "mari3": Robot(
@@ -94,6 +126,21 @@ ROBOTS: dict[str, Robot] = {
         stand_key="stand",
         ik="heuristic17",
         source="src/ezr/robots/models/mari3/README.md",
+    ),
+    "g1": Robot(
+        name="g1",
+        title="Unitree G1, 29 joints, 33 kg, 1.3 m (example-robot-data URDF)",
+        model_dir="robots/models/g1",
+        robot_file="",
+        scene_file="",
+        joint_names=_G1_JOINTS,
+        leg_joints=_G1_LEGS,
+        sole_sites={"right": "right_sole", "left": "left_sole"},
+        stand_key="stand",
+        ik="legs6",
+        source="src/ezr/robots/models/g1/README.md",
+        builder="ezr.robots.urdf:build_g1",
+        extra="robots",
     ),
 }
 
