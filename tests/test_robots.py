@@ -65,8 +65,9 @@ def test_robot_name_in_toml_takes_its_figures_and_keys_still_override():
 
 
 def test_unknown_robot_is_refused_with_the_valid_names(capsys):
-    with pytest.raises(ConfigError, match=r"name='talos' is not a packaged robot: valid are g1"):
-        config_from_dict({"robot": {"name": "talos"}})
+    valid = ", ".join(robot_names())
+    with pytest.raises(ConfigError, match=rf"name='atlas' is not a packaged robot: valid are {valid}"):
+        config_from_dict({"robot": {"name": "atlas"}})
     with pytest.raises(ConfigError, match=r"name=3 has the wrong type"):
         config_from_dict({"robot": {"name": 3}})
     with pytest.raises(SystemExit):
@@ -123,8 +124,12 @@ def test_fk_of_ik_on_a_planned_walk(name):
             assert np.max(np.abs(sole - feet[k])) < 1e-6, (k, side)
 
 
+#: Robots that walk open loop (Talos does not yet: see its model README).
+WALKING = ("g1", "mari3")
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("name", sorted(ROBOTS))
+@pytest.mark.parametrize("name", WALKING)
 def test_four_multibody_steps_in_closed_loop_without_a_fall(name):
     from ezr import plan
     from ezr.sim.simulate import simulate

@@ -112,6 +112,23 @@ _G1_JOINTS = (
     ),
 )  # fmt: skip
 
+_TALOS_LEGS = {
+    side: tuple(f"leg_{side}_{i}_joint" for i in range(1, 7)) for side in ("right", "left")
+}
+#: Talos's hinges in its URDF's (and so the model's) order.
+_TALOS_JOINTS = (
+    "torso_1_joint",
+    "torso_2_joint",
+    "head_1_joint",
+    "head_2_joint",
+    *(f"arm_left_{i}_joint" for i in range(1, 8)),
+    "gripper_left_joint",
+    *(f"arm_right_{i}_joint" for i in range(1, 8)),
+    "gripper_right_joint",
+    *_TALOS_LEGS["left"],
+    *_TALOS_LEGS["right"],
+)
+
 #: The packaged robots by name.
 ROBOTS: dict[str, Robot] = {
     "mari3": Robot(
@@ -140,6 +157,21 @@ ROBOTS: dict[str, Robot] = {
         ik="legs6",
         source="src/ezr/robots/models/g1/README.md",
         builder="ezr.robots.urdf:build_g1",
+        extra="robots",
+    ),
+    "talos": Robot(
+        name="talos",
+        title="PAL Robotics Talos, 32 joints, 90 kg, 1.75 m (example-robot-data URDF)",
+        model_dir="robots/models/talos",
+        robot_file="",
+        scene_file="",
+        joint_names=_TALOS_JOINTS,
+        leg_joints=_TALOS_LEGS,
+        sole_sites={"right": "right_sole", "left": "left_sole"},
+        stand_key="stand",
+        ik="legs6",
+        source="src/ezr/robots/models/talos/README.md",
+        builder="ezr.robots.urdf:build_talos",
         extra="robots",
     ),
 }

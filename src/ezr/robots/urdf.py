@@ -9,25 +9,26 @@ contact geoms, a ``torso`` site, position servos on every hinge whose torque lim
 the URDF's effort limits, no contacts between the robot's own bodies, and a ``stand``
 keyframe solved by the generic leg IK (:mod:`ezr.robots.leg_ik`).
 
-This module is in progress (issue 9): the G1 model is assembled and stands; it is not in
-the registry yet, because the planner's defaults for it and a walk in closed loop are
-not done.
+The G1 and Talos adapters are registered as ``g1`` and ``talos`` (:mod:`ezr.robots`);
+each model's README gives its choices.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ezr.errors import ConfigError
 
 if TYPE_CHECKING:
     import mujoco
 
-__all__ = ["G1_LEGS", "build_g1", "example_robot_data"]
+__all__ = ["G1_LEGS", "TALOS_LEGS", "build_g1", "build_talos", "example_robot_data"]
 
 #: The G1's leg joints in the registry's order: hip yaw, roll, pitch, knee, ankle pitch,
 #: ankle roll.
@@ -41,6 +42,13 @@ G1_LEGS = {
 #: The G1 sole: the rectangle of its four contact spheres in the ankle-roll link [m].
 _G1_SOLE_CENTER = (0.035, 0.0, -0.035)
 _G1_SOLE_HALF = (0.09, 0.03)
+#: Talos's leg joints, registry order (its URDF's own: yaw, roll, pitch, knee, ankle).
+TALOS_LEGS = {
+    side: tuple(f"leg_{side}_{i}_joint" for i in range(1, 7)) for side in ("right", "left")
+}
+#: The Talos sole (its URDF's sole frame): center in the ankle-roll link, half sizes [m].
+_TALOS_SOLE_CENTER = (-0.0057, 0.0, -0.1074)
+_TALOS_SOLE_HALF = (0.11, 0.067)
 #: Servo stiffness per newton-metre of effort limit [1/rad] and damping ratio to it [s].
 _KP_PER_NM = 300.0
 _KV_PER_KP = 0.02
@@ -67,46 +75,65 @@ def example_robot_data() -> Path:
     return root
 
 
-def _urdf_spec(relative: str) -> mujoco.MjSpec:
+def _urdf_spec(relative: str, prepend: str = "") -> mujoco.MjSpec:
+    """The URDF as an ``MjSpec``, mesh paths resolved, ``prepend`` put inside <robot>."""
+    import re
+
     import mujoco
 
     root = example_robot_data()
     text = (root / relative).read_text(encoding="utf-8")
     text = text.replace("package://example-robot-data/", f"{root}/")
+    if prepend:
+        text = re.sub(r"(<robot[^>]*>)", lambda m: m.group(1) + prepend, text, count=1)
     return mujoco.MjSpec.from_string(text)
 
 
-def build_g1(scene: bool = True) -> mujoco.MjModel:
-    """The Unitree G1 (29 DOF, ``g1_29dof_rev_1_0.urdf``), assembled for the walk.
+@dataclass(frozen=True)
+class _Feet:
+    """Where a URDF robot's soles are.
 
-    Args:
-        scene: with the floor and the light (else the bare robot, still free-floating).
-
-    Returns:
-        The compiled model, with its ``stand`` keyframe.
+    Attributes:
+        body: per side, the body the sole is on.
+        center: the sole center in that body [m].
+        half: half length and width of the sole rectangle [m].
     """
+
+    body: dict[str, str]
+    center: tuple[float, float, float]
+    half: tuple[float, float]
+
+
+def _assemble(
+    spec: mujoco.MjSpec,
+    *,
+    scene: bool,
+    base: str,
+    feet: _Feet,
+    torso: str,
+    legs: dict[str, tuple[str, ...]],
+) -> mujoco.MjModel:
+    """Add the porting conventions' parts to a URDF robot and solve its ``stand`` key."""
     import mujoco
 
-    spec = _urdf_spec("robots/g1_description/urdf/g1_29dof_rev_1_0.urdf")
     spec.option.timestep = 0.001
-    pelvis = spec.body("pelvis")
-    pelvis.add_freejoint(name="root")
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    if spec.body(base).name != "pelvis":
+        spec.body(base).name = "pelvis"
     for geom in spec.geoms:  # the robot touches the floor only, never itself
         geom.contype, geom.conaffinity = 1, 0
     for side in ("left", "right"):
-        foot = spec.body(f"{side}_ankle_roll_link")
-        for geom in list(foot.geoms):
-            if geom.type == mujoco.mjtGeom.mjGEOM_SPHERE:
-                spec.delete(geom)
-        x, y, z = _G1_SOLE_CENTER
+        foot = spec.body(feet.body[side])
+        for geom in list(foot.geoms):  # the sole box is the foot's only contact
+            spec.delete(geom)
+        x, y, z = feet.center
         foot.add_site(name=f"{side}_sole", pos=[x, y, z])
         foot.add_geom(
             name=f"{side}_foot_collision", type=mujoco.mjtGeom.mjGEOM_BOX,
-            size=[*_G1_SOLE_HALF, 0.005], pos=[x, y, z + 0.005], contype=1, conaffinity=0,
+            size=[*feet.half, 0.005], pos=[x, y, z + 0.005], contype=1, conaffinity=0,
             rgba=[0.3, 0.3, 0.35, 1.0],
         )  # fmt: skip
-    spec.body("torso_link").add_site(name="torso")
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.body(torso).add_site(name="torso")
     for joint in spec.joints:
         if joint.type != mujoco.mjtJoint.mjJNT_HINGE:
             continue
@@ -126,14 +153,61 @@ def build_g1(scene: bool = True) -> mujoco.MjModel:
             contype=0, conaffinity=1, rgba=[0.35, 0.4, 0.45, 1.0],
         )  # fmt: skip
         spec.worldbody.add_light(pos=[0, 0, 3], dir=[0, 0, -1])
-    model = spec.compile()
-    qpos = _stand(model)
-    key = spec.add_key(name="stand", qpos=qpos.tolist(), ctrl=qpos[7:].tolist())
-    del key
+    qpos = _stand(spec.compile(), legs)
+    spec.add_key(name="stand", qpos=qpos.tolist(), ctrl=qpos[7:].tolist())
     return spec.compile()
 
 
-def _stand(model: mujoco.MjModel, hip_ratio: float = 0.9) -> np.ndarray:
+def build_g1(scene: bool = True) -> mujoco.MjModel:
+    """The Unitree G1 (29 DOF, ``g1_29dof_rev_1_0.urdf``), assembled for the walk.
+
+    Args:
+        scene: with the floor and the light (else the bare robot, still free-floating).
+
+    Returns:
+        The compiled model, with its ``stand`` keyframe.
+    """
+    spec = _urdf_spec("robots/g1_description/urdf/g1_29dof_rev_1_0.urdf")
+    spec.body("pelvis").add_freejoint(name="root")
+    feet = _Feet(
+        body={side: f"{side}_ankle_roll_link" for side in ("left", "right")},
+        center=_G1_SOLE_CENTER,
+        half=_G1_SOLE_HALF,
+    )
+    return _assemble(
+        spec, scene=scene, base="pelvis", feet=feet, torso="torso_link", legs=G1_LEGS
+    )
+
+
+def build_talos(scene: bool = True) -> mujoco.MjModel:
+    """PAL Robotics' Talos (``talos_reduced.urdf``, 32 joints), assembled for the walk.
+
+    Args:
+        scene: with the floor and the light.
+
+    Returns:
+        The compiled model, with its ``stand`` keyframe.
+    """
+    # The URDF's root link has no joint and would be merged into the world: a floating
+    # joint from a new root makes it the free-floating pelvis.
+    spec = _urdf_spec(
+        "robots/talos_data/robots/talos_reduced.urdf",
+        prepend='<link name="ezr_world"/><joint name="root" type="floating">'
+        '<parent link="ezr_world"/><child link="base_link"/></joint>',
+    )
+    feet = _Feet(
+        body={side: f"leg_{side}_6_link" for side in ("left", "right")},
+        center=_TALOS_SOLE_CENTER,
+        half=_TALOS_SOLE_HALF,
+    )
+    return _assemble(
+        spec, scene=scene, base="base_link", feet=feet, torso="torso_2_link", legs=TALOS_LEGS
+    )
+
+
+def _stand(
+    model: mujoco.MjModel, legs: dict[str, tuple[str, ...]], hip_ratio: float = 0.9
+) -> NDArray[np.float64]:
     """A standing posture: soles flat on the floor, knees bent, CoM over their middle.
 
     Solved with the generic leg IK from a bent-knee guess, for a CoM height at which the
@@ -146,10 +220,10 @@ def _stand(model: mujoco.MjModel, hip_ratio: float = 0.9) -> np.ndarray:
     data = mujoco.MjData(model)
     guess = np.zeros(model.nq)
     guess[3] = 1.0
-    bend = {"hip_pitch": -0.35, "knee": 0.7, "ankle_pitch": -0.35}
+    bend = {2: -0.35, 3: 0.7, 4: -0.35}  # hip pitch, knee, ankle pitch
     for side in ("left", "right"):
-        for j, angle in bend.items():
-            guess[model.jnt_qposadr[model.joint(f"{side}_{j}_joint").id]] = angle
+        for index, angle in bend.items():
+            guess[model.jnt_qposadr[model.joint(legs[side][index]).id]] = angle
     mujoco.mj_kinematics(model, data)
     straight = -min(data.site(f"{s}_sole").xpos[2] for s in ("left", "right"))
     data.qpos[:] = guess
@@ -160,9 +234,9 @@ def _stand(model: mujoco.MjModel, hip_ratio: float = 0.9) -> np.ndarray:
     guess[0:3] -= [feet[:, 0].mean(), feet[:, 1].mean(), feet[:, 2].mean()]
     height = hip_ratio * straight
     guess[2] = height
-    legs = [*G1_LEGS["right"], *G1_LEGS["left"]]
-    adr = np.array([model.jnt_qposadr[model.joint(n).id] for n in legs])
-    dofs = np.array([0, 1, 2, *[model.jnt_dofadr[model.joint(n).id] for n in legs]])
+    names = [*legs["right"], *legs["left"]]
+    adr = np.array([model.jnt_qposadr[model.joint(n).id] for n in names])
+    dofs = np.array([0, 1, 2, *[model.jnt_dofadr[model.joint(n).id] for n in names]])
     width = abs(feet[0, 1] - feet[1, 1])
     targets = {"left": np.array([0.0, width / 2, 0.0]), "right": np.array([0.0, -width / 2, 0.0])}
     jp, jr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
