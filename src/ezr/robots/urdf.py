@@ -174,9 +174,7 @@ def build_g1(scene: bool = True) -> mujoco.MjModel:
         center=_G1_SOLE_CENTER,
         half=_G1_SOLE_HALF,
     )
-    return _assemble(
-        spec, scene=scene, base="pelvis", feet=feet, torso="torso_link", legs=G1_LEGS
-    )
+    return _assemble(spec, scene=scene, base="pelvis", feet=feet, torso="torso_link", legs=G1_LEGS)
 
 
 def build_talos(scene: bool = True) -> mujoco.MjModel:
