@@ -68,7 +68,7 @@ def test_unknown_robot_is_refused_with_the_valid_names(capsys):
     valid = ", ".join(robot_names())
     with pytest.raises(
         ConfigError, match=rf"name='atlas' is not a packaged robot: valid are {valid}"
-    ):  # noqa: E501
+    ):
         config_from_dict({"robot": {"name": "atlas"}})
     with pytest.raises(ConfigError, match=r"name=3 has the wrong type"):
         config_from_dict({"robot": {"name": 3}})
