@@ -66,8 +66,11 @@ def render_poses(
         for row in np.atleast_2d(qpos):
             data.qpos[:] = row
             mujoco.mj_forward(model, data)
-            lookat = [data.subtree_com[1][0], data.subtree_com[1][1], 0.5]
-            renderer.update_scene(data, camera=side_camera(lookat))
+            com = data.subtree_com[1]
+            # Framed by the robot's size: MARI-3's CoM height of 0.56 m gives the look-at
+            # height of 0.5 m and the distance of 2.2 m.
+            lookat = [com[0], com[1], 0.9 * com[2]]
+            renderer.update_scene(data, camera=side_camera(lookat, distance=4.0 * com[2]))
             images.append(renderer.render().copy())
     finally:
         renderer.close()

@@ -84,8 +84,9 @@ def _urdf_spec(relative: str, prepend: str = "") -> mujoco.MjSpec:
     root = example_robot_data()
     text = (root / relative).read_text(encoding="utf-8")
     text = text.replace("package://example-robot-data/", f"{root}/")
-    if prepend:
-        text = re.sub(r"(<robot[^>]*>)", lambda m: m.group(1) + prepend, text, count=1)
+    # Keep the visual meshes (drawn in videos and snapshots; they never collide).
+    prepend = '<mujoco><compiler discardvisual="false"/></mujoco>' + prepend
+    text = re.sub(r"(<robot[^>]*>)", lambda m: m.group(1) + prepend, text, count=1)
     return mujoco.MjSpec.from_string(text)
 
 
@@ -121,11 +122,13 @@ def _assemble(
     if spec.body(base).name != "pelvis":
         spec.body(base).name = "pelvis"
     for geom in spec.geoms:  # the robot touches the floor only, never itself
-        geom.contype, geom.conaffinity = 1, 0
+        if geom.contype or geom.conaffinity:  # a collision geom (visual ones have 0, 0)
+            geom.contype, geom.conaffinity = 1, 0
     for side in ("left", "right"):
         foot = spec.body(feet.body[side])
         for geom in list(foot.geoms):  # the sole box is the foot's only contact
-            spec.delete(geom)
+            if geom.contype or geom.conaffinity:
+                spec.delete(geom)
         x, y, z = feet.center
         foot.add_site(name=f"{side}_sole", pos=[x, y, z])
         foot.add_geom(

@@ -89,7 +89,10 @@ class _Video:
             return
         self.next_t = (t if self.next_t == -math.inf else self.next_t) + self.period
         pelvis = data.xpos[self.pelvis]
-        self.camera.lookat[:] = (pelvis[0], pelvis[1], 0.5)
+        com = data.subtree_com[self.pelvis]
+        # Framed by the robot's size (MARI-3: look-at height 0.5 m, distance 2.8 m).
+        self.camera.lookat[:] = (pelvis[0], pelvis[1], 0.9 * com[2])
+        self.camera.distance = 5.0 * com[2]
         self.renderer.update_scene(data, camera=self.camera)
         frame = self.renderer.render()
         try:
