@@ -17,6 +17,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ezr.errors import ConfigError
+from ezr.limits import (
+    MAX_DOUBLE_SUPPORT_S,
+    MAX_SAMPLES,
+    MAX_SINGLE_SUPPORT_OMEGA_T,
+    MIN_PHASE_SAMPLES,
+    MIN_RISE_SAMPLES,
+    _check_positive,
+    _check_range,
+)
 
 __all__ = [
     "IAMR_MODES",
@@ -30,42 +39,6 @@ __all__ = [
 
 IamrMode = Literal["euler", "euler_inertia_rate", "zero", "multibody"]
 IAMR_MODES: tuple[str, ...] = get_args(IamrMode)
-
-#: Fewest control periods a phase (single, double, start and stop support) may last: a
-#: phase must be resolved by the samples for its joins to be C² and its start and end
-#: at rest.
-MIN_PHASE_SAMPLES = 20
-#: Fewest control periods of the swing foot's rise (and descent).
-MIN_RISE_SAMPLES = 10
-#: Most samples a planned walk may have (both ends included): about 5 kB of memory per
-#: sample are needed from plan to simulation (396 MB peak for a 100-step `multibody` walk
-#: of 61,801 samples, planned, checked and simulated), so this is about 2 GB at the peak.
-MAX_SAMPLES = 400_000
-#: Longest single support in units of the pendulum's time constant sqrt(z/g): beyond it
-#: the shooting problem is too ill-conditioned (its sensitivity grows like e^(ωT)).
-MAX_SINGLE_SUPPORT_OMEGA_T = 12.0
-#: Longest double, start and stop support [s].
-MAX_DOUBLE_SUPPORT_S = 100.0
-
-
-def _check_finite(name: str, value: float) -> None:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ConfigError(f"{name}={value!r} must be a number")
-    if not math.isfinite(value):
-        raise ConfigError(f"{name}={value!r} must be a finite number")
-
-
-def _check_positive(name: str, value: float) -> None:
-    _check_finite(name, value)
-    if value <= 0.0:
-        raise ConfigError(f"{name}={value!r} must be > 0")
-
-
-def _check_range(name: str, value: float, low: float, high: float) -> None:
-    _check_finite(name, value)
-    if not low <= value <= high:
-        raise ConfigError(f"{name}={value!r} is out of range: valid is [{low}, {high}]")
-
 
 #: Valid ranges of the robot's scalar figures (SI units): wide enough for any humanoid,
 #: narrow enough that the arithmetic cannot overflow or divide by (almost) zero.
