@@ -115,7 +115,7 @@ def test_fk_of_ik_on_a_planned_walk(name):
     data = mujoco.MjData(model)
     robot = get_robot(name)
     adr = [model.jnt_qposadr[model.joint(n).id] for n in robot.joint_names]
-    for k in range(0, len(pattern), 7):
+    for k in range(len(pattern)):  # every sample
         data.qpos[0:3], data.qpos[3:7] = pattern.base_pos[k], pattern.base_quat[k]
         data.qpos[adr] = pattern.q[k]
         mujoco.mj_kinematics(model, data)
@@ -126,8 +126,8 @@ def test_fk_of_ik_on_a_planned_walk(name):
             assert np.max(np.abs(sole - feet[k])) < 1e-6, (k, side)
 
 
-#: Robots that walk open loop (Talos does not yet: see its model README).
-WALKING = ("g1", "mari3")
+#: Robots that walk open loop (all packaged ones).
+WALKING = ("g1", "mari3", "talos")
 
 
 @pytest.mark.slow
@@ -140,3 +140,23 @@ def test_four_multibody_steps_in_closed_loop_without_a_fall(name):
     result = simulate(plan(config))
     assert not result.fell
     assert result.metrics()["distance_m"] > 2.5 * config.gait.stride_m  # 3 strides planned
+
+
+def test_a_missing_robots_extra_says_how_to_install_it(monkeypatch):
+    from importlib import metadata
+
+    import ezr.robots.model as model_module
+    import ezr.robots.urdf as urdf
+
+    def missing(name):
+        raise metadata.PackageNotFoundError(name)
+
+    monkeypatch.setattr(urdf.metadata, "distribution", missing)
+    model_module._built.cache_clear()
+    try:
+        with pytest.raises(ConfigError, match=r"pip install 'ezr\[robots\]'"):
+            load_model(robot="g1")
+    finally:
+        model_module._built.cache_clear()
+    # The figures are stored: planning needs no model.
+    assert model_robot_params("g1").mass_kg > 30.0

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from ezr.errors import SimulationError
+from ezr.errors import EzrError, SimulationError
 from ezr.params import RobotParams
 from ezr.robots import get_robot
 
@@ -95,6 +95,8 @@ def _built(robot: str, scene: bool) -> mujoco.MjModel:
     module, function = entry.builder.split(":")
     try:
         model: mujoco.MjModel = getattr(importlib.import_module(module), function)(scene)
+    except EzrError:
+        raise
     except (ValueError, FileNotFoundError) as exc:
         raise SimulationError(f"cannot assemble the model of robot {robot!r}: {exc}") from exc
     return model

@@ -49,11 +49,9 @@ TALOS_LEGS = {
 #: The Talos sole (its URDF's sole frame): center in the ankle-roll link, half sizes [m].
 _TALOS_SOLE_CENTER = (-0.0057, 0.0, -0.1074)
 _TALOS_SOLE_HALF = (0.11, 0.067)
-#: Servo stiffness per newton-metre of effort limit [1/rad] and damping ratio to it [s].
+#: Servo stiffness per newton-metre of effort limit [1/rad] (the damping kv and the
+#: reflected rotor inertia given to every hinge are per robot, in its builder).
 _KP_PER_NM = 300.0
-_KV_PER_KP = 0.02
-#: Reflected rotor inertia given to every hinge [kg m^2].
-_ARMATURE = 0.03
 
 
 def example_robot_data() -> Path:
@@ -113,6 +111,8 @@ def _assemble(
     feet: _Feet,
     torso: str,
     legs: dict[str, tuple[str, ...]],
+    armature: float,
+    kv_per_kp: float,
 ) -> mujoco.MjModel:
     """Add the porting conventions' parts to a URDF robot and solve its ``stand`` key."""
     import mujoco
@@ -142,12 +142,12 @@ def _assemble(
             continue
         # The URDF has no rotor inertia; a geared motor's reflected inertia keeps a stiff
         # servo on a light link (a wrist) stable at the 1 ms step.
-        joint.armature = _ARMATURE
+        joint.armature = armature
         effort = float(joint.actfrcrange[1]) if joint.actfrcrange[1] > 0 else 50.0
         act = spec.add_actuator(name=joint.name, target=joint.name)
         act.trntype = mujoco.mjtTrn.mjTRN_JOINT
         kp = _KP_PER_NM * effort
-        act.set_to_position(kp=kp, kv=_KV_PER_KP * kp)
+        act.set_to_position(kp=kp, kv=kv_per_kp * kp)
         act.forcelimited = True
         act.forcerange = [-effort, effort]
     if scene:
@@ -177,7 +177,10 @@ def build_g1(scene: bool = True) -> mujoco.MjModel:
         center=_G1_SOLE_CENTER,
         half=_G1_SOLE_HALF,
     )
-    return _assemble(spec, scene=scene, base="pelvis", feet=feet, torso="torso_link", legs=G1_LEGS)
+    return _assemble(
+        spec, scene=scene, base="pelvis", feet=feet, torso="torso_link", legs=G1_LEGS,
+        armature=0.03, kv_per_kp=0.02,
+    )  # fmt: skip
 
 
 def build_talos(scene: bool = True) -> mujoco.MjModel:
@@ -201,9 +204,11 @@ def build_talos(scene: bool = True) -> mujoco.MjModel:
         center=_TALOS_SOLE_CENTER,
         half=_TALOS_SOLE_HALF,
     )
+    # Talos's harmonic-drive joints: a larger reflected inertia (0.1 kg m²), less damping.
     return _assemble(
-        spec, scene=scene, base="base_link", feet=feet, torso="torso_2_link", legs=TALOS_LEGS
-    )
+        spec, scene=scene, base="base_link", feet=feet, torso="torso_2_link",
+        legs=TALOS_LEGS, armature=0.1, kv_per_kp=0.01,
+    )  # fmt: skip
 
 
 def _stand(
