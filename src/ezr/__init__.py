@@ -2,14 +2,16 @@
 
 Plan a straight walk whose single supports solve the ZMP equations with the intrinsic
 angular momentum rate change (IAMR) about the CoM (Ugurlu & Kawamura, ICRA 2010), turn
-it into joint motion for a MARI-3-class biped, and check it in MuJoCo::
+it into joint motion for a biped (MARI-3-class, Unitree G1, Talos), and check it in
+MuJoCo::
 
     from ezr import Config, plan
     pattern = plan(Config().replace(gait={"steps": 6}))
     pattern.save("out/pattern.npz")
 
-The planning core (this namespace) needs numpy and scipy (numba speeds it up); the
-model, inverse kinematics and simulation modules import MuJoCo where they are used.
+Planning in a one-body IAMR mode (``euler``, ``euler_inertia_rate``, ``zero``) needs
+numpy, scipy and numba only; the ``multibody`` mode, the robot models, the inverse
+kinematics and the simulation import MuJoCo where they are used.
 """
 
 __version__ = "0.1.0"
