@@ -261,8 +261,8 @@ class PlannerParams:
 def scaled_gait(robot: RobotParams, reference: RobotParams | None = None) -> GaitParams:
     """The default gait (made for MARI-3) scaled to another robot, Froude-matched.
 
-    Lengths (stride, foot height) scale with the leg length ``L``, times with ``sqrt(L)``
-    (so that the Froude number v²/(g L) is MARI-3's), rounded to 10 ms; the step width
+    Lengths (stride, foot height) scale with the leg length ``L``, every duration with
+    ``sqrt(L)`` (so that the Froude number v²/(g L) is MARI-3's), rounded to 10 ms; the step width
     is the robot's hip width and the ZMP offsets scale with its foot. The reference is
     the packaged MARI-3 model.
     """
@@ -281,6 +281,8 @@ def scaled_gait(robot: RobotParams, reference: RobotParams | None = None) -> Gai
         step_width_m=round(max(robot.hip_width_m, robot.foot_width_m * 1.2), 4),
         single_support_s=duration(base.single_support_s),
         double_support_s=duration(base.double_support_s),
+        start_s=duration(base.start_s),
+        stop_s=duration(base.stop_s),
         swing_rise_s=duration(base.swing_rise_s),
         zmp_x_m=round(base.zmp_x_m * robot.foot_length_m / ref.foot_length_m, 4),
         zmp_y_m=round(base.zmp_y_m * robot.foot_width_m / ref.foot_width_m, 4),
