@@ -180,3 +180,23 @@ def test_generic_leg_ik_reproduces_the_heuristic_solution_on_mari3(ik: CoMIK) ->
     generic = LegIK(load_model(), get_robot("mari3")).solve_pattern(*args)
     np.testing.assert_allclose(generic.q, heuristic.q, atol=1e-7)
     np.testing.assert_allclose(generic.base_pos, heuristic.base_pos, atol=1e-7)
+
+
+@pytest.mark.parametrize("name", ["g1", "mari3"])
+def test_compiled_leg_jacobian_equals_mujoco(name: str) -> None:
+    from ezr.robots import get_robot
+    from ezr.robots.leg_ik import LegIK
+    from ezr.robots.leg_ik_kernel import residual_jacobian
+
+    model = load_model(robot=name)
+    leg_ik = LegIK(model, get_robot(name))
+    rng = np.random.default_rng(1)
+    qpos = leg_ik.q_stand.copy()
+    qpos[7:] += rng.normal(0.0, 0.05, model.nq - 7)
+    qpos[0:3] += [0.01, -0.02, 0.03]
+    target = rng.normal(0.0, 0.1, 15)
+    res_mj, jac_mj = leg_ik._residual(qpos, target, True)
+    args = (qpos[0:3].copy(), qpos[7:].copy(), target, leg_ik._legs)
+    res, jac = residual_jacobian(*args, *leg_ik._tree)
+    np.testing.assert_allclose(res, res_mj, atol=1e-12)
+    np.testing.assert_allclose(jac, jac_mj, atol=1e-12)

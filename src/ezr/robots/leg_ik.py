@@ -9,14 +9,16 @@ solve the fifteen equations
 
     CoM(x) = CoM target (3),   sole pose(x) = sole target, level, facing +x (6 per foot),
 
-the CoM being the true multibody CoM. The Jacobian is exact: MuJoCo's
-``mj_jacSubtreeCom`` and ``mj_jacSite`` (position and rotation) restricted to the free
-joint's translation and the twelve leg joints; the orientation residual of a sole is the
-rotation vector of ``R_target^T R``, whose Jacobian is the site's rotational Jacobian to
-first order (Newton then still converges quadratically, as the error vanishes).
+the CoM being the true multibody CoM. The Jacobian is exact (the subtree-CoM and site
+Jacobians restricted to the free joint's translation and the twelve leg joints); the
+orientation residual of a sole is the rotation vector of ``R_target^T R``, whose
+Jacobian is the site's rotational Jacobian to first order (Newton then still converges
+quadratically, as the error vanishes).
 
-It is slower than the compiled MARI-3 IK (tens of microseconds per sample against a few)
-but needs nothing of the robot beyond the joint names of its legs and its sole sites.
+The residual and Jacobian are compiled (:mod:`ezr.robots.leg_ik_kernel`, on the
+kinematic tree of :mod:`ezr.robots.tree`); :meth:`LegIK._residual` computes the same
+with MuJoCo's own kinematics and Jacobians, and a test checks that they agree. It needs
+nothing of the robot beyond the joint names of its legs and its sole sites.
 """
 
 from __future__ import annotations
@@ -28,6 +30,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from ezr.errors import KinematicsError
 from ezr.robots.ik import CoMIK, IKResult
+from ezr.robots.leg_ik_kernel import solve_series, step_series
+from ezr.robots.tree import kinematic_tree
 
 if TYPE_CHECKING:
     import mujoco
@@ -87,6 +91,14 @@ class LegIK:
         self.sites = [model.site(robot.sole_sites[side]).id for side in ("right", "left")]
         self._jp = np.zeros((3, model.nv))
         self._jr = np.zeros((3, model.nv))
+        # The compiled kernel works on the hinges in model order (qpos after the free joint).
+        hinges = [model.joint(i).name for i in range(1, model.njnt)]
+        self._joint_col = np.array([hinges.index(n) for n in names])
+        self._legs = np.array([hinges.index(n) for n in legs], dtype=np.int64)
+        self._tree = kinematic_tree(model)
+        site_quat = model.site_quat[self.sites]
+        if not np.allclose(site_quat, [1.0, 0.0, 0.0, 0.0]):
+            raise KinematicsError("the sole sites must be aligned with their bodies (quat 1 0 0 0)")
         self.data.qpos[:] = self.q_stand
         mujoco.mj_kinematics(model, self.data)
         mujoco.mj_comPos(model, self.data)
@@ -95,6 +107,7 @@ class LegIK:
     def _residual(
         self, qpos: _FloatArray, target: _FloatArray, want_jac: bool
     ) -> tuple[_FloatArray, _FloatArray]:
+        """Residual and Jacobian by MuJoCo (the reference the compiled kernel is tested on)."""
         import mujoco
 
         m, d = self.model, self.data
@@ -117,20 +130,6 @@ class LegIK:
                 jac[row + 3 : row + 6] = self._jr[:, self.dofs]
         return res, jac
 
-    def _step(self, qpos: _FloatArray, target: _FloatArray) -> tuple[_FloatArray, float]:
-        res, jac = self._residual(qpos, target, True)
-        try:
-            dx = np.linalg.solve(jac, res)
-        except np.linalg.LinAlgError:
-            raise KinematicsError("the leg Jacobian is singular (a knee straight?)") from None
-        step = np.max(np.abs(dx))
-        if step > self.max_step:
-            dx *= self.max_step / step
-        out = qpos.copy()
-        out[0:3] -= dx[0:3]
-        out[self.leg_qadr] -= dx[3:]
-        return out, float(np.max(np.abs(res)))
-
     def _targets(
         self, com_pos: ArrayLike, foot_left: ArrayLike, foot_right: ArrayLike
     ) -> _FloatArray:
@@ -140,12 +139,6 @@ class LegIK:
         targets[:, 3:6] = right
         targets[:, 9:12] = left
         return targets
-
-    def _result(self, t: _FloatArray, qpos: _FloatArray, iters: NDArray[np.int64]) -> IKResult:
-        return IKResult(
-            t=t, q=qpos[:, self.joint_qadr], base_pos=qpos[:, 0:3].copy(),
-            base_quat=qpos[:, 3:7].copy(), iterations=iters,
-        )  # fmt: skip
 
     def solve_pattern(
         self,
@@ -165,29 +158,28 @@ class LegIK:
         t = np.asarray(t, dtype=float)
         targets = self._targets(com_pos, foot_left, foot_right)
         n = t.shape[0]
-        qpos = np.tile(self.q_stand, (n, 1))
-        qpos[:, 3:7] = [1.0, 0.0, 0.0, 0.0]
-        guess = None if q_guess is None else np.asarray(q_guess, dtype=float)
-        iters = np.zeros(n, dtype=np.int64)
-        current = qpos[0].copy()
-        current[0:3] += targets[0, 0:3] - self._com_stand  # the stand posture under the CoM
-        for s in range(n):
-            if guess is not None:
-                current[self.joint_qadr] = guess[s]
-            for it in range(self.max_iter + 1):
-                res, _ = self._residual(current, targets[s], False)
-                if np.max(np.abs(res)) < self.tol_m:
-                    iters[s] = it
-                    break
-                if it == self.max_iter:
-                    raise KinematicsError(
-                        f"IK failed at t={t[s]:.4f} s (sample {s}): residual "
-                        f"{np.max(np.abs(res)):.3g} after {self.max_iter} iterations "
-                        "(target out of the legs' reach?)"
-                    )
-                current, _ = self._step(current, targets[s])
-            qpos[s] = current
-        return self._result(t, qpos, iters)
+        p0 = self.q_stand[0:3] + targets[0, 0:3] - self._com_stand  # stand under the CoM
+        q0 = self.q_stand[7:].copy()
+        if q_guess is None:
+            gp, gq = np.zeros((0, 3)), np.zeros((0, q0.shape[0]))
+        else:
+            gq = np.zeros((n, q0.shape[0]))
+            gq[:] = q0
+            gq[:, self._joint_col] = np.asarray(q_guess, dtype=float)
+            gp = self.q_stand[0:3] + targets[:, 0:3] - self._com_stand
+        try:
+            p, q, iters, fail, err = solve_series(
+                targets, p0, q0, gp, gq, self._legs, self.tol_m, self.max_iter,
+                self.max_step, self._tree,
+            )  # fmt: skip
+        except np.linalg.LinAlgError:
+            raise KinematicsError("the leg Jacobian is singular (a knee straight?)") from None
+        if fail >= 0:
+            raise KinematicsError(
+                f"IK failed at t={t[fail]:.4f} s (sample {fail}): residual {err:.3g} after "
+                f"{self.max_iter} iterations (target out of the legs' reach?)"
+            )
+        return self._assemble(t, p, q, iters)
 
     def newton_step(
         self,
@@ -205,19 +197,27 @@ class LegIK:
         """
         t = np.asarray(t, dtype=float)
         targets = self._targets(com_pos, foot_left, foot_right)
-        guess = np.asarray(q_guess, dtype=float)
         n = t.shape[0]
-        qpos = np.tile(self.q_stand, (n, 1))
-        qpos[:, 3:7] = [1.0, 0.0, 0.0, 0.0]
+        gq = np.tile(self.q_stand[7:], (n, 1))
+        gq[:, self._joint_col] = np.asarray(q_guess, dtype=float)
         if base_guess is None:
-            qpos[:, 0:3] += targets[:, 0:3] - self._com_stand
+            gp = self.q_stand[0:3] + targets[:, 0:3] - self._com_stand
         else:
-            qpos[:, 0:3] = np.asarray(base_guess, dtype=float)
-        qpos[:, self.joint_qadr] = guess
-        residual = np.empty(n)
-        for s in range(n):
-            qpos[s], residual[s] = self._step(qpos[s], targets[s])
-        return self._result(t, qpos, np.ones(n, dtype=np.int64)), residual
+            gp = np.array(base_guess, dtype=float)
+        try:
+            p, q, residual = step_series(targets, gp, gq, self._legs, self.max_step, self._tree)
+        except np.linalg.LinAlgError:
+            raise KinematicsError("the leg Jacobian is singular (a knee straight?)") from None
+        return self._assemble(t, p, q, np.ones(n, dtype=np.int64)), residual
+
+    def _assemble(
+        self, t: _FloatArray, p: _FloatArray, q: _FloatArray, iters: NDArray[np.int64]
+    ) -> IKResult:
+        base_quat = np.zeros((t.shape[0], 4))
+        base_quat[:, 0] = 1.0
+        return IKResult(
+            t=t, q=q[:, self._joint_col], base_pos=p, base_quat=base_quat, iterations=iters
+        )
 
 
 def make_ik(model: mujoco.MjModel, robot: str) -> CoMIK | LegIK:

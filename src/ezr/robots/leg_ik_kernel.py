@@ -1,0 +1,265 @@
+"""The compiled core of the generic leg IK (:mod:`ezr.robots.leg_ik`).
+
+The kinematic tree of :func:`ezr.robots.tree.kinematic_tree`, any number of hinges, the
+pelvis level at position ``p``: the whole-body CoM, both sole sites and their frames,
+and the exact Jacobian of the fifteen residuals (CoM, right sole position and rotation,
+left sole position and rotation) with respect to ``p`` and the twelve leg joints.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+_FloatArray = NDArray[np.float64]
+
+
+@numba.njit(cache=True)
+def _rotvec(r: _FloatArray) -> _FloatArray:
+    """Rotation vector of a rotation matrix close to the identity."""
+    v = np.empty(3)
+    v[0] = 0.5 * (r[2, 1] - r[1, 2])
+    v[1] = 0.5 * (r[0, 2] - r[2, 0])
+    v[2] = 0.5 * (r[1, 0] - r[0, 1])
+    s = np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    if s < 1e-12:
+        return v
+    c = 0.5 * (r[0, 0] + r[1, 1] + r[2, 2] - 1.0)
+    return v * (np.arctan2(s, c) / s)
+
+
+@numba.njit(cache=True)
+def residual_jacobian(
+    p: _FloatArray,
+    q: _FloatArray,
+    target: _FloatArray,
+    legs: NDArray[np.int64],
+    parent: NDArray[np.int64],
+    body_pos: _FloatArray,
+    body_rot: _FloatArray,
+    body_jnt: NDArray[np.int64],
+    jnt_axis: _FloatArray,
+    jnt_pos: _FloatArray,
+    mass: _FloatArray,
+    ipos: _FloatArray,
+    site_body: NDArray[np.int64],
+    site_pos: _FloatArray,
+) -> tuple[_FloatArray, _FloatArray]:
+    """Residual (15,) and Jacobian (15, 15) at pelvis position ``p`` and hinges ``q``.
+
+    ``target`` (15,): CoM (3), right sole (3), 0 (3), left sole (3), 0 (3); ``legs`` (12,)
+    the hinge indices of the right then the left leg; sites are (right, left).
+    """
+    nb = parent.shape[0]
+    nj = q.shape[0]
+    xpos = np.zeros((nb, 3))
+    xmat = np.zeros((nb, 3, 3))
+    anchor = np.zeros((nb, 3))
+    axis = np.zeros((nb, 3))
+    for i in range(3):
+        xmat[1, i, i] = 1.0
+    rot = np.empty((3, 3))
+    rj = np.empty((3, 3))
+    for b in range(2, nb):
+        pb = parent[b]
+        for i in range(3):
+            acc = xpos[pb, i]
+            for k in range(3):
+                acc += xmat[pb, i, k] * body_pos[b, k]
+            xpos[b, i] = acc
+            for c in range(3):
+                rot[i, c] = (xmat[pb, i, 0] * body_rot[b, 0, c] + xmat[pb, i, 1] * body_rot[b, 1, c]
+                             + xmat[pb, i, 2] * body_rot[b, 2, c])  # fmt: skip
+        j = body_jnt[b]
+        if j >= 0:
+            for i in range(3):
+                a = xpos[b, i]
+                w = 0.0
+                for k in range(3):
+                    a += rot[i, k] * jnt_pos[b, k]
+                    w += rot[i, k] * jnt_axis[b, k]
+                anchor[b, i] = a
+                axis[b, i] = w
+            ux, uy, uz = axis[b, 0], axis[b, 1], axis[b, 2]
+            cq, sq = np.cos(q[j]), np.sin(q[j])
+            v = 1.0 - cq
+            rj[0, 0] = cq + ux * ux * v
+            rj[0, 1] = ux * uy * v - uz * sq
+            rj[0, 2] = ux * uz * v + uy * sq
+            rj[1, 0] = uy * ux * v + uz * sq
+            rj[1, 1] = cq + uy * uy * v
+            rj[1, 2] = uy * uz * v - ux * sq
+            rj[2, 0] = uz * ux * v - uy * sq
+            rj[2, 1] = uz * uy * v + ux * sq
+            rj[2, 2] = cq + uz * uz * v
+            d0 = xpos[b, 0] - anchor[b, 0]
+            d1 = xpos[b, 1] - anchor[b, 1]
+            d2 = xpos[b, 2] - anchor[b, 2]
+            for i in range(3):
+                xpos[b, i] = anchor[b, i] + rj[i, 0] * d0 + rj[i, 1] * d1 + rj[i, 2] * d2
+                for c in range(3):
+                    xmat[b, i, c] = (
+                        rj[i, 0] * rot[0, c] + rj[i, 1] * rot[1, c] + rj[i, 2] * rot[2, c]
+                    )
+        else:
+            for i in range(3):
+                for c in range(3):
+                    xmat[b, i, c] = rot[i, c]
+    sub_m = np.zeros(nb)
+    sub_mc = np.zeros((nb, 3))
+    for b in range(1, nb):
+        sub_m[b] = mass[b]
+        for i in range(3):
+            c = xpos[b, i]
+            for k in range(3):
+                c += xmat[b, i, k] * ipos[b, k]
+            sub_mc[b, i] = mass[b] * c
+    for b in range(nb - 1, 1, -1):
+        sub_m[parent[b]] += sub_m[b]
+        for i in range(3):
+            sub_mc[parent[b], i] += sub_mc[b, i]
+    total = sub_m[1]
+    column = np.full(nj, -1, dtype=np.int64)  # hinge -> Jacobian column (legs only)
+    for k in range(legs.shape[0]):
+        column[legs[k]] = 3 + k
+    res = np.empty(15)
+    jac = np.zeros((15, 15))
+    for i in range(3):
+        res[i] = p[i] + sub_mc[1, i] / total - target[i]
+        jac[i, i] = 1.0
+    for b in range(2, nb):
+        j = body_jnt[b]
+        if j < 0 or column[j] < 0:
+            continue
+        w = axis[b]
+        f = sub_m[b] / total
+        r0 = sub_mc[b, 0] / sub_m[b] - anchor[b, 0]
+        r1 = sub_mc[b, 1] / sub_m[b] - anchor[b, 1]
+        r2 = sub_mc[b, 2] / sub_m[b] - anchor[b, 2]
+        col = column[j]
+        jac[0, col] = f * (w[1] * r2 - w[2] * r1)
+        jac[1, col] = f * (w[2] * r0 - w[0] * r2)
+        jac[2, col] = f * (w[0] * r1 - w[1] * r0)
+    for s in range(2):
+        row = 3 + 6 * s
+        b = site_body[s]
+        site = np.empty(3)
+        for i in range(3):
+            acc = xpos[b, i]
+            for k in range(3):
+                acc += xmat[b, i, k] * site_pos[s, k]
+            site[i] = acc
+            res[row + i] = p[i] + acc - target[row + i]
+            jac[row + i, i] = 1.0
+        rv = _rotvec(xmat[b])
+        for i in range(3):
+            res[row + 3 + i] = rv[i]
+        bb = b
+        while bb > 1:
+            j = body_jnt[bb]
+            if j >= 0 and column[j] >= 0:
+                w = axis[bb]
+                col = column[j]
+                r0, r1, r2 = (
+                    site[0] - anchor[bb, 0],
+                    site[1] - anchor[bb, 1],
+                    site[2] - anchor[bb, 2],
+                )
+                jac[row, col] = w[1] * r2 - w[2] * r1
+                jac[row + 1, col] = w[2] * r0 - w[0] * r2
+                jac[row + 2, col] = w[0] * r1 - w[1] * r0
+                jac[row + 3, col] = w[0]
+                jac[row + 4, col] = w[1]
+                jac[row + 5, col] = w[2]
+            bb = parent[bb]
+    return res, jac
+
+
+@numba.njit(cache=True)
+def _newton(
+    p: _FloatArray,
+    q: _FloatArray,
+    target: _FloatArray,
+    legs: NDArray[np.int64],
+    max_step: float,
+    tree: tuple[Any, ...],
+) -> float:
+    """One Newton step in place on ``p``, ``q``; returns the residual before it."""
+    res, jac = residual_jacobian(p, q, target, legs, *tree)
+    dx = np.linalg.solve(jac, res)
+    step = np.max(np.abs(dx))
+    scale = max_step / step if step > max_step else 1.0
+    for i in range(3):
+        p[i] -= scale * dx[i]
+    for k in range(legs.shape[0]):
+        q[legs[k]] -= scale * dx[3 + k]
+    return np.max(np.abs(res))
+
+
+@numba.njit(cache=True)
+def solve_series(
+    targets: _FloatArray,
+    p_start: _FloatArray,
+    q_start: _FloatArray,
+    guesses_p: _FloatArray,
+    guesses_q: _FloatArray,
+    legs: NDArray[np.int64],
+    tol: float,
+    max_iter: int,
+    max_step: float,
+    tree: tuple[Any, ...],
+) -> tuple[_FloatArray, _FloatArray, NDArray[np.int64], int, float]:
+    """Newton-Raphson over a series of targets.
+
+    Each sample starts from the previous solution, or from its row of the guesses when
+    they have one per sample.
+
+    Returns pelvis positions (N, 3), hinges (N, nj), iterations (N,), the first sample
+    that did not converge (-1 if none) and its residual.
+    """
+    n = targets.shape[0]
+    p_out = np.empty((n, 3))
+    q_out = np.empty((n, q_start.shape[0]))
+    iters = np.zeros(n, dtype=np.int64)
+    p = p_start.copy()
+    q = q_start.copy()
+    per_sample = guesses_q.shape[0] == n
+    for s in range(n):
+        if per_sample:
+            p[:] = guesses_p[s]
+            q[:] = guesses_q[s]
+        err = np.inf
+        for it in range(max_iter + 1):
+            res, _ = residual_jacobian(p, q, targets[s], legs, *tree)
+            err = np.max(np.abs(res))
+            if err < tol:
+                iters[s] = it
+                break
+            if it == max_iter or not np.isfinite(err):
+                return p_out, q_out, iters, s, err
+            _newton(p, q, targets[s], legs, max_step, tree)
+        p_out[s] = p
+        q_out[s] = q
+    return p_out, q_out, iters, -1, 0.0
+
+
+@numba.njit(cache=True)
+def step_series(
+    targets: _FloatArray,
+    guesses_p: _FloatArray,
+    guesses_q: _FloatArray,
+    legs: NDArray[np.int64],
+    max_step: float,
+    tree: tuple[Any, ...],
+) -> tuple[_FloatArray, _FloatArray, _FloatArray]:
+    """One Newton step per sample from the guesses; the residuals before the steps."""
+    n = targets.shape[0]
+    p_out = guesses_p.copy()
+    q_out = guesses_q.copy()
+    residual = np.empty(n)
+    for s in range(n):
+        residual[s] = _newton(p_out[s], q_out[s], targets[s], legs, max_step, tree)
+    return p_out, q_out, residual
