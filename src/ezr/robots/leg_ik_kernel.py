@@ -14,6 +14,8 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from ezr.robots.tree import _forward_into
+
 _FloatArray = NDArray[np.float64]
 
 
@@ -59,68 +61,12 @@ def residual_jacobian(
     xmat = np.zeros((nb, 3, 3))
     anchor = np.zeros((nb, 3))
     axis = np.zeros((nb, 3))
-    for i in range(3):
-        xmat[1, i, i] = 1.0
-    rot = np.empty((3, 3))
-    rj = np.empty((3, 3))
-    for b in range(2, nb):
-        pb = parent[b]
-        for i in range(3):
-            acc = xpos[pb, i]
-            for k in range(3):
-                acc += xmat[pb, i, k] * body_pos[b, k]
-            xpos[b, i] = acc
-            for c in range(3):
-                rot[i, c] = (xmat[pb, i, 0] * body_rot[b, 0, c] + xmat[pb, i, 1] * body_rot[b, 1, c]
-                             + xmat[pb, i, 2] * body_rot[b, 2, c])  # fmt: skip
-        j = body_jnt[b]
-        if j >= 0:
-            for i in range(3):
-                a = xpos[b, i]
-                w = 0.0
-                for k in range(3):
-                    a += rot[i, k] * jnt_pos[b, k]
-                    w += rot[i, k] * jnt_axis[b, k]
-                anchor[b, i] = a
-                axis[b, i] = w
-            ux, uy, uz = axis[b, 0], axis[b, 1], axis[b, 2]
-            cq, sq = np.cos(q[j]), np.sin(q[j])
-            v = 1.0 - cq
-            rj[0, 0] = cq + ux * ux * v
-            rj[0, 1] = ux * uy * v - uz * sq
-            rj[0, 2] = ux * uz * v + uy * sq
-            rj[1, 0] = uy * ux * v + uz * sq
-            rj[1, 1] = cq + uy * uy * v
-            rj[1, 2] = uy * uz * v - ux * sq
-            rj[2, 0] = uz * ux * v - uy * sq
-            rj[2, 1] = uz * uy * v + ux * sq
-            rj[2, 2] = cq + uz * uz * v
-            d0 = xpos[b, 0] - anchor[b, 0]
-            d1 = xpos[b, 1] - anchor[b, 1]
-            d2 = xpos[b, 2] - anchor[b, 2]
-            for i in range(3):
-                xpos[b, i] = anchor[b, i] + rj[i, 0] * d0 + rj[i, 1] * d1 + rj[i, 2] * d2
-                for c in range(3):
-                    xmat[b, i, c] = (
-                        rj[i, 0] * rot[0, c] + rj[i, 1] * rot[1, c] + rj[i, 2] * rot[2, c]
-                    )
-        else:
-            for i in range(3):
-                for c in range(3):
-                    xmat[b, i, c] = rot[i, c]
     sub_m = np.zeros(nb)
     sub_mc = np.zeros((nb, 3))
-    for b in range(1, nb):
-        sub_m[b] = mass[b]
-        for i in range(3):
-            c = xpos[b, i]
-            for k in range(3):
-                c += xmat[b, i, k] * ipos[b, k]
-            sub_mc[b, i] = mass[b] * c
-    for b in range(nb - 1, 1, -1):
-        sub_m[parent[b]] += sub_m[b]
-        for i in range(3):
-            sub_mc[parent[b], i] += sub_mc[b, i]
+    _forward_into(
+        q, parent, body_pos, body_rot, body_jnt, jnt_axis, jnt_pos, mass, ipos,
+        xpos, xmat, anchor, axis, np.empty((3, 3)), np.empty((3, 3)), sub_m, sub_mc,
+    )  # fmt: skip
     total = sub_m[1]
     column = np.full(nj, -1, dtype=np.int64)  # hinge -> Jacobian column (legs only)
     for k in range(legs.shape[0]):

@@ -33,9 +33,8 @@ KinematicTree = tuple[
 
 
 @numba.njit(cache=True)
-def _kinematics_into(
-    ws: tuple[_FloatArray, ...],
-    q13: _FloatArray,
+def _forward_into(
+    q: _FloatArray,
     parent: NDArray[np.int64],
     body_pos: _FloatArray,
     body_rot: _FloatArray,
@@ -44,20 +43,23 @@ def _kinematics_into(
     jnt_pos: _FloatArray,
     mass: _FloatArray,
     ipos: _FloatArray,
-    site_body: NDArray[np.int64],
-    site_pos: _FloatArray,
-    want_jac: bool,
+    xpos: _FloatArray,
+    xmat: _FloatArray,
+    anchor: _FloatArray,
+    axis: _FloatArray,
+    rot: _FloatArray,
+    rj: _FloatArray,
+    sub_m: _FloatArray,
+    sub_mc: _FloatArray,
 ) -> None:
-    """CoM, the two sole sites and their 13-joint Jacobians, pelvis at the origin, level.
+    """Forward kinematics of the tree, pelvis at the origin and level, any number of hinges.
 
-    Writes into the workspace ``ws`` (:func:`_workspace`): ``com (3,)``, ``sites (2, 3)``
-    (right, left), ``jac_com (3, 13)`` and ``jac_sites (2, 3, 13)`` (only with
-    ``want_jac``). Body 1 is the floating pelvis. Scalar loops and a reused workspace
-    throughout: the tree is small, so allocations and array temporaries would cost
-    more than the arithmetic.
+    Writes body positions ``xpos`` (nb, 3) and rotations ``xmat`` (nb, 3, 3), joint
+    anchors and axes (nb, 3) and subtree masses ``sub_m`` (nb,) and mass-weighted CoMs
+    ``sub_mc`` (nb, 3); ``rot`` and ``rj`` are (3, 3) scratch. ``q`` holds the hinges in
+    model order.
     """
     nb = parent.shape[0]
-    xpos, xmat, anchor, axis, rot, rj, sub_m, sub_mc, com, sites, jac_com, jac_sites = ws
     xpos[:] = 0.0
     xmat[:] = 0.0
     for i in range(3):
@@ -88,8 +90,8 @@ def _kinematics_into(
                 axis[b, i] = w
             # Rodrigues rotation about the world axis through the anchor.
             ux, uy, uz = axis[b, 0], axis[b, 1], axis[b, 2]
-            c_ = np.cos(q13[j])
-            s_ = np.sin(q13[j])
+            c_ = np.cos(q[j])
+            s_ = np.sin(q[j])
             v = 1.0 - c_
             rj[0, 0] = c_ + ux * ux * v
             rj[0, 1] = ux * uy * v - uz * s_
@@ -128,6 +130,38 @@ def _kinematics_into(
         sub_m[p] += sub_m[b]
         for i in range(3):
             sub_mc[p, i] += sub_mc[b, i]
+
+
+@numba.njit(cache=True)
+def _kinematics_into(
+    ws: tuple[_FloatArray, ...],
+    q13: _FloatArray,
+    parent: NDArray[np.int64],
+    body_pos: _FloatArray,
+    body_rot: _FloatArray,
+    body_jnt: NDArray[np.int64],
+    jnt_axis: _FloatArray,
+    jnt_pos: _FloatArray,
+    mass: _FloatArray,
+    ipos: _FloatArray,
+    site_body: NDArray[np.int64],
+    site_pos: _FloatArray,
+    want_jac: bool,
+) -> None:
+    """CoM, the two sole sites and their 13-joint Jacobians, pelvis at the origin, level.
+
+    Writes into the workspace ``ws`` (:func:`_workspace`): ``com (3,)``, ``sites (2, 3)``
+    (right, left), ``jac_com (3, 13)`` and ``jac_sites (2, 3, 13)`` (only with
+    ``want_jac``). Body 1 is the floating pelvis. Scalar loops and a reused workspace
+    throughout: the tree is small, so allocations and array temporaries would cost
+    more than the arithmetic.
+    """
+    nb = parent.shape[0]
+    xpos, xmat, anchor, axis, rot, rj, sub_m, sub_mc, com, sites, jac_com, jac_sites = ws
+    _forward_into(
+        q13, parent, body_pos, body_rot, body_jnt, jnt_axis, jnt_pos, mass, ipos,
+        xpos, xmat, anchor, axis, rot, rj, sub_m, sub_mc,
+    )  # fmt: skip
     total = sub_m[1]
     for i in range(3):
         com[i] = sub_mc[1, i] / total
