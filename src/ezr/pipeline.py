@@ -79,9 +79,9 @@ def multibody_check(
         The multibody figures and a metrics dict (RMS and maximum error per axis and of
         the planar norm [m], sample count, and the largest centroidal L̇ per axis [N·m]).
     """
-    from ezr.errors import ConfigError, SimulationError
+    from ezr.errors import ConfigError
     from ezr.robots.model import load_model
-    from ezr.robots.multibody import multibody_zmp
+    from ezr.robots.multibody import NoZmpError, multibody_zmp
 
     if pattern.q is None or pattern.base_pos is None or pattern.base_quat is None:
         raise ValueError("the pattern has no joint motion: call add_joints first")
@@ -97,9 +97,7 @@ def multibody_check(
             pattern.foot_right,
             support_labels(pattern.support),
         )
-    except SimulationError as exc:
-        if "floor would have to pull" not in str(exc):
-            raise
+    except NoZmpError as exc:
         gait = pattern.meta["config"]["gait"]
         raise ConfigError(
             f"the planned motion is not realizable on the floor ({exc}); its accelerations "

@@ -40,6 +40,7 @@ __all__ = [
     "com_kinematics",
     "end_position",
     "iamr",
+    "input_series",
     "integrate",
     "pack_params",
 ]
@@ -237,12 +238,17 @@ def _iamr_many(
     return out
 
 
-def _input(iamr_input: ArrayLike | None, n: int) -> NDArray[np.float64]:
+def input_series(iamr_input: ArrayLike | None, n: int) -> NDArray[np.float64]:
+    """The IAMR input of ``n`` RK4 steps as a (n + 1, 2) array (zeros when omitted).
+
+    Raises:
+        ValueError: the input is not finite or not of shape (n + 1, 2).
+    """
     if iamr_input is None:
         return np.zeros((n + 1, 2))
     u = np.ascontiguousarray(iamr_input, dtype=float)
-    if u.shape != (n + 1, 2):
-        raise ValueError(f"iamr_input has shape {u.shape}: expected ({n + 1}, 2)")
+    if u.shape != (n + 1, 2) or not np.all(np.isfinite(u)):
+        raise ValueError(f"iamr_input must be finite of shape ({n + 1}, 2): got {u.shape}")
     return u
 
 
@@ -285,7 +291,7 @@ def integrate(
         (n + 1, 6) samples of (θ, φ, θ̇, φ̇, θ̈, φ̈), the first being ``state0``.
     """
     s0 = np.asarray(state0, dtype=float).reshape(4)
-    return _rk4(s0, params, _input(iamr_input, int(n)), float(dt), int(n))
+    return _rk4(s0, params, input_series(iamr_input, int(n)), float(dt), int(n))
 
 
 def end_position(
@@ -300,7 +306,7 @@ def end_position(
     ``iamr_input`` is as in :func:`integrate`.
     """
     s0 = np.asarray(state0, dtype=float).reshape(4)
-    return _rk4_end(s0, params, _input(iamr_input, int(n)), float(dt), int(n))
+    return _rk4_end(s0, params, input_series(iamr_input, int(n)), float(dt), int(n))
 
 
 def com_kinematics(traj: NDArray[np.float64], com_height: float) -> NDArray[np.float64]:
@@ -316,7 +322,7 @@ def iamr(
     The mode's own IAMR plus ``iamr_input`` ((len(traj), 2), zero when omitted).
     """
     traj = np.ascontiguousarray(traj, dtype=float)
-    return _iamr_many(traj, params, _input(iamr_input, traj.shape[0] - 1))
+    return _iamr_many(traj, params, input_series(iamr_input, traj.shape[0] - 1))
 
 
 def cartesian_to_spherical(x: float, y: float, com_height: float) -> tuple[float, float]:

@@ -61,16 +61,6 @@ def _n_samples(config: Config) -> int:
     return round(config.gait.single_support_s / config.planner.dt_s)
 
 
-def _iamr_input(config: Config, iamr_input: ArrayLike | None) -> NDArray[np.float64]:
-    n = _n_samples(config)
-    if iamr_input is None:
-        return np.zeros((n + 1, 2))
-    u = np.ascontiguousarray(iamr_input, dtype=float)
-    if u.shape != (n + 1, 2) or not np.all(np.isfinite(u)):
-        raise ValueError(f"iamr_input must be finite of shape ({n + 1}, 2): got {u.shape}")
-    return u
-
-
 def _finish(
     config: Config,
     state0: NDArray[np.float64],
@@ -125,7 +115,7 @@ def integrate_single_support(
         kin = dynamics.com_kinematics(np.r_[state0, 0.0, 0.0][None, :], config.robot.com_height_m)
         com_init_support = [kin[0, 0], kin[0, 1], config.robot.com_height_m]
     params = _params(config, com_init_support, zmp_support)
-    return _finish(config, state0, params, 0, _iamr_input(config, iamr_input))
+    return _finish(config, state0, params, 0, dynamics.input_series(iamr_input, _n_samples(config)))
 
 
 def solve_single_support(
@@ -157,7 +147,7 @@ def solve_single_support(
     th0, ph0 = dynamics.cartesian_to_spherical(start[0], start[1], z)
     params = _params(config, [start[0], start[1], z], zmp_support)
     dt, n = config.planner.dt_s, _n_samples(config)
-    u = _iamr_input(config, iamr_input)
+    u = dynamics.input_series(iamr_input, _n_samples(config))
 
     # Initial guess: the spherical rates of the LIPM velocity (dx, dy) at (θ0, φ0).
     jac = dynamics.com_kinematics(np.array([[th0, ph0, 1.0, 0.0, 0, 0], [th0, ph0, 0, 1, 0, 0]]), z)

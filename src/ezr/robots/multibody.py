@@ -31,12 +31,16 @@ from ezr.errors import SimulationError
 if TYPE_CHECKING:
     import mujoco
 
-__all__ = ["MultibodyZmp", "ZmpError", "motion_derivatives", "multibody_zmp"]
+__all__ = ["MultibodyZmp", "NoZmpError", "ZmpError", "motion_derivatives", "multibody_zmp"]
 
 _FloatArray = NDArray[np.float64]
 
 #: Smallest vertical floor force for which a ZMP is defined [N].
 _MIN_FZ_N = 1e-6
+
+
+class NoZmpError(SimulationError):
+    """The motion needs the floor to pull (f_z <= 0): it has no ZMP."""
 
 
 @dataclass(frozen=True)
@@ -174,7 +178,7 @@ def multibody_zmp(
 
     Raises:
         SimulationError: inputs of wrong shapes, non-increasing times, or a sample where
-            the floor would have to pull (f_z <= 0, no ZMP).
+            the floor would have to pull (:class:`NoZmpError`, f_z <= 0, no ZMP).
     """
     import mujoco
 
@@ -226,7 +230,7 @@ def multibody_zmp(
     bad = np.flatnonzero(fz <= _MIN_FZ_N)
     if bad.size:
         k = int(bad[0])
-        raise SimulationError(
+        raise NoZmpError(
             f"no ZMP at t={t[k]:.4f} s: the floor would have to pull (f_z={fz[k]:.3g} N, "
             f"expected > 0); the motion is not realizable on the floor"
         )
