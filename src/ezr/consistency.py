@@ -146,7 +146,6 @@ def plan_multibody(config: Config, model: mujoco.MjModel | None = None) -> Multi
     update = _Anderson(planner.multibody_anderson_depth)
     n = sample_count(config)
     u = np.zeros((n, 2))
-    level = np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))  # the heuristic (17) keeps the pelvis level
     motion: IKResult | None = None
     passes: list[dict[str, Any]] = []
 
@@ -204,7 +203,7 @@ def plan_multibody(config: Config, model: mujoco.MjModel | None = None) -> Multi
                 "history": passes,
             }
             names = get_robot(config.robot.name).joint_names
-            pattern = pattern.with_joints(motion.q, names, motion.base_pos, level)
+            pattern = pattern.with_joints(motion.q, names, motion.base_pos, motion.base_quat)
             pattern.meta = meta
             return MultibodyPlan(pattern=pattern, passes=passes)
         if k >= 3 and change > passes[-2]["iamr_change_m"] > passes[-3]["iamr_change_m"]:
