@@ -16,11 +16,25 @@ from typing import Any
 import numpy as np
 
 from ezr.errors import ConfigError
-from ezr.params import Config, GaitParams, PlannerParams, RobotParams, model_robot_params
+from ezr.params import (
+    Config,
+    GaitParams,
+    PlannerParams,
+    RobotParams,
+    SimulationParams,
+    StabilizerParams,
+    model_robot_params,
+)
 
 __all__ = ["config_from_dict", "load_config"]
 
-_SECTIONS: dict[str, type] = {"robot": RobotParams, "gait": GaitParams, "planner": PlannerParams}
+_SECTIONS: dict[str, type] = {
+    "robot": RobotParams,
+    "gait": GaitParams,
+    "planner": PlannerParams,
+    "stabilizer": StabilizerParams,
+    "simulation": SimulationParams,
+}
 
 
 def _short(value: Any) -> str:

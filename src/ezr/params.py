@@ -16,6 +16,7 @@ from typing import Any, Literal, get_args
 import numpy as np
 from numpy.typing import NDArray
 
+from ezr.control.params import SimulationParams, StabilizerParams
 from ezr.errors import ConfigError
 from ezr.limits import (
     MAX_DOUBLE_SUPPORT_S,
@@ -34,6 +35,8 @@ __all__ = [
     "IamrMode",
     "PlannerParams",
     "RobotParams",
+    "SimulationParams",
+    "StabilizerParams",
     "model_robot_params",
 ]
 
@@ -319,7 +322,8 @@ def _stored_robot_params(name: str) -> RobotParams:
 
 @dataclass(frozen=True)
 class Config:
-    """Everything a plan needs: the robot, the gait and the planner settings.
+    """Everything a walk needs: the robot, the gait, the planner settings, and for the
+    closed loop the stabilizer and the simulation profile.
 
     The default robot is the packaged MARI-3-class model, its mass, CoM height and CoM
     inertia computed by MuJoCo (:func:`model_robot_params`).
@@ -328,6 +332,8 @@ class Config:
     robot: RobotParams = field(default_factory=model_robot_params)
     gait: GaitParams = field(default_factory=GaitParams)
     planner: PlannerParams = field(default_factory=PlannerParams)
+    stabilizer: StabilizerParams = field(default_factory=StabilizerParams)
+    simulation: SimulationParams = field(default_factory=SimulationParams)
 
     def __post_init__(self) -> None:
         g, r, dt = self.gait, self.robot, self.planner.dt_s
@@ -410,7 +416,7 @@ class Config:
     def to_dict(self) -> dict[str, dict[str, Any]]:
         """All parameters as plain data, by section (as written in a TOML file)."""
         out: dict[str, dict[str, Any]] = {}
-        for section in ("robot", "gait", "planner"):
+        for section in ("robot", "gait", "planner", "stabilizer", "simulation"):
             values = dataclasses.asdict(getattr(self, section))
             out[section] = {
                 k: [list(row) for row in v] if isinstance(v, tuple) else v

@@ -142,6 +142,8 @@ class CoMIK:
             self.q_stand = model.key_qpos[key, 7:].copy()
         else:
             self.q_stand = expand_heuristic([0.0, -0.4, -0.4, 0.0, -0.4, -0.4])
+        self._sample_target = np.zeros((1, 6))
+        self._no_guess = np.zeros((0, 6))
 
     # ---------------------------------------------------------------- kinematics
     def fk(self, q13: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
@@ -328,6 +330,46 @@ class CoMIK:
         base_quat = np.zeros((n, 4))
         base_quat[:, 0] = 1.0
         return IKResult(t=t, q=q, base_pos=right - sole, base_quat=base_quat, iterations=iters)
+
+    def solve_sample(
+        self,
+        com: _FloatArray,
+        foot_left: _FloatArray,
+        foot_right: _FloatArray,
+        q_guess: _FloatArray,
+        base_guess: _FloatArray | None = None,
+    ) -> tuple[_FloatArray, _FloatArray]:
+        """One sample solved from a guess, for online use (no argument checks).
+
+        Args:
+            com: (3,) CoM target, world [m].
+            foot_left: (3,) left sole center [m].
+            foot_right: (3,) right sole center [m].
+            q_guess: (13,) joint angles to start from [rad].
+            base_guess: unused (the pelvis follows from the right sole).
+
+        Returns:
+            The joint angles (13,) [rad] and the pelvis position (3,) [m].
+
+        Raises:
+            KinematicsError: the target is unreachable or singular.
+        """
+        target = self._sample_target
+        target[0, 0:3] = com - foot_right
+        target[0, 3:6] = foot_left - foot_right
+        q6, _, sole, fail, status, err = _solve_series(
+            target, q_guess[list(_FREE)], self._no_guess, self.tol_m, self.max_iter,
+            self.max_step_rad, self.min_knee_rad, self.max_cond, False, self._hmap, *self._tree,
+        )  # fmt: skip
+        if fail >= 0:
+            raise KinematicsError(
+                f"online IK failed: CoM target {np.round(com, 4).tolist()} m is unreachable "
+                f"or singular: {_STATUS_TEXT[status]} (residual {err:.3g} m)"
+            )
+        q = self._hmap @ q6[0]
+        q[_R_ANKLE_ROLL] = -q[_R_HIP_ROLL]
+        q[_L_ANKLE_ROLL] = -q[_L_HIP_ROLL]
+        return q, foot_right - sole[0]
 
     def newton_step(
         self,

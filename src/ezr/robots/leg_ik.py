@@ -103,6 +103,8 @@ class LegIK:
         mujoco.mj_kinematics(model, self.data)
         mujoco.mj_comPos(model, self.data)
         self._com_stand = self.data.subtree_com[0].copy()
+        self._no_guess_p = np.zeros((0, 3))
+        self._no_guess_q = np.zeros((0, model.njnt - 1))
 
     def _residual(
         self, qpos: _FloatArray, target: _FloatArray, want_jac: bool
@@ -180,6 +182,40 @@ class LegIK:
                 f"{self.max_iter} iterations (target out of the legs' reach?)"
             )
         return self._assemble(t, p, q, iters)
+
+    def solve_sample(
+        self,
+        com: _FloatArray,
+        foot_left: _FloatArray,
+        foot_right: _FloatArray,
+        q_guess: _FloatArray,
+        base_guess: _FloatArray | None = None,
+    ) -> tuple[_FloatArray, _FloatArray]:
+        """One sample solved from a guess, for online use (as CoMIK's).
+
+        ``q_guess`` is in the robot's joint order; ``base_guess`` the pelvis position to
+        start from (the standing one under the CoM when omitted).
+
+        Raises:
+            KinematicsError: the target is unreachable or singular.
+        """
+        targets = self._targets(com[None, :], foot_left[None, :], foot_right[None, :])
+        q0 = self.q_stand[7:].copy()
+        q0[self._joint_col] = q_guess
+        p0 = self.q_stand[0:3] + com - self._com_stand if base_guess is None else base_guess
+        try:
+            p, q, _, fail, err = solve_series(
+                targets, p0, q0, self._no_guess_p, self._no_guess_q, self._legs, self.tol_m,
+                self.max_iter, self.max_step, self._tree,
+            )  # fmt: skip
+        except np.linalg.LinAlgError:
+            raise KinematicsError("the leg Jacobian is singular (a knee straight?)") from None
+        if fail >= 0:
+            raise KinematicsError(
+                f"online IK failed: CoM target {np.round(com, 4).tolist()} m: residual "
+                f"{err:.3g} (out of the legs' reach?)"
+            )
+        return q[0, self._joint_col], p[0]
 
     def newton_step(
         self,

@@ -65,13 +65,15 @@ def load_model(scene: bool = True, robot: str = "mari3") -> mujoco.MjModel:
         robot: the robot's registry name.
 
     Returns:
-        The compiled model.
+        The compiled model, with the sensors of :mod:`ezr.robots.sensors`.
 
     Raises:
         ConfigError: no packaged robot of that name.
         SimulationError: the model file is missing or does not compile.
     """
     import mujoco
+
+    from ezr.robots.sensors import add_sensors, foot_bodies
 
     entry = get_robot(robot)
     if entry.builder is not None:
@@ -80,7 +82,9 @@ def load_model(scene: bool = True, robot: str = "mari3") -> mujoco.MjModel:
     root = resources.files("ezr").joinpath(entry.model_dir)
     try:
         with resources.as_file(root) as folder:
-            return mujoco.MjModel.from_xml_path(str(folder / name))
+            spec = mujoco.MjSpec.from_file(str(folder / name))
+            add_sensors(spec, foot_bodies(spec.compile()))
+            return spec.compile()
     except (ValueError, FileNotFoundError) as exc:
         raise SimulationError(f"cannot load model {entry.model_dir}/{name}: {exc}") from exc
 

@@ -9,12 +9,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ezr.errors import SimulationError
+from ezr.control.records import Reference, SensorRecord
+from ezr.errors import ConfigError, SimulationError
 from ezr.pattern import SUPPORT_DOUBLE, SUPPORT_LEFT, SUPPORT_RIGHT, Pattern
 from ezr.sim.geometry import (
     _foot_corners,
@@ -23,7 +25,9 @@ from ezr.sim.geometry import (
     signed_distance_to_polygon,
     support_polygons,
 )
+from ezr.sim.profile import IDEAL, Profile, simulated_model
 from ezr.sim.result import SimulationResult
+from ezr.sim.sensing import SensorReader
 
 if TYPE_CHECKING:
     import mujoco
@@ -34,6 +38,7 @@ __all__ = [
     "FALL_TILT_RAD",
     "TAIL_S",
     "ProgressCallback",
+    "Push",
     "Stabilizer",
 ]
 
@@ -50,18 +55,56 @@ ProgressCallback = Callable[[float, float], None]
 
 
 class Stabilizer(Protocol):
-    """A feedback term added to the servo targets (none is part of the paper).
+    """A feedback controller that rewrites the servo targets from the robot's sensors.
+
+    None is part of the paper. It sees the plan once (:meth:`start`) and then only a
+    :class:`~ezr.control.records.SensorRecord` per tick, never the simulator's state.
 
     Attributes:
         name: a short name, written into every output of a run that uses it.
+        gains: its parameters by name (with units in the name), written with it.
     """
 
     name: str
+    gains: dict[str, float]
 
-    def __call__(
-        self, model: mujoco.MjModel, data: mujoco.MjData, t: float, ctrl: NDArray[np.float64]
-    ) -> None:
-        """Modify ``ctrl`` (the (nu,) servo targets [rad]) in place at time ``t`` [s]."""
+    def start(self, reference: Reference) -> None:
+        """Take the plan at the control ticks and reset the controller's state."""
+
+    def __call__(self, k: int, record: SensorRecord, ctrl: NDArray[np.float64]) -> None:
+        """Modify ``ctrl`` (the (nj,) joint targets of tick ``k`` [rad], in the pattern's
+        joint order) in place."""
+
+    def log(self, n: int | None = None) -> dict[str, NDArray[np.float64]]:
+        """Internal signals of the first ``n`` ticks, by name (saved with the run)."""
+
+
+@dataclass(frozen=True)
+class Push:
+    """An external force on a body for a while (a push).
+
+    Attributes:
+        force: (3,) force, world axes [N], applied at the body's CoM.
+        start_s: when it begins [s].
+        duration_s: how long it lasts [s].
+        body: the body pushed.
+    """
+
+    force: tuple[float, float, float]
+    start_s: float
+    duration_s: float = 0.1
+    body: str = "torso"
+
+    def __post_init__(self) -> None:
+        values = [*self.force, self.start_s, self.duration_s]
+        if len(self.force) != 3 or not all(math.isfinite(float(v)) for v in values):
+            raise ConfigError(f"push={self!r}: force must be 3 finite numbers, times finite")
+        if self.duration_s <= 0.0:
+            raise ConfigError(f"push duration_s={self.duration_s} must be > 0")
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"force_n": list(self.force), "start_s": self.start_s,
+                "duration_s": self.duration_s, "body": self.body}  # fmt: skip
 
 
 class _ClosedLoop:
@@ -72,6 +115,9 @@ class _ClosedLoop:
         pattern: Pattern,
         model: mujoco.MjModel | None,
         stabilizer: Stabilizer | None,
+        profile: Profile = IDEAL,
+        seed: int = 0,
+        push: Push | None = None,
     ) -> None:
         import mujoco
 
@@ -87,7 +133,11 @@ class _ClosedLoop:
         pattern.validate()  # finite joint targets, shapes, monotonic time: or PatternError
         if model is None:
             model = load_model(scene=True, robot=pattern.robot)
-        self.model = model
+        self.nominal = model
+        self.profile = profile
+        self.seed = int(seed)
+        self.rng = np.random.default_rng(self.seed)
+        self.model = simulated_model(model, profile, self.rng)  # the robot as built
         m = self.model
         timestep = float(m.opt.timestep)
         if timestep > CONTROL_DT_S + 1e-12:
@@ -144,6 +194,14 @@ class _ClosedLoop:
         support[self.t > self.t_walk_end + 1e-9] = SUPPORT_DOUBLE
         self.support = support
 
+        self.push = push
+        self.push_body = -1
+        if push is not None:
+            try:
+                self.push_body = m.body(push.body).id
+            except KeyError:
+                raise ConfigError(f"push body={push.body!r} is not a body of the model") from None
+
         self.data = mujoco.MjData(m)
         key = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "stand")
         if key < 0:
@@ -156,6 +214,23 @@ class _ClosedLoop:
         self.data.time = float(self.t[0])
         self.data.ctrl[:] = self.q_ctrl[0, self.act_cols]
         mujoco.mj_forward(m, self.data)
+        self.reader: SensorReader | None = None
+        if stabilizer is not None:
+            self.reader = SensorReader(m, profile, self.rng)
+            stabilizer.start(
+                Reference(
+                    t=self.t.copy(),
+                    joint_names=tuple(names),
+                    q=self.q_ctrl,
+                    com=self.com_ref,
+                    com_vel=np.gradient(self.com_ref, CONTROL_DT_S, axis=0),
+                    zmp=self.zmp_ref,
+                    foot_left=self.foot_left_ref,
+                    foot_right=self.foot_right_ref,
+                    support=self.support,
+                    gravity=float(-m.opt.gravity[2]),
+                )
+            )
 
         try:
             self.floor = m.geom("floor").id
@@ -187,12 +262,18 @@ class _ClosedLoop:
         """
         import mujoco
 
-        ctrl = self.q_ctrl[self.k, self.act_cols]
-        if self.stabilizer is not None:
-            ctrl = ctrl.copy()
-            self.stabilizer(self.model, self.data, float(self.t[self.k]), ctrl)
-        self.data.ctrl[:] = ctrl
-        mujoco.mj_step(self.model, self.data)
+        k, d = self.k, self.data
+        if self.stabilizer is not None and self.reader is not None:
+            ctrl = self.q_ctrl[k].copy()
+            self.stabilizer(k, self.reader.read(d, float(self.t[k])), ctrl)
+            d.ctrl[:] = ctrl[self.act_cols]
+        else:
+            d.ctrl[:] = self.q_ctrl[k, self.act_cols]
+        if self.push is not None:
+            t = float(self.t[k])
+            on = self.push.start_s <= t < self.push.start_s + self.push.duration_s
+            d.xfrc_applied[self.push_body, 0:3] = self.push.force if on else 0.0
+        mujoco.mj_step(self.model, d)
 
     def finish_step(self) -> None:
         """The remaining substeps of the control period."""

@@ -44,6 +44,9 @@ METRIC_KEYS: tuple[str, ...] = (
     "iamr_mode",
     "steps",
     "stabilizer",
+    "profile",
+    "estimator_com_rms_m",
+    "estimator_dcm_rms_m",
     "parameters",
 )
 
@@ -95,7 +98,9 @@ class SimulationResult:
         meta: ``iamr_mode``, ``steps``, ``parameters`` (the pattern's config),
             ``stabilizer``, ``phases``, ``mass``, ``gravity``, ``t_walk_end``,
             ``timestep``, ``control_dt``, ``fall_reason``, ``video_path``,
-            ``wall_time_s``.
+            ``wall_time_s``, ``stabilizer_gains``, ``profile``, ``seed``, ``push``.
+        control: the stabilizer's internal signals per control step, by name
+            (:data:`ezr.control.dcm.LOG_KEYS`); empty without a stabilizer.
     """
 
     t: NDArray[np.float64]
@@ -128,6 +133,7 @@ class SimulationResult:
     fell: bool
     fall_time: float | None
     meta: dict[str, Any] = field(default_factory=dict)
+    control: dict[str, NDArray[np.float64]] = field(default_factory=dict)
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
@@ -138,12 +144,14 @@ class SimulationResult:
         return str(self.meta.get("iamr_mode", "unknown"))
 
     def arrays(self) -> dict[str, NDArray[Any]]:
-        """Every array by its name in ``sim.npz``."""
-        return {
+        """Every array by its name in ``sim.npz`` (the control signals as ``control_<name>``)."""
+        out = {
             f.name: getattr(self, f.name)
             for f in dataclasses.fields(self)
             if isinstance(getattr(self, f.name), np.ndarray)
         }
+        out.update({f"{_CONTROL}{k}": v for k, v in self.control.items()})
+        return out
 
     def save(self, path: str | Path) -> Path:
         """Write ``sim.npz`` (atomically) and return its path."""
@@ -160,6 +168,7 @@ class SimulationResult:
         """
         names = [f.name for f in dataclasses.fields(cls) if f.name not in _SCALARS]
         arrays, meta = load_npz(path, "simulation", names)
+        control = {k[len(_CONTROL):]: v for k, v in arrays.items() if k.startswith(_CONTROL)}
         fell = bool(meta.pop("fell"))
         fall_time = meta.pop("fall_time")
         return cls(
@@ -167,6 +176,7 @@ class SimulationResult:
             fell=fell,
             fall_time=None if fall_time is None else float(fall_time),
             meta=meta,
+            control=control,
         )
 
     # ---- evaluation ------------------------------------------------------------------
@@ -229,8 +239,10 @@ class SimulationResult:
             (horizontal RMS of response minus reference), ``slip_max_m``,
             ``foot_tilt_max_deg`` (largest tilt of a planned support foot's sole from the
             horizontal over the walk, before a fall: the foot rolling over an edge),
-            ``iamr_mode``,
-            ``steps``, ``stabilizer`` and ``parameters``.
+            ``iamr_mode``, ``steps``, ``stabilizer``, ``profile``,
+            ``estimator_com_rms_m`` and ``estimator_dcm_rms_m`` (horizontal RMS of the
+            stabilizer's estimates against the simulator's CoM and DCM ``c + ċ/ω``, the
+            ground truth; None without a stabilizer) and ``parameters``.
         """
         single = self.support != SUPPORT_DOUBLE
         margin = self.zmp_margin[single]
@@ -271,11 +283,31 @@ class SimulationResult:
             "iamr_mode": self.iamr_mode,
             "steps": self.meta.get("steps"),
             "stabilizer": self.meta.get("stabilizer"),
+            "profile": self.meta.get("profile", "ideal"),
+            **self._estimator_errors(),
             "parameters": self.meta.get("parameters"),
         }
 
+    def _estimator_errors(self) -> dict[str, float | None]:
+        est = self.control.get("com_estimated")
+        dcm = self.control.get("dcm")
+        if est is None or dcm is None or len(self) < 3:
+            return {"estimator_com_rms_m": None, "estimator_dcm_rms_m": None}
+        dt = float(self.t[1] - self.t[0])
+        z = float(np.mean(self.com_ref[:, 2] - 0.5 * (self.sole_left[0, 2] + self.sole_right[0, 2])))
+        omega = np.sqrt(float(self.meta.get("gravity", 9.81)) / z)
+        truth = self.com[:, :2] + np.gradient(self.com[:, :2], dt, axis=0) / omega
+        ok = np.isfinite(est[:, 0]) & np.isfinite(dcm[:, 0])
+        com_err = est[ok, :2] - self.com[ok, :2]
+        dcm_err = dcm[ok] - truth[ok]
+        return {
+            "estimator_com_rms_m": float(np.sqrt(np.mean(np.sum(com_err**2, axis=1)))),
+            "estimator_dcm_rms_m": float(np.sqrt(np.mean(np.sum(dcm_err**2, axis=1)))),
+        }
 
-_SCALARS = ("fell", "fall_time", "meta")
+
+_SCALARS = ("fell", "fall_time", "meta", "control")
+_CONTROL = "control_"
 
 
 def _json_default(obj: object) -> object:

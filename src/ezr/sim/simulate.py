@@ -41,10 +41,12 @@ from ezr.sim.loop import (
     FALL_TILT_RAD,
     TAIL_S,
     ProgressCallback,
+    Push,
     Stabilizer,
     _ClosedLoop,
     _measurements,
 )
+from ezr.sim.profile import Profile, get_profile
 from ezr.sim.result import METRIC_KEYS, ZMP_EDGE_BAND_M, ZMP_EDGE_TOL_M, SimulationResult
 from ezr.sim.video import _Video, view
 
@@ -57,6 +59,7 @@ __all__ = [
     "FALL_TILT_RAD",
     "METRIC_KEYS",
     "TAIL_S",
+    "Push",
     "ZMP_EDGE_BAND_M",
     "ZMP_EDGE_TOL_M",
     "SimulationResult",
@@ -69,6 +72,7 @@ __all__ = [
 
 
 def _meta(pattern: Pattern, loop: _ClosedLoop, stabilizer: Stabilizer | None) -> dict[str, Any]:
+    gains = None if stabilizer is None else {k: float(v) for k, v in stabilizer.gains.items()}
     config = pattern.meta.get("config", {})
     steps = pattern.meta.get("steps", config.get("gait", {}).get("steps"))
     return {
@@ -76,6 +80,10 @@ def _meta(pattern: Pattern, loop: _ClosedLoop, stabilizer: Stabilizer | None) ->
         "steps": None if steps is None else int(steps),
         "parameters": config,
         "stabilizer": None if stabilizer is None else str(stabilizer.name),
+        "stabilizer_gains": gains,
+        "profile": loop.profile.name,
+        "seed": loop.seed,
+        "push": None if loop.push is None else loop.push.to_dict(),
         "phases": pattern.phases,
         "mass": float(sum(loop.model.body_mass)),
         "gravity": float(-loop.model.opt.gravity[2]),
@@ -93,6 +101,9 @@ def simulate(
     video_path: str | Path | None = None,
     video_fps: float = 30,
     stabilizer: Stabilizer | None = None,
+    profile: Profile | str = "ideal",
+    seed: int = 0,
+    push: Push | None = None,
     progress: ProgressCallback | None = None,
     stop_on_fall: bool = True,
 ) -> SimulationResult:
@@ -106,8 +117,13 @@ def simulate(
             if MP4 writing fails or the name ends in ``.gif``). The actual path is in
             ``result.meta["video_path"]``. Rendering does not change the physics.
         video_fps: video frame rate [1/s].
-        stabilizer: an optional feedback term on the servo targets; None (the paper's
+        stabilizer: a feedback controller on the servo targets that reads the robot's
+            sensors (e.g. :class:`ezr.control.dcm.DcmStabilizer`); None (the paper's
             open-loop pattern tracking) by default.
+        profile: ``ideal`` (the nominal model, exact sensors) or ``hardware`` (see
+            :mod:`ezr.sim.profile`), by name or as a :class:`~ezr.sim.profile.Profile`.
+        seed: seed of the profile's random draws (model errors, sensor noise).
+        push: an external force on a body for a while (:class:`~ezr.sim.loop.Push`).
         progress: called as ``progress(t_done_s, t_total_s)`` about every 0.1 s of
             simulated time.
         stop_on_fall: stop at the first detected fall (the default); when false the
@@ -126,7 +142,9 @@ def simulate(
     import mujoco
 
     wall0 = time.perf_counter()
-    loop = _ClosedLoop(pattern, model, stabilizer)
+    if isinstance(profile, str):
+        profile = get_profile(profile)
+    loop = _ClosedLoop(pattern, model, stabilizer, profile, seed, push)
     video = None
     if video_path is not None:
         video = _Video(loop.model, Path(video_path), video_fps)
@@ -191,5 +209,7 @@ def simulate(
     meta["fall_reason"] = fall_reason
     meta["video_path"] = None if video_file is None else str(video_file)
     result = _measurements(loop, n, raw, fell, fall_time, meta)
+    if stabilizer is not None:
+        result.control = stabilizer.log(n)
     result.meta["wall_time_s"] = time.perf_counter() - wall0
     return result

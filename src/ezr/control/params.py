@@ -1,0 +1,118 @@
+"""Parameters of the closed loop: the stabilizer's gains and the simulation profile.
+
+Sections ``[stabilizer]`` and ``[simulation]`` of a configuration file. The README's
+"Closing the loop" section derives the default gains.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal, get_args
+
+from ezr.errors import ConfigError
+from ezr.limits import _check_range
+
+__all__ = [
+    "PROFILES",
+    "STABILIZERS",
+    "ProfileName",
+    "SimulationParams",
+    "StabilizerName",
+    "StabilizerParams",
+]
+
+StabilizerName = Literal["none", "dcm"]
+STABILIZERS: tuple[str, ...] = get_args(StabilizerName)
+ProfileName = Literal["ideal", "hardware"]
+PROFILES: tuple[str, ...] = get_args(ProfileName)
+
+
+@dataclass(frozen=True)
+class StabilizerParams:
+    """The DCM stabilizer (:mod:`ezr.control.dcm`) and its estimator.
+
+    Attributes:
+        type: ``none`` (open-loop playback, the paper's) or ``dcm``.
+        dcm_gain_per_s: rate ``k`` at which a DCM error decays, ``ė = -k e`` [1/s]; the
+            corrected ZMP is ``p_ref + (1 + k/ω) e`` with ``ω = sqrt(g/z_c)``.
+        dcm_integral_gain_per_s: gain of the DCM error's integral on the corrected ZMP
+            [1/s] (removes a steady offset such as a mass error).
+        zmp_margin_m: the corrected ZMP is kept this far inside the support polygon [m].
+        max_com_offset_m: the largest horizontal CoM correction [m].
+        ankle_damping_nms_per_rad: foot damping control's ``D``: ankle angle rate per
+            ankle torque error, ``δθ̇ = Δτ / D - δθ / T`` [N·m·s/rad].
+        ankle_recovery_s: its ``T``: how fast the ankle offset returns to the plan [s].
+        max_ankle_offset_rad: the largest ankle offset of foot damping [rad].
+        force_gain_m_per_ns: foot force difference control in double support: leg length
+            difference rate per normal force difference error [m/(N·s)].
+        force_recovery_s: how fast the leg length difference and the swing-height
+            correction return to the plan [s].
+        swing_gain_per_s: rate at which the swing sole's height above the support sole's
+            plane is brought to the plan's in single support [1/s].
+        max_height_offset_m: the largest foot height correction [m].
+        observer_bandwidth_hz: bandwidth of the CoM velocity observer (kinematic CoM and
+            the measured ZMP in the pendulum model) [Hz].
+        contact_ratio: a foot is in contact while its F/T sensor carries more than this
+            share of the robot's weight.
+    """
+
+    type: StabilizerName = "none"
+    dcm_gain_per_s: float = 4.0
+    dcm_integral_gain_per_s: float = 2.0
+    zmp_margin_m: float = 0.015
+    max_com_offset_m: float = 0.05
+    ankle_damping_nms_per_rad: float = 150.0
+    ankle_recovery_s: float = 0.2
+    max_ankle_offset_rad: float = 0.1
+    force_gain_m_per_ns: float = 2e-5
+    force_recovery_s: float = 0.5
+    swing_gain_per_s: float = 50.0
+    max_height_offset_m: float = 0.01
+    observer_bandwidth_hz: float = 10.0
+    contact_ratio: float = 0.05
+
+    def __post_init__(self) -> None:
+        if self.type not in STABILIZERS:
+            raise ConfigError(
+                f"[stabilizer] type={self.type!r} is not valid: use one of {', '.join(STABILIZERS)}"
+            )
+        _check_range("dcm_gain_per_s", self.dcm_gain_per_s, 0.0, 200.0)
+        _check_range("dcm_integral_gain_per_s", self.dcm_integral_gain_per_s, 0.0, 100.0)
+        _check_range("zmp_margin_m", self.zmp_margin_m, 0.0, 0.2)
+        _check_range("max_com_offset_m", self.max_com_offset_m, 0.0, 0.5)
+        _check_range("ankle_damping_nms_per_rad", self.ankle_damping_nms_per_rad, 1e-3, 1e6)
+        _check_range("ankle_recovery_s", self.ankle_recovery_s, 1e-3, 100.0)
+        _check_range("max_ankle_offset_rad", self.max_ankle_offset_rad, 0.0, 0.5)
+        _check_range("force_gain_m_per_ns", self.force_gain_m_per_ns, 0.0, 1e-2)
+        _check_range("force_recovery_s", self.force_recovery_s, 1e-3, 100.0)
+        _check_range("swing_gain_per_s", self.swing_gain_per_s, 0.0, 500.0)
+        _check_range("max_height_offset_m", self.max_height_offset_m, 0.0, 0.1)
+        _check_range("observer_bandwidth_hz", self.observer_bandwidth_hz, 0.1, 100.0)
+        _check_range("contact_ratio", self.contact_ratio, 0.001, 0.5)
+
+
+@dataclass(frozen=True)
+class SimulationParams:
+    """How the simulated robot differs from the planning model (:mod:`ezr.sim.profile`).
+
+    Attributes:
+        profile: ``ideal`` (the model as planned, stiff servos, exact sensors) or
+            ``hardware`` (softer servos, friction, sensor delay and noise, mass and CoM
+            errors, softer feet).
+        seed: seed of the profile's random draws (noise, mass and CoM errors): the same
+            seed gives bit-identical runs.
+    """
+
+    profile: ProfileName = "ideal"
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.profile not in PROFILES:
+            raise ConfigError(
+                f"[simulation] profile={self.profile!r} is not valid: use one of "
+                f"{', '.join(PROFILES)}"
+            )
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int):
+            raise ConfigError(f"[simulation] seed={self.seed!r} must be an integer")
+        if not 0 <= self.seed < 2**32:
+            raise ConfigError(f"[simulation] seed={self.seed} is out of range: valid is [0, 2**32)")
