@@ -9,16 +9,20 @@ Every 1 ms control tick, from a :class:`~ezr.control.records.SensorRecord` only:
    ``ξ̇ = ω (ξ - p)``; ``p_d`` is then kept ``zmp_margin_m`` inside the support polygon of
    the planned support feet (at their estimated positions).
 3. **CoM correction.** The position servos realize a ZMP through the CoM motion they are
-   given: the commanded CoM ``c_ref + Δc`` has the pendulum ZMP ``p_d`` when
-   ``Δc̈ = ω² (Δc - (p_d - p_ref))``, integrated every tick (``|Δc|`` at most
-   ``max_com_offset_m``).
-4. **Online IK.** The CoM-based IK of the robot (the paper's heuristic on MARI-3, the
-   generic leg IK elsewhere) is solved for ``c_ref + Δc`` and the planned feet every
-   tick, warm-started from the previous tick's solution.
-5. **Foot damping** (Kajita et al., IROS 2010). The ankle F/T torque about each loaded
-   sole's center is driven to the torque that puts its center of pressure on its share
-   of ``p_d``: ``δθ̇ = (τ_measured - τ_desired) / D - δθ / T`` per ankle axis, added to
-   the ankle roll and pitch joints.
+   given: the CoM accelerates as the pendulum whose ZMP is ``p_d`` when
+   ``Δc̈ = ω² ((ĉ - c_ref) - (p_d - p_ref))`` (``ĉ`` the estimated CoM), integrated every
+   tick into the commanded CoM ``c_ref + Δc`` (``|Δc|`` at most ``max_com_offset_m``).
+4. **Foot heights.** In double support the leg length difference follows the normal
+   force difference the corrected ZMP asks for (foot force difference control, Kajita et
+   al., IROS 2010); in single support the swing sole is held at its planned height above
+   the support sole's plane (as the IMU and encoders see it) plus ``landing_clearance_m``.
+5. **Online IK.** The CoM-based IK of the robot (the paper's heuristic on MARI-3, the
+   generic leg IK elsewhere) is solved for ``c_ref + Δc`` and those feet every tick,
+   warm-started from the previous tick's solution.
+6. **Foot damping** (ibid.). The ankle F/T torque about each loaded sole's center is
+   driven to the torque that puts its center of pressure on its share of ``p_d``:
+   ``δθ̇ = (τ_measured - τ_desired) / D - δθ / T`` per ankle axis, added to the ankle
+   roll and pitch joints.
 
 The controller holds its own (nominal) model of the robot; it never reads the
 simulator's state. Its internal signals are logged for the figures
@@ -45,6 +49,8 @@ __all__ = ["LOG_KEYS", "DcmStabilizer", "clamp_to_feet"]
 
 _FloatArray = NDArray[np.float64]
 _SUPPORT_LEFT, _SUPPORT_RIGHT = 1, 2
+#: Time constant of the swing-height correction's return to zero after touch-down [s].
+_LANDING_S = 0.02
 
 #: The logged signals (arrays of :meth:`DcmStabilizer.log`), by name: shape per tick.
 LOG_KEYS: dict[str, tuple[int, ...]] = {
@@ -169,6 +175,7 @@ class DcmStabilizer:
             "force_gain_m_per_ns": params.force_gain_m_per_ns,
             "force_recovery_s": params.force_recovery_s,
             "swing_gain_per_s": params.swing_gain_per_s,
+            "landing_clearance_m": params.landing_clearance_m,
             "max_height_offset_m": params.max_height_offset_m,
             "contact_ratio": params.contact_ratio,
         }
@@ -201,10 +208,6 @@ class DcmStabilizer:
         )
         self.dcm_ref = ref.com[:, :2] + ref.com_vel[:, :2] / self.omega
         self.shrunk = np.maximum(self.foot_half - p.zmp_margin_m, 1e-3)
-        import os
-        self.measured = os.environ.get("EZR_MEASURED", "1") == "1"
-        self.observer_desired = os.environ.get("EZR_OBS_DESIRED", "0") == "1"
-        self.zmp_last = ref.zmp[0].copy()
         self.z_diff = 0.0
         self.swing_dz = 0.0
         self.delta_c = np.zeros(2)
@@ -224,7 +227,7 @@ class DcmStabilizer:
         """Overwrite ``ctrl`` (the (nj,) joint targets of tick ``k``, the reference's
         column order) [rad] with the stabilized targets."""
         p, ref, dt, om = self.params, self.ref, self.dt, self.omega
-        est = self.estimator.update(record, self.zmp_last if self.observer_desired else None)
+        est = self.estimator.update(record)
         support = int(ref.support[k])
         feet = (0,) if support == _SUPPORT_LEFT else (1,) if support == _SUPPORT_RIGHT else (0, 1)
 
@@ -238,11 +241,10 @@ class DcmStabilizer:
         if np.array_equal(clamped, desired):  # no wind-up while saturated
             self.integral += error * dt
         desired = clamped
-        self.zmp_last = desired
 
         # CoM correction: the pendulum whose ZMP is the corrected one.
         dp = desired - zmp_ref
-        deviation = est.com[:2] - ref.com[k, :2] if self.measured else self.delta_c
+        deviation = est.com[:2] - ref.com[k, :2]  # measured, not the commanded Δc
         self.delta_v += om * om * (deviation - dp) * dt
         self.delta_c += self.delta_v * dt
         limit = p.max_com_offset_m
@@ -273,9 +275,10 @@ class DcmStabilizer:
             swing = 1 - feet[0]
             planned = (right if swing else left)[2] - (left if swing else right)[2]
             measured = est.sole[swing, 2] - est.sole[feet[0], 2] - self.swing_dz
+            planned += p.landing_clearance_m
             self.swing_dz += p.swing_gain_per_s * dt * (planned - measured - self.swing_dz)
-        else:
-            self.swing_dz -= self.swing_dz / p.force_recovery_s * dt
+        else:  # the foot that swung comes down on the floor within a few ticks
+            self.swing_dz -= self.swing_dz / _LANDING_S * dt
             swing = -1
         self.swing_dz = float(np.clip(self.swing_dz, -p.max_height_offset_m,
                                       p.max_height_offset_m))  # fmt: skip

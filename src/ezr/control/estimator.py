@@ -144,12 +144,8 @@ class Estimator:
         self._v[:] = 0.0
         self._started = False
 
-    def update(self, record: SensorRecord, zmp_input: _FloatArray | None = None) -> Estimate:
-        """Estimate the state from one sensor record (see the module docstring).
-
-        ``zmp_input`` replaces the measured ZMP as the observer's input (the ZMP the
-        controller commanded last tick, say).
-        """
+    def update(self, record: SensorRecord) -> Estimate:
+        """Estimate the state from one sensor record (see the module docstring)."""
         d, m, est = self.data, self.model, self.estimate
         d.qpos[0:3] = 0.0
         d.qpos[3:7] = record.imu_quat
@@ -218,10 +214,7 @@ class Estimator:
             self._c[:] = ck
             self._started = True
         dt, om2 = self.dt, self.omega**2
-        if zmp_input is not None:
-            p = zmp_input
-        else:
-            p = est.zmp if loaded.any() else self._c
+        p = est.zmp if loaded.any() else self._c
         acc = om2 * (self._c - p)
         self._c += self._v * dt + 0.5 * acc * dt * dt
         self._v += acc * dt

@@ -49,6 +49,9 @@ class StabilizerParams:
             correction return to the plan [s].
         swing_gain_per_s: rate at which the swing sole's height above the support sole's
             plane is brought to the plan's in single support [1/s].
+        landing_clearance_m: the swing sole is held this much above its planned height
+            during single support (it lands this much later, in double support, instead
+            of touching the floor before the single support ends) [m].
         max_height_offset_m: the largest foot height correction [m].
         observer_bandwidth_hz: bandwidth of the CoM velocity observer (kinematic CoM and
             the measured ZMP in the pendulum model) [Hz].
@@ -64,9 +67,10 @@ class StabilizerParams:
     ankle_damping_nms_per_rad: float = 150.0
     ankle_recovery_s: float = 0.2
     max_ankle_offset_rad: float = 0.1
-    force_gain_m_per_ns: float = 2e-5
+    force_gain_m_per_ns: float = 1e-4
     force_recovery_s: float = 0.5
     swing_gain_per_s: float = 50.0
+    landing_clearance_m: float = 0.002
     max_height_offset_m: float = 0.01
     observer_bandwidth_hz: float = 10.0
     contact_ratio: float = 0.05
@@ -86,6 +90,7 @@ class StabilizerParams:
         _check_range("force_gain_m_per_ns", self.force_gain_m_per_ns, 0.0, 1e-2)
         _check_range("force_recovery_s", self.force_recovery_s, 1e-3, 100.0)
         _check_range("swing_gain_per_s", self.swing_gain_per_s, 0.0, 500.0)
+        _check_range("landing_clearance_m", self.landing_clearance_m, 0.0, 0.05)
         _check_range("max_height_offset_m", self.max_height_offset_m, 0.0, 0.1)
         _check_range("observer_bandwidth_hz", self.observer_bandwidth_hz, 0.1, 100.0)
         _check_range("contact_ratio", self.contact_ratio, 0.001, 0.5)
