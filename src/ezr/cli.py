@@ -18,6 +18,7 @@ from typing import NoReturn
 
 from ezr import __version__
 from ezr.config_file import load_config
+from ezr.control.params import PROFILES, STABILIZERS
 from ezr.errors import EzrError
 from ezr.io import Aborted, abort_requested, check_out_dir, clear_abort, request_abort
 from ezr.params import IAMR_MODES, Config
@@ -61,6 +62,33 @@ def _add_robot_arg(p: argparse.ArgumentParser, default: str) -> None:
         help=f"packaged robot (see `ezr robots`; default: {default}); its figures replace the "
         "config's [robot] figures",
     )
+
+
+def _add_loop_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--stabilizer",
+        choices=STABILIZERS,
+        help="feedback from the robot's sensors: none (open loop, the paper's; default) or "
+        "dcm (DCM stabilizer, online IK, foot damping; gains in [stabilizer])",
+    )
+    p.add_argument(
+        "--profile",
+        choices=PROFILES,
+        help="simulated robot: ideal (as planned; default) or hardware (softer servos, "
+        "friction, sensor delay and noise, mass/CoM errors, softer feet)",
+    )
+    p.add_argument("--seed", type=int, metavar="N",
+                   help="seed of the hardware profile's noise and model errors (default 0)")  # fmt: skip
+
+
+def _loop_config(config: Config, args: argparse.Namespace) -> Config:
+    stabilizer = {} if args.stabilizer is None else {"type": args.stabilizer}
+    simulation: dict[str, object] = {}
+    if args.profile is not None:
+        simulation["profile"] = args.profile
+    if args.seed is not None:
+        simulation["seed"] = args.seed
+    return config.replace(stabilizer=stabilizer, simulation=simulation)
 
 
 def _build_parser() -> argparse.ArgumentParser:
@@ -110,15 +138,20 @@ def _build_parser() -> argparse.ArgumentParser:
         description=(
             "Play a pattern written by `ezr plan` on the MARI-3-class model in MuJoCo: the "
             "robot starts at its stand posture on a flat floor and its position servos "
-            "track the planned joint angles at 1 ms (no fixed base, no external forces, no "
-            "feedback stabilizer). Writes DIR/sim.npz, DIR/metrics.json, grf.png, "
-            "torso.png, com.png, zmp.png and walk.mp4, and prints the metrics."
+            "track the planned joint angles at 1 ms (no fixed base, no external forces), "
+            "open loop or with the DCM stabilizer (--stabilizer dcm), on the ideal or a "
+            "hardware-like robot (--profile). Writes DIR/sim.npz, DIR/metrics.json, grf.png, "
+            "torso.png, com.png, zmp.png (stabilizer.png) and walk.mp4, and prints the metrics."
         ),
     )
     p.add_argument("--pattern", type=Path, required=True, metavar="FILE.npz",
                    help="pattern.npz written by ezr plan")  # fmt: skip
     p.add_argument("--out", type=_out_dir, required=True, metavar="DIR", help="output folder")
     p.add_argument("--no-video", action="store_true", help="skip the MP4 video")
+    p.add_argument("--config", type=Path, metavar="FILE.toml",
+                   help="[stabilizer] and [simulation] from this file (default: the "
+                   "pattern's own)")  # fmt: skip
+    _add_loop_args(p)
     p.add_argument(
         "--viewer",
         action="store_true",
@@ -142,6 +175,7 @@ def _build_parser() -> argparse.ArgumentParser:
                    metavar="MODE",
                    help=f"IAMR modes to compare (default: {' '.join(COMPARE_MODES)})")  # fmt: skip
     p.add_argument("--video", action="store_true", help="also write a video of every mode")
+    _add_loop_args(p)
     p.add_argument("--out", type=_out_dir, required=True, metavar="DIR", help="output folder")
     p.set_defaults(func=_cmd_compare)
 
@@ -162,6 +196,7 @@ def _build_parser() -> argparse.ArgumentParser:
                    help="output folder (default: out/demo)")  # fmt: skip
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     _add_robot_arg(p, "mari3")
+    _add_loop_args(p)
     p.set_defaults(func=_cmd_demo)
 
     p = sub.add_parser(
@@ -207,9 +242,20 @@ def _cmd_plan(args: argparse.Namespace) -> None:
 def _cmd_simulate(args: argparse.Namespace) -> None:
     from ezr.workflows import format_table, simulate_pattern_file
 
+    from ezr.config_file import config_from_dict
+    from ezr.pattern import Pattern
+
+    if args.config is not None:
+        config = load_config(args.config)
+    else:
+        stored = Pattern.load(args.pattern).meta.get("config", {})
+        config = config_from_dict(
+            {k: v for k, v in stored.items() if k in ("stabilizer", "simulation")}
+        )
     metrics = simulate_pattern_file(
-        args.pattern, args.out, video=not args.no_video, viewer=args.viewer
-    )
+        args.pattern, args.out, video=not args.no_video, viewer=args.viewer,
+        config=_loop_config(config, args),
+    )  # fmt: skip
     print(format_table({metrics["iamr_mode"]: metrics}))
     print(f"  wrote {args.out}")
 
@@ -217,7 +263,8 @@ def _cmd_simulate(args: argparse.Namespace) -> None:
 def _cmd_compare(args: argparse.Namespace) -> None:
     from ezr.workflows import compare, format_table
 
-    metrics = compare(_config(args), args.out, modes=args.modes, video=args.video)
+    metrics = compare(_loop_config(_config(args), args), args.out, modes=args.modes,
+                      video=args.video)  # fmt: skip
     print(format_table(metrics))
     print(f"  wrote {args.out} (comparison.md, metrics.json, torso_compare.png, per-mode folders)")
 
@@ -226,11 +273,13 @@ def _cmd_demo(args: argparse.Namespace) -> None:
     from ezr.workflows import demo
 
     result = demo(args.out, steps=args.steps, progress=not args.no_progress,
-                  robot=args.robot or "mari3")  # fmt: skip
+                  robot=args.robot or "mari3", stabilizer=args.stabilizer or "none",
+                  profile=args.profile or "ideal",
+                  seed=0 if args.seed is None else args.seed)  # fmt: skip
     print(result["table"])
     print(
         f"  wrote {result['out_dir']} in {result['wall_time_s']:.1f} s (comparison.md, "
-        "metrics.json, torso_compare.png, euler/walk.mp4, per-mode figures)"
+        "metrics.json, torso_compare.png, euler/walk.mp4, per-mode figures, multibody+dcm)"
     )
 
 

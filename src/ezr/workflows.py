@@ -25,6 +25,7 @@ __all__ = [
     "compare",
     "demo",
     "format_table",
+    "make_stabilizer",
     "simulate_pattern_file",
 ]
 
@@ -116,6 +117,7 @@ def format_table(
             rows.append([label, *cells])
     stabilizers = [str(metrics_by_mode[m].get("stabilizer")) for m in modes]
     rows.append(["stabilizer", *("none" if s == "None" else s for s in stabilizers)])
+    rows.append(["profile", *(str(metrics_by_mode[m].get("profile", "ideal")) for m in modes)])
     rows.append(["steps", *(_cell(metrics_by_mode[m].get("steps"), 1.0, "") for m in modes)])
     if markdown:
         lines = [
@@ -150,13 +152,20 @@ def _write_run(result: Any, folder: Path, extra: Mapping[str, Any] | None = None
 
 
 def simulate_pattern_file(
-    pattern_path: str | Path, out_dir: str | Path, *, video: bool = True, viewer: bool = False
+    pattern_path: str | Path,
+    out_dir: str | Path,
+    *,
+    video: bool = True,
+    viewer: bool = False,
+    config: Config | None = None,
 ) -> dict[str, Any]:
     """Simulate a saved pattern and write its measurements.
 
     Writes into ``out_dir``: ``sim.npz``, ``metrics.json``, ``grf.png``, ``torso.png``,
-    ``com.png``, ``zmp.png`` and, with ``video``, ``walk.mp4`` (``walk.gif`` if MP4
-    writing fails). With ``viewer`` the walk is then replayed in the interactive viewer.
+    ``com.png``, ``zmp.png`` (``stabilizer.png`` with a stabilizer) and, with ``video``,
+    ``walk.mp4`` (``walk.gif`` if MP4 writing fails). With ``viewer`` the walk is then
+    replayed in the interactive viewer. ``config`` gives the ``[stabilizer]`` and
+    ``[simulation]`` sections (the pattern's own by default).
 
     Returns:
         The metrics (:meth:`ezr.sim.simulate.SimulationResult.metrics`).
@@ -182,12 +191,35 @@ def simulate_pattern_file(
                        if k == "multibody_zmp"}  # fmt: skip
         except (OSError, ValueError):
             planned = {}
+    if config is None:
+        from ezr.config_file import config_from_dict
+
+        stored = pattern.meta.get("config", {})
+        config = config_from_dict(
+            {k: v for k, v in stored.items() if k in ("stabilizer", "simulation")}
+        )
+    config = config.replace(robot={"name": pattern.robot})
     with staged_directory(out_dir) as stage:
-        result = simulate(pattern, video_path=stage / "walk.mp4" if video else None)
+        result = simulate(
+            pattern,
+            video_path=stage / "walk.mp4" if video else None,
+            stabilizer=make_stabilizer(config),
+            profile=config.simulation.profile,
+            seed=config.simulation.seed,
+        )
         metrics = _write_run(result, stage, planned)
     if viewer:
         view(pattern)
     return metrics
+
+
+def make_stabilizer(config: Config) -> Any:
+    """The stabilizer ``config.stabilizer`` asks for (None for ``type = "none"``)."""
+    if config.stabilizer.type == "none":
+        return None
+    from ezr.control.dcm import DcmStabilizer
+
+    return DcmStabilizer(config.stabilizer, robot=config.robot.name)
 
 
 def _video_modes(video: bool | Collection[str], modes: Sequence[str]) -> set[str]:
@@ -203,8 +235,13 @@ def compare(
     modes: Sequence[str] = COMPARE_MODES,
     video: bool | Collection[str] = False,
     progress: JobProgress | None = None,
+    stabilized: Sequence[str] = (),
 ) -> dict[str, dict[str, Any]]:
     """Plan and simulate the same walk in each IAMR mode, everything else equal.
+
+    Every mode runs with ``config``'s stabilizer and simulation profile; each mode in
+    ``stabilized`` also runs once more with the DCM stabilizer (the column and folder
+    ``<mode>+dcm``).
 
     Writes ``out_dir/<mode>/`` (``pattern.npz``, ``sim.npz``, ``metrics.json``, the
     figures, ``walk.mp4`` for the modes in ``video``), ``out_dir/torso_compare.png``,
@@ -242,40 +279,53 @@ def compare(
         raise ConfigError(f"modes={modes} has duplicates")
     config = Config() if config is None else config
     filmed = _video_modes(video, modes)
-    share = 1.0 / len(modes)
+    unknown = [m for m in stabilized if m not in modes]
+    if unknown:
+        raise ConfigError(f"stabilized={unknown} are not among modes={modes}")
 
     def report(i: int, within: float, what: str) -> None:
         if progress is not None:
             progress(min(1.0, (i + within) * share), what)
 
+    runs = [(mode, mode, config) for mode in modes]
+    dcm = config.replace(stabilizer={"type": "dcm"})
+    runs += [(f"{mode}+dcm", mode, dcm) for mode in stabilized]
+    share = 1.0 / len(runs)
     results: dict[str, Any] = {}
     patterns: dict[str, Pattern] = {}
     metrics: dict[str, dict[str, Any]] = {}
     with staged_directory(out_dir) as stage:
-        for i, mode in enumerate(modes):
-            report(i, 0.0, f"{mode}: planning")
-            pattern, multibody = plan_and_check(config.replace(planner={"iamr_mode": mode}))
-            folder = stage / mode
+        for i, (label, mode, run_config) in enumerate(runs):
+            report(i, 0.0, f"{label}: planning")
+            if mode in patterns:
+                pattern, checked = patterns[mode], metrics[mode]["multibody_zmp"]
+            else:
+                pattern, multibody = plan_and_check(config.replace(planner={"iamr_mode": mode}))
+                checked = multibody[mode]
+            folder = stage / label
             write_pattern_outputs(pattern, folder)
 
-            def sim_progress(done: float, total: float, i: int = i, mode: str = mode) -> None:
-                report(i, 0.1 + 0.7 * done / max(total, 1e-12), f"{mode}: simulating")
+            def sim_progress(done: float, total: float, i: int = i, label: str = label) -> None:
+                report(i, 0.1 + 0.7 * done / max(total, 1e-12), f"{label}: simulating")
 
             result = simulate(
                 pattern,
-                video_path=folder / "walk.mp4" if mode in filmed else None,
+                video_path=folder / "walk.mp4" if label in filmed else None,
                 progress=sim_progress,
+                stabilizer=make_stabilizer(run_config),
+                profile=run_config.simulation.profile,
+                seed=run_config.simulation.seed,
             )
-            report(i, 0.8, f"{mode}: writing")
-            metrics[mode] = _write_run(result, folder, {"multibody_zmp": multibody[mode]})
-            results[mode] = result
-            patterns[mode] = pattern
+            report(i, 0.8, f"{label}: writing")
+            metrics[label] = _write_run(result, folder, {"multibody_zmp": checked})
+            results[label] = result
+            patterns.setdefault(mode, pattern)
         plot_torso_compare(results, stage / "torso_compare.png")
         plot_iamr_compare(patterns, stage / "iamr_compare.png")
         plot_step_traces(results, stage / "steps.png")
         write_json(stage / "metrics.json", metrics)
         (stage / "comparison.md").write_text(_comparison_md(metrics, config), encoding="utf-8")
-        report(len(modes), 0.0, "done")
+        report(len(runs), 0.0, "done")
     return metrics
 
 
@@ -288,8 +338,11 @@ def _comparison_md(metrics: Mapping[str, Mapping[str, Any]], config: Config) -> 
         f"Straight walk of {gait.steps} steps, stride {gait.stride_m} m, single support "
         f"{gait.single_support_s} s, double support {gait.double_support_s} s, ZMP reference "
         f"({gait.zmp_x_m}, ±{gait.zmp_y_m}) m from the sole center; MuJoCo, 1 ms physics and "
-        "control, position servos tracking the pattern's joint angles, no feedback "
-        "stabilizer. Everything but the IAMR mode is equal.",
+        "control, position servos tracking the pattern's joint angles, simulation profile "
+        f"'{config.simulation.profile}' (seed {config.simulation.seed}). The modes run with "
+        f"stabilizer '{config.stabilizer.type}'; a '+dcm' column is the same plan with the "
+        "DCM stabilizer (gains in its metrics.json). Everything but the IAMR mode and the "
+        "stabilizer is equal.",
         "",
         format_table(metrics, markdown=True),
         "",
@@ -317,13 +370,22 @@ def _comparison_md(metrics: Mapping[str, Mapping[str, Any]], config: Config) -> 
 
 
 def demo(
-    out_dir: str | Path = "out/demo", steps: int = 10, progress: bool = True, robot: str = "mari3"
+    out_dir: str | Path = "out/demo",
+    steps: int = 10,
+    progress: bool = True,
+    robot: str = "mari3",
+    stabilizer: str = "none",
+    profile: str = "ideal",
+    seed: int = 0,
 ) -> dict[str, Any]:
     """The paper's walk in the IAMR modes of :data:`COMPARE_MODES`, with a video of ``euler``.
 
     Writes everything :func:`compare` writes into ``out_dir``, with ``walk.mp4`` for
-    mode ``euler``; shows a progress bar on stderr while it works. ``robot`` is the
-    packaged robot (:mod:`ezr.robots`).
+    mode ``euler``, and the ``multibody`` plan once more with the DCM stabilizer (column
+    ``multibody+dcm``, unless ``stabilizer`` is already ``dcm``); shows a progress bar on
+    stderr while it works. ``robot`` is the packaged robot (:mod:`ezr.robots`);
+    ``stabilizer``, ``profile`` and ``seed`` as ``[stabilizer] type`` and
+    ``[simulation]``.
 
     Returns:
         ``metrics`` (``{mode: metrics}``), ``table`` (:func:`format_table`),
@@ -333,7 +395,11 @@ def demo(
 
     if isinstance(steps, bool) or not isinstance(steps, int) or steps < 2:
         raise ConfigError(f"steps={steps!r} must be an integer >= 2")
-    config = Config.for_robot(robot).replace(gait={"steps": steps})
+    config = Config.for_robot(robot).replace(
+        gait={"steps": steps},
+        stabilizer={"type": stabilizer},
+        simulation={"profile": profile, "seed": seed},
+    )
     start = time.perf_counter()
     bar: Any = None
     callback: JobProgress | None = None
@@ -355,7 +421,8 @@ def demo(
 
     try:
         metrics = compare(config, out_dir, modes=COMPARE_MODES, video={"euler"},
-                          progress=callback)  # fmt: skip
+                          progress=callback,
+                          stabilized=() if stabilizer == "dcm" else ("multibody",))  # fmt: skip
     finally:
         if bar is not None:
             bar.close()

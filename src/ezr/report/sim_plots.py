@@ -287,12 +287,63 @@ def plot_zmp(result: SimulationResult, path: str | Path) -> Path:
     return save_figure(fig, path)
 
 
+def plot_stabilizer(result: SimulationResult, path: str | Path) -> Path:
+    """The stabilizer's signals: DCM reference and estimate, planned, corrected and
+    measured ZMP (x and y, world), ankle torques and the CoM correction."""
+    c = result.control
+    fig, axes = _figure(4, 1, figsize=(12, 11), sharex=True)
+    t = result.t
+    ax = axes[0]
+    _decorate(ax, result)
+    for i, (axis, color) in enumerate((("x", "tab:blue"), ("y", "tab:red"))):
+        ax.plot(t, c["dcm_ref"][:, i], color=color, lw=1.4, label=f"DCM {axis} reference")
+        ax.plot(t, c["dcm"][:, i], color=color, lw=1.0, ls=":", label=f"DCM {axis} estimated")
+    ax.set_ylabel("DCM [m]")
+    ax = axes[1]
+    _decorate(ax, result, label=False)
+    for i, (axis, color) in enumerate((("x", "tab:blue"), ("y", "tab:red"))):
+        ax.plot(t, c["zmp_ref"][:, i], color="k", lw=0.8, ls="--",
+                label="ZMP planned" if i == 0 else None)  # fmt: skip
+        ax.plot(t, c["zmp_desired"][:, i], color=color, lw=1.4, label=f"ZMP {axis} corrected")
+        ax.plot(t, result.zmp[:, i], color=color, lw=0.7, alpha=0.6,
+                label=f"ZMP {axis} measured (simulator)")  # fmt: skip
+    ax.set_ylabel("ZMP [m]")
+    ax = axes[2]
+    _decorate(ax, result, label=False)
+    for f, (foot, color) in enumerate((("left", "tab:blue"), ("right", "tab:red"))):
+        ax.plot(t, c["ankle_torque"][:, f, 0], color=color, lw=1.0,
+                label=f"{foot} ankle, about x (roll)")  # fmt: skip
+        ax.plot(t, c["ankle_torque"][:, f, 1], color=color, lw=1.0, ls="--",
+                label=f"{foot} ankle, about y (pitch)")  # fmt: skip
+    ax.set_ylabel("floor torque about\nsole center (F/T) [N·m]")
+    ax = axes[3]
+    _decorate(ax, result, label=False)
+    ax.plot(t, 1000 * c["com_correction"][:, 0], color="tab:blue", label="CoM correction x")
+    ax.plot(t, 1000 * c["com_correction"][:, 1], color="tab:red", label="CoM correction y")
+    ax.set_ylabel("CoM correction [mm]")
+    axes[-1].set_xlabel("t [s]")
+    for ax in axes:
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, borderaxespad=0.0)
+    gains = result.meta.get("stabilizer_gains") or {}
+    axes[0].set_title(
+        f"DCM stabilizer, {_label(result)}, profile '{result.meta.get('profile', 'ideal')}'\n"
+        f"k = {gains.get('dcm_gain_per_s', float('nan')):g} /s, "
+        f"D = {gains.get('ankle_damping_nms_per_rad', float('nan')):g} N·m·s/rad",
+        fontsize=10,
+    )
+    return save_figure(fig, path)
+
+
 def plot_simulation(result: SimulationResult, out_dir: str | Path) -> list[Path]:
-    """Write every single-run figure (:data:`FIGURE_NAMES`) into ``out_dir``."""
+    """Write every single-run figure (:data:`FIGURE_NAMES`, and ``stabilizer.png`` when a
+    stabilizer ran) into ``out_dir``."""
     out = Path(out_dir)
-    return [
+    paths = [
         plot_grf(result, out / "grf.png"),
         plot_torso(result, out / "torso.png"),
         plot_com(result, out / "com.png"),
         plot_zmp(result, out / "zmp.png"),
     ]
+    if result.control:
+        paths.append(plot_stabilizer(result, out / "stabilizer.png"))
+    return paths
