@@ -87,7 +87,9 @@ def test_compare_unknown_mode(tmp_path: Path) -> None:
 def test_demo_two_steps_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "demo"
     summary = demo(out_dir=out, steps=2, progress=True)
-    assert set(summary["metrics"]) == {"euler", "zero", "multibody"}
+    assert set(summary["metrics"]) == {"euler", "zero", "multibody", "multibody+dcm"}
+    assert summary["metrics"]["multibody+dcm"]["stabilizer"] == "dcm"
+    _check_png(out / "multibody+dcm" / "stabilizer.png")
     for mode in ("euler", "zero", "multibody"):
         for name in FIGURES:
             _check_png(out / mode / name)
@@ -100,9 +102,9 @@ def test_demo_two_steps_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture
     _check_png(out / "iamr_compare.png")
     _check_png(out / "steps.png")
     both = json.loads((out / "metrics.json").read_text())
-    assert set(both) == {"euler", "zero", "multibody"}
+    assert set(both) == {"euler", "zero", "multibody", "multibody+dcm"}
     table = (out / "comparison.md").read_text()
-    assert "| metric | euler | zero | multibody |" in table
+    assert "| metric | euler | zero | multibody | multibody+dcm |" in table
     assert "torso roll p-p" in summary["table"]
     assert "plan: multibody ZMP error RMS x" in summary["table"]
     assert both["multibody"]["multibody_zmp"]["iterations"] >= 2

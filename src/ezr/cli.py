@@ -77,8 +77,9 @@ def _add_loop_args(p: argparse.ArgumentParser) -> None:
         help="simulated robot: ideal (as planned; default) or hardware (softer servos, "
         "friction, sensor delay and noise, mass/CoM errors, softer feet)",
     )
-    p.add_argument("--seed", type=int, metavar="N",
-                   help="seed of the hardware profile's noise and model errors (default 0)")  # fmt: skip
+    p.add_argument(
+        "--seed", type=int, metavar="N", help="seed of the hardware profile's draws (default 0)"
+    )
 
 
 def _loop_config(config: Config, args: argparse.Namespace) -> Config:
@@ -240,10 +241,9 @@ def _cmd_plan(args: argparse.Namespace) -> None:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> None:
-    from ezr.workflows import format_table, simulate_pattern_file
-
     from ezr.config_file import config_from_dict
     from ezr.pattern import Pattern
+    from ezr.workflows import format_table, simulate_pattern_file
 
     if args.config is not None:
         config = load_config(args.config)

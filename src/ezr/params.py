@@ -322,9 +322,9 @@ def _stored_robot_params(name: str) -> RobotParams:
 
 @dataclass(frozen=True)
 class Config:
-    """Everything a walk needs: the robot, the gait, the planner settings, and for the
-    closed loop the stabilizer and the simulation profile.
+    """Everything a walk needs: robot, gait, planner, and the closed loop's settings.
 
+    The closed loop's are the stabilizer and the simulation profile.
     The default robot is the packaged MARI-3-class model, its mass, CoM height and CoM
     inertia computed by MuJoCo (:func:`model_robot_params`).
     """

@@ -255,9 +255,10 @@ def compare(
         modes: IAMR modes to compare, the paper's (``euler``) first by convention.
         video: True for a video of every mode, False for none, or the modes to film.
         progress: called as ``progress(fraction_done, what)``.
+        stabilized: modes to run once more with the DCM stabilizer.
 
     Returns:
-        ``{mode: metrics}``.
+        ``{mode: metrics}`` (and ``{mode+dcm: metrics}``).
 
     Raises:
         ConfigError: an unknown mode.

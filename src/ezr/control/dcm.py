@@ -224,8 +224,11 @@ class DcmStabilizer:
 
     # ------------------------------------------------------------------ the tick
     def __call__(self, k: int, record: SensorRecord, ctrl: _FloatArray) -> None:
-        """Overwrite ``ctrl`` (the (nj,) joint targets of tick ``k``, the reference's
-        column order) [rad] with the stabilized targets."""
+        """Overwrite the tick's joint targets with the stabilized ones.
+
+        ``ctrl`` is the (nj,) planned joint targets of tick ``k`` in the reference's
+        column order [rad].
+        """
         p, ref, dt, om = self.params, self.ref, self.dt, self.omega
         est = self.estimator.update(record)
         support = int(ref.support[k])
@@ -334,7 +337,10 @@ class DcmStabilizer:
         log["zmp_estimated"][k] = est.zmp
         log["com_estimated"][k] = est.com
         log["com_correction"][k] = self.delta_c
-        log["foot_height_offset"][k] = (left[2] - ref.foot_left[k, 2], right[2] - ref.foot_right[k, 2])
+        log["foot_height_offset"][k] = (
+            left[2] - ref.foot_left[k, 2],
+            right[2] - ref.foot_right[k, 2],
+        )
         log["ankle_offset"][k] = self.ankle
         log["ankle_torque"][k] = torque
         log["contact"][k] = est.contact

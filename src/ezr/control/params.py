@@ -60,8 +60,8 @@ class StabilizerParams:
     """
 
     type: StabilizerName = "none"
-    dcm_gain_per_s: float = 4.0
-    dcm_integral_gain_per_s: float = 2.0
+    dcm_gain_per_s: float = 2.0
+    dcm_integral_gain_per_s: float = 0.0
     zmp_margin_m: float = 0.015
     max_com_offset_m: float = 0.05
     ankle_damping_nms_per_rad: float = 150.0

@@ -288,8 +288,11 @@ def plot_zmp(result: SimulationResult, path: str | Path) -> Path:
 
 
 def plot_stabilizer(result: SimulationResult, path: str | Path) -> Path:
-    """The stabilizer's signals: DCM reference and estimate, planned, corrected and
-    measured ZMP (x and y, world), ankle torques and the CoM correction."""
+    """The stabilizer's signals over the walk.
+
+    DCM reference and estimate, planned, corrected and measured ZMP (x and y, world),
+    ankle torques and the CoM correction.
+    """
     c = result.control
     fig, axes = _figure(4, 1, figsize=(12, 11), sharex=True)
     t = result.t
@@ -335,8 +338,10 @@ def plot_stabilizer(result: SimulationResult, path: str | Path) -> Path:
 
 
 def plot_simulation(result: SimulationResult, out_dir: str | Path) -> list[Path]:
-    """Write every single-run figure (:data:`FIGURE_NAMES`, and ``stabilizer.png`` when a
-    stabilizer ran) into ``out_dir``."""
+    """Write every single-run figure into ``out_dir``.
+
+    :data:`FIGURE_NAMES`, and ``stabilizer.png`` when a stabilizer ran.
+    """
     out = Path(out_dir)
     paths = [
         plot_grf(result, out / "grf.png"),

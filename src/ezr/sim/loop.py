@@ -72,8 +72,11 @@ class Stabilizer(Protocol):
         """Take the plan at the control ticks and reset the controller's state."""
 
     def __call__(self, k: int, record: SensorRecord, ctrl: NDArray[np.float64]) -> None:
-        """Modify ``ctrl`` (the (nj,) joint targets of tick ``k`` [rad], in the pattern's
-        joint order) in place."""
+        """Modify the tick's joint targets in place.
+
+        ``ctrl`` is the (nj,) joint targets of tick ``k`` [rad], in the pattern's joint
+        order.
+        """
 
     def log(self, n: int | None = None) -> dict[str, NDArray[np.float64]]:
         """Internal signals of the first ``n`` ticks, by name (saved with the run)."""
@@ -103,6 +106,7 @@ class Push:
             raise ConfigError(f"push duration_s={self.duration_s} must be > 0")
 
     def to_dict(self) -> dict[str, Any]:
+        """The push as plain data (for the run's meta)."""
         return {"force_n": list(self.force), "start_s": self.start_s,
                 "duration_s": self.duration_s, "body": self.body}  # fmt: skip
 

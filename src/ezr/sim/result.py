@@ -168,7 +168,7 @@ class SimulationResult:
         """
         names = [f.name for f in dataclasses.fields(cls) if f.name not in _SCALARS]
         arrays, meta = load_npz(path, "simulation", names)
-        control = {k[len(_CONTROL):]: v for k, v in arrays.items() if k.startswith(_CONTROL)}
+        control = {k[len(_CONTROL) :]: v for k, v in arrays.items() if k.startswith(_CONTROL)}
         fell = bool(meta.pop("fell"))
         fall_time = meta.pop("fall_time")
         return cls(
@@ -294,7 +294,9 @@ class SimulationResult:
         if est is None or dcm is None or len(self) < 3:
             return {"estimator_com_rms_m": None, "estimator_dcm_rms_m": None}
         dt = float(self.t[1] - self.t[0])
-        z = float(np.mean(self.com_ref[:, 2] - 0.5 * (self.sole_left[0, 2] + self.sole_right[0, 2])))
+        z = float(
+            np.mean(self.com_ref[:, 2] - 0.5 * (self.sole_left[0, 2] + self.sole_right[0, 2]))
+        )
         omega = np.sqrt(float(self.meta.get("gravity", 9.81)) / z)
         truth = self.com[:, :2] + np.gradient(self.com[:, :2], dt, axis=0) / omega
         ok = np.isfinite(est[:, 0]) & np.isfinite(dcm[:, 0])

@@ -1,0 +1,75 @@
+"""The closed-loop targets of the README's "Closing the loop" table (issue 10).
+
+Run: ``.venv/bin/python benchmarks/closed_loop_targets.py``. Default gait, 20 steps:
+
+1. ideal profile, ``multibody`` plan, DCM stabilizer;
+2. hardware profile (seed 0), ``multibody`` plan, DCM stabilizer;
+3. hardware profile, open loop (``none``), in every IAMR mode of the comparison;
+
+then lateral pushes (+y, 0.1 s, at the middle of the 2nd single support of a 4-step
+``multibody`` walk, ideal profile) with and without the stabilizer.
+"""
+
+from __future__ import annotations
+
+from ezr.control.dcm import DcmStabilizer
+from ezr.control.params import StabilizerParams
+from ezr.params import Config
+from ezr.pipeline import plan_pattern
+from ezr.sim.loop import Push
+from ezr.sim.simulate import simulate
+
+KEYS = (
+    ("fell", "fell", 1.0, ""),
+    ("zmp_inside_support_ratio", "inside %", 100.0, ".1f"),
+    ("zmp_on_edge_ratio", "edge %", 100.0, ".1f"),
+    ("swing_contact_ratio", "swing on floor %", 100.0, ".1f"),
+    ("com_rms_error_m", "CoM RMS mm", 1000.0, ".1f"),
+    ("torso_roll_pp_deg", "roll p-p deg", 1.0, ".2f"),
+    ("torso_pitch_pp_deg", "pitch p-p deg", 1.0, ".2f"),
+    ("foot_tilt_max_deg", "tilt deg", 1.0, ".2f"),
+    ("estimator_com_rms_m", "est. CoM mm", 1000.0, ".1f"),
+)
+
+
+def _row(label: str, metrics: dict) -> str:  # type: ignore[type-arg]
+    cells = []
+    for key, _, scale, fmt in KEYS:
+        value = metrics[key]
+        if key == "fell":
+            cells.append(f"{metrics['fall_time_s']:.2f} s" if value else "no")
+        elif value is None:
+            cells.append("n/a")
+        else:
+            cells.append(format(value * scale, fmt))
+    return f"| {label} | " + " | ".join(cells) + " |"
+
+
+def main() -> None:
+    print("| run | " + " | ".join(name for _, name, _, _ in KEYS) + " |")
+    print("|---|" + "---|" * len(KEYS))
+    patterns = {
+        mode: plan_pattern(Config().replace(gait={"steps": 20}, planner={"iamr_mode": mode}))
+        for mode in ("euler", "zero", "multibody")
+    }
+    dcm = StabilizerParams(type="dcm")
+    for profile in ("ideal", "hardware"):
+        result = simulate(patterns["multibody"], stabilizer=DcmStabilizer(dcm), profile=profile)
+        print(_row(f"{profile}, multibody + dcm", result.metrics()))
+    for mode, pattern in patterns.items():
+        print(_row(f"hardware, {mode}, none", simulate(pattern, profile="hardware").metrics()))
+    short = plan_pattern(Config().replace(gait={"steps": 4}, planner={"iamr_mode": "multibody"}))
+    singles = [p for p in short.phases if p["kind"] == "single"]
+    t_push = 0.5 * (singles[1]["t_start"] + singles[1]["t_end"])
+    print()
+    print("| lateral push [N] | none | dcm |")
+    print("|---|---|---|")
+    for force in (60.0, 100.0, 140.0):
+        push = Push(force=(0.0, force, 0.0), start_s=t_push)
+        none = simulate(short, push=push).fell
+        closed = simulate(short, push=push, stabilizer=DcmStabilizer(dcm)).fell
+        print(f"| {force:g} | {'falls' if none else 'walks'} | {'falls' if closed else 'walks'} |")
+
+
+if __name__ == "__main__":
+    main()

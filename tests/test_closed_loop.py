@@ -1,0 +1,183 @@
+"""The closed loop: sensors, estimator, DCM stabilizer, simulation profiles, pushes."""
+
+from __future__ import annotations
+
+import ast
+import dataclasses
+import inspect
+import typing
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import ezr.control
+from ezr.control.dcm import DcmStabilizer, clamp_to_feet
+from ezr.control.params import StabilizerParams
+from ezr.control.records import SensorRecord
+from ezr.errors import ConfigError
+from ezr.params import Config
+from ezr.pipeline import plan_pattern
+from ezr.sim.loop import Push
+from ezr.sim.simulate import simulate
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def walk4():  # type: ignore[no-untyped-def]
+    return plan_pattern(Config().replace(gait={"steps": 4}, planner={"iamr_mode": "multibody"}))
+
+
+@pytest.fixture(scope="module")
+def dcm_run(walk4):  # type: ignore[no-untyped-def]
+    return simulate(walk4, stabilizer=DcmStabilizer(StabilizerParams(type="dcm")))
+
+
+def _mid_single_support(pattern, number: int = 1) -> float:  # type: ignore[no-untyped-def]
+    singles = [p for p in pattern.phases if p["kind"] == "single"]
+    phase = singles[number]
+    return 0.5 * (phase["t_start"] + phase["t_end"])
+
+
+def test_estimator_recovers_com_and_dcm_against_ground_truth(dcm_run) -> None:  # type: ignore[no-untyped-def]
+    m = dcm_run.metrics()
+    # Stated tolerances (README): CoM within 5 mm RMS, DCM within 10 mm RMS over the walk.
+    assert m["estimator_com_rms_m"] < 0.005
+    assert m["estimator_dcm_rms_m"] < 0.010
+    est = dcm_run.control["com_estimated"]
+    assert np.max(np.abs(est[:, 2] - dcm_run.com[:, 2])) < 0.005  # height too
+
+
+def test_dcm_short_walk_meets_the_shares(dcm_run) -> None:  # type: ignore[no-untyped-def]
+    m = dcm_run.metrics()
+    assert not m["fell"]
+    assert m["zmp_inside_support_ratio"] >= 0.995
+    assert m["zmp_on_edge_ratio"] <= 0.01
+    assert m["swing_contact_ratio"] <= 0.01
+    assert m["stabilizer"] == "dcm"
+    assert dcm_run.meta["stabilizer_gains"]["dcm_gain_per_s"] == StabilizerParams().dcm_gain_per_s
+
+
+def test_dcm_survives_a_lateral_push_at_mid_single_support(walk4) -> None:  # type: ignore[no-untyped-def]
+    push = Push(force=(0.0, 40.0, 0.0), start_s=_mid_single_support(walk4), duration_s=0.1)
+    closed = simulate(walk4, push=push, stabilizer=DcmStabilizer(StabilizerParams(type="dcm")))
+    assert not closed.fell
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="not met (issue 10): at 100-140 N the DCM stabilizer falls where open loop "
+    "survives 100 N; the ZMP saturates at the sole edge and the CoM correction follows the fall",
+)
+def test_lateral_push_that_fells_open_loop_is_survived_with_dcm(walk4) -> None:  # type: ignore[no-untyped-def]
+    push = Push(force=(0.0, 140.0, 0.0), start_s=_mid_single_support(walk4), duration_s=0.1)
+    open_loop = simulate(walk4, push=push)
+    closed = simulate(walk4, push=push, stabilizer=DcmStabilizer(StabilizerParams(type="dcm")))
+    assert open_loop.fell
+    assert not closed.fell
+    assert closed.meta["push"]["force_n"] == [0.0, 140.0, 0.0]
+
+
+def test_controller_receives_a_sensor_record_not_the_simulator_state() -> None:
+    hints = typing.get_type_hints(DcmStabilizer.__call__)
+    assert hints["record"] is SensorRecord
+    fields = {f.name for f in dataclasses.fields(SensorRecord)}
+    assert fields == {"t", "encoders", "imu_quat", "imu_gyro", "imu_accel", "ft_force",
+                      "ft_torque"}  # fmt: skip
+    # No module of ezr.control imports the simulator side or touches MjData.
+    for path in Path(inspect.getfile(ezr.control)).parent.glob("*.py"):
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and node.module:
+                assert not node.module.startswith("ezr.sim"), path.name
+            if isinstance(node, ast.Import):
+                assert not any(a.name.startswith("ezr.sim") for a in node.names), path.name
+        assert "MjData(m" not in path.read_text() or path.name == "estimator.py"
+        assert "data.qvel" not in path.read_text() and "subtree_linvel" not in path.read_text()
+
+
+def test_hardware_profile_is_bit_identical_for_the_same_seed(walk4) -> None:  # type: ignore[no-untyped-def]
+    def run(seed: int):  # type: ignore[no-untyped-def]
+        stab = DcmStabilizer(StabilizerParams(type="dcm"))
+        return simulate(walk4, stabilizer=stab, profile="hardware", seed=seed)
+
+    a, b, c = run(3), run(3), run(4)
+    assert a.meta["profile"] == "hardware" and a.meta["seed"] == 3
+    np.testing.assert_array_equal(a.qpos, b.qpos)
+    np.testing.assert_array_equal(a.control["dcm"], b.control["dcm"])
+    n = min(len(a), len(c))
+    assert not np.array_equal(a.qpos[:n], c.qpos[:n])
+
+
+def test_hardware_profile_changes_the_simulated_robot_only() -> None:
+    import mujoco
+
+    from ezr.robots.model import load_model
+    from ezr.sim.profile import HARDWARE, simulated_model
+
+    nominal = load_model()
+    mass = float(mujoco.mj_getTotalmass(nominal))
+    sim = simulated_model(nominal, HARDWARE, np.random.default_rng(0))
+    assert float(mujoco.mj_getTotalmass(nominal)) == mass  # the planning model is untouched
+    ratio = sim.body_mass[1:] / nominal.body_mass[1:]
+    assert np.all(np.abs(ratio - 1.0) <= 0.05 + 1e-12) and np.any(ratio != 1.0)
+    np.testing.assert_allclose(sim.actuator_gainprm[:, 0], 0.25 * nominal.actuator_gainprm[:, 0])
+
+
+def test_ankle_sensor_gives_the_floor_wrench_when_standing() -> None:
+    import mujoco
+
+    from ezr.robots.model import load_model
+
+    m = load_model()
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, m.key("stand").id)
+    for _ in range(500):
+        mujoco.mj_step(m, d)
+    weight = mujoco.mj_getTotalmass(m) * 9.81
+    foot = m.body_subtreemass[m.body("left_foot").id] * 9.81
+    fz = -d.sensor("left_ft_force").data[2] - d.sensor("right_ft_force").data[2]
+    assert fz + 2 * foot == pytest.approx(weight, rel=1e-3)
+
+
+def test_clamp_to_feet() -> None:
+    centers = np.array([[0.0, 0.08], [0.0, -0.08]])
+    half = np.array([0.1, 0.05])
+    np.testing.assert_allclose(clamp_to_feet(np.array([0.3, 0.1]), centers, half, (0,)),
+                               [0.1, 0.1])  # fmt: skip
+    inside = np.array([0.05, 0.0])
+    np.testing.assert_allclose(clamp_to_feet(inside, centers, half, (0, 1)), inside)
+    np.testing.assert_allclose(clamp_to_feet(np.array([0.0, -0.5]), centers, half, (0, 1)),
+                               [0.0, -0.13])  # fmt: skip
+
+
+def test_stabilizer_and_profile_parameters_are_checked() -> None:
+    from ezr.config_file import config_from_dict
+
+    with pytest.raises(ConfigError, match="type"):
+        config_from_dict({"stabilizer": {"type": "lqr"}})
+    with pytest.raises(ConfigError, match="profile"):
+        config_from_dict({"simulation": {"profile": "real"}})
+    with pytest.raises(ConfigError, match="dcm_gain_per_s"):
+        config_from_dict({"stabilizer": {"dcm_gain_per_s": -1.0}})
+    with pytest.raises(ConfigError, match="unknown parameter"):
+        config_from_dict({"stabilizer": {"gain": 1.0}})
+    with pytest.raises(ConfigError, match="duration_s"):
+        Push(force=(1.0, 0.0, 0.0), start_s=1.0, duration_s=0.0)
+
+
+def test_cli_simulate_with_dcm(tmp_path: Path) -> None:
+    from ezr.cli import main
+
+    plan = tmp_path / "plan"
+    assert main(["plan", "--steps", "2", "--iamr", "multibody", "--out", str(plan)]) == 0
+    out = tmp_path / "sim"
+    args = ["simulate", "--pattern", str(plan / "pattern.npz"), "--out", str(out), "--no-video"]
+    rc = main([*args, "--stabilizer", "dcm", "--profile", "hardware", "--seed", "1"])
+    assert rc == 0
+    assert (out / "stabilizer.png").is_file()
+    import json
+
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["stabilizer"] == "dcm" and metrics["profile"] == "hardware"
