@@ -83,7 +83,7 @@ def load_model(scene: bool = True, robot: str = "mari3") -> mujoco.MjModel:
     try:
         with resources.as_file(root) as folder:
             spec = mujoco.MjSpec.from_file(str(folder / name))
-            add_sensors(spec, foot_bodies(spec.compile()))
+            add_sensors(spec, foot_bodies(spec))
             return spec.compile()
     except (ValueError, FileNotFoundError) as exc:
         raise SimulationError(f"cannot load model {entry.model_dir}/{name}: {exc}") from exc

@@ -38,15 +38,10 @@ def encoder_name(joint: str) -> str:
     return f"encoder_{joint}"
 
 
-def foot_bodies(model: mujoco.MjModel) -> dict[str, str]:
+def foot_bodies(spec: mujoco.MjSpec) -> dict[str, str]:
     """The bodies that carry the sole collision boxes (``<side>_foot_collision``)."""
-    import mujoco
-
-    out = {}
-    for side in ("left", "right"):
-        body = int(model.geom_bodyid[model.geom(f"{side}_foot_collision").id])
-        out[side] = str(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, body))
-    return out
+    return {side: str(spec.geom(f"{side}_foot_collision").parent.name)
+            for side in ("left", "right")}  # fmt: skip
 
 
 def add_sensors(spec: mujoco.MjSpec, feet: dict[str, str]) -> None:

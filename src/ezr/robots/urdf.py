@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ezr.errors import ConfigError
-from ezr.robots.sensors import add_sensors, foot_bodies
+from ezr.robots.sensors import add_sensors
 
 if TYPE_CHECKING:
     import mujoco
@@ -157,7 +157,7 @@ def _assemble(
             contype=0, conaffinity=1, rgba=[0.35, 0.4, 0.45, 1.0],
         )  # fmt: skip
         spec.worldbody.add_light(pos=[0, 0, 3], dir=[0, 0, -1])
-    add_sensors(spec, foot_bodies(spec.compile()))
+    add_sensors(spec, feet.body)
     qpos = _stand(spec.compile(), legs)
     spec.add_key(name="stand", qpos=qpos.tolist(), ctrl=qpos[7:].tolist())
     return spec.compile()

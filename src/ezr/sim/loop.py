@@ -137,7 +137,6 @@ class _ClosedLoop:
         pattern.validate()  # finite joint targets, shapes, monotonic time: or PatternError
         if model is None:
             model = load_model(scene=True, robot=pattern.robot)
-        self.nominal = model
         self.profile = profile
         self.seed = int(seed)
         self.rng = np.random.default_rng(self.seed)
