@@ -143,7 +143,6 @@ class CoMIK:
         else:
             self.q_stand = expand_heuristic([0.0, -0.4, -0.4, 0.0, -0.4, -0.4])
         self._sample_target = np.zeros((1, 6))
-        self._no_guess = np.zeros((0, 6))
 
     # ---------------------------------------------------------------- kinematics
     def fk(self, q13: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
@@ -194,6 +193,14 @@ class CoMIK:
         return jac
 
     # ---------------------------------------------------------------- solving
+    def _joint_rows(self, q6: _FloatArray) -> _FloatArray:
+        """(N, 13) joint angles of (N, 6) heuristic coordinates ``Q``, (17) exactly."""
+        q = (self._hmap @ q6.T).T
+        # Exact heuristic: ankle rolls are the negated hip rolls.
+        q[:, _R_ANKLE_ROLL] = -q[:, _R_HIP_ROLL]
+        q[:, _L_ANKLE_ROLL] = -q[:, _L_HIP_ROLL]
+        return q
+
     def _run(
         self,
         targets: _FloatArray,
@@ -323,13 +330,8 @@ class CoMIK:
                 raise KinematicsError(f"q_guess has shape {qg.shape}: expected ({n}, 13)")
             guesses = np.ascontiguousarray(qg[:, list(_FREE)])
         q6, iters, sole = self._run(targets, self._start(q0), t, True, guesses)
-        q = (self._hmap @ q6.T).T
-        # Exact heuristic: ankle rolls are the negated hip rolls.
-        q[:, _R_ANKLE_ROLL] = -q[:, _R_HIP_ROLL]
-        q[:, _L_ANKLE_ROLL] = -q[:, _L_HIP_ROLL]
-        base_quat = np.zeros((n, 4))
-        base_quat[:, 0] = 1.0
-        return IKResult(t=t, q=q, base_pos=right - sole, base_quat=base_quat, iterations=iters)
+        return IKResult(t=t, q=self._joint_rows(q6), base_pos=right - sole,
+                        base_quat=level_quats(n), iterations=iters)  # fmt: skip
 
     def solve_sample(
         self,
@@ -357,19 +359,8 @@ class CoMIK:
         target = self._sample_target
         target[0, 0:3] = com - foot_right
         target[0, 3:6] = foot_left - foot_right
-        q6, _, sole, fail, status, err = _solve_series(
-            target, q_guess[list(_FREE)], self._no_guess, self.tol_m, self.max_iter,
-            self.max_step_rad, self.min_knee_rad, self.max_cond, False, self._hmap, *self._tree,
-        )  # fmt: skip
-        if fail >= 0:
-            raise KinematicsError(
-                f"online IK failed: CoM target {np.round(com, 4).tolist()} m is unreachable "
-                f"or singular: {_STATUS_TEXT[status]} (residual {err:.3g} m)"
-            )
-        q = self._hmap @ q6[0]
-        q[_R_ANKLE_ROLL] = -q[_R_HIP_ROLL]
-        q[_L_ANKLE_ROLL] = -q[_L_HIP_ROLL]
-        return q, foot_right - sole[0]
+        q6, _, sole = self._run(target, q_guess[list(_FREE)], None, False)
+        return self._joint_rows(q6)[0], foot_right - sole[0]
 
     def newton_step(
         self,
@@ -422,16 +413,18 @@ class CoMIK:
                 f"is unreachable or singular: {_STATUS_TEXT[status]} (need knee >= "
                 f"{self.min_knee_rad} rad and Jacobian condition <= {self.max_cond:g})"
             )
-        q = (self._hmap @ q6.T).T
-        q[:, _R_ANKLE_ROLL] = -q[:, _R_HIP_ROLL]
-        q[:, _L_ANKLE_ROLL] = -q[:, _L_HIP_ROLL]
-        base_quat = np.zeros((n, 4))
-        base_quat[:, 0] = 1.0
         result = IKResult(
-            t=t, q=q, base_pos=right - sole, base_quat=base_quat,
+            t=t, q=self._joint_rows(q6), base_pos=right - sole, base_quat=level_quats(n),
             iterations=np.ones(n, dtype=np.int64),
         )  # fmt: skip
         return result, residual
+
+
+def level_quats(n: int) -> _FloatArray:
+    """(n, 4) identity quaternions (w, x, y, z): the pelvis upright and facing +x."""
+    quats = np.zeros((n, 4))
+    quats[:, 0] = 1.0
+    return quats
 
 
 def reach_hint(config: dict[str, Any]) -> str:

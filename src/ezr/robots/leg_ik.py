@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ezr.errors import KinematicsError
-from ezr.robots.ik import CoMIK, IKResult
+from ezr.robots.ik import CoMIK, IKResult, level_quats
 from ezr.robots.leg_ik_kernel import solve_series, step_series
 from ezr.robots.tree import kinematic_tree
 
@@ -160,15 +160,32 @@ class LegIK:
         t = np.asarray(t, dtype=float)
         targets = self._targets(com_pos, foot_left, foot_right)
         n = t.shape[0]
-        p0 = self.q_stand[0:3] + targets[0, 0:3] - self._com_stand  # stand under the CoM
+        p0 = self._pelvis_under(targets[0, 0:3])
         q0 = self.q_stand[7:].copy()
         if q_guess is None:
-            gp, gq = np.zeros((0, 3)), np.zeros((0, q0.shape[0]))
+            gp, gq = self._no_guess_p, self._no_guess_q
         else:
             gq = np.zeros((n, q0.shape[0]))
             gq[:] = q0
             gq[:, self._joint_col] = np.asarray(q_guess, dtype=float)
-            gp = self.q_stand[0:3] + targets[:, 0:3] - self._com_stand
+            gp = self._pelvis_under(targets[:, 0:3])
+        p, q, iters = self._solve(targets, p0, q0, gp, gq, t)
+        return self._assemble(t, p, q, iters)
+
+    def _pelvis_under(self, com: _FloatArray) -> _FloatArray:
+        """The standing posture's pelvis position(s) moved under CoM target(s) [m]."""
+        return self.q_stand[0:3] + com - self._com_stand
+
+    def _solve(
+        self,
+        targets: _FloatArray,
+        p0: _FloatArray,
+        q0: _FloatArray,
+        gp: _FloatArray,
+        gq: _FloatArray,
+        t: _FloatArray | None,
+    ) -> tuple[_FloatArray, _FloatArray, NDArray[np.int64]]:
+        """The compiled series solve, its failures as :class:`KinematicsError`."""
         try:
             p, q, iters, fail, err = solve_series(
                 targets, p0, q0, gp, gq, self._legs, self.tol_m, self.max_iter,
@@ -177,11 +194,12 @@ class LegIK:
         except np.linalg.LinAlgError:
             raise KinematicsError("the leg Jacobian is singular (a knee straight?)") from None
         if fail >= 0:
+            when = f"t={t[fail]:.4f} s (sample {fail})" if t is not None else "the single solve"
             raise KinematicsError(
-                f"IK failed at t={t[fail]:.4f} s (sample {fail}): residual {err:.3g} after "
-                f"{self.max_iter} iterations (target out of the legs' reach?)"
+                f"IK failed at {when}: residual {err:.3g} after {self.max_iter} iterations "
+                "(target out of the legs' reach?)"
             )
-        return self._assemble(t, p, q, iters)
+        return p, q, iters
 
     def solve_sample(
         self,
@@ -202,19 +220,8 @@ class LegIK:
         targets = self._targets(com[None, :], foot_left[None, :], foot_right[None, :])
         q0 = self.q_stand[7:].copy()
         q0[self._joint_col] = q_guess
-        p0 = self.q_stand[0:3] + com - self._com_stand if base_guess is None else base_guess
-        try:
-            p, q, _, fail, err = solve_series(
-                targets, p0, q0, self._no_guess_p, self._no_guess_q, self._legs, self.tol_m,
-                self.max_iter, self.max_step, self._tree,
-            )  # fmt: skip
-        except np.linalg.LinAlgError:
-            raise KinematicsError("the leg Jacobian is singular (a knee straight?)") from None
-        if fail >= 0:
-            raise KinematicsError(
-                f"online IK failed: CoM target {np.round(com, 4).tolist()} m: residual "
-                f"{err:.3g} (out of the legs' reach?)"
-            )
+        p0 = self._pelvis_under(com) if base_guess is None else base_guess
+        p, q, _ = self._solve(targets, p0, q0, self._no_guess_p, self._no_guess_q, None)
         return q[0, self._joint_col], p[0]
 
     def newton_step(
@@ -237,7 +244,7 @@ class LegIK:
         gq = np.tile(self.q_stand[7:], (n, 1))
         gq[:, self._joint_col] = np.asarray(q_guess, dtype=float)
         if base_guess is None:
-            gp = self.q_stand[0:3] + targets[:, 0:3] - self._com_stand
+            gp = self._pelvis_under(targets[:, 0:3])
         else:
             gp = np.array(base_guess, dtype=float)
         try:
@@ -249,11 +256,10 @@ class LegIK:
     def _assemble(
         self, t: _FloatArray, p: _FloatArray, q: _FloatArray, iters: NDArray[np.int64]
     ) -> IKResult:
-        base_quat = np.zeros((t.shape[0], 4))
-        base_quat[:, 0] = 1.0
         return IKResult(
-            t=t, q=q[:, self._joint_col], base_pos=p, base_quat=base_quat, iterations=iters
-        )
+            t=t, q=q[:, self._joint_col], base_pos=p, base_quat=level_quats(t.shape[0]),
+            iterations=iters,
+        )  # fmt: skip
 
 
 def make_ik(model: mujoco.MjModel, robot: str) -> CoMIK | LegIK:
