@@ -31,6 +31,7 @@ simulator's state. Its internal signals are logged for the figures
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import TYPE_CHECKING
 
@@ -41,6 +42,7 @@ from ezr.control.estimator import Estimator
 from ezr.control.params import StabilizerParams
 from ezr.control.records import Reference, SensorRecord
 from ezr.errors import KinematicsError, SimulationError
+from ezr.polygons import hull_vertices, nearest_point_in_polygon
 
 if TYPE_CHECKING:
     import mujoco
@@ -56,7 +58,6 @@ _LANDING_S = 0.02
 LOG_KEYS: dict[str, tuple[int, ...]] = {
     "dcm_ref": (2,),
     "dcm": (2,),
-    "zmp_ref": (2,),
     "zmp_desired": (2,),
     "zmp_estimated": (2,),
     "com_estimated": (3,),
@@ -69,8 +70,12 @@ LOG_KEYS: dict[str, tuple[int, ...]] = {
 
 
 def clamp_to_feet(
-    point: _FloatArray, centers: _FloatArray, half: _FloatArray, feet: tuple[int, ...]
-) -> _FloatArray:
+    point: _FloatArray,
+    centers: _FloatArray,
+    half: _FloatArray,
+    feet: tuple[int, ...],
+    hull: NDArray[np.intp] | None = None,
+) -> tuple[_FloatArray, NDArray[np.intp] | None]:
     """The point of the feet's convex hull nearest ``point`` (itself when inside).
 
     Args:
@@ -79,54 +84,21 @@ def clamp_to_feet(
         half: (2,) half length and half width of the (level, forward-facing) soles,
             already shrunk by any margin [m].
         feet: the feet that support (indices 0 left, 1 right; one or two).
+        hull: the two feet's hull vertices of the previous call, reused while they fit
+            (:func:`ezr.polygons.hull_vertices`).
+
+    Returns:
+        The nearest point and, for two feet, the hull vertices (None for one foot).
     """
     if len(feet) == 1:
         c = centers[feet[0]]
-        return np.clip(point, c - half, c + half)
+        return np.clip(point, c - half, c + half), None
     corners = np.array(
         [centers[f] + (sx * half[0], sy * half[1]) for f in feet
          for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
     )  # fmt: skip
-    hull = _hull(corners)
-    inside = True
-    n = hull.shape[0]
-    for i in range(n):
-        a, b = hull[i], hull[(i + 1) % n]
-        if (b[0] - a[0]) * (point[1] - a[1]) - (b[1] - a[1]) * (point[0] - a[0]) < 0.0:
-            inside = False
-            break
-    if inside:
-        return np.array(point, dtype=float)
-    best, best_d = point, math.inf
-    for i in range(n):
-        a, b = hull[i], hull[(i + 1) % n]
-        ab = b - a
-        s = float(np.clip(np.dot(point - a, ab) / max(np.dot(ab, ab), 1e-18), 0.0, 1.0))
-        q = a + s * ab
-        dist = float(np.hypot(*(point - q)))
-        if dist < best_d:
-            best, best_d = q, dist
-    return np.array(best, dtype=float)
-
-
-def _hull(points: _FloatArray) -> _FloatArray:
-    """Convex hull, counter-clockwise (Andrew's monotone chain)."""
-    pts = sorted(map(tuple, points))
-
-    def cross(o: tuple[float, ...], a: tuple[float, ...], b: tuple[float, ...]) -> float:
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-    lower: list[tuple[float, ...]] = []
-    for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
-            lower.pop()
-        lower.append(p)
-    upper: list[tuple[float, ...]] = []
-    for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
-            upper.pop()
-        upper.append(p)
-    return np.array(lower[:-1] + upper[:-1])
+    hull = hull_vertices(corners, hull)
+    return nearest_point_in_polygon(point, corners[hull]), hull
 
 
 class DcmStabilizer:
@@ -163,22 +135,7 @@ class DcmStabilizer:
         self.ankle_joints = {side: (legs[side][5], legs[side][4]) for side in ("left", "right")}
         foot = self.model.geom_size[self.model.geom("left_foot_collision").id]
         self.foot_half = np.array([foot[0], foot[1]])
-        self.gains = {
-            "dcm_gain_per_s": params.dcm_gain_per_s,
-            "dcm_integral_gain_per_s": params.dcm_integral_gain_per_s,
-            "zmp_margin_m": params.zmp_margin_m,
-            "max_com_offset_m": params.max_com_offset_m,
-            "ankle_damping_nms_per_rad": params.ankle_damping_nms_per_rad,
-            "ankle_recovery_s": params.ankle_recovery_s,
-            "max_ankle_offset_rad": params.max_ankle_offset_rad,
-            "observer_bandwidth_hz": params.observer_bandwidth_hz,
-            "force_gain_m_per_ns": params.force_gain_m_per_ns,
-            "force_recovery_s": params.force_recovery_s,
-            "swing_gain_per_s": params.swing_gain_per_s,
-            "landing_clearance_m": params.landing_clearance_m,
-            "max_height_offset_m": params.max_height_offset_m,
-            "contact_ratio": params.contact_ratio,
-        }
+        self.gains = {k: float(v) for k, v in dataclasses.asdict(params).items() if k != "type"}
 
     # ------------------------------------------------------------------ set-up
     def start(self, reference: Reference) -> None:
@@ -189,7 +146,6 @@ class DcmStabilizer:
         self.dt = float(ref.t[1] - ref.t[0]) if n > 1 else 0.001
         sole_z = 0.5 * (ref.foot_left[0, 2] + ref.foot_right[0, 2])
         z_c = float(ref.com[0, 2] - sole_z) if self._com_height is None else self._com_height
-        self.omega = math.sqrt(ref.gravity / z_c)
         p = self.params
         self.estimator = Estimator(
             self.model,
@@ -201,13 +157,15 @@ class DcmStabilizer:
             observer_bandwidth_hz=p.observer_bandwidth_hz,
             contact_ratio=p.contact_ratio,
         )
-        self.estimator.reset(ref.foot_left[0], ref.foot_right[0], ref.com[0])
+        self.estimator.reset(ref.foot_left[0], ref.foot_right[0])
+        self.omega = self.estimator.omega
         names = list(ref.joint_names)
         self.ankle_col = np.array(
             [[names.index(self.ankle_joints[s][j]) for j in range(2)] for s in ("left", "right")]
         )
         self.dcm_ref = ref.com[:, :2] + ref.com_vel[:, :2] / self.omega
         self.shrunk = np.maximum(self.foot_half - p.zmp_margin_m, 1e-3)
+        self._hull: NDArray[np.intp] | None = None
         self.z_diff = 0.0
         self.swing_dz = 0.0
         self.delta_c = np.zeros(2)
@@ -240,7 +198,7 @@ class DcmStabilizer:
         desired = zmp_ref + (1.0 + p.dcm_gain_per_s / om) * error
         desired += p.dcm_integral_gain_per_s * self.integral
         centers = est.sole[:, :2]
-        clamped = clamp_to_feet(desired, centers, self.shrunk, feet)
+        clamped, self._hull = clamp_to_feet(desired, centers, self.shrunk, feet, self._hull)
         if np.array_equal(clamped, desired):  # no wind-up while saturated
             self.integral += error * dt
         desired = clamped
@@ -259,8 +217,7 @@ class DcmStabilizer:
         # Foot heights: in double support the legs share the load as the corrected ZMP
         # asks (foot force difference control); in single support the swing sole keeps
         # its planned height above the support sole's plane (IMU and encoders).
-        left = ref.foot_left[k].copy()
-        right = ref.foot_right[k].copy()
+        soles = np.array([ref.foot_left[k], ref.foot_right[k]])  # left, right
         fz = est.normal_force
         if len(feet) == 2:
             axis = centers[0] - centers[1]
@@ -272,29 +229,26 @@ class DcmStabilizer:
             rate = 0.0
         self.z_diff += (rate - self.z_diff / p.force_recovery_s) * dt
         self.z_diff = float(np.clip(self.z_diff, -p.max_height_offset_m, p.max_height_offset_m))
-        left[2] -= 0.5 * self.z_diff
-        right[2] += 0.5 * self.z_diff
+        soles[0, 2] -= 0.5 * self.z_diff
+        soles[1, 2] += 0.5 * self.z_diff
         if len(feet) == 1:
-            swing = 1 - feet[0]
-            planned = (right if swing else left)[2] - (left if swing else right)[2]
-            measured = est.sole[swing, 2] - est.sole[feet[0], 2] - self.swing_dz
+            stance = feet[0]
+            swing = 1 - stance
+            planned = soles[swing, 2] - soles[stance, 2]
+            measured = est.sole[swing, 2] - est.sole[stance, 2] - self.swing_dz
             planned += p.landing_clearance_m
             self.swing_dz += p.swing_gain_per_s * dt * (planned - measured - self.swing_dz)
+            self.swing_dz = float(np.clip(self.swing_dz, -p.max_height_offset_m,
+                                          p.max_height_offset_m))  # fmt: skip
+            soles[swing, 2] += self.swing_dz
         else:  # the foot that swung comes down on the floor within a few ticks
             self.swing_dz -= self.swing_dz / _LANDING_S * dt
-            swing = -1
-        self.swing_dz = float(np.clip(self.swing_dz, -p.max_height_offset_m,
-                                      p.max_height_offset_m))  # fmt: skip
-        if swing == 0:
-            left[2] += self.swing_dz
-        elif swing == 1:
-            right[2] += self.swing_dz
 
         # Online IK for the corrected CoM and the feet.
         com = ref.com[k].copy()
         com[:2] += self.delta_c
         try:
-            q, base = self.ik.solve_sample(com, left, right, self.q_last, self.base_last)
+            q, base = self.ik.solve_sample(com, soles[0], soles[1], self.q_last, self.base_last)
         except KinematicsError as exc:
             raise SimulationError(f"DCM stabilizer at t={ref.t[k]:.3f} s: {exc}") from None
         self.q_last, self.base_last = q, base
@@ -332,14 +286,13 @@ class DcmStabilizer:
         log = self._log
         log["dcm_ref"][k] = self.dcm_ref[k]
         log["dcm"][k] = est.dcm
-        log["zmp_ref"][k] = zmp_ref
         log["zmp_desired"][k] = desired
         log["zmp_estimated"][k] = est.zmp
         log["com_estimated"][k] = est.com
         log["com_correction"][k] = self.delta_c
         log["foot_height_offset"][k] = (
-            left[2] - ref.foot_left[k, 2],
-            right[2] - ref.foot_right[k, 2],
+            soles[0, 2] - ref.foot_left[k, 2],
+            soles[1, 2] - ref.foot_right[k, 2],
         )
         log["ankle_offset"][k] = self.ankle
         log["ankle_torque"][k] = torque

@@ -120,7 +120,7 @@ class Estimator:
         self.foot_body = np.array([model.site_bodyid[i] for i in self.ft_ids])
         # The foot's mass below the sensor and its CoM (the foot body and any children).
         self.foot_mass = np.array([model.body_subtreemass[b] for b in self.foot_body])
-        self.ankle_dofs = np.array(
+        self.ankle_joint_ids = np.array(
             [[model.joint(ankle_joints[s][j]).id for j in range(2)] for s in _SIDES]
         )
         hinges = [i for i in range(model.njnt) if model.jnt_type[i] == mujoco.mjtJoint.mjJNT_HINGE]
@@ -134,13 +134,15 @@ class Estimator:
         self._c = np.zeros(2)
         self._v = np.zeros(2)
 
-    def reset(self, foot_left: _FloatArray, foot_right: _FloatArray, com: _FloatArray) -> None:
-        """Start at rest with both feet down at the plan's first foot positions."""
+    def reset(self, foot_left: _FloatArray, foot_right: _FloatArray) -> None:
+        """Start at rest with both feet down at the plan's first foot positions.
+
+        The observer starts at the first record's kinematic CoM.
+        """
         self.anchor[0] = foot_left
         self.anchor[1] = foot_right
         self.estimate.contact[:] = True
         self._was = np.ones(2, dtype=bool)
-        self._c[:] = com[:2]
         self._v[:] = 0.0
         self._started = False
 
@@ -205,7 +207,7 @@ class Estimator:
             est.zmp[:] = np.nan
 
         # Ankle joint axes (world x, y components), for foot damping.
-        axes = d.xaxis[self.ankle_dofs]  # (2, 2, 3): foot, (roll, pitch), xyz
+        axes = d.xaxis[self.ankle_joint_ids]  # (2, 2, 3): foot, (roll, pitch), xyz
         est.ankle_axes[:] = np.transpose(axes[:, :, :2], (0, 2, 1))
 
         # The pendulum observer.

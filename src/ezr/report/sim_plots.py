@@ -305,7 +305,7 @@ def plot_stabilizer(result: SimulationResult, path: str | Path) -> Path:
     ax = axes[1]
     _decorate(ax, result, label=False)
     for i, (axis, color) in enumerate((("x", "tab:blue"), ("y", "tab:red"))):
-        ax.plot(t, c["zmp_ref"][:, i], color="k", lw=0.8, ls="--",
+        ax.plot(t, result.zmp_ref[:, i], color="k", lw=0.8, ls="--",
                 label="ZMP planned" if i == 0 else None)  # fmt: skip
         ax.plot(t, c["zmp_desired"][:, i], color=color, lw=1.4, label=f"ZMP {axis} corrected")
         ax.plot(t, result.zmp[:, i], color=color, lw=0.7, alpha=0.6,
