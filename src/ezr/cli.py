@@ -82,14 +82,15 @@ def _add_loop_args(p: argparse.ArgumentParser) -> None:
     )
 
 
-def _loop_config(config: Config, args: argparse.Namespace) -> Config:
+def _loop_overrides(args: argparse.Namespace) -> dict[str, dict[str, object]]:
+    """``[stabilizer]`` and ``[simulation]`` values given on the command line."""
     stabilizer = {} if args.stabilizer is None else {"type": args.stabilizer}
     simulation: dict[str, object] = {}
     if args.profile is not None:
         simulation["profile"] = args.profile
     if args.seed is not None:
         simulation["seed"] = args.seed
-    return config.replace(stabilizer=stabilizer, simulation=simulation)
+    return {"stabilizer": stabilizer, "simulation": simulation}
 
 
 def _build_parser() -> argparse.ArgumentParser:
@@ -241,20 +242,12 @@ def _cmd_plan(args: argparse.Namespace) -> None:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> None:
-    from ezr.config_file import config_from_dict
-    from ezr.pattern import Pattern
     from ezr.workflows import format_table, simulate_pattern_file
 
-    if args.config is not None:
-        config = load_config(args.config)
-    else:
-        stored = Pattern.load(args.pattern).meta.get("config", {})
-        config = config_from_dict(
-            {k: v for k, v in stored.items() if k in ("stabilizer", "simulation")}
-        )
     metrics = simulate_pattern_file(
         args.pattern, args.out, video=not args.no_video, viewer=args.viewer,
-        config=_loop_config(config, args),
+        config=None if args.config is None else load_config(args.config),
+        overrides=_loop_overrides(args),
     )  # fmt: skip
     print(format_table({metrics["iamr_mode"]: metrics}))
     print(f"  wrote {args.out}")
@@ -263,8 +256,8 @@ def _cmd_simulate(args: argparse.Namespace) -> None:
 def _cmd_compare(args: argparse.Namespace) -> None:
     from ezr.workflows import compare, format_table
 
-    metrics = compare(_loop_config(_config(args), args), args.out, modes=args.modes,
-                      video=args.video)  # fmt: skip
+    config = _config(args).replace(**_loop_overrides(args))
+    metrics = compare(config, args.out, modes=args.modes, video=args.video)
     print(format_table(metrics))
     print(f"  wrote {args.out} (comparison.md, metrics.json, torso_compare.png, per-mode folders)")
 

@@ -158,6 +158,7 @@ def simulate_pattern_file(
     video: bool = True,
     viewer: bool = False,
     config: Config | None = None,
+    overrides: Mapping[str, Mapping[str, Any]] | None = None,
 ) -> dict[str, Any]:
     """Simulate a saved pattern and write its measurements.
 
@@ -165,7 +166,8 @@ def simulate_pattern_file(
     ``com.png``, ``zmp.png`` (``stabilizer.png`` with a stabilizer) and, with ``video``,
     ``walk.mp4`` (``walk.gif`` if MP4 writing fails). With ``viewer`` the walk is then
     replayed in the interactive viewer. ``config`` gives the ``[stabilizer]`` and
-    ``[simulation]`` sections (the pattern's own by default).
+    ``[simulation]`` sections (the pattern's own by default), ``overrides`` values that
+    replace some of them (``{"stabilizer": {"type": "dcm"}}``).
 
     Returns:
         The metrics (:meth:`ezr.sim.simulate.SimulationResult.metrics`).
@@ -174,7 +176,7 @@ def simulate_pattern_file(
         EzrError: the pattern cannot be read or has no joint angles.
         SimulationError: the simulation, the video or the viewer failed.
     """
-    from ezr.sim.simulate import simulate, view
+    from ezr.sim.simulate import view
 
     pattern = Pattern.load(pattern_path)
     if pattern.q is None:
@@ -198,19 +200,26 @@ def simulate_pattern_file(
         config = config_from_dict(
             {k: v for k, v in stored.items() if k in ("stabilizer", "simulation")}
         )
-    config = config.replace(robot={"name": pattern.robot})
+    config = config.replace(robot={"name": pattern.robot}, **(overrides or {}))
     with staged_directory(out_dir) as stage:
-        result = simulate(
-            pattern,
-            video_path=stage / "walk.mp4" if video else None,
-            stabilizer=make_stabilizer(config),
-            profile=config.simulation.profile,
-            seed=config.simulation.seed,
-        )
+        result = _simulate(pattern, config, video_path=stage / "walk.mp4" if video else None)
         metrics = _write_run(result, stage, planned)
     if viewer:
         view(pattern)
     return metrics
+
+
+def _simulate(pattern: Pattern, config: Config, **kwargs: Any) -> Any:
+    """:func:`ezr.sim.simulate.simulate` with ``config``'s stabilizer and profile."""
+    from ezr.sim.simulate import simulate
+
+    return simulate(
+        pattern,
+        stabilizer=make_stabilizer(config),
+        profile=config.simulation.profile,
+        seed=config.simulation.seed,
+        **kwargs,
+    )
 
 
 def make_stabilizer(config: Config) -> Any:
@@ -241,7 +250,7 @@ def compare(
 
     Every mode runs with ``config``'s stabilizer and simulation profile; each mode in
     ``stabilized`` also runs once more with the DCM stabilizer (the column and folder
-    ``<mode>+dcm``).
+    ``<mode>+dcm``, which holds that run's simulation outputs; its plan is the mode's).
 
     Writes ``out_dir/<mode>/`` (``pattern.npz``, ``sim.npz``, ``metrics.json``, the
     figures, ``walk.mp4`` for the modes in ``video``), ``out_dir/torso_compare.png``,
@@ -268,7 +277,6 @@ def compare(
     from ezr.pipeline import plan_and_check
     from ezr.report.outputs import write_pattern_outputs
     from ezr.report.sim_plots import plot_iamr_compare, plot_step_traces, plot_torso_compare
-    from ezr.sim.simulate import simulate
 
     modes = list(modes)
     if not modes:
@@ -284,38 +292,37 @@ def compare(
     if unknown:
         raise ConfigError(f"stabilized={unknown} are not among modes={modes}")
 
-    def report(i: int, within: float, what: str) -> None:
-        if progress is not None:
-            progress(min(1.0, (i + within) * share), what)
-
     runs = [(mode, mode, config) for mode in modes]
     dcm = config.replace(stabilizer={"type": "dcm"})
     runs += [(f"{mode}+dcm", mode, dcm) for mode in stabilized]
     share = 1.0 / len(runs)
+
+    def report(i: int, within: float, what: str) -> None:
+        if progress is not None:
+            progress(min(1.0, (i + within) * share), what)
+
     results: dict[str, Any] = {}
     patterns: dict[str, Pattern] = {}
     metrics: dict[str, dict[str, Any]] = {}
     with staged_directory(out_dir) as stage:
         for i, (label, mode, run_config) in enumerate(runs):
             report(i, 0.0, f"{label}: planning")
-            if mode in patterns:
+            folder = stage / label
+            if mode in patterns:  # a '+dcm' run: the plan (and its files) are the mode's
                 pattern, checked = patterns[mode], metrics[mode]["multibody_zmp"]
             else:
                 pattern, multibody = plan_and_check(config.replace(planner={"iamr_mode": mode}))
                 checked = multibody[mode]
-            folder = stage / label
-            write_pattern_outputs(pattern, folder)
+                write_pattern_outputs(pattern, folder)
 
             def sim_progress(done: float, total: float, i: int = i, label: str = label) -> None:
                 report(i, 0.1 + 0.7 * done / max(total, 1e-12), f"{label}: simulating")
 
-            result = simulate(
+            result = _simulate(
                 pattern,
+                run_config,
                 video_path=folder / "walk.mp4" if label in filmed else None,
                 progress=sim_progress,
-                stabilizer=make_stabilizer(run_config),
-                profile=run_config.simulation.profile,
-                seed=run_config.simulation.seed,
             )
             report(i, 0.8, f"{label}: writing")
             metrics[label] = _write_run(result, folder, {"multibody_zmp": checked})
