@@ -144,11 +144,11 @@ def test_ankle_sensor_gives_the_floor_wrench_when_standing() -> None:
 def test_clamp_to_feet() -> None:
     centers = np.array([[0.0, 0.08], [0.0, -0.08]])
     half = np.array([0.1, 0.05])
-    np.testing.assert_allclose(clamp_to_feet(np.array([0.3, 0.1]), centers, half, (0,))[0],
+    np.testing.assert_allclose(clamp_to_feet(np.array([0.3, 0.1]), centers, half, (0,)),
                                [0.1, 0.1])  # fmt: skip
     inside = np.array([0.05, 0.0])
-    np.testing.assert_allclose(clamp_to_feet(inside, centers, half, (0, 1))[0], inside)
-    np.testing.assert_allclose(clamp_to_feet(np.array([0.0, -0.5]), centers, half, (0, 1))[0],
+    np.testing.assert_allclose(clamp_to_feet(inside, centers, half, (0, 1)), inside)
+    np.testing.assert_allclose(clamp_to_feet(np.array([0.0, -0.5]), centers, half, (0, 1)),
                                [0.0, -0.13])  # fmt: skip
 
 

@@ -15,7 +15,7 @@ from ezr.errors import EzrError, SimulationError
 from ezr.params import Config
 from ezr.pattern import SUPPORT_DOUBLE, Pattern
 from ezr.pipeline import plan_pattern
-from ezr.polygons import _convex_hull
+from ezr.sim.geometry import _convex_hull
 from ezr.sim.simulate import (
     METRIC_KEYS,
     TAIL_S,
