@@ -35,12 +35,9 @@ from ezr.errors import KinematicsError
 from ezr.robots.heuristic import HEURISTIC_MAP, expand_heuristic, reduce_heuristic
 from ezr.robots.ik_kernel import (
     _FREE,
-    _L_ANKLE_ROLL,
-    _L_HIP_ROLL,
-    _R_ANKLE_ROLL,
-    _R_HIP_ROLL,
     _STATUS_TEXT,
     _expand,
+    _expand_rows,
     _newton_series,
     _residual_jacobian,
     _solve_series,
@@ -193,14 +190,6 @@ class CoMIK:
         return jac
 
     # ---------------------------------------------------------------- solving
-    def _joint_rows(self, q6: _FloatArray) -> _FloatArray:
-        """(N, 13) joint angles of (N, 6) heuristic coordinates ``Q``, (17) exactly."""
-        q = (self._hmap @ q6.T).T
-        # Exact heuristic: ankle rolls are the negated hip rolls.
-        q[:, _R_ANKLE_ROLL] = -q[:, _R_HIP_ROLL]
-        q[:, _L_ANKLE_ROLL] = -q[:, _L_HIP_ROLL]
-        return q
-
     def _run(
         self,
         targets: _FloatArray,
@@ -330,7 +319,7 @@ class CoMIK:
                 raise KinematicsError(f"q_guess has shape {qg.shape}: expected ({n}, 13)")
             guesses = np.ascontiguousarray(qg[:, list(_FREE)])
         q6, iters, sole = self._run(targets, self._start(q0), t, True, guesses)
-        return IKResult(t=t, q=self._joint_rows(q6), base_pos=right - sole,
+        return IKResult(t=t, q=_expand_rows(q6), base_pos=right - sole,
                         base_quat=level_quats(n), iterations=iters)  # fmt: skip
 
     def solve_sample(
@@ -360,7 +349,7 @@ class CoMIK:
         target[0, 0:3] = com - foot_right
         target[0, 3:6] = foot_left - foot_right
         q6, _, sole = self._run(target, q_guess[list(_FREE)], None, False)
-        return self._joint_rows(q6)[0], foot_right - sole[0]
+        return _expand_rows(q6)[0], foot_right - sole[0]
 
     def newton_step(
         self,
@@ -414,7 +403,7 @@ class CoMIK:
                 f"{self.min_knee_rad} rad and Jacobian condition <= {self.max_cond:g})"
             )
         result = IKResult(
-            t=t, q=self._joint_rows(q6), base_pos=right - sole, base_quat=level_quats(n),
+            t=t, q=_expand_rows(q6), base_pos=right - sole, base_quat=level_quats(n),
             iterations=np.ones(n, dtype=np.int64),
         )  # fmt: skip
         return result, residual

@@ -32,14 +32,31 @@ _STATUS_TEXT = {
 
 
 @numba.njit(cache=True)
-def _expand(q6: _FloatArray) -> _FloatArray:
-    q = np.zeros(13)
+def _expand_into(q6: _FloatArray, q13: _FloatArray) -> None:
+    """The 13 joint angles of the heuristic (17) from ``Q``, written into ``q13``."""
     for base, k in ((0, 0), (6, 3)):
-        q[base + 1] = q6[k]
-        q[base + 5] = -q6[k]
-        q[base + 2] = q6[k + 1]
-        q[base + 4] = q6[k + 2]
-        q[base + 3] = -(q6[k + 1] + q6[k + 2])
+        q13[base] = 0.0
+        q13[base + 1] = q6[k]
+        q13[base + 5] = -q6[k]
+        q13[base + 2] = q6[k + 1]
+        q13[base + 4] = q6[k + 2]
+        q13[base + 3] = -(q6[k + 1] + q6[k + 2])
+    q13[12] = 0.0
+
+
+@numba.njit(cache=True)
+def _expand(q6: _FloatArray) -> _FloatArray:
+    q = np.empty(13)
+    _expand_into(q6, q)
+    return q
+
+
+@numba.njit(cache=True)
+def _expand_rows(q6: _FloatArray) -> _FloatArray:
+    """(N, 13) joint angles of (N, 6) rows of ``Q``."""
+    q = np.empty((q6.shape[0], 13))
+    for i in range(q6.shape[0]):
+        _expand_into(q6[i], q[i])
     return q
 
 
@@ -126,14 +143,7 @@ def _residual_jacobian_into(
     the Jacobian of the right sole (pelvis frame) with respect to Q.
     """
     q13, res, jac, sole, jac_sole = out
-    for base, k in ((0, 0), (6, 3)):
-        q13[base] = 0.0
-        q13[base + 1] = q6[k]
-        q13[base + 5] = -q6[k]
-        q13[base + 2] = q6[k + 1]
-        q13[base + 4] = q6[k + 2]
-        q13[base + 3] = -(q6[k + 1] + q6[k + 2])
-    q13[12] = 0.0
+    _expand_into(q6, q13)
     _kinematics_into(
         ws, q13, parent, body_pos, body_rot, body_jnt, jnt_axis, jnt_pos, mass, ipos,
         site_body, site_pos, True,
