@@ -1,4 +1,4 @@
-"""Command-line interface: ``ezr plan``, ``ezr simulate``, ``ezr compare``, ``ezr demo``.
+"""Command-line interface: ``ezr plan``, ``simulate``, ``compare``, ``demo``, ``sweep``, ``robots``.
 
 A thin layer: it parses arguments, calls the library and prints. Any
 :class:`~ezr.errors.EzrError` becomes one line on stderr and exit status 2.
@@ -33,6 +33,16 @@ EXIT_ERROR = 2
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> NoReturn:
         self.exit(EXIT_ERROR, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _positive_int(value: str) -> int:
+    try:
+        number = int(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{value!r} is not an integer") from None
+    if number < 1:
+        raise argparse.ArgumentTypeError(f"{value!r} must be >= 1")
+    return number
 
 
 def _out_dir(value: str) -> Path:
@@ -202,6 +212,33 @@ def _build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_demo)
 
     p = sub.add_parser(
+        "sweep",
+        help="many walks over a grid of parameters (gait envelope, robustness), on Dask",
+        description=(
+            "Plan, simulate and measure every walk of a sweep spec (axes over any config key "
+            "or perturbation, IAMR modes, robots, stabilizers, profiles; see "
+            "examples/envelope.toml and examples/robustness.toml), one Dask task per walk, on "
+            "an embedded LocalCluster (--workers) or a running cluster (--scheduler). "
+            "Writes DIR/results.parquet, DIR/results.csv (one row per walk, a walk that "
+            "cannot be planned is a row with its error), DIR/summary.md, a heat map or line "
+            "figure per study and DIR/walks.jsonl (every finished walk: a rerun skips them)."
+        ),
+    )
+    p.add_argument("--spec", type=Path, required=True, metavar="SWEEP.toml",
+                   help="the sweep spec")  # fmt: skip
+    p.add_argument("--out", type=_out_dir, required=True, metavar="DIR",
+                   help="the sweep's folder (a rerun runs only the walks not in it)")  # fmt: skip
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=_positive_int, metavar="N",
+                       help="worker processes of the embedded LocalCluster (default: one "
+                       "per CPU)")  # fmt: skip
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="a running Dask scheduler, e.g. tcp://host:8786, whose workers "
+                       "have ezr installed")  # fmt: skip
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_sweep)
+
+    p = sub.add_parser(
         "robots",
         help="list the packaged robots and their planner figures",
         description=(
@@ -274,6 +311,22 @@ def _cmd_demo(args: argparse.Namespace) -> None:
         f"  wrote {result['out_dir']} in {result['wall_time_s']:.1f} s (comparison.md, "
         "metrics.json, torso_compare.png, euler/walk.mp4, per-mode figures, multibody+dcm)"
     )
+
+
+def _cmd_sweep(args: argparse.Namespace) -> None:
+    from ezr.sweep.run import run_sweep
+    from ezr.sweep.spec import load_spec
+
+    spec = load_spec(args.spec)
+    outcome = run_sweep(spec, args.out, workers=args.workers, scheduler=args.scheduler,
+                        progress=not args.no_progress)  # fmt: skip
+    where = f" on {outcome.workers} workers" if outcome.ran else ""
+    print(
+        f"ezr sweep {spec.name}: {outcome.walks} walks, {outcome.skipped} already in "
+        f"{args.out}, {outcome.ran} run{where} in {outcome.wall_s:.1f} s; {outcome.fell} fell, "
+        f"{outcome.errors} could not be planned or simulated"
+    )
+    print(f"  wrote {args.out}: results.parquet, results.csv, summary.md, figures")
 
 
 class _Terminated(Exception):

@@ -1,0 +1,195 @@
+"""Perturbations of the simulated world: model errors, friction, servo gains, a push, a slope.
+
+What a robustness study varies (``perturb.*`` keys of an ``ezr sweep`` spec). The plan
+and the controller keep the nominal model; :meth:`Perturbation.apply` changes only the
+copy that MuJoCo simulates (before the simulation profile's own changes), and
+:meth:`Perturbation.push` places a push in the planned walk.
+
+==========================  ==========================================================
+``mass_scale``              every link's mass and inertia ×s (a heavier or lighter
+                            robot than planned, e.g. a payload spread over the links)
+``inertia_scale``           every link's rotational inertia ×s, masses kept
+``friction``                sliding friction of the floor and both soles (MuJoCo takes
+                            the larger of two geoms'); every packaged scene's is 1.0
+``servo_scale``             every position servo's stiffness and damping ×s
+``push_force_n``            a push of this magnitude [N] (0: none) on ``push_body`` ...
+``push_direction_deg``      ... horizontal, at this heading: 0 forward (+x), 90 to the
+                            left (+y), 180 backward, 270 to the right
+``push_step``               ... during this single support, counted from 1 (0: the
+                            middle one, ``ceil(steps / 2)``) ...
+``push_phase``              ... starting at this share of it (0.5: mid single support)
+``push_duration_s``         ... for this long
+``floor_tilt_deg``          the floor plane tilted by this angle about the world origin
+``floor_tilt_direction_deg`` the heading that goes uphill (0: the walk climbs)
+==========================  ==========================================================
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ezr.errors import ConfigError
+from ezr.limits import _check_range
+from ezr.sim.loop import Push
+
+if TYPE_CHECKING:
+    import mujoco
+
+    from ezr.pattern import Pattern
+
+__all__ = ["Perturbation"]
+
+
+@dataclass(frozen=True)
+class Perturbation:
+    """How the simulated world differs from the nominal one (the defaults: not at all).
+
+    Attributes:
+        mass_scale: factor on every link's mass and inertia [-].
+        inertia_scale: factor on every link's rotational inertia [-].
+        friction: sliding friction coefficient of the floor and the soles [-].
+        servo_scale: factor on every position servo's stiffness and damping [-].
+        push_force_n: magnitude of a horizontal push [N]; 0 for none.
+        push_direction_deg: its heading from +x toward +y [deg].
+        push_step: the single support it happens in, from 1; 0 for the middle one.
+        push_phase: when it starts, as a share of that single support [-].
+        push_duration_s: how long it lasts [s].
+        push_body: the body pushed (at its CoM).
+        floor_tilt_deg: the floor's slope [deg].
+        floor_tilt_direction_deg: the uphill heading, from +x toward +y [deg].
+    """
+
+    mass_scale: float = 1.0
+    inertia_scale: float = 1.0
+    friction: float = 1.0
+    servo_scale: float = 1.0
+    push_force_n: float = 0.0
+    push_direction_deg: float = 0.0
+    push_step: int = 0
+    push_phase: float = 0.5
+    push_duration_s: float = 0.1
+    push_body: str = "torso"
+    floor_tilt_deg: float = 0.0
+    floor_tilt_direction_deg: float = 0.0
+
+    def __post_init__(self) -> None:
+        _check_range("perturb.mass_scale", self.mass_scale, 0.1, 10.0)
+        _check_range("perturb.inertia_scale", self.inertia_scale, 0.1, 10.0)
+        _check_range("perturb.friction", self.friction, 1e-3, 10.0)
+        _check_range("perturb.servo_scale", self.servo_scale, 0.01, 100.0)
+        _check_range("perturb.push_force_n", self.push_force_n, 0.0, 1e5)
+        _check_range("perturb.push_direction_deg", self.push_direction_deg, -360.0, 360.0)
+        if isinstance(self.push_step, bool) or not isinstance(self.push_step, int):
+            raise ConfigError(f"perturb.push_step={self.push_step!r} must be an integer")
+        _check_range("perturb.push_step", self.push_step, 0, 10**6)
+        _check_range("perturb.push_phase", self.push_phase, 0.0, 1.0)
+        _check_range("perturb.push_duration_s", self.push_duration_s, 1e-3, 10.0)
+        if not isinstance(self.push_body, str) or not self.push_body:
+            raise ConfigError(f"perturb.push_body={self.push_body!r} must be a body name")
+        _check_range("perturb.floor_tilt_deg", self.floor_tilt_deg, -30.0, 30.0)
+        _check_range(
+            "perturb.floor_tilt_direction_deg", self.floor_tilt_direction_deg, -360.0, 360.0
+        )
+
+    @classmethod
+    def from_dict(cls, values: Mapping[str, Any]) -> Perturbation:
+        """From ``{field: value}``; an unknown field is a :class:`ConfigError`.
+
+        Integers are accepted where a float is expected.
+        """
+        fields = {f.name: f for f in dataclasses.fields(cls)}
+        checked = {}
+        for key, value in values.items():
+            if key not in fields:
+                raise ConfigError(
+                    f"unknown perturbation perturb.{key}: valid are "
+                    + ", ".join(f"perturb.{k}" for k in fields)
+                )
+            default = fields[key].default
+            if (
+                isinstance(default, float)
+                and isinstance(value, int)
+                and not isinstance(value, bool)
+            ):
+                value = float(value)
+            elif type(value) is not type(default):
+                raise ConfigError(
+                    f"perturb.{key}={value!r} has the wrong type: expected {type(default).__name__}"
+                )
+            checked[key] = value
+        return cls(**checked)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Every field by name (plain data)."""
+        return dataclasses.asdict(self)
+
+    def apply(self, model: mujoco.MjModel) -> mujoco.MjModel:
+        """A copy of the simulated scene with the model changes (the model itself if none).
+
+        Raises:
+            ConfigError: the scene lacks the floor or a foot's collision geom.
+        """
+        import mujoco
+
+        try:
+            floor = model.geom("floor").id
+            feet = [model.geom(f"{side}_foot_collision").id for side in ("left", "right")]
+        except KeyError as exc:
+            raise ConfigError(f"the scene has no geom {exc}: cannot perturb it") from None
+        contact = [floor, *feet]
+        if (
+            self.mass_scale == 1.0
+            and self.inertia_scale == 1.0
+            and np.all(model.geom_friction[contact, 0] == self.friction)
+            and self.servo_scale == 1.0
+            and self.floor_tilt_deg == 0.0
+        ):
+            return model
+        m = copy.copy(model)
+        m.body_mass[1:] *= self.mass_scale
+        m.body_inertia[1:] *= self.mass_scale * self.inertia_scale
+        m.actuator_gainprm[:, 0] *= self.servo_scale
+        m.actuator_biasprm[:, 1] *= self.servo_scale
+        m.actuator_biasprm[:, 2] *= self.servo_scale
+        m.geom_friction[contact, 0] = self.friction
+        if self.floor_tilt_deg != 0.0:
+            # Uphill along heading h: rotate the plane about the horizontal axis h + 90°.
+            heading = math.radians(self.floor_tilt_direction_deg)
+            axis = np.array([-math.sin(heading), math.cos(heading), 0.0])
+            quat = np.zeros(4)
+            mujoco.mju_axisAngle2Quat(quat, axis, -math.radians(self.floor_tilt_deg))
+            m.geom_quat[floor] = quat
+        mujoco.mj_setConst(m, mujoco.MjData(m))
+        return m
+
+    def push(self, pattern: Pattern) -> Push | None:
+        """The push in ``pattern``'s time line (None without one).
+
+        Raises:
+            ConfigError: ``push_step`` is past the walk's single supports.
+        """
+        if self.push_force_n == 0.0:
+            return None
+        singles = [p for p in pattern.phases if p["kind"] == "single"]
+        step = self.push_step or math.ceil(len(singles) / 2)
+        if step > len(singles):
+            raise ConfigError(
+                f"perturb.push_step={self.push_step} is past the walk: it has "
+                f"{len(singles)} single supports"
+            )
+        phase = singles[step - 1]
+        start = phase["t_start"] + self.push_phase * (phase["t_end"] - phase["t_start"])
+        heading = math.radians(self.push_direction_deg)
+        force = (
+            self.push_force_n * math.cos(heading),
+            self.push_force_n * math.sin(heading),
+            0.0,
+        )
+        return Push(force, float(start), self.push_duration_s, self.push_body)

@@ -1,0 +1,117 @@
+"""A sweep folder's results: the journal of every walk run, and the tables of a spec.
+
+``DIR/walks.jsonl`` is the journal: one JSON line per finished walk (its id and
+outcome), appended and flushed as each walk ends, so an interrupted sweep loses no
+finished walk and a rerun skips every id in it. ``DIR/results.parquet`` and
+``DIR/results.csv`` are the current spec's table: one row per walk of the spec with its
+labels (study, robot, mode, stabilizer, profile, every varied parameter and the
+perturbation) and its outcome; they are rewritten whole (to a temporary name, then
+renamed) as the sweep goes and at its end.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from ezr.errors import EzrError
+from ezr.io import write_atomic
+from ezr.sim.perturb import Perturbation
+from ezr.sweep.spec import Spec, Walk
+from ezr.sweep.walk import OUTCOME_KEYS
+
+__all__ = ["JOURNAL", "WalkStore", "result_rows", "write_tables"]
+
+JOURNAL = "walks.jsonl"
+#: The label columns every row starts with.
+LABEL_KEYS: tuple[str, ...] = ("id", "study", "robot", "mode", "stabilizer", "profile")
+
+
+class WalkStore:
+    """The journal of a sweep folder: finished walks by id."""
+
+    def __init__(self, folder: Path) -> None:
+        self.path = folder / JOURNAL
+        self.rows: dict[str, dict[str, Any]] = {}
+        if self.path.is_file():
+            with self.path.open(encoding="utf-8") as f:
+                for line in f:
+                    try:
+                        row = json.loads(line)
+                    except ValueError:  # a line cut short by a crash: run that walk again
+                        continue
+                    if isinstance(row, dict) and isinstance(row.get("id"), str):
+                        self.rows[row["id"]] = row
+
+    def __contains__(self, walk_id: object) -> bool:
+        return walk_id in self.rows
+
+    def add(self, row: Mapping[str, Any]) -> None:
+        """Record a finished walk (appended to the journal at once)."""
+        self.rows[str(row["id"])] = dict(row)
+        with self.path.open("a", encoding="utf-8") as f:
+            f.write(json.dumps(row, sort_keys=True) + "\n")
+            f.flush()
+            os.fsync(f.fileno())
+
+
+def _columns(spec: Spec) -> list[str]:
+    varied = [k for s in spec.studies for a in s.axes for k in a.keys]
+    perturb = [f"perturb.{k}" for k in Perturbation().to_dict()]
+    labels = list(dict.fromkeys([*LABEL_KEYS, *varied, *perturb]))
+    return [*labels, "clean", *OUTCOME_KEYS]
+
+
+def result_rows(
+    spec: Spec, walks: Sequence[Walk], store: WalkStore
+) -> tuple[list[str], list[dict[str, Any]]]:
+    """The spec's table: columns and one row per finished walk, in the spec's order.
+
+    A row has the walk's labels (a parameter a study does not vary is None there; every
+    ``perturb.*`` column holds the walk's value, defaults included), ``clean`` (no fall
+    and no support foot tilt above the spec's ``clean_tilt_deg``; None for an error
+    row) and the outcome (:data:`ezr.sweep.walk.OUTCOME_KEYS`).
+    """
+    columns = _columns(spec)
+    nominal = Perturbation().to_dict()
+    rows = []
+    for walk in walks:
+        outcome = store.rows.get(walk.id)
+        if outcome is None:
+            continue
+        row: dict[str, Any] = dict.fromkeys(columns)
+        row.update(id=walk.id, study=walk.study, robot=walk.robot, mode=walk.mode,
+                   stabilizer=walk.stabilizer, profile=walk.profile)  # fmt: skip
+        row.update(walk.labels)
+        for key, default in nominal.items():
+            row[f"perturb.{key}"] = walk.perturb.get(key, default)
+        for key in OUTCOME_KEYS:
+            row[key] = outcome.get(key)
+        if not row["error"]:
+            tilt = row["foot_tilt_max_deg"]
+            row["clean"] = bool(not row["fell"] and tilt is not None and
+                                tilt <= spec.clean_tilt_deg)  # fmt: skip
+        rows.append(row)
+    return columns, rows
+
+
+def write_tables(folder: Path, columns: Sequence[str], rows: Iterable[Mapping[str, Any]]) -> None:
+    """``results.parquet`` and ``results.csv``, each replaced whole.
+
+    Raises:
+        EzrError: a column mixes types that Arrow cannot hold in one column.
+    """
+    import pyarrow as pa
+    import pyarrow.csv as pcsv
+    import pyarrow.parquet as pq
+
+    data = {c: [r.get(c) for r in rows] for c in columns}
+    try:
+        table = pa.table({c: pa.array(v) for c, v in data.items()})
+    except (pa.ArrowInvalid, pa.ArrowTypeError) as exc:
+        raise EzrError(f"the sweep's results cannot be tabled: {exc}") from None
+    write_atomic(folder / "results.parquet", lambda p: pq.write_table(table, p))
+    write_atomic(folder / "results.csv", lambda p: pcsv.write_csv(table, p))

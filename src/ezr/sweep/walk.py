@@ -1,0 +1,145 @@
+"""One walk of a sweep, as a Dask task: plan with IK, check, simulate, measure.
+
+:func:`run_walk` takes plain data and returns plain data (one result row), so it runs the
+same in this process, in a ``LocalCluster`` worker or on a remote ``dask worker``. A
+walk that cannot be planned or simulated is a row with its error class and message.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import os
+import time
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
+
+from ezr.errors import EzrError
+
+if TYPE_CHECKING:
+    import mujoco
+
+__all__ = ["OUTCOME_KEYS", "run_walk"]
+
+#: The simulation metrics a row keeps (:meth:`ezr.sim.result.SimulationResult.metrics`,
+#: less the labels a row already has), in this order.
+SIM_KEYS: tuple[str, ...] = (
+    "fell",
+    "fall_time_s",
+    "time_walked_s",
+    "distance_m",
+    "mean_speed_mps",
+    "zmp_inside_support_ratio",
+    "zmp_min_margin_m",
+    "zmp_on_edge_ratio",
+    "swing_contact_ratio",
+    "torso_roll_pp_deg",
+    "torso_pitch_pp_deg",
+    "torso_roll_max_deg",
+    "torso_pitch_max_deg",
+    "torso_yaw_max_deg",
+    "com_rms_error_m",
+    "slip_max_m",
+    "foot_tilt_max_deg",
+    "estimator_com_rms_m",
+    "estimator_dcm_rms_m",
+    "steps",
+)
+#: The plan's multibody check (:func:`ezr.pipeline.multibody_check`) a row keeps: column,
+#: metric key, axis (None for a scalar).
+PLAN_KEYS: tuple[tuple[str, str, int | None], ...] = (
+    ("plan_zmp_rms_x_m", "rms_x_m", None),
+    ("plan_zmp_rms_y_m", "rms_y_m", None),
+    ("plan_zmp_max_x_m", "max_x_m", None),
+    ("plan_zmp_max_y_m", "max_y_m", None),
+    ("plan_ss_margin_min_m", "single_support_margin_min_m", None),
+    ("plan_ds_margin_min_m", "double_support_margin_min_m", None),
+    ("plan_iamr_correlation_x", "iamr_correlation", 0),
+    ("plan_iamr_correlation_y", "iamr_correlation", 1),
+)
+#: Every outcome column of a row, in order: the error, the metrics, the Froude number
+#: ``v² / (g · leg length)``, the push's start, the walk's own wall time.
+OUTCOME_KEYS: tuple[str, ...] = (
+    "error",
+    "message",
+    *SIM_KEYS,
+    "froude",
+    "fall_reason",
+    "push_start_s",
+    *(c for c, _, _ in PLAN_KEYS),
+    "walk_wall_s",
+)
+
+
+@functools.cache
+def _models(robot: str) -> tuple[mujoco.MjModel, mujoco.MjModel]:
+    """The planning model and the simulated scene of a robot, loaded once per process."""
+    from ezr.robots.model import load_model
+
+    return load_model(scene=False, robot=robot), load_model(scene=True, robot=robot)
+
+
+def _measure(payload: Mapping[str, Any]) -> dict[str, Any]:
+    from ezr.config_file import config_from_dict
+    from ezr.pipeline import multibody_check, plan_pattern
+    from ezr.sim.perturb import Perturbation
+    from ezr.sim.simulate import simulate
+    from ezr.workflows import make_stabilizer
+
+    config = config_from_dict(payload["config"])
+    perturb = Perturbation.from_dict(payload["perturb"])
+    planning, scene = _models(config.robot.name)
+    pattern = plan_pattern(config, model=planning)
+    _, check = multibody_check(pattern, planning)
+    push = perturb.push(pattern)
+    result = simulate(
+        pattern,
+        model=perturb.apply(scene),
+        stabilizer=make_stabilizer(config),
+        profile=config.simulation.profile,
+        seed=config.simulation.seed,
+        push=push,
+    )
+    metrics = result.metrics()
+    row = {key: metrics[key] for key in SIM_KEYS}
+    speed = metrics["mean_speed_mps"]
+    fell = metrics["fell"]
+    row["froude"] = (
+        None if fell else speed**2 / (config.planner.gravity_mps2 * config.robot.leg_length_m)
+    )
+    row["fall_reason"] = result.meta.get("fall_reason")
+    row["push_start_s"] = None if push is None else push.start_s
+    for column, key, axis in PLAN_KEYS:
+        value = check.get(key)
+        row[column] = value[axis] if axis is not None and value is not None else value
+    return row
+
+
+def run_walk(payload: Mapping[str, Any]) -> dict[str, Any]:
+    """Run one walk; never raises for the walk's own failures.
+
+    Args:
+        payload: :meth:`ezr.sweep.spec.Walk.payload`: ``id``, ``config`` (configuration
+            sections for :func:`ezr.config_file.config_from_dict`) and ``perturb``.
+
+    Returns:
+        ``id`` and the :data:`OUTCOME_KEYS`: ``error`` is "" for a walk that ran (the
+        metrics filled, ``fell`` saying whether it fell) and the error's class name for
+        one that could not be planned or simulated (``message`` says why; the metrics
+        are None). ``walk_wall_s`` is the only entry that differs between reruns.
+    """
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    start = time.perf_counter()
+    row: dict[str, Any] = dict.fromkeys(OUTCOME_KEYS)
+    row["id"] = payload["id"]
+    try:
+        row.update(_measure(payload), error="", message="")
+    except EzrError as exc:
+        row.update(error=type(exc).__name__, message=str(exc))
+    except Exception as exc:  # one broken walk must not end a sweep of thousands
+        row.update(error=type(exc).__name__, message=f"unexpected error: {exc}")
+    for key, value in row.items():
+        if isinstance(value, float) and not math.isfinite(value):
+            row[key] = None
+    row["walk_wall_s"] = time.perf_counter() - start
+    return row
