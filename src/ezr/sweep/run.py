@@ -32,9 +32,9 @@ class SweepOutcome:
     """What a sweep did.
 
     Attributes:
-        walks: walks in the spec.
+        walks: walks in the spec (rows of its table).
         skipped: of them, already in the folder before this run.
-        ran: walks run now.
+        ran: walks run now (a walk that several rows share runs once).
         errors: walks of the spec (run now or before) that could not be planned or
             simulated.
         fell: walks of the spec that fell.
@@ -126,7 +126,8 @@ def run_sweep(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     store = WalkStore(out)
-    todo = [w for w in walks if w.id not in store]
+    done_before = set(store.rows)
+    todo = list({w.id: w for w in walks if w.id not in store}.values())
     n_workers = 0
 
     def tables() -> None:
@@ -141,7 +142,7 @@ def run_sweep(
     write_report(spec, rows, out)
     return SweepOutcome(
         walks=len(walks),
-        skipped=len(walks) - len(todo),
+        skipped=sum(1 for w in walks if w.id in done_before),
         ran=len(todo),
         errors=sum(1 for r in rows if r["error"]),
         fell=sum(1 for r in rows if r["fell"]),

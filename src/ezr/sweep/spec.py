@@ -196,17 +196,12 @@ class Spec:
     source: Path | None = None
 
     def walks(self) -> list[Walk]:
-        """Every walk, study by study, in a fixed order (categories, then axes)."""
-        walks = [w for study in self.studies for w in _expand(self, study)]
-        seen: dict[str, Walk] = {}
-        for w in walks:
-            if w.id in seen:
-                raise ConfigError(
-                    f"sweep spec: walks {seen[w.id].labels} and {w.labels} of study "
-                    f"{w.study!r} are the same walk: an axis has a repeated value"
-                )
-            seen[w.id] = w
-        return walks
+        """Every walk, study by study, in a fixed order (categories, then axes).
+
+        Walks of different labels can be the same walk (one id): the nominal walk of
+        several studies, a push of 0 N in every direction. Such a walk is run once.
+        """
+        return [w for study in self.studies for w in _expand(self, study)]
 
 
 def _where(context: str, key: str) -> str:
@@ -326,6 +321,8 @@ def _parse_axis(data: Any, context: str) -> Axis:
                 )
             pairs = zip(keys, row, strict=True)
             points.append(tuple(_axis_value(k, x, context) for k, x in pairs))
+        if len(set(points)) != len(points):
+            raise ConfigError(f"{_where(context, 'values')}={values!r} has a repeated value")
         return Axis(tuple(keys), tuple(points))
     if linked:
         raise ConfigError(f"{_where(context, '')}linked keys take values = [[...], ...] only")
@@ -343,8 +340,10 @@ def _parse_axis(data: Any, context: str) -> Axis:
         for name, v in (("start", start), ("stop", stop)):
             if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
                 raise ConfigError(f"{_where(context, name)}={v!r} must be a finite number")
-        grid = np.linspace(float(start), float(stop), num)
-        return Axis((key,), tuple((_axis_value(key, float(v), context),) for v in grid))
+        grid = [(_axis_value(key, float(v), context),) for v in np.linspace(start, stop, num)]
+        if len(set(grid)) != len(grid):
+            raise ConfigError(f"{_where(context, 'num')}={num} repeats values (start = stop?)")
+        return Axis((key,), tuple(grid))
     if "high" not in data:
         raise ConfigError(f"{_where(context, '')}low needs high")
     low, high, step = data["low"], data["high"], data.get("step", 0.0)
@@ -551,6 +550,8 @@ def _expand(spec: Spec, study: Study) -> list[Walk]:
                     section, _, name = key.partition(".")
                     sections.setdefault(section, {})[name] = value
                 perturb = {k: v for k, v in sections.pop("perturb", {}).items() if nominal[k] != v}
+                if "push_force_n" not in perturb:  # no push: its direction, time… are moot
+                    perturb = {k: v for k, v in perturb.items() if not k.startswith("push_")}
                 config = {k: v for k, v in sections.items() if v}
                 walk = Walk(study.name, robot, mode, stabilizer, profile, labels, config,
                             perturb)  # fmt: skip
