@@ -25,6 +25,16 @@ __all__ = ["SweepOutcome", "run_sweep"]
 
 #: The tables are rewritten at least this often while a sweep runs [s].
 TABLE_EVERY_S = 30.0
+#: Dask settings of the embedded cluster's workers. Dask's nanny sets
+#: ``MALLOC_TRIM_THRESHOLD_=65536`` in a worker's environment (memory back to the system
+#: sooner), which slows a walk's many small numpy allocations by about 4 %; and its
+#: event loop's watchdog and monitors wake every 20-500 ms and take the interpreter lock
+#: from the walk. A walk holds no large data, so neither is of use here.
+LOCAL_WORKER_CONFIG: dict[str, Any] = {
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
 
 
 @dataclass(frozen=True)
@@ -56,6 +66,7 @@ class SweepOutcome:
 @contextmanager
 def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
     """A Dask client on a new ``LocalCluster`` of ``workers`` processes, or ``scheduler``."""
+    import dask
     from dask.distributed import Client, LocalCluster
 
     if scheduler is not None:
@@ -68,13 +79,16 @@ def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
         finally:
             client.close()
         return
-    cluster = LocalCluster(
-        n_workers=workers,
-        threads_per_worker=1,  # MuJoCo and the compiled kernels are single-threaded
-        processes=True,
-        dashboard_address=None,
-        silence_logs=logging.ERROR,
-    )
+    environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ"))
+    environ["MALLOC_TRIM_THRESHOLD_"] = None  # None: not set
+    with dask.config.set(LOCAL_WORKER_CONFIG, **{"distributed.nanny.pre-spawn-environ": environ}):
+        cluster = LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,  # MuJoCo and the compiled kernels are single-threaded
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+        )
     try:
         client = Client(cluster)
         try:
