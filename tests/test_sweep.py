@@ -201,7 +201,7 @@ def test_report_heatmap_of_two_axes(tmp_path):
     summary = paths[0].read_text()
     assert "| mari3 | none | ideal | euler | 3 of 4 | gait.stride_m = 0.08, " in summary
     assert "| KinematicsError | 1 | out of reach |" in summary
-    assert "| zero | perturb.push_force_n | gait.stride_m = 0.06 | 0 | 50 |" in summary
+    assert "| zero | perturb.push_force_n | gait.stride_m = 0.06 | 0 | 50 | 0 | 50 |" in summary
 
 
 def test_perturbation_changes_only_a_copy_of_the_scene():

@@ -44,7 +44,19 @@ if TYPE_CHECKING:
 
     from ezr.pattern import Pattern
 
-__all__ = ["Perturbation"]
+__all__ = ["MAGNITUDES", "Perturbation"]
+
+#: The fields that measure how large a perturbation is (their default: none at all);
+#: the others say where or when it acts.
+MAGNITUDES: tuple[str, ...] = (
+    "mass_scale",
+    "inertia_scale",
+    "friction",
+    "servo_scale",
+    "push_force_n",
+    "push_duration_s",
+    "floor_tilt_deg",
+)
 
 
 @dataclass(frozen=True)

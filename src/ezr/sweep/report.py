@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from ezr.io import write_atomic
-from ezr.sim.perturb import Perturbation
+from ezr.sim.perturb import MAGNITUDES, Perturbation
 from ezr.sweep.spec import Axis, Spec, Study
 
 __all__ = ["write_report"]
@@ -35,6 +35,10 @@ def _point(row: Mapping[str, Any], axis: Axis) -> tuple[Any, ...]:
 
 def _survived(row: Mapping[str, Any]) -> bool:
     return not row["error"] and not row["fell"]
+
+
+def _clean(row: Mapping[str, Any]) -> bool:
+    return bool(row.get("clean"))
 
 
 def _groups(rows: Sequence[Mapping[str, Any]]) -> list[tuple[Any, ...]]:
@@ -65,11 +69,11 @@ def _heatmap(study: Study, rows: Sequence[Mapping[str, Any]], path: Path) -> Non
     groups = _groups(rows)
     modes = list(study.modes)
     speeds = [r["mean_speed_mps"] for r in rows if not r["error"] and not r["fell"]]
-    norm = Normalize(min(speeds, default=0.0), max(max(speeds, default=1.0), 1e-9))
+    norm = Normalize(0.0, max(max(speeds, default=1.0), 1e-9))
     cmap = plt.get_cmap("viridis")
     fig, axes = plt.subplots(
         len(groups), len(modes), squeeze=False, layout="constrained",
-        figsize=(2.0 + 0.6 * len(xs) * len(modes), 1.4 + 0.4 * len(ys) * len(groups)),
+        figsize=(2.0 + 0.6 * len(xs) * len(modes), 1.0 + max(1.6, 0.4 * len(ys)) * len(groups)),
     )  # fmt: skip
     for (gi, group), (mi, mode) in itertools.product(enumerate(groups), enumerate(modes)):
         ax = axes[gi][mi]
@@ -105,7 +109,7 @@ def _heatmap(study: Study, rows: Sequence[Mapping[str, Any]], path: Path) -> Non
         if gi == len(groups) - 1:
             ax.set_xlabel(ax_x.label, fontsize=8)
         if mi == 0:
-            ax.set_ylabel(ax_y.label, fontsize=8)
+            ax.set_ylabel(ax_y.label.replace(" / ", " /\n"), fontsize=7)
     fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap=cmap), ax=axes, shrink=0.8,
                  label="mean speed [m/s]")  # fmt: skip
     fig.suptitle(
@@ -154,8 +158,13 @@ def _lines(study: Study, rows: Sequence[Mapping[str, Any]], path: Path) -> None:
     plt.close(fig)
 
 
-def _survived_range(rows: Sequence[Mapping[str, Any]], key: str, nominal: float) -> tuple[str, str]:
-    """Contiguous survived values from the nominal outward, and the first falls past them."""
+def _survived_range(
+    rows: Sequence[Mapping[str, Any]], key: str, nominal: float, ok: Any = _survived
+) -> tuple[str, str]:
+    """Values where ``ok`` holds contiguous from the nominal outward, and the first past them.
+
+    ``ok`` is :func:`_survived` (no fall) by default.
+    """
     ordered = sorted(rows, key=lambda r: r[key])
     text, falls = [], []
     for side in (+1, -1):
@@ -163,7 +172,7 @@ def _survived_range(rows: Sequence[Mapping[str, Any]], key: str, nominal: float)
         beyond.sort(key=lambda r: abs(r[key] - nominal))
         reached = None
         for r in beyond:
-            if not _survived(r):
+            if not ok(r):
                 if r[key] != nominal:
                     falls.append(f"{r[key]:g}")
                 break
@@ -208,17 +217,18 @@ def _study_md(spec: Spec, study: Study, rows: Sequence[Mapping[str, Any]]) -> li
         lines.append(f"| {' | '.join(map(str, group))} | {mode} | {clean} of {len(part)} | "
                      f"{where} | {speed} | {froude} |")  # fmt: skip
     nominal = Perturbation().to_dict()
-    perturbed = [k for k in keys if k.startswith("perturb.") and
-                 isinstance(nominal[k.removeprefix("perturb.")], int | float)]  # fmt: skip
+    perturbed = [k for k in keys if k.removeprefix("perturb.") in MAGNITUDES]
     if perturbed:
         lines += [
             "",
-            "Largest perturbation survived (no fall, walk planned), contiguous from the "
-            "nominal value outward, for each value of the other axes:",
+            "Largest perturbation survived, from the nominal value outward without a gap, "
+            "for each value of the other axes: *survived* with no fall (the walk planned), "
+            f"*clean* also with no support foot tilting over {spec.clean_tilt_deg:g}°; the "
+            "first value past them that fell (or was not clean):",
             "",
             "| robot | stabilizer | profile | mode | perturbation | other axes | survived | "
-            "first fall |",
-            "|---|---|---|---|---|---|---|---|",
+            "first fall | clean | first not clean |",
+            "|---|---|---|---|---|---|---|---|---|---|",
         ]
         for key in perturbed:
             others = [k for k in keys if k != key]
@@ -228,12 +238,13 @@ def _study_md(spec: Spec, study: Study, rows: Sequence[Mapping[str, Any]]) -> li
             for group, mode, other in combos:
                 part = [r for r in rows if tuple(r[k] for k in _GROUP) == group and
                         r["mode"] == mode and tuple(r[k] for k in others) == other]  # fmt: skip
-                span, falls = _survived_range(part, key, float(nominal[key.removeprefix(
-                    "perturb.")]))  # fmt: skip
+                value = float(nominal[key.removeprefix("perturb.")])
+                span, falls = _survived_range(part, key, value)
+                clean, unclean = _survived_range(part, key, value, _clean)
                 where = ", ".join(f"{k} = {v:g}" if isinstance(v, float) else f"{k} = {v}"
                                   for k, v in zip(others, other, strict=True)) or "-"  # fmt: skip
                 lines.append(f"| {' | '.join(map(str, group))} | {mode} | {key} | {where} | "
-                             f"{span} | {falls} |")  # fmt: skip
+                             f"{span} | {falls} | {clean} | {unclean} |")  # fmt: skip
     errors: dict[str, list[Mapping[str, Any]]] = {}
     for r in rows:
         if r["error"]:

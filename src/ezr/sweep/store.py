@@ -85,9 +85,9 @@ def result_rows(
         row: dict[str, Any] = dict.fromkeys(columns)
         row.update(id=walk.id, study=walk.study, robot=walk.robot, mode=walk.mode,
                    stabilizer=walk.stabilizer, profile=walk.profile)  # fmt: skip
-        row.update(walk.labels)
         for key, default in nominal.items():
             row[f"perturb.{key}"] = walk.perturb.get(key, default)
+        row.update(walk.labels)  # a push's direction shows even when it has no force
         for key in OUTCOME_KEYS:
             row[key] = outcome.get(key)
         if not row["error"]:
