@@ -240,11 +240,11 @@ def _study_md(spec: Spec, study: Study, rows: Sequence[Mapping[str, Any]]) -> li
                         r["mode"] == mode and tuple(r[k] for k in others) == other]  # fmt: skip
                 value = float(nominal[key.removeprefix("perturb.")])
                 span, falls = _survived_range(part, key, value)
-                clean, unclean = _survived_range(part, key, value, _clean)
+                clean_span, unclean = _survived_range(part, key, value, _clean)
                 where = ", ".join(f"{k} = {v:g}" if isinstance(v, float) else f"{k} = {v}"
                                   for k, v in zip(others, other, strict=True)) or "-"  # fmt: skip
                 lines.append(f"| {' | '.join(map(str, group))} | {mode} | {key} | {where} | "
-                             f"{span} | {falls} | {clean} | {unclean} |")  # fmt: skip
+                             f"{span} | {falls} | {clean_span} | {unclean} |")  # fmt: skip
     errors: dict[str, list[Mapping[str, Any]]] = {}
     for r in rows:
         if r["error"]:

@@ -81,7 +81,8 @@ def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
         return
     environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ"))
     environ["MALLOC_TRIM_THRESHOLD_"] = None  # None: not set
-    with dask.config.set(LOCAL_WORKER_CONFIG, **{"distributed.nanny.pre-spawn-environ": environ}):
+    settings = {**LOCAL_WORKER_CONFIG, "distributed.nanny.pre-spawn-environ": environ}
+    with dask.config.set(settings):
         cluster = LocalCluster(
             n_workers=workers,
             threads_per_worker=1,  # MuJoCo and the compiled kernels are single-threaded

@@ -44,25 +44,22 @@ from __future__ import annotations
 
 import copy
 import dataclasses
-import functools
 import hashlib
 import itertools
 import json
-import math
 import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from ezr.config_file import _SECTIONS, _coerce, config_from_dict
+from ezr.config_file import _SECTIONS, config_from_dict
 from ezr.control.params import PROFILES, STABILIZERS
 from ezr.errors import ConfigError
-from ezr.params import IAMR_MODES, Config
+from ezr.params import IAMR_MODES
 from ezr.robots import robot_names
 from ezr.sim.perturb import Perturbation
+from ezr.sweep.axes import Axis, _check_keys, _where, draws, parse_axis
 
 __all__ = ["Axis", "Spec", "Study", "Walk", "load_spec", "spec_from_dict"]
 
@@ -71,50 +68,8 @@ _TOP_KEYS = ("sweep", "base", "axis", "study")
 _CATEGORY_KEYS = ("steps", "modes", "robots", "stabilizers", "profiles", "samples", "seed")
 _SWEEP_KEYS = ("name", *_CATEGORY_KEYS, "clean_tilt_deg")
 _STUDY_KEYS = ("name", "axis", *_CATEGORY_KEYS)
-_AXIS_KEYS = ("key", "keys", "values", "start", "stop", "num", "low", "high", "step")
-#: Parameters a category list owns: an axis over them is refused.
-_OWNED = {
-    "robot.name": "robots",
-    "planner.iamr_mode": "modes",
-    "stabilizer.type": "stabilizers",
-    "simulation.profile": "profiles",
-}
 #: Most walks one spec may expand to.
 MAX_WALKS = 1_000_000
-
-
-def _tidy(value: float) -> float:
-    """A float rounded to 12 significant digits (``linspace``'s 0.060000000000000005)."""
-    return float(f"{value:.12g}")
-
-
-@dataclass(frozen=True)
-class Axis:
-    """One varied quantity: one key, or several linked keys varied together.
-
-    Attributes:
-        keys: the parameters, ``section.name`` each.
-        values: the grid, one tuple (a value per key) per point; empty for a random axis.
-        low: a random axis's lower bound per key (None for a grid).
-        high: its upper bound.
-        step: its quantum (values are ``low + step·n``), 0 for none.
-    """
-
-    keys: tuple[str, ...]
-    values: tuple[tuple[Any, ...], ...] = ()
-    low: float | None = None
-    high: float | None = None
-    step: float = 0.0
-
-    @property
-    def label(self) -> str:
-        """The keys joined by `` / `` (a linked axis), for figures."""
-        return " / ".join(self.keys)
-
-    @property
-    def random(self) -> bool:
-        """Whether the axis is drawn at random."""
-        return self.low is not None
 
 
 @dataclass(frozen=True)
@@ -204,18 +159,6 @@ class Spec:
         return [w for study in self.studies for w in _expand(self, study)]
 
 
-def _where(context: str, key: str) -> str:
-    return f"sweep spec {context} {key}" if context else f"sweep spec {key}"
-
-
-def _check_keys(table: Mapping[str, Any], valid: Sequence[str], context: str) -> None:
-    for key in table:
-        if key not in valid:
-            raise ConfigError(
-                f"{_where(context, repr(key))}: unknown key; valid are {', '.join(valid)}"
-            )
-
-
 def _string_list(value: Any, name: str, valid: Sequence[str], context: str) -> tuple[str, ...]:
     where = _where(context, name)
     if isinstance(value, str):
@@ -236,126 +179,6 @@ def _integer(value: Any, name: str, low: int, context: str) -> int:
     return value
 
 
-@functools.cache
-def _defaults() -> Config:
-    return Config()
-
-
-def _parameter_default(key: str, context: str) -> Any:
-    """The default value of an axis key (its type), or a ConfigError naming the key."""
-    section, _, name = key.partition(".")
-    if not isinstance(key, str) or not name:
-        raise ConfigError(
-            f"{_where(context, 'key')}={key!r} is not a parameter: write section.name, "
-            "e.g. gait.stride_m or perturb.mass_scale"
-        )
-    if key in _OWNED:
-        raise ConfigError(
-            f"{_where(context, 'key')}={key!r}: list the values in [sweep] {_OWNED[key]} "
-            "instead of an axis"
-        )
-    if section == "perturb":
-        fields = {f.name: f.default for f in dataclasses.fields(Perturbation)}
-    elif section in _SECTIONS:
-        values = getattr(_defaults(), section)
-        fields = {f.name: getattr(values, f.name) for f in dataclasses.fields(values)}
-    else:
-        raise ConfigError(
-            f"{_where(context, 'key')}={key!r} is not a parameter: no section {section!r}; "
-            f"valid are {', '.join([*_SECTIONS, 'perturb'])}"
-        )
-    if name not in fields:
-        raise ConfigError(
-            f"{_where(context, 'key')}={key!r} is not a parameter: [{section}] has "
-            f"{', '.join(sorted(fields))}"
-        )
-    return fields[name]
-
-
-def _axis_value(key: str, value: Any, context: str) -> Any:
-    """``value`` checked against the type of parameter ``key`` (integral floats → int)."""
-    default = _parameter_default(key, context)
-    section, _, name = key.partition(".")
-    if isinstance(default, int) and not isinstance(default, bool) and isinstance(value, float):
-        if value.is_integer():
-            value = int(value)
-    if isinstance(default, float) and isinstance(value, float):
-        value = _tidy(value)
-    if isinstance(default, tuple):
-        raise ConfigError(f"{_where(context, 'key')}={key!r} cannot be varied: it is a matrix")
-    return _coerce(section if section != "perturb" else "perturb", name, value, default)
-
-
-def _parse_axis(data: Any, context: str) -> Axis:
-    if not isinstance(data, Mapping):
-        raise ConfigError(f"{_where(context, '')}must be a table with key and values")
-    _check_keys(data, _AXIS_KEYS, context)
-    if ("key" in data) == ("keys" in data):
-        raise ConfigError(f"{_where(context, '')}needs exactly one of key or keys")
-    keys = [data["key"]] if "key" in data else data["keys"]
-    if not isinstance(keys, list) or not keys or not all(isinstance(k, str) for k in keys):
-        raise ConfigError(f"{_where(context, 'keys')}={keys!r} must be a list of parameters")
-    label = "/".join(keys)
-    context = f"{context} ({label})"
-    for key in keys:
-        _parameter_default(key, context)
-    kinds = [k for k in ("values", "start", "low") if k in data]
-    if len(kinds) != 1:
-        raise ConfigError(
-            f"{_where(context, '')}needs exactly one of values = [...], start/stop/num or low/high"
-        )
-    linked = "keys" in data
-    if "values" in data:
-        values = data["values"]
-        if not isinstance(values, list):
-            raise ConfigError(f"{_where(context, 'values')}={values!r} must be a list")
-        if not values:
-            raise ConfigError(f"{_where(context, 'values')}=[] is empty: give at least one value")
-        points = []
-        for v in values:
-            row = v if linked else [v]
-            if not isinstance(row, list) or len(row) != len(keys):
-                raise ConfigError(
-                    f"{_where(context, 'values')}: {v!r} must be a list of {len(keys)} "
-                    "values, one per key"
-                )
-            pairs = zip(keys, row, strict=True)
-            points.append(tuple(_axis_value(k, x, context) for k, x in pairs))
-        if len(set(points)) != len(points):
-            raise ConfigError(f"{_where(context, 'values')}={values!r} has a repeated value")
-        return Axis(tuple(keys), tuple(points))
-    if linked:
-        raise ConfigError(f"{_where(context, '')}linked keys take values = [[...], ...] only")
-    key = keys[0]
-    if "start" in data:
-        for name in ("stop", "num"):
-            if name not in data:
-                raise ConfigError(f"{_where(context, '')}start needs stop and num")
-        num = data["num"]
-        if isinstance(num, bool) or not isinstance(num, int) or num < 1:
-            raise ConfigError(
-                f"{_where(context, 'num')}={num!r} is empty: num must be an integer >= 1"
-            )
-        start, stop = data["start"], data["stop"]
-        for name, v in (("start", start), ("stop", stop)):
-            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-                raise ConfigError(f"{_where(context, name)}={v!r} must be a finite number")
-        grid = [(_axis_value(key, float(v), context),) for v in np.linspace(start, stop, num)]
-        if len(set(grid)) != len(grid):
-            raise ConfigError(f"{_where(context, 'num')}={num} repeats values (start = stop?)")
-        return Axis((key,), tuple(grid))
-    if "high" not in data:
-        raise ConfigError(f"{_where(context, '')}low needs high")
-    low, high, step = data["low"], data["high"], data.get("step", 0.0)
-    for name, v in (("low", low), ("high", high), ("step", step)):
-        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-            raise ConfigError(f"{_where(context, name)}={v!r} must be a finite number")
-    if not low < high or step < 0:
-        raise ConfigError(f"{_where(context, '')}needs low < high and step >= 0")
-    _axis_value(key, float(low), context)
-    return Axis((key,), (), float(low), float(high), float(step))
-
-
 def _parse_study(
     data: Mapping[str, Any], defaults: Mapping[str, Any], context: str, name: str
 ) -> Study:
@@ -363,7 +186,7 @@ def _parse_study(
     axes_data = data.get("axis", [])
     if not isinstance(axes_data, list):
         raise ConfigError(f"{_where(context, 'axis')} must be an array of tables [[axis]]")
-    axes = tuple(_parse_axis(a, f"{context} axis {i + 1}") for i, a in enumerate(axes_data))
+    axes = tuple(parse_axis(a, f"{context} axis {i + 1}") for i, a in enumerate(axes_data))
     keys = [k for a in axes for k in a.keys]
     for k in keys:
         if keys.count(k) > 1:
@@ -500,26 +323,6 @@ def _count(study: Study) -> int:
     return n * max(study.samples, 1)
 
 
-def _draws(study: Study) -> list[dict[str, Any]]:
-    """The random axes' values, ``samples`` draws (one empty draw without random axes)."""
-    random = [a for a in study.axes if a.random]
-    if not random:
-        return [{}]
-    rng = np.random.default_rng(study.seed)
-    u = rng.uniform(size=(study.samples, len(random)))
-    draws = []
-    for row in u:
-        draw = {}
-        for axis, x in zip(random, row, strict=True):
-            assert axis.low is not None and axis.high is not None
-            value = axis.low + x * (axis.high - axis.low)
-            if axis.step > 0:
-                value = axis.low + axis.step * round((value - axis.low) / axis.step)
-            draw[axis.keys[0]] = _axis_value(axis.keys[0], _tidy(value), "random draw")
-        draws.append(draw)
-    return draws
-
-
 def walk_id(config: Mapping[str, Any], perturb: Mapping[str, Any]) -> str:
     """The id of the walk ``config`` and ``perturb`` set (16 hex digits)."""
     text = json.dumps({"config": config, "perturb": perturb}, sort_keys=True)
@@ -528,13 +331,13 @@ def walk_id(config: Mapping[str, Any], perturb: Mapping[str, Any]) -> str:
 
 def _expand(spec: Spec, study: Study) -> list[Walk]:
     grids = [a for a in study.axes if not a.random]
-    draws = _draws(study)
+    drawn = draws(study.axes, study.samples, study.seed)
     nominal = Perturbation().to_dict()
     walks = []
     categories = itertools.product(study.robots, study.modes, study.stabilizers, study.profiles)
     for robot, mode, stabilizer, profile in categories:
         for point in itertools.product(*(a.values for a in grids)):
-            for draw in draws:
+            for draw in drawn:
                 labels: dict[str, Any] = {}
                 for axis, values in zip(grids, point, strict=True):
                     labels.update(zip(axis.keys, values, strict=True))
