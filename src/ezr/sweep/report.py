@@ -12,6 +12,7 @@ perturbation axis the largest perturbation survived from the nominal value outwa
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -131,7 +132,7 @@ def _lines(study: Study, rows: Sequence[Mapping[str, Any]], path: Path) -> None:
     position = {p: i for i, p in enumerate(axis.values)}
     groups = _groups(rows)
     fig, ax = plt.subplots(figsize=(6.4, 3.6), layout="constrained")
-    for mode, group in itertools.product(study.modes, groups):
+    for i, (mode, group) in enumerate(itertools.product(study.modes, groups)):
         line = sorted(
             (r for r in rows if r["mode"] == mode and tuple(r[k] for k in _GROUP) == group
              and not r["error"]),
@@ -141,17 +142,19 @@ def _lines(study: Study, rows: Sequence[Mapping[str, Any]], path: Path) -> None:
             continue
         x = [position[_point(r, axis)] if categorical else r[axis.keys[0]] for r in line]
         title = _group_title(group, groups)
-        (handle,) = ax.plot(x, [r["mean_speed_mps"] for r in line], "-o", markersize=3,
+        # A fall's mean speed is the fall's, not the walk's: a gap in the line, a × below.
+        speed = [math.nan if r["fell"] else r["mean_speed_mps"] for r in line]
+        (handle,) = ax.plot(x, speed, "-o", markersize=3,
                             label=mode + (f" ({title})" if title else ""))  # fmt: skip
-        falls = [(xi, r["mean_speed_mps"]) for xi, r in zip(x, line, strict=True) if r["fell"]]
+        falls = [xi for xi, r in zip(x, line, strict=True) if r["fell"]]
         if falls:
-            ax.plot(*zip(*falls, strict=True), "x", color=handle.get_color(), markersize=9,
-                    markeredgewidth=2)  # fmt: skip
+            ax.plot(falls, [-0.004 * (1 + i)] * len(falls), "x", color=handle.get_color(),
+                    markersize=8, markeredgewidth=2)  # fmt: skip
     if categorical:
         ax.set_xticks(range(len(axis.values)), [_value_text(v) for v in axis.values])
     ax.set_xlabel(axis.label)
     ax.set_ylabel("mean speed [m/s]")
-    ax.set_title(f"{study.name}: × marks a fall", fontsize=9)
+    ax.set_title(f"{study.name}: mean speed of the walks that did not fall; × fell", fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     write_atomic(path, lambda p: fig.savefig(p, dpi=130, bbox_inches="tight"))
