@@ -31,12 +31,17 @@ def _same(row, other):
     return {k: row.get(k) for k in keys} == {k: other.get(k) for k in keys}
 
 
+@pytest.fixture(scope="module")
+def direct():
+    """The TINY walks run in this process, by id."""
+    return {w.id: run_walk(w.payload()) for w in spec_from_dict(TINY).walks()}
+
+
 @pytest.mark.slow
-def test_sweep_on_two_workers_equals_direct_runs_and_resumes(tmp_path):
+def test_sweep_on_two_workers_equals_direct_runs_and_resumes(tmp_path, direct):
     spec = spec_from_dict(TINY)
     walks = spec.walks()
     assert len(walks) == 4
-    direct = {w.id: run_walk(w.payload()) for w in walks}
     errors = [r for r in direct.values() if r["error"]]
     assert len(errors) == 2 and all(r["error"] == "ConfigError" for r in errors)
     assert all("stride_m=0.9" in r["message"] for r in errors)
@@ -78,6 +83,21 @@ def test_sweep_on_two_workers_equals_direct_runs_and_resumes(tmp_path):
     summary = (tmp_path / "summary.md").read_text()
     assert "| mari3 | none | ideal | euler | 2 of 3 | gait.stride_m = 0.08 |" in summary
     assert (tmp_path / "tiny_lines.png").stat().st_size > 10_000
+
+
+@pytest.mark.slow
+def test_sweep_on_a_running_scheduler(tmp_path, direct):
+    from dask.distributed import LocalCluster
+
+    spec = spec_from_dict(TINY)
+    with LocalCluster(n_workers=1, threads_per_worker=1, dashboard_address=None) as cluster:
+        outcome = run_sweep(spec, tmp_path, scheduler=cluster.scheduler_address,
+                            progress=False)  # fmt: skip
+    assert (outcome.ran, outcome.workers) == (4, 1)
+    for row in pq.read_table(tmp_path / "results.parquet").to_pylist():
+        assert _same({k: row[k] for k in direct[row["id"]]}, direct[row["id"]])
+    with pytest.raises(ConfigError, match="workers or scheduler, not both"):
+        run_sweep(spec, tmp_path, workers=1, scheduler=cluster.scheduler_address)
 
 
 @pytest.mark.parametrize(
