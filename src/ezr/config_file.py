@@ -26,7 +26,7 @@ from ezr.params import (
     model_robot_params,
 )
 
-__all__ = ["config_from_dict", "load_config"]
+__all__ = ["config_from_dict", "load_config", "read_toml"]
 
 _SECTIONS: dict[str, type] = {
     "robot": RobotParams,
@@ -120,6 +120,25 @@ def config_from_dict(data: Mapping[str, Any], base: Config | None = None) -> Con
     return dataclasses.replace(base, **sections)
 
 
+def read_toml(path: str | Path, what: str = "config file") -> dict[str, Any]:
+    """The data of a TOML file; ``what`` names the file in errors.
+
+    Raises:
+        ConfigError: the file is missing, unreadable or not valid TOML.
+    """
+    path = Path(path)
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigError(f"{what} {str(path)!r} does not exist") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{what} {str(path)!r} cannot be read: {exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{what} {str(path)!r} is not valid TOML: {exc}") from None
+    except (ValueError, RecursionError) as exc:  # e.g. an integer of over 4300 digits
+        raise ConfigError(f"{what} {str(path)!r} cannot be parsed: {exc}") from None
+
+
 def load_config(path: str | Path, base: Config | None = None) -> Config:
     """Load a TOML configuration file (see ``examples/paper.toml``).
 
@@ -127,15 +146,4 @@ def load_config(path: str | Path, base: Config | None = None) -> Config:
         ConfigError: the file is missing or not valid TOML, or a key is unknown, of the
             wrong type or out of range.
     """
-    path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ConfigError(f"config file {str(path)!r} does not exist") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"config file {str(path)!r} cannot be read: {exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"config file {str(path)!r} is not valid TOML: {exc}") from None
-    except (ValueError, RecursionError) as exc:  # e.g. an integer of over 4300 digits
-        raise ConfigError(f"config file {str(path)!r} cannot be parsed: {exc}") from None
-    return config_from_dict(data, base)
+    return config_from_dict(read_toml(path), base)

@@ -47,13 +47,12 @@ import dataclasses
 import hashlib
 import itertools
 import json
-import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ezr.config_file import _SECTIONS, config_from_dict
+from ezr.config_file import _SECTIONS, config_from_dict, read_toml
 from ezr.control.params import PROFILES, STABILIZERS
 from ezr.errors import ConfigError
 from ezr.params import IAMR_MODES
@@ -227,12 +226,7 @@ def _base(data: Any, root: Path | None) -> dict[str, dict[str, Any]]:
         path = Path(data["config"])
         if root is not None and not path.is_absolute():
             path = root / path
-        try:
-            base = tomllib.loads(path.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise ConfigError(f"sweep spec [base] config={str(path)!r} does not exist") from None
-        except (OSError, UnicodeDecodeError, ValueError) as exc:
-            raise ConfigError(f"sweep spec [base] config={str(path)!r}: {exc}") from None
+        base = read_toml(path, "sweep spec [base] config")
     for section in (*_SECTIONS, "perturb"):
         if section in data:
             if not isinstance(data[section], Mapping):
@@ -304,14 +298,7 @@ def load_spec(path: str | Path) -> Spec:
         ConfigError: the file is missing or not valid TOML, or the spec is invalid.
     """
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ConfigError(f"sweep spec {str(path)!r} does not exist") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"sweep spec {str(path)!r} cannot be read: {exc}") from None
-    except (tomllib.TOMLDecodeError, ValueError, RecursionError) as exc:
-        raise ConfigError(f"sweep spec {str(path)!r} is not valid TOML: {exc}") from None
+    data = read_toml(path, "sweep spec")
     return dataclasses.replace(spec_from_dict(data, path.parent), source=path)
 
 

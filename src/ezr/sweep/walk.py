@@ -15,6 +15,7 @@ from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
 from ezr.errors import EzrError
+from ezr.sim.result import METRIC_KEYS
 
 if TYPE_CHECKING:
     import mujoco
@@ -22,28 +23,9 @@ if TYPE_CHECKING:
 __all__ = ["OUTCOME_KEYS", "run_walk"]
 
 #: The simulation metrics a row keeps (:meth:`ezr.sim.result.SimulationResult.metrics`,
-#: less the labels a row already has), in this order.
-SIM_KEYS: tuple[str, ...] = (
-    "fell",
-    "fall_time_s",
-    "time_walked_s",
-    "distance_m",
-    "mean_speed_mps",
-    "zmp_inside_support_ratio",
-    "zmp_min_margin_m",
-    "zmp_on_edge_ratio",
-    "swing_contact_ratio",
-    "torso_roll_pp_deg",
-    "torso_pitch_pp_deg",
-    "torso_roll_max_deg",
-    "torso_pitch_max_deg",
-    "torso_yaw_max_deg",
-    "com_rms_error_m",
-    "slip_max_m",
-    "foot_tilt_max_deg",
-    "estimator_com_rms_m",
-    "estimator_dcm_rms_m",
-    "steps",
+#: less the labels a row already has and the parameters), in their order.
+SIM_KEYS: tuple[str, ...] = tuple(
+    k for k in METRIC_KEYS if k not in ("iamr_mode", "stabilizer", "profile", "parameters")
 )
 #: The plan's multibody check (:func:`ezr.pipeline.multibody_check`) a row keeps: column,
 #: metric key, axis (None for a scalar).
