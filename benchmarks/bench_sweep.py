@@ -70,7 +70,7 @@ def _memory(spec, walks: int) -> list[float]:
 
     payloads = [w.payload() for w in spec.walks()][:walks]
     with (
-        LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as cluster,
+        LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=":0") as cluster,
         Client(cluster) as client,
     ):
         client.gather(client.map(run_walk, payloads))

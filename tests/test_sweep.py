@@ -90,7 +90,7 @@ def test_sweep_on_a_running_scheduler(tmp_path, direct):
     from dask.distributed import LocalCluster
 
     spec = spec_from_dict(TINY)
-    with LocalCluster(n_workers=1, threads_per_worker=1, dashboard_address=None) as cluster:
+    with LocalCluster(n_workers=1, threads_per_worker=1, dashboard_address=":0") as cluster:
         outcome = run_sweep(spec, tmp_path, scheduler=cluster.scheduler_address,
                             progress=False)  # fmt: skip
     assert (outcome.ran, outcome.workers) == (4, 1)

@@ -87,7 +87,7 @@ def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
             n_workers=workers,
             threads_per_worker=1,  # MuJoCo and the compiled kernels are single-threaded
             processes=True,
-            dashboard_address=None,
+            dashboard_address=":0",  # its HTTP server on a free port: sweeps side by side
             silence_logs=logging.ERROR,
         )
     try:
