@@ -10,6 +10,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import ezr.control
 from ezr.control.dcm import DcmStabilizer, clamp_to_feet
@@ -181,3 +183,24 @@ def test_cli_simulate_with_dcm(tmp_path: Path) -> None:
 
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["stabilizer"] == "dcm" and metrics["profile"] == "hardware"
+
+
+@settings(max_examples=60)
+@given(
+    st.floats(-0.4, 0.4), st.floats(-0.4, 0.4), st.floats(-0.2, 0.2), st.floats(0.05, 0.3),
+)  # fmt: skip
+def test_clamp_is_the_nearest_point_of_the_two_feet_hull(px, py, dx, width) -> None:
+    centers = np.array([[dx, width / 2], [-dx, -width / 2]])
+    half = np.array([0.1, 0.05])
+    point = np.array([px, py])
+    q = clamp_to_feet(point, centers, half, (0, 1))
+    np.testing.assert_allclose(clamp_to_feet(q, centers, half, (0, 1)), q, atol=1e-12)
+    # Brute force: every point of either sole and of the segments between them.
+    s = np.linspace(-1, 1, 41)
+    sole = np.array([(a * half[0], b * half[1]) for a in s for b in s])
+    both = np.concatenate([centers[0] + sole, centers[1] + sole])
+    t = np.linspace(0, 1, 41)[:, None, None]
+    between = t * (centers[0] + sole)[None] + (1 - t) * (centers[1] + sole)[None]
+    candidates = np.concatenate([both, between.reshape(-1, 2)])
+    nearest = np.min(np.hypot(*(candidates - point).T))
+    assert np.hypot(*(q - point)) <= nearest + 1e-12

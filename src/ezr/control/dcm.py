@@ -32,13 +32,13 @@ simulator's state. Its internal signals are logged for the figures
 from __future__ import annotations
 
 import dataclasses
-import math
 from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ezr.control.estimator import Estimator
+from ezr.control.kernels import S_DELTA_C, clamp, feedback, foot_damping
 from ezr.control.params import StabilizerParams
 from ezr.control.records import Reference, SensorRecord
 from ezr.errors import KinematicsError, SimulationError
@@ -80,58 +80,12 @@ def clamp_to_feet(
             already shrunk by any margin [m].
         feet: the feet that support (indices 0 left, 1 right; one or two).
 
-    One point per 1 ms tick: a small hull of its own (55 µs with two feet) rather than
-    the simulation's vectorized Qhull polygons and signed distances
-    (:mod:`ezr.sim.geometry`, 181 µs for one point; ``ezr.control`` does not import
-    ``ezr.sim`` either).
+    The compiled :func:`ezr.control.kernels.clamp` (a hull of its own, not the
+    simulation's Qhull polygons: ``ezr.control`` does not import ``ezr.sim``).
     """
-    if len(feet) == 1:
-        c = centers[feet[0]]
-        return np.clip(point, c - half, c + half)
-    corners = np.array(
-        [centers[f] + (sx * half[0], sy * half[1]) for f in feet
-         for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
-    )  # fmt: skip
-    hull = _hull(corners)
-    inside = True
-    n = hull.shape[0]
-    for i in range(n):
-        a, b = hull[i], hull[(i + 1) % n]
-        if (b[0] - a[0]) * (point[1] - a[1]) - (b[1] - a[1]) * (point[0] - a[0]) < 0.0:
-            inside = False
-            break
-    if inside:
-        return np.array(point, dtype=float)
-    best, best_d = point, math.inf
-    for i in range(n):
-        a, b = hull[i], hull[(i + 1) % n]
-        ab = b - a
-        s = float(np.clip(np.dot(point - a, ab) / max(np.dot(ab, ab), 1e-18), 0.0, 1.0))
-        q = a + s * ab
-        dist = float(np.hypot(*(point - q)))
-        if dist < best_d:
-            best, best_d = q, dist
-    return np.array(best, dtype=float)
-
-
-def _hull(points: _FloatArray) -> _FloatArray:
-    """Convex hull, counter-clockwise (Andrew's monotone chain)."""
-    pts = sorted(map(tuple, points))
-
-    def cross(o: tuple[float, ...], a: tuple[float, ...], b: tuple[float, ...]) -> float:
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-    lower: list[tuple[float, ...]] = []
-    for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
-            lower.pop()
-        lower.append(p)
-    upper: list[tuple[float, ...]] = []
-    for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
-            upper.pop()
-        upper.append(p)
-    return np.array(lower[:-1] + upper[:-1])
+    support = 0 if len(feet) == 2 else 1 if feet[0] == 0 else 2
+    return clamp(np.asarray(point, dtype=float), np.asarray(centers, dtype=float),
+                 np.asarray(half, dtype=float), support)  # fmt: skip
 
 
 class DcmStabilizer:
@@ -194,16 +148,24 @@ class DcmStabilizer:
         self.omega = self.estimator.omega
         names = list(ref.joint_names)
         self.ankle_col = np.array(
-            [[names.index(self.ankle_joints[s][j]) for j in range(2)] for s in ("left", "right")]
-        )
+            [names.index(self.ankle_joints[s][j]) for s in ("left", "right") for j in range(2)],
+            dtype=np.int64,
+        )  # left roll, pitch, right roll, pitch
         self.dcm_ref = ref.com[:, :2] + ref.com_vel[:, :2] / self.omega
         self.shrunk = np.maximum(self.foot_half - p.zmp_margin_m, 1e-3)
-        self.z_diff = 0.0
-        self.swing_dz = 0.0
-        self.delta_c = np.zeros(2)
-        self.delta_v = np.zeros(2)
-        self.integral = np.zeros(2)
+        self.state = np.zeros(8)  # kernels.S_*: ∫e, Δc, Δċ, leg length difference, swing Δz
         self.ankle = np.zeros((2, 2))  # per foot: rotation about world x, y [rad]
+        self._desired = np.zeros(2)
+        self._com = np.zeros(3)
+        self._soles = np.zeros((2, 3))
+        self._torque = np.zeros((2, 2))
+        self._feedback_gains = np.array([
+            p.dcm_gain_per_s, p.dcm_integral_gain_per_s, p.max_com_offset_m,
+            p.force_gain_m_per_ns, p.force_recovery_s, p.max_height_offset_m,
+            p.landing_clearance_m, p.swing_gain_per_s, self.dt, self.omega, _LANDING_S,
+        ])  # fmt: skip
+        self._damping_gains = np.array([p.ankle_damping_nms_per_rad, p.ankle_recovery_s,
+                                        p.max_ankle_offset_rad, self.dt])  # fmt: skip
         self.q_last = np.asarray(ref.q[0], dtype=float).copy()
         self.base_last: _FloatArray | None = None
         self._log = {k: np.full((n, *shape), np.nan) for k, shape in LOG_KEYS.items()}
@@ -217,103 +179,24 @@ class DcmStabilizer:
         """Overwrite the tick's joint targets with the stabilized ones.
 
         ``ctrl`` is the (nj,) planned joint targets of tick ``k`` in the reference's
-        column order [rad].
+        column order [rad]. Steps 2-4 and 6 are compiled (:mod:`ezr.control.kernels`).
         """
-        p, ref, dt, om = self.params, self.ref, self.dt, self.omega
+        ref = self.ref
         est = self.estimator.update(record)
         support = int(ref.support[k])
-        feet = (0,) if support == _SUPPORT_LEFT else (1,) if support == _SUPPORT_RIGHT else (0, 1)
-
-        # DCM feedback → corrected ZMP inside the support polygon.
-        error = est.dcm - self.dcm_ref[k]
-        zmp_ref = ref.zmp[k]
-        desired = zmp_ref + (1.0 + p.dcm_gain_per_s / om) * error
-        desired += p.dcm_integral_gain_per_s * self.integral
-        centers = est.sole[:, :2]
-        clamped = clamp_to_feet(desired, centers, self.shrunk, feet)
-        if np.array_equal(clamped, desired):  # no wind-up while saturated
-            self.integral += error * dt
-        desired = clamped
-
-        # CoM correction: the pendulum whose ZMP is the corrected one.
-        dp = desired - zmp_ref
-        deviation = est.com[:2] - ref.com[k, :2]  # measured, not the commanded Δc
-        self.delta_v += om * om * (deviation - dp) * dt
-        self.delta_c += self.delta_v * dt
-        limit = p.max_com_offset_m
-        norm = math.hypot(*self.delta_c)
-        if norm > limit:
-            self.delta_c *= limit / norm
-            self.delta_v[:] = 0.0
-
-        # Foot heights: in double support the legs share the load as the corrected ZMP
-        # asks (foot force difference control); in single support the swing sole keeps
-        # its planned height above the support sole's plane (IMU and encoders).
-        soles = np.array([ref.foot_left[k], ref.foot_right[k]])  # left, right
-        fz = est.normal_force
-        if len(feet) == 2:
-            axis = centers[0] - centers[1]
-            share = float(np.clip(np.dot(desired - centers[1], axis) / np.dot(axis, axis), 0, 1))
-            total = fz[0] + fz[1]
-            wanted = (2.0 * share - 1.0) * total  # f_left - f_right wanted
-            rate = p.force_gain_m_per_ns * (wanted - (fz[0] - fz[1]))
-        else:
-            rate = 0.0
-        self.z_diff += (rate - self.z_diff / p.force_recovery_s) * dt
-        self.z_diff = float(np.clip(self.z_diff, -p.max_height_offset_m, p.max_height_offset_m))
-        soles[0, 2] -= 0.5 * self.z_diff
-        soles[1, 2] += 0.5 * self.z_diff
-        if len(feet) == 1:
-            stance = feet[0]
-            swing = 1 - stance
-            planned = soles[swing, 2] - soles[stance, 2]
-            measured = est.sole[swing, 2] - est.sole[stance, 2] - self.swing_dz
-            planned += p.landing_clearance_m
-            self.swing_dz += p.swing_gain_per_s * dt * (planned - measured - self.swing_dz)
-            self.swing_dz = float(np.clip(self.swing_dz, -p.max_height_offset_m,
-                                          p.max_height_offset_m))  # fmt: skip
-            soles[swing, 2] += self.swing_dz
-        else:  # the foot that swung comes down on the floor within a few ticks
-            self.swing_dz -= self.swing_dz / _LANDING_S * dt
-
-        # Online IK for the corrected CoM and the feet.
-        com = ref.com[k].copy()
-        com[:2] += self.delta_c
+        desired, com, soles, torque = self._desired, self._com, self._soles, self._torque
+        feedback(k, support, est.dcm, est.com, est.sole, est.normal_force, self.dcm_ref,
+                 ref.zmp, ref.com, ref.foot_left, ref.foot_right, self.shrunk,
+                 self._feedback_gains, self.state, desired, com, soles)  # fmt: skip
         try:
             q, base = self.ik.solve_sample(com, soles[0], soles[1], self.q_last, self.base_last)
         except KinematicsError as exc:
             raise SimulationError(f"DCM stabilizer at t={ref.t[k]:.3f} s: {exc}") from None
         self.q_last, self.base_last = q, base
         ctrl[:] = q
-
-        # Foot damping on the loaded feet.
-        torque = np.full((2, 2), np.nan)
-        for i in range(2):
-            if est.contact[i] and i in feet:
-                center = centers[i]
-                if len(feet) == 2:  # each foot takes the correction's shift
-                    target = np.clip(center + dp, center - self.shrunk, center + self.shrunk)
-                else:
-                    target = desired
-                fz = est.normal_force[i]
-                # Floor torque about the sole center, τ = (y f_z, -x f_z) of the CoP offset.
-                cop = est.foot_cop[i] - center
-                tgt = target - center
-                tau = np.array([cop[1] * fz, -cop[0] * fz])
-                tau_d = np.array([tgt[1] * fz, -tgt[0] * fz])
-                torque[i] = tau
-                rate = (tau - tau_d) / p.ankle_damping_nms_per_rad
-            else:
-                rate = np.zeros(2)
-            self.ankle[i] += (rate - self.ankle[i] / p.ankle_recovery_s) * dt
-            np.clip(self.ankle[i], -p.max_ankle_offset_rad, p.max_ankle_offset_rad, self.ankle[i])
-            # World rotation (x, y) → ankle (roll, pitch) joint offsets.
-            axes = est.ankle_axes[i]
-            try:
-                offsets = np.linalg.solve(axes, self.ankle[i])
-            except np.linalg.LinAlgError:
-                offsets = np.zeros(2)
-            ctrl[self.ankle_col[i]] += offsets
+        foot_damping(k, support, est.contact, est.normal_force, est.foot_cop, est.sole,
+                     est.ankle_axes, desired, ref.zmp, self.shrunk, self._damping_gains,
+                     self.ankle, self.ankle_col, ctrl, torque)  # fmt: skip
 
         log = self._log
         log["dcm_ref"][k] = self.dcm_ref[k]
@@ -321,7 +204,7 @@ class DcmStabilizer:
         log["zmp_desired"][k] = desired
         log["zmp_estimated"][k] = est.zmp
         log["com_estimated"][k] = est.com
-        log["com_correction"][k] = self.delta_c
+        log["com_correction"][k] = self.state[S_DELTA_C : S_DELTA_C + 2]
         log["foot_height_offset"][k] = (
             soles[0, 2] - ref.foot_left[k, 2],
             soles[1, 2] - ref.foot_right[k, 2],

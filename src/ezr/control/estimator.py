@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from ezr.control.kernels import estimate
 from ezr.control.records import SensorRecord
 
 if TYPE_CHECKING:
@@ -131,8 +132,14 @@ class Estimator:
         self.l2 = b * b + self.omega**2
         self.anchor = np.zeros((2, 3))
         self.estimate = Estimate()
-        self._c = np.zeros(2)
-        self._v = np.zeros(2)
+        self._was = np.ones(2, dtype=bool)
+        self._obs = np.zeros(5)
+        self._ids = np.concatenate([self.sole_ids, self.ft_ids, self.foot_body,
+                                    [self.pelvis_body], self.ankle_joint_ids.ravel()]
+                                   ).astype(np.int64)  # fmt: skip
+        self._consts = np.array(
+            [self.gravity, self.contact_force_n, self.dt, self.omega, self.l1, self.l2]
+        )
 
     def reset(self, foot_left: _FloatArray, foot_right: _FloatArray) -> None:
         """Start at rest with both feet down at the plan's first foot positions.
@@ -142,89 +149,24 @@ class Estimator:
         self.anchor[0] = foot_left
         self.anchor[1] = foot_right
         self.estimate.contact[:] = True
-        self._was = np.ones(2, dtype=bool)
-        self._v[:] = 0.0
-        self._started = False
+        self._was[:] = True
+        self._obs[:] = 0.0  # CoM and velocity; not started
 
     def update(self, record: SensorRecord) -> Estimate:
-        """Estimate the state from one sensor record (see the module docstring)."""
+        """Estimate the state from one sensor record (see the module docstring).
+
+        MuJoCo's forward kinematics of the controller's model gives the posture; the
+        arithmetic of steps 2-5 is compiled (:func:`ezr.control.kernels.estimate`).
+        """
         d, m, est = self.data, self.model, self.estimate
         d.qpos[0:3] = 0.0
         d.qpos[3:7] = record.imu_quat
         d.qpos[self.encoder_qadr] = record.encoders
         self._kinematics(m, d)
         self._com_pos(m, d)
-        sole_rel = d.site_xpos[self.sole_ids]  # pelvis at the origin
-        ft_pos = d.site_xpos[self.ft_ids]
-        ft_rot = d.site_xmat[self.ft_ids].reshape(2, 3, 3)
-        foot_com = d.subtree_com[self.foot_body]
-
-        # The floor's wrench on each foot, world axes, about its sensor site.
-        force = np.einsum("fij,fj->fi", ft_rot, record.ft_force)
-        torque = np.einsum("fij,fj->fi", ft_rot, record.ft_torque)
-        weight = np.zeros((2, 3))
-        weight[:, 2] = -self.foot_mass * self.gravity
-        f_floor = -force - weight
-        tau_floor = -torque - np.cross(foot_com - ft_pos, weight)
-        fz = f_floor[:, 2]
-        was = self._was
-        contact = fz > self.contact_force_n
-        loaded = contact.copy()
-        est.contact[:] = contact
-        est.normal_force[:] = fz
-
-        # Leg odometry: loaded feet stay on their anchors (with nothing loaded, the feet
-        # last in contact, e.g. both before the first touch of the floor).
-        if contact.any():
-            w = np.where(contact, fz, 0.0)
-        else:
-            w = was.astype(float)
-            contact = was
-        pelvis = (w[:, None] * (self.anchor - sole_rel)).sum(axis=0) / w.sum()
-        for i in range(2):
-            if contact[i] and not was[i]:
-                self.anchor[i] = pelvis + sole_rel[i]
-                self.anchor[i, 2] = self.anchor[1 - i, 2] if contact[1 - i] else 0.0
-        self._was = contact
-        est.pelvis[:] = pelvis
-        est.sole[:] = pelvis + sole_rel
-        est.com_kinematic[:] = pelvis + d.subtree_com[self.pelvis_body]
-        floor_z = float(np.mean(self.anchor[:, 2]))
-
-        # ZMP of the feet in contact, on the floor plane.
-        sites = pelvis + ft_pos
-        cop = np.full((2, 2), np.nan)
-        h = sites[:, 2] - floor_z
-        for i in range(2):
-            if loaded[i]:
-                cop[i, 0] = sites[i, 0] - (tau_floor[i, 1] + h[i] * f_floor[i, 0]) / fz[i]
-                cop[i, 1] = sites[i, 1] + (tau_floor[i, 0] - h[i] * f_floor[i, 1]) / fz[i]
-        est.foot_cop[:] = cop
-        if loaded.any():
-            w = np.where(loaded, fz, 0.0)
-            est.zmp[:] = np.nansum(w[:, None] * cop, axis=0) / w.sum()
-        else:
-            est.zmp[:] = np.nan
-
-        # Ankle joint axes (world x, y components), for foot damping.
-        axes = d.xaxis[self.ankle_joint_ids]  # (2, 2, 3): foot, (roll, pitch), xyz
-        est.ankle_axes[:] = np.transpose(axes[:, :, :2], (0, 2, 1))
-
-        # The pendulum observer.
-        ck = est.com_kinematic[:2]
-        if not self._started:
-            self._c[:] = ck
-            self._started = True
-        dt, om2 = self.dt, self.omega**2
-        p = est.zmp if loaded.any() else self._c
-        acc = om2 * (self._c - p)
-        self._c += self._v * dt + 0.5 * acc * dt * dt
-        self._v += acc * dt
-        r = ck - self._c
-        self._c += self.l1 * dt * r
-        self._v += self.l2 * dt * r
-        est.com[:2] = self._c
-        est.com[2] = est.com_kinematic[2]
-        est.com_vel[:] = self._v
-        est.dcm[:] = self._c + self._v / self.omega
+        estimate(d.site_xpos, d.site_xmat, d.subtree_com, d.xaxis, self._ids,
+                 record.ft_force, record.ft_torque, self.foot_mass, self._consts,
+                 self.anchor, self._was, self._obs, est.contact, est.normal_force,
+                 est.pelvis, est.sole, est.com_kinematic, est.foot_cop, est.zmp,
+                 est.ankle_axes, est.com, est.com_vel, est.dcm)  # fmt: skip
         return est

@@ -1,0 +1,390 @@
+"""The controller's per-tick arithmetic, compiled: estimator, DCM feedback, foot control.
+
+One 1 ms tick is a few hundred scalar operations on 2- and 3-vectors; written as numpy
+calls each costs a microsecond of interpreter and array overhead, so the tick cost
+~500 µs in Python. These kernels do the same arithmetic in scalar loops under numba
+(:mod:`ezr.control.estimator` and :mod:`ezr.control.dcm` say what each step means);
+MuJoCo's forward kinematics of the controller's model and the compiled IK stay outside.
+
+Index conventions: foot 0 is the left, 1 the right; support codes 0 double, 1 left,
+2 right (as in :mod:`ezr.pattern`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["S_DELTA_C", "S_DELTA_V", "S_INTEGRAL", "S_SWING_DZ", "S_Z_DIFF", "clamp", "estimate",
+           "feedback", "foot_damping"]  # fmt: skip
+
+_FloatArray = NDArray[np.float64]
+
+#: Slots of the stabilizer's state vector.
+S_INTEGRAL, S_DELTA_C, S_DELTA_V, S_Z_DIFF, S_SWING_DZ = 0, 2, 4, 6, 7
+#: Slots of the estimator's observer state: CoM (2), its velocity (2), started flag.
+O_C, O_V, O_STARTED = 0, 2, 4
+
+
+@numba.njit(cache=True)
+def estimate(
+    site_xpos: _FloatArray,
+    site_xmat: _FloatArray,
+    subtree_com: _FloatArray,
+    xaxis: _FloatArray,
+    ids: NDArray[np.int64],
+    ft_force: _FloatArray,
+    ft_torque: _FloatArray,
+    foot_mass: _FloatArray,
+    consts: _FloatArray,
+    anchor: _FloatArray,
+    was: NDArray[np.bool_],
+    obs: _FloatArray,
+    contact: NDArray[np.bool_],
+    normal_force: _FloatArray,
+    pelvis: _FloatArray,
+    sole: _FloatArray,
+    com_kinematic: _FloatArray,
+    foot_cop: _FloatArray,
+    zmp: _FloatArray,
+    ankle_axes: _FloatArray,
+    com: _FloatArray,
+    com_vel: _FloatArray,
+    dcm: _FloatArray,
+) -> None:  # pragma: no cover - compiled
+    """One estimator update from the posture (pelvis at the origin) and the F/T wrenches.
+
+    ``ids``: sole sites (2), F/T sites (2), foot bodies (2), pelvis body, ankle joints
+    (left roll, pitch, right roll, pitch). ``consts``: gravity, contact threshold [N],
+    dt, ω, observer gains l1, l2. ``anchor``, ``was`` and ``obs`` are the estimator's
+    state, updated; the rest are the outputs (:class:`~ezr.control.estimator.Estimate`).
+    """
+    g, threshold, dt, om, l1, l2 = consts[0], consts[1], consts[2], consts[3], consts[4], consts[5]
+    f_floor = np.empty((2, 3))
+    tau_floor = np.empty((2, 3))
+    fz = np.empty(2)
+    for i in range(2):
+        ft = ids[2 + i]
+        w = -foot_mass[i] * g  # the foot's weight, along z
+        for a in range(3):
+            f = 0.0
+            t = 0.0
+            for b in range(3):
+                f += site_xmat[ft, 3 * a + b] * ft_force[i, b]
+                t += site_xmat[ft, 3 * a + b] * ft_torque[i, b]
+            f_floor[i, a] = -f
+            tau_floor[i, a] = -t
+        f_floor[i, 2] -= w
+        # τ_floor = -τ - (r × weight), r = foot CoM - sensor, weight = (0, 0, w)
+        rx = subtree_com[ids[4 + i], 0] - site_xpos[ft, 0]
+        ry = subtree_com[ids[4 + i], 1] - site_xpos[ft, 1]
+        tau_floor[i, 0] -= ry * w
+        tau_floor[i, 1] += rx * w
+        fz[i] = f_floor[i, 2]
+    loaded = np.empty(2, dtype=np.bool_)
+    for i in range(2):
+        loaded[i] = fz[i] > threshold
+        contact[i] = loaded[i]
+        normal_force[i] = fz[i]
+    use = loaded.copy()
+    weights = np.empty(2)
+    if loaded[0] or loaded[1]:
+        for i in range(2):
+            weights[i] = fz[i] if loaded[i] else 0.0
+    else:
+        for i in range(2):
+            use[i] = was[i]
+            weights[i] = 1.0 if was[i] else 0.0
+    total = weights[0] + weights[1]
+    for a in range(3):
+        s = 0.0
+        for i in range(2):
+            s += weights[i] * (anchor[i, a] - site_xpos[ids[i], a])
+        pelvis[a] = s / total
+    for i in range(2):
+        if use[i] and not was[i]:
+            for a in range(3):
+                anchor[i, a] = pelvis[a] + site_xpos[ids[i], a]
+            anchor[i, 2] = anchor[1 - i, 2] if use[1 - i] else 0.0
+    for i in range(2):
+        was[i] = use[i]
+        for a in range(3):
+            sole[i, a] = pelvis[a] + site_xpos[ids[i], a]
+    for a in range(3):
+        com_kinematic[a] = pelvis[a] + subtree_com[ids[6], a]
+    floor_z = 0.5 * (anchor[0, 2] + anchor[1, 2])
+    wz = 0.0
+    zx = 0.0
+    zy = 0.0
+    for i in range(2):
+        ft = ids[2 + i]
+        if loaded[i]:
+            h = pelvis[2] + site_xpos[ft, 2] - floor_z
+            foot_cop[i, 0] = (
+                pelvis[0] + site_xpos[ft, 0] - (tau_floor[i, 1] + h * f_floor[i, 0]) / fz[i]
+            )
+            foot_cop[i, 1] = (
+                pelvis[1] + site_xpos[ft, 1] + (tau_floor[i, 0] - h * f_floor[i, 1]) / fz[i]
+            )
+            wz += fz[i]
+            zx += fz[i] * foot_cop[i, 0]
+            zy += fz[i] * foot_cop[i, 1]
+        else:
+            foot_cop[i, 0] = np.nan
+            foot_cop[i, 1] = np.nan
+    if wz > 0.0:
+        zmp[0] = zx / wz
+        zmp[1] = zy / wz
+    else:
+        zmp[0] = np.nan
+        zmp[1] = np.nan
+    for i in range(2):
+        for j in range(2):  # joint (roll, pitch) → column; world x, y → row
+            axis = ids[7 + 2 * i + j]
+            ankle_axes[i, 0, j] = xaxis[axis, 0]
+            ankle_axes[i, 1, j] = xaxis[axis, 1]
+    if obs[O_STARTED] == 0.0:
+        obs[O_C] = com_kinematic[0]
+        obs[O_C + 1] = com_kinematic[1]
+        obs[O_STARTED] = 1.0
+    driven = wz > 0.0
+    for a in range(2):
+        c = obs[O_C + a]
+        v = obs[O_V + a]
+        p = zmp[a] if driven else c
+        acc = om * om * (c - p)
+        c += v * dt + 0.5 * acc * dt * dt
+        v += acc * dt
+        r = com_kinematic[a] - c
+        c += l1 * dt * r
+        v += l2 * dt * r
+        obs[O_C + a] = c
+        obs[O_V + a] = v
+        com[a] = c
+        com_vel[a] = v
+        dcm[a] = c + v / om
+    com[2] = com_kinematic[2]
+
+
+@numba.njit(cache=True)
+def _cross(o: _FloatArray, a: _FloatArray, b: _FloatArray) -> float:  # pragma: no cover
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+
+@numba.njit(cache=True)
+def clamp(
+    point: _FloatArray, centers: _FloatArray, half: _FloatArray, support: int
+) -> _FloatArray:  # pragma: no cover - compiled
+    """The point of the support feet's convex hull nearest ``point`` (itself inside).
+
+    ``support``: 0 both feet, 1 the left, 2 the right; ``half`` the soles' half length
+    and width (level, forward-facing boxes).
+    """
+    out = np.empty(2)
+    if support != 0:
+        f = 0 if support == 1 else 1
+        for a in range(2):
+            out[a] = min(max(point[a], centers[f, a] - half[a]), centers[f, a] + half[a])
+        return out
+    corners = np.empty((8, 2))
+    n = 0
+    for f in range(2):
+        for sx, sy in ((-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)):
+            corners[n, 0] = centers[f, 0] + sx * half[0]
+            corners[n, 1] = centers[f, 1] + sy * half[1]
+            n += 1
+    pts = np.empty((8, 2))  # sorted by x, then y (insertion sort)
+    for i in range(8):
+        j = i
+        while j > 0 and (pts[j - 1, 0] > corners[i, 0] or (
+                pts[j - 1, 0] == corners[i, 0] and pts[j - 1, 1] > corners[i, 1])):  # fmt: skip
+            pts[j] = pts[j - 1]
+            j -= 1
+        pts[j] = corners[i]
+    hull = np.empty((16, 2))  # Andrew's monotone chain, counter-clockwise
+    m = 0
+    for i in range(8):
+        while m >= 2 and _cross(hull[m - 2], hull[m - 1], pts[i]) <= 0.0:
+            m -= 1
+        hull[m] = pts[i]
+        m += 1
+    low = m + 1
+    for i in range(6, -1, -1):
+        while m >= low and _cross(hull[m - 2], hull[m - 1], pts[i]) <= 0.0:
+            m -= 1
+        hull[m] = pts[i]
+        m += 1
+    m -= 1  # the last point repeats the first
+    inside = True
+    for i in range(m):
+        a = hull[i]
+        b = hull[(i + 1) % m]
+        if (b[0] - a[0]) * (point[1] - a[1]) - (b[1] - a[1]) * (point[0] - a[0]) < 0.0:
+            inside = False
+            break
+    if inside:
+        out[0], out[1] = point[0], point[1]
+        return out
+    best = math.inf
+    for i in range(m):
+        a = hull[i]
+        b = hull[(i + 1) % m]
+        abx, aby = b[0] - a[0], b[1] - a[1]
+        s = ((point[0] - a[0]) * abx + (point[1] - a[1]) * aby) / max(abx * abx + aby * aby,
+                                                                      1e-18)  # fmt: skip
+        s = min(max(s, 0.0), 1.0)
+        qx, qy = a[0] + s * abx, a[1] + s * aby
+        d = math.hypot(point[0] - qx, point[1] - qy)
+        if d < best:
+            best = d
+            out[0], out[1] = qx, qy
+    return out
+
+
+@numba.njit(cache=True)
+def feedback(
+    k: int,
+    support: int,
+    dcm: _FloatArray,
+    com_est: _FloatArray,
+    sole_est: _FloatArray,
+    normal_force: _FloatArray,
+    dcm_ref: _FloatArray,
+    zmp_ref: _FloatArray,
+    com_ref: _FloatArray,
+    foot_left: _FloatArray,
+    foot_right: _FloatArray,
+    shrunk: _FloatArray,
+    gains: _FloatArray,
+    state: _FloatArray,
+    desired: _FloatArray,
+    com_cmd: _FloatArray,
+    soles: _FloatArray,
+) -> None:  # pragma: no cover - compiled
+    """DCM feedback, the CoM correction and the foot heights of tick ``k``.
+
+    ``gains``: k, k_i, max CoM offset, force gain, force recovery time, max height
+    offset, landing clearance, swing gain, dt, ω, landing time constant. ``state`` (the
+    ``S_*`` slots) is updated; outputs: ``desired`` (the corrected ZMP), ``com_cmd``
+    (the commanded CoM) and ``soles`` (the commanded sole centers, left and right).
+    """
+    kd, ki, max_c, kf, t_force, max_h = gains[0], gains[1], gains[2], gains[3], gains[4], gains[5]
+    clearance, k_swing, dt, om, t_land = gains[6], gains[7], gains[8], gains[9], gains[10]
+    e0 = dcm[0] - dcm_ref[k, 0]
+    e1 = dcm[1] - dcm_ref[k, 1]
+    want = np.empty(2)
+    want[0] = zmp_ref[k, 0] + (1.0 + kd / om) * e0 + ki * state[S_INTEGRAL]
+    want[1] = zmp_ref[k, 1] + (1.0 + kd / om) * e1 + ki * state[S_INTEGRAL + 1]
+    centers = sole_est[:, :2]
+    clamped = clamp(want, centers, shrunk, support)
+    if clamped[0] == want[0] and clamped[1] == want[1]:  # no wind-up while saturated
+        state[S_INTEGRAL] += e0 * dt
+        state[S_INTEGRAL + 1] += e1 * dt
+    desired[0], desired[1] = clamped[0], clamped[1]
+    for a in range(2):
+        dp = desired[a] - zmp_ref[k, a]
+        deviation = com_est[a] - com_ref[k, a]  # measured, not the commanded Δc
+        state[S_DELTA_V + a] += om * om * (deviation - dp) * dt
+        state[S_DELTA_C + a] += state[S_DELTA_V + a] * dt
+    norm = math.hypot(state[S_DELTA_C], state[S_DELTA_C + 1])
+    if norm > max_c:
+        for a in range(2):
+            state[S_DELTA_C + a] *= max_c / norm
+            state[S_DELTA_V + a] = 0.0
+    for a in range(3):
+        soles[0, a] = foot_left[k, a]
+        soles[1, a] = foot_right[k, a]
+    rate = 0.0
+    if support == 0:
+        ax, ay = centers[0, 0] - centers[1, 0], centers[0, 1] - centers[1, 1]
+        share = ((desired[0] - centers[1, 0]) * ax + (desired[1] - centers[1, 1]) * ay) / (
+            ax * ax + ay * ay)  # fmt: skip
+        share = min(max(share, 0.0), 1.0)
+        total = normal_force[0] + normal_force[1]
+        wanted = (2.0 * share - 1.0) * total  # f_left - f_right wanted
+        rate = kf * (wanted - (normal_force[0] - normal_force[1]))
+    z_diff = state[S_Z_DIFF] + (rate - state[S_Z_DIFF] / t_force) * dt
+    z_diff = min(max(z_diff, -max_h), max_h)
+    state[S_Z_DIFF] = z_diff
+    soles[0, 2] -= 0.5 * z_diff
+    soles[1, 2] += 0.5 * z_diff
+    dz = state[S_SWING_DZ]
+    if support != 0:
+        stance = 0 if support == 1 else 1
+        swing = 1 - stance
+        planned = soles[swing, 2] - soles[stance, 2] + clearance
+        measured = sole_est[swing, 2] - sole_est[stance, 2] - dz
+        dz += k_swing * dt * (planned - measured - dz)
+        dz = min(max(dz, -max_h), max_h)
+        soles[swing, 2] += dz
+    else:  # the foot that swung comes down on the floor within a few ticks
+        dz -= dz / t_land * dt
+    state[S_SWING_DZ] = dz
+    for a in range(3):
+        com_cmd[a] = com_ref[k, a]
+    com_cmd[0] += state[S_DELTA_C]
+    com_cmd[1] += state[S_DELTA_C + 1]
+
+
+@numba.njit(cache=True)
+def foot_damping(
+    k: int,
+    support: int,
+    contact: NDArray[np.bool_],
+    normal_force: _FloatArray,
+    foot_cop: _FloatArray,
+    sole_est: _FloatArray,
+    ankle_axes: _FloatArray,
+    desired: _FloatArray,
+    zmp_ref: _FloatArray,
+    shrunk: _FloatArray,
+    gains: _FloatArray,
+    ankle: _FloatArray,
+    ankle_col: NDArray[np.int64],
+    ctrl: _FloatArray,
+    torque: _FloatArray,
+) -> None:  # pragma: no cover - compiled
+    """Foot damping on the loaded support feet; adds the ankle offsets into ``ctrl``.
+
+    ``gains``: D, recovery time T, max ankle offset, dt. ``ankle`` (2, 2) is the state
+    (rotation about world x, y per foot), ``torque`` (2, 2) the measured ankle torques
+    out (NaN for a foot not controlled).
+    """
+    damping, t_rec, max_a, dt = gains[0], gains[1], gains[2], gains[3]
+    for i in range(2):
+        r0 = 0.0
+        r1 = 0.0
+        torque[i, 0] = np.nan
+        torque[i, 1] = np.nan
+        supports = support == 0 or (support == 1 and i == 0) or (support == 2 and i == 1)
+        if contact[i] and supports:
+            cx, cy = sole_est[i, 0], sole_est[i, 1]
+            if support == 0:  # each foot takes the correction's shift
+                tx = min(max(cx + desired[0] - zmp_ref[k, 0], cx - shrunk[0]), cx + shrunk[0])
+                ty = min(max(cy + desired[1] - zmp_ref[k, 1], cy - shrunk[1]), cy + shrunk[1])
+            else:
+                tx, ty = desired[0], desired[1]
+            fz = normal_force[i]
+            # Floor torque about the sole center, τ = (y f_z, -x f_z) of the CoP offset.
+            tau0 = (foot_cop[i, 1] - cy) * fz
+            tau1 = -(foot_cop[i, 0] - cx) * fz
+            torque[i, 0] = tau0
+            torque[i, 1] = tau1
+            r0 = (tau0 - (ty - cy) * fz) / damping
+            r1 = (tau1 + (tx - cx) * fz) / damping
+        a0 = ankle[i, 0] + (r0 - ankle[i, 0] / t_rec) * dt
+        a1 = ankle[i, 1] + (r1 - ankle[i, 1] / t_rec) * dt
+        a0 = min(max(a0, -max_a), max_a)
+        a1 = min(max(a1, -max_a), max_a)
+        ankle[i, 0] = a0
+        ankle[i, 1] = a1
+        # World rotation (x, y) → ankle (roll, pitch) joint offsets: solve axes · o = a.
+        m00, m01 = ankle_axes[i, 0, 0], ankle_axes[i, 0, 1]
+        m10, m11 = ankle_axes[i, 1, 0], ankle_axes[i, 1, 1]
+        det = m00 * m11 - m01 * m10
+        if det != 0.0:
+            ctrl[ankle_col[2 * i]] += (m11 * a0 - m01 * a1) / det
+            ctrl[ankle_col[2 * i + 1]] += (m00 * a1 - m10 * a0) / det
