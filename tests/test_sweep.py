@@ -186,7 +186,11 @@ def test_walk_ids_follow_the_walk_not_the_spec():
     }  # fmt: skip
     b = spec_from_dict(linked).walks()
     assert [w.labels["gait.stride_m"] for w in a] == [w.labels["gait.stride_m"] for w in b]
-    assert {w.id for w in a}.isdisjoint({w.id for w in b})  # foot height now set: new walks
+    assert [w.id for w in a] == [w.id for w in b]  # 0.04 m is the default foot height
+    higher = {**linked, "axis": [{**linked["axis"][0], "values": [[0.06, 0.05], [0.9, 0.05]]}]}
+    assert {w.id for w in a}.isdisjoint({w.id for w in spec_from_dict(higher).walks()})
+    steps = {**TINY, "sweep": {**TINY["sweep"], "steps": 3}}  # a different walk
+    assert {w.id for w in a}.isdisjoint({w.id for w in spec_from_dict(steps).walks()})
     ranged = {**TINY, "axis": [{"key": "gait.stride_m", "start": 0.06, "stop": 0.9, "num": 2}]}
     assert [w.id for w in spec_from_dict(ranged).walks()] == [w.id for w in a]
 

@@ -63,7 +63,7 @@ class StabilizerParams:
     dcm_gain_per_s: float = 2.0
     dcm_integral_gain_per_s: float = 0.0
     zmp_margin_m: float = 0.015
-    max_com_offset_m: float = 0.05
+    max_com_offset_m: float = 0.01
     ankle_damping_nms_per_rad: float = 150.0
     ankle_recovery_s: float = 0.2
     max_ankle_offset_rad: float = 0.1

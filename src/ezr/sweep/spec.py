@@ -35,9 +35,11 @@ with a ``name``, its ``[[study.axis]]`` and, optionally, its own ``steps``, ``mo
 ``robots``, ``stabilizers``, ``profiles``, ``samples`` and ``seed``. A study's walks are
 the product of its categories, its grid axes and its random draws.
 
-Every walk has an id: a hash of everything that sets it (the configuration sections it
-overrides and its perturbation). A rerun skips the ids already done, so a changed spec
-runs only its new walks.
+Every walk has an id: a hash of everything that sets it, the whole configuration it
+resolves to (defaults included) and its perturbation. A rerun skips the ids already
+done, so a changed spec runs only its new walks, and a walk named two ways (a default
+value given explicitly, a range or a list) is one walk; new defaults make new walks.
+The id does not cover ezr's code: after changing it, sweep into a new folder.
 """
 
 from __future__ import annotations
@@ -111,7 +113,8 @@ class Walk:
         labels: the varied values, by axis key, in axis order.
         config: the configuration sections it overrides (``config_from_dict`` data).
         perturb: its perturbation's fields that differ from the default.
-        id: a 16-hex-digit hash of ``config`` and ``perturb``.
+        id: a 16-hex-digit hash of the configuration ``config`` resolves to and of
+            ``perturb`` (of ``config`` itself if it is invalid).
     """
 
     study: str
@@ -311,8 +314,16 @@ def _count(study: Study) -> int:
 
 
 def walk_id(config: Mapping[str, Any], perturb: Mapping[str, Any]) -> str:
-    """The id of the walk ``config`` and ``perturb`` set (16 hex digits)."""
-    text = json.dumps({"config": config, "perturb": perturb}, sort_keys=True)
+    """The id of the walk ``config`` and ``perturb`` set (16 hex digits).
+
+    The hash is of the full configuration ``config`` resolves to; a configuration that
+    is invalid (its walk a row with its error) is hashed as given.
+    """
+    try:
+        resolved: Mapping[str, Any] = config_from_dict(config).to_dict()
+    except ConfigError:
+        resolved = {"invalid": config}
+    text = json.dumps({"config": resolved, "perturb": perturb}, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
