@@ -69,8 +69,8 @@ def test_dcm_survives_a_lateral_push_at_mid_single_support(walk4) -> None:  # ty
 
 @pytest.mark.xfail(
     strict=True,
-    reason="not met (issue 10): at 100-140 N the DCM stabilizer falls where open loop "
-    "survives 100 N; the ZMP saturates at the sole edge and the CoM correction follows the fall",
+    reason="not met (issue 10): at 140 N open loop and the DCM stabilizer both fall (both "
+    "survive 100 N); the corrected ZMP saturates at the sole edge and nothing steps",
 )
 def test_lateral_push_that_fells_open_loop_is_survived_with_dcm(walk4) -> None:  # type: ignore[no-untyped-def]
     push = Push(force=(0.0, 140.0, 0.0), start_s=_mid_single_support(walk4), duration_s=0.1)

@@ -1,12 +1,13 @@
 """A sweep's figures and ``summary.md``, from its result rows.
 
-Per study: with two axes, a heat map per mode (one panel per mode, a row of panels per
-robot, stabilizer and profile): cells coloured by mean speed where the robot walked,
-hatched where a support foot tilted past the clean limit, dark red with × where it fell,
-grey where the walk could not be planned; a star marks the fastest clean walk. With one
-axis, the speed against it, a line per mode (× a fall). ``summary.md`` gives per study
-the fastest clean walk of each mode, robot, stabilizer and profile, and for each
-perturbation axis the largest perturbation survived from the nominal value outward.
+Per study, over the axes that take more than one value: with two, a heat map (one panel
+per mode, a row of panels per robot, stabilizer and profile): cells coloured by mean
+speed where the robot walked, hatched where a support foot tilted past the clean limit,
+dark red with × where it fell, grey where the walk could not be planned; a star marks
+the fastest clean walk. With one, the speed against it, a line per mode (× a fall).
+``summary.md`` gives per study the fastest clean walk of each mode, robot, stabilizer
+and profile, and for each perturbation axis the largest perturbation survived from the
+nominal value outward.
 """
 
 from __future__ import annotations
@@ -57,6 +58,11 @@ def _fastest(rows: Sequence[Mapping[str, Any]]) -> Mapping[str, Any] | None:
     return max(clean, key=lambda r: r["mean_speed_mps"]) if clean else None
 
 
+def _plotted(study: Study) -> list[Axis]:
+    """The axes a figure shows: those with more than one value (random ones included)."""
+    return [a for a in study.axes if a.random or len(a.values) > 1]
+
+
 def _heatmap(study: Study, rows: Sequence[Mapping[str, Any]], path: Path) -> None:
     import matplotlib
 
@@ -64,7 +70,7 @@ def _heatmap(study: Study, rows: Sequence[Mapping[str, Any]], path: Path) -> Non
     import matplotlib.pyplot as plt
     from matplotlib.colors import Normalize
 
-    ax_x, ax_y = study.axes[0], study.axes[1]
+    ax_x, ax_y = _plotted(study)
     xs = [p for p in ax_x.values]
     ys = [p for p in ax_y.values]
     groups = _groups(rows)
@@ -127,7 +133,7 @@ def _lines(study: Study, rows: Sequence[Mapping[str, Any]], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    axis = study.axes[0]
+    (axis,) = _plotted(study)
     categorical = len(axis.keys) > 1 or not all(isinstance(v[0], int | float) for v in axis.values)
     position = {p: i for i, p in enumerate(axis.values)}
     groups = _groups(rows)
@@ -280,12 +286,12 @@ def write_report(spec: Spec, rows: Sequence[Mapping[str, Any]], out: Path) -> li
         if not part:
             continue
         lines += _study_md(spec, study, part)
-        grids = [a for a in study.axes if not a.random]
+        plotted = _plotted(study)
         path = None
-        if len(study.axes) == 2 and len(grids) == 2:
+        if len(plotted) == 2 and not any(a.random for a in plotted):
             path = out / f"{study.name}_heatmap.png"
             _heatmap(study, part, path)
-        elif len(study.axes) == 1 and len(grids) == 1:
+        elif len(plotted) == 1 and not plotted[0].random:
             path = out / f"{study.name}_lines.png"
             _lines(study, part, path)
         if path is not None:
