@@ -400,11 +400,16 @@ class Config:
     def for_robot(cls, name: str) -> Config:
         """The built-in defaults for a packaged robot (:mod:`ezr.robots`).
 
-        Its figures, and the default gait scaled to it (:func:`scaled_gait`); ``mari3``
-        gets the built-in defaults unchanged.
+        Its figures, the default gait scaled to it (:func:`scaled_gait`) and its own
+        stabilizer gains, if any (:attr:`ezr.robots.Robot.stabilizer`); ``mari3`` gets the
+        built-in defaults unchanged.
         """
+        from ezr.robots import get_robot
+
         robot = model_robot_params(name)
-        return cls(robot=robot, gait=scaled_gait(robot))
+        gains = dict(get_robot(name).stabilizer)
+        stabilizer = dataclasses.replace(StabilizerParams(), **gains)
+        return cls(robot=robot, gait=scaled_gait(robot), stabilizer=stabilizer)
 
     def replace(self, **sections: Any) -> Config:
         """Return a copy with fields of sections replaced, e.g. ``gait={"steps": 4}``."""

@@ -47,6 +47,8 @@ class Robot:
         builder: ``"module:function"`` that assembles the model (``function(scene)``
             returns an ``MjModel``) when it is not an MJCF file in ``model_dir``.
         extra: the pip extra its model needs (``pip install 'ezr[extra]'``), if any.
+        stabilizer: ``[stabilizer]`` gains of its own, where the defaults (MARI-3's) do
+            not suit it, as ``(name, value)`` pairs; each measured (the README says how).
     """
 
     name: str
@@ -62,6 +64,7 @@ class Robot:
     source: str
     builder: str | None = None
     extra: str | None = None
+    stabilizer: tuple[tuple[str, Any], ...] = ()
 
     def figures(self) -> dict[str, Any]:
         """The planner's figures at standing, as stored in ``figures.json``.
@@ -173,6 +176,9 @@ ROBOTS: dict[str, Robot] = {
         source="src/ezr/robots/models/talos/README.md",
         builder="ezr.robots.urdf:build_talos",
         extra="robots",
+        # Foot damping for 90 kg: 75-150 N·m·s/rad fall, 300 rides the edge, 600-1200
+        # walk cleanly (examples/robots.toml, study foot_damping).
+        stabilizer=(("ankle_damping_nms_per_rad", 600.0),),
     ),
 }
 
