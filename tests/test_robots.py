@@ -160,3 +160,17 @@ def test_a_missing_robots_extra_says_how_to_install_it(monkeypatch):
         model_module._built.cache_clear()
     # The figures are stored: planning needs no model.
     assert model_robot_params("g1").mass_kg > 30.0
+
+
+def test_robots_own_stabilizer_gains_reach_their_configs() -> None:
+    from ezr.config_file import config_from_dict
+    from ezr.params import Config
+    from ezr.robots import ROBOTS
+
+    for name, robot in ROBOTS.items():
+        config = config_from_dict({"robot": {"name": name}})
+        assert config == Config.for_robot(name)
+        for key, value in robot.stabilizer:
+            assert getattr(config.stabilizer, key) == value
+    assert Config.for_robot("talos").stabilizer.ankle_damping_nms_per_rad == 600.0
+    assert Config.for_robot("mari3").stabilizer == Config().stabilizer
