@@ -52,6 +52,8 @@ _FloatArray = NDArray[np.float64]
 _SUPPORT_LEFT, _SUPPORT_RIGHT = 1, 2
 #: Time constant of the swing-height correction's return to zero after touch-down [s].
 _LANDING_S = 0.02
+#: The double support the full landing clearance is for [s]; a shorter one gets a share.
+CLEARANCE_FULL_DS_S = 0.2
 
 #: The logged signals (arrays of :meth:`DcmStabilizer.log`), by name: shape per tick.
 LOG_KEYS: dict[str, tuple[int, ...]] = {
@@ -86,6 +88,40 @@ def clamp_to_feet(
     support = 0 if len(feet) == 2 else 1 if feet[0] == 0 else 2
     return clamp(np.asarray(point, dtype=float), np.asarray(centers, dtype=float),
                  np.asarray(half, dtype=float), support)  # fmt: skip
+
+
+def landing_clearance(support: NDArray[np.int64], dt: float, clearance_m: float) -> _FloatArray:
+    """The landing clearance at each tick: ``clearance_m`` scaled by the next double support.
+
+    The clearance makes the swing foot land later, in the double support that follows;
+    it must leave that double support time to take the load. So the full clearance is
+    for a double support of :data:`CLEARANCE_FULL_DS_S` or longer and a shorter one gets
+    its share (2 mm at 0.2 s, 1 mm at 0.1 s: both measured best for their gait, see the
+    README).
+
+    Args:
+        support: (K,) support per tick: 0 double, 1 left, 2 right.
+        dt: tick [s].
+        clearance_m: ``landing_clearance_m`` [m].
+
+    Returns:
+        (K,) the clearance at each tick [m] (used in single support only).
+    """
+    support = np.asarray(support)
+    n = support.shape[0]
+    out = np.full(n, clearance_m)
+    change = np.flatnonzero(np.diff(support) != 0) + 1
+    starts = np.concatenate([[0], change])
+    ends = np.concatenate([change, [n]])
+    for i, (a, b) in enumerate(zip(starts, ends, strict=True)):
+        if support[a] == 0 or i + 1 >= len(starts):
+            continue
+        nxt = i + 1
+        if support[starts[nxt]] != 0:
+            continue
+        length = (ends[nxt] - starts[nxt]) * dt
+        out[a:b] = clearance_m * min(1.0, length / CLEARANCE_FULL_DS_S)
+    return out
 
 
 class DcmStabilizer:
@@ -166,6 +202,7 @@ class DcmStabilizer:
         ])  # fmt: skip
         self._damping_gains = np.array([p.ankle_damping_nms_per_rad, p.ankle_recovery_s,
                                         p.max_ankle_offset_rad, self.dt])  # fmt: skip
+        self._clearance = landing_clearance(ref.support, self.dt, p.landing_clearance_m)
         self.q_last = np.asarray(ref.q[0], dtype=float).copy()
         self.base_last: _FloatArray | None = None
         self._log = {k: np.full((n, *shape), np.nan) for k, shape in LOG_KEYS.items()}
@@ -187,7 +224,8 @@ class DcmStabilizer:
         desired, com, soles, torque = self._desired, self._com, self._soles, self._torque
         feedback(k, support, est.dcm, est.com, est.sole, est.normal_force, self.dcm_ref,
                  ref.zmp, ref.com, ref.foot_left, ref.foot_right, self.shrunk,
-                 self._feedback_gains, self.state, desired, com, soles)  # fmt: skip
+                 self._feedback_gains, self._clearance, self.state, desired, com,
+                 soles)  # fmt: skip
         try:
             q, base = self.ik.solve_sample(com, soles[0], soles[1], self.q_last, self.base_last)
         except KinematicsError as exc:

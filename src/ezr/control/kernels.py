@@ -259,6 +259,7 @@ def feedback(
     foot_right: _FloatArray,
     shrunk: _FloatArray,
     gains: _FloatArray,
+    clearance: _FloatArray,
     state: _FloatArray,
     desired: _FloatArray,
     com_cmd: _FloatArray,
@@ -267,12 +268,13 @@ def feedback(
     """DCM feedback, the CoM correction and the foot heights of tick ``k``.
 
     ``gains``: k, k_i, max CoM offset, force gain, force recovery time, max height
-    offset, landing clearance, swing gain, dt, ω, landing time constant. ``state`` (the
+    offset, (unused), swing gain, dt, ω, landing time constant; ``clearance`` the landing
+    clearance per tick [m]. ``state`` (the
     ``S_*`` slots) is updated; outputs: ``desired`` (the corrected ZMP), ``com_cmd``
     (the commanded CoM) and ``soles`` (the commanded sole centers, left and right).
     """
     kd, ki, max_c, kf, t_force, max_h = gains[0], gains[1], gains[2], gains[3], gains[4], gains[5]
-    clearance, k_swing, dt, om, t_land = gains[6], gains[7], gains[8], gains[9], gains[10]
+    k_swing, dt, om, t_land = gains[7], gains[8], gains[9], gains[10]
     e0 = dcm[0] - dcm_ref[k, 0]
     e1 = dcm[1] - dcm_ref[k, 1]
     want = np.empty(2)
@@ -315,7 +317,7 @@ def feedback(
     if support != 0:
         stance = 0 if support == 1 else 1
         swing = 1 - stance
-        planned = soles[swing, 2] - soles[stance, 2] + clearance
+        planned = soles[swing, 2] - soles[stance, 2] + clearance[k]
         measured = sole_est[swing, 2] - sole_est[stance, 2] - dz
         dz += k_swing * dt * (planned - measured - dz)
         dz = min(max(dz, -max_h), max_h)
