@@ -15,7 +15,8 @@ Every 1 ms control tick, from a :class:`~ezr.control.records.SensorRecord` only:
 4. **Foot heights.** In double support the leg length difference follows the normal
    force difference the corrected ZMP asks for (foot force difference control, Kajita et
    al., IROS 2010); in single support the swing sole is held at its planned height above
-   the support sole's plane (as the IMU and encoders see it) plus ``landing_clearance_m``.
+   the support sole's plane (as the IMU and encoders see it) plus the landing clearance
+   (``landing_clearance_m``, shared out by a short double support: :func:`landing_clearance`).
 5. **Online IK.** The CoM-based IK of the robot (the paper's heuristic on MARI-3, the
    generic leg IK elsewhere) is solved for ``c_ref + Δc`` and those feet every tick,
    warm-started from the previous tick's solution.

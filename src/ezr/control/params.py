@@ -51,7 +51,8 @@ class StabilizerParams:
             plane is brought to the plan's in single support [1/s].
         landing_clearance_m: the swing sole is held this much above its planned height
             during single support (it lands this much later, in double support, instead
-            of touching the floor before the single support ends) [m].
+            of touching the floor before the single support ends) [m]; before a double
+            support shorter than 0.2 s, its share (:func:`ezr.control.dcm.landing_clearance`).
         max_height_offset_m: the largest foot height correction [m].
         observer_bandwidth_hz: bandwidth of the CoM velocity observer (kinematic CoM and
             the measured ZMP in the pendulum model) [Hz].
