@@ -38,6 +38,7 @@ import numpy as np
 from ezr.errors import ConfigError
 from ezr.limits import _check_range
 from ezr.sim.loop import Push
+from ezr.sim.profile import scale_servos
 
 if TYPE_CHECKING:
     import mujoco
@@ -167,9 +168,7 @@ class Perturbation:
         m = copy.copy(model)
         m.body_mass[1:] *= self.mass_scale
         m.body_inertia[1:] *= self.mass_scale * self.inertia_scale
-        m.actuator_gainprm[:, 0] *= self.servo_scale
-        m.actuator_biasprm[:, 1] *= self.servo_scale
-        m.actuator_biasprm[:, 2] *= self.servo_scale
+        scale_servos(m, self.servo_scale)
         m.geom_friction[contact, 0] = self.friction
         if self.floor_tilt_deg != 0.0:
             # Uphill along heading h: rotate the plane about the horizontal axis h + 90°.

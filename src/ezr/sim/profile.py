@@ -42,7 +42,7 @@ from ezr.errors import ConfigError
 if TYPE_CHECKING:
     import mujoco
 
-__all__ = ["HARDWARE", "IDEAL", "Profile", "get_profile", "simulated_model"]
+__all__ = ["HARDWARE", "IDEAL", "Profile", "get_profile", "scale_servos", "simulated_model"]
 
 
 @dataclass(frozen=True)
@@ -129,6 +129,17 @@ def get_profile(name: str) -> Profile:
         ) from None
 
 
+def scale_servos(model: mujoco.MjModel, factor: float) -> None:
+    """Scale every position servo's stiffness and damping by ``factor``, in place.
+
+    A position servo's force is ``kp (target - q) - kv q̇``: ``gainprm[0] = kp`` and
+    ``biasprm = (0, -kp, -kv)``.
+    """
+    model.actuator_gainprm[:, 0] *= factor
+    model.actuator_biasprm[:, 1] *= factor
+    model.actuator_biasprm[:, 2] *= factor
+
+
 def simulated_model(
     model: mujoco.MjModel, profile: Profile, rng: np.random.Generator
 ) -> mujoco.MjModel:
@@ -148,10 +159,7 @@ def simulated_model(
     dofs = m.jnt_dofadr[hinge]
     m.dof_damping[dofs] += profile.joint_damping
     m.dof_frictionloss[dofs] += profile.joint_friction
-    # Position servos: force = kp (target - q) - kv q̇ (gainprm[0] = kp, biasprm = 0, -kp, -kv).
-    m.actuator_gainprm[:, 0] *= profile.servo_scale
-    m.actuator_biasprm[:, 1] *= profile.servo_scale
-    m.actuator_biasprm[:, 2] *= profile.servo_scale
+    scale_servos(m, profile.servo_scale)
     n = m.nbody
     scale = 1.0 + rng.uniform(-profile.mass_error, profile.mass_error, n)
     shift = rng.uniform(-profile.com_error, profile.com_error, (n, 3))
