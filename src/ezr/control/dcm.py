@@ -199,7 +199,7 @@ class DcmStabilizer:
         self._feedback_gains = np.array([
             p.dcm_gain_per_s, p.dcm_integral_gain_per_s, p.max_com_offset_m,
             p.force_gain_m_per_ns, p.force_recovery_s, p.max_height_offset_m,
-            p.landing_clearance_m, p.swing_gain_per_s, self.dt, self.omega, _LANDING_S,
+            p.swing_gain_per_s, self.dt, self.omega, _LANDING_S,
         ])  # fmt: skip
         self._damping_gains = np.array([p.ankle_damping_nms_per_rad, p.ankle_recovery_s,
                                         p.max_ankle_offset_rad, self.dt])  # fmt: skip

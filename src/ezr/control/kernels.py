@@ -268,13 +268,13 @@ def feedback(
     """DCM feedback, the CoM correction and the foot heights of tick ``k``.
 
     ``gains``: k, k_i, max CoM offset, force gain, force recovery time, max height
-    offset, (unused), swing gain, dt, ω, landing time constant; ``clearance`` the landing
+    offset, swing gain, dt, ω, landing time constant; ``clearance`` the landing
     clearance per tick [m]. ``state`` (the
     ``S_*`` slots) is updated; outputs: ``desired`` (the corrected ZMP), ``com_cmd``
     (the commanded CoM) and ``soles`` (the commanded sole centers, left and right).
     """
     kd, ki, max_c, kf, t_force, max_h = gains[0], gains[1], gains[2], gains[3], gains[4], gains[5]
-    k_swing, dt, om, t_land = gains[7], gains[8], gains[9], gains[10]
+    k_swing, dt, om, t_land = gains[6], gains[7], gains[8], gains[9]
     e0 = dcm[0] - dcm_ref[k, 0]
     e1 = dcm[1] - dcm_ref[k, 1]
     want = np.empty(2)
