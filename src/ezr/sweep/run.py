@@ -145,15 +145,16 @@ def run_sweep(
     todo = list({w.id: w for w in walks if w.id not in store}.values())
     n_workers = 0
 
-    def tables() -> None:
-        write_tables(out, *result_rows(spec, walks, store))
+    def tables() -> list[dict[str, Any]]:
+        columns, rows = result_rows(spec, walks, store)
+        write_tables(out, columns, rows)
+        return rows
 
     try:
         if todo:
             n_workers = _run(todo, store, workers, scheduler, progress, on_row, tables)
     finally:
-        tables()
-    _, rows = result_rows(spec, walks, store)
+        rows = tables()
     write_report(spec, rows, out)
     return SweepOutcome(
         walks=len(walks),
@@ -174,7 +175,7 @@ def _run(
     scheduler: str | None,
     progress: bool,
     on_row: Callable[[Mapping[str, Any]], None] | None,
-    tables: Callable[[], None],
+    tables: Callable[[], object],
 ) -> int:
     """Submit the walks, journal each as it finishes; the number of workers used."""
     from dask.distributed import as_completed
