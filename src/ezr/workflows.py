@@ -222,13 +222,17 @@ def _simulate(pattern: Pattern, config: Config, **kwargs: Any) -> Any:
     )
 
 
-def make_stabilizer(config: Config) -> Any:
-    """The stabilizer ``config.stabilizer`` asks for (None for ``type = "none"``)."""
+def make_stabilizer(config: Config, model: Any = None) -> Any:
+    """The stabilizer ``config.stabilizer`` asks for (None for ``type = "none"``).
+
+    ``model`` is the controller's model of the robot (the bare planning model, loaded
+    when omitted).
+    """
     if config.stabilizer.type == "none":
         return None
     from ezr.control.dcm import DcmStabilizer
 
-    return DcmStabilizer(config.stabilizer, robot=config.robot.name)
+    return DcmStabilizer(config.stabilizer, robot=config.robot.name, model=model)
 
 
 def _video_modes(video: bool | Collection[str], modes: Sequence[str]) -> set[str]:

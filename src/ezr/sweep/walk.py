@@ -77,7 +77,7 @@ def _measure(payload: Mapping[str, Any]) -> dict[str, Any]:
     result = simulate(
         pattern,
         model=perturb.apply(scene),
-        stabilizer=make_stabilizer(config),
+        stabilizer=make_stabilizer(config, planning),
         profile=config.simulation.profile,
         seed=config.simulation.seed,
         push=push,
