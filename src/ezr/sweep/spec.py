@@ -50,7 +50,7 @@ import hashlib
 import itertools
 import json
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -125,7 +125,7 @@ class Walk:
     labels: dict[str, Any]
     config: dict[str, dict[str, Any]]
     perturb: dict[str, Any]
-    id: str = field(default="")
+    id: str
 
     def payload(self) -> dict[str, Any]:
         """What a worker needs to run the walk (plain data)."""
@@ -354,7 +354,6 @@ def _expand(spec: Spec, study: Study) -> list[Walk]:
                 if "push_force_n" not in perturb:  # no push: its direction, time… are moot
                     perturb = {k: v for k, v in perturb.items() if not k.startswith("push_")}
                 config = {k: v for k, v in sections.items() if v}
-                walk = Walk(study.name, robot, mode, stabilizer, profile, labels, config,
-                            perturb)  # fmt: skip
-                walks.append(dataclasses.replace(walk, id=walk_id(config, perturb)))
+                walks.append(Walk(study.name, robot, mode, stabilizer, profile, labels,
+                                  config, perturb, walk_id(config, perturb)))  # fmt: skip
     return walks
