@@ -67,18 +67,26 @@ def test_dcm_survives_a_lateral_push_at_mid_single_support(walk4) -> None:  # ty
     assert not closed.fell
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="not met (issue 10): at 140 N open loop and the DCM stabilizer both fall (both "
-    "survive 100 N); the corrected ZMP saturates at the sole edge and nothing steps",
-)
 def test_lateral_push_that_fells_open_loop_is_survived_with_dcm(walk4) -> None:  # type: ignore[no-untyped-def]
-    push = Push(force=(0.0, 140.0, 0.0), start_s=_mid_single_support(walk4), duration_s=0.1)
+    # 140 N for 0.1 s at mid single support on the right foot, to the left (the swing
+    # side): open loop falls; the stabilizer steps the left foot out and walks on.
+    push = Push(force=(0.0, 140.0, 0.0), start_s=_mid_single_support(walk4, 2), duration_s=0.1)
     open_loop = simulate(walk4, push=push)
     closed = simulate(walk4, push=push, stabilizer=DcmStabilizer(StabilizerParams(type="dcm")))
     assert open_loop.fell
     assert not closed.fell
     assert closed.meta["push"]["force_n"] == [0.0, 140.0, 0.0]
+    offset = closed.control["foot_offset"]
+    assert np.nanmax(offset[:, 0, 1]) > 0.02  # the left foot landed further left
+    # Without footstep adjustment the stabilizer falls too: the step is what saves it.
+    ankles_only = StabilizerParams(type="dcm", step_max_m=0.0)
+    assert simulate(walk4, push=push, stabilizer=DcmStabilizer(ankles_only)).fell
+
+
+def test_no_footstep_adjustment_without_a_large_dcm_error(dcm_run) -> None:  # type: ignore[no-untyped-def]
+    # The unpushed walk's DCM errors stay within what the ankles absorb: no foot moves,
+    # and the plan the feedback tracks is the planned one.
+    assert np.nanmax(np.abs(dcm_run.control["foot_offset"])) == 0.0
 
 
 def test_controller_receives_a_sensor_record_not_the_simulator_state() -> None:
@@ -215,3 +223,72 @@ def test_landing_clearance_is_shared_out_by_the_next_double_support() -> None:
     got = landing_clearance(support, dt, 0.002)
     np.testing.assert_allclose(got[5:9], 0.001)  # before the half-length double support
     np.testing.assert_allclose(got[9 + short : 13 + short], 0.002)  # before the long one
+
+
+def test_dcm_share_is_the_stable_solution_of_the_ramped_zmp() -> None:
+    from ezr.control.kernels import _dcm_share
+
+    omega, length = 4.1, 0.2
+    s = np.linspace(-1.0, 8.0, 900_001)  # time from the start of the ramp [s]
+    ramp = np.clip(s / length, 0.0, 1.0)
+    for t in (-0.4, -0.1, 0.0, 0.05, 0.15, 0.2, 0.5):
+        ahead = s >= t
+        integrand = omega * np.exp(-omega * (s[ahead] - t)) * ramp[ahead]
+        expected = np.trapezoid(integrand, s[ahead])
+        assert _dcm_share(omega, length, t) == pytest.approx(expected, abs=1e-6)
+    assert _dcm_share(omega, 0.0, -0.3) == pytest.approx(np.exp(-omega * 0.3))
+
+
+def test_phase_timing_table() -> None:
+    from ezr.control.dcm import phase_timing
+
+    support = np.array([0, 0, 1, 1, 1, 0, 2, 2, 0, 0, 0])
+    table = phase_timing(support, 0.1)
+    np.testing.assert_allclose(table[:, 0], [0, 0.1, 0, 0.1, 0.2, 0, 0, 0.1, 0, 0.1, 0.2])
+    np.testing.assert_allclose(table[:, 1], [0.2, 0.2, 0.3, 0.3, 0.3, 0.1, 0.2, 0.2, 0.3, 0.3, 0.3])
+    np.testing.assert_allclose(table[:, 2], [0, 0, 0.1, 0.1, 0.1, 0, 0.3, 0.3, 0, 0, 0])
+    np.testing.assert_allclose(table[:, 3], [1, 1, 0, 0, 0, 1, 0, 0, 0.5, 0.5, 0.5])
+
+
+def test_step_adjustment_moves_the_foot_smoothly_and_keeps_the_plan_consistent() -> None:
+    from ezr.control.dcm import phase_timing
+    from ezr.control.kernels import T_FOOT, T_SUPPORT, step_adjust
+
+    dt, omega = 0.001, 4.1
+    support = np.array([0] * 200 + [2] * 400 + [0] * 200 + [1] * 400 + [0] * 300)
+    n = support.size
+    timing = phase_timing(support, dt)
+    zeros2, zeros3 = np.zeros((n, 2)), np.zeros((n, 3))
+    left = np.tile([0.0, 0.08, 0.0], (n, 1))
+    right = np.tile([0.0, -0.08, 0.0], (n, 1))
+    soles = np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]])
+    gains = np.array([omega, dt, 0.08, 0.02, 0.02, 0.5, 0.1, 0.005])
+    state = np.zeros(17)
+    state[T_SUPPORT] = -1.0
+    out = [np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 3)), left.copy(), right.copy()]
+    feet = np.zeros((n, 2, 2))
+    for k in range(n):
+        # The DCM 30 mm to the left of the (shifted) plan from mid single support on the
+        # right foot to touch-down, on it elsewhere.
+        dcm = out[0][k - 1].copy() if k else np.zeros(2)
+        dcm[1] += 0.03 if 400 <= k < 600 else 0.0
+        step_adjust(k, int(support[k]), dcm, soles, zeros2, zeros2, zeros3, left, right,
+                    timing, np.array([0.095, 0.045]), gains, state, *out)  # fmt: skip
+        feet[k] = state[T_FOOT : T_FOOT + 4].reshape(2, 2)
+    plan_dcm, plan_zmp, plan_com = out[0], out[1], out[2]
+    landed = feet[600, 0, 1]
+    assert 0.02 < landed <= 0.08  # the left foot lands further left, within the limit
+    assert np.all(feet[:400] == 0.0) and np.all(feet[:800, 1] == 0.0)
+    # The plan is shifted whole: the right foot's next step carries the same offset.
+    np.testing.assert_array_equal(feet[1200:, 1], feet[1200:, 0])
+    assert np.max(np.abs(np.diff(feet[:, 0, 1]))) < 0.002  # no jump in the foot command
+    np.testing.assert_allclose(out[3][:, 1] - 0.08, feet[:, 0, 1])
+    # Once landed the offset stays; the shifted ZMP, DCM and CoM references agree with
+    # each other: ξ̇ = ω (ξ - p) and ċ = ω (ξ - c) on the offsets.
+    assert np.all(feet[600:, 0, 1] == landed)
+    xi, p, c = plan_dcm[:, 1], plan_zmp[:, 1], plan_com[:, 1]
+    frozen = slice(505, 1499)  # after the landing spot is fixed
+    np.testing.assert_allclose(np.gradient(xi, dt)[frozen][1:-1],
+                               (omega * (xi - p))[frozen][1:-1], atol=2e-3)  # fmt: skip
+    np.testing.assert_allclose(np.gradient(c, dt)[frozen], (omega * (xi - c))[frozen], atol=2e-3)
+    assert p[1100] == pytest.approx(landed)  # the ZMP plan moved with the foot

@@ -39,7 +39,19 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ezr.control.estimator import Estimator
-from ezr.control.kernels import S_DELTA_C, clamp, feedback, foot_damping
+from ezr.control.kernels import (
+    P_ELAPSED,
+    P_END_SHARE,
+    P_LENGTH,
+    P_NEXT_DS,
+    S_DELTA_C,
+    T_FOOT,
+    T_SUPPORT,
+    clamp,
+    feedback,
+    foot_damping,
+    step_adjust,
+)
 from ezr.control.params import StabilizerParams
 from ezr.control.records import Reference, SensorRecord
 from ezr.errors import KinematicsError, SimulationError
@@ -47,7 +59,7 @@ from ezr.errors import KinematicsError, SimulationError
 if TYPE_CHECKING:
     import mujoco
 
-__all__ = ["LOG_KEYS", "DcmStabilizer", "clamp_to_feet"]
+__all__ = ["LOG_KEYS", "DcmStabilizer", "clamp_to_feet", "landing_clearance", "phase_timing"]
 
 _FloatArray = NDArray[np.float64]
 _SUPPORT_LEFT, _SUPPORT_RIGHT = 1, 2
@@ -68,6 +80,7 @@ LOG_KEYS: dict[str, tuple[int, ...]] = {
     "ankle_offset": (2, 2),
     "ankle_torque": (2, 2),
     "contact": (2,),
+    "foot_offset": (2, 2),
 }
 
 
@@ -109,19 +122,47 @@ def landing_clearance(support: NDArray[np.int64], dt: float, clearance_m: float)
         (K,) the clearance at each tick [m] (used in single support only).
     """
     support = np.asarray(support)
-    n = support.shape[0]
-    out = np.full(n, clearance_m)
+    out = np.full(support.shape[0], clearance_m)
+    runs = _phases(support)
+    for (a, b), (c, d) in zip(runs, runs[1:], strict=False):
+        if support[a] != 0 and support[c] == 0:
+            out[a:b] = clearance_m * min(1.0, (d - c) * dt / CLEARANCE_FULL_DS_S)
+    return out
+
+
+def _phases(support: NDArray[np.int64]) -> list[tuple[int, int]]:
+    """The (first, past-the-last) ticks of each run of equal support codes."""
     change = np.flatnonzero(np.diff(support) != 0) + 1
-    starts = np.concatenate([[0], change])
-    ends = np.concatenate([change, [n]])
-    for i, (a, b) in enumerate(zip(starts, ends, strict=True)):
-        if support[a] == 0 or i + 1 >= len(starts):
-            continue
-        nxt = i + 1
-        if support[starts[nxt]] != 0:
-            continue
-        length = (ends[nxt] - starts[nxt]) * dt
-        out[a:b] = clearance_m * min(1.0, length / CLEARANCE_FULL_DS_S)
+    starts = np.concatenate([[0], change]).astype(int)
+    ends = np.concatenate([change, [support.shape[0]]]).astype(int)
+    return list(zip(starts.tolist(), ends.tolist(), strict=True))
+
+
+def phase_timing(support: NDArray[np.int64], dt: float) -> _FloatArray:
+    """The footstep adjustment's timing table (:mod:`ezr.control.kernels`, ``P_*``).
+
+    Args:
+        support: (K,) support per tick: 0 double, 1 left, 2 right.
+        dt: tick [s].
+
+    Returns:
+        (K, 4): time into the phase, the phase's length, the length of the double
+        support that follows a single support (0 if none), and the share of a step's
+        offset the ZMP reference has moved by at the end of a double support (1; 0.5
+        for a double support no step follows, which ends between the feet) [s, -].
+    """
+    support = np.asarray(support)
+    out = np.zeros((support.shape[0], 4))
+    runs = _phases(support)
+    for i, (a, b) in enumerate(runs):
+        out[a:b, P_ELAPSED] = np.arange(b - a) * dt
+        out[a:b, P_LENGTH] = (b - a) * dt
+        follows = runs[i + 1] if i + 1 < len(runs) else None
+        if support[a] != 0:
+            if follows is not None and support[follows[0]] == 0:
+                out[a:b, P_NEXT_DS] = (follows[1] - follows[0]) * dt
+        else:
+            out[a:b, P_END_SHARE] = 1.0 if follows is not None else 0.5
     return out
 
 
@@ -204,6 +245,19 @@ class DcmStabilizer:
         self._damping_gains = np.array([p.ankle_damping_nms_per_rad, p.ankle_recovery_s,
                                         p.max_ankle_offset_rad, self.dt])  # fmt: skip
         self._clearance = landing_clearance(ref.support, self.dt, p.landing_clearance_m)
+        self._timing = phase_timing(ref.support, self.dt)
+        self._step_gains = np.array([
+            self.omega, self.dt, p.step_max_m, min(p.step_inward_m, p.step_max_m),
+            p.step_deadband_m, p.step_ankle_share, p.step_freeze_s, p.step_filter_s,
+        ])  # fmt: skip
+        self.step_state = np.zeros(17)  # kernels.T_*
+        self.step_state[T_SUPPORT] = -1.0
+        # The plan as the footstep adjustments have shifted it, filled tick by tick.
+        self.plan_dcm = self.dcm_ref.copy()
+        self.plan_zmp = np.array(ref.zmp, dtype=float)
+        self.plan_com = np.array(ref.com, dtype=float)
+        self.plan_left = np.array(ref.foot_left, dtype=float)
+        self.plan_right = np.array(ref.foot_right, dtype=float)
         self.q_last = np.asarray(ref.q[0], dtype=float).copy()
         self.base_last: _FloatArray | None = None
         self._log = {k: np.full((n, *shape), np.nan) for k, shape in LOG_KEYS.items()}
@@ -223,8 +277,14 @@ class DcmStabilizer:
         est = self.estimator.update(record)
         support = int(ref.support[k])
         desired, com, soles, torque = self._desired, self._com, self._soles, self._torque
-        feedback(k, support, est.dcm, est.com, est.sole, est.normal_force, self.dcm_ref,
-                 ref.zmp, ref.com, ref.foot_left, ref.foot_right, self.shrunk,
+        plan_dcm, plan_zmp, plan_com = self.plan_dcm, self.plan_zmp, self.plan_com
+        if self.params.step_max_m > 0.0:
+            step_adjust(k, support, est.dcm, est.sole, self.dcm_ref, ref.zmp, ref.com,
+                        ref.foot_left, ref.foot_right, self._timing, self.shrunk,
+                        self._step_gains, self.step_state, plan_dcm, plan_zmp, plan_com,
+                        self.plan_left, self.plan_right)  # fmt: skip
+        feedback(k, support, est.dcm, est.com, est.sole, est.normal_force, plan_dcm,
+                 plan_zmp, plan_com, self.plan_left, self.plan_right, self.shrunk,
                  self._feedback_gains, self._clearance, self.state, desired, com,
                  soles)  # fmt: skip
         try:
@@ -234,11 +294,11 @@ class DcmStabilizer:
         self.q_last, self.base_last = q, base
         ctrl[:] = q
         foot_damping(k, support, est.contact, est.normal_force, est.foot_cop, est.sole,
-                     est.ankle_axes, desired, ref.zmp, self.shrunk, self._damping_gains,
+                     est.ankle_axes, desired, plan_zmp, self.shrunk, self._damping_gains,
                      self.ankle, self.ankle_col, ctrl, torque)  # fmt: skip
 
         log = self._log
-        log["dcm_ref"][k] = self.dcm_ref[k]
+        log["dcm_ref"][k] = plan_dcm[k]
         log["dcm"][k] = est.dcm
         log["zmp_desired"][k] = desired
         log["zmp_estimated"][k] = est.zmp
@@ -248,6 +308,7 @@ class DcmStabilizer:
             soles[0, 2] - ref.foot_left[k, 2],
             soles[1, 2] - ref.foot_right[k, 2],
         )
+        log["foot_offset"][k] = self.step_state[T_FOOT : T_FOOT + 4].reshape(2, 2)
         log["ankle_offset"][k] = self.ankle
         log["ankle_torque"][k] = torque
         log["contact"][k] = est.contact

@@ -390,3 +390,143 @@ def foot_damping(
         if det != 0.0:
             ctrl[ankle_col[2 * i]] += (m11 * a0 - m01 * a1) / det
             ctrl[ankle_col[2 * i + 1]] += (m00 * a1 - m10 * a0) / det
+
+
+#: Slots of the step adjustment's state vector: each foot's horizontal offset (left x,
+#: y, right x, y), the swing offset's velocity and acceleration, the plan offset the
+#: phase starts from and the one it goes to, the CoM reference offset, the last support,
+#: the filtered adjustment.
+T_FOOT, T_VEL, T_ACC, T_FROM, T_TO, T_COM, T_SUPPORT, T_NEED = 0, 4, 6, 8, 10, 12, 14, 15
+#: Columns of the step adjustment's timing table: time into the phase, the phase's
+#: length, the length of the double support after a single support, and the share of
+#: the new foot's offset a double support ends on (1, or 0.5 for the last one).
+P_ELAPSED, P_LENGTH, P_NEXT_DS, P_END_SHARE = 0, 1, 2, 3
+
+
+@numba.njit(cache=True)
+def _dcm_share(omega: float, length: float, elapsed: float) -> float:  # pragma: no cover
+    """The DCM's share of a ZMP offset ramped in over a double support (0 to 1).
+
+    The ZMP offset ramps linearly from 0 at the start of a double support of ``length``
+    to 1 at its end and stays; the DCM that agrees with it, ``ξ(t) = ∫ ω e^{-ω(s-t)}
+    p(s) ds``, is this share of the offset ``elapsed`` into the double support (negative:
+    before it).
+    """
+    if length <= 0.0:
+        return math.exp(omega * elapsed) if elapsed < 0.0 else 1.0
+    if elapsed < 0.0:
+        return (1.0 - math.exp(-omega * length)) / (omega * length) * math.exp(omega * elapsed)
+    rest = max(length - elapsed, 0.0)
+    decay = math.exp(-omega * rest)
+    a = elapsed / length
+    return a * (1.0 - decay) + ((1.0 - decay) / omega - rest * decay) / length + decay
+
+
+@numba.njit(cache=True)
+def step_adjust(
+    k: int,
+    support: int,
+    dcm: _FloatArray,
+    sole_est: _FloatArray,
+    dcm_ref: _FloatArray,
+    zmp_ref: _FloatArray,
+    com_ref: _FloatArray,
+    foot_left: _FloatArray,
+    foot_right: _FloatArray,
+    timing: _FloatArray,
+    shrunk: _FloatArray,
+    gains: _FloatArray,
+    state: _FloatArray,
+    out_dcm: _FloatArray,
+    out_zmp: _FloatArray,
+    out_com: _FloatArray,
+    out_left: _FloatArray,
+    out_right: _FloatArray,
+) -> None:  # pragma: no cover - compiled
+    """Footstep adjustment: move the landing foot by what the ankles cannot absorb.
+
+    ``gains``: ω, dt, largest forward/backward and outward adjustment, largest inward
+    one, dead band, the ankles' share of the sole, the time before touch-down after which
+    the landing spot is fixed, the adjustment's filter time constant. ``state`` (the ``T_*`` slots) is updated; row ``k`` of the
+    ``out_*`` arrays gets the plan shifted by the adjustments so far (see
+    :mod:`ezr.control.dcm`).
+    """
+    om, dt, max_step, max_in, dead, share, freeze, tau = (
+        gains[0], gains[1], gains[2], gains[3], gains[4], gains[5], gains[6], gains[7])  # fmt: skip
+    elapsed, length = timing[k, P_ELAPSED], timing[k, P_LENGTH]
+    if support != int(state[T_SUPPORT]):  # a phase begins
+        if support != 0:  # single support: the plan so far is the stance foot's offset
+            stance = 0 if support == 1 else 1
+            for a in range(2):
+                state[T_FROM + a] = state[T_FOOT + 2 * stance + a]
+                state[T_TO + a] = state[T_FROM + a]
+                state[T_VEL + a] = 0.0
+                state[T_ACC + a] = 0.0
+                state[T_NEED + a] = 0.0
+        elif state[T_SUPPORT] > 0.0:  # double support after a step: the foot is down
+            swing = 1 if int(state[T_SUPPORT]) == 1 else 0
+            for a in range(2):
+                state[T_FOOT + 2 * swing + a] = state[T_TO + a]
+        state[T_SUPPORT] = support
+    if support != 0:
+        stance = 0 if support == 1 else 1
+        swing = 1 - stance
+        left = length - elapsed
+        next_ds = timing[k, P_NEXT_DS]
+        if left > freeze:
+            grow = math.exp(om * left)
+            beta = _dcm_share(om, next_ds, -left) / math.exp(-om * left)
+            outward = 1.0 if swing == 0 else -1.0
+            for a in range(2):
+                e = dcm[a] - dcm_ref[k, a] - state[T_FROM + a]
+                centre = sole_est[stance, a]
+                p = zmp_ref[k, a] + state[T_FROM + a]
+                room = (centre + shrunk[a] - p) if e > 0.0 else (p - centre + shrunk[a])
+                excess = abs(e) * grow - share * max(room, 0.0) * (grow - 1.0)
+                need = math.copysign(max(excess - dead, 0.0), e) / beta
+                if a == 0:
+                    need = min(max(need, -max_step), max_step)
+                elif outward > 0.0:
+                    need = min(max(need, -max_in), max_step)
+                else:
+                    need = min(max(need, -max_step), max_in)
+                state[T_NEED + a] += (need - state[T_NEED + a]) * min(dt / tau, 1.0)
+                state[T_TO + a] = state[T_FROM + a] + state[T_NEED + a]
+        for a in range(2):  # minimum-jerk from where the swing offset is to the target
+            i = T_FOOT + 2 * swing + a
+            x0, v0, a0, xf = state[i], state[T_VEL + a], state[T_ACC + a], state[T_TO + a]
+            if left <= dt:
+                state[i], state[T_VEL + a], state[T_ACC + a] = xf, 0.0, 0.0
+                continue
+            if x0 == xf and v0 == 0.0 and a0 == 0.0:
+                continue
+            t = left
+            c3 = (20.0 * (xf - x0) - 12.0 * v0 * t - 3.0 * a0 * t * t) / (2.0 * t**3)
+            c4 = (30.0 * (x0 - xf) + 16.0 * v0 * t + 3.0 * a0 * t * t) / (2.0 * t**4)
+            c5 = (12.0 * (xf - x0) - 6.0 * v0 * t - a0 * t * t) / (2.0 * t**5)
+            h = dt
+            state[i] = x0 + v0 * h + 0.5 * a0 * h * h + c3 * h**3 + c4 * h**4 + c5 * h**5
+            state[T_VEL + a] = v0 + a0 * h + 3.0 * c3 * h * h + 4.0 * c4 * h**3 + 5.0 * c5 * h**4
+            state[T_ACC + a] = a0 + 6.0 * c3 * h + 12.0 * c4 * h * h + 20.0 * c5 * h**3
+        weight = _dcm_share(om, next_ds, -left)
+        ramp = 0.0
+    else:
+        end = timing[k, P_END_SHARE]
+        weight = end * _dcm_share(om, length, elapsed)
+        ramp = end * min(elapsed / length, 1.0) if length > 0.0 else end
+    for a in range(2):
+        step = state[T_TO + a] - state[T_FROM + a]
+        xi = state[T_FROM + a] + weight * step
+        out_dcm[k, a] = dcm_ref[k, a] + xi
+        out_zmp[k, a] = zmp_ref[k, a] + state[T_FROM + a] + ramp * step
+        # The CoM that agrees with that DCM: ċ = ω (ξ - c).
+        state[T_COM + a] += om * (xi - state[T_COM + a]) * dt
+    out_com[k, 0] = com_ref[k, 0] + state[T_COM]
+    out_com[k, 1] = com_ref[k, 1] + state[T_COM + 1]
+    out_com[k, 2] = com_ref[k, 2]
+    for a in range(3):
+        out_left[k, a] = foot_left[k, a]
+        out_right[k, a] = foot_right[k, a]
+    for a in range(2):
+        out_left[k, a] += state[T_FOOT + a]
+        out_right[k, a] += state[T_FOOT + 2 + a]

@@ -58,6 +58,16 @@ class StabilizerParams:
             the measured ZMP in the pendulum model) [Hz].
         contact_ratio: a foot is in contact while its F/T sensor carries more than this
             share of the robot's weight.
+        step_max_m: the largest footstep adjustment forward, backward and outward [m];
+            0 turns footstep adjustment off.
+        step_inward_m: the largest footstep adjustment toward the support foot [m].
+        step_deadband_m: the DCM error at touch-down left to the ankles before the
+            landing foot moves [m].
+        step_ankle_share: the share of the sole (from the planned ZMP to the edge less
+            ``zmp_margin_m``) counted on for the ankles before stepping.
+        step_freeze_s: the landing spot is fixed this long before touch-down [s].
+        step_filter_s: time constant of the low-pass filter on the adjustment (the DCM
+            estimate's noise, multiplied by up to ``e^{ω t}``, would shake the foot) [s].
     """
 
     type: StabilizerName = "none"
@@ -75,6 +85,12 @@ class StabilizerParams:
     max_height_offset_m: float = 0.01
     observer_bandwidth_hz: float = 10.0
     contact_ratio: float = 0.05
+    step_max_m: float = 0.08
+    step_inward_m: float = 0.02
+    step_deadband_m: float = 0.02
+    step_ankle_share: float = 0.5
+    step_freeze_s: float = 0.1
+    step_filter_s: float = 0.005
 
     def __post_init__(self) -> None:
         if self.type not in STABILIZERS:
@@ -95,6 +111,12 @@ class StabilizerParams:
         _check_range("max_height_offset_m", self.max_height_offset_m, 0.0, 0.1)
         _check_range("observer_bandwidth_hz", self.observer_bandwidth_hz, 0.1, 100.0)
         _check_range("contact_ratio", self.contact_ratio, 0.001, 0.5)
+        _check_range("step_max_m", self.step_max_m, 0.0, 0.3)
+        _check_range("step_inward_m", self.step_inward_m, 0.0, 0.3)
+        _check_range("step_deadband_m", self.step_deadband_m, 0.0, 1.0)
+        _check_range("step_ankle_share", self.step_ankle_share, 0.0, 1.0)
+        _check_range("step_freeze_s", self.step_freeze_s, 0.0, 1.0)
+        _check_range("step_filter_s", self.step_filter_s, 1e-3, 1.0)
 
 
 @dataclass(frozen=True)
