@@ -33,6 +33,7 @@ simulator's state. Its internal signals are logged for the figures
 from __future__ import annotations
 
 import dataclasses
+import itertools
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -124,7 +125,7 @@ def landing_clearance(support: NDArray[np.int64], dt: float, clearance_m: float)
     support = np.asarray(support)
     out = np.full(support.shape[0], clearance_m)
     runs = _phases(support)
-    for (a, b), (c, d) in zip(runs, runs[1:], strict=False):
+    for (a, b), (c, d) in itertools.pairwise(runs):
         if support[a] != 0 and support[c] == 0:
             out[a:b] = clearance_m * min(1.0, (d - c) * dt / CLEARANCE_FULL_DS_S)
     return out

@@ -447,9 +447,9 @@ def step_adjust(
 
     ``gains``: ω, dt, largest forward/backward and outward adjustment, largest inward
     one, dead band, the ankles' share of the sole, the time before touch-down after which
-    the landing spot is fixed, the adjustment's filter time constant. ``state`` (the ``T_*`` slots) is updated; row ``k`` of the
-    ``out_*`` arrays gets the plan shifted by the adjustments so far (see
-    :mod:`ezr.control.dcm`).
+    the landing spot is fixed, the adjustment's filter time constant. ``state`` (the
+    ``T_*`` slots) is updated; row ``k`` of the ``out_*`` arrays gets the plan shifted by
+    the adjustments so far (see :mod:`ezr.control.dcm`).
     """
     om, dt, max_step, max_in, dead, share, freeze, tau = (
         gains[0], gains[1], gains[2], gains[3], gains[4], gains[5], gains[6], gains[7])  # fmt: skip
