@@ -7,7 +7,8 @@ Run: ``.venv/bin/python benchmarks/closed_loop_targets.py``. Default gait, 20 st
 3. hardware profile, open loop (``none``), in every IAMR mode of the comparison;
 
 then lateral pushes (+y, 0.1 s, at the middle of the 2nd single support of a 4-step
-``multibody`` walk, ideal profile) with and without the stabilizer.
+``multibody`` walk, on the left foot, and of the 3rd, on the right foot; ideal profile)
+with and without the stabilizer.
 """
 
 from __future__ import annotations
@@ -60,15 +61,23 @@ def main() -> None:
         print(_row(f"hardware, {mode}, none", simulate(pattern, profile="hardware").metrics()))
     short = plan_pattern(Config().replace(gait={"steps": 4}, planner={"iamr_mode": "multibody"}))
     singles = [p for p in short.phases if p["kind"] == "single"]
-    t_push = 0.5 * (singles[1]["t_start"] + singles[1]["t_end"])
+    # +y pushes at mid single support: on the left foot (toward the support foot's
+    # outside) and on the right foot (toward the swing foot, which can step out).
+    times = {
+        "support": 0.5 * (singles[1]["t_start"] + singles[1]["t_end"]),
+        "swing": 0.5 * (singles[2]["t_start"] + singles[2]["t_end"]),
+    }
     print()
-    print("| lateral push [N] | none | dcm |")
-    print("|---|---|---|")
-    for force in (60.0, 100.0, 140.0):
-        push = Push(force=(0.0, force, 0.0), start_s=t_push)
-        none = simulate(short, push=push).fell
-        closed = simulate(short, push=push, stabilizer=DcmStabilizer(dcm)).fell
-        print(f"| {force:g} | {'falls' if none else 'walks'} | {'falls' if closed else 'walks'} |")
+    print("| lateral push [N] | to the support side: none | dcm | to the swing side: none | dcm |")
+    print("|---|---|---|---|---|")
+    for force in (60.0, 100.0, 140.0, 160.0, 200.0):
+        cells = []
+        for t_push in times.values():
+            push = Push(force=(0.0, force, 0.0), start_s=t_push)
+            for stabilizer in (None, DcmStabilizer(dcm)):
+                fell = simulate(short, push=push, stabilizer=stabilizer).fell
+                cells.append("falls" if fell else "walks")
+        print(f"| {force:g} | " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":

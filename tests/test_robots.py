@@ -172,5 +172,5 @@ def test_robots_own_stabilizer_gains_reach_their_configs() -> None:
         assert config == Config.for_robot(name)
         for key, value in robot.stabilizer:
             assert getattr(config.stabilizer, key) == value
-    assert Config.for_robot("talos").stabilizer.ankle_damping_nms_per_rad == 600.0
+    assert Config.for_robot("talos").stabilizer.ankle_damping_nms_per_rad == 1200.0
     assert Config.for_robot("mari3").stabilizer == Config().stabilizer

@@ -4,23 +4,36 @@ Every 1 ms control tick, from a :class:`~ezr.control.records.SensorRecord` only:
 
 1. **Estimate** CoM, DCM ``ξ = c + ċ/ω``, measured ZMP and contacts
    (:class:`~ezr.control.estimator.Estimator`).
-2. **DCM feedback.** With the DCM error ``e = ξ - ξ_ref``, the corrected ZMP is
+2. **Footstep adjustment** (:func:`ezr.control.kernels.step_adjust`). In single support,
+   with ``t`` left to touch-down, a DCM error ``e`` becomes ``e e^{ωt}`` at touch-down
+   less what the ankles take, ``s r (e^{ωt} - 1)`` with the ZMP held a share ``s`` of the
+   room ``r`` from the planned ZMP to the sole's edge. What is left past a dead band
+   moves the landing foot by ``Δ = excess / β`` (``β``: the share of a ZMP step the DCM
+   has taken at touch-down when the ZMP ramps over to the new foot through the next
+   double support), within ``step_max_m`` (``step_inward_m`` toward the support foot),
+   low-pass filtered and fixed ``step_freeze_s`` before touch-down; the swing foot goes
+   there by a minimum-jerk path re-planned every tick. The rest of the plan is shifted
+   with it: the ZMP by the step (ramped over the double support), the DCM by the offset
+   that agrees with that ZMP (``ξ̇ = ω (ξ - p)``, stable solution) and the CoM by
+   ``ċ = ω (ξ - c)``; the feedback below tracks the shifted plan. A DCM error the ankles
+   absorb moves nothing (the shifted plan is the plan, to the bit).
+3. **DCM feedback.** With the DCM error ``e = ξ - ξ_ref``, the corrected ZMP is
    ``p_d = p_ref + (1 + k/ω) e + k_i ∫e dt``, which makes ``ė = -k e`` on the pendulum
    ``ξ̇ = ω (ξ - p)``; ``p_d`` is then kept ``zmp_margin_m`` inside the support polygon of
    the planned support feet (at their estimated positions).
-3. **CoM correction.** The position servos realize a ZMP through the CoM motion they are
+4. **CoM correction.** The position servos realize a ZMP through the CoM motion they are
    given: the CoM accelerates as the pendulum whose ZMP is ``p_d`` when
    ``Δc̈ = ω² ((ĉ - c_ref) - (p_d - p_ref))`` (``ĉ`` the estimated CoM), integrated every
    tick into the commanded CoM ``c_ref + Δc`` (``|Δc|`` at most ``max_com_offset_m``).
-4. **Foot heights.** In double support the leg length difference follows the normal
+5. **Foot heights.** In double support the leg length difference follows the normal
    force difference the corrected ZMP asks for (foot force difference control, Kajita et
    al., IROS 2010); in single support the swing sole is held at its planned height above
    the support sole's plane (as the IMU and encoders see it) plus the landing clearance
    (``landing_clearance_m``, shared out by a short double support: :func:`landing_clearance`).
-5. **Online IK.** The CoM-based IK of the robot (the paper's heuristic on MARI-3, the
+6. **Online IK.** The CoM-based IK of the robot (the paper's heuristic on MARI-3, the
    generic leg IK elsewhere) is solved for ``c_ref + Δc`` and those feet every tick,
    warm-started from the previous tick's solution.
-6. **Foot damping** (ibid.). The ankle F/T torque about each loaded sole's center is
+7. **Foot damping** (ibid.). The ankle F/T torque about each loaded sole's center is
    driven to the torque that puts its center of pressure on its share of ``p_d``:
    ``δθ̇ = (τ_measured - τ_desired) / D - δθ / T`` per ankle axis, added to the ankle
    roll and pitch joints.
@@ -272,7 +285,7 @@ class DcmStabilizer:
         """Overwrite the tick's joint targets with the stabilized ones.
 
         ``ctrl`` is the (nj,) planned joint targets of tick ``k`` in the reference's
-        column order [rad]. Steps 2-4 and 6 are compiled (:mod:`ezr.control.kernels`).
+        column order [rad]. Steps 2-5 and 7 are compiled (:mod:`ezr.control.kernels`).
         """
         ref = self.ref
         est = self.estimator.update(record)

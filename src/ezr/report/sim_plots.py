@@ -290,8 +290,9 @@ def plot_zmp(result: SimulationResult, path: str | Path) -> Path:
 def plot_stabilizer(result: SimulationResult, path: str | Path) -> Path:
     """The stabilizer's signals over the walk.
 
-    DCM reference and estimate, planned, corrected and measured ZMP (x and y, world),
-    ankle torques and the CoM correction.
+    DCM reference (the plan as the footstep adjustments shifted it) and estimate,
+    planned, corrected and measured ZMP (x and y, world), ankle torques, the CoM
+    correction and, when a foot was moved, the footstep adjustments.
     """
     c = result.control
     fig, axes = _figure(4, 1, figsize=(12, 11), sharex=True)
@@ -323,7 +324,15 @@ def plot_stabilizer(result: SimulationResult, path: str | Path) -> Path:
     _decorate(ax, result, label=False)
     ax.plot(t, 1000 * c["com_correction"][:, 0], color="tab:blue", label="CoM correction x")
     ax.plot(t, 1000 * c["com_correction"][:, 1], color="tab:red", label="CoM correction y")
-    ax.set_ylabel("CoM correction [mm]")
+    offset = c.get("foot_offset")
+    if offset is not None and np.nanmax(np.abs(offset), initial=0.0) > 0.0:
+        for f, (foot, style) in enumerate((("left", ":"), ("right", "-."))):
+            for i, (axis, color) in enumerate((("x", "tab:blue"), ("y", "tab:red"))):
+                ax.plot(t, 1000 * offset[:, f, i], color=color, lw=1.0, ls=style,
+                        label=f"{foot} foot step adjustment {axis}")  # fmt: skip
+        ax.set_ylabel("CoM correction,\nstep adjustment [mm]")
+    else:
+        ax.set_ylabel("CoM correction [mm]")
     axes[-1].set_xlabel("t [s]")
     for ax in axes:
         ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, borderaxespad=0.0)

@@ -176,9 +176,10 @@ ROBOTS: dict[str, Robot] = {
         source="src/ezr/robots/models/talos/README.md",
         builder="ezr.robots.urdf:build_talos",
         extra="robots",
-        # Foot damping for 90 kg: 75-150 N·m·s/rad fall, 300 rides the edge, 600-1200
-        # walk cleanly (examples/robots.toml, study foot_damping).
-        stabilizer=(("ankle_damping_nms_per_rad", 600.0),),
+        # Foot damping for 90 kg: 75-150 N·m·s/rad fall, 300 tilts 5°, 600 2.1°, 1200
+        # walks cleanly (1.5°) with footstep adjustment (examples/robots.toml, study
+        # foot_damping).
+        stabilizer=(("ankle_damping_nms_per_rad", 1200.0),),
     ),
 }
 
