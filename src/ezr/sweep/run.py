@@ -88,7 +88,10 @@ def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
             threads_per_worker=1,  # MuJoCo and the compiled kernels are single-threaded
             processes=True,
             dashboard_address=":0",  # its HTTP server on a free port: sweeps side by side
-            silence_logs=logging.ERROR,
+            # CRITICAL, not ERROR: on a loaded machine a worker's last heartbeat can
+            # reach the scheduler as it closes and log a traceback the user need not
+            # see; a task's own error still reaches the client as an exception.
+            silence_logs=logging.CRITICAL,
         )
     try:
         client = Client(cluster)
