@@ -292,3 +292,59 @@ def test_step_adjustment_moves_the_foot_smoothly_and_keeps_the_plan_consistent()
                                (omega * (xi - p))[frozen][1:-1], atol=2e-3)  # fmt: skip
     np.testing.assert_allclose(np.gradient(c, dt)[frozen], (omega * (xi - c))[frozen], atol=2e-3)
     assert p[1100] == pytest.approx(landed)  # the ZMP plan moved with the foot
+
+
+@pytest.fixture(scope="module")
+def walk4_dynamics(walk4):  # type: ignore[no-untyped-def]
+    from ezr.control.feedforward import inverse_dynamics
+    from ezr.robots.model import load_model
+    from ezr.sim.loop import control_reference
+
+    ref = control_reference(walk4)
+    model = load_model(scene=False)
+    return ref, model, inverse_dynamics(model, ref, {"left": "left_sole", "right": "right_sole"})
+
+
+def test_inverse_dynamics_wrenches_obey_newton_and_put_the_cop_on_the_plan(walk4_dynamics) -> None:  # type: ignore[no-untyped-def]
+    ref, model, dyn = walk4_dynamics
+    mass = float(model.body_subtreemass[1])
+    force = dyn.wrench[:, 0, :3] + dyn.wrench[:, 1, :3]
+    acc = np.gradient(np.gradient(ref.com, 0.001, axis=0), 0.001, axis=0)
+    inner = slice(5, -5)  # central differences at the ends are one-sided
+    # Newton on the whole robot: the floor force is m (c̈ - g), from the plan's own CoM.
+    np.testing.assert_allclose(force[inner, 2], mass * (ref.gravity + acc[inner, 2]), atol=0.2)
+    np.testing.assert_allclose(force[inner, :2], mass * acc[inner, :2], atol=0.2)
+    # The wrenches' centre of pressure on the floor is the planned (multibody) ZMP.
+    soles = np.stack([ref.foot_left, ref.foot_right], axis=1)
+    moment = np.sum(dyn.wrench[:, :, 3:] + np.cross(soles, dyn.wrench[:, :, :3]), axis=1)
+    cop = np.stack([-moment[:, 1], moment[:, 0]], axis=1) / force[:, 2:3]
+    error = np.linalg.norm(cop - ref.zmp, axis=1)[inner]
+    assert np.sqrt(np.mean(error**2)) < 2e-4 and error.max() < 2e-3
+    # In single support the swing foot carries nothing.
+    swing_left = ref.support == 2
+    assert np.max(np.abs(dyn.wrench[swing_left, 0])) < 1e-9
+
+
+def test_servo_offsets_are_the_servo_lag_of_the_torques(walk4_dynamics) -> None:  # type: ignore[no-untyped-def]
+    from ezr.control.feedforward import servo_offsets
+
+    ref, _, dyn = walk4_dynamics
+    offsets = servo_offsets(dyn, ref)
+    driven = ref.servo_kp > 0
+    expected = (dyn.torque + ref.servo_kv * dyn.qvel)[:, driven] / ref.servo_kp[driven]
+    np.testing.assert_allclose(offsets[:, driven], expected)
+    assert np.all(offsets[:, ~driven] == 0.0)
+    knee = list(ref.joint_names).index("left_knee")
+    assert 1e-4 < np.max(np.abs(offsets[:, knee])) < 0.01  # 60 N·m on 60000 N·m/rad
+
+
+def test_feedforward_keeps_the_soft_servos_swing_foot_off_the_floor(walk4) -> None:  # type: ignore[no-untyped-def]
+    runs = {
+        ff: simulate(walk4, profile="hardware",
+                     stabilizer=DcmStabilizer(StabilizerParams(type="dcm", feedforward=ff)))
+        for ff in (False, True)
+    }  # fmt: skip
+    without, with_ff = (runs[ff].metrics() for ff in (False, True))
+    assert not with_ff["fell"]
+    assert with_ff["swing_contact_ratio"] < 0.5 * without["swing_contact_ratio"]
+    assert runs[True].meta["stabilizer_gains"]["feedforward"] is True

@@ -32,7 +32,9 @@ Every 1 ms control tick, from a :class:`~ezr.control.records.SensorRecord` only:
    (``landing_clearance_m``, shared out by a short double support: :func:`landing_clearance`).
 6. **Online IK.** The CoM-based IK of the robot (the paper's heuristic on MARI-3, the
    generic leg IK elsewhere) is solved for ``c_ref + Δc`` and those feet every tick,
-   warm-started from the previous tick's solution.
+   warm-started from the previous tick's solution; with ``feedforward`` the targets are
+   moved ahead by the servo lag the plan's joint torques cause
+   (:mod:`ezr.control.feedforward`).
 7. **Foot damping** (ibid.). The ankle F/T torque about each loaded sole's center is
    driven to the torque that puts its center of pressure on its share of ``p_d``:
    ``δθ̇ = (τ_measured - τ_desired) / D - δθ / T`` per ankle axis, added to the ankle
@@ -214,7 +216,8 @@ class DcmStabilizer:
         self.ankle_joints = {side: (legs[side][5], legs[side][4]) for side in ("left", "right")}
         foot = self.model.geom_size[self.model.geom("left_foot_collision").id]
         self.foot_half = np.array([foot[0], foot[1]])
-        self.gains = {k: float(v) for k, v in dataclasses.asdict(params).items() if k != "type"}
+        self.gains = {k: v if isinstance(v, bool) else float(v)
+                      for k, v in dataclasses.asdict(params).items() if k != "type"}  # fmt: skip
 
     # ------------------------------------------------------------------ set-up
     def start(self, reference: Reference) -> None:
@@ -272,6 +275,12 @@ class DcmStabilizer:
         self.plan_com = np.array(ref.com, dtype=float)
         self.plan_left = np.array(ref.foot_left, dtype=float)
         self.plan_right = np.array(ref.foot_right, dtype=float)
+        self._feedforward: _FloatArray | None = None
+        if p.feedforward:
+            from ezr.control.feedforward import inverse_dynamics, servo_offsets
+
+            dynamics = inverse_dynamics(self.model, ref, self.robot.sole_sites)
+            self._feedforward = servo_offsets(dynamics, ref)
         self.q_last = np.asarray(ref.q[0], dtype=float).copy()
         self.base_last: _FloatArray | None = None
         self._log = {k: np.full((n, *shape), np.nan) for k, shape in LOG_KEYS.items()}
@@ -310,6 +319,8 @@ class DcmStabilizer:
         foot_damping(k, support, est.contact, est.normal_force, est.foot_cop, est.sole,
                      est.ankle_axes, desired, plan_zmp, self.shrunk, self._damping_gains,
                      self.ankle, self.ankle_col, ctrl, torque)  # fmt: skip
+        if self._feedforward is not None:
+            ctrl += self._feedforward[k]
 
         log = self._log
         log["dcm_ref"][k] = plan_dcm[k]

@@ -68,6 +68,8 @@ class StabilizerParams:
         step_freeze_s: the landing spot is fixed this long before touch-down [s].
         step_filter_s: time constant of the low-pass filter on the adjustment (the DCM
             estimate's noise, multiplied by up to ``e^{ω t}``, would shake the foot) [s].
+        feedforward: add the plan's inverse-dynamics joint torques to the servo targets
+            as offsets ``τ / kp`` (:mod:`ezr.control.feedforward`).
     """
 
     type: StabilizerName = "none"
@@ -91,6 +93,7 @@ class StabilizerParams:
     step_ankle_share: float = 0.5
     step_freeze_s: float = 0.1
     step_filter_s: float = 0.005
+    feedforward: bool = False
 
     def __post_init__(self) -> None:
         if self.type not in STABILIZERS:
@@ -117,6 +120,10 @@ class StabilizerParams:
         _check_range("step_ankle_share", self.step_ankle_share, 0.0, 1.0)
         _check_range("step_freeze_s", self.step_freeze_s, 0.0, 1.0)
         _check_range("step_filter_s", self.step_filter_s, 1e-3, 1.0)
+        if not isinstance(self.feedforward, bool):
+            raise ConfigError(
+                f"[stabilizer] feedforward={self.feedforward!r} must be true or false"
+            )
 
 
 @dataclass(frozen=True)

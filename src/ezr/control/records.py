@@ -58,6 +58,12 @@ class Reference:
         foot_right: (K, 3) planned right sole center [m].
         support: (K,) planned support: 0 double, 1 left, 2 right.
         gravity: g [m/s²].
+        base_pos: (K, 3) planned pelvis position, world [m].
+        base_quat: (K, 4) planned pelvis orientation, w x y z.
+        servo_kp: (nj,) stiffness the joint servos are set to, ``q`` column order (0 for
+            a joint without one) [N·m/rad]: a setting of the robot's, as on hardware,
+            where the controller configures its servos.
+        servo_kv: (nj,) the servos' damping [N·m·s/rad].
     """
 
     t: _FloatArray
@@ -70,3 +76,7 @@ class Reference:
     foot_right: _FloatArray
     support: NDArray[np.int64]
     gravity: float
+    base_pos: _FloatArray
+    base_quat: _FloatArray
+    servo_kp: _FloatArray
+    servo_kv: _FloatArray

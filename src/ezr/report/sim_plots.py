@@ -340,7 +340,8 @@ def plot_stabilizer(result: SimulationResult, path: str | Path) -> Path:
     axes[0].set_title(
         f"DCM stabilizer, {_label(result)}, profile '{result.meta.get('profile', 'ideal')}'\n"
         f"k = {gains.get('dcm_gain_per_s', float('nan')):g} /s, "
-        f"D = {gains.get('ankle_damping_nms_per_rad', float('nan')):g} N·m·s/rad",
+        f"D = {gains.get('ankle_damping_nms_per_rad', float('nan')):g} N·m·s/rad, "
+        f"feed-forward {'on' if gains.get('feedforward') else 'off'}",
         fontsize=10,
     )
     return save_figure(fig, path)

@@ -40,6 +40,7 @@ __all__ = [
     "ProgressCallback",
     "Push",
     "Stabilizer",
+    "control_reference",
 ]
 
 #: Control period: the servo targets are updated this often [s].
@@ -66,7 +67,7 @@ class Stabilizer(Protocol):
     """
 
     name: str
-    gains: dict[str, float]
+    gains: dict[str, float | bool]
 
     def start(self, reference: Reference) -> None:
         """Take the plan at the control ticks and reset the controller's state."""
@@ -109,6 +110,19 @@ class Push:
         """The push as plain data (for the run's meta)."""
         return {"force_n": list(self.force), "start_s": self.start_s,
                 "duration_s": self.duration_s, "body": self.body}  # fmt: skip
+
+
+def control_reference(
+    pattern: Pattern, model: mujoco.MjModel | None = None, profile: Profile = IDEAL
+) -> Reference:
+    """The plan at the control ticks as a stabilizer receives it (its ``start``).
+
+    Args:
+        pattern: a pattern with joint angles.
+        model: the MuJoCo scene (the pattern's robot's when omitted).
+        profile: the simulated robot's profile (its servo gains).
+    """
+    return _ClosedLoop(pattern, model, None, profile).reference
 
 
 class _ClosedLoop:
@@ -192,6 +206,15 @@ class _ClosedLoop:
         self.foot_right_ref = np.column_stack(
             [np.interp(tc, t_pat, pattern.foot_right[:, j]) for j in range(3)]
         )
+        self.base_pos_ref = np.column_stack(
+            [np.interp(tc, t_pat, pattern.base_pos[:, j]) for j in range(3)]
+        )
+        quat = np.column_stack([np.interp(tc, t_pat, pattern.base_quat[:, j]) for j in range(4)])
+        self.base_quat_ref = quat / np.linalg.norm(quat, axis=1, keepdims=True)
+        self.servo_kp = np.zeros(len(names))
+        self.servo_kv = np.zeros(len(names))
+        self.servo_kp[self.act_cols] = m.actuator_gainprm[:, 0]
+        self.servo_kv[self.act_cols] = -m.actuator_biasprm[:, 2]
         idx = np.clip(np.searchsorted(t_pat, self.t - 1e-9), 0, len(t_pat) - 1)
         support = np.asarray(pattern.support, dtype=np.int64)[idx]
         support[self.t > self.t_walk_end + 1e-9] = SUPPORT_DOUBLE
@@ -218,22 +241,25 @@ class _ClosedLoop:
         self.data.ctrl[:] = self.q_ctrl[0, self.act_cols]
         mujoco.mj_forward(m, self.data)
         self.reader: SensorReader | None = None
+        self.reference = Reference(
+            t=self.t.copy(),
+            joint_names=tuple(names),
+            q=self.q_ctrl,
+            com=self.com_ref,
+            com_vel=np.gradient(self.com_ref, CONTROL_DT_S, axis=0),
+            zmp=self.zmp_ref,
+            foot_left=self.foot_left_ref,
+            foot_right=self.foot_right_ref,
+            support=self.support,
+            gravity=float(-m.opt.gravity[2]),
+            base_pos=self.base_pos_ref,
+            base_quat=self.base_quat_ref,
+            servo_kp=self.servo_kp.copy(),
+            servo_kv=self.servo_kv.copy(),
+        )
         if stabilizer is not None:
             self.reader = SensorReader(m, profile, self.rng)
-            stabilizer.start(
-                Reference(
-                    t=self.t.copy(),
-                    joint_names=tuple(names),
-                    q=self.q_ctrl,
-                    com=self.com_ref,
-                    com_vel=np.gradient(self.com_ref, CONTROL_DT_S, axis=0),
-                    zmp=self.zmp_ref,
-                    foot_left=self.foot_left_ref,
-                    foot_right=self.foot_right_ref,
-                    support=self.support,
-                    gravity=float(-m.opt.gravity[2]),
-                )
-            )
+            stabilizer.start(self.reference)
 
         try:
             self.floor = m.geom("floor").id

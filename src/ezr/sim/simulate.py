@@ -72,7 +72,11 @@ __all__ = [
 
 
 def _meta(pattern: Pattern, loop: _ClosedLoop, stabilizer: Stabilizer | None) -> dict[str, Any]:
-    gains = None if stabilizer is None else {k: float(v) for k, v in stabilizer.gains.items()}
+    gains = (
+        None
+        if stabilizer is None
+        else {k: v if isinstance(v, bool) else float(v) for k, v in stabilizer.gains.items()}
+    )
     config = pattern.meta.get("config", {})
     steps = pattern.meta.get("steps", config.get("gait", {}).get("steps"))
     return {
