@@ -2,8 +2,8 @@
 
 Run: ``.venv/bin/python benchmarks/closed_loop_targets.py``. Default gait, 20 steps:
 
-1. ideal profile, ``multibody`` plan, DCM stabilizer;
-2. hardware profile (seed 0), ``multibody`` plan, DCM stabilizer;
+1. ideal profile, ``multibody`` plan, DCM stabilizer, without and with feed-forward;
+2. hardware profile (seed 0), ``multibody`` plan, DCM stabilizer, the same two;
 3. hardware profile, open loop (``none``), in every IAMR mode of the comparison;
 
 then lateral pushes (+y, 0.1 s, at the middle of the 2nd single support of a 4-step
@@ -54,9 +54,12 @@ def main() -> None:
         for mode in ("euler", "zero", "multibody")
     }
     dcm = StabilizerParams(type="dcm")
+    feedforward = StabilizerParams(type="dcm", feedforward=True)
     for profile in ("ideal", "hardware"):
-        result = simulate(patterns["multibody"], stabilizer=DcmStabilizer(dcm), profile=profile)
-        print(_row(f"{profile}, multibody + dcm", result.metrics()))
+        for label, params in (("dcm", dcm), ("dcm + feed-forward", feedforward)):
+            stabilizer = DcmStabilizer(params)
+            result = simulate(patterns["multibody"], stabilizer=stabilizer, profile=profile)
+            print(_row(f"{profile}, multibody + {label}", result.metrics()))
     for mode, pattern in patterns.items():
         print(_row(f"hardware, {mode}, none", simulate(pattern, profile="hardware").metrics()))
     short = plan_pattern(Config().replace(gait={"steps": 4}, planner={"iamr_mode": "multibody"}))

@@ -161,6 +161,9 @@ ROBOTS: dict[str, Robot] = {
         source="src/ezr/robots/models/g1/README.md",
         builder="ezr.robots.urdf:build_g1",
         extra="robots",
+        # Feed-forward joint torques: without them the G1 falls under `dcm` at every
+        # foot damping D from 75 to 1200 (examples/robots.toml, study foot_damping).
+        stabilizer=(("feedforward", True),),
     ),
     "talos": Robot(
         name="talos",
@@ -176,10 +179,10 @@ ROBOTS: dict[str, Robot] = {
         source="src/ezr/robots/models/talos/README.md",
         builder="ezr.robots.urdf:build_talos",
         extra="robots",
-        # Foot damping for 90 kg: 75-150 N·m·s/rad fall, 300 tilts 5°, 600 2.1°, 1200
-        # walks cleanly (1.5°) with footstep adjustment (examples/robots.toml, study
-        # foot_damping).
-        stabilizer=(("ankle_damping_nms_per_rad", 1200.0),),
+        # Foot damping for 90 kg: 75-150 N·m·s/rad fall; without feed-forward 300 tilts
+        # 5°, 600 2.1°, 1200 1.5°; with it 300-1200 walk cleanly at 0.8°
+        # (examples/robots.toml, study foot_damping).
+        stabilizer=(("ankle_damping_nms_per_rad", 1200.0), ("feedforward", True)),
     ),
 }
 

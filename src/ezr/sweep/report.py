@@ -134,7 +134,9 @@ def _lines(study: Study, rows: Sequence[Mapping[str, Any]], path: Path) -> None:
     import matplotlib.pyplot as plt
 
     (axis,) = _plotted(study)
-    categorical = len(axis.keys) > 1 or not all(isinstance(v[0], int | float) for v in axis.values)
+    categorical = len(axis.keys) > 1 or not all(
+        isinstance(v[0], int | float) and not isinstance(v[0], bool) for v in axis.values
+    )
     position = {p: i for i, p in enumerate(axis.values)}
     groups = _groups(rows)
     fig, ax = plt.subplots(figsize=(6.4, 3.6), layout="constrained")
