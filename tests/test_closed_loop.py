@@ -103,8 +103,16 @@ def test_controller_receives_a_sensor_record_not_the_simulator_state() -> None:
                 assert not node.module.startswith("ezr.sim"), path.name
             if isinstance(node, ast.Import):
                 assert not any(a.name.startswith("ezr.sim") for a in node.names), path.name
-        assert "MjData(m" not in path.read_text() or path.name == "estimator.py"
-        assert "data.qvel" not in path.read_text() and "subtree_linvel" not in path.read_text()
+        # Only the estimator (posture on the controller's model) and the feed-forward
+        # (inverse dynamics of the plan on it) make MjData, of the model they are given:
+        # the stabilizer's own (DcmStabilizer.model), never the simulator's.
+        own_model = path.name in ("estimator.py", "feedforward.py")
+        assert "MjData(m" not in path.read_text() or own_model
+        assert "subtree_linvel" not in path.read_text()
+        assert "data.qvel" not in path.read_text() or path.name == "feedforward.py"
+    # The feed-forward's data gets the plan's velocities; it reads none back.
+    source = (Path(inspect.getfile(ezr.control)).parent / "feedforward.py").read_text()
+    assert source.count("data.qvel") == 1 and "data.qvel[:] = qvel[k]" in source
 
 
 def test_hardware_profile_is_bit_identical_for_the_same_seed(walk4) -> None:  # type: ignore[no-untyped-def]
