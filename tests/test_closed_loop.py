@@ -356,3 +356,24 @@ def test_feedforward_keeps_the_soft_servos_swing_foot_off_the_floor(walk4) -> No
     assert not with_ff["fell"]
     assert with_ff["swing_contact_ratio"] < 0.5 * without["swing_contact_ratio"]
     assert runs[True].meta["stabilizer_gains"]["feedforward"] is True
+
+
+def test_double_support_damping_scale_softens_foot_damping_only_in_double_support() -> None:
+    from ezr.control.kernels import foot_damping
+
+    def ankle_rate(support: int, scale: float) -> np.ndarray:
+        ankle = np.zeros((2, 2))
+        ctrl = np.zeros(4)
+        foot_damping(0, support, np.array([True, True]), np.array([200.0, 200.0]),
+                     np.array([[0.01, 0.09], [0.02, -0.07]]),  # CoPs off the sole centers
+                     np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]]),
+                     np.tile(np.eye(2), (2, 1, 1)), np.zeros(2), np.zeros((1, 2)),
+                     np.array([0.095, 0.045]), np.array([150.0, 0.2, 0.1, 0.001, scale]),
+                     ankle, np.arange(4), ctrl, np.zeros((2, 2)))  # fmt: skip
+        return ankle
+
+    np.testing.assert_allclose(ankle_rate(0, 4.0), ankle_rate(0, 1.0) / 4.0)
+    assert np.abs(ankle_rate(0, 1.0)).max() > 0.0
+    np.testing.assert_array_equal(ankle_rate(1, 4.0), ankle_rate(1, 1.0))
+    with pytest.raises(ConfigError, match="double_support_damping_scale"):
+        StabilizerParams(double_support_damping_scale=0.0)

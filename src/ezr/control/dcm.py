@@ -260,7 +260,8 @@ class DcmStabilizer:
             p.swing_gain_per_s, self.dt, self.omega, _LANDING_S,
         ])  # fmt: skip
         self._damping_gains = np.array([p.ankle_damping_nms_per_rad, p.ankle_recovery_s,
-                                        p.max_ankle_offset_rad, self.dt])  # fmt: skip
+                                        p.max_ankle_offset_rad, self.dt,
+                                        p.double_support_damping_scale])  # fmt: skip
         self._clearance = landing_clearance(ref.support, self.dt, p.landing_clearance_m)
         self._timing = phase_timing(ref.support, self.dt)
         self._step_gains = np.array([

@@ -351,11 +351,12 @@ def foot_damping(
 ) -> None:  # pragma: no cover - compiled
     """Foot damping on the loaded support feet; adds the ankle offsets into ``ctrl``.
 
-    ``gains``: D, recovery time T, max ankle offset, dt. ``ankle`` (2, 2) is the state
+    ``gains``: D, recovery time T, max ankle offset, dt, the scale of D in double
+    support. ``ankle`` (2, 2) is the state
     (rotation about world x, y per foot), ``torque`` (2, 2) the measured ankle torques
     out (NaN for a foot not controlled).
     """
-    damping, t_rec, max_a, dt = gains[0], gains[1], gains[2], gains[3]
+    damping, t_rec, max_a, dt, ds_scale = gains[0], gains[1], gains[2], gains[3], gains[4]
     for i in range(2):
         r0 = 0.0
         r1 = 0.0
@@ -375,8 +376,9 @@ def foot_damping(
             tau1 = -(foot_cop[i, 0] - cx) * fz
             torque[i, 0] = tau0
             torque[i, 1] = tau1
-            r0 = (tau0 - (ty - cy) * fz) / damping
-            r1 = (tau1 + (tx - cx) * fz) / damping
+            d = damping * ds_scale if support == 0 else damping
+            r0 = (tau0 - (ty - cy) * fz) / d
+            r1 = (tau1 + (tx - cx) * fz) / d
         a0 = ankle[i, 0] + (r0 - ankle[i, 0] / t_rec) * dt
         a1 = ankle[i, 1] + (r1 - ankle[i, 1] / t_rec) * dt
         a0 = min(max(a0, -max_a), max_a)

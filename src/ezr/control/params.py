@@ -42,6 +42,8 @@ class StabilizerParams:
         ankle_damping_nms_per_rad: foot damping control's ``D``: ankle angle rate per
             ankle torque error, ``δθ̇ = Δτ / D - δθ / T`` [N·m·s/rad].
         ankle_recovery_s: its ``T``: how fast the ankle offset returns to the plan [s].
+        double_support_damping_scale: foot damping's ``D`` in double support is ``D``
+            times this (1: the same; larger is softer, 1e6 about none).
         max_ankle_offset_rad: the largest ankle offset of foot damping [rad].
         force_gain_m_per_ns: foot force difference control in double support: leg length
             difference rate per normal force difference error [m/(N·s)].
@@ -79,6 +81,7 @@ class StabilizerParams:
     max_com_offset_m: float = 0.01
     ankle_damping_nms_per_rad: float = 150.0
     ankle_recovery_s: float = 0.2
+    double_support_damping_scale: float = 1.0
     max_ankle_offset_rad: float = 0.1
     force_gain_m_per_ns: float = 1e-4
     force_recovery_s: float = 0.5
@@ -106,6 +109,7 @@ class StabilizerParams:
         _check_range("max_com_offset_m", self.max_com_offset_m, 0.0, 0.5)
         _check_range("ankle_damping_nms_per_rad", self.ankle_damping_nms_per_rad, 1e-3, 1e6)
         _check_range("ankle_recovery_s", self.ankle_recovery_s, 1e-3, 100.0)
+        _check_range("double_support_damping_scale", self.double_support_damping_scale, 0.01, 1e6)
         _check_range("max_ankle_offset_rad", self.max_ankle_offset_rad, 0.0, 0.5)
         _check_range("force_gain_m_per_ns", self.force_gain_m_per_ns, 0.0, 1e-2)
         _check_range("force_recovery_s", self.force_recovery_s, 1e-3, 100.0)
