@@ -260,7 +260,7 @@ def test_phase_timing_table() -> None:
 
 def test_step_adjustment_moves_the_foot_smoothly_and_keeps_the_plan_consistent() -> None:
     from ezr.control.dcm import phase_timing
-    from ezr.control.kernels import T_FOOT, T_SUPPORT, step_adjust
+    from ezr.control.kernels import T_FOOT, T_SIZE, T_SUPPORT, step_adjust
 
     dt, omega = 0.001, 4.1
     support = np.array([0] * 200 + [2] * 400 + [0] * 200 + [1] * 400 + [0] * 300)
@@ -271,7 +271,7 @@ def test_step_adjustment_moves_the_foot_smoothly_and_keeps_the_plan_consistent()
     right = np.tile([0.0, -0.08, 0.0], (n, 1))
     soles = np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]])
     gains = np.array([omega, dt, 0.08, 0.02, 0.02, 0.5, 0.1, 0.005])
-    state = np.zeros(17)
+    state = np.zeros(T_SIZE)
     state[T_SUPPORT] = -1.0
     out = [np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 3)), left.copy(), right.copy()]
     feet = np.zeros((n, 2, 2))

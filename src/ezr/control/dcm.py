@@ -37,8 +37,9 @@ Every 1 ms control tick, from a :class:`~ezr.control.records.SensorRecord` only:
    (:mod:`ezr.control.feedforward`).
 7. **Foot damping** (ibid.). The ankle F/T torque about each loaded sole's center is
    driven to the torque that puts its center of pressure on its share of ``p_d``:
-   ``δθ̇ = (τ_measured - τ_desired) / D - δθ / T`` per ankle axis, added to the ankle
-   roll and pitch joints.
+   ``δθ̇ = (τ_measured - τ_desired) / D - δθ / T`` per ankle axis (``D`` times
+   ``double_support_damping_scale`` in double support), added to the ankle roll and
+   pitch joints.
 
 The controller holds its own (nominal) model of the robot; it never reads the
 simulator's state. Its internal signals are logged for the figures
@@ -62,6 +63,7 @@ from ezr.control.kernels import (
     P_NEXT_DS,
     S_DELTA_C,
     T_FOOT,
+    T_SIZE,
     T_SUPPORT,
     clamp,
     feedback,
@@ -268,7 +270,7 @@ class DcmStabilizer:
             self.omega, self.dt, p.step_max_m, min(p.step_inward_m, p.step_max_m),
             p.step_deadband_m, p.step_ankle_share, p.step_freeze_s, p.step_filter_s,
         ])  # fmt: skip
-        self.step_state = np.zeros(17)  # kernels.T_*
+        self.step_state = np.zeros(T_SIZE)  # kernels.T_*
         self.step_state[T_SUPPORT] = -1.0
         # The plan as the footstep adjustments have shifted it, filled tick by tick.
         self.plan_dcm = self.dcm_ref.copy()

@@ -18,8 +18,8 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["S_DELTA_C", "S_DELTA_V", "S_INTEGRAL", "S_SWING_DZ", "S_Z_DIFF", "clamp", "estimate",
-           "feedback", "foot_damping"]  # fmt: skip
+__all__ = ["S_DELTA_C", "S_DELTA_V", "S_INTEGRAL", "S_SWING_DZ", "S_Z_DIFF", "T_SIZE", "clamp",
+           "estimate", "feedback", "foot_damping", "step_adjust"]  # fmt: skip
 
 _FloatArray = NDArray[np.float64]
 
@@ -399,6 +399,8 @@ def foot_damping(
 #: phase starts from and the one it goes to, the CoM reference offset, the last support,
 #: the filtered adjustment.
 T_FOOT, T_VEL, T_ACC, T_FROM, T_TO, T_COM, T_SUPPORT, T_NEED = 0, 4, 6, 8, 10, 12, 14, 15
+#: Length of the step adjustment's state vector.
+T_SIZE = 17
 #: Columns of the step adjustment's timing table: time into the phase, the phase's
 #: length, the length of the double support after a single support, and the share of
 #: the new foot's offset a double support ends on (1, or 0.5 for the last one).
