@@ -86,7 +86,8 @@ _LANDING_S = 0.02
 #: The double support the full landing clearance is for [s]; a shorter one gets a share.
 CLEARANCE_FULL_DS_S = 0.2
 
-#: The logged signals (arrays of :meth:`DcmStabilizer.log`), by name: shape per tick.
+#: The logged signals (arrays of :meth:`DcmStabilizer.log`), by name: shape per tick, in
+#: the order a tick writes them.
 LOG_KEYS: dict[str, tuple[int, ...]] = {
     "dcm_ref": (2,),
     "dcm": (2,),
@@ -100,6 +101,13 @@ LOG_KEYS: dict[str, tuple[int, ...]] = {
     "contact": (2,),
     "foot_offset": (2, 2),
 }
+
+#: Columns of each LOG_KEYS signal in the stabilizer's log rows, by name.
+_LOG_COLUMNS: dict[str, tuple[int, int]] = {}
+for _key, _shape in LOG_KEYS.items():
+    _start = max((b for _, b in _LOG_COLUMNS.values()), default=0)
+    _LOG_COLUMNS[_key] = (_start, _start + int(np.prod(_shape, dtype=int)))
+_LOG_WIDTH = max(b for _, b in _LOG_COLUMNS.values())
 
 
 def clamp_to_feet(
@@ -286,11 +294,16 @@ class DcmStabilizer:
             self._feedforward = servo_offsets(dynamics, ref)
         self.q_last = np.asarray(ref.q[0], dtype=float).copy()
         self.base_last: _FloatArray | None = None
-        self._log = {k: np.full((n, *shape), np.nan) for k, shape in LOG_KEYS.items()}
+        # One row per tick, the LOG_KEYS signals flattened side by side: a tick's logging
+        # is one copy into it (a dozen row assignments cost ~10 µs, a tenth of the tick).
+        self._log = np.full((n, _LOG_WIDTH), np.nan)
+        self._heights = np.zeros(2)
 
     def log(self, n: int | None = None) -> dict[str, _FloatArray]:
         """The internal signals of the first ``n`` ticks (all when omitted), by name."""
-        return {k: v[:n].copy() for k, v in self._log.items()}
+        rows = self._log[:n]
+        return {key: rows[:, a:b].reshape(rows.shape[0], *LOG_KEYS[key]).copy()
+                for key, (a, b) in _LOG_COLUMNS.items()}  # fmt: skip
 
     # ------------------------------------------------------------------ the tick
     def __call__(self, k: int, record: SensorRecord, ctrl: _FloatArray) -> None:
@@ -325,18 +338,22 @@ class DcmStabilizer:
         if self._feedforward is not None:
             ctrl += self._feedforward[k]
 
-        log = self._log
-        log["dcm_ref"][k] = plan_dcm[k]
-        log["dcm"][k] = est.dcm
-        log["zmp_desired"][k] = desired
-        log["zmp_estimated"][k] = est.zmp
-        log["com_estimated"][k] = est.com
-        log["com_correction"][k] = self.state[S_DELTA_C : S_DELTA_C + 2]
-        log["foot_height_offset"][k] = (
-            soles[0, 2] - ref.foot_left[k, 2],
-            soles[1, 2] - ref.foot_right[k, 2],
+        heights = self._heights  # the log row, in LOG_KEYS order:
+        heights[0] = soles[0, 2] - ref.foot_left[k, 2]
+        heights[1] = soles[1, 2] - ref.foot_right[k, 2]
+        np.concatenate(
+            (
+                plan_dcm[k],
+                est.dcm,
+                desired,
+                est.zmp,
+                est.com,
+                self.state[S_DELTA_C : S_DELTA_C + 2],
+                heights,
+                self.ankle.ravel(),
+                torque.ravel(),
+                est.contact,
+                self.step_state[T_FOOT : T_FOOT + 4],
+            ),
+            out=self._log[k],
         )
-        log["foot_offset"][k] = self.step_state[T_FOOT : T_FOOT + 4].reshape(2, 2)
-        log["ankle_offset"][k] = self.ankle
-        log["ankle_torque"][k] = torque
-        log["contact"][k] = est.contact
