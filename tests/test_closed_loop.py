@@ -377,3 +377,18 @@ def test_double_support_damping_scale_softens_foot_damping_only_in_double_suppor
     np.testing.assert_array_equal(ankle_rate(1, 4.0), ankle_rate(1, 1.0))
     with pytest.raises(ConfigError, match="double_support_damping_scale"):
         StabilizerParams(double_support_damping_scale=0.0)
+
+
+@pytest.mark.parametrize(
+    ("values", "match"),
+    [
+        ({"feedforward": 1}, "feedforward=1 must be true or false"),
+        ({"step_max_m": -0.01}, "step_max_m=-0.01 is out of range"),
+        ({"step_inward_m": 0.5}, "step_inward_m=0.5 is out of range"),
+        ({"step_ankle_share": 1.5}, "step_ankle_share=1.5 is out of range"),
+        ({"step_filter_s": 0.0}, "step_filter_s=0.0 is out of range"),
+    ],
+)
+def test_bad_footstep_and_feedforward_settings_are_refused(values, match) -> None:  # type: ignore[no-untyped-def]
+    with pytest.raises(ConfigError, match=match):
+        StabilizerParams(**values)

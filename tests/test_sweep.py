@@ -158,6 +158,12 @@ def test_shipped_specs_expand():
     assert len({w.id for w in walks}) < len(walks)
     for name in ("stabilizer_envelope", "stabilizer_push", "stabilizer_gains", "robots"):
         assert load_spec(EXAMPLES / f"{name}.toml").walks()
+    # A bool axis (feed-forward off and on) gives distinct walks with their own settings.
+    robots = [w for w in load_spec(EXAMPLES / "robots.toml").walks()
+              if w.study == "feedforward"]  # fmt: skip
+    assert len(robots) == 6 and len({w.id for w in robots}) == 6
+    settings = {w.payload()["config"]["stabilizer"]["feedforward"] for w in robots}
+    assert settings == {False, True}
 
 
 def test_random_axes_are_seeded_and_quantized():
