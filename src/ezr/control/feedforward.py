@@ -20,6 +20,7 @@ needs, the controller moves each target ahead by that lag:
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -36,6 +37,7 @@ __all__ = ["InverseDynamics", "inverse_dynamics", "servo_offsets"]
 _FloatArray = NDArray[np.float64]
 
 
+@dataclass(frozen=True)
 class InverseDynamics:
     """The plan's inverse dynamics on the controller's model (arrays per control tick).
 
@@ -46,10 +48,9 @@ class InverseDynamics:
         qvel: (K, nj) planned joint velocities [rad/s].
     """
 
-    def __init__(self, torque: _FloatArray, wrench: _FloatArray, qvel: _FloatArray) -> None:
-        self.torque = torque
-        self.wrench = wrench
-        self.qvel = qvel
+    torque: _FloatArray
+    wrench: _FloatArray
+    qvel: _FloatArray
 
 
 def _quat_rates(quat: _FloatArray, dt: float) -> _FloatArray:
@@ -142,7 +143,6 @@ def servo_offsets(dynamics: InverseDynamics, ref: Reference) -> _FloatArray:
     kp, kv = np.asarray(ref.servo_kp, dtype=float), np.asarray(ref.servo_kv, dtype=float)
     driven = kp > 0.0
     out = np.zeros_like(dynamics.torque)
-    out[:, driven] = (dynamics.torque[:, driven] + kv[driven] * dynamics.qvel[:, driven]) / kp[
-        driven
-    ]
+    load = dynamics.torque + kv * dynamics.qvel
+    out[:, driven] = load[:, driven] / kp[driven]
     return out
