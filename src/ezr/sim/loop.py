@@ -125,6 +125,12 @@ def control_reference(
     return _ClosedLoop(pattern, model, None, profile).reference
 
 
+def _resample(t: NDArray[np.float64], t_pattern: NDArray[np.float64], values: Any) -> Any:
+    """The pattern's (N, c) ``values`` linearly interpolated at the times ``t``: (len(t), c)."""
+    values = np.asarray(values, dtype=float)
+    return np.column_stack([np.interp(t, t_pattern, values[:, j]) for j in range(values.shape[1])])
+
+
 class _ClosedLoop:
     """The model, its data and the pattern's servo targets at the control period."""
 
@@ -193,28 +199,17 @@ class _ClosedLoop:
         self.t = t_pat[0] + CONTROL_DT_S * np.arange(n_ctrl)
         tc = np.minimum(self.t, self.t_walk_end)
         q = np.asarray(pattern.q, dtype=float)
-        self.q_ctrl = np.column_stack([np.interp(tc, t_pat, q[:, j]) for j in range(q.shape[1])])
-        self.com_ref = np.column_stack(
-            [np.interp(tc, t_pat, pattern.com_pos[:, j]) for j in range(3)]
-        )
-        self.zmp_ref = np.column_stack(
-            [np.interp(tc, t_pat, pattern.zmp_ref[:, j]) for j in range(2)]
-        )
-        self.foot_left_ref = np.column_stack(
-            [np.interp(tc, t_pat, pattern.foot_left[:, j]) for j in range(3)]
-        )
-        self.foot_right_ref = np.column_stack(
-            [np.interp(tc, t_pat, pattern.foot_right[:, j]) for j in range(3)]
-        )
-        self.base_pos_ref = np.column_stack(
-            [np.interp(tc, t_pat, pattern.base_pos[:, j]) for j in range(3)]
-        )
-        quat = np.column_stack([np.interp(tc, t_pat, pattern.base_quat[:, j]) for j in range(4)])
-        self.base_quat_ref = quat / np.linalg.norm(quat, axis=1, keepdims=True)
-        self.servo_kp = np.zeros(len(names))
-        self.servo_kv = np.zeros(len(names))
-        self.servo_kp[self.act_cols] = m.actuator_gainprm[:, 0]
-        self.servo_kv[self.act_cols] = -m.actuator_biasprm[:, 2]
+        self.q_ctrl = _resample(tc, t_pat, q)
+        self.com_ref = _resample(tc, t_pat, pattern.com_pos)
+        self.zmp_ref = _resample(tc, t_pat, pattern.zmp_ref[:, :2])
+        self.foot_left_ref = _resample(tc, t_pat, pattern.foot_left)
+        self.foot_right_ref = _resample(tc, t_pat, pattern.foot_right)
+        quat = _resample(tc, t_pat, pattern.base_quat)
+        # The servo gains the robot runs, by pattern column (0 for a joint without one).
+        servo_kp = np.zeros(len(names))
+        servo_kv = np.zeros(len(names))
+        servo_kp[self.act_cols] = m.actuator_gainprm[:, 0]
+        servo_kv[self.act_cols] = -m.actuator_biasprm[:, 2]
         idx = np.clip(np.searchsorted(t_pat, self.t - 1e-9), 0, len(t_pat) - 1)
         support = np.asarray(pattern.support, dtype=np.int64)[idx]
         support[self.t > self.t_walk_end + 1e-9] = SUPPORT_DOUBLE
@@ -252,10 +247,10 @@ class _ClosedLoop:
             foot_right=self.foot_right_ref,
             support=self.support,
             gravity=float(-m.opt.gravity[2]),
-            base_pos=self.base_pos_ref,
-            base_quat=self.base_quat_ref,
-            servo_kp=self.servo_kp.copy(),
-            servo_kv=self.servo_kv.copy(),
+            base_pos=_resample(tc, t_pat, pattern.base_pos),
+            base_quat=quat / np.linalg.norm(quat, axis=1, keepdims=True),
+            servo_kp=servo_kp,
+            servo_kv=servo_kv,
         )
         if stabilizer is not None:
             self.reader = SensorReader(m, profile, self.rng)
