@@ -80,7 +80,6 @@ if TYPE_CHECKING:
 __all__ = ["LOG_KEYS", "DcmStabilizer", "clamp_to_feet", "landing_clearance", "phase_timing"]
 
 _FloatArray = NDArray[np.float64]
-_SUPPORT_LEFT, _SUPPORT_RIGHT = 1, 2
 #: Time constant of the swing-height correction's return to zero after touch-down [s].
 _LANDING_S = 0.02
 #: The double support the full landing clearance is for [s]; a shorter one gets a share.
@@ -226,8 +225,8 @@ class DcmStabilizer:
         self.ankle_joints = {side: (legs[side][5], legs[side][4]) for side in ("left", "right")}
         foot = self.model.geom_size[self.model.geom("left_foot_collision").id]
         self.foot_half = np.array([foot[0], foot[1]])
-        self.gains = {k: v if isinstance(v, bool) else float(v)
-                      for k, v in dataclasses.asdict(params).items() if k != "type"}  # fmt: skip
+        # Plain numbers and flags; the run's meta writes them as floats and bools.
+        self.gains = {k: v for k, v in dataclasses.asdict(params).items() if k != "type"}
 
     # ------------------------------------------------------------------ set-up
     def start(self, reference: Reference) -> None:
