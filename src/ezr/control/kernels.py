@@ -477,9 +477,10 @@ def step_adjust(
         swing = 1 - stance
         left = length - elapsed
         next_ds = timing[k, P_NEXT_DS]
+        weight = _dcm_share(om, next_ds, -left)  # the DCM's share of the step now
         if left > freeze:
             grow = math.exp(om * left)
-            beta = _dcm_share(om, next_ds, -left) / math.exp(-om * left)
+            beta = weight / math.exp(-om * left)  # ... and at touch-down
             outward = 1.0 if swing == 0 else -1.0
             for a in range(2):
                 e = dcm[a] - dcm_ref[k, a] - state[T_FROM + a]
@@ -512,7 +513,6 @@ def step_adjust(
             state[i] = x0 + v0 * h + 0.5 * a0 * h * h + c3 * h**3 + c4 * h**4 + c5 * h**5
             state[T_VEL + a] = v0 + a0 * h + 3.0 * c3 * h * h + 4.0 * c4 * h**3 + 5.0 * c5 * h**4
             state[T_ACC + a] = a0 + 6.0 * c3 * h + 12.0 * c4 * h * h + 20.0 * c5 * h**3
-        weight = _dcm_share(om, next_ds, -left)
         ramp = 0.0
     else:
         end = timing[k, P_END_SHARE]
