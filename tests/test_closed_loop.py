@@ -223,12 +223,12 @@ def test_clamp_is_the_nearest_point_of_the_two_feet_hull(px, py, dx, width) -> N
 
 
 def test_landing_clearance_is_shared_out_by_the_next_double_support() -> None:
-    from ezr.control.dcm import CLEARANCE_FULL_DS_S, landing_clearance
+    from ezr.control.dcm import CLEARANCE_FULL_DS_S, landing_clearance, phase_timing
 
     dt = 0.01
     short = round(0.5 * CLEARANCE_FULL_DS_S / dt)
     support = np.array([0] * 5 + [1] * 4 + [0] * short + [2] * 4 + [0] * 30)
-    got = landing_clearance(support, dt, 0.002)
+    got = landing_clearance(phase_timing(support, dt), 0.002)
     np.testing.assert_allclose(got[5:9], 0.001)  # before the half-length double support
     np.testing.assert_allclose(got[9 + short : 13 + short], 0.002)  # before the long one
 

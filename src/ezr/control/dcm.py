@@ -49,7 +49,6 @@ simulator's state. Its internal signals are logged for the figures
 from __future__ import annotations
 
 import dataclasses
-import itertools
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -129,7 +128,7 @@ def clamp_to_feet(
                  np.asarray(half, dtype=float), support)  # fmt: skip
 
 
-def landing_clearance(support: NDArray[np.int64], dt: float, clearance_m: float) -> _FloatArray:
+def landing_clearance(timing: _FloatArray, clearance_m: float) -> _FloatArray:
     """The landing clearance at each tick: ``clearance_m`` scaled by the next double support.
 
     The clearance makes the swing foot land later, in the double support that follows;
@@ -139,20 +138,15 @@ def landing_clearance(support: NDArray[np.int64], dt: float, clearance_m: float)
     README).
 
     Args:
-        support: (K,) support per tick: 0 double, 1 left, 2 right.
-        dt: tick [s].
+        timing: (K, 4) the phase timing table (:func:`phase_timing`).
         clearance_m: ``landing_clearance_m`` [m].
 
     Returns:
         (K,) the clearance at each tick [m] (used in single support only).
     """
-    support = np.asarray(support)
-    out = np.full(support.shape[0], clearance_m)
-    runs = _phases(support)
-    for (a, b), (c, d) in itertools.pairwise(runs):
-        if support[a] != 0 and support[c] == 0:
-            out[a:b] = clearance_m * min(1.0, (d - c) * dt / CLEARANCE_FULL_DS_S)
-    return out
+    next_ds = timing[:, P_NEXT_DS]
+    share = np.where(next_ds > 0.0, np.minimum(1.0, next_ds / CLEARANCE_FULL_DS_S), 1.0)
+    return clearance_m * share
 
 
 def _phases(support: NDArray[np.int64]) -> list[tuple[int, int]]:
@@ -271,8 +265,8 @@ class DcmStabilizer:
         self._damping_gains = np.array([p.ankle_damping_nms_per_rad, p.ankle_recovery_s,
                                         p.max_ankle_offset_rad, self.dt,
                                         p.double_support_damping_scale])  # fmt: skip
-        self._clearance = landing_clearance(ref.support, self.dt, p.landing_clearance_m)
         self._timing = phase_timing(ref.support, self.dt)
+        self._clearance = landing_clearance(self._timing, p.landing_clearance_m)
         self._step_gains = np.array([
             self.omega, self.dt, p.step_max_m, min(p.step_inward_m, p.step_max_m),
             p.step_deadband_m, p.step_ankle_share, p.step_freeze_s, p.step_filter_s,
