@@ -61,6 +61,16 @@ def test_dcm_short_walk_meets_the_shares(dcm_run) -> None:  # type: ignore[no-un
     assert dcm_run.meta["stabilizer_gains"]["dcm_gain_per_s"] == StabilizerParams().dcm_gain_per_s
 
 
+def test_the_swing_foot_is_let_down_onto_the_floor_not_dropped(dcm_run) -> None:  # type: ignore[no-untyped-def]
+    # The swing sole is held its landing clearance above the plan until touch-down; in
+    # the double support that follows the offset decays over a few ticks. Dropped in one
+    # tick (2.9 mm), it hammered the floor at 4.2x the weight and bounced both feet.
+    heights = dcm_run.control["foot_height_offset"]
+    assert np.abs(np.diff(heights, axis=0)).max() < 0.5e-3
+    weight = dcm_run.meta["mass"] * dcm_run.meta["gravity"]
+    assert (dcm_run.grf_left + dcm_run.grf_right).max() < 2.0 * weight
+
+
 def test_dcm_survives_a_lateral_push_at_mid_single_support(walk4) -> None:  # type: ignore[no-untyped-def]
     push = Push(force=(0.0, 40.0, 0.0), start_s=_mid_single_support(walk4), duration_s=0.1)
     closed = simulate(walk4, push=push, stabilizer=DcmStabilizer(StabilizerParams(type="dcm")))

@@ -29,7 +29,9 @@ Every 1 ms control tick, from a :class:`~ezr.control.records.SensorRecord` only:
    force difference the corrected ZMP asks for (foot force difference control, Kajita et
    al., IROS 2010); in single support the swing sole is held at its planned height above
    the support sole's plane (as the IMU and encoders see it) plus the landing clearance
-   (``landing_clearance_m``, shared out by a short double support: :func:`landing_clearance`).
+   (``landing_clearance_m``, shared out by a short double support: :func:`landing_clearance`);
+   in the double support that follows, the foot that swung is let down by that offset
+   over a few ticks (time constant 20 ms).
 6. **Online IK.** The CoM-based IK of the robot (the paper's heuristic on MARI-3, the
    generic leg IK elsewhere) is solved for ``c_ref + Δc`` and those feet every tick,
    warm-started from the previous tick's solution; with ``feedforward`` the targets are
@@ -251,7 +253,7 @@ class DcmStabilizer:
         )  # left roll, pitch, right roll, pitch
         self.dcm_ref = ref.com[:, :2] + ref.com_vel[:, :2] / self.omega
         self.shrunk = np.maximum(self.foot_half - p.zmp_margin_m, 1e-3)
-        self.state = np.zeros(8)  # kernels.S_*: ∫e, Δc, Δċ, leg length difference, swing Δz
+        self.state = np.zeros(9)  # kernels.S_*: ∫e, Δc, Δċ, leg length difference, swing Δz, foot
         self.ankle = np.zeros((2, 2))  # per foot: rotation about world x, y [rad]
         self._desired = np.zeros(2)
         self._com = np.zeros(3)

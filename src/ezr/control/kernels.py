@@ -24,7 +24,7 @@ __all__ = ["S_DELTA_C", "S_DELTA_V", "S_INTEGRAL", "S_SWING_DZ", "S_Z_DIFF", "T_
 _FloatArray = NDArray[np.float64]
 
 #: Slots of the stabilizer's state vector.
-S_INTEGRAL, S_DELTA_C, S_DELTA_V, S_Z_DIFF, S_SWING_DZ = 0, 2, 4, 6, 7
+S_INTEGRAL, S_DELTA_C, S_DELTA_V, S_Z_DIFF, S_SWING_DZ, S_SWING_FOOT = 0, 2, 4, 6, 7, 8
 #: Slots of the estimator's observer state: CoM (2), its velocity (2), started flag.
 O_C, O_V, O_STARTED = 0, 2, 4
 
@@ -322,8 +322,10 @@ def feedback(
         dz += k_swing * dt * (planned - measured - dz)
         dz = min(max(dz, -max_h), max_h)
         soles[swing, 2] += dz
+        state[S_SWING_FOOT] = swing
     else:  # the foot that swung comes down on the floor within a few ticks
         dz -= dz / t_land * dt
+        soles[int(state[S_SWING_FOOT]), 2] += dz
     state[S_SWING_DZ] = dz
     for a in range(3):
         com_cmd[a] = com_ref[k, a]
