@@ -44,11 +44,55 @@ def _mid_single_support(pattern, number: int = 1) -> float:  # type: ignore[no-u
 
 def test_estimator_recovers_com_and_dcm_against_ground_truth(dcm_run) -> None:  # type: ignore[no-untyped-def]
     m = dcm_run.metrics()
-    # Stated tolerances (README): CoM within 5 mm RMS, DCM within 10 mm RMS over the walk.
-    assert m["estimator_com_rms_m"] < 0.005
-    assert m["estimator_dcm_rms_m"] < 0.010
+    # Stated tolerances (README): CoM within 1 mm RMS, DCM within 5 mm RMS over the walk.
+    assert m["estimator_com_rms_m"] < 0.001
+    assert m["estimator_dcm_rms_m"] < 0.005
     est = dcm_run.control["com_estimated"]
     assert np.max(np.abs(est[:, 2] - dcm_run.com[:, 2])) < 0.005  # height too
+
+
+def _odometry_tick(rel_soles: np.ndarray, fz: tuple[float, float], state: dict) -> np.ndarray:  # type: ignore[type-arg]
+    """One call of the estimator's kernel on a synthetic posture; returns the pelvis."""
+    from ezr.control.kernels import estimate
+
+    site_xpos = np.vstack([rel_soles, rel_soles + [0.0, 0.0, 0.05]])  # soles, F/T sites
+    subtree_com = np.array([rel_soles[0], rel_soles[1], [0.0, 0.0, -0.1]])
+    ft_force = np.array([[0.0, 0.0, -fz[0]], [0.0, 0.0, -fz[1]]])  # the floor's, negated
+    ids = np.array([0, 1, 2, 3, 0, 1, 2, 0, 1, 2, 3])
+    consts = np.array([9.81, 20.0, 0.001, 4.1, 100.0, 1000.0])
+    out = {name: np.zeros(shape) for name, shape in (
+        ("normal_force", 2), ("pelvis", 3), ("sole", (2, 3)), ("com_kinematic", 3),
+        ("foot_cop", (2, 2)), ("zmp", 2), ("ankle_axes", (2, 2, 2)), ("com", 3),
+        ("com_vel", 2), ("dcm", 2))}  # fmt: skip
+    estimate(site_xpos, np.tile(np.eye(3).ravel(), (4, 1)), subtree_com, np.zeros((4, 3)),
+             ids, ft_force, np.zeros((2, 3)), np.zeros(2), consts, state["anchor"],
+             state["was"], state["obs"], np.ones(2, dtype=bool), out["normal_force"],
+             out["pelvis"], out["sole"], out["com_kinematic"], out["foot_cop"], out["zmp"],
+             out["ankle_axes"], out["com"], out["com_vel"], out["dcm"])  # fmt: skip
+    return out["pelvis"]
+
+
+def test_odometry_follows_the_foot_that_carries_the_load() -> None:
+    # Both feet down, 360 N on the left, 40 N on the right. The lightly loaded right foot
+    # slides 5 mm forward (a landing foot settling): the pelvis estimate stays where the
+    # loaded foot says, within a few ticks, and the right foot's anchor moves with it.
+    # If the loaded foot slides, the estimate goes with it (slip is not observable).
+    rel = np.array([[0.0, 0.08, -0.55], [0.0, -0.08, -0.55]])
+    state = {"anchor": np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]]),
+             "was": np.ones(2, dtype=bool), "obs": np.zeros(5)}  # fmt: skip
+    np.testing.assert_allclose(_odometry_tick(rel, (360.0, 40.0), state), [0.0, 0.0, 0.55])
+    slid = rel + [[0.0, 0.0, 0.0], [0.005, 0.0, 0.0]]
+    first = _odometry_tick(slid, (360.0, 40.0), state)
+    assert -0.0006 < first[0] < -0.0004  # a tenth of the slide, for one tick
+    for _ in range(10):
+        pelvis = _odometry_tick(slid, (360.0, 40.0), state)
+    assert abs(pelvis[0]) < 1e-9
+    np.testing.assert_allclose(state["anchor"][1, :2], [0.005, -0.08], atol=1e-9)
+    np.testing.assert_allclose(state["anchor"][0, :2], [0.0, 0.08])
+    loaded_slid = slid + [[0.005, 0.0, 0.0], [0.0, 0.0, 0.0]]
+    for _ in range(12):
+        pelvis = _odometry_tick(loaded_slid, (360.0, 40.0), state)
+    assert abs(pelvis[0] + 0.005) < 1e-9
 
 
 def test_dcm_short_walk_meets_the_shares(dcm_run) -> None:  # type: ignore[no-untyped-def]

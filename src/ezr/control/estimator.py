@@ -8,11 +8,14 @@ own (nominal, planning) model of the robot:
    pelvis, the CoM, the soles and the F/T sensors.
 2. **Contact.** A foot is in contact while the floor's normal force on it, from its
    ankle F/T sensor, exceeds ``contact_ratio`` of the robot's weight.
-3. **Where the robot is (leg odometry).** Each foot in contact is assumed to stay where it
-   touched down (its *anchor*); the pelvis is placed so that the loaded feet sit on their
-   anchors (weighted by their normal forces). A foot's anchor is set when it touches down,
-   from the pelvis position the other foot gives. The walk's first anchors are the plan's
-   first foot positions (where the robot is put down).
+3. **Where the robot is (leg odometry).** A foot in contact is assumed to stay where it
+   is on the floor (its *anchor*); the pelvis is placed so that the loaded feet sit on
+   their anchors (weighted by their normal forces). A foot's anchor is set when it
+   touches down, from the pelvis position the other foot gives; while both feet are
+   loaded, the anchor of the one that carries less follows the pelvis the other gives
+   (a lightly loaded foot is the one that slides: a landing foot settling, a rear foot
+   unloading, a swing foot whose inertia the F/T sensor reads as a contact). The walk's
+   first anchors are the plan's first foot positions (where the robot is put down).
 4. **ZMP.** The floor's wrench on each foot is the F/T wrench negated, less the foot's own
    weight below the sensor; the ZMP is the point of the floor plane where the summed
    wrench of the feet in contact has no horizontal moment.

@@ -109,6 +109,10 @@ def estimate(
             for a in range(3):
                 anchor[i, a] = pelvis[a] + site_xpos[ids[i], a]
             anchor[i, 2] = anchor[1 - i, 2] if use[1 - i] else 0.0
+    if use[0] and use[1]:  # the foot that carries less follows the one that carries more
+        minor = 0 if weights[0] < weights[1] else 1
+        for a in range(2):
+            anchor[minor, a] = pelvis[a] + site_xpos[ids[minor], a]
     for i in range(2):
         was[i] = use[i]
         for a in range(3):
