@@ -55,7 +55,7 @@ def _odometry_tick(rel_soles: np.ndarray, fz: tuple[float, float], state: dict) 
     """One call of the estimator's kernel on a synthetic posture; returns the pelvis."""
     from ezr.control.kernels import estimate
 
-    site_xpos = np.vstack([rel_soles, rel_soles + [0.0, 0.0, 0.05]])  # soles, F/T sites
+    site_xpos = np.vstack([rel_soles, rel_soles + np.array([0.0, 0.0, 0.05])])  # soles, F/T sites
     subtree_com = np.array([rel_soles[0], rel_soles[1], [0.0, 0.0, -0.1]])
     ft_force = np.array([[0.0, 0.0, -fz[0]], [0.0, 0.0, -fz[1]]])  # the floor's, negated
     ids = np.array([0, 1, 2, 3, 0, 1, 2, 0, 1, 2, 3])
@@ -81,7 +81,7 @@ def test_odometry_follows_the_foot_that_carries_the_load() -> None:
     state = {"anchor": np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]]),
              "was": np.ones(2, dtype=bool), "obs": np.zeros(5)}  # fmt: skip
     np.testing.assert_allclose(_odometry_tick(rel, (360.0, 40.0), state), [0.0, 0.0, 0.55])
-    slid = rel + [[0.0, 0.0, 0.0], [0.005, 0.0, 0.0]]
+    slid = rel + np.array([[0.0, 0.0, 0.0], [0.005, 0.0, 0.0]])
     first = _odometry_tick(slid, (360.0, 40.0), state)
     assert -0.0006 < first[0] < -0.0004  # a tenth of the slide, for one tick
     for _ in range(10):
@@ -89,7 +89,7 @@ def test_odometry_follows_the_foot_that_carries_the_load() -> None:
     assert abs(pelvis[0]) < 1e-9
     np.testing.assert_allclose(state["anchor"][1, :2], [0.005, -0.08], atol=1e-9)
     np.testing.assert_allclose(state["anchor"][0, :2], [0.0, 0.08])
-    loaded_slid = slid + [[0.005, 0.0, 0.0], [0.0, 0.0, 0.0]]
+    loaded_slid = slid + np.array([[0.005, 0.0, 0.0], [0.0, 0.0, 0.0]])
     for _ in range(12):
         pelvis = _odometry_tick(loaded_slid, (360.0, 40.0), state)
     assert abs(pelvis[0] + 0.005) < 1e-9
