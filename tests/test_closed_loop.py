@@ -95,6 +95,19 @@ def test_odometry_follows_the_foot_that_carries_the_load() -> None:
     assert abs(pelvis[0] + 0.005) < 1e-9
 
 
+def test_a_foot_touching_down_takes_its_anchor_from_the_loaded_one() -> None:
+    # The right foot swung 0.3 m forward; its anchor is still where it lifted off. It
+    # lands hard (558 N against the left foot's 289 N): the pelvis estimate stays where
+    # the left foot says, and the right foot's anchor is set from it. (Its stale anchor
+    # used to enter the force-weighted average on the touch-down tick: a 10 mm jump.)
+    rel = np.array([[0.0, 0.08, -0.55], [0.15, -0.08, -0.55]])
+    state = {"anchor": np.array([[0.0, 0.08, 0.0], [-0.15, -0.08, 0.0]]),
+             "was": np.array([True, False]), "obs": np.zeros(5)}  # fmt: skip
+    np.testing.assert_allclose(_odometry_tick(rel, (289.0, 558.0), state), [0.0, 0.0, 0.55])
+    np.testing.assert_allclose(state["anchor"][1, :2], [0.15, -0.08])
+    np.testing.assert_allclose(_odometry_tick(rel, (289.0, 558.0), state), [0.0, 0.0, 0.55])
+
+
 def test_dcm_short_walk_meets_the_shares(dcm_run) -> None:  # type: ignore[no-untyped-def]
     m = dcm_run.metrics()
     assert not m["fell"]

@@ -11,7 +11,8 @@ own (nominal, planning) model of the robot:
 3. **Where the robot is (leg odometry).** A foot in contact is assumed to stay where it
    is on the floor (its *anchor*); the pelvis is placed so that the loaded feet sit on
    their anchors (weighted by their normal forces). A foot's anchor is set when it
-   touches down, from the pelvis position the other foot gives; while both feet are
+   touches down, from the pelvis position the other foot gives (on that tick it takes no
+   weight: its old anchor is where it lifted off); while both feet are
    loaded, the anchor of the one that carries less follows the pelvis the other gives
    (a lightly loaded foot is the one that slides: a landing foot settling, a rear foot
    unloading, a swing foot whose inertia the F/T sensor reads as a contact). The walk's

@@ -92,18 +92,19 @@ def estimate(
     use = loaded.copy()
     weights = np.empty(2)
     if loaded[0] or loaded[1]:
-        for i in range(2):
-            weights[i] = fz[i] if loaded[i] else 0.0
+        for i in range(2):  # a foot touching down has no anchor yet: it takes no weight
+            weights[i] = fz[i] if loaded[i] and was[i] else 0.0
     else:
         for i in range(2):
             use[i] = was[i]
             weights[i] = 1.0 if was[i] else 0.0
     total = weights[0] + weights[1]
-    for a in range(3):
-        s = 0.0
-        for i in range(2):
-            s += weights[i] * (anchor[i, a] - site_xpos[ids[i], a])
-        pelvis[a] = s / total
+    if total > 0.0:  # else (the only loaded foot just touched down) the pelvis stays
+        for a in range(3):
+            s = 0.0
+            for i in range(2):
+                s += weights[i] * (anchor[i, a] - site_xpos[ids[i], a])
+            pelvis[a] = s / total
     for i in range(2):
         if use[i] and not was[i]:
             for a in range(3):
