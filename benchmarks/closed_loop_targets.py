@@ -2,7 +2,8 @@
 
 Run: ``.venv/bin/python benchmarks/closed_loop_targets.py``. Default gait, 20 steps:
 
-1. ideal profile, ``multibody`` plan, DCM stabilizer, without and with feed-forward;
+1. ideal profile, ``multibody`` plan, DCM stabilizer, with feed-forward torques (the
+   default) and without;
 2. hardware profile (seed 0), ``multibody`` plan, DCM stabilizer, the same two;
 3. hardware profile, open loop (``none``), in every IAMR mode of the comparison;
 
@@ -53,10 +54,10 @@ def main() -> None:
         mode: plan_pattern(Config().replace(gait={"steps": 20}, planner={"iamr_mode": mode}))
         for mode in ("euler", "zero", "multibody")
     }
-    dcm = StabilizerParams(type="dcm")
-    feedforward = StabilizerParams(type="dcm", feedforward=True)
+    dcm = StabilizerParams(type="dcm")  # with feed-forward torques (the default)
+    no_feedforward = StabilizerParams(type="dcm", feedforward=False)
     for profile in ("ideal", "hardware"):
-        for label, params in (("dcm", dcm), ("dcm + feed-forward", feedforward)):
+        for label, params in (("dcm", dcm), ("dcm without feed-forward", no_feedforward)):
             stabilizer = DcmStabilizer(params)
             result = simulate(patterns["multibody"], stabilizer=stabilizer, profile=profile)
             print(_row(f"{profile}, multibody + {label}", result.metrics()))

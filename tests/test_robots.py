@@ -174,6 +174,6 @@ def test_robots_own_stabilizer_gains_reach_their_configs() -> None:
             assert getattr(config.stabilizer, key) == value
     assert Config.for_robot("talos").stabilizer.ankle_damping_nms_per_rad == 1200.0
     assert Config.for_robot("talos").stabilizer.feedforward
-    assert Config.for_robot("g1").stabilizer.feedforward
-    assert not Config.for_robot("mari3").stabilizer.feedforward
+    assert not Config.for_robot("g1").stabilizer.feedforward
+    assert Config.for_robot("mari3").stabilizer.feedforward
     assert Config.for_robot("mari3").stabilizer == Config().stabilizer

@@ -71,7 +71,8 @@ class StabilizerParams:
         step_filter_s: time constant of the low-pass filter on the adjustment (the DCM
             estimate's noise, multiplied by up to ``e^{ω t}``, would shake the foot) [s].
         feedforward: add the plan's inverse-dynamics joint torques to the servo targets
-            as offsets ``τ / kp`` (:mod:`ezr.control.feedforward`).
+            as offsets ``τ / kp`` (:mod:`ezr.control.feedforward`); on by default (off in
+            the G1's registry entry, which falls with it).
     """
 
     type: StabilizerName = "none"
@@ -96,7 +97,7 @@ class StabilizerParams:
     step_ankle_share: float = 0.5
     step_freeze_s: float = 0.1
     step_filter_s: float = 0.005
-    feedforward: bool = False
+    feedforward: bool = True
 
     def __post_init__(self) -> None:
         if self.type not in STABILIZERS:

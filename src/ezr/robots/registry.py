@@ -161,9 +161,10 @@ ROBOTS: dict[str, Robot] = {
         source="src/ezr/robots/models/g1/README.md",
         builder="ezr.robots.urdf:build_g1",
         extra="robots",
-        # Feed-forward joint torques: without them the G1 falls under `dcm` at every
-        # foot damping D from 75 to 1200 (examples/robots.toml, study foot_damping).
-        stabilizer=(("feedforward", True),),
+        # No feed-forward joint torques: with them the G1 falls under `dcm` (at 5.8 s,
+        # having turned 45°), without them it walks, though not cleanly
+        # (examples/robots.toml, studies feedforward and foot_damping).
+        stabilizer=(("feedforward", False),),
     ),
     "talos": Robot(
         name="talos",
@@ -179,10 +180,9 @@ ROBOTS: dict[str, Robot] = {
         source="src/ezr/robots/models/talos/README.md",
         builder="ezr.robots.urdf:build_talos",
         extra="robots",
-        # Foot damping for 90 kg: 75-150 N·m·s/rad fall; without feed-forward 300 tilts
-        # 5°, 600 2.1°, 1200 1.5°; with it 300-1200 walk cleanly at 0.8°
-        # (examples/robots.toml, study foot_damping).
-        stabilizer=(("ankle_damping_nms_per_rad", 1200.0), ("feedforward", True)),
+        # Foot damping for 90 kg (with feed-forward torques): 75 N·m·s/rad tilts 1.3°,
+        # 150 0.9°, 300-1200 0.7° (examples/robots.toml, study foot_damping).
+        stabilizer=(("ankle_damping_nms_per_rad", 1200.0),),
     ),
 }
 
