@@ -253,7 +253,7 @@ class DcmStabilizer:
         )  # left roll, pitch, right roll, pitch
         self.dcm_ref = ref.com[:, :2] + ref.com_vel[:, :2] / self.omega
         self.shrunk = np.maximum(self.foot_half - p.zmp_margin_m, 1e-3)
-        self.state = np.zeros(9)  # kernels.S_*: ∫e, Δc, Δċ, leg length difference, swing Δz, foot
+        self.state = np.zeros(9)  # kernels.S_*: ∫e, Δc, Δċ, leg length diff., swing Δz, its foot
         self.ankle = np.zeros((2, 2))  # per foot: rotation about world x, y [rad]
         self._desired = np.zeros(2)
         self._com = np.zeros(3)

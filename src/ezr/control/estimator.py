@@ -12,11 +12,11 @@ own (nominal, planning) model of the robot:
    is on the floor (its *anchor*); the pelvis is placed so that the loaded feet sit on
    their anchors (weighted by their normal forces). A foot's anchor is set when it
    touches down, from the pelvis position the other foot gives (on that tick it takes no
-   weight: its old anchor is where it lifted off); while both feet are
-   loaded, the anchor of the one that carries less follows the pelvis the other gives
-   (a lightly loaded foot is the one that slides: a landing foot settling, a rear foot
-   unloading, a swing foot whose inertia the F/T sensor reads as a contact). The walk's
-   first anchors are the plan's first foot positions (where the robot is put down).
+   weight: its old anchor is where it lifted off). While both feet are loaded, the
+   anchor of the one that carries less follows the pelvis the other gives: a lightly
+   loaded foot is the one that slides (a landing foot settling, a rear foot unloading, a
+   swing foot whose inertia the F/T sensor reads as a contact). The walk's first anchors
+   are the plan's first foot positions (where the robot is put down).
 4. **ZMP.** The floor's wrench on each foot is the F/T wrench negated, less the foot's own
    weight below the sensor; the ZMP is the point of the floor plane where the summed
    wrench of the feet in contact has no horizontal moment.
