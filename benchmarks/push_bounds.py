@@ -1,0 +1,67 @@
+"""The pendulum's bound on the pushes of ``examples/stabilizer_push.toml`` (issue 10).
+
+Run: ``.venv/bin/python benchmarks/push_bounds.py [FORCE_N ...]``. For the push spec's
+walk (6 steps, default gait, ``multibody`` plan; 0.1 s at mid single support of step 3,
+on the right foot) and each of its four directions: the largest push the linear
+inverted pendulum survives with the ZMP held on the sole's far edge from the push's
+first instant (:func:`ezr.sim.capture.push_bound`), with the ankles alone and with one
+step adjusted by as much as the stabilizer's default ``step_max_m`` / ``step_inward_m``
+allow; on the whole sole and inside the stabilizer's ``zmp_margin_m``. Then, for each
+force given (default 240 N, twice what open loop survives), how far the landing foot
+must move to stop it.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from ezr.control.params import StabilizerParams
+from ezr.params import Config
+from ezr.pipeline import plan_pattern
+from ezr.robots.model import load_model
+from ezr.sim.capture import push_bound
+from ezr.sim.perturb import Perturbation
+
+DIRECTIONS = {
+    0: "forward (0°)",
+    90: "to the left (90°), toward the swing foot",
+    180: "backward (180°)",
+    270: "to the right (270°), toward the support foot's outside (a cross-over step)",
+}
+
+
+def main(forces: list[float]) -> None:
+    config = Config().replace(gait={"steps": 6}, planner={"iamr_mode": "multibody"})
+    model = load_model(scene=False)
+    pattern = plan_pattern(config, model=model)
+    foot = model.geom_size[model.geom("left_foot_collision").id]
+    half = (float(foot[0]), float(foot[1]))
+    gains = StabilizerParams(type="dcm")
+    limits = {"step_max_m": gains.step_max_m, "step_inward_m": gains.step_inward_m}
+    print(f"sole half size {half[0]:.3f} x {half[1]:.3f} m, zmp_margin_m {gains.zmp_margin_m}, "
+          f"step_max_m {gains.step_max_m}, step_inward_m {gains.step_inward_m}")  # fmt: skip
+    cells = " | ".join(f"step for {f:.0f} N (margin) [cm]" for f in forces)
+    heads = "ankles [N] | ankles, margin [N] | + one step [N] | + one step, margin [N]"
+    print(f"| push | {heads} | {cells} |")
+    print("|---|" + "---|" * (4 + len(forces)))
+    for heading, label in DIRECTIONS.items():
+        row = []
+        for margin in (0.0, gains.zmp_margin_m):
+            push = Perturbation(push_force_n=1.0, push_direction_deg=heading).push(pattern)
+            assert push is not None
+            b = push_bound(pattern, push, half, zmp_margin_m=margin, **limits)
+            row.append((b.ankle_n, b.step_n))
+        steps = []
+        for force in forces:
+            push = Perturbation(push_force_n=force, push_direction_deg=heading).push(pattern)
+            assert push is not None
+            full = push_bound(pattern, push, half, **limits).step_needed_m
+            inner = push_bound(pattern, push, half, zmp_margin_m=gains.zmp_margin_m,
+                               **limits).step_needed_m  # fmt: skip
+            steps.append(f"{100 * full:.1f} ({100 * inner:.1f})")
+        bounds = " | ".join(f"{n:.0f}" for n in (row[0][0], row[1][0], row[0][1], row[1][1]))
+        print(f"| {label} | {bounds} | " + " | ".join(steps) + " |")
+
+
+if __name__ == "__main__":
+    main([float(a) for a in sys.argv[1:]] or [240.0])

@@ -1,0 +1,145 @@
+"""How large a push a walk can survive at all: the pendulum's capturability bound.
+
+On the linear inverted pendulum (CoM at height ``z_c``, ``ω = sqrt(g / z_c)``, mass
+``m``) a horizontal force ``f`` on the CoM moves the DCM ``ξ = c + ċ/ω`` as
+
+    ξ̇ = ω (ξ - p) + f / (m ω),
+
+``p`` the ZMP. A controller can do no better against a push of ``F`` along the unit
+vector ``d`` than hold ``p`` on the support sole's edge farthest along ``d``, ``e_s``,
+from the push's first instant. With ``u = ξ·d - e_s`` (negative: the DCM is inside the
+sole), ``u̇ = ω u + F/(m ω)`` during the push of length ``T`` and ``u̇ = ω u`` after it:
+
+    u(T) = u₀ e^{ωT} + F (e^{ωT} - 1) / (m ω²).
+
+- **Ankles alone** (no step, or a step that cannot reach farther along ``d`` than the
+  sole, as toward the support foot's outside): the DCM must not leave the sole,
+  ``u(T) ≤ 0``, so ``F ≤ -u₀ m ω² / (1 - e^{-ωT})``.
+- **Ankles and one step** landing ``τ`` after the push ends (at the planned touch-down)
+  on a sole whose farthest edge along ``d`` is ``e_n`` (the planned foot moved by as much
+  as the footstep adjustment allows): a DCM inside the new support polygon is captured,
+  ``e_s + u(T) e^{ωτ} ≤ e_n``, so ``F ≤ ((e_n - e_s) e^{-ωτ} - u₀ e^{ωT}) m ω² /
+  (e^{ωT} - 1)``.
+
+The bound is the larger of the two. It is an upper bound for the pendulum model: a real
+robot's ZMP reaches the edge late (estimation, servos), a push above the CoM also tips
+it, and the leg must reach the step; a second step adds at most a share
+``1 / (e^{ωT_step} - 1)`` of its reach (about 9 % at a 0.6 s step), a cross-over step or
+the upper body's angular momentum (a hip strategy) is outside the model.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ezr.errors import ConfigError
+from ezr.pattern import SUPPORT_LEFT, SUPPORT_RIGHT
+
+if TYPE_CHECKING:
+    from ezr.pattern import Pattern
+    from ezr.sim.loop import Push
+
+__all__ = ["PushBound", "push_bound"]
+
+
+@dataclass(frozen=True)
+class PushBound:
+    """The capturability bound of one push (:func:`push_bound`).
+
+    Attributes:
+        ankle_n: the largest force the ankles alone can stop, on the pendulum [N].
+        step_n: the largest force the ankles and one adjusted step can stop (never
+            below ``ankle_n``) [N].
+        step_needed_m: how far along the push the landing foot must move beyond its
+            planned place to stop the push's own force (0 if the ankles suffice); toward
+            the support foot's outside this is a cross-over step [m].
+        support: the support foot at the push's start, ``left`` or ``right``.
+    """
+
+    ankle_n: float
+    step_n: float
+    step_needed_m: float
+    support: str
+
+
+def _extent(half: np.ndarray, d: np.ndarray) -> float:
+    """How far a level, forward-facing box of half sizes ``half`` reaches along ``d``."""
+    return float(half[0] * abs(d[0]) + half[1] * abs(d[1]))
+
+
+def push_bound(
+    pattern: Pattern,
+    push: Push,
+    foot_half_m: tuple[float, float],
+    *,
+    zmp_margin_m: float = 0.0,
+    step_max_m: float = 0.0,
+    step_inward_m: float = 0.0,
+) -> PushBound:
+    """The largest push of ``push``'s direction, start and length the walk can stop.
+
+    Args:
+        pattern: the planned walk (its CoM, DCM and footsteps, ``meta`` mass, CoM
+            height and gravity).
+        push: where and when (its force's horizontal direction; its magnitude only
+            for ``step_needed_m``). It must start and end in one single support.
+        foot_half_m: the sole's half length and half width [m].
+        zmp_margin_m: the ZMP is kept this far inside each sole [m].
+        step_max_m: the landing foot may move this far forward, backward and outward
+            [m] (0: no footstep adjustment, the step lands as planned).
+        step_inward_m: ... and this far toward the support foot [m].
+
+    Raises:
+        ConfigError: the push has no horizontal direction, or does not lie within one
+            single support of the walk.
+    """
+    force = np.asarray(push.force[:2], dtype=float)
+    magnitude = float(np.hypot(*force))
+    if magnitude == 0.0:
+        raise ConfigError(f"push force={push.force}: a bound needs a horizontal direction")
+    d = force / magnitude
+    t0, t_end = push.start_s, push.start_s + push.duration_s
+    phase = next(
+        (p for p in pattern.phases if p["kind"] == "single" and p["t_start"] <= t0 < p["t_end"]),
+        None,
+    )
+    if phase is None or t_end > phase["t_end"]:
+        raise ConfigError(
+            f"push start_s={t0:.3f}, duration_s={push.duration_s}: a bound needs a push "
+            f"within one single support of the walk"
+        )
+    meta = pattern.meta
+    mass, gravity = float(meta["mass"]), float(meta["gravity"])
+    k0 = int(np.searchsorted(pattern.t, t0))
+    stance_code = int(pattern.support[k0])
+    stance = pattern.foot_left if stance_code == SUPPORT_LEFT else pattern.foot_right
+    swing = pattern.foot_right if stance_code == SUPPORT_LEFT else pattern.foot_left
+    k_down = min(int(np.searchsorted(pattern.t, phase["t_end"])), len(pattern.t) - 1)
+    z_c = float(pattern.com_pos[k0, 2] - stance[k0, 2])
+    omega = math.sqrt(gravity / z_c)
+    half = np.maximum(np.asarray(foot_half_m, dtype=float) - zmp_margin_m, 0.0)
+    dcm0 = pattern.com_pos[k0, :2] + pattern.com_vel[k0, :2] / omega
+    e_s = float(stance[k0, :2] @ d) + _extent(half, d)
+    u0 = float(dcm0 @ d) - e_s
+    # The landing foot's adjustment box: x within ±step_max, y outward step_max, inward
+    # step_inward (the swing foot's outward side is away from the support foot).
+    outward = 1.0 if stance_code == SUPPORT_RIGHT else -1.0
+    y_range = sorted((outward * step_max_m, -outward * step_inward_m))
+    reach = max(dx * d[0] + dy * d[1] for dx in (-step_max_m, step_max_m) for dy in y_range)
+    e_planned = float(swing[k_down, :2] @ d) + _extent(half, d)
+    e_n = e_planned + max(reach, 0.0)
+    growth = math.exp(omega * push.duration_s)
+    tau = phase["t_end"] - t_end
+    scale = mass * omega**2
+    ankle = max(-u0 * scale / (1.0 - 1.0 / growth), 0.0)
+    step = (e_n - e_s) * math.exp(-omega * tau) - u0 * growth
+    step_n = max(ankle, step * scale / (growth - 1.0))
+    u_end = u0 * growth + magnitude * (growth - 1.0) / scale
+    dcm_down = e_s + u_end * math.exp(omega * tau)  # along d, at touch-down
+    needed = max(dcm_down - e_planned, 0.0) if u_end > 0.0 else 0.0
+    side = "left" if stance_code == SUPPORT_LEFT else "right"
+    return PushBound(ankle_n=ankle, step_n=step_n, step_needed_m=needed, support=side)

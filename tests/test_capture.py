@@ -1,0 +1,110 @@
+"""The pendulum's capturability bound of a push, against a numerical integration."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from ezr.errors import ConfigError
+from ezr.pattern import SUPPORT_LEFT
+from ezr.sim.capture import push_bound
+from ezr.sim.loop import Push
+
+HALF = (0.11, 0.06)
+STEP_MAX, STEP_IN = 0.08, 0.02
+
+
+def _mid_single(pattern, side: str = "right") -> tuple[float, dict]:  # type: ignore[no-untyped-def]
+    """The middle of the walk's first single support on ``side`` and that phase."""
+    phase = next(p for p in pattern.phases if p["kind"] == "single" and p["support"] == side)
+    return 0.5 * (phase["t_start"] + phase["t_end"]), phase
+
+
+def _best_controller(pattern, push: Push, magnitude: float) -> tuple[float, float, float]:  # type: ignore[no-untyped-def]
+    """The DCM along the push at its end and at touch-down, and the stance sole's far
+    edge, with the ZMP held on that edge from the push's start (c̈ = ω² (c - p) + f/m,
+    integrated by scipy)."""
+    meta = pattern.meta
+    k0 = int(np.searchsorted(pattern.t, push.start_s))
+    left = int(pattern.support[k0]) == SUPPORT_LEFT
+    stance = (pattern.foot_left if left else pattern.foot_right)[k0]
+    omega = math.sqrt(meta["gravity"] / (pattern.com_pos[k0, 2] - stance[2]))
+    d = np.asarray(push.force[:2]) / math.hypot(*push.force[:2])
+    edge = stance[:2] + np.sign(d) * np.asarray(HALF)  # axis-aligned pushes only
+    f = magnitude * d / meta["mass"]
+    t_end = push.start_s + push.duration_s
+    t_down = next(p["t_end"] for p in pattern.phases if p["t_start"] <= push.start_s < p["t_end"])
+
+    def rhs(t, y):  # type: ignore[no-untyped-def]
+        acc = omega**2 * (y[:2] - edge) + (f if t < t_end else 0.0)
+        return np.concatenate([y[2:], acc])
+
+    y0 = np.concatenate([pattern.com_pos[k0, :2], pattern.com_vel[k0, :2]])
+    sol = solve_ivp(rhs, (push.start_s, t_down), y0, t_eval=[t_end, t_down], rtol=1e-10,
+                    atol=1e-12, max_step=1e-3)  # fmt: skip
+    dcm = sol.y[:2] + sol.y[2:] / omega
+    return float(dcm[:, 0] @ d), float(dcm[:, 1] @ d), float(edge @ d)
+
+
+@pytest.mark.parametrize("side", ["left", "right"])
+@pytest.mark.parametrize("heading_deg", [0, 90, 180, 270])
+def test_the_bound_is_where_the_best_controller_stops_catching(patterns, heading_deg, side) -> None:  # type: ignore[no-untyped-def]
+    pattern = patterns["euler"]
+    start, phase = _mid_single(pattern, side)
+    h = math.radians(heading_deg)
+    direction = (round(math.cos(h)), round(math.sin(h)), 0.0)
+    push = Push(force=direction, start_s=start, duration_s=0.1)
+    bound = push_bound(pattern, push, HALF, step_max_m=STEP_MAX, step_inward_m=STEP_IN)
+    assert bound.step_n >= bound.ankle_n > 0.0
+    # The ankles alone: the DCM is on the sole's edge at the push's end.
+    end_in, _, edge = _best_controller(pattern, push, 0.999 * bound.ankle_n)
+    end_out, _, _ = _best_controller(pattern, push, 1.001 * bound.ankle_n)
+    assert end_in < edge < end_out
+    assert abs(_best_controller(pattern, push, bound.ankle_n)[0] - edge) < 1e-6
+    if bound.step_n > bound.ankle_n:  # one step: the DCM on the moved foot's far edge
+        swing = pattern.foot_left if bound.support == "right" else pattern.foot_right
+        k_down = int(np.searchsorted(pattern.t, phase["t_end"]))
+        d = np.asarray(direction[:2])
+        outward = np.array([0.0, 1.0 if bound.support == "right" else -1.0])
+        move = STEP_MAX * abs(d[0]) + (STEP_MAX if d @ outward > 0 else STEP_IN) * abs(d[1])
+        far = swing[k_down, :2] @ d + HALF[0] * abs(d[0]) + HALF[1] * abs(d[1]) + move
+        _, down, _ = _best_controller(pattern, push, bound.step_n)
+        assert abs(down - far) < 1e-6
+        # ... and the step the bound's own force needs is that move.
+        at_bound = Push(force=tuple(bound.step_n * np.asarray(direction)), start_s=start)
+        needed = push_bound(pattern, at_bound, HALF, step_max_m=STEP_MAX,
+                            step_inward_m=STEP_IN).step_needed_m  # fmt: skip
+        assert needed == pytest.approx(move, abs=1e-9)
+
+
+def test_a_push_toward_the_support_foots_outside_gets_no_help_from_a_step(patterns) -> None:  # type: ignore[no-untyped-def]
+    pattern = patterns["euler"]
+    start, _ = _mid_single(pattern)  # on the right foot: -y is its outside
+    push = Push(force=(0.0, -1.0, 0.0), start_s=start)
+    wide = push_bound(pattern, push, HALF, step_max_m=0.3, step_inward_m=STEP_IN)
+    none = push_bound(pattern, push, HALF)
+    crossing = push_bound(pattern, push, HALF, step_max_m=0.3, step_inward_m=0.3)
+    assert wide.support == "right"
+    assert wide.step_n == wide.ankle_n == none.ankle_n
+    assert crossing.step_n > wide.step_n  # a cross-over step would
+
+
+def test_a_margin_and_a_smaller_step_lower_the_bound(patterns) -> None:  # type: ignore[no-untyped-def]
+    pattern = patterns["euler"]
+    start, _ = _mid_single(pattern)
+    push = Push(force=(1.0, 0.0, 0.0), start_s=start)
+    full = push_bound(pattern, push, HALF, step_max_m=STEP_MAX)
+    inner = push_bound(pattern, push, HALF, zmp_margin_m=0.015, step_max_m=STEP_MAX)
+    assert inner.step_n < full.step_n
+    assert push_bound(pattern, push, HALF, step_max_m=0.04).step_n < full.step_n
+
+
+def test_a_push_across_phases_has_no_bound(patterns) -> None:  # type: ignore[no-untyped-def]
+    pattern = patterns["euler"]
+    phase = [p for p in pattern.phases if p["kind"] == "single"][1]
+    late = Push(force=(1.0, 0.0, 0.0), start_s=phase["t_end"] - 0.05, duration_s=0.1)
+    with pytest.raises(ConfigError, match="within one single support"):
+        push_bound(pattern, late, HALF)
+    with pytest.raises(ConfigError, match="horizontal direction"):
+        push_bound(pattern, Push(force=(0.0, 0.0, 5.0), start_s=phase["t_start"]), HALF)
