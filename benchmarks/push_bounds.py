@@ -6,14 +6,18 @@ on the right foot) and each of its four directions: the largest push the linear
 inverted pendulum survives with the ZMP held on the sole's far edge from the push's
 first instant (:func:`ezr.sim.capture.push_bound`), with the ankles alone and with one
 step adjusted by as much as the stabilizer's default ``step_max_m`` / ``step_inward_m``
-allow; on the whole sole and inside the stabilizer's ``zmp_margin_m``. Then, for each
-force given (default 240 N, twice what open loop survives), how far the landing foot
-must move to stop it.
+allow; on the whole sole and inside the stabilizer's ``zmp_margin_m``; for the push at
+the CoM (the pendulum's bound) and at the torso's CoM on a robot tipping as one rigid
+body. Then, for each force given (default 240 N, twice what open loop survives), how
+far the landing foot must move to stop it (at the CoM).
 """
 
 from __future__ import annotations
 
 import sys
+
+import mujoco
+import numpy as np
 
 from ezr.control.params import StabilizerParams
 from ezr.params import Config
@@ -38,18 +42,30 @@ def main(forces: list[float]) -> None:
     half = (float(foot[0]), float(foot[1]))
     gains = StabilizerParams(type="dcm")
     limits = {"step_max_m": gains.step_max_m, "step_inward_m": gains.step_inward_m}
+    push = Perturbation(push_force_n=1.0).push(pattern)
+    assert push is not None and pattern.q is not None and pattern.joint_names is not None
+    k = int(np.searchsorted(pattern.t, push.start_s))
+    data = mujoco.MjData(model)
+    data.qpos[:3], data.qpos[3:7] = pattern.base_pos[k], pattern.base_quat[k]
+    for name, angle in zip(pattern.joint_names, pattern.q[k], strict=True):
+        data.qpos[model.jnt_qposadr[model.joint(str(name)).id]] = angle
+    mujoco.mj_kinematics(model, data)
+    height = float(data.xipos[model.body("torso").id, 2] - pattern.foot_right[k, 2])
+    print(f"push at the torso's CoM, {height:.3f} m above the sole; CoM "
+          f"{pattern.com_pos[k, 2] - pattern.foot_right[k, 2]:.3f} m")  # fmt: skip
     print(f"sole half size {half[0]:.3f} x {half[1]:.3f} m, zmp_margin_m {gains.zmp_margin_m}, "
           f"step_max_m {gains.step_max_m}, step_inward_m {gains.step_inward_m}")  # fmt: skip
     cells = " | ".join(f"step for {f:.0f} N (margin) [cm]" for f in forces)
-    heads = "ankles [N] | ankles, margin [N] | + one step [N] | + one step, margin [N]"
+    heads = ("ankles [N] | ankles, margin [N] | + one step [N] | + one step, margin [N] | "
+             "rigid, torso: ankles, margin [N] | rigid, torso: + one step, margin [N]")  # fmt: skip
     print(f"| push | {heads} | {cells} |")
-    print("|---|" + "---|" * (4 + len(forces)))
+    print("|---|" + "---|" * (6 + len(forces)))
     for heading, label in DIRECTIONS.items():
         row = []
-        for margin in (0.0, gains.zmp_margin_m):
-            push = Perturbation(push_force_n=1.0, push_direction_deg=heading).push(pattern)
-            assert push is not None
-            b = push_bound(pattern, push, half, zmp_margin_m=margin, **limits)
+        push = Perturbation(push_force_n=1.0, push_direction_deg=heading).push(pattern)
+        assert push is not None
+        for margin, at in ((0.0, None), (gains.zmp_margin_m, None), (gains.zmp_margin_m, height)):
+            b = push_bound(pattern, push, half, zmp_margin_m=margin, push_height_m=at, **limits)
             row.append((b.ankle_n, b.step_n))
         steps = []
         for force in forces:
@@ -59,7 +75,8 @@ def main(forces: list[float]) -> None:
             inner = push_bound(pattern, push, half, zmp_margin_m=gains.zmp_margin_m,
                                **limits).step_needed_m  # fmt: skip
             steps.append(f"{100 * full:.1f} ({100 * inner:.1f})")
-        bounds = " | ".join(f"{n:.0f}" for n in (row[0][0], row[1][0], row[0][1], row[1][1]))
+        order = (row[0][0], row[1][0], row[0][1], row[1][1], row[2][0], row[2][1])
+        bounds = " | ".join(f"{n:.0f}" for n in order)
         print(f"| {label} | {bounds} | " + " | ".join(steps) + " |")
 
 

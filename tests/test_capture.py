@@ -108,3 +108,18 @@ def test_a_push_across_phases_has_no_bound(patterns) -> None:  # type: ignore[no
         push_bound(pattern, late, HALF)
     with pytest.raises(ConfigError, match="horizontal direction"):
         push_bound(pattern, Push(force=(0.0, 0.0, 5.0), start_s=phase["t_start"]), HALF)
+
+
+def test_a_push_above_the_com_on_a_rigid_body_acts_as_its_moment(patterns) -> None:  # type: ignore[no-untyped-def]
+    pattern = patterns["euler"]
+    start, _ = _mid_single(pattern)
+    push = Push(force=(0.0, -1.0, 0.0), start_s=start)
+    at_com = push_bound(pattern, push, HALF)
+    z_c = pattern.com_pos[int(np.searchsorted(pattern.t, start)), 2]
+    assert push_bound(pattern, push, HALF, push_height_m=z_c).ankle_n == pytest.approx(
+        at_com.ankle_n
+    )
+    twice = push_bound(pattern, push, HALF, push_height_m=2 * z_c)
+    assert twice.ankle_n == pytest.approx(at_com.ankle_n / 2)
+    with pytest.raises(ConfigError, match="push_height_m=0"):
+        push_bound(pattern, push, HALF, push_height_m=0.0)

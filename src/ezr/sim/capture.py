@@ -21,11 +21,14 @@ sole), ``u̇ = ω u + F/(m ω)`` during the push of length ``T`` and ``u̇ = ω 
   ``e_s + u(T) e^{ωτ} ≤ e_n``, so ``F ≤ ((e_n - e_s) e^{-ωτ} - u₀ e^{ωT}) m ω² /
   (e^{ωT} - 1)``.
 
-The bound is the larger of the two. It is an upper bound for the pendulum model: a real
-robot's ZMP reaches the edge late (estimation, servos), a push above the CoM also tips
-it, and the leg must reach the step; a second step adds at most a share
-``1 / (e^{ωT_step} - 1)`` of its reach (about 9 % at a 0.6 s step), a cross-over step or
-the upper body's angular momentum (a hip strategy) is outside the model.
+The bound is the larger of the two. A push at height ``h`` above the sole on a robot
+that tips as one rigid body about the sole's edge (its ankles saturated) acts as
+``F h / z_c`` on the CoM (the moment about the edge: ``m z_c² θ̈ = m g z_c θ + F h``), so
+``push_height_m`` divides the bound by ``h / z_c``; a robot that bends at its joints lies
+between the two. Either is an upper bound: a real robot's ZMP reaches the edge late
+(estimation, servos) and the leg must reach the step; a second step adds at most a
+share ``1 / (e^{ωT_step} - 1)`` of its reach (about 9 % at a 0.6 s step), a cross-over
+step or the upper body's angular momentum (a hip strategy) is outside the model.
 """
 
 from __future__ import annotations
@@ -79,6 +82,7 @@ def push_bound(
     zmp_margin_m: float = 0.0,
     step_max_m: float = 0.0,
     step_inward_m: float = 0.0,
+    push_height_m: float | None = None,
 ) -> PushBound:
     """The largest push of ``push``'s direction, start and length the walk can stop.
 
@@ -92,6 +96,8 @@ def push_bound(
         step_max_m: the landing foot may move this far forward, backward and outward
             [m] (0: no footstep adjustment, the step lands as planned).
         step_inward_m: ... and this far toward the support foot [m].
+        push_height_m: the push's height above the support sole, on a robot tipping as
+            one rigid body [m]; None: at the CoM (the pendulum's own bound).
 
     Raises:
         ConfigError: the push has no horizontal direction, or does not lie within one
@@ -112,6 +118,8 @@ def push_bound(
             f"push start_s={t0:.3f}, duration_s={push.duration_s}: a bound needs a push "
             f"within one single support of the walk"
         )
+    if push_height_m is not None and not push_height_m > 0.0:
+        raise ConfigError(f"push_height_m={push_height_m} must be > 0 (above the sole)")
     meta = pattern.meta
     mass, gravity = float(meta["mass"]), float(meta["gravity"])
     k0 = int(np.searchsorted(pattern.t, t0))
@@ -134,7 +142,9 @@ def push_bound(
     e_n = e_planned + max(reach, 0.0)
     growth = math.exp(omega * push.duration_s)
     tau = phase["t_end"] - t_end
-    scale = mass * omega**2
+    scale = mass * omega**2  # force on the CoM per metre of DCM error
+    if push_height_m is not None:
+        scale *= z_c / push_height_m  # ... of the push: its moment about the sole's edge
     ankle = max(-u0 * scale / (1.0 - 1.0 / growth), 0.0)
     step = (e_n - e_s) * math.exp(-omega * tau) - u0 * growth
     step_n = max(ankle, step * scale / (growth - 1.0))
