@@ -231,7 +231,7 @@ def test_report_heatmap_of_two_axes(tmp_path):
     summary = paths[0].read_text()
     assert "| mari3 | none | ideal | euler | 3 of 4 | gait.stride_m = 0.08, " in summary
     assert "| KinematicsError | 1 | out of reach |" in summary
-    assert "| zero | perturb.push_force_n | gait.stride_m = 0.06 | 0 | 50 | 0 | 50 |" in summary
+    assert "| zero | perturb.push_force_n | gait.stride_m = 0.06 | 0 | 50 | 0 | 50 | - |" in summary
 
 
 def test_perturbation_changes_only_a_copy_of_the_scene():
@@ -268,3 +268,27 @@ def test_push_lands_mid_single_support(patterns):
         Perturbation(friction=0.0)
     with pytest.raises(ConfigError, match=r"unknown perturbation perturb\.mass"):
         Perturbation.from_dict({"mass": 1.0})
+
+
+def test_a_pushed_walk_carries_the_pendulums_bound():
+    from ezr.config_file import config_from_dict
+    from ezr.pipeline import plan_pattern
+    from ezr.sim.capture import push_bound
+
+    spec = spec_from_dict({
+        "sweep": {"steps": 2, "modes": ["multibody"], "stabilizers": ["none", "dcm"]},
+        "axis": [{"key": "perturb.push_force_n", "values": [0, 30]},
+                 {"key": "perturb.push_direction_deg", "values": [90]}],
+    })  # fmt: skip
+    rows = {(w.stabilizer, w.labels["perturb.push_force_n"]): run_walk(w.payload())
+            for w in spec.walks()}  # fmt: skip
+    walk = next(w for w in spec.walks() if w.labels["perturb.push_force_n"] == 30)
+    pattern = plan_pattern(config_from_dict(walk.payload()["config"]))
+    push = Perturbation(push_force_n=30.0, push_direction_deg=90.0).push(pattern)
+    half = (0.11, 0.06)
+    planned = push_bound(pattern, push, half).step_n  # the step as planned
+    assert rows[("none", 30)]["push_bound_n"] == pytest.approx(planned)
+    stepping = push_bound(pattern, push, half, step_max_m=0.08, step_inward_m=0.02).step_n
+    assert rows[("dcm", 30)]["push_bound_n"] == pytest.approx(stepping)
+    assert stepping > rows[("none", 30)]["push_bound_n"]  # toward the swing foot a step helps
+    assert rows[("dcm", 0)]["push_bound_n"] is None

@@ -235,11 +235,15 @@ def _study_md(spec: Spec, study: Study, rows: Sequence[Mapping[str, Any]]) -> li
             "Largest perturbation survived, from the nominal value outward without a gap, "
             "for each value of the other axes: *survived* with no fall (the walk planned), "
             f"*clean* also with no support foot tilting over {spec.clean_tilt_deg:g}°; the "
-            "first value past them that fell (or was not clean):",
+            "first value past them that fell (or was not clean); for a push, the linear "
+            "inverted pendulum's bound on one of its direction and timing (no controller "
+            "stops more: the ZMP on the sole's far edge from the push's first instant, one "
+            "step moved as far as the stabilizer's footstep adjustment allows; "
+            "`ezr.sim.capture`):",
             "",
             "| robot | stabilizer | profile | mode | perturbation | other axes | survived | "
-            "first fall | clean | first not clean |",
-            "|---|---|---|---|---|---|---|---|---|---|",
+            "first fall | clean | first not clean | pendulum's bound |",
+            "|---|---|---|---|---|---|---|---|---|---|---|",
         ]
         for key in perturbed:
             others = [k for k in keys if k != key]
@@ -254,8 +258,11 @@ def _study_md(spec: Spec, study: Study, rows: Sequence[Mapping[str, Any]]) -> li
                 clean_span, unclean = _survived_range(part, key, value, _clean)
                 where = ", ".join(f"{k} = {v:g}" if isinstance(v, float) else f"{k} = {v}"
                                   for k, v in zip(others, other, strict=True)) or "-"  # fmt: skip
+                bounds = [r.get("push_bound_n") for r in part]
+                bound = next((f"{b:.0f}" for b in bounds if b is not None), "-")
                 lines.append(f"| {' | '.join(map(str, group))} | {mode} | {key} | {where} | "
-                             f"{span} | {falls} | {clean_span} | {unclean} |")  # fmt: skip
+                             f"{span} | {falls} | {clean_span} | {unclean} | "
+                             f"{bound} |")  # fmt: skip
     errors: dict[str, list[Mapping[str, Any]]] = {}
     for r in rows:
         if r["error"]:

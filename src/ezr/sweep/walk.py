@@ -14,11 +14,15 @@ import time
 from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
-from ezr.errors import EzrError
+from ezr.errors import ConfigError, EzrError
 from ezr.sim.result import METRIC_KEYS
 
 if TYPE_CHECKING:
     import mujoco
+
+    from ezr.params import Config
+    from ezr.pattern import Pattern
+    from ezr.sim.loop import Push
 
 __all__ = ["OUTCOME_KEYS", "run_walk"]
 
@@ -40,7 +44,8 @@ PLAN_KEYS: tuple[tuple[str, str, int | None], ...] = (
     ("plan_iamr_correlation_y", "iamr_correlation", 1),
 )
 #: Every outcome column of a row, in order: the error, the metrics, the Froude number
-#: ``v² / (g · leg length)``, the push's start, the walk's own wall time.
+#: ``v² / (g · leg length)``, the push's start and the pendulum's bound on a push of its
+#: direction and timing, the plan's multibody check, the walk's own wall time.
 OUTCOME_KEYS: tuple[str, ...] = (
     "error",
     "message",
@@ -48,6 +53,7 @@ OUTCOME_KEYS: tuple[str, ...] = (
     "froude",
     "fall_reason",
     "push_start_s",
+    "push_bound_n",
     *(c for c, _, _ in PLAN_KEYS),
     "walk_wall_s",
 )
@@ -91,10 +97,35 @@ def _measure(payload: Mapping[str, Any]) -> dict[str, Any]:
     )
     row["fall_reason"] = result.meta.get("fall_reason")
     row["push_start_s"] = None if push is None else push.start_s
+    row["push_bound_n"] = None if push is None else _push_bound(config, pattern, push)
     for column, key, axis in PLAN_KEYS:
         value = check.get(key)
         row[column] = value[axis] if axis is not None and value is not None else value
     return row
+
+
+def _push_bound(config: Config, pattern: Pattern, push: Push) -> float | None:
+    """The pendulum's bound on ``push``'s direction and timing (:mod:`ezr.sim.capture`).
+
+    On the whole sole, with one step moved as far as the walk's footstep adjustment
+    allows (as planned without a stabilizer); None for a push that is not within one
+    single support or has no horizontal direction.
+    """
+    from ezr.sim.capture import push_bound
+
+    stab = config.stabilizer
+    stepping = stab.type != "none" and stab.step_max_m > 0.0
+    try:
+        bound = push_bound(
+            pattern,
+            push,
+            (0.5 * config.robot.foot_length_m, 0.5 * config.robot.foot_width_m),
+            step_max_m=stab.step_max_m if stepping else 0.0,
+            step_inward_m=min(stab.step_inward_m, stab.step_max_m) if stepping else 0.0,
+        )
+    except ConfigError:
+        return None
+    return bound.step_n
 
 
 def run_walk(payload: Mapping[str, Any]) -> dict[str, Any]:
