@@ -156,7 +156,13 @@ def test_shipped_specs_expand():
     walks = robustness.walks()
     # A push of 0 N is one walk whatever its direction, and the nominal walk is shared.
     assert len({w.id for w in walks}) < len(walks)
-    for name in ("stabilizer_envelope", "stabilizer_push", "stabilizer_gains", "robots"):
+    for name in (
+        "stabilizer_envelope",
+        "stabilizer_push",
+        "stabilizer_push_seeds",
+        "stabilizer_gains",
+        "robots",
+    ):
         assert load_spec(EXAMPLES / f"{name}.toml").walks()
     # A bool axis (feed-forward off and on) gives distinct walks with their own settings.
     robots = [w for w in load_spec(EXAMPLES / "robots.toml").walks()
