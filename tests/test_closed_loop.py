@@ -48,7 +48,9 @@ def test_estimator_recovers_com_and_dcm_against_ground_truth(dcm_run) -> None:  
     assert m["estimator_com_rms_m"] < 0.001
     assert m["estimator_dcm_rms_m"] < 0.005
     est = dcm_run.control["com_estimated"]
-    assert np.max(np.abs(est[:, 2] - dcm_run.com[:, 2])) < 0.005  # height too
+    # Height too: within 6 mm at every tick (the worst are a few ticks after a lift-off,
+    # while the swing foot's inertia reads as a contact on its F/T sensor).
+    assert np.max(np.abs(est[:, 2] - dcm_run.com[:, 2])) < 0.006
 
 
 def _odometry_tick(rel_soles: np.ndarray, fz: tuple[float, float], state: dict) -> np.ndarray:  # type: ignore[type-arg]
@@ -62,13 +64,14 @@ def _odometry_tick(rel_soles: np.ndarray, fz: tuple[float, float], state: dict) 
     consts = np.array([9.81, 20.0, 0.001, 4.1, 100.0, 1000.0])
     out = {name: np.zeros(shape) for name, shape in (
         ("normal_force", 2), ("pelvis", 3), ("sole", (2, 3)), ("com_kinematic", 3),
-        ("foot_cop", (2, 2)), ("zmp", 2), ("ankle_axes", (2, 2, 2)), ("com", 3),
-        ("com_vel", 2), ("dcm", 2))}  # fmt: skip
+        ("foot_cop", (2, 2)), ("zmp", 2), ("ankle_axes", (2, 2, 2)), ("sole_tilt", (2, 2)),
+        ("com", 3), ("com_vel", 2), ("dcm", 2))}  # fmt: skip
     estimate(site_xpos, np.tile(np.eye(3).ravel(), (4, 1)), subtree_com, np.zeros((4, 3)),
              ids, ft_force, np.zeros((2, 3)), np.zeros(2), consts, state["anchor"],
              state["was"], state["obs"], np.ones(2, dtype=bool), out["normal_force"],
              out["pelvis"], out["sole"], out["com_kinematic"], out["foot_cop"], out["zmp"],
-             out["ankle_axes"], out["com"], out["com_vel"], out["dcm"])  # fmt: skip
+             out["ankle_axes"], out["sole_tilt"], out["com"], out["com_vel"],
+             out["dcm"])  # fmt: skip
     return out["pelvis"]
 
 
@@ -137,17 +140,23 @@ def test_dcm_survives_a_lateral_push_at_mid_single_support(walk4) -> None:  # ty
 def test_lateral_push_that_fells_open_loop_is_survived_with_dcm(walk4) -> None:  # type: ignore[no-untyped-def]
     # 140 N for 0.1 s at mid single support on the right foot, to the left (the swing
     # side): open loop falls; the stabilizer steps the left foot out and walks on.
-    push = Push(force=(0.0, 140.0, 0.0), start_s=_mid_single_support(walk4, 2), duration_s=0.1)
+    push = Push(force=(0.0, 160.0, 0.0), start_s=_mid_single_support(walk4, 2), duration_s=0.1)
     open_loop = simulate(walk4, push=push)
     closed = simulate(walk4, push=push, stabilizer=DcmStabilizer(StabilizerParams(type="dcm")))
     assert open_loop.fell
     assert not closed.fell
-    assert closed.meta["push"]["force_n"] == [0.0, 140.0, 0.0]
+    assert closed.meta["push"]["force_n"] == [0.0, 160.0, 0.0]
     offset = closed.control["foot_offset"]
     assert np.nanmax(offset[:, 0, 1]) > 0.02  # the left foot landed further left
     # Without footstep adjustment the stabilizer falls too: the step is what saves it.
     ankles_only = StabilizerParams(type="dcm", step_max_m=0.0)
     assert simulate(walk4, push=push, stabilizer=DcmStabilizer(ankles_only)).fell
+    # At 140 N the ankles alone catch it, with the swing foot levelled (it comes down
+    # flat although the push rolled the support foot onto its edge), not without.
+    softer = Push(force=(0.0, 140.0, 0.0), start_s=push.start_s, duration_s=0.1)
+    assert not simulate(walk4, push=softer, stabilizer=DcmStabilizer(ankles_only)).fell
+    unlevelled = dataclasses.replace(ankles_only, swing_level_gain_per_s=0.0)
+    assert simulate(walk4, push=softer, stabilizer=DcmStabilizer(unlevelled)).fell
 
 
 def test_no_footstep_adjustment_without_a_large_dcm_error(dcm_run) -> None:  # type: ignore[no-untyped-def]
@@ -434,8 +443,9 @@ def test_double_support_damping_scale_softens_foot_damping_only_in_double_suppor
         foot_damping(0, support, np.array([True, True]), np.array([200.0, 200.0]),
                      np.array([[0.01, 0.09], [0.02, -0.07]]),  # CoPs off the sole centers
                      np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]]),
-                     np.tile(np.eye(2), (2, 1, 1)), np.zeros(2), np.zeros((1, 2)),
-                     np.array([0.095, 0.045]), np.array([150.0, 0.2, 0.1, 0.001, scale]),
+                     np.tile(np.eye(2), (2, 1, 1)), np.zeros((2, 2)), np.zeros(2),
+                     np.zeros((1, 2)), np.array([0.095, 0.045]),
+                     np.array([150.0, 0.2, 0.1, 0.001, scale, 15.0]),
                      ankle, np.arange(4), ctrl, np.zeros((2, 2)))  # fmt: skip
         return ankle
 
@@ -446,10 +456,52 @@ def test_double_support_damping_scale_softens_foot_damping_only_in_double_suppor
         StabilizerParams(double_support_damping_scale=0.0)
 
 
+def test_a_foot_in_the_air_is_turned_level_and_a_support_foot_is_not() -> None:
+    from ezr.control.kernels import estimate, foot_damping
+
+    # The sole's tilt as the estimator reads it: a sole rolled 0.05 rad about world x.
+    roll = np.array([[1.0, 0.0, 0.0], [0.0, np.cos(0.05), -np.sin(0.05)],
+                     [0.0, np.sin(0.05), np.cos(0.05)]])  # fmt: skip
+    xmat = np.tile(np.eye(3).ravel(), (4, 1))
+    xmat[1] = roll.ravel()
+    tilt = np.zeros((2, 2))
+    state = {"anchor": np.zeros((2, 3)), "was": np.ones(2, dtype=bool), "obs": np.zeros(5)}
+    outs = [np.zeros(s) for s in (2, 3, (2, 3), 3, (2, 2), 2, (2, 2, 2))]
+    estimate(np.zeros((4, 3)), xmat, np.zeros((3, 3)), np.zeros((4, 3)),
+             np.array([0, 1, 2, 3, 0, 1, 2, 0, 1, 2, 3]), np.zeros((2, 3)), np.zeros((2, 3)),
+             np.zeros(2), np.array([9.81, 20.0, 0.001, 4.1, 100.0, 1000.0]), state["anchor"],
+             state["was"], state["obs"], np.ones(2, dtype=bool), *outs, tilt, np.zeros(3),
+             np.zeros(2), np.zeros(2))  # fmt: skip
+    np.testing.assert_allclose(tilt, [[0.0, 0.0], [0.05, 0.0]], atol=1e-12)
+
+    def tick(gain: float, ankle: np.ndarray) -> np.ndarray:
+        ctrl = np.zeros(4)
+        # Left support, on the floor at its sole center; the right foot swings, tilted.
+        foot_damping(0, 1, np.array([True, False]), np.array([400.0, 0.0]),
+                     np.array([[0.0, 0.08], [np.nan, np.nan]]),
+                     np.array([[0.0, 0.08, 0.0], [0.1, -0.08, 0.05]]),
+                     np.tile(np.eye(2), (2, 1, 1)), tilt + np.array([[0.03, 0.0], [0.0, 0.0]]),
+                     np.array([0.0, 0.08]), np.array([[0.0, 0.08]]), np.array([0.095, 0.045]),
+                     np.array([150.0, 0.2, 0.1, 0.001, 1.0, gain]), ankle, np.arange(4), ctrl,
+                     np.zeros((2, 2)))  # fmt: skip
+        return ctrl
+
+    ankle = np.zeros((2, 2))
+    for _ in range(100):  # 0.1 s at 15 /s: the offset goes against the tilt
+        ctrl = tick(15.0, ankle)
+    np.testing.assert_allclose(ankle[1], [-15.0 * 0.05 * 0.1, 0.0])
+    np.testing.assert_allclose(ctrl[2:], ankle[1])  # identity axes: joint = world offset
+    np.testing.assert_allclose(ankle[0], 0.0)  # the support foot's CoP is where it should be
+    held = np.array([[0.0, 0.0], [0.02, 0.0]])
+    tick(0.0, held)  # without levelling the offset decays, as before
+    np.testing.assert_allclose(held[1], [0.02 * (1.0 - 0.001 / 0.2), 0.0])
+
+
 @pytest.mark.parametrize(
     ("values", "match"),
     [
         ({"feedforward": 1}, "feedforward=1 must be true or false"),
+        ({"swing_level_gain_per_s": -1.0}, "swing_level_gain_per_s=-1.0 is out of range"),
         ({"step_max_m": -0.01}, "step_max_m=-0.01 is out of range"),
         ({"step_inward_m": 0.5}, "step_inward_m=0.5 is out of range"),
         ({"step_ankle_share": 1.5}, "step_ankle_share=1.5 is out of range"),

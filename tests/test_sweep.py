@@ -278,6 +278,7 @@ def test_push_lands_mid_single_support(patterns):
 
 def test_a_pushed_walk_carries_the_pendulums_bound():
     from ezr.config_file import config_from_dict
+    from ezr.control.params import StabilizerParams
     from ezr.pipeline import plan_pattern
     from ezr.sim.capture import push_bound
 
@@ -294,7 +295,9 @@ def test_a_pushed_walk_carries_the_pendulums_bound():
     half = (0.11, 0.06)
     planned = push_bound(pattern, push, half).step_n  # the step as planned
     assert rows[("none", 30)]["push_bound_n"] == pytest.approx(planned)
-    stepping = push_bound(pattern, push, half, step_max_m=0.08, step_inward_m=0.02).step_n
+    gains = StabilizerParams()
+    stepping = push_bound(pattern, push, half, step_max_m=gains.step_max_m,
+                          step_inward_m=gains.step_inward_m).step_n  # fmt: skip
     assert rows[("dcm", 30)]["push_bound_n"] == pytest.approx(stepping)
     assert stepping > rows[("none", 30)]["push_bound_n"]  # toward the swing foot a step helps
     assert rows[("dcm", 0)]["push_bound_n"] is None

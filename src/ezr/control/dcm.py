@@ -41,7 +41,10 @@ Every 1 ms control tick, from a :class:`~ezr.control.records.SensorRecord` only:
    driven to the torque that puts its center of pressure on its share of ``p_d``:
    ``δθ̇ = (τ_measured - τ_desired) / D - δθ / T`` per ankle axis (``D`` times
    ``double_support_damping_scale`` in double support), added to the ankle roll and
-   pitch joints.
+   pitch joints. A foot off the floor is turned level instead, ``δθ̇ = -k θ`` with ``θ``
+   its sole's tilt as the IMU and encoders see it (``swing_level_gain_per_s``): when a
+   push rolls the support foot onto an edge the robot turns with it, and the swing foot
+   would come down on its own edge.
 
 The controller holds its own (nominal) model of the robot; it never reads the
 simulator's state. Its internal signals are logged for the figures
@@ -266,7 +269,8 @@ class DcmStabilizer:
         ])  # fmt: skip
         self._damping_gains = np.array([p.ankle_damping_nms_per_rad, p.ankle_recovery_s,
                                         p.max_ankle_offset_rad, self.dt,
-                                        p.double_support_damping_scale])  # fmt: skip
+                                        p.double_support_damping_scale,
+                                        p.swing_level_gain_per_s])  # fmt: skip
         self._timing = phase_timing(ref.support, self.dt)
         self._clearance = landing_clearance(self._timing, p.landing_clearance_m)
         self._step_gains = np.array([
@@ -328,8 +332,8 @@ class DcmStabilizer:
         self.q_last, self.base_last = q, base
         ctrl[:] = q
         foot_damping(k, support, est.contact, est.normal_force, est.foot_cop, est.sole,
-                     est.ankle_axes, desired, plan_zmp, self.shrunk, self._damping_gains,
-                     self.ankle, self.ankle_col, ctrl, torque)  # fmt: skip
+                     est.ankle_axes, est.sole_tilt, desired, plan_zmp, self.shrunk,
+                     self._damping_gains, self.ankle, self.ankle_col, ctrl, torque)  # fmt: skip
         if self._feedforward is not None:
             ctrl += self._feedforward[k]
 

@@ -60,6 +60,7 @@ class Estimate:
         sole: (2, 3) sole centers, world [m].
         ankle_axes: (2, 2, 2) per foot the world x, y components (rows) of its ankle roll
             and pitch joint axes (columns).
+        sole_tilt: (2, 2) per foot its sole's rotation about world x and y [rad].
         pelvis: (3,) pelvis position, world [m].
     """
 
@@ -74,6 +75,7 @@ class Estimate:
         self.foot_cop = np.zeros((2, 2))
         self.sole = np.zeros((2, 3))
         self.ankle_axes = np.zeros((2, 2, 2))
+        self.sole_tilt = np.zeros((2, 2))
         self.pelvis = np.zeros(3)
 
 
@@ -172,5 +174,5 @@ class Estimator:
                  record.ft_force, record.ft_torque, self.foot_mass, self._consts,
                  self.anchor, self._was, self._obs, est.contact, est.normal_force,
                  est.pelvis, est.sole, est.com_kinematic, est.foot_cop, est.zmp,
-                 est.ankle_axes, est.com, est.com_vel, est.dcm)  # fmt: skip
+                 est.ankle_axes, est.sole_tilt, est.com, est.com_vel, est.dcm)  # fmt: skip
         return est

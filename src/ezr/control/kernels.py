@@ -51,6 +51,7 @@ def estimate(
     foot_cop: _FloatArray,
     zmp: _FloatArray,
     ankle_axes: _FloatArray,
+    sole_tilt: _FloatArray,
     com: _FloatArray,
     com_vel: _FloatArray,
     dcm: _FloatArray,
@@ -151,6 +152,11 @@ def estimate(
             axis = ids[7 + 2 * i + j]
             ankle_axes[i, 0, j] = xaxis[axis, 0]
             ankle_axes[i, 1, j] = xaxis[axis, 1]
+        # The sole's normal (the site's z axis, the third column of its rotation) gives
+        # its rotation about world x and y.
+        nx, ny, nz = site_xmat[ids[i], 2], site_xmat[ids[i], 5], site_xmat[ids[i], 8]
+        sole_tilt[i, 0] = math.atan2(-ny, nz)
+        sole_tilt[i, 1] = math.atan2(nx, nz)
     if obs[O_STARTED] == 0.0:
         obs[O_C] = com_kinematic[0]
         obs[O_C + 1] = com_kinematic[1]
@@ -347,6 +353,7 @@ def foot_damping(
     foot_cop: _FloatArray,
     sole_est: _FloatArray,
     ankle_axes: _FloatArray,
+    sole_tilt: _FloatArray,
     desired: _FloatArray,
     zmp_ref: _FloatArray,
     shrunk: _FloatArray,
@@ -356,21 +363,30 @@ def foot_damping(
     ctrl: _FloatArray,
     torque: _FloatArray,
 ) -> None:  # pragma: no cover - compiled
-    """Foot damping on the loaded support feet; adds the ankle offsets into ``ctrl``.
+    """Foot damping on the loaded support feet, levelling of the others; into ``ctrl``.
 
     ``gains``: D, recovery time T, max ankle offset, dt, the scale of D in double
-    support. ``ankle`` (2, 2) is the state
-    (rotation about world x, y per foot), ``torque`` (2, 2) the measured ankle torques
-    out (NaN for a foot not controlled).
+    support, the levelling gain. ``ankle`` (2, 2) is the state (rotation about world x,
+    y per foot), ``torque`` (2, 2) the measured ankle torques out (NaN for a foot not
+    under foot damping). A foot off the floor is turned level, ``δθ̇ = -k θ`` with ``θ``
+    its sole's measured rotation (``sole_tilt``): when the support foot rolls onto an
+    edge the whole robot turns with it, and the swing foot would land on its own edge.
+    Any other foot (with a levelling gain of 0, one in the air too) lets its offset
+    decay, ``δθ̇ = -δθ / T``.
     """
     damping, t_rec, max_a, dt, ds_scale = gains[0], gains[1], gains[2], gains[3], gains[4]
+    k_level = gains[5]
     for i in range(2):
         r0 = 0.0
         r1 = 0.0
         torque[i, 0] = np.nan
         torque[i, 1] = np.nan
         supports = support == 0 or (support == 1 and i == 0) or (support == 2 and i == 1)
-        if contact[i] and supports:
+        airborne = not contact[i] and k_level > 0.0
+        if airborne:  # level it
+            ankle[i, 0] = min(max(ankle[i, 0] - k_level * sole_tilt[i, 0] * dt, -max_a), max_a)
+            ankle[i, 1] = min(max(ankle[i, 1] - k_level * sole_tilt[i, 1] * dt, -max_a), max_a)
+        elif contact[i] and supports:
             cx, cy = sole_est[i, 0], sole_est[i, 1]
             if support == 0:  # each foot takes the correction's shift
                 tx = min(max(cx + desired[0] - zmp_ref[k, 0], cx - shrunk[0]), cx + shrunk[0])
@@ -386,12 +402,10 @@ def foot_damping(
             d = damping * ds_scale if support == 0 else damping
             r0 = (tau0 - (ty - cy) * fz) / d
             r1 = (tau1 + (tx - cx) * fz) / d
-        a0 = ankle[i, 0] + (r0 - ankle[i, 0] / t_rec) * dt
-        a1 = ankle[i, 1] + (r1 - ankle[i, 1] / t_rec) * dt
-        a0 = min(max(a0, -max_a), max_a)
-        a1 = min(max(a1, -max_a), max_a)
-        ankle[i, 0] = a0
-        ankle[i, 1] = a1
+        if not airborne:
+            ankle[i, 0] = min(max(ankle[i, 0] + (r0 - ankle[i, 0] / t_rec) * dt, -max_a), max_a)
+            ankle[i, 1] = min(max(ankle[i, 1] + (r1 - ankle[i, 1] / t_rec) * dt, -max_a), max_a)
+        a0, a1 = ankle[i, 0], ankle[i, 1]
         # World rotation (x, y) → ankle (roll, pitch) joint offsets: solve axes · o = a.
         m00, m01 = ankle_axes[i, 0, 0], ankle_axes[i, 0, 1]
         m10, m11 = ankle_axes[i, 1, 0], ankle_axes[i, 1, 1]

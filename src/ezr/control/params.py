@@ -44,7 +44,10 @@ class StabilizerParams:
         ankle_recovery_s: its ``T``: how fast the ankle offset returns to the plan [s].
         double_support_damping_scale: foot damping's ``D`` in double support is ``D``
             times this (1: the same; larger is softer, 1e6 about none).
-        max_ankle_offset_rad: the largest ankle offset of foot damping [rad].
+        max_ankle_offset_rad: the largest ankle offset of foot damping and levelling [rad].
+        swing_level_gain_per_s: rate ``k`` at which a foot off the floor is turned level,
+            ``δθ̇ = -k θ`` with ``θ`` its sole's measured tilt [1/s]; 0: its ankle offset
+            decays to the plan's instead.
         force_gain_m_per_ns: foot force difference control in double support: leg length
             difference rate per normal force difference error [m/(N·s)].
         force_recovery_s: how fast the leg length difference and the swing-height
@@ -84,6 +87,7 @@ class StabilizerParams:
     ankle_recovery_s: float = 0.2
     double_support_damping_scale: float = 1.0
     max_ankle_offset_rad: float = 0.1
+    swing_level_gain_per_s: float = 15.0
     force_gain_m_per_ns: float = 1e-4
     force_recovery_s: float = 0.5
     swing_gain_per_s: float = 50.0
@@ -91,7 +95,7 @@ class StabilizerParams:
     max_height_offset_m: float = 0.01
     observer_bandwidth_hz: float = 10.0
     contact_ratio: float = 0.05
-    step_max_m: float = 0.08
+    step_max_m: float = 0.12
     step_inward_m: float = 0.02
     step_deadband_m: float = 0.02
     step_ankle_share: float = 0.5
@@ -112,6 +116,7 @@ class StabilizerParams:
         _check_range("ankle_recovery_s", self.ankle_recovery_s, 1e-3, 100.0)
         _check_range("double_support_damping_scale", self.double_support_damping_scale, 0.01, 1e6)
         _check_range("max_ankle_offset_rad", self.max_ankle_offset_rad, 0.0, 0.5)
+        _check_range("swing_level_gain_per_s", self.swing_level_gain_per_s, 0.0, 500.0)
         _check_range("force_gain_m_per_ns", self.force_gain_m_per_ns, 0.0, 1e-2)
         _check_range("force_recovery_s", self.force_recovery_s, 1e-3, 100.0)
         _check_range("swing_gain_per_s", self.swing_gain_per_s, 0.0, 500.0)
