@@ -175,5 +175,6 @@ def test_robots_own_stabilizer_gains_reach_their_configs() -> None:
     assert Config.for_robot("talos").stabilizer.ankle_damping_nms_per_rad == 1200.0
     assert Config.for_robot("talos").stabilizer.feedforward
     assert not Config.for_robot("g1").stabilizer.feedforward
+    assert Config.for_robot("g1").stabilizer.swing_level_gain_per_s == 0.0
     assert Config.for_robot("mari3").stabilizer.feedforward
     assert Config.for_robot("mari3").stabilizer == Config().stabilizer

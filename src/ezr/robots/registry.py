@@ -161,10 +161,11 @@ ROBOTS: dict[str, Robot] = {
         source="src/ezr/robots/models/g1/README.md",
         builder="ezr.robots.urdf:build_g1",
         extra="robots",
-        # No feed-forward joint torques: with them the G1 falls under `dcm` (at 5.8 s,
-        # having turned 45°), without them it walks, though not cleanly
-        # (examples/robots.toml, studies feedforward and foot_damping).
-        stabilizer=(("feedforward", False),),
+        # No feed-forward joint torques and no levelling of the swing foot: with either
+        # the G1 falls under `dcm` (at 4.0 s having turned 30° with feed-forward, at 6.4 s
+        # with levelling), without both it walks, though not cleanly (its foot rides an
+        # edge in 27 % of single support, as open loop; examples/robots.toml).
+        stabilizer=(("feedforward", False), ("swing_level_gain_per_s", 0.0)),
     ),
     "talos": Robot(
         name="talos",
