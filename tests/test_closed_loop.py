@@ -159,6 +159,28 @@ def test_lateral_push_that_fells_open_loop_is_survived_with_dcm(walk4) -> None: 
     assert simulate(walk4, push=softer, stabilizer=DcmStabilizer(unlevelled)).fell
 
 
+def test_hardware_push_toward_the_swing_foot_twice_what_open_loop_survives() -> None:
+    # The push target on the hardware profile (examples/stabilizer_push.toml,
+    # seed 0): 0.1 s on the torso at mid single support of step 3 of 6, on the right
+    # foot, to the left. Open loop falls at 140 N; dcm survives 240 N, and the pendulum's
+    # bound with its 12 cm steps (257 N on the whole sole) is not exceeded.
+    from ezr.sim.capture import push_bound
+    from ezr.sim.perturb import Perturbation
+
+    walk = plan_pattern(Config().replace(gait={"steps": 6}, planner={"iamr_mode": "multibody"}))
+    pushes = {f: Perturbation(push_force_n=f, push_direction_deg=90.0).push(walk)
+              for f in (140.0, 240.0)}  # fmt: skip
+    assert simulate(walk, push=pushes[140.0], profile="hardware").fell
+    gains = StabilizerParams(type="dcm")
+    closed = simulate(walk, push=pushes[240.0], stabilizer=DcmStabilizer(gains),
+                      profile="hardware")  # fmt: skip
+    assert not closed.fell
+    assert np.nanmax(closed.control["foot_offset"][:, 0, 1]) > 0.08  # a long step left
+    bound = push_bound(walk, pushes[240.0], (0.11, 0.06), step_max_m=gains.step_max_m,
+                       step_inward_m=gains.step_inward_m)  # fmt: skip
+    assert 240.0 < bound.step_n
+
+
 def test_no_footstep_adjustment_without_a_large_dcm_error(dcm_run) -> None:  # type: ignore[no-untyped-def]
     # The unpushed walk's DCM errors stay within what the ankles absorb: no foot moves,
     # and the plan the feedback tracks is the planned one.
