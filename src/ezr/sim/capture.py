@@ -147,7 +147,7 @@ def push_bound(
         scale *= z_c / push_height_m  # ... of the push: its moment about the sole's edge
     ankle = max(-u0 * scale / (1.0 - 1.0 / growth), 0.0)
     step = (e_n - e_s) * math.exp(-omega * tau) - u0 * growth
-    step_n = max(ankle, step * scale / (growth - 1.0))
+    step_n = float(max(ankle, step * scale / (growth - 1.0)))
     u_end = u0 * growth + magnitude * (growth - 1.0) / scale
     dcm_down = e_s + u_end * math.exp(omega * tau)  # along d, at touch-down
     needed = max(dcm_down - e_planned, 0.0) if u_end > 0.0 else 0.0
