@@ -35,11 +35,13 @@ from ezr.errors import KinematicsError
 from ezr.robots.heuristic import HEURISTIC_MAP, expand_heuristic, reduce_heuristic
 from ezr.robots.ik_kernel import (
     _FREE,
+    _STATUS_OK,
     _STATUS_TEXT,
     _expand,
     _expand_rows,
     _newton_series,
     _residual_jacobian,
+    _solve_sample,
     _solve_series,
 )
 from ezr.robots.tree import KinematicTree, _kinematics, kinematic_tree
@@ -205,15 +207,17 @@ class CoMIK:
         )  # fmt: skip
         if fail >= 0:
             when = f"t={t[fail]:.4f} s (sample {fail})" if t is not None else "the single solve"
-            p = targets[fail]
-            raise KinematicsError(
-                f"IK failed at {when}: target P_CR={np.round(p[:3], 6).tolist()} m, "
-                f"P_LR={np.round(p[3:], 6).tolist()} m is unreachable or singular: "
-                f"{_STATUS_TEXT[status]} (residual {err:.3g} m after {self.max_iter} "
-                f"iterations at most; need knee >= {self.min_knee_rad} rad and Jacobian "
-                f"condition <= {self.max_cond:g})"
-            )
+            raise self._failure(when, targets[fail], status, err)
         return q6, iters, sole
+
+    def _failure(self, when: str, p: _FloatArray, status: int, err: float) -> KinematicsError:
+        return KinematicsError(
+            f"IK failed at {when}: target P_CR={np.round(p[:3], 6).tolist()} m, "
+            f"P_LR={np.round(p[3:], 6).tolist()} m is unreachable or singular: "
+            f"{_STATUS_TEXT[status]} (residual {err:.3g} m after {self.max_iter} "
+            f"iterations at most; need knee >= {self.min_knee_rad} rad and Jacobian "
+            f"condition <= {self.max_cond:g})"
+        )
 
     def _start(self, q0: ArrayLike | None) -> _FloatArray:
         q0 = self.q_stand if q0 is None else np.asarray(q0, dtype=float)
@@ -345,11 +349,14 @@ class CoMIK:
         Raises:
             KinematicsError: the target is unreachable or singular.
         """
-        target = self._sample_target
-        target[0, 0:3] = com - foot_right
-        target[0, 3:6] = foot_left - foot_right
-        q6, _, sole = self._run(target, q_guess[list(_FREE)], None, False)
-        return _expand_rows(q6)[0], foot_right - sole[0]
+        q, base, status, err = _solve_sample(
+            com, foot_left, foot_right, q_guess, self._sample_target, self.tol_m,
+            self.max_iter, self.max_step_rad, self.min_knee_rad, self.max_cond, self._hmap,
+            *self._tree,
+        )  # fmt: skip
+        if status != _STATUS_OK:
+            raise self._failure("the single solve", self._sample_target[0], status, err)
+        return q, base
 
     def newton_step(
         self,

@@ -290,6 +290,54 @@ def _solve_series(
 
 
 @numba.njit(cache=True)
+def _solve_sample(
+    com: _FloatArray,
+    foot_left: _FloatArray,
+    foot_right: _FloatArray,
+    q_guess: _FloatArray,
+    target: _FloatArray,
+    tol: float,
+    max_iter: int,
+    max_step: float,
+    min_knee: float,
+    max_cond: float,
+    hmap: _FloatArray,
+    parent: NDArray[np.int64],
+    body_pos: _FloatArray,
+    body_rot: _FloatArray,
+    body_jnt: NDArray[np.int64],
+    jnt_axis: _FloatArray,
+    jnt_pos: _FloatArray,
+    mass: _FloatArray,
+    ipos: _FloatArray,
+    site_body: NDArray[np.int64],
+    site_pos: _FloatArray,
+) -> tuple[_FloatArray, _FloatArray, int, float]:
+    """One sample of :func:`_solve_series` from world targets and 13 joint angles.
+
+    ``target`` (1, 6) is scratch for ``P = [P_CR, P_LR]``. Returns the 13 joint angles,
+    the pelvis position (world), the status code and the residual.
+    """
+    for i in range(3):
+        target[0, i] = com[i] - foot_right[i]
+        target[0, 3 + i] = foot_left[i] - foot_right[i]
+    q6 = np.empty(6)
+    for i in range(6):
+        q6[i] = q_guess[_FREE[i]]
+    q_out, _, sole, _, status, err = _solve_series(
+        target, q6, np.zeros((0, 6)), tol, max_iter, max_step, min_knee, max_cond, False,
+        hmap, parent, body_pos, body_rot, body_jnt, jnt_axis, jnt_pos, mass, ipos,
+        site_body, site_pos,
+    )  # fmt: skip
+    q13 = np.empty(13)
+    _expand_into(q_out[0], q13)
+    base = np.empty(3)
+    for i in range(3):
+        base[i] = foot_right[i] - sole[0, i]
+    return q13, base, status, err
+
+
+@numba.njit(cache=True)
 def _newton_series(
     targets: _FloatArray,
     guesses: _FloatArray,
