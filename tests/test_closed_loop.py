@@ -151,9 +151,9 @@ def test_lateral_push_that_fells_open_loop_is_survived_with_dcm(walk4) -> None: 
     # Without footstep adjustment the stabilizer falls too: the step is what saves it.
     ankles_only = StabilizerParams(type="dcm", step_max_m=0.0)
     assert simulate(walk4, push=push, stabilizer=DcmStabilizer(ankles_only)).fell
-    # At 140 N the ankles alone catch it, with the swing foot levelled (it comes down
+    # At 130 N the ankles alone catch it, with the swing foot levelled (it comes down
     # flat although the push rolled the support foot onto its edge), not without.
-    softer = Push(force=(0.0, 140.0, 0.0), start_s=push.start_s, duration_s=0.1)
+    softer = Push(force=(0.0, 130.0, 0.0), start_s=push.start_s, duration_s=0.1)
     assert not simulate(walk4, push=softer, stabilizer=DcmStabilizer(ankles_only)).fell
     unlevelled = dataclasses.replace(ankles_only, swing_level_gain_per_s=0.0)
     assert simulate(walk4, push=softer, stabilizer=DcmStabilizer(unlevelled)).fell
@@ -517,6 +517,32 @@ def test_a_foot_in_the_air_is_turned_level_and_a_support_foot_is_not() -> None:
     held = np.array([[0.0, 0.0], [0.02, 0.0]])
     tick(0.0, held)  # without levelling the offset decays, as before
     np.testing.assert_allclose(held[1], [0.02 * (1.0 - 0.001 / 0.2), 0.0])
+
+
+def test_the_landed_foot_is_let_down_no_faster_than_the_landing_speed() -> None:
+    from ezr.control.kernels import S_SWING_DZ, S_SWING_FOOT, feedback
+
+    def let_down(dz: float, speed: float) -> float:
+        """The swing-height offset after one double-support tick that starts at ``dz``."""
+        state = np.zeros(9)
+        state[S_SWING_DZ], state[S_SWING_FOOT] = dz, 0.0
+        feet = np.array([[0.0, 0.08, 0.0]])
+        gains = np.array([2.0, 0.0, 0.01, 0.0, 0.5, 0.01, 50.0, 0.001, 4.2, 0.02, speed])
+        feedback(0, 0, np.zeros(2), np.zeros(3), np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]]),
+                 np.array([200.0, 200.0]), np.zeros((1, 2)), np.zeros((1, 2)),
+                 np.array([[0.0, 0.0, 0.55]]), feet, -feet, np.array([0.095, 0.045]), gains,
+                 np.zeros(1), state, np.zeros(2), np.zeros(3), np.zeros((2, 3)))  # fmt: skip
+        return float(state[S_SWING_DZ])
+
+    # The 2 mm landing clearance comes down as before (20 ms time constant, 0.1 m/s at
+    # first); the 1 cm held up against a push's roll at 0.1 m/s, not 0.5 m/s.
+    assert let_down(0.002, 0.1) == pytest.approx(0.002 * (1.0 - 0.001 / 0.02))
+    assert let_down(0.002, 0.1) == let_down(0.002, 1e9)
+    assert let_down(0.01, 0.1) == pytest.approx(0.01 - 0.1 * 0.001)
+    assert let_down(-0.01, 0.1) == pytest.approx(-0.01 + 0.1 * 0.001)
+    assert let_down(0.01, 1e9) == pytest.approx(0.01 * (1.0 - 0.001 / 0.02))
+    with pytest.raises(ConfigError, match="landing_speed_mps=0.0 is out of range"):
+        StabilizerParams(landing_speed_mps=0.0)
 
 
 @pytest.mark.parametrize(

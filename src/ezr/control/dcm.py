@@ -31,7 +31,9 @@ Every 1 ms control tick, from a :class:`~ezr.control.records.SensorRecord` only:
    the support sole's plane (as the IMU and encoders see it) plus the landing clearance
    (``landing_clearance_m``, shared out by a short double support: :func:`landing_clearance`);
    in the double support that follows, the foot that swung is let down by that offset
-   over a few ticks (time constant 20 ms).
+   over a few ticks (time constant 20 ms, at most ``landing_speed_mps``: a foot held up
+   1 cm against a push's roll is already on the floor, and letting it down at once
+   pushes the robot off it).
 6. **Online IK.** The CoM-based IK of the robot (the paper's heuristic on MARI-3, the
    generic leg IK elsewhere) is solved for ``c_ref + Δc`` and those feet every tick,
    warm-started from the previous tick's solution; with ``feedforward`` the targets are
@@ -265,7 +267,7 @@ class DcmStabilizer:
         self._feedback_gains = np.array([
             p.dcm_gain_per_s, p.dcm_integral_gain_per_s, p.max_com_offset_m,
             p.force_gain_m_per_ns, p.force_recovery_s, p.max_height_offset_m,
-            p.swing_gain_per_s, self.dt, self.omega, _LANDING_S,
+            p.swing_gain_per_s, self.dt, self.omega, _LANDING_S, p.landing_speed_mps,
         ])  # fmt: skip
         self._damping_gains = np.array([p.ankle_damping_nms_per_rad, p.ankle_recovery_s,
                                         p.max_ankle_offset_rad, self.dt,

@@ -279,13 +279,13 @@ def feedback(
     """DCM feedback, the CoM correction and the foot heights of tick ``k``.
 
     ``gains``: k, k_i, max CoM offset, force gain, force recovery time, max height
-    offset, swing gain, dt, ω, landing time constant; ``clearance`` the landing
-    clearance per tick [m]. ``state`` (the
+    offset, swing gain, dt, ω, landing time constant, landing speed limit;
+    ``clearance`` the landing clearance per tick [m]. ``state`` (the
     ``S_*`` slots) is updated; outputs: ``desired`` (the corrected ZMP), ``com_cmd``
     (the commanded CoM) and ``soles`` (the commanded sole centers, left and right).
     """
     kd, ki, max_c, kf, t_force, max_h = gains[0], gains[1], gains[2], gains[3], gains[4], gains[5]
-    k_swing, dt, om, t_land = gains[6], gains[7], gains[8], gains[9]
+    k_swing, dt, om, t_land, v_land = gains[6], gains[7], gains[8], gains[9], gains[10]
     e0 = dcm[0] - dcm_ref[k, 0]
     e1 = dcm[1] - dcm_ref[k, 1]
     want = np.empty(2)
@@ -334,8 +334,9 @@ def feedback(
         dz = min(max(dz, -max_h), max_h)
         soles[swing, 2] += dz
         state[S_SWING_FOOT] = swing
-    else:  # the foot that swung comes down on the floor within a few ticks
-        dz -= dz / t_land * dt
+    else:  # the foot that swung comes down on the floor within a few ticks, not fast
+        cap = v_land * dt
+        dz -= min(max(dz / t_land * dt, -cap), cap)
         soles[int(state[S_SWING_FOOT]), 2] += dz
     state[S_SWING_DZ] = dz
     for a in range(3):

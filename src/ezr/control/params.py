@@ -58,6 +58,10 @@ class StabilizerParams:
             during single support (it lands this much later, in double support, instead
             of touching the floor before the single support ends) [m]; before a double
             support shorter than 0.2 s, its share (:func:`ezr.control.dcm.landing_clearance`).
+        landing_speed_mps: after touch-down the swing-height correction is let down onto
+            the floor (time constant 20 ms) at most this fast [m/s]: the 1 cm a push's
+            roll leaves would otherwise push the landed leg 4 mm into the floor within
+            10 ms, and the robot hops.
         max_height_offset_m: the largest foot height correction [m].
         observer_bandwidth_hz: bandwidth of the CoM velocity observer (kinematic CoM and
             the measured ZMP in the pendulum model) [Hz].
@@ -92,6 +96,7 @@ class StabilizerParams:
     force_recovery_s: float = 0.5
     swing_gain_per_s: float = 50.0
     landing_clearance_m: float = 0.002
+    landing_speed_mps: float = 0.1
     max_height_offset_m: float = 0.01
     observer_bandwidth_hz: float = 10.0
     contact_ratio: float = 0.05
@@ -121,6 +126,7 @@ class StabilizerParams:
         _check_range("force_recovery_s", self.force_recovery_s, 1e-3, 100.0)
         _check_range("swing_gain_per_s", self.swing_gain_per_s, 0.0, 500.0)
         _check_range("landing_clearance_m", self.landing_clearance_m, 0.0, 0.05)
+        _check_range("landing_speed_mps", self.landing_speed_mps, 1e-3, 100.0)
         _check_range("max_height_offset_m", self.max_height_offset_m, 0.0, 0.1)
         _check_range("observer_bandwidth_hz", self.observer_bandwidth_hz, 0.1, 100.0)
         _check_range("contact_ratio", self.contact_ratio, 0.001, 0.5)
