@@ -541,7 +541,7 @@ def test_the_landed_foot_is_let_down_no_faster_than_the_landing_speed() -> None:
     assert let_down(0.01, 0.1) == pytest.approx(0.01 - 0.1 * 0.001)
     assert let_down(-0.01, 0.1) == pytest.approx(-0.01 + 0.1 * 0.001)
     assert let_down(0.01, 1e9) == pytest.approx(0.01 * (1.0 - 0.001 / 0.02))
-    with pytest.raises(ConfigError, match="landing_speed_mps=0.0 is out of range"):
+    with pytest.raises(ConfigError, match=r"landing_speed_mps=0\.0 is out of range"):
         StabilizerParams(landing_speed_mps=0.0)
 
 
