@@ -181,6 +181,23 @@ def test_hardware_push_toward_the_swing_foot_twice_what_open_loop_survives() -> 
     assert 240.0 < bound.step_n
 
 
+def test_hardware_forward_push_survived_once_the_landed_foot_is_let_down_slowly() -> None:
+    # The same walk pushed forward with 200 N (open loop falls from 140 N): the step
+    # lands on a foot held up 1 cm against the support foot's roll; let down with the
+    # 20 ms time constant alone, that pushes the landed leg into the floor, the robot
+    # hops and falls; at most 0.1 m/s (landing_speed_mps), it walks on.
+    from ezr.sim.perturb import Perturbation
+
+    walk = plan_pattern(Config().replace(gait={"steps": 6}, planner={"iamr_mode": "multibody"}))
+    push = Perturbation(push_force_n=200.0, push_direction_deg=0.0).push(walk)
+    runs = {speed: simulate(walk, push=push, profile="hardware", stabilizer=DcmStabilizer(
+                StabilizerParams(type="dcm", landing_speed_mps=speed)))
+            for speed in (0.1, 100.0)}  # fmt: skip
+    assert not runs[0.1].fell
+    assert runs[100.0].fell
+    assert runs[0.1].meta["stabilizer_gains"]["landing_speed_mps"] == 0.1
+
+
 def test_no_footstep_adjustment_without_a_large_dcm_error(dcm_run) -> None:  # type: ignore[no-untyped-def]
     # The unpushed walk's DCM errors stay within what the ankles absorb: no foot moves,
     # and the plan the feedback tracks is the planned one.
