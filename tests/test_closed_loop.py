@@ -117,6 +117,11 @@ def test_dcm_short_walk_meets_the_shares(dcm_run) -> None:  # type: ignore[no-un
     assert m["zmp_inside_support_ratio"] >= 0.995
     assert m["zmp_on_edge_ratio"] <= 0.01
     assert m["swing_contact_ratio"] <= 0.01
+    assert m["airborne_s"] == 0.0  # a foot is always on the floor
+    weight = dcm_run.meta["mass"] * dcm_run.meta["gravity"]
+    peak = (dcm_run.grf_left + dcm_run.grf_right).max() / weight
+    assert m["normal_force_peak_ratio"] == pytest.approx(peak)
+    assert 1.0 < m["normal_force_peak_ratio"] < 2.0
     assert m["stabilizer"] == "dcm"
     assert dcm_run.meta["stabilizer_gains"]["dcm_gain_per_s"] == StabilizerParams().dcm_gain_per_s
 
@@ -196,6 +201,13 @@ def test_hardware_forward_push_survived_once_the_landed_foot_is_let_down_slowly(
     assert not runs[0.1].fell
     assert runs[100.0].fell
     assert runs[0.1].meta["stabilizer_gains"]["landing_speed_mps"] == 0.1
+    # It still hops, and lands at several times its weight: what is left to do.
+    hops = runs[0.1].metrics()
+    normal = runs[0.1].grf_left + runs[0.1].grf_right
+    after_first_contact = normal[np.argmax(normal > 0.0) :]
+    assert hops["airborne_s"] == pytest.approx(np.sum(after_first_contact <= 0.0) * 0.001)
+    assert hops["airborne_s"] > 0.05
+    assert hops["normal_force_peak_ratio"] > 3.0
 
 
 def test_no_footstep_adjustment_without_a_large_dcm_error(dcm_run) -> None:  # type: ignore[no-untyped-def]

@@ -47,6 +47,8 @@ SUMMARY_ROWS: tuple[tuple[str, str, str, float, str], ...] = (
     ("com_rms_error_m", "CoM RMS error (horizontal)", "mm", 1000.0, ".1f"),
     ("slip_max_m", "max foot slip", "mm", 1000.0, ".1f"),
     ("foot_tilt_max_deg", "support foot tilt max", "deg", 1.0, ".2f"),
+    ("airborne_s", "both feet off the floor", "ms", 1000.0, ".0f"),
+    ("normal_force_peak_ratio", "floor normal force peak", "× weight", 1.0, ".2f"),
 )
 
 #: Rows of :func:`format_table` from the plan's multibody check: key, label, axis.

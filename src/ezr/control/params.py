@@ -61,7 +61,7 @@ class StabilizerParams:
         landing_speed_mps: after touch-down the swing-height correction is let down onto
             the floor (time constant 20 ms) at most this fast [m/s]: the 1 cm a push's
             roll leaves would otherwise push the landed leg 4 mm into the floor within
-            10 ms, and the robot hops.
+            10 ms and throw the robot off the floor.
         max_height_offset_m: the largest foot height correction [m].
         observer_bandwidth_hz: bandwidth of the CoM velocity observer (kinematic CoM and
             the measured ZMP in the pendulum model) [Hz].

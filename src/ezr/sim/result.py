@@ -41,6 +41,8 @@ METRIC_KEYS: tuple[str, ...] = (
     "com_rms_error_m",
     "slip_max_m",
     "foot_tilt_max_deg",
+    "airborne_s",
+    "normal_force_peak_ratio",
     "iamr_mode",
     "steps",
     "stabilizer",
@@ -239,6 +241,10 @@ class SimulationResult:
             (horizontal RMS of response minus reference), ``slip_max_m``,
             ``foot_tilt_max_deg`` (largest tilt of a planned support foot's sole from the
             horizontal over the walk, before a fall: the foot rolling over an edge),
+            ``airborne_s`` (time with neither foot on the floor, from the first contact
+            to a fall: the robot hopped), ``normal_force_peak_ratio`` (the largest total
+            floor normal force on the feet over the robot's weight, before a fall: how
+            hard it landed),
             ``iamr_mode``, ``steps``, ``stabilizer``, ``profile``,
             ``estimator_com_rms_m`` and ``estimator_dcm_rms_m`` (horizontal RMS of the
             stabilizer's estimates against the simulator's CoM and DCM ``c + ċ/ω``, the
@@ -262,6 +268,11 @@ class SimulationResult:
         slip = np.concatenate([self.slip_left, self.slip_right])
         walking = self.t <= walked
         tilt = self.foot_tilt[walking] if walking.any() else self.foot_tilt
+        normal = (self.grf_left + self.grf_right)[walking]
+        normal = normal[int(np.argmax(normal > 0.0)) :]  # no contact is read before the first step
+        dt = float(self.t[1] - self.t[0]) if self.t.size > 1 else 0.0
+        mass = self.meta.get("mass")
+        weight = None if mass is None else float(mass) * float(self.meta.get("gravity", 9.81))
         return {
             "fell": bool(self.fell),
             "fall_time_s": None if self.fall_time is None else float(self.fall_time),
@@ -280,6 +291,10 @@ class SimulationResult:
             "com_rms_error_m": float(np.sqrt(np.mean(np.sum(err**2, axis=1)))),
             "slip_max_m": float(np.nanmax(slip)) if np.isfinite(slip).any() else 0.0,
             "foot_tilt_max_deg": float(np.degrees(np.max(tilt))) if tilt.size else 0.0,
+            "airborne_s": float(np.count_nonzero(normal <= 0.0)) * dt,
+            "normal_force_peak_ratio": (
+                float(np.max(normal)) / weight if normal.size and weight else None
+            ),
             "iamr_mode": self.iamr_mode,
             "steps": self.meta.get("steps"),
             "stabilizer": self.meta.get("stabilizer"),
