@@ -41,7 +41,7 @@ def main(forces: list[float]) -> None:
     foot = model.geom_size[model.geom("left_foot_collision").id]
     half = (float(foot[0]), float(foot[1]))
     gains = StabilizerParams(type="dcm")
-    limits = {"step_max_m": gains.step_max_m, "step_inward_m": gains.step_inward_m}
+    limits = {"step_max_m": gains.step_max_m, "step_inward_m": gains.step_inward_limit_m}
     push = Perturbation(push_force_n=1.0).push(pattern)
     assert push is not None and pattern.q is not None and pattern.joint_names is not None
     k = int(np.searchsorted(pattern.t, push.start_s))
@@ -54,7 +54,7 @@ def main(forces: list[float]) -> None:
     print(f"push at the torso's CoM, {height:.3f} m above the sole; CoM "
           f"{pattern.com_pos[k, 2] - pattern.foot_right[k, 2]:.3f} m")  # fmt: skip
     print(f"sole half size {half[0]:.3f} x {half[1]:.3f} m, zmp_margin_m {gains.zmp_margin_m}, "
-          f"step_max_m {gains.step_max_m}, step_inward_m {gains.step_inward_m}")  # fmt: skip
+          f"step_max_m {gains.step_max_m}, step_inward_m {gains.step_inward_limit_m}")  # fmt: skip
     cells = " | ".join(f"step for {f:.0f} N (margin) [cm]" for f in forces)
     heads = ("ankles [N] | ankles, margin [N] | + one step [N] | + one step, margin [N] | "
              "rigid, torso: ankles, margin [N] | rigid, torso: + one step, margin [N]")  # fmt: skip

@@ -276,7 +276,7 @@ class DcmStabilizer:
         self._timing = phase_timing(ref.support, self.dt)
         self._clearance = landing_clearance(self._timing, p.landing_clearance_m)
         self._step_gains = np.array([
-            self.omega, self.dt, p.step_max_m, min(p.step_inward_m, p.step_max_m),
+            self.omega, self.dt, p.step_max_m, p.step_inward_limit_m,
             p.step_deadband_m, p.step_ankle_share, p.step_freeze_s, p.step_filter_s,
         ])  # fmt: skip
         self.step_state = np.zeros(T_SIZE)  # kernels.T_*

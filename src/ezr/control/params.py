@@ -108,6 +108,14 @@ class StabilizerParams:
     step_filter_s: float = 0.005
     feedforward: bool = True
 
+    @property
+    def step_inward_limit_m(self) -> float:
+        """The largest footstep adjustment toward the support foot the stabilizer makes [m].
+
+        ``step_inward_m``, at most ``step_max_m``.
+        """
+        return min(self.step_inward_m, self.step_max_m)
+
     def __post_init__(self) -> None:
         if self.type not in STABILIZERS:
             raise ConfigError(

@@ -121,7 +121,7 @@ def _push_bound(config: Config, pattern: Pattern, push: Push) -> float | None:
             push,
             (0.5 * config.robot.foot_length_m, 0.5 * config.robot.foot_width_m),
             step_max_m=stab.step_max_m if stepping else 0.0,
-            step_inward_m=min(stab.step_inward_m, stab.step_max_m) if stepping else 0.0,
+            step_inward_m=stab.step_inward_limit_m if stepping else 0.0,
         )
     except ConfigError:
         return None
