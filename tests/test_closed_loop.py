@@ -122,6 +122,7 @@ def test_dcm_short_walk_meets_the_shares(dcm_run) -> None:  # type: ignore[no-un
     peak = (dcm_run.grf_left + dcm_run.grf_right).max() / weight
     assert m["normal_force_peak_ratio"] == pytest.approx(peak)
     assert 1.0 < m["normal_force_peak_ratio"] < 2.0
+    assert m["reach_limited_s"] == 0.0  # every correction within the legs' reach
     assert m["stabilizer"] == "dcm"
     assert dcm_run.meta["stabilizer_gains"]["dcm_gain_per_s"] == StabilizerParams().dcm_gain_per_s
 
@@ -208,6 +209,45 @@ def test_hardware_forward_push_survived_once_the_landed_foot_is_let_down_slowly(
     assert hops["airborne_s"] == pytest.approx(np.sum(after_first_contact <= 0.0) * 0.001)
     assert hops["airborne_s"] > 0.05
     assert hops["normal_force_peak_ratio"] > 3.0
+
+
+def test_corrections_past_the_legs_reach_are_scaled_back_and_the_walk_falls() -> None:
+    # 240 N forward with steps of up to 20 cm: the robot falls over its landing foot and
+    # the corrected targets leave the legs' reach (a knee straight). The online IK then
+    # takes the largest share of the corrections that solves; the run ends in a fall
+    # (as a robot's would), not in an IK exception.
+    from ezr.errors import KinematicsError
+    from ezr.sim.perturb import Perturbation
+
+    walk = plan_pattern(Config().replace(gait={"steps": 6}, planner={"iamr_mode": "multibody"}))
+    push = Perturbation(push_force_n=240.0, push_direction_deg=0.0).push(walk)
+    stab = DcmStabilizer(StabilizerParams(type="dcm", step_max_m=0.2))
+    run = simulate(walk, push=push, profile="hardware", stabilizer=stab)
+    assert run.fell and run.meta["fall_reason"]
+    scale = run.control["reach_scale"][:, 0]
+    walked = run.t <= run.fall_time
+    assert np.all((scale[walked] >= 0.0) & (scale[walked] <= 1.0))
+    assert run.metrics()["reach_limited_s"] == pytest.approx(np.sum(scale[walked] < 1.0) * 0.001)
+    assert run.metrics()["reach_limited_s"] > 0.0
+    # The scaled-back solve, checked on a target 30 cm past the plan's CoM height.
+    k = int(np.searchsorted(stab.ref.t, 1.0))
+    plan = (stab.ref.com[k], stab.ref.foot_left[k], stab.ref.foot_right[k])
+    q_plan, _ = stab.ik.solve_sample(*plan, stab.ref.q[k], None)
+    stab.q_last, stab.base_last = q_plan, None
+    far = plan[0] + np.array([0.0, 0.0, 0.3])
+    with pytest.raises(KinematicsError):
+        stab.ik.solve_sample(far, plan[1], plan[2], q_plan, None)
+    q, _ = stab._solve(k, far, np.array([plan[1], plan[2]]))
+    share = float(stab._reach[0])
+    assert 0.0 < share < 1.0
+
+    def at(s: float) -> np.ndarray:  # type: ignore[type-arg]
+        com = plan[0] + s * (far - plan[0])
+        return stab.ik.solve_sample(com, plan[1], plan[2], q_plan, None)[0]
+
+    np.testing.assert_array_equal(q, at(share))
+    with pytest.raises(KinematicsError):  # a halving further would not have solved
+        at(share + 1 / 16)
 
 
 def test_no_footstep_adjustment_without_a_large_dcm_error(dcm_run) -> None:  # type: ignore[no-untyped-def]

@@ -38,7 +38,8 @@ Every 1 ms control tick, from a :class:`~ezr.control.records.SensorRecord` only:
    generic leg IK elsewhere) is solved for ``c_ref + Δc`` and those feet every tick,
    warm-started from the previous tick's solution; with ``feedforward`` the targets are
    moved ahead by the servo lag the plan's joint torques cause
-   (:mod:`ezr.control.feedforward`).
+   (:mod:`ezr.control.feedforward`). Corrections past the legs' reach are scaled back
+   toward the plan until they solve (the logged ``reach_scale``).
 7. **Foot damping** (ibid.). The ankle F/T torque about each loaded sole's center is
    driven to the torque that puts its center of pressure on its share of ``p_d``:
    ``δθ̇ = (τ_measured - τ_desired) / D - δθ / T`` per ankle axis (``D`` times
@@ -88,6 +89,8 @@ __all__ = ["LOG_KEYS", "DcmStabilizer", "clamp_to_feet", "landing_clearance", "p
 _FloatArray = NDArray[np.float64]
 #: Time constant of the swing-height correction's return to zero after touch-down [s].
 _LANDING_S = 0.02
+#: Halvings of the corrections' share when the online IK cannot reach their target.
+_IK_TRIES = 4
 #: The double support the full landing clearance is for [s]; a shorter one gets a share.
 CLEARANCE_FULL_DS_S = 0.2
 
@@ -105,6 +108,7 @@ LOG_KEYS: dict[str, tuple[int, ...]] = {
     "ankle_torque": (2, 2),
     "contact": (2,),
     "foot_offset": (2, 2),
+    "reach_scale": (1,),
 }
 
 #: Columns of each LOG_KEYS signal in the stabilizer's log rows, by name.
@@ -299,6 +303,7 @@ class DcmStabilizer:
         # is one copy into it (a dozen row assignments cost ~10 µs, a tenth of the tick).
         self._log = np.full((n, _LOG_WIDTH), np.nan)
         self._heights = np.zeros(2)
+        self._reach = np.ones(1)  # the share of the corrections the legs reach this tick
 
     def log(self, n: int | None = None) -> dict[str, _FloatArray]:
         """The internal signals of the first ``n`` ticks (all when omitted), by name."""
@@ -307,6 +312,59 @@ class DcmStabilizer:
                 for key, (a, b) in _LOG_COLUMNS.items()}  # fmt: skip
 
     # ------------------------------------------------------------------ the tick
+    def _solve(
+        self, k: int, com: _FloatArray, soles: _FloatArray
+    ) -> tuple[_FloatArray, _FloatArray]:
+        """The online IK of tick ``k``, its corrections scaled back to what the legs reach.
+
+        The plan's posture at the tick is reachable (the offline IK solved it), and so
+        is that posture moved as a whole onto the foot that carries the robot (the
+        support foot; in double support the one the estimator finds more loaded): that
+        foot stays where it is. When the corrected targets are not reachable (a
+        footstep adjustment or CoM correction past the legs' reach, a knee straight),
+        the largest share ``s`` of the corrections, ``moved plan + s (target - moved
+        plan)``, that solves is found by bisection (:data:`_IK_TRIES` halvings) and
+        logged as ``reach_scale``: the walk goes on, to a fall if it must, as on a
+        robot, instead of ending in an exception.
+
+        Raises:
+            SimulationError: not even the moved plan solves from the last tick's posture.
+        """
+        ik, q0, b0, scale = self.ik, self.q_last, self.base_last, self._reach
+        scale[0] = 1.0
+        try:
+            return ik.solve_sample(com, soles[0], soles[1], q0, b0)
+        except KinematicsError as exc:
+            error = exc
+        ref = self.ref
+        support = int(ref.support[k])
+        if support == 0:
+            normal = self.estimator.estimate.normal_force
+            carrier = 0 if normal[0] >= normal[1] else 1
+        else:
+            carrier = support - 1
+        feet = (ref.foot_left[k], ref.foot_right[k])
+        shift = soles[carrier] - feet[carrier]
+        plan = (ref.com[k] + shift, feet[0] + shift, feet[1] + shift)
+        target = (com, soles[0], soles[1])
+        low, high = 0.0, 1.0
+        best = None
+        for _ in range(_IK_TRIES):
+            share = 0.5 * (low + high)
+            try:
+                c, left, right = (p + share * (t - p) for p, t in zip(plan, target, strict=True))
+                best = ik.solve_sample(c, left, right, q0, b0)
+                low = share
+            except KinematicsError:
+                high = share
+        if best is None:
+            try:
+                best = ik.solve_sample(plan[0], plan[1], plan[2], q0, b0)
+            except KinematicsError:
+                raise SimulationError(f"DCM stabilizer at t={ref.t[k]:.3f} s: {error}") from None
+        scale[0] = low
+        return best
+
     def __call__(self, k: int, record: SensorRecord, ctrl: _FloatArray) -> None:
         """Overwrite the tick's joint targets with the stabilized ones.
 
@@ -327,10 +385,7 @@ class DcmStabilizer:
                  plan_zmp, plan_com, self.plan_left, self.plan_right, self.shrunk,
                  self._feedback_gains, self._clearance, self.state, desired, com,
                  soles)  # fmt: skip
-        try:
-            q, base = self.ik.solve_sample(com, soles[0], soles[1], self.q_last, self.base_last)
-        except KinematicsError as exc:
-            raise SimulationError(f"DCM stabilizer at t={ref.t[k]:.3f} s: {exc}") from None
+        q, base = self._solve(k, com, soles)
         self.q_last, self.base_last = q, base
         ctrl[:] = q
         foot_damping(k, support, est.contact, est.normal_force, est.foot_cop, est.sole,
@@ -355,6 +410,7 @@ class DcmStabilizer:
                 torque.ravel(),
                 est.contact,
                 self.step_state[T_FOOT : T_FOOT + 4],
+                self._reach,
             ),
             out=self._log[k],
         )

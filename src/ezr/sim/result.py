@@ -49,6 +49,7 @@ METRIC_KEYS: tuple[str, ...] = (
     "profile",
     "estimator_com_rms_m",
     "estimator_dcm_rms_m",
+    "reach_limited_s",
     "parameters",
 )
 
@@ -248,7 +249,9 @@ class SimulationResult:
             ``iamr_mode``, ``steps``, ``stabilizer``, ``profile``,
             ``estimator_com_rms_m`` and ``estimator_dcm_rms_m`` (horizontal RMS of the
             stabilizer's estimates against the simulator's CoM and DCM ``c + ċ/ω``, the
-            ground truth; None without a stabilizer) and ``parameters``.
+            ground truth; None without a stabilizer), ``reach_limited_s`` (time, before a
+            fall, in which the stabilizer's corrections were scaled back to what the
+            legs reach; None without a stabilizer) and ``parameters``.
         """
         single = self.support != SUPPORT_DOUBLE
         margin = self.zmp_margin[single]
@@ -300,8 +303,15 @@ class SimulationResult:
             "stabilizer": self.meta.get("stabilizer"),
             "profile": self.meta.get("profile", "ideal"),
             **self._estimator_errors(),
+            "reach_limited_s": self._reach_limited(walking, dt),
             "parameters": self.meta.get("parameters"),
         }
+
+    def _reach_limited(self, walking: NDArray[np.bool_], dt: float) -> float | None:
+        scale = self.control.get("reach_scale")
+        if scale is None:
+            return None
+        return float(np.count_nonzero(scale[walking, 0] < 1.0)) * dt
 
     def _estimator_errors(self) -> dict[str, float | None]:
         est = self.control.get("com_estimated")
