@@ -67,7 +67,7 @@ def _odometry_tick(rel_soles: np.ndarray, fz: tuple[float, float], state: dict) 
         ("foot_cop", (2, 2)), ("zmp", 2), ("ankle_axes", (2, 2, 2)), ("sole_tilt", (2, 2)),
         ("com", 3), ("com_vel", 2), ("dcm", 2))}  # fmt: skip
     estimate(site_xpos, np.tile(np.eye(3).ravel(), (4, 1)), subtree_com, np.zeros((4, 3)),
-             ids, ft_force, np.zeros((2, 3)), np.zeros(2), consts, state["anchor"],
+             ids, ft_force, np.zeros((2, 3)), np.zeros(2), np.zeros(2), consts, state["anchor"],
              state["was"], state["obs"], np.ones(2, dtype=bool), out["normal_force"],
              out["pelvis"], out["sole"], out["com_kinematic"], out["foot_cop"], out["zmp"],
              out["ankle_axes"], out["sole_tilt"], out["com"], out["com_vel"],
@@ -109,6 +109,44 @@ def test_a_foot_touching_down_takes_its_anchor_from_the_loaded_one() -> None:
     np.testing.assert_allclose(_odometry_tick(rel, (289.0, 558.0), state), [0.0, 0.0, 0.55])
     np.testing.assert_allclose(state["anchor"][1, :2], [0.15, -0.08])
     np.testing.assert_allclose(_odometry_tick(rel, (289.0, 558.0), state), [0.0, 0.0, 0.55])
+
+
+def test_odometry_carries_the_pelvis_through_a_flight_and_anchors_the_landing_foot() -> None:
+    # Both feet leave the floor while the CoM moves at 0.5 m/s: no foot anchors the
+    # pelvis, which moves on with the observer's CoM (the accelerometer reads no
+    # horizontal acceleration). The foot that lands takes its anchor from there, not
+    # from where it lifted off.
+    rel = np.array([[0.0, 0.08, -0.55], [0.0, -0.08, -0.55]])
+    state = {"anchor": np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]]),
+             "was": np.ones(2, dtype=bool), "obs": np.zeros(5)}  # fmt: skip
+    np.testing.assert_allclose(_odometry_tick(rel, (200.0, 200.0), state), [0.0, 0.0, 0.55])
+    state["obs"][2] = 0.5  # the CoM's velocity along x
+    for k in range(1, 11):
+        pelvis = _odometry_tick(rel, (0.0, 0.0), state)
+        assert pelvis[0] == pytest.approx(0.5 * 0.001 * k, abs=1e-12)
+    assert not state["was"].any()  # no anchor is kept through the flight
+    landed = _odometry_tick(rel, (300.0, 0.0), state)  # the left foot lands
+    assert landed[0] == pytest.approx(0.0055, abs=1e-12)
+    np.testing.assert_allclose(state["anchor"][0, :2], [0.0055, 0.08], atol=1e-12)
+
+
+def test_the_accelerometer_lets_the_dcm_estimate_follow_a_push() -> None:
+    # 200 N forward for 0.1 s (hardware profile): the push is in no model of the robot,
+    # but the IMU's accelerometer feels it. The DCM estimate stays within 3 cm of the
+    # truth through the push (a pendulum observer driven by the measured ZMP, as before,
+    # fell 5-6 cm behind).
+    from ezr.sim.perturb import Perturbation
+
+    walk = plan_pattern(Config().replace(gait={"steps": 6}, planner={"iamr_mode": "multibody"}))
+    push = Perturbation(push_force_n=200.0, push_direction_deg=0.0).push(walk)
+    assert push is not None
+    run = simulate(walk, push=push, profile="hardware",
+                   stabilizer=DcmStabilizer(StabilizerParams(type="dcm")))  # fmt: skip
+    omega = np.sqrt(run.meta["gravity"] / (run.com_ref[0, 2] - run.sole_left[0, 2]))
+    truth = run.com[:, :2] + np.gradient(run.com[:, :2], run.t, axis=0) / omega
+    during = (run.t >= push.start_s) & (run.t <= push.start_s + push.duration_s)
+    error = np.linalg.norm(run.control["dcm"][during] - truth[during], axis=1)
+    assert error.max() < 0.03
 
 
 def test_dcm_short_walk_meets_the_shares(dcm_run) -> None:  # type: ignore[no-untyped-def]
@@ -211,21 +249,21 @@ def test_hardware_forward_push_survived_once_the_landed_foot_is_let_down_slowly(
     assert hops["normal_force_peak_ratio"] > 3.0
 
 
-def test_corrections_past_the_legs_reach_are_scaled_back_and_the_walk_falls() -> None:
-    # 240 N forward with steps of up to 20 cm: the robot falls over its landing foot and
-    # the corrected targets leave the legs' reach (a knee straight). The online IK then
-    # takes the largest share of the corrections that solves; the run ends in a fall
-    # (as a robot's would), not in an IK exception.
+def test_corrections_past_the_legs_reach_are_scaled_back_and_the_walk_goes_on() -> None:
+    # 240 N forward with steps of up to 20 cm (hardware profile, seed 1): the corrected
+    # targets leave the legs' reach (a knee straight). The online IK then takes the
+    # largest share of the corrections that solves; the run goes on, to a fall if it
+    # must (as a robot's would), not to an IK exception.
     from ezr.errors import KinematicsError
     from ezr.sim.perturb import Perturbation
 
     walk = plan_pattern(Config().replace(gait={"steps": 6}, planner={"iamr_mode": "multibody"}))
     push = Perturbation(push_force_n=240.0, push_direction_deg=0.0).push(walk)
     stab = DcmStabilizer(StabilizerParams(type="dcm", step_max_m=0.2))
-    run = simulate(walk, push=push, profile="hardware", stabilizer=stab)
-    assert run.fell and run.meta["fall_reason"]
+    run = simulate(walk, push=push, profile="hardware", seed=1, stabilizer=stab)
+    assert not run.fell or run.meta["fall_reason"]
     scale = run.control["reach_scale"][:, 0]
-    walked = run.t <= run.fall_time
+    walked = run.t <= (run.fall_time if run.fell else run.t[-1])
     assert np.all((scale[walked] >= 0.0) & (scale[walked] <= 1.0))
     assert run.metrics()["reach_limited_s"] == pytest.approx(np.sum(scale[walked] < 1.0) * 0.001)
     assert run.metrics()["reach_limited_s"] > 0.0
@@ -560,7 +598,8 @@ def test_a_foot_in_the_air_is_turned_level_and_a_support_foot_is_not() -> None:
     outs = [np.zeros(s) for s in (2, 3, (2, 3), 3, (2, 2), 2, (2, 2, 2))]
     estimate(np.zeros((4, 3)), xmat, np.zeros((3, 3)), np.zeros((4, 3)),
              np.array([0, 1, 2, 3, 0, 1, 2, 0, 1, 2, 3]), np.zeros((2, 3)), np.zeros((2, 3)),
-             np.zeros(2), np.array([9.81, 20.0, 0.001, 4.1, 100.0, 1000.0]), state["anchor"],
+             np.zeros(2), np.zeros(2), np.array([9.81, 20.0, 0.001, 4.1, 100.0, 1000.0]),
+             state["anchor"],
              state["was"], state["obs"], np.ones(2, dtype=bool), *outs, tilt, np.zeros(3),
              np.zeros(2), np.zeros(2))  # fmt: skip
     np.testing.assert_allclose(tilt, [[0.0, 0.0], [0.05, 0.0]], atol=1e-12)

@@ -254,6 +254,13 @@ class DcmStabilizer:
             contact_ratio=p.contact_ratio,
         )
         self.estimator.reset(ref.foot_left[0], ref.foot_right[0])
+        # The plan's horizontal acceleration of the CoM relative to the pelvis: what the
+        # estimator adds to the pelvis's, which the IMU measures.
+        offset = ref.com[:, :2] - ref.base_pos[:, :2]
+        self._com_offset_acc = np.zeros_like(offset)
+        if n > 2:
+            rate = np.gradient(offset, self.dt, axis=0)
+            self._com_offset_acc = np.gradient(rate, self.dt, axis=0)
         self.omega = self.estimator.omega
         names = list(ref.joint_names)
         self.ankle_col = np.array(
@@ -372,7 +379,7 @@ class DcmStabilizer:
         column order [rad]. Steps 2-5 and 7 are compiled (:mod:`ezr.control.kernels`).
         """
         ref = self.ref
-        est = self.estimator.update(record)
+        est = self.estimator.update(record, self._com_offset_acc[k])
         support = int(ref.support[k])
         desired, com, soles, torque = self._desired, self._com, self._soles, self._torque
         plan_dcm, plan_zmp, plan_com = self.plan_dcm, self.plan_zmp, self.plan_com

@@ -20,9 +20,14 @@ own (nominal, planning) model of the robot:
 4. **ZMP.** The floor's wrench on each foot is the F/T wrench negated, less the foot's own
    weight below the sensor; the ZMP is the point of the floor plane where the summed
    wrench of the feet in contact has no horizontal moment.
-5. **CoM velocity.** A Luenberger observer of the linear inverted pendulum
-   ``c̈ = ω² (c - p)`` driven by the measured ZMP ``p`` and corrected by the kinematic
-   CoM, with both error poles at ``observer_bandwidth_hz``; the DCM is ``c + ċ/ω``.
+5. **CoM velocity.** A Luenberger observer of ``c̈ = a``, driven by the CoM's measured
+   horizontal acceleration ``a`` (the IMU's specific force turned into world axes: the
+   pelvis's acceleration, plus the acceleration of the CoM relative to the pelvis that
+   the controller's plan gives) and corrected by the kinematic CoM, with both error
+   poles at ``observer_bandwidth_hz``; the DCM is ``c + ċ/ω``. The accelerometer sees
+   what no model of the robot does: a push, a landing, a flight (in which it reads no
+   horizontal acceleration, and the pelvis is placed under the CoM the observer
+   predicts, no foot being on the floor to anchor it).
 """
 
 from __future__ import annotations
@@ -132,14 +137,17 @@ class Estimator:
         )
         hinges = [i for i in range(model.njnt) if model.jnt_type[i] == mujoco.mjtJoint.mjJNT_HINGE]
         self.encoder_qadr = np.array([model.jnt_qposadr[j] for j in hinges])
-        # Observer: error poles both at -b (b = 2π·bandwidth) on the pendulum's dynamics.
+        # Observer: error poles both at -b (b = 2π·bandwidth) on c̈ = a.
         b = 2.0 * math.pi * observer_bandwidth_hz
         self.l1 = 2.0 * b
-        self.l2 = b * b + self.omega**2
+        self.l2 = b * b
         self.anchor = np.zeros((2, 3))
         self.estimate = Estimate()
         self._was = np.ones(2, dtype=bool)
         self._obs = np.zeros(5)
+        self._accel = np.zeros(2)
+        self._pelvis_rot = np.zeros((3, 3))
+        self._no_offset = np.zeros(2)
         self._ids = np.concatenate([self.sole_ids, self.ft_ids, self.foot_body,
                                     [self.pelvis_body], self.ankle_joint_ids.ravel()]
                                    ).astype(np.int64)  # fmt: skip
@@ -158,8 +166,13 @@ class Estimator:
         self._was[:] = True
         self._obs[:] = 0.0  # CoM and velocity; not started
 
-    def update(self, record: SensorRecord) -> Estimate:
+    def update(self, record: SensorRecord, com_offset_acc: _FloatArray | None = None) -> Estimate:
         """Estimate the state from one sensor record (see the module docstring).
+
+        Args:
+            record: the sensors of this tick.
+            com_offset_acc: (2,) the horizontal acceleration of the CoM relative to the
+                pelvis, world [m/s²] (the controller's plan of it); none when omitted.
 
         MuJoCo's forward kinematics of the controller's model gives the posture; the
         arithmetic of steps 2-5 is compiled (:func:`ezr.control.kernels.estimate`).
@@ -170,8 +183,12 @@ class Estimator:
         d.qpos[self.encoder_qadr] = record.encoders
         self._kinematics(m, d)
         self._com_pos(m, d)
+        rot = self._pelvis_rot
+        rot.flat[:] = d.xmat[self.pelvis_body]
+        offset = self._no_offset if com_offset_acc is None else com_offset_acc
+        np.add(rot[:2] @ record.imu_accel, offset, out=self._accel)
         estimate(d.site_xpos, d.site_xmat, d.subtree_com, d.xaxis, self._ids,
-                 record.ft_force, record.ft_torque, self.foot_mass, self._consts,
+                 record.ft_force, record.ft_torque, self.foot_mass, self._accel, self._consts,
                  self.anchor, self._was, self._obs, est.contact, est.normal_force,
                  est.pelvis, est.sole, est.com_kinematic, est.foot_cop, est.zmp,
                  est.ankle_axes, est.sole_tilt, est.com, est.com_vel, est.dcm)  # fmt: skip

@@ -39,6 +39,7 @@ def estimate(
     ft_force: _FloatArray,
     ft_torque: _FloatArray,
     foot_mass: _FloatArray,
+    accel: _FloatArray,
     consts: _FloatArray,
     anchor: _FloatArray,
     was: NDArray[np.bool_],
@@ -59,9 +60,10 @@ def estimate(
     """One estimator update from the posture (pelvis at the origin) and the F/T wrenches.
 
     ``ids``: sole sites (2), F/T sites (2), foot bodies (2), pelvis body, ankle joints
-    (left roll, pitch, right roll, pitch). ``consts``: gravity, contact threshold [N],
-    dt, ω, observer gains l1, l2. ``anchor``, ``was`` and ``obs`` are the estimator's
-    state, updated; the rest are the outputs (:class:`~ezr.control.estimator.Estimate`).
+    (left roll, pitch, right roll, pitch). ``accel``: the CoM's measured horizontal
+    acceleration, world [m/s²]. ``consts``: gravity, contact threshold [N], dt, ω,
+    observer gains l1, l2. ``anchor``, ``was`` and ``obs`` are the estimator's state,
+    updated; the rest are the outputs (:class:`~ezr.control.estimator.Estimate`).
     """
     g, threshold, dt, om, l1, l2 = consts[0], consts[1], consts[2], consts[3], consts[4], consts[5]
     f_floor = np.empty((2, 3))
@@ -92,20 +94,26 @@ def estimate(
         normal_force[i] = fz[i]
     use = loaded.copy()
     weights = np.empty(2)
-    if loaded[0] or loaded[1]:
-        for i in range(2):  # a foot touching down has no anchor yet: it takes no weight
-            weights[i] = fz[i] if loaded[i] and was[i] else 0.0
-    else:
-        for i in range(2):
+    for i in range(2):  # a foot touching down has no anchor yet: it takes no weight
+        weights[i] = fz[i] if loaded[i] and was[i] else 0.0
+    if not (loaded[0] or loaded[1]) and obs[O_STARTED] == 0.0:
+        for i in range(2):  # before the first load is read: where the robot was put down
             use[i] = was[i]
             weights[i] = 1.0 if was[i] else 0.0
     total = weights[0] + weights[1]
-    if total > 0.0:  # else (the only loaded foot just touched down) the pelvis stays
+    if total > 0.0:
         for a in range(3):
             s = 0.0
             for i in range(2):
                 s += weights[i] * (anchor[i, a] - site_xpos[ids[i], a])
             pelvis[a] = s / total
+    elif obs[O_STARTED] != 0.0:
+        # No anchored foot carries the robot: it is off the floor (or its one loaded foot
+        # just touched down). Its CoM moves on as the observer predicts, and the pelvis
+        # goes with it; a foot that lands takes its anchor from there.
+        for a in range(2):
+            pelvis[a] = (obs[O_C + a] + obs[O_V + a] * dt + 0.5 * accel[a] * dt * dt
+                         - subtree_com[ids[6], a])  # fmt: skip
     for i in range(2):
         if use[i] and not was[i]:
             for a in range(3):
@@ -161,14 +169,11 @@ def estimate(
         obs[O_C] = com_kinematic[0]
         obs[O_C + 1] = com_kinematic[1]
         obs[O_STARTED] = 1.0
-    driven = wz > 0.0
     for a in range(2):
         c = obs[O_C + a]
         v = obs[O_V + a]
-        p = zmp[a] if driven else c
-        acc = om * om * (c - p)
-        c += v * dt + 0.5 * acc * dt * dt
-        v += acc * dt
+        c += v * dt + 0.5 * accel[a] * dt * dt
+        v += accel[a] * dt
         r = com_kinematic[a] - c
         c += l1 * dt * r
         v += l2 * dt * r
