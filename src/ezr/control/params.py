@@ -97,10 +97,10 @@ class StabilizerParams:
     swing_gain_per_s: float = 50.0
     landing_clearance_m: float = 0.002
     landing_speed_mps: float = 0.1
-    max_height_offset_m: float = 0.01
+    max_height_offset_m: float = 0.02
     observer_bandwidth_hz: float = 10.0
     contact_ratio: float = 0.05
-    step_max_m: float = 0.12
+    step_max_m: float = 0.18
     step_inward_m: float = 0.02
     step_deadband_m: float = 0.02
     step_ankle_share: float = 0.5
