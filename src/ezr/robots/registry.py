@@ -164,8 +164,15 @@ ROBOTS: dict[str, Robot] = {
         # No feed-forward joint torques and no levelling of the swing foot: with either
         # the G1 falls under `dcm` (at 4.0 s having turned 30° with feed-forward, at 6.4 s
         # with levelling), without both it walks, though not cleanly (its foot rides an
-        # edge in 27 % of single support, as open loop; examples/robots.toml).
-        stabilizer=(("feedforward", False), ("swing_level_gain_per_s", 0.0)),
+        # edge in 31 % of single support, as open loop; examples/robots.toml). And
+        # MARI-3's earlier footstep and foot-height limits (12 cm, 1 cm): with 18 cm and
+        # 2 cm it falls at 3.8 s, its foot rolling over an edge.
+        stabilizer=(
+            ("feedforward", False),
+            ("swing_level_gain_per_s", 0.0),
+            ("step_max_m", 0.12),
+            ("max_height_offset_m", 0.01),
+        ),
     ),
     "talos": Robot(
         name="talos",
