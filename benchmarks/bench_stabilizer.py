@@ -29,9 +29,9 @@ class _Timed(DcmStabilizer):
         self.estimates: list[float] = []
         update = self.estimator.update
 
-        def timed_update(record):  # type: ignore[no-untyped-def]
+        def timed_update(record, com_offset_acc=None):  # type: ignore[no-untyped-def]
             t0 = time.perf_counter()
-            out = update(record)
+            out = update(record, com_offset_acc)
             self.estimates.append(time.perf_counter() - t0)
             return out
 

@@ -67,7 +67,8 @@ def _odometry_tick(rel_soles: np.ndarray, fz: tuple[float, float], state: dict) 
         ("foot_cop", (2, 2)), ("zmp", 2), ("ankle_axes", (2, 2, 2)), ("sole_tilt", (2, 2)),
         ("com", 3), ("com_vel", 2), ("dcm", 2))}  # fmt: skip
     estimate(site_xpos, np.tile(np.eye(3).ravel(), (4, 1)), subtree_com, np.zeros((4, 3)),
-             ids, ft_force, np.zeros((2, 3)), np.zeros(2), np.zeros(2), consts, state["anchor"],
+             ids, ft_force, np.zeros((2, 3)), np.zeros(2), np.tile(np.eye(3).ravel(), (4, 1)),
+             np.zeros(3), np.zeros(2), consts, state["anchor"],
              state["was"], state["obs"], np.ones(2, dtype=bool), out["normal_force"],
              out["pelvis"], out["sole"], out["com_kinematic"], out["foot_cop"], out["zmp"],
              out["ankle_axes"], out["sole_tilt"], out["com"], out["com_vel"],
@@ -598,8 +599,8 @@ def test_a_foot_in_the_air_is_turned_level_and_a_support_foot_is_not() -> None:
     outs = [np.zeros(s) for s in (2, 3, (2, 3), 3, (2, 2), 2, (2, 2, 2))]
     estimate(np.zeros((4, 3)), xmat, np.zeros((3, 3)), np.zeros((4, 3)),
              np.array([0, 1, 2, 3, 0, 1, 2, 0, 1, 2, 3]), np.zeros((2, 3)), np.zeros((2, 3)),
-             np.zeros(2), np.zeros(2), np.array([9.81, 20.0, 0.001, 4.1, 100.0, 1000.0]),
-             state["anchor"],
+             np.zeros(2), xmat, np.zeros(3), np.zeros(2),
+             np.array([9.81, 20.0, 0.001, 4.1, 100.0, 1000.0]), state["anchor"],
              state["was"], state["obs"], np.ones(2, dtype=bool), *outs, tilt, np.zeros(3),
              np.zeros(2), np.zeros(2))  # fmt: skip
     np.testing.assert_allclose(tilt, [[0.0, 0.0], [0.05, 0.0]], atol=1e-12)

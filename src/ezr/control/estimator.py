@@ -145,8 +145,6 @@ class Estimator:
         self.estimate = Estimate()
         self._was = np.ones(2, dtype=bool)
         self._obs = np.zeros(5)
-        self._accel = np.zeros(2)
-        self._pelvis_rot = np.zeros((3, 3))
         self._no_offset = np.zeros(2)
         self._ids = np.concatenate([self.sole_ids, self.ft_ids, self.foot_body,
                                     [self.pelvis_body], self.ankle_joint_ids.ravel()]
@@ -183,12 +181,10 @@ class Estimator:
         d.qpos[self.encoder_qadr] = record.encoders
         self._kinematics(m, d)
         self._com_pos(m, d)
-        rot = self._pelvis_rot
-        rot.flat[:] = d.xmat[self.pelvis_body]
         offset = self._no_offset if com_offset_acc is None else com_offset_acc
-        np.add(rot[:2] @ record.imu_accel, offset, out=self._accel)
         estimate(d.site_xpos, d.site_xmat, d.subtree_com, d.xaxis, self._ids,
-                 record.ft_force, record.ft_torque, self.foot_mass, self._accel, self._consts,
+                 record.ft_force, record.ft_torque, self.foot_mass, d.xmat, record.imu_accel,
+                 offset, self._consts,
                  self.anchor, self._was, self._obs, est.contact, est.normal_force,
                  est.pelvis, est.sole, est.com_kinematic, est.foot_cop, est.zmp,
                  est.ankle_axes, est.sole_tilt, est.com, est.com_vel, est.dcm)  # fmt: skip

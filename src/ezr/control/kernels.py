@@ -39,7 +39,9 @@ def estimate(
     ft_force: _FloatArray,
     ft_torque: _FloatArray,
     foot_mass: _FloatArray,
-    accel: _FloatArray,
+    xmat: _FloatArray,
+    imu_accel: _FloatArray,
+    offset_acc: _FloatArray,
     consts: _FloatArray,
     anchor: _FloatArray,
     was: NDArray[np.bool_],
@@ -60,12 +62,20 @@ def estimate(
     """One estimator update from the posture (pelvis at the origin) and the F/T wrenches.
 
     ``ids``: sole sites (2), F/T sites (2), foot bodies (2), pelvis body, ankle joints
-    (left roll, pitch, right roll, pitch). ``accel``: the CoM's measured horizontal
-    acceleration, world [m/s²]. ``consts``: gravity, contact threshold [N], dt, ω,
-    observer gains l1, l2. ``anchor``, ``was`` and ``obs`` are the estimator's state,
-    updated; the rest are the outputs (:class:`~ezr.control.estimator.Estimate`).
+    (left roll, pitch, right roll, pitch). ``xmat``: the bodies' orientations;
+    ``imu_accel``: the IMU's specific force, pelvis axes; ``offset_acc``: the plan's
+    horizontal acceleration of the CoM relative to the pelvis, world [m/s²] (their sum in
+    world axes is the CoM's measured acceleration). ``consts``: gravity, contact
+    threshold [N], dt, ω, observer gains l1, l2. ``anchor``, ``was`` and ``obs`` are the
+    estimator's state, updated; the rest are the outputs
+    (:class:`~ezr.control.estimator.Estimate`).
     """
     g, threshold, dt, om, l1, l2 = consts[0], consts[1], consts[2], consts[3], consts[4], consts[5]
+    accel = np.empty(2)
+    for a in range(2):  # the specific force's horizontal part is the acceleration's
+        r = xmat[ids[6]]
+        accel[a] = (r[3 * a] * imu_accel[0] + r[3 * a + 1] * imu_accel[1]
+                    + r[3 * a + 2] * imu_accel[2] + offset_acc[a])  # fmt: skip
     f_floor = np.empty((2, 3))
     tau_floor = np.empty((2, 3))
     fz = np.empty(2)
