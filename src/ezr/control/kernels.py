@@ -72,10 +72,10 @@ def estimate(
     """
     g, threshold, dt, om, l1, l2 = consts[0], consts[1], consts[2], consts[3], consts[4], consts[5]
     accel = np.empty(2)
+    rot = xmat[ids[6]]  # the pelvis's (and the IMU's) orientation
     for a in range(2):  # the specific force's horizontal part is the acceleration's
-        r = xmat[ids[6]]
-        accel[a] = (r[3 * a] * imu_accel[0] + r[3 * a + 1] * imu_accel[1]
-                    + r[3 * a + 2] * imu_accel[2] + offset_acc[a])  # fmt: skip
+        accel[a] = (rot[3 * a] * imu_accel[0] + rot[3 * a + 1] * imu_accel[1]
+                    + rot[3 * a + 2] * imu_accel[2] + offset_acc[a])  # fmt: skip
     f_floor = np.empty((2, 3))
     tau_floor = np.empty((2, 3))
     fz = np.empty(2)

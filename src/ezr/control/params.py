@@ -63,8 +63,8 @@ class StabilizerParams:
             roll leaves would otherwise push the landed leg 4 mm into the floor within
             10 ms and throw the robot off the floor.
         max_height_offset_m: the largest foot height correction [m].
-        observer_bandwidth_hz: bandwidth of the CoM velocity observer (kinematic CoM and
-            the measured ZMP in the pendulum model) [Hz].
+        observer_bandwidth_hz: bandwidth of the CoM velocity observer (the kinematic CoM
+            corrects the accelerometer's integration) [Hz].
         contact_ratio: a foot is in contact while its F/T sensor carries more than this
             share of the robot's weight.
         step_max_m: the largest footstep adjustment forward, backward and outward [m];
