@@ -32,6 +32,12 @@ def walk4():  # type: ignore[no-untyped-def]
 
 
 @pytest.fixture(scope="module")
+def walk6():  # type: ignore[no-untyped-def]
+    # The push spec's walk (examples/stabilizer_push.toml): 6 steps, multibody plan.
+    return plan_pattern(Config().replace(gait={"steps": 6}, planner={"iamr_mode": "multibody"}))
+
+
+@pytest.fixture(scope="module")
 def dcm_run(walk4):  # type: ignore[no-untyped-def]
     return simulate(walk4, stabilizer=DcmStabilizer(StabilizerParams(type="dcm")))
 
@@ -131,17 +137,16 @@ def test_odometry_carries_the_pelvis_through_a_flight_and_anchors_the_landing_fo
     np.testing.assert_allclose(state["anchor"][0, :2], [0.0055, 0.08], atol=1e-12)
 
 
-def test_the_accelerometer_lets_the_dcm_estimate_follow_a_push() -> None:
+def test_the_accelerometer_lets_the_dcm_estimate_follow_a_push(walk6) -> None:  # type: ignore[no-untyped-def]
     # 200 N forward for 0.1 s (hardware profile): the push is in no model of the robot,
     # but the IMU's accelerometer feels it. The DCM estimate stays within 4.5 cm of the
     # truth through the push (3.8 cm; 3.4-5.3 cm on seeds 0-4). A pendulum observer
     # driven by the measured ZMP, as before, fell 5.6 cm behind (5.1-6.4 cm).
     from ezr.sim.perturb import Perturbation
 
-    walk = plan_pattern(Config().replace(gait={"steps": 6}, planner={"iamr_mode": "multibody"}))
-    push = Perturbation(push_force_n=200.0, push_direction_deg=0.0).push(walk)
+    push = Perturbation(push_force_n=200.0, push_direction_deg=0.0).push(walk6)
     assert push is not None
-    run = simulate(walk, push=push, profile="hardware",
+    run = simulate(walk6, push=push, profile="hardware",
                    stabilizer=DcmStabilizer(StabilizerParams(type="dcm")))  # fmt: skip
     omega = np.sqrt(run.meta["gravity"] / (run.com_ref[0, 2] - run.sole_left[0, 2]))
     truth = run.com[:, :2] + np.gradient(run.com[:, :2], run.t, axis=0) / omega
@@ -198,25 +203,24 @@ def test_lateral_push_that_fells_open_loop_is_survived_with_dcm(walk4) -> None: 
     assert simulate(walk4, push=push, stabilizer=DcmStabilizer(ankles_only)).fell
 
 
-def test_the_levelled_swing_foot_stops_a_push_toward_the_support_foots_outside() -> None:
+def test_the_levelled_swing_foot_stops_a_push_toward_the_support_foots_outside(walk6) -> None:  # type: ignore[no-untyped-def]
     # 140 N toward the support foot's outside (hardware profile, the push spec's walk):
     # the support foot rolls onto its outer edge and the robot with it. The swing foot,
     # turned level from its measured tilt, lands flat and the walk goes on; left
     # tilted, it lands on its own edge and the robot falls.
     from ezr.sim.perturb import Perturbation
 
-    walk = plan_pattern(Config().replace(gait={"steps": 6}, planner={"iamr_mode": "multibody"}))
-    push = Perturbation(push_force_n=140.0, push_direction_deg=270.0).push(walk)
+    push = Perturbation(push_force_n=140.0, push_direction_deg=270.0).push(walk6)
 
     def run(level: float):  # type: ignore[no-untyped-def]
         gains = StabilizerParams(type="dcm", swing_level_gain_per_s=level)
-        return simulate(walk, push=push, profile="hardware", stabilizer=DcmStabilizer(gains))
+        return simulate(walk6, push=push, profile="hardware", stabilizer=DcmStabilizer(gains))
 
     assert not run(StabilizerParams().swing_level_gain_per_s).fell
     assert run(0.0).fell
 
 
-def test_hardware_push_toward_the_swing_foot_twice_what_open_loop_survives() -> None:
+def test_hardware_push_toward_the_swing_foot_twice_what_open_loop_survives(walk6) -> None:  # type: ignore[no-untyped-def]
     # The issue's push target on the hardware profile (examples/stabilizer_push.toml,
     # seed 0): 0.1 s on the torso at mid single support of step 3 of 6, on the right
     # foot, to the left. Open loop falls at 140 N; dcm survives 240 N, and the pendulum's
@@ -224,30 +228,28 @@ def test_hardware_push_toward_the_swing_foot_twice_what_open_loop_survives() -> 
     from ezr.sim.capture import push_bound
     from ezr.sim.perturb import Perturbation
 
-    walk = plan_pattern(Config().replace(gait={"steps": 6}, planner={"iamr_mode": "multibody"}))
-    pushes = {f: Perturbation(push_force_n=f, push_direction_deg=90.0).push(walk)
+    pushes = {f: Perturbation(push_force_n=f, push_direction_deg=90.0).push(walk6)
               for f in (140.0, 240.0)}  # fmt: skip
-    assert simulate(walk, push=pushes[140.0], profile="hardware").fell
+    assert simulate(walk6, push=pushes[140.0], profile="hardware").fell
     gains = StabilizerParams(type="dcm")
-    closed = simulate(walk, push=pushes[240.0], stabilizer=DcmStabilizer(gains),
+    closed = simulate(walk6, push=pushes[240.0], stabilizer=DcmStabilizer(gains),
                       profile="hardware")  # fmt: skip
     assert not closed.fell
     assert np.nanmax(closed.control["foot_offset"][:, 0, 1]) > 0.08  # a long step left
-    bound = push_bound(walk, pushes[240.0], (0.11, 0.06), step_max_m=gains.step_max_m,
+    bound = push_bound(walk6, pushes[240.0], (0.11, 0.06), step_max_m=gains.step_max_m,
                        step_inward_m=gains.step_inward_m)  # fmt: skip
     assert 240.0 < bound.step_n
 
 
-def test_hardware_forward_push_survived_once_the_landed_foot_is_let_down_slowly() -> None:
+def test_hardware_forward_push_survived_once_the_landed_foot_is_let_down_slowly(walk6) -> None:  # type: ignore[no-untyped-def]
     # The same walk pushed forward with 200 N (open loop falls from 140 N): the step
     # lands on a foot held up 1 cm against the support foot's roll; let down with the
     # 20 ms time constant alone, that pushes the landed leg into the floor, the robot
     # hops and falls; at most 0.1 m/s (landing_speed_mps), it walks on.
     from ezr.sim.perturb import Perturbation
 
-    walk = plan_pattern(Config().replace(gait={"steps": 6}, planner={"iamr_mode": "multibody"}))
-    push = Perturbation(push_force_n=200.0, push_direction_deg=0.0).push(walk)
-    runs = {speed: simulate(walk, push=push, profile="hardware", stabilizer=DcmStabilizer(
+    push = Perturbation(push_force_n=200.0, push_direction_deg=0.0).push(walk6)
+    runs = {speed: simulate(walk6, push=push, profile="hardware", stabilizer=DcmStabilizer(
                 StabilizerParams(type="dcm", landing_speed_mps=speed)))
             for speed in (0.1, 100.0)}  # fmt: skip
     assert not runs[0.1].fell
@@ -262,12 +264,13 @@ def test_hardware_forward_push_survived_once_the_landed_foot_is_let_down_slowly(
     assert 0.0 < hops["airborne_s"] < 0.05
     assert 2.0 < hops["normal_force_peak_ratio"] < 3.0
     # 220 N forward, 1.83 times what open loop survives (120 N), is survived too.
-    harder = Perturbation(push_force_n=220.0, push_direction_deg=0.0).push(walk)
+    harder = Perturbation(push_force_n=220.0, push_direction_deg=0.0).push(walk6)
     gains = StabilizerParams(type="dcm")
-    assert not simulate(walk, push=harder, profile="hardware", stabilizer=DcmStabilizer(gains)).fell
+    stab = DcmStabilizer(gains)
+    assert not simulate(walk6, push=harder, profile="hardware", stabilizer=stab).fell
 
 
-def test_corrections_past_the_legs_reach_are_scaled_back_and_the_walk_goes_on() -> None:
+def test_corrections_past_the_legs_reach_are_scaled_back_and_the_walk_goes_on(walk6) -> None:  # type: ignore[no-untyped-def]
     # 140 N forward (hardware profile): the step of up to 18 cm leaves the legs' reach
     # (a knee straight). The online IK then takes the largest share of the corrections
     # that solves; the walk goes on (to a fall if it must, as a robot's would), not to an
@@ -275,10 +278,9 @@ def test_corrections_past_the_legs_reach_are_scaled_back_and_the_walk_goes_on() 
     from ezr.errors import KinematicsError
     from ezr.sim.perturb import Perturbation
 
-    walk = plan_pattern(Config().replace(gait={"steps": 6}, planner={"iamr_mode": "multibody"}))
-    push = Perturbation(push_force_n=140.0, push_direction_deg=0.0).push(walk)
+    push = Perturbation(push_force_n=140.0, push_direction_deg=0.0).push(walk6)
     stab = DcmStabilizer(StabilizerParams(type="dcm"))
-    run = simulate(walk, push=push, profile="hardware", stabilizer=stab)
+    run = simulate(walk6, push=push, profile="hardware", stabilizer=stab)
     assert not run.fell
     scale = run.control["reach_scale"][:, 0]
     walked = run.t <= (run.fall_time if run.fell else run.t[-1])
