@@ -59,27 +59,88 @@ def test_estimator_recovers_com_and_dcm_against_ground_truth(dcm_run) -> None:  
     assert np.max(np.abs(est[:, 2] - dcm_run.com[:, 2])) < 0.006
 
 
-def _odometry_tick(rel_soles: np.ndarray, fz: tuple[float, float], state: dict) -> np.ndarray:  # type: ignore[type-arg]
-    """One call of the estimator's kernel on a synthetic posture; returns the pelvis."""
+def _odometry_tick(
+    rel_soles: np.ndarray,  # type: ignore[type-arg]
+    fz: tuple[float, float],
+    state: dict,  # type: ignore[type-arg]
+    sole_rot: np.ndarray | None = None,  # type: ignore[type-arg]
+    cop: np.ndarray | None = None,  # type: ignore[type-arg]
+) -> np.ndarray:  # type: ignore[type-arg]
+    """One call of the estimator's kernel on a synthetic posture; returns the pelvis.
+
+    ``rel_soles`` (2, 3): sole centers relative to the pelvis, world axes; ``sole_rot``
+    (2, 3, 3) their orientations (level and forward when omitted); ``cop`` (2, 3) the
+    points, relative to the pelvis, where the floor pushes on each foot (under the
+    sole centers when omitted). The F/T sites are 5 cm above the sole centers, aligned
+    with the world; the feet weigh nothing.
+    """
     from ezr.control.kernels import estimate
 
-    site_xpos = np.vstack([rel_soles, rel_soles + np.array([0.0, 0.0, 0.05])])  # soles, F/T sites
+    rot = np.tile(np.eye(3), (2, 1, 1)) if sole_rot is None else sole_rot
+    ft_pos = rel_soles + np.array([0.0, 0.0, 0.05])
+    site_xpos = np.vstack([rel_soles, ft_pos])  # soles, F/T sites
+    site_xmat = np.vstack([rot.reshape(2, 9), np.tile(np.eye(3).ravel(), (2, 1))])
     subtree_com = np.array([rel_soles[0], rel_soles[1], [0.0, 0.0, -0.1]])
-    ft_force = np.array([[0.0, 0.0, -fz[0]], [0.0, 0.0, -fz[1]]])  # the floor's, negated
+    where = rel_soles if cop is None else cop
+    floor_force = np.array([[0.0, 0.0, fz[0]], [0.0, 0.0, fz[1]]])
+    ft_force = -floor_force  # what the foot exerts on the leg: the floor's, negated
+    ft_torque = -np.cross(where - ft_pos, floor_force)
     ids = np.array([0, 1, 2, 3, 0, 1, 2, 0, 1, 2, 3])
-    consts = np.array([9.81, 20.0, 0.001, 4.1, 100.0, 1000.0])
+    consts = np.array([9.81, 20.0, 0.001, 4.1, 100.0, 1000.0, 0.11, 0.065, 200.0])
+    state.setdefault("point", np.zeros((2, 2)))
     out = {name: np.zeros(shape) for name, shape in (
         ("normal_force", 2), ("pelvis", 3), ("sole", (2, 3)), ("com_kinematic", 3),
         ("foot_cop", (2, 2)), ("zmp", 2), ("ankle_axes", (2, 2, 2)), ("sole_tilt", (2, 2)),
-        ("com", 3), ("com_vel", 2), ("dcm", 2))}  # fmt: skip
-    estimate(site_xpos, np.tile(np.eye(3).ravel(), (4, 1)), subtree_com, np.zeros((4, 3)),
-             ids, ft_force, np.zeros((2, 3)), np.zeros(2), np.tile(np.eye(3).ravel(), (4, 1)),
-             np.zeros(3), np.zeros(2), consts, state["anchor"],
+        ("sole_yaw", 2), ("com", 3), ("com_vel", 2), ("dcm", 2))}  # fmt: skip
+    estimate(site_xpos, site_xmat, subtree_com, np.zeros((4, 3)),
+             ids, ft_force, ft_torque, np.zeros(2), np.tile(np.eye(3).ravel(), (4, 1)),
+             np.zeros(3), np.zeros(2), consts, state["anchor"], state["point"],
              state["was"], state["obs"], np.ones(2, dtype=bool), out["normal_force"],
              out["pelvis"], out["sole"], out["com_kinematic"], out["foot_cop"], out["zmp"],
-             out["ankle_axes"], out["sole_tilt"], out["com"], out["com_vel"],
+             out["ankle_axes"], out["sole_tilt"], out["sole_yaw"], out["com"], out["com_vel"],
              out["dcm"])  # fmt: skip
     return out["pelvis"]
+
+
+def _yaw(angle: float) -> np.ndarray:  # type: ignore[type-arg]
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def test_odometry_keeps_a_pivoting_foot_on_the_point_it_turns_about() -> None:
+    # Left single support, the floor pushing at the sole's front inner corner (a push's
+    # aftermath): the foot turns 25° about the vertical through that corner, and about
+    # its toe 8° in pitch; the pelvis does not move. The odometry keeps the corner, where
+    # the center of pressure is, on the floor: the pelvis estimate stays put while the
+    # sole's center moves 5 cm. (Anchored at the sole's center, it moved with it.)
+    pelvis = np.array([0.0, 0.0, 0.55])
+    corner = np.array([0.11, 0.08 - 0.065, 0.0])
+    to_center = np.array([-0.11, 0.065, 0.0])
+
+    def posture(yaw: float, pitch: float) -> tuple[np.ndarray, np.ndarray]:  # type: ignore[type-arg]
+        c, s = np.cos(pitch), np.sin(pitch)
+        rot = _yaw(yaw) @ np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+        soles = np.array([corner + rot @ to_center, [0.0, -0.08, 0.3]]) - pelvis
+        return soles, np.stack([rot, np.eye(3)])
+
+    state = {"anchor": np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.3]]),
+             "was": np.array([True, False]), "obs": np.zeros(5)}  # fmt: skip
+    cop = np.array([corner - pelvis, [0.0, 0.0, 0.0]])
+    for k in range(51):
+        soles, rot = posture(np.radians(-25.0) * k / 50, np.radians(8.0) * k / 50)
+        estimated = _odometry_tick(soles, (390.0, 0.0), state, rot, cop)
+        np.testing.assert_allclose(estimated, pelvis, atol=1e-9)
+    assert np.hypot(*(soles[0, :2] - (np.array([0.0, 0.08]) - pelvis[:2]))) > 0.045
+    np.testing.assert_allclose(state["anchor"][0, :2], corner[:2], atol=1e-12)
+    # A foot that carries less than half the weight keeps its point (its CoP is the F/T
+    # sensor's noise and the foot's inertia as much as a contact).
+    light = {"anchor": np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]]),
+             "was": np.array([True, True]), "obs": np.zeros(5)}  # fmt: skip
+    soles, rot = posture(0.0, 0.0)
+    soles[1] = np.array([0.0, -0.08, 0.0]) - pelvis
+    at = np.array([corner, [0.0, -0.08, 0.0]]) - pelvis
+    _odometry_tick(soles, (150.0, 240.0), light, rot, at)
+    np.testing.assert_array_equal(light["point"], 0.0)
 
 
 def test_odometry_follows_the_foot_that_carries_the_load() -> None:
@@ -204,17 +265,19 @@ def test_lateral_push_that_fells_open_loop_is_survived_with_dcm(walk4) -> None: 
 
 
 def test_the_levelled_swing_foot_stops_a_push_toward_the_support_foots_outside(walk6) -> None:  # type: ignore[no-untyped-def]
-    # 140 N toward the support foot's outside (hardware profile, the push spec's walk):
-    # the support foot rolls onto its outer edge and the robot with it. The swing foot,
-    # turned level from its measured tilt, lands flat and the walk goes on; left
-    # tilted, it lands on its own edge and the robot falls.
+    # 140 N toward the support foot's outside (hardware profile seed 1, the push spec's
+    # walk): the support foot rolls onto its outer edge and the robot with it. The swing
+    # foot, turned level from its measured tilt, lands flat and the walk goes on; left
+    # tilted, it lands on its own edge and the robot falls. (On seed 0 both survive
+    # since the odometry keeps a pivoting foot's CoP on the floor.)
     from ezr.sim.perturb import Perturbation
 
     push = Perturbation(push_force_n=140.0, push_direction_deg=270.0).push(walk6)
 
     def run(level: float):  # type: ignore[no-untyped-def]
         gains = StabilizerParams(type="dcm", swing_level_gain_per_s=level)
-        return simulate(walk6, push=push, profile="hardware", stabilizer=DcmStabilizer(gains))
+        return simulate(walk6, push=push, profile="hardware", seed=1,
+                        stabilizer=DcmStabilizer(gains))  # fmt: skip
 
     assert not run(StabilizerParams().swing_level_gain_per_s).fell
     assert run(0.0).fell
@@ -429,22 +492,29 @@ def test_cli_simulate_with_dcm(tmp_path: Path) -> None:
 @settings(max_examples=60)
 @given(
     st.floats(-0.4, 0.4), st.floats(-0.4, 0.4), st.floats(-0.2, 0.2), st.floats(0.05, 0.3),
+    st.floats(-0.8, 0.8), st.floats(-0.8, 0.8),
 )  # fmt: skip
-def test_clamp_is_the_nearest_point_of_the_two_feet_hull(px, py, dx, width) -> None:
+def test_clamp_is_the_nearest_point_of_the_two_feet_hull(px, py, dx, width, yl, yr) -> None:
+    # The soles turned about the vertical by yl and yr (a robot that spun on a corner).
     centers = np.array([[dx, width / 2], [-dx, -width / 2]])
     half = np.array([0.1, 0.05])
+    yaw = np.array([yl, yr])
     point = np.array([px, py])
-    q = clamp_to_feet(point, centers, half, (0, 1))
-    np.testing.assert_allclose(clamp_to_feet(q, centers, half, (0, 1)), q, atol=1e-12)
+    q = clamp_to_feet(point, centers, half, (0, 1), yaw)
+    np.testing.assert_allclose(clamp_to_feet(q, centers, half, (0, 1), yaw), q, atol=1e-12)
     # Brute force: every point of either sole and of the segments between them.
     s = np.linspace(-1, 1, 41)
     sole = np.array([(a * half[0], b * half[1]) for a in s for b in s])
-    both = np.concatenate([centers[0] + sole, centers[1] + sole])
+    left, right = (centers[i] + sole @ _yaw(yaw[i])[:2, :2].T for i in range(2))
     t = np.linspace(0, 1, 41)[:, None, None]
-    between = t * (centers[0] + sole)[None] + (1 - t) * (centers[1] + sole)[None]
-    candidates = np.concatenate([both, between.reshape(-1, 2)])
+    between = t * left[None] + (1 - t) * right[None]
+    candidates = np.concatenate([left, right, between.reshape(-1, 2)])
     nearest = np.min(np.hypot(*(candidates - point).T))
     assert np.hypot(*(q - point)) <= nearest + 1e-12
+    # One foot: the nearest point of its turned sole.
+    one = clamp_to_feet(point, centers, half, (1,), yaw)
+    assert np.hypot(*(one - point)) <= np.min(np.hypot(*(right - point).T)) + 1e-12
+    assert np.min(np.hypot(*(right - one).T)) < 0.006  # on the sole (the grid's spacing)
 
 
 def test_landing_clearance_is_shared_out_by_the_next_double_support() -> None:
@@ -591,7 +661,7 @@ def test_double_support_damping_scale_softens_foot_damping_only_in_double_suppor
         ctrl = np.zeros(4)
         foot_damping(0, support, np.array([True, True]), np.array([200.0, 200.0]),
                      np.array([[0.01, 0.09], [0.02, -0.07]]),  # CoPs off the sole centers
-                     np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]]),
+                     np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]]), np.zeros(2),
                      np.tile(np.eye(2), (2, 1, 1)), np.zeros((2, 2)), np.zeros(2),
                      np.zeros((1, 2)), np.array([0.095, 0.045]),
                      np.array([150.0, 0.2, 0.1, 0.001, scale, 15.0]),
@@ -619,9 +689,10 @@ def test_a_foot_in_the_air_is_turned_level_and_a_support_foot_is_not() -> None:
     estimate(np.zeros((4, 3)), xmat, np.zeros((3, 3)), np.zeros((4, 3)),
              np.array([0, 1, 2, 3, 0, 1, 2, 0, 1, 2, 3]), np.zeros((2, 3)), np.zeros((2, 3)),
              np.zeros(2), xmat, np.zeros(3), np.zeros(2),
-             np.array([9.81, 20.0, 0.001, 4.1, 100.0, 1000.0]), state["anchor"],
-             state["was"], state["obs"], np.ones(2, dtype=bool), *outs, tilt, np.zeros(3),
-             np.zeros(2), np.zeros(2))  # fmt: skip
+             np.array([9.81, 20.0, 0.001, 4.1, 100.0, 1000.0, 0.11, 0.065, 200.0]),
+             state["anchor"], np.zeros((2, 2)), state["was"], state["obs"],
+             np.ones(2, dtype=bool), *outs, tilt, np.zeros(2), np.zeros(3), np.zeros(2),
+             np.zeros(2))  # fmt: skip
     np.testing.assert_allclose(tilt, [[0.0, 0.0], [0.05, 0.0]], atol=1e-12)
 
     def tick(gain: float, ankle: np.ndarray) -> np.ndarray:
@@ -629,7 +700,7 @@ def test_a_foot_in_the_air_is_turned_level_and_a_support_foot_is_not() -> None:
         # Left support, on the floor at its sole center; the right foot swings, tilted.
         foot_damping(0, 1, np.array([True, False]), np.array([400.0, 0.0]),
                      np.array([[0.0, 0.08], [np.nan, np.nan]]),
-                     np.array([[0.0, 0.08, 0.0], [0.1, -0.08, 0.05]]),
+                     np.array([[0.0, 0.08, 0.0], [0.1, -0.08, 0.05]]), np.zeros(2),
                      np.tile(np.eye(2), (2, 1, 1)), tilt + np.array([[0.03, 0.0], [0.0, 0.0]]),
                      np.array([0.0, 0.08]), np.array([[0.0, 0.08]]), np.array([0.095, 0.045]),
                      np.array([150.0, 0.2, 0.1, 0.001, 1.0, gain]), ankle, np.arange(4), ctrl,
@@ -657,7 +728,7 @@ def test_the_landed_foot_is_let_down_no_faster_than_the_landing_speed() -> None:
         feet = np.array([[0.0, 0.08, 0.0]])
         gains = np.array([2.0, 0.0, 0.01, 0.0, 0.5, 0.01, 50.0, 0.001, 4.2, 0.02, speed])
         feedback(0, 0, np.zeros(2), np.zeros(3), np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]]),
-                 np.array([200.0, 200.0]), np.zeros((1, 2)), np.zeros((1, 2)),
+                 np.zeros(2), np.array([200.0, 200.0]), np.zeros((1, 2)), np.zeros((1, 2)),
                  np.array([[0.0, 0.0, 0.55]]), feet, -feet, np.array([0.095, 0.045]), gains,
                  np.zeros(1), state, np.zeros(2), np.zeros(3), np.zeros((2, 3)))  # fmt: skip
         return float(state[S_SWING_DZ])

@@ -20,7 +20,8 @@ Every 1 ms control tick, from a :class:`~ezr.control.records.SensorRecord` only:
 3. **DCM feedback.** With the DCM error ``e = ξ - ξ_ref``, the corrected ZMP is
    ``p_d = p_ref + (1 + k/ω) e + k_i ∫e dt``, which makes ``ė = -k e`` on the pendulum
    ``ξ̇ = ω (ξ - p)``; ``p_d`` is then kept ``zmp_margin_m`` inside the support polygon of
-   the planned support feet (at their estimated positions).
+   the planned support feet, at their estimated positions and headings (a robot that
+   spun on a corner of a sole stands on turned feet).
 4. **CoM correction.** The position servos realize a ZMP through the CoM motion they are
    given: the CoM accelerates as the pendulum whose ZMP is ``p_d`` when
    ``Δc̈ = ω² ((ĉ - c_ref) - (p_d - p_ref))`` (``ĉ`` the estimated CoM), integrated every
@@ -120,23 +121,29 @@ _LOG_WIDTH = max(b for _, b in _LOG_COLUMNS.values())
 
 
 def clamp_to_feet(
-    point: _FloatArray, centers: _FloatArray, half: _FloatArray, feet: tuple[int, ...]
+    point: _FloatArray,
+    centers: _FloatArray,
+    half: _FloatArray,
+    feet: tuple[int, ...],
+    yaw: _FloatArray | None = None,
 ) -> _FloatArray:
     """The point of the feet's convex hull nearest ``point`` (itself when inside).
 
     Args:
         point: (2,) a point, world [m].
         centers: (2, 2) sole centers (left, right), world [m].
-        half: (2,) half length and half width of the (level, forward-facing) soles,
-            already shrunk by any margin [m].
+        half: (2,) half length and half width of the (level) soles, already shrunk by
+            any margin [m].
         feet: the feet that support (indices 0 left, 1 right; one or two).
+        yaw: (2,) the soles' headings, from +x toward +y [rad]; forward (0) when omitted.
 
     The compiled :func:`ezr.control.kernels.clamp` (a hull of its own, not the
     simulation's Qhull polygons: ``ezr.control`` does not import ``ezr.sim``).
     """
     support = 0 if len(feet) == 2 else 1 if feet[0] == 0 else 2
+    heading = np.zeros(2) if yaw is None else np.asarray(yaw, dtype=float)
     return clamp(np.asarray(point, dtype=float), np.asarray(centers, dtype=float),
-                 np.asarray(half, dtype=float), support)  # fmt: skip
+                 np.asarray(half, dtype=float), support, heading)  # fmt: skip
 
 
 def landing_clearance(timing: _FloatArray, clearance_m: float) -> _FloatArray:
@@ -252,6 +259,7 @@ class DcmStabilizer:
             dt=self.dt,
             observer_bandwidth_hz=p.observer_bandwidth_hz,
             contact_ratio=p.contact_ratio,
+            sole_half_m=(float(self.foot_half[0]), float(self.foot_half[1])),
         )
         self.estimator.reset(ref.foot_left[0], ref.foot_right[0])
         # The plan's horizontal acceleration of the CoM relative to the pelvis: what the
@@ -388,7 +396,7 @@ class DcmStabilizer:
                         ref.foot_left, ref.foot_right, self._timing, self.shrunk,
                         self._step_gains, self.step_state, plan_dcm, plan_zmp, plan_com,
                         self.plan_left, self.plan_right)  # fmt: skip
-        feedback(k, support, est.dcm, est.com, est.sole, est.normal_force, plan_dcm,
+        feedback(k, support, est.dcm, est.com, est.sole, est.sole_yaw, est.normal_force, plan_dcm,
                  plan_zmp, plan_com, self.plan_left, self.plan_right, self.shrunk,
                  self._feedback_gains, self._clearance, self.state, desired, com,
                  soles)  # fmt: skip
@@ -396,7 +404,7 @@ class DcmStabilizer:
         self.q_last, self.base_last = q, base
         ctrl[:] = q
         foot_damping(k, support, est.contact, est.normal_force, est.foot_cop, est.sole,
-                     est.ankle_axes, est.sole_tilt, desired, plan_zmp, self.shrunk,
+                     est.sole_yaw, est.ankle_axes, est.sole_tilt, desired, plan_zmp, self.shrunk,
                      self._damping_gains, self.ankle, self.ankle_col, ctrl, torque)  # fmt: skip
         if self._feedforward is not None:
             ctrl += self._feedforward[k]

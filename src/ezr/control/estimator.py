@@ -8,9 +8,14 @@ own (nominal, planning) model of the robot:
    pelvis, the CoM, the soles and the F/T sensors.
 2. **Contact.** A foot is in contact while the floor's normal force on it, from its
    ankle F/T sensor, exceeds ``contact_ratio`` of the robot's weight.
-3. **Where the robot is (leg odometry).** A foot in contact is assumed to stay where it
-   is on the floor (its *anchor*); the pelvis is placed so that the loaded feet sit on
-   their anchors (weighted by their normal forces). A foot's anchor is set when it
+3. **Where the robot is (leg odometry).** A foot in contact is assumed to keep one point
+   of its sole where it is on the floor (its *anchor*); the pelvis is placed so that the
+   loaded feet's points sit on their anchors (weighted by their normal forces). The
+   point is the sole's center when the foot touches down and then its center of
+   pressure, while the foot carries more than :data:`PIVOT_SHARE` of the weight: a foot
+   that rolls onto its toe or pivots on a corner turns about the point where the floor
+   pushes, and its center moves (a foot on its corner after a push spun 25° about it
+   and moved its center 5 cm). A foot's anchor is set when it
    touches down, from the pelvis position the other foot gives (on that tick it takes no
    weight: its old anchor is where it lifted off). While both feet are loaded, the
    anchor of the one that carries less follows the pelvis the other gives: a lightly
@@ -44,9 +49,13 @@ from ezr.control.records import SensorRecord
 if TYPE_CHECKING:
     import mujoco
 
-__all__ = ["Estimate", "Estimator"]
+__all__ = ["PIVOT_SHARE", "Estimate", "Estimator"]
 
 _FloatArray = NDArray[np.float64]
+#: A foot's anchor moves to its center of pressure while it carries more than this share
+#: of the robot's weight (the CoP of a lighter foot, a landing or lifting one, is its F/T
+#: sensor's noise and the foot's inertia as much as a contact).
+PIVOT_SHARE = 0.5
 _SIDES = ("left", "right")
 
 
@@ -66,6 +75,7 @@ class Estimate:
         ankle_axes: (2, 2, 2) per foot the world x, y components (rows) of its ankle roll
             and pitch joint axes (columns).
         sole_tilt: (2, 2) per foot its sole's rotation about world x and y [rad].
+        sole_yaw: (2,) per foot its sole's heading, from +x toward +y [rad].
         pelvis: (3,) pelvis position, world [m].
     """
 
@@ -81,6 +91,7 @@ class Estimate:
         self.sole = np.zeros((2, 3))
         self.ankle_axes = np.zeros((2, 2, 2))
         self.sole_tilt = np.zeros((2, 2))
+        self.sole_yaw = np.zeros(2)
         self.pelvis = np.zeros(3)
 
 
@@ -97,6 +108,8 @@ class Estimator:
         dt: control period [s].
         observer_bandwidth_hz: the velocity observer's bandwidth [Hz].
         contact_ratio: contact threshold as a share of the weight.
+        sole_half_m: the soles' half length and half width (the anchored point stays on
+            the sole) [m].
     """
 
     def __init__(
@@ -110,6 +123,7 @@ class Estimator:
         dt: float,
         observer_bandwidth_hz: float,
         contact_ratio: float,
+        sole_half_m: tuple[float, float],
     ) -> None:
         import mujoco
 
@@ -142,6 +156,7 @@ class Estimator:
         self.l1 = 2.0 * b
         self.l2 = b * b
         self.anchor = np.zeros((2, 3))
+        self.point = np.zeros((2, 2))
         self.estimate = Estimate()
         self._was = np.ones(2, dtype=bool)
         self._obs = np.zeros(5)
@@ -149,9 +164,9 @@ class Estimator:
         self._ids = np.concatenate([self.sole_ids, self.ft_ids, self.foot_body,
                                     [self.pelvis_body], self.ankle_joint_ids.ravel()]
                                    ).astype(np.int64)  # fmt: skip
-        self._consts = np.array(
-            [self.gravity, self.contact_force_n, self.dt, self.omega, self.l1, self.l2]
-        )
+        self._consts = np.array([self.gravity, self.contact_force_n, self.dt, self.omega,
+                                 self.l1, self.l2, sole_half_m[0], sole_half_m[1],
+                                 PIVOT_SHARE * self.mass * gravity])  # fmt: skip
 
     def reset(self, foot_left: _FloatArray, foot_right: _FloatArray) -> None:
         """Start at rest with both feet down at the plan's first foot positions.
@@ -160,6 +175,7 @@ class Estimator:
         """
         self.anchor[0] = foot_left
         self.anchor[1] = foot_right
+        self.point[:] = 0.0
         self.estimate.contact[:] = True
         self._was[:] = True
         self._obs[:] = 0.0  # CoM and velocity; not started
@@ -184,8 +200,8 @@ class Estimator:
         offset = self._no_offset if com_offset_acc is None else com_offset_acc
         estimate(d.site_xpos, d.site_xmat, d.subtree_com, d.xaxis, self._ids,
                  record.ft_force, record.ft_torque, self.foot_mass, d.xmat, record.imu_accel,
-                 offset, self._consts,
-                 self.anchor, self._was, self._obs, est.contact, est.normal_force,
-                 est.pelvis, est.sole, est.com_kinematic, est.foot_cop, est.zmp,
-                 est.ankle_axes, est.sole_tilt, est.com, est.com_vel, est.dcm)  # fmt: skip
+                 offset, self._consts, self.anchor, self.point, self._was, self._obs,
+                 est.contact, est.normal_force, est.pelvis, est.sole, est.com_kinematic,
+                 est.foot_cop, est.zmp, est.ankle_axes, est.sole_tilt, est.sole_yaw, est.com,
+                 est.com_vel, est.dcm)  # fmt: skip
         return est

@@ -44,6 +44,7 @@ def estimate(
     offset_acc: _FloatArray,
     consts: _FloatArray,
     anchor: _FloatArray,
+    point: _FloatArray,
     was: NDArray[np.bool_],
     obs: _FloatArray,
     contact: NDArray[np.bool_],
@@ -55,6 +56,7 @@ def estimate(
     zmp: _FloatArray,
     ankle_axes: _FloatArray,
     sole_tilt: _FloatArray,
+    sole_yaw: _FloatArray,
     com: _FloatArray,
     com_vel: _FloatArray,
     dcm: _FloatArray,
@@ -66,11 +68,15 @@ def estimate(
     ``imu_accel``: the IMU's specific force, pelvis axes; ``offset_acc``: the plan's
     horizontal acceleration of the CoM relative to the pelvis, world [m/s²] (their sum in
     world axes is the CoM's measured acceleration). ``consts``: gravity, contact
-    threshold [N], dt, ω, observer gains l1, l2. ``anchor``, ``was`` and ``obs`` are the
-    estimator's state, updated; the rest are the outputs
+    threshold [N], dt, ω, observer gains l1, l2, the soles' half length and half width,
+    the load above which a foot's anchor moves to its center of pressure [N].
+    ``anchor`` (per foot, the world point of its sole that stays on the floor),
+    ``point`` (that point in its sole's axes, from the sole's center), ``was`` and
+    ``obs`` are the estimator's state, updated; the rest are the outputs
     (:class:`~ezr.control.estimator.Estimate`).
     """
     g, threshold, dt, om, l1, l2 = consts[0], consts[1], consts[2], consts[3], consts[4], consts[5]
+    half_x, half_y = consts[6], consts[7]
     accel = np.empty(2)
     rot = xmat[ids[6]]  # the pelvis's (and the IMU's) orientation
     for a in range(2):  # the specific force's horizontal part is the acceleration's
@@ -110,12 +116,21 @@ def estimate(
         for i in range(2):  # before the first load is read: where the robot was put down
             use[i] = was[i]
             weights[i] = 1.0 if was[i] else 0.0
+    rel = np.empty((2, 3))  # each foot's anchored point, relative to the pelvis
+    for i in range(2):
+        if not use[i]:  # a foot off the floor lands on its sole's center first
+            point[i, 0] = 0.0
+            point[i, 1] = 0.0
+        s = ids[i]
+        for a in range(3):
+            rel[i, a] = (site_xpos[s, a] + site_xmat[s, 3 * a] * point[i, 0]
+                         + site_xmat[s, 3 * a + 1] * point[i, 1])  # fmt: skip
     total = weights[0] + weights[1]
     if total > 0.0:
         for a in range(3):
             s = 0.0
             for i in range(2):
-                s += weights[i] * (anchor[i, a] - site_xpos[ids[i], a])
+                s += weights[i] * (anchor[i, a] - rel[i, a])
             pelvis[a] = s / total
     elif obs[O_STARTED] != 0.0:
         # No anchored foot carries the robot: it is off the floor (or its one loaded foot
@@ -127,12 +142,12 @@ def estimate(
     for i in range(2):
         if use[i] and not was[i]:
             for a in range(3):
-                anchor[i, a] = pelvis[a] + site_xpos[ids[i], a]
+                anchor[i, a] = pelvis[a] + rel[i, a]
             anchor[i, 2] = anchor[1 - i, 2] if use[1 - i] else 0.0
     if use[0] and use[1]:  # the foot that carries less follows the one that carries more
         minor = 0 if weights[0] < weights[1] else 1
         for a in range(2):
-            anchor[minor, a] = pelvis[a] + site_xpos[ids[minor], a]
+            anchor[minor, a] = pelvis[a] + rel[minor, a]
     for i in range(2):
         was[i] = use[i]
         for a in range(3):
@@ -159,6 +174,25 @@ def estimate(
         else:
             foot_cop[i, 0] = np.nan
             foot_cop[i, 1] = np.nan
+    for i in range(2):
+        # A foot that carries the robot turns about its center of pressure (it rolls
+        # onto its toe or pivots on a corner): the point of its sole there is the one
+        # that stays put. Its anchor moves to that point, by the two points' difference
+        # in the sole's axes (on a flat foot, which does not turn, every point stays put).
+        if not (use[i] and loaded[i] and fz[i] > consts[8]):
+            continue
+        s = ids[i]
+        d0 = foot_cop[i, 0] - sole[i, 0]
+        d1 = foot_cop[i, 1] - sole[i, 1]
+        d2 = anchor[i, 2] - sole[i, 2]
+        u0 = site_xmat[s, 0] * d0 + site_xmat[s, 3] * d1 + site_xmat[s, 6] * d2
+        u1 = site_xmat[s, 1] * d0 + site_xmat[s, 4] * d1 + site_xmat[s, 7] * d2
+        u0 = min(max(u0, -half_x), half_x) - point[i, 0]
+        u1 = min(max(u1, -half_y), half_y) - point[i, 1]
+        for a in range(2):
+            anchor[i, a] += site_xmat[s, 3 * a] * u0 + site_xmat[s, 3 * a + 1] * u1
+        point[i, 0] += u0
+        point[i, 1] += u1
     if wz > 0.0:
         zmp[0] = zx / wz
         zmp[1] = zy / wz
@@ -175,6 +209,8 @@ def estimate(
         nx, ny, nz = site_xmat[ids[i], 2], site_xmat[ids[i], 5], site_xmat[ids[i], 8]
         sole_tilt[i, 0] = math.atan2(-ny, nz)
         sole_tilt[i, 1] = math.atan2(nx, nz)
+        # Its heading: where its x axis points, seen from above.
+        sole_yaw[i] = math.atan2(site_xmat[ids[i], 3], site_xmat[ids[i], 0])
     if obs[O_STARTED] == 0.0:
         obs[O_C] = com_kinematic[0]
         obs[O_C + 1] = com_kinematic[1]
@@ -202,25 +238,34 @@ def _cross(o: _FloatArray, a: _FloatArray, b: _FloatArray) -> float:  # pragma: 
 
 @numba.njit(cache=True)
 def clamp(
-    point: _FloatArray, centers: _FloatArray, half: _FloatArray, support: int
+    point: _FloatArray,
+    centers: _FloatArray,
+    half: _FloatArray,
+    support: int,
+    yaw: _FloatArray,
 ) -> _FloatArray:  # pragma: no cover - compiled
     """The point of the support feet's convex hull nearest ``point`` (itself inside).
 
     ``support``: 0 both feet, 1 the left, 2 the right; ``half`` the soles' half length
-    and width (level, forward-facing boxes).
+    and width, ``yaw`` (2,) their headings (level boxes turned about the vertical).
     """
     out = np.empty(2)
     if support != 0:
         f = 0 if support == 1 else 1
-        for a in range(2):
-            out[a] = min(max(point[a], centers[f, a] - half[a]), centers[f, a] + half[a])
+        c, s = math.cos(yaw[f]), math.sin(yaw[f])
+        dx, dy = point[0] - centers[f, 0], point[1] - centers[f, 1]
+        u = min(max(c * dx + s * dy, -half[0]), half[0])  # in the sole's axes
+        v = min(max(-s * dx + c * dy, -half[1]), half[1])
+        out[0] = centers[f, 0] + c * u - s * v
+        out[1] = centers[f, 1] + s * u + c * v
         return out
     corners = np.empty((8, 2))
     n = 0
     for f in range(2):
+        c, s = math.cos(yaw[f]), math.sin(yaw[f])
         for sx, sy in ((-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)):
-            corners[n, 0] = centers[f, 0] + sx * half[0]
-            corners[n, 1] = centers[f, 1] + sy * half[1]
+            corners[n, 0] = centers[f, 0] + c * sx * half[0] - s * sy * half[1]
+            corners[n, 1] = centers[f, 1] + s * sx * half[0] + c * sy * half[1]
             n += 1
     pts = np.empty((8, 2))  # sorted by x, then y (insertion sort)
     for i in range(8):
@@ -277,6 +322,7 @@ def feedback(
     dcm: _FloatArray,
     com_est: _FloatArray,
     sole_est: _FloatArray,
+    sole_yaw: _FloatArray,
     normal_force: _FloatArray,
     dcm_ref: _FloatArray,
     zmp_ref: _FloatArray,
@@ -307,7 +353,7 @@ def feedback(
     want[0] = zmp_ref[k, 0] + (1.0 + kd / om) * e0 + ki * state[S_INTEGRAL]
     want[1] = zmp_ref[k, 1] + (1.0 + kd / om) * e1 + ki * state[S_INTEGRAL + 1]
     centers = sole_est[:, :2]
-    clamped = clamp(want, centers, shrunk, support)
+    clamped = clamp(want, centers, shrunk, support, sole_yaw)
     if clamped[0] == want[0] and clamped[1] == want[1]:  # no wind-up while saturated
         state[S_INTEGRAL] += e0 * dt
         state[S_INTEGRAL + 1] += e1 * dt
@@ -368,6 +414,7 @@ def foot_damping(
     normal_force: _FloatArray,
     foot_cop: _FloatArray,
     sole_est: _FloatArray,
+    sole_yaw: _FloatArray,
     ankle_axes: _FloatArray,
     sole_tilt: _FloatArray,
     desired: _FloatArray,
@@ -405,8 +452,11 @@ def foot_damping(
         elif contact[i] and supports:
             cx, cy = sole_est[i, 0], sole_est[i, 1]
             if support == 0:  # each foot takes the correction's shift
-                tx = min(max(cx + desired[0] - zmp_ref[k, 0], cx - shrunk[0]), cx + shrunk[0])
-                ty = min(max(cy + desired[1] - zmp_ref[k, 1], cy - shrunk[1]), cy + shrunk[1])
+                dx, dy = desired[0] - zmp_ref[k, 0], desired[1] - zmp_ref[k, 1]
+                c, s = math.cos(sole_yaw[i]), math.sin(sole_yaw[i])
+                u = min(max(c * dx + s * dy, -shrunk[0]), shrunk[0])  # in the sole's axes
+                v = min(max(-s * dx + c * dy, -shrunk[1]), shrunk[1])
+                tx, ty = cx + c * u - s * v, cy + s * u + c * v
             else:
                 tx, ty = desired[0], desired[1]
             fz = normal_force[i]
