@@ -6,6 +6,7 @@ import ast
 import dataclasses
 import inspect
 import typing
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -65,14 +66,20 @@ def _odometry_tick(
     state: dict,  # type: ignore[type-arg]
     sole_rot: np.ndarray | None = None,  # type: ignore[type-arg]
     cop: np.ndarray | None = None,  # type: ignore[type-arg]
+    shear: np.ndarray | None = None,  # type: ignore[type-arg]
+    imu_accel: np.ndarray | None = None,  # type: ignore[type-arg]
+    consts: np.ndarray | None = None,  # type: ignore[type-arg]
+    out: dict | None = None,  # type: ignore[type-arg]
 ) -> np.ndarray:  # type: ignore[type-arg]
     """One call of the estimator's kernel on a synthetic posture; returns the pelvis.
 
     ``rel_soles`` (2, 3): sole centers relative to the pelvis, world axes; ``sole_rot``
     (2, 3, 3) their orientations (level and forward when omitted); ``cop`` (2, 3) the
     points, relative to the pelvis, where the floor pushes on each foot (under the
-    sole centers when omitted). The F/T sites are 5 cm above the sole centers, aligned
-    with the world; the feet weigh nothing.
+    sole centers when omitted), ``shear`` (2, 2) its horizontal forces on them (none);
+    ``imu_accel`` (3,) the specific force (none). The F/T sites are 5 cm above the sole
+    centers, aligned with the world; the feet weigh nothing; the robot 40 kg. ``out``
+    gets the kernel's outputs by name.
     """
     from ezr.control.kernels import estimate
 
@@ -83,18 +90,23 @@ def _odometry_tick(
     subtree_com = np.array([rel_soles[0], rel_soles[1], [0.0, 0.0, -0.1]])
     where = rel_soles if cop is None else cop
     floor_force = np.array([[0.0, 0.0, fz[0]], [0.0, 0.0, fz[1]]])
+    if shear is not None:
+        floor_force[:, :2] = shear
     ft_force = -floor_force  # what the foot exerts on the leg: the floor's, negated
     ft_torque = -np.cross(where - ft_pos, floor_force)
     ids = np.array([0, 1, 2, 3, 0, 1, 2, 0, 1, 2, 3])
-    consts = np.array([9.81, 20.0, 0.001, 4.1, 100.0, 1000.0, 0.11, 0.065, 200.0])
+    if consts is None:
+        consts = np.array([9.81, 20.0, 0.001, 4.1, 100.0, 1000.0, 0.11, 0.065, 200.0, 0.0, 40.0])
     state.setdefault("point", np.zeros((2, 2)))
-    out = {name: np.zeros(shape) for name, shape in (
+    out = {} if out is None else out
+    out |= {name: np.zeros(shape) for name, shape in (
         ("normal_force", 2), ("pelvis", 3), ("sole", (2, 3)), ("com_kinematic", 3),
         ("foot_cop", (2, 2)), ("zmp", 2), ("ankle_axes", (2, 2, 2)), ("sole_tilt", (2, 2)),
         ("sole_yaw", 2), ("com", 3), ("com_vel", 2), ("dcm", 2))}  # fmt: skip
     estimate(site_xpos, site_xmat, subtree_com, np.zeros((4, 3)),
              ids, ft_force, ft_torque, np.zeros(2), np.tile(np.eye(3).ravel(), (4, 1)),
-             np.zeros(3), np.zeros(2), consts, state["anchor"], state["point"],
+             np.zeros(3) if imu_accel is None else imu_accel, np.zeros(2), consts,
+             state["anchor"], state["point"],
              state["was"], state["obs"], np.ones(2, dtype=bool), out["normal_force"],
              out["pelvis"], out["sole"], out["com_kinematic"], out["foot_cop"], out["zmp"],
              out["ankle_axes"], out["sole_tilt"], out["sole_yaw"], out["com"], out["com_vel"],
@@ -105,6 +117,44 @@ def _odometry_tick(
 def _yaw(angle: float) -> np.ndarray:  # type: ignore[type-arg]
     c, s = np.cos(angle), np.sin(angle)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def test_the_observer_takes_the_feet_forces_and_the_accelerometer_for_a_push_only() -> None:
+    # Left single support, 40 kg. The observer's kinematic correction is off (gains 0),
+    # so its velocity is the integral of the acceleration it uses.
+    rel = np.array([[0.0, 0.08, -0.55], [0.0, -0.08, -0.25]])
+
+    def velocity(tau: float, shear_x: float, accel: Callable[[int], float]) -> np.ndarray:  # type: ignore[type-arg]
+        consts = np.array([9.81, 20.0, 0.001, 4.1, 0.0, 0.0, 0.11, 0.065, 200.0, tau, 40.0])
+        state = {"anchor": np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.3]]),
+                 "was": np.array([True, False]), "obs": np.zeros(7)}  # fmt: skip
+        out: dict = {}  # type: ignore[type-arg]
+        v = []
+        for k in range(100):
+            shear = np.array([[shear_x, 0.0], [0.0, 0.0]])
+            imu = np.array([accel(k), 0.0, 9.81])
+            _odometry_tick(rel, (392.4, 0.0), state, shear=shear, imu_accel=imu, consts=consts,
+                           out=out)  # fmt: skip
+            v.append(out["com_vel"][0])
+        return np.array(v)
+
+    # The floor pushes the robot forward at 1 m/s² (40 N); the pelvis, shaking on the
+    # legs, reads that and ±3 m/s² at 50 Hz. With the feet's forces the velocity ramp
+    # keeps a third of the shake's ripple (a 10 ms low-pass at 50 Hz); on the
+    # accelerometer alone, all of it.
+    t = np.arange(100) * 0.001
+
+    def shaking(k: int) -> float:
+        return 1.0 + 3.0 * np.sin(2 * np.pi * 50.0 * k * 0.001)
+
+    ripple = {tau: np.ptp(velocity(tau, 40.0, shaking)[50:] - t[50:]) for tau in (0.0, 0.01)}
+    assert ripple[0.01] < 0.35 * ripple[0.0]
+    # A push of 200 N the feet do not feel: the accelerometer's 5 m/s² is taken in with
+    # the filter's lag, v → a (t - τ), τ 9-10 ms (the 1 ms discrete filter's 9 ms).
+    pushed = velocity(0.01, 0.0, lambda k: 5.0)
+    lag = (5.0 * (t[50:] + 0.001) - pushed[50:]) / 5.0
+    assert np.all((lag > 0.0085) & (lag < 0.0100))
+    np.testing.assert_allclose(velocity(0.0, 0.0, lambda k: 5.0), 5.0 * (t + 0.001), rtol=1e-9)
 
 
 def test_odometry_keeps_a_pivoting_foot_on_the_point_it_turns_about() -> None:
@@ -124,7 +174,7 @@ def test_odometry_keeps_a_pivoting_foot_on_the_point_it_turns_about() -> None:
         return soles, np.stack([rot, np.eye(3)])
 
     state = {"anchor": np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.3]]),
-             "was": np.array([True, False]), "obs": np.zeros(5)}  # fmt: skip
+             "was": np.array([True, False]), "obs": np.zeros(7)}  # fmt: skip
     cop = np.array([corner - pelvis, [0.0, 0.0, 0.0]])
     for k in range(51):
         soles, rot = posture(np.radians(-25.0) * k / 50, np.radians(8.0) * k / 50)
@@ -135,7 +185,7 @@ def test_odometry_keeps_a_pivoting_foot_on_the_point_it_turns_about() -> None:
     # A foot that carries less than half the weight keeps its point (its CoP is the F/T
     # sensor's noise and the foot's inertia as much as a contact).
     light = {"anchor": np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]]),
-             "was": np.array([True, True]), "obs": np.zeros(5)}  # fmt: skip
+             "was": np.array([True, True]), "obs": np.zeros(7)}  # fmt: skip
     soles, rot = posture(0.0, 0.0)
     soles[1] = np.array([0.0, -0.08, 0.0]) - pelvis
     at = np.array([corner, [0.0, -0.08, 0.0]]) - pelvis
@@ -150,7 +200,7 @@ def test_odometry_follows_the_foot_that_carries_the_load() -> None:
     # If the loaded foot slides, the estimate goes with it (slip is not observable).
     rel = np.array([[0.0, 0.08, -0.55], [0.0, -0.08, -0.55]])
     state = {"anchor": np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]]),
-             "was": np.ones(2, dtype=bool), "obs": np.zeros(5)}  # fmt: skip
+             "was": np.ones(2, dtype=bool), "obs": np.zeros(7)}  # fmt: skip
     np.testing.assert_allclose(_odometry_tick(rel, (360.0, 40.0), state), [0.0, 0.0, 0.55])
     slid = rel + np.array([[0.0, 0.0, 0.0], [0.005, 0.0, 0.0]])
     first = _odometry_tick(slid, (360.0, 40.0), state)
@@ -173,7 +223,7 @@ def test_a_foot_touching_down_takes_its_anchor_from_the_loaded_one() -> None:
     # used to enter the force-weighted average on the touch-down tick: a 10 mm jump.)
     rel = np.array([[0.0, 0.08, -0.55], [0.15, -0.08, -0.55]])
     state = {"anchor": np.array([[0.0, 0.08, 0.0], [-0.15, -0.08, 0.0]]),
-             "was": np.array([True, False]), "obs": np.zeros(5)}  # fmt: skip
+             "was": np.array([True, False]), "obs": np.zeros(7)}  # fmt: skip
     np.testing.assert_allclose(_odometry_tick(rel, (289.0, 558.0), state), [0.0, 0.0, 0.55])
     np.testing.assert_allclose(state["anchor"][1, :2], [0.15, -0.08])
     np.testing.assert_allclose(_odometry_tick(rel, (289.0, 558.0), state), [0.0, 0.0, 0.55])
@@ -186,7 +236,7 @@ def test_odometry_carries_the_pelvis_through_a_flight_and_anchors_the_landing_fo
     # from where it lifted off.
     rel = np.array([[0.0, 0.08, -0.55], [0.0, -0.08, -0.55]])
     state = {"anchor": np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]]),
-             "was": np.ones(2, dtype=bool), "obs": np.zeros(5)}  # fmt: skip
+             "was": np.ones(2, dtype=bool), "obs": np.zeros(7)}  # fmt: skip
     np.testing.assert_allclose(_odometry_tick(rel, (200.0, 200.0), state), [0.0, 0.0, 0.55])
     state["obs"][2] = 0.5  # the CoM's velocity along x
     for k in range(1, 11):
@@ -200,9 +250,10 @@ def test_odometry_carries_the_pelvis_through_a_flight_and_anchors_the_landing_fo
 
 def test_the_accelerometer_lets_the_dcm_estimate_follow_a_push(walk6) -> None:  # type: ignore[no-untyped-def]
     # 200 N forward for 0.1 s (hardware profile): the push is in no model of the robot,
-    # but the IMU's accelerometer feels it. The DCM estimate stays within 4.5 cm of the
-    # truth through the push (3.8 cm; 3.4-5.3 cm on seeds 0-4). A pendulum observer
-    # driven by the measured ZMP, as before, fell 5.6 cm behind (5.1-6.4 cm).
+    # but the IMU's accelerometer feels it, against the floor's forces on the feet. The
+    # DCM estimate stays within 3.5 cm of the truth through the push (2.6 cm; 2.6-4.3 cm
+    # on seeds 0-4; the accelerometer alone, 3.4-5.3 cm). A pendulum observer driven by
+    # the measured ZMP, as before, fell 5.6 cm behind (5.1-6.4 cm).
     from ezr.sim.perturb import Perturbation
 
     push = Perturbation(push_force_n=200.0, push_direction_deg=0.0).push(walk6)
@@ -213,7 +264,7 @@ def test_the_accelerometer_lets_the_dcm_estimate_follow_a_push(walk6) -> None:  
     truth = run.com[:, :2] + np.gradient(run.com[:, :2], run.t, axis=0) / omega
     during = (run.t >= push.start_s) & (run.t <= push.start_s + push.duration_s)
     error = np.linalg.norm(run.control["dcm"][during] - truth[during], axis=1)
-    assert error.max() < 0.045
+    assert error.max() < 0.035
 
 
 def test_dcm_short_walk_meets_the_shares(dcm_run) -> None:  # type: ignore[no-untyped-def]
@@ -305,29 +356,30 @@ def test_hardware_push_toward_the_swing_foot_twice_what_open_loop_survives(walk6
 
 
 def test_hardware_forward_push_survived_once_the_landed_foot_is_let_down_slowly(walk6) -> None:  # type: ignore[no-untyped-def]
-    # The same walk pushed forward with 200 N (open loop falls from 140 N): the step
-    # lands on a foot held up 1 cm against the support foot's roll; let down with the
+    # The same walk pushed forward with 220 N (open loop falls from 140 N): the step
+    # lands on a foot held up 1-2 cm against the support foot's roll; let down with the
     # 20 ms time constant alone, that pushes the landed leg into the floor, the robot
     # hops and falls; at most 0.1 m/s (landing_speed_mps), it walks on.
     from ezr.sim.perturb import Perturbation
 
-    push = Perturbation(push_force_n=200.0, push_direction_deg=0.0).push(walk6)
+    push = Perturbation(push_force_n=220.0, push_direction_deg=0.0).push(walk6)
     runs = {speed: simulate(walk6, push=push, profile="hardware", stabilizer=DcmStabilizer(
                 StabilizerParams(type="dcm", landing_speed_mps=speed)))
             for speed in (0.1, 100.0)}  # fmt: skip
     assert not runs[0.1].fell
     assert runs[100.0].fell
     assert runs[0.1].meta["stabilizer_gains"]["landing_speed_mps"] == 0.1
-    # It still leaves the floor, briefly, and lands at over twice its weight (with the
-    # pendulum observer and 12 cm steps: 252 ms off the floor, at 4.7 times its weight).
+    # It still leaves the floor, briefly, and lands at about three times its weight
+    # (with the pendulum observer and 12 cm steps at 200 N: 252 ms off the floor, at 4.7
+    # times its weight).
     hops = runs[0.1].metrics()
     normal = runs[0.1].grf_left + runs[0.1].grf_right
     after_first_contact = normal[np.argmax(normal > 0.0) :]
     assert hops["airborne_s"] == pytest.approx(np.sum(after_first_contact <= 0.0) * 0.001)
     assert 0.0 < hops["airborne_s"] < 0.05
-    assert 2.0 < hops["normal_force_peak_ratio"] < 3.0
-    # 220 N forward, 1.83 times what open loop survives (120 N), is survived too.
-    harder = Perturbation(push_force_n=220.0, push_direction_deg=0.0).push(walk6)
+    assert 2.0 < hops["normal_force_peak_ratio"] < 3.5
+    # 240 N forward, twice what open loop survives (120 N), is survived too.
+    harder = Perturbation(push_force_n=240.0, push_direction_deg=0.0).push(walk6)
     gains = StabilizerParams(type="dcm")
     stab = DcmStabilizer(gains)
     assert not simulate(walk6, push=harder, profile="hardware", stabilizer=stab).fell
@@ -684,12 +736,12 @@ def test_a_foot_in_the_air_is_turned_level_and_a_support_foot_is_not() -> None:
     xmat = np.tile(np.eye(3).ravel(), (4, 1))
     xmat[1] = roll.ravel()
     tilt = np.zeros((2, 2))
-    state = {"anchor": np.zeros((2, 3)), "was": np.ones(2, dtype=bool), "obs": np.zeros(5)}
+    state = {"anchor": np.zeros((2, 3)), "was": np.ones(2, dtype=bool), "obs": np.zeros(7)}
     outs = [np.zeros(s) for s in (2, 3, (2, 3), 3, (2, 2), 2, (2, 2, 2))]
     estimate(np.zeros((4, 3)), xmat, np.zeros((3, 3)), np.zeros((4, 3)),
              np.array([0, 1, 2, 3, 0, 1, 2, 0, 1, 2, 3]), np.zeros((2, 3)), np.zeros((2, 3)),
              np.zeros(2), xmat, np.zeros(3), np.zeros(2),
-             np.array([9.81, 20.0, 0.001, 4.1, 100.0, 1000.0, 0.11, 0.065, 200.0]),
+             np.array([9.81, 20.0, 0.001, 4.1, 100.0, 1000.0, 0.11, 0.065, 200.0, 0.0, 40.0]),
              state["anchor"], np.zeros((2, 2)), state["was"], state["obs"],
              np.ones(2, dtype=bool), *outs, tilt, np.zeros(2), np.zeros(3), np.zeros(2),
              np.zeros(2))  # fmt: skip

@@ -260,6 +260,7 @@ class DcmStabilizer:
             observer_bandwidth_hz=p.observer_bandwidth_hz,
             contact_ratio=p.contact_ratio,
             sole_half_m=(float(self.foot_half[0]), float(self.foot_half[1])),
+            external_force_s=p.external_force_s,
         )
         self.estimator.reset(ref.foot_left[0], ref.foot_right[0])
         # The plan's horizontal acceleration of the CoM relative to the pelvis: what the

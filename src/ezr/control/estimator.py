@@ -26,13 +26,18 @@ own (nominal, planning) model of the robot:
    weight below the sensor; the ZMP is the point of the floor plane where the summed
    wrench of the feet in contact has no horizontal moment.
 5. **CoM velocity.** A Luenberger observer of ``c̈ = a``, driven by the CoM's measured
-   horizontal acceleration ``a`` (the IMU's specific force turned into world axes: the
-   pelvis's acceleration, plus the acceleration of the CoM relative to the pelvis that
-   the controller's plan gives) and corrected by the kinematic CoM, with both error
-   poles at ``observer_bandwidth_hz``; the DCM is ``c + ċ/ω``. The accelerometer sees
-   what no model of the robot does: a push, a landing, a flight (in which it reads no
-   horizontal acceleration, and the pelvis is placed under the CoM the observer
-   predicts, no foot being on the floor to anchor it).
+   horizontal acceleration ``a`` and corrected by the kinematic CoM, with both error
+   poles at ``observer_bandwidth_hz``; the DCM is ``c + ċ/ω``. ``a`` is the floor's
+   horizontal force on the loaded feet (their F/T sensors) over the mass, plus the
+   acceleration of an external force: what the IMU's accelerometer reads beyond the
+   floor's force (its specific force turned into world axes, the pelvis's acceleration,
+   plus the CoM's relative to the pelvis that the controller's plan gives), low-pass
+   filtered with ``external_force_s``. The F/T sensors give the CoM's acceleration as
+   it is, the accelerometer only the pelvis's (which shakes on the legs: at a swing
+   foot's lift-off the observer's velocity swung ±0.4 m/s on it alone); the
+   accelerometer sees what the F/T sensors do not: a push, and a flight (in which it
+   reads no horizontal acceleration, and the pelvis is placed under the CoM the
+   observer predicts, no foot being on the floor to anchor it).
 """
 
 from __future__ import annotations
@@ -43,7 +48,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from ezr.control.kernels import estimate
+from ezr.control.kernels import O_SIZE, estimate
 from ezr.control.records import SensorRecord
 
 if TYPE_CHECKING:
@@ -110,6 +115,8 @@ class Estimator:
         contact_ratio: contact threshold as a share of the weight.
         sole_half_m: the soles' half length and half width (the anchored point stays on
             the sole) [m].
+        external_force_s: time constant of the external force's estimate [s]; 0: the
+            accelerometer alone drives the observer.
     """
 
     def __init__(
@@ -124,6 +131,7 @@ class Estimator:
         observer_bandwidth_hz: float,
         contact_ratio: float,
         sole_half_m: tuple[float, float],
+        external_force_s: float = 0.0,
     ) -> None:
         import mujoco
 
@@ -159,14 +167,15 @@ class Estimator:
         self.point = np.zeros((2, 2))
         self.estimate = Estimate()
         self._was = np.ones(2, dtype=bool)
-        self._obs = np.zeros(5)
+        self._obs = np.zeros(O_SIZE)
         self._no_offset = np.zeros(2)
         self._ids = np.concatenate([self.sole_ids, self.ft_ids, self.foot_body,
                                     [self.pelvis_body], self.ankle_joint_ids.ravel()]
                                    ).astype(np.int64)  # fmt: skip
         self._consts = np.array([self.gravity, self.contact_force_n, self.dt, self.omega,
                                  self.l1, self.l2, sole_half_m[0], sole_half_m[1],
-                                 PIVOT_SHARE * self.mass * gravity])  # fmt: skip
+                                 PIVOT_SHARE * self.mass * gravity, external_force_s,
+                                 self.mass])  # fmt: skip  # fmt: skip
 
     def reset(self, foot_left: _FloatArray, foot_right: _FloatArray) -> None:
         """Start at rest with both feet down at the plan's first foot positions.

@@ -18,15 +18,18 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["S_DELTA_C", "S_DELTA_V", "S_INTEGRAL", "S_SWING_DZ", "S_Z_DIFF", "T_SIZE", "clamp",
-           "estimate", "feedback", "foot_damping", "step_adjust"]  # fmt: skip
+__all__ = ["O_SIZE", "S_DELTA_C", "S_DELTA_V", "S_INTEGRAL", "S_SWING_DZ", "S_Z_DIFF", "T_SIZE",
+           "clamp", "estimate", "feedback", "foot_damping", "step_adjust"]  # fmt: skip
 
 _FloatArray = NDArray[np.float64]
 
 #: Slots of the stabilizer's state vector.
 S_INTEGRAL, S_DELTA_C, S_DELTA_V, S_Z_DIFF, S_SWING_DZ, S_SWING_FOOT = 0, 2, 4, 6, 7, 8
-#: Slots of the estimator's observer state: CoM (2), its velocity (2), started flag.
-O_C, O_V, O_STARTED = 0, 2, 4
+#: Slots of the estimator's observer state: CoM (2), its velocity (2), started flag, the
+#: external force's acceleration (2).
+O_C, O_V, O_STARTED, O_EXT = 0, 2, 4, 5
+#: Length of the observer's state vector.
+O_SIZE = 7
 
 
 @numba.njit(cache=True)
@@ -69,7 +72,9 @@ def estimate(
     horizontal acceleration of the CoM relative to the pelvis, world [m/s²] (their sum in
     world axes is the CoM's measured acceleration). ``consts``: gravity, contact
     threshold [N], dt, ω, observer gains l1, l2, the soles' half length and half width,
-    the load above which a foot's anchor moves to its center of pressure [N].
+    the load above which a foot's anchor moves to its center of pressure [N], the time
+    constant of the external force's estimate (0: the accelerometer alone) [s], the
+    robot's mass [kg].
     ``anchor`` (per foot, the world point of its sole that stays on the floor),
     ``point`` (that point in its sole's axes, from the sole's center), ``was`` and
     ``obs`` are the estimator's state, updated; the rest are the outputs
@@ -108,6 +113,18 @@ def estimate(
         loaded[i] = fz[i] > threshold
         contact[i] = loaded[i]
         normal_force[i] = fz[i]
+    tau_ext, mass = consts[9], consts[10]
+    if tau_ext > 0.0:
+        # The floor's horizontal forces on the loaded feet are the CoM's acceleration
+        # times the mass, but for a push; what the accelerometer reads beyond them, low-
+        # pass filtered, is the push's (the rest is the pelvis shaking on the legs).
+        for a in range(2):
+            floor = 0.0
+            for i in range(2):
+                if loaded[i]:
+                    floor += f_floor[i, a] / mass
+            obs[O_EXT + a] += (accel[a] - floor - obs[O_EXT + a]) * min(dt / tau_ext, 1.0)
+            accel[a] = floor + obs[O_EXT + a]
     use = loaded.copy()
     weights = np.empty(2)
     for i in range(2):  # a foot touching down has no anchor yet: it takes no weight

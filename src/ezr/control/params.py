@@ -65,6 +65,10 @@ class StabilizerParams:
         max_height_offset_m: the largest foot height correction [m].
         observer_bandwidth_hz: bandwidth of the CoM velocity observer (the kinematic CoM
             corrects the accelerometer's integration) [Hz].
+        external_force_s: time constant of the observer's estimate of an external
+            horizontal force (a push): what the IMU's accelerometer reads beyond the
+            floor's forces on the feet (from the F/T sensors), low-pass filtered [s]; 0:
+            the accelerometer alone drives the observer.
         contact_ratio: a foot is in contact while its F/T sensor carries more than this
             share of the robot's weight.
         step_max_m: the largest footstep adjustment forward, backward and outward [m];
@@ -99,6 +103,7 @@ class StabilizerParams:
     landing_speed_mps: float = 0.1
     max_height_offset_m: float = 0.02
     observer_bandwidth_hz: float = 10.0
+    external_force_s: float = 0.01
     contact_ratio: float = 0.05
     step_max_m: float = 0.18
     step_inward_m: float = 0.02
@@ -137,6 +142,7 @@ class StabilizerParams:
         _check_range("landing_speed_mps", self.landing_speed_mps, 1e-3, 100.0)
         _check_range("max_height_offset_m", self.max_height_offset_m, 0.0, 0.1)
         _check_range("observer_bandwidth_hz", self.observer_bandwidth_hz, 0.1, 100.0)
+        _check_range("external_force_s", self.external_force_s, 0.0, 1.0)
         _check_range("contact_ratio", self.contact_ratio, 0.001, 0.5)
         _check_range("step_max_m", self.step_max_m, 0.0, 0.3)
         _check_range("step_inward_m", self.step_inward_m, 0.0, 0.3)
