@@ -801,6 +801,7 @@ def test_the_landed_foot_is_let_down_no_faster_than_the_landing_speed() -> None:
     [
         ({"feedforward": 1}, "feedforward=1 must be true or false"),
         ({"swing_level_gain_per_s": -1.0}, "swing_level_gain_per_s=-1.0 is out of range"),
+        ({"external_force_s": -0.01}, "external_force_s=-0.01 is out of range"),
         ({"step_max_m": -0.01}, "step_max_m=-0.01 is out of range"),
         ({"step_inward_m": 0.5}, "step_inward_m=0.5 is out of range"),
         ({"step_ankle_share": 1.5}, "step_ankle_share=1.5 is out of range"),

@@ -131,7 +131,7 @@ class Estimator:
         observer_bandwidth_hz: float,
         contact_ratio: float,
         sole_half_m: tuple[float, float],
-        external_force_s: float = 0.0,
+        external_force_s: float,
     ) -> None:
         import mujoco
 
@@ -175,7 +175,7 @@ class Estimator:
         self._consts = np.array([self.gravity, self.contact_force_n, self.dt, self.omega,
                                  self.l1, self.l2, sole_half_m[0], sole_half_m[1],
                                  PIVOT_SHARE * self.mass * gravity, external_force_s,
-                                 self.mass])  # fmt: skip  # fmt: skip
+                                 self.mass])  # fmt: skip
 
     def reset(self, foot_left: _FloatArray, foot_right: _FloatArray) -> None:
         """Start at rest with both feet down at the plan's first foot positions.

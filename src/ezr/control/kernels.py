@@ -356,8 +356,10 @@ def feedback(
 ) -> None:  # pragma: no cover - compiled
     """DCM feedback, the CoM correction and the foot heights of tick ``k``.
 
-    ``gains``: k, k_i, max CoM offset, force gain, force recovery time, max height
-    offset, swing gain, dt, ω, landing time constant, landing speed limit;
+    The corrected ZMP is clamped to the support soles at their estimated centers
+    (``sole_est``) and headings (``sole_yaw``). ``gains``: k, k_i, max CoM offset, force
+    gain, force recovery time, max height offset, swing gain, dt, ω, landing time
+    constant, landing speed limit;
     ``clearance`` the landing clearance per tick [m]. ``state`` (the
     ``S_*`` slots) is updated; outputs: ``desired`` (the corrected ZMP), ``com_cmd``
     (the commanded CoM) and ``soles`` (the commanded sole centers, left and right).
@@ -452,7 +454,8 @@ def foot_damping(
     its sole's measured rotation (``sole_tilt``): when the support foot rolls onto an
     edge the whole robot turns with it, and the swing foot would land on its own edge.
     Any other foot (with a levelling gain of 0, one in the air too) lets its offset
-    decay, ``δθ̇ = -δθ / T``.
+    decay, ``δθ̇ = -δθ / T``. In double support each foot's share of the ZMP correction
+    is kept inside its sole, turned by its heading (``sole_yaw``).
     """
     damping, t_rec, max_a, dt, ds_scale = gains[0], gains[1], gains[2], gains[3], gains[4]
     k_level = gains[5]
