@@ -605,31 +605,43 @@ def test_phase_timing_table() -> None:
     np.testing.assert_allclose(table[:, 3], [1, 1, 0, 0, 0, 1, 0, 0, 0.5, 0.5, 0.5])
 
 
-def test_step_adjustment_moves_the_foot_smoothly_and_keeps_the_plan_consistent() -> None:
+def _pushed_step(
+    support: np.ndarray,  # type: ignore[type-arg]
+    ds_cap: float,
+    shifted: bool = True,
+) -> tuple[np.ndarray, list]:  # type: ignore[type-arg]
+    """The step adjustment on a synthetic walk: the DCM 30 mm to the left of the
+    (shifted, or with ``shifted`` false the unshifted) plan from mid single support on
+    the right foot (ticks 400-600) to touch-down, on it elsewhere. Returns the feet's
+    offsets per tick and the shifted plan (DCM, ZMP, CoM, left and right feet)."""
     from ezr.control.dcm import phase_timing
     from ezr.control.kernels import T_FOOT, T_SIZE, T_SUPPORT, step_adjust
 
     dt, omega = 0.001, 4.1
-    support = np.array([0] * 200 + [2] * 400 + [0] * 200 + [1] * 400 + [0] * 300)
     n = support.size
     timing = phase_timing(support, dt)
     zeros2, zeros3 = np.zeros((n, 2)), np.zeros((n, 3))
     left = np.tile([0.0, 0.08, 0.0], (n, 1))
     right = np.tile([0.0, -0.08, 0.0], (n, 1))
     soles = np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]])
-    gains = np.array([omega, dt, 0.08, 0.02, 0.02, 0.5, 0.1, 0.005])
+    gains = np.array([omega, dt, 0.08, 0.02, 0.02, 0.5, 0.1, 0.005, ds_cap])
     state = np.zeros(T_SIZE)
     state[T_SUPPORT] = -1.0
     out = [np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 3)), left.copy(), right.copy()]
     feet = np.zeros((n, 2, 2))
     for k in range(n):
-        # The DCM 30 mm to the left of the (shifted) plan from mid single support on the
-        # right foot to touch-down, on it elsewhere.
-        dcm = out[0][k - 1].copy() if k else np.zeros(2)
+        dcm = out[0][k - 1].copy() if k and shifted else np.zeros(2)
         dcm[1] += 0.03 if 400 <= k < 600 else 0.0
         step_adjust(k, int(support[k]), dcm, soles, zeros2, zeros2, zeros3, left, right,
                     timing, np.array([0.095, 0.045]), gains, state, *out)  # fmt: skip
         feet[k] = state[T_FOOT : T_FOOT + 4].reshape(2, 2)
+    return feet, out
+
+
+def test_step_adjustment_moves_the_foot_smoothly_and_keeps_the_plan_consistent() -> None:
+    dt, omega = 0.001, 4.1
+    support = np.array([0] * 200 + [2] * 400 + [0] * 200 + [1] * 400 + [0] * 300)
+    feet, out = _pushed_step(support, 0.2)
     plan_dcm, plan_zmp, plan_com = out[0], out[1], out[2]
     landed = feet[600, 0, 1]
     assert 0.02 < landed <= 0.08  # the left foot lands further left, within the limit
@@ -647,6 +659,20 @@ def test_step_adjustment_moves_the_foot_smoothly_and_keeps_the_plan_consistent()
                                (omega * (xi - p))[frozen][1:-1], atol=2e-3)  # fmt: skip
     np.testing.assert_allclose(np.gradient(c, dt)[frozen], (omega * (xi - c))[frozen], atol=2e-3)
     assert p[1100] == pytest.approx(landed)  # the ZMP plan moved with the foot
+
+
+def test_the_last_step_counts_its_share_over_a_walking_double_support() -> None:
+    # A DCM error of 30 mm before the walk's last, 1.5 s double support: the DCM takes
+    # a sixth of a step by touch-down over its slow ramp (over a 0.2 s one: 0.68), so the
+    # step counted over it alone saturates (8 cm); counted over the walking double
+    # support's 0.2 s it is the step a walking double support gets. The last double
+    # support has the time to leave the rest to the ankles.
+    walking = np.array([0] * 200 + [2] * 400 + [0] * 200 + [1] * 400 + [0] * 300)
+    last = np.array([0] * 200 + [2] * 400 + [0] * 1500)
+    step = _pushed_step(walking, 0.2, shifted=False)[0][600, 0, 1]
+    assert 0.02 < step < 0.05
+    assert _pushed_step(last, 0.2, shifted=False)[0][600, 0, 1] == pytest.approx(step, abs=1e-12)
+    assert _pushed_step(last, np.inf, shifted=False)[0][600, 0, 1] == pytest.approx(0.08)
 
 
 @pytest.fixture(scope="module")

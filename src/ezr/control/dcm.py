@@ -10,7 +10,10 @@ Every 1 ms control tick, from a :class:`~ezr.control.records.SensorRecord` only:
    room ``r`` from the planned ZMP to the sole's edge. What is left past a dead band
    moves the landing foot by ``Δ = excess / β`` (``β``: the share of a ZMP step the DCM
    has taken at touch-down when the ZMP ramps over to the new foot through the next
-   double support), within ``step_max_m`` (``step_inward_m`` toward the support foot),
+   double support, or through a walking step's when the next is longer: the walk's last
+   double support has the time to leave the rest to the ankles, and over its 1.5 s
+   ramp, ``β`` 0.16, a 6-9 cm error had sent the last step 18 cm back and the feet slid
+   apart), within ``step_max_m`` (``step_inward_m`` toward the support foot),
    low-pass filtered and fixed ``step_freeze_s`` before touch-down; the swing foot goes
    there by a minimum-jerk path re-planned every tick. The rest of the plan is shifted
    with it: the ZMP by the step (ramped over the double support), the DCM by the offset
@@ -295,9 +298,15 @@ class DcmStabilizer:
                                         p.swing_level_gain_per_s])  # fmt: skip
         self._timing = phase_timing(ref.support, self.dt)
         self._clearance = landing_clearance(self._timing, p.landing_clearance_m)
+        # A step's share at touch-down is counted over a walking double support at most
+        # (one between two single supports); the walk's last is longer (1.5 s here).
+        runs = _phases(np.asarray(ref.support))
+        walking = [(b - a) * self.dt for i, (a, b) in enumerate(runs)
+                   if ref.support[a] == 0 and 0 < i < len(runs) - 1]  # fmt: skip
+        ds_cap = max(walking, default=np.inf)
         self._step_gains = np.array([
             self.omega, self.dt, p.step_max_m, p.step_inward_limit_m,
-            p.step_deadband_m, p.step_ankle_share, p.step_freeze_s, p.step_filter_s,
+            p.step_deadband_m, p.step_ankle_share, p.step_freeze_s, p.step_filter_s, ds_cap,
         ])  # fmt: skip
         self.step_state = np.zeros(T_SIZE)  # kernels.T_*
         self.step_state[T_SUPPORT] = -1.0

@@ -558,12 +558,14 @@ def step_adjust(
 
     ``gains``: ω, dt, largest forward/backward and outward adjustment, largest inward
     one, dead band, the ankles' share of the sole, the time before touch-down after which
-    the landing spot is fixed, the adjustment's filter time constant. ``state`` (the
+    the landing spot is fixed, the adjustment's filter time constant, the longest double
+    support the step's share ``β`` is counted over [s]. ``state`` (the
     ``T_*`` slots) is updated; row ``k`` of the ``out_*`` arrays gets the plan shifted by
     the adjustments so far (see :mod:`ezr.control.dcm`).
     """
     om, dt, max_step, max_in, dead, share, freeze, tau = (
         gains[0], gains[1], gains[2], gains[3], gains[4], gains[5], gains[6], gains[7])  # fmt: skip
+    ds_cap = gains[8]
     elapsed, length = timing[k, P_ELAPSED], timing[k, P_LENGTH]
     if support != int(state[T_SUPPORT]):  # a phase begins
         if support != 0:  # single support: the plan so far is the stance foot's offset
@@ -587,7 +589,10 @@ def step_adjust(
         weight = _dcm_share(om, next_ds, -left)  # the DCM's share of the step now
         if left > freeze:
             grow = math.exp(om * left)
-            beta = weight / math.exp(-om * left)  # ... and at touch-down
+            # ... and at touch-down, over a walking step's double support at most: the
+            # walk's last, longer one has the time to leave the rest to the ankles.
+            counted = _dcm_share(om, min(next_ds, ds_cap), -left)
+            beta = counted / math.exp(-om * left)
             outward = 1.0 if swing == 0 else -1.0
             for a in range(2):
                 e = dcm[a] - dcm_ref[k, a] - state[T_FROM + a]
