@@ -254,6 +254,21 @@ def _cross(o: _FloatArray, a: _FloatArray, b: _FloatArray) -> float:  # pragma: 
 
 
 @numba.njit(cache=True)
+def _in_sole(
+    cx: float, cy: float, dx: float, dy: float, yaw: float, hx: float, hy: float
+) -> tuple[float, float]:  # pragma: no cover - compiled
+    """The point of a level sole box nearest ``(cx + dx, cy + dy)``.
+
+    The box is centered at ``(cx, cy)``, of half length ``hx`` and half width ``hy``,
+    turned by ``yaw`` about the vertical: the offset is clipped in the sole's axes.
+    """
+    c, s = math.cos(yaw), math.sin(yaw)
+    u = min(max(c * dx + s * dy, -hx), hx)
+    v = min(max(-s * dx + c * dy, -hy), hy)
+    return cx + c * u - s * v, cy + s * u + c * v
+
+
+@numba.njit(cache=True)
 def clamp(
     point: _FloatArray,
     centers: _FloatArray,
@@ -269,12 +284,8 @@ def clamp(
     out = np.empty(2)
     if support != 0:
         f = 0 if support == 1 else 1
-        c, s = math.cos(yaw[f]), math.sin(yaw[f])
-        dx, dy = point[0] - centers[f, 0], point[1] - centers[f, 1]
-        u = min(max(c * dx + s * dy, -half[0]), half[0])  # in the sole's axes
-        v = min(max(-s * dx + c * dy, -half[1]), half[1])
-        out[0] = centers[f, 0] + c * u - s * v
-        out[1] = centers[f, 1] + s * u + c * v
+        out[0], out[1] = _in_sole(centers[f, 0], centers[f, 1], point[0] - centers[f, 0],
+                                  point[1] - centers[f, 1], yaw[f], half[0], half[1])  # fmt: skip
         return out
     corners = np.empty((8, 2))
     n = 0
@@ -472,11 +483,8 @@ def foot_damping(
         elif contact[i] and supports:
             cx, cy = sole_est[i, 0], sole_est[i, 1]
             if support == 0:  # each foot takes the correction's shift
-                dx, dy = desired[0] - zmp_ref[k, 0], desired[1] - zmp_ref[k, 1]
-                c, s = math.cos(sole_yaw[i]), math.sin(sole_yaw[i])
-                u = min(max(c * dx + s * dy, -shrunk[0]), shrunk[0])  # in the sole's axes
-                v = min(max(-s * dx + c * dy, -shrunk[1]), shrunk[1])
-                tx, ty = cx + c * u - s * v, cy + s * u + c * v
+                tx, ty = _in_sole(cx, cy, desired[0] - zmp_ref[k, 0], desired[1] - zmp_ref[k, 1],
+                                  sole_yaw[i], shrunk[0], shrunk[1])  # fmt: skip
             else:
                 tx, ty = desired[0], desired[1]
             fz = normal_force[i]
@@ -591,7 +599,7 @@ def step_adjust(
             grow = math.exp(om * left)
             # ... and at touch-down, over a walking step's double support at most: the
             # walk's last, longer one has the time to leave the rest to the ankles.
-            counted = _dcm_share(om, min(next_ds, ds_cap), -left)
+            counted = weight if next_ds <= ds_cap else _dcm_share(om, ds_cap, -left)
             beta = counted / math.exp(-om * left)
             outward = 1.0 if swing == 0 else -1.0
             for a in range(2):
