@@ -11,7 +11,7 @@ import argparse
 import os
 import time
 
-from ezr import Config, plan
+from ezr import plan, robots
 from ezr.pipeline import multibody_check
 from ezr.robots import robot_names
 from ezr.robots.model import load_model
@@ -30,7 +30,7 @@ def main() -> None:
     print("|---" * 14 + "|")
     for name in robot_names():
         for mode in args.modes:
-            config = Config.for_robot(name).replace(
+            config = robots.config(name).replace(
                 gait={"steps": args.steps}, planner={"iamr_mode": mode}
             )
             g = config.gait

@@ -7,10 +7,11 @@ import sys
 import numpy as np
 import pytest
 
+from ezr import robots
 from ezr.cli import main
 from ezr.config_file import config_from_dict
 from ezr.errors import ConfigError
-from ezr.params import Config, model_robot_params
+from ezr.params import Config, RobotParams
 from ezr.robots import ROBOTS, get_robot, robot_names
 from ezr.robots.model import load_model, standing_robot_params
 
@@ -19,7 +20,7 @@ FIGURES_TOL = 1e-9
 
 @pytest.mark.parametrize("name", sorted(ROBOTS))
 def test_stored_figures_equal_what_mujoco_computes(name):
-    stored = model_robot_params(name)
+    stored = get_robot(name).params()
     computed = standing_robot_params(load_model(robot=name), name)
     for field in dataclasses.fields(stored):
         a, b = getattr(stored, field.name), getattr(computed, field.name)
@@ -27,6 +28,11 @@ def test_stored_figures_equal_what_mujoco_computes(name):
             continue
         np.testing.assert_allclose(a, b, rtol=0, atol=FIGURES_TOL, err_msg=field.name)
     assert stored.name == name
+
+
+def test_default_robot_figures_are_mari3s_stored_ones():
+    # The parameters know no robot: their defaults are MARI-3's figures, copied exactly.
+    assert RobotParams() == get_robot("mari3").params()
 
 
 @pytest.mark.parametrize("name", sorted(ROBOTS))
@@ -60,8 +66,8 @@ def test_robot_name_in_toml_takes_its_figures_and_keys_still_override():
     config = config_from_dict({"robot": {"name": "mari3", "com_height_m": 0.54}})
     assert config.robot.name == "mari3"
     assert config.robot.com_height_m == 0.54
-    assert config.robot.mass_kg == model_robot_params("mari3").mass_kg
-    assert Config.for_robot("mari3") == Config()
+    assert config.robot.mass_kg == get_robot("mari3").params().mass_kg
+    assert robots.config("mari3") == Config()
 
 
 def test_unknown_robot_is_refused_with_the_valid_names(capsys):
@@ -81,7 +87,7 @@ def test_ezr_robots_lists_every_robot_with_its_figures(capsys):
     assert main(["robots"]) == 0
     text = capsys.readouterr().out
     for name in robot_names():
-        figures = model_robot_params(name)
+        figures = get_robot(name).params()
         assert f"{name}: " in text
         assert f"CoM height {figures.com_height_m:.4f} m" in text
 
@@ -109,7 +115,7 @@ def test_fk_of_ik_on_a_planned_walk(name):
 
     from ezr.pipeline import plan_pattern
 
-    config = Config.for_robot(name).replace(gait={"steps": 2, "start_s": 0.3, "stop_s": 0.3})
+    config = robots.config(name).replace(gait={"steps": 2, "start_s": 0.3, "stop_s": 0.3})
     pattern = plan_pattern(config)
     model = load_model(robot=name)
     data = mujoco.MjData(model)
@@ -136,7 +142,7 @@ def test_four_multibody_steps_in_closed_loop_without_a_fall(name):
     from ezr import plan
     from ezr.sim.simulate import simulate
 
-    config = Config.for_robot(name).replace(gait={"steps": 4}, planner={"iamr_mode": "multibody"})
+    config = robots.config(name).replace(gait={"steps": 4}, planner={"iamr_mode": "multibody"})
     result = simulate(plan(config))
     assert not result.fell
     assert result.metrics()["distance_m"] > 2.5 * config.gait.stride_m  # 3 strides planned
@@ -159,7 +165,7 @@ def test_a_missing_robots_extra_says_how_to_install_it(monkeypatch):
     finally:
         model_module._built.cache_clear()
     # The figures are stored: planning needs no model.
-    assert model_robot_params("g1").mass_kg > 30.0
+    assert get_robot("g1").params().mass_kg > 30.0
 
 
 def test_robots_own_stabilizer_gains_reach_their_configs() -> None:
@@ -169,12 +175,12 @@ def test_robots_own_stabilizer_gains_reach_their_configs() -> None:
 
     for name, robot in ROBOTS.items():
         config = config_from_dict({"robot": {"name": name}})
-        assert config == Config.for_robot(name)
+        assert config == robots.config(name)
         for key, value in robot.stabilizer:
             assert getattr(config.stabilizer, key) == value
-    assert Config.for_robot("talos").stabilizer.ankle_damping_nms_per_rad == 1200.0
-    assert Config.for_robot("talos").stabilizer.feedforward
-    assert not Config.for_robot("g1").stabilizer.feedforward
-    assert Config.for_robot("g1").stabilizer.swing_level_gain_per_s == 0.0
-    assert Config.for_robot("mari3").stabilizer.feedforward
-    assert Config.for_robot("mari3").stabilizer == Config().stabilizer
+    assert robots.config("talos").stabilizer.ankle_damping_nms_per_rad == 1200.0
+    assert robots.config("talos").stabilizer.feedforward
+    assert not robots.config("g1").stabilizer.feedforward
+    assert robots.config("g1").stabilizer.swing_level_gain_per_s == 0.0
+    assert robots.config("mari3").stabilizer.feedforward
+    assert robots.config("mari3").stabilizer == Config().stabilizer

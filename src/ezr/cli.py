@@ -17,7 +17,8 @@ from pathlib import Path
 from types import FrameType
 from typing import NoReturn
 
-from ezr import __version__
+from ezr import robots
+from ezr._version import __version__
 from ezr.config_file import load_config
 from ezr.control.params import PROFILES, STABILIZERS
 from ezr.errors import EzrError
@@ -252,11 +253,11 @@ def _build_parser() -> argparse.ArgumentParser:
 
 
 def _config(args: argparse.Namespace) -> Config:
-    base = None if getattr(args, "robot", None) is None else Config.for_robot(args.robot)
+    base = None if getattr(args, "robot", None) is None else robots.config(args.robot)
     config = load_config(args.config, base) if args.config is not None else (base or Config())
     if getattr(args, "robot", None) is not None and config.robot.name != args.robot:
         # --robot wins over a config file's [robot] name, with that robot's figures.
-        config = dataclasses.replace(config, robot=Config.for_robot(args.robot).robot)
+        config = dataclasses.replace(config, robot=robots.get_robot(args.robot).params())
     gait = {}
     if getattr(args, "steps", None) is not None:
         gait["steps"] = args.steps
@@ -359,11 +360,9 @@ def _on_sigterm(signum: int, frame: FrameType | None) -> None:
 
 
 def _cmd_robots(args: argparse.Namespace) -> None:
-    from ezr.params import model_robot_params
-    from ezr.robots import get_robot
-
     for name in robot_names():
-        robot, figures = get_robot(name), model_robot_params(name)
+        robot = robots.get_robot(name)
+        figures = robot.params()
         inertia = figures.inertia
         print(f"{name}: {robot.title}")
         print(

@@ -23,8 +23,8 @@ from ezr.params import (
     RobotParams,
     SimulationParams,
     StabilizerParams,
-    model_robot_params,
 )
+from ezr.robots.registry import get_robot
 
 __all__ = ["config_from_dict", "load_config", "read_toml"]
 
@@ -96,9 +96,9 @@ def config_from_dict(data: Mapping[str, Any], base: Config | None = None) -> Con
         raise ConfigError(f"[robot] name={name!r} has the wrong type: expected a string")
     if base is None:
         # A named robot brings its figures and the default gait scaled to it.
-        base = Config() if name is None else Config.for_robot(name)
+        base = Config() if name is None else get_robot(name).config()
     elif name is not None:
-        base = dataclasses.replace(base, robot=model_robot_params(name))
+        base = dataclasses.replace(base, robot=get_robot(name).params())
     sections: dict[str, Any] = {}
     for section, values in data.items():
         if section not in _SECTIONS:

@@ -8,8 +8,8 @@ Lengths are in metres, times in seconds, masses in kilograms, angles in radians.
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal, get_args
 
@@ -37,7 +37,7 @@ __all__ = [
     "RobotParams",
     "SimulationParams",
     "StabilizerParams",
-    "model_robot_params",
+    "scaled_gait",
 ]
 
 IamrMode = Literal["euler", "euler_inertia_rate", "zero", "multibody"]
@@ -78,24 +78,25 @@ class RobotParams:
             them.
     """
 
+    # The defaults are MARI-3's figures at its ``stand`` keyframe, as MuJoCo computes them
+    # (``robots/models/mari3/figures.json``; a test checks that the two agree).
     mass_kg: float = 40.0
-    com_height_m: float = 0.62
+    com_height_m: float = 0.5554631519255278
     inertia_kgm2: tuple[tuple[float, float, float], ...] = (
-        (2.0, 0.0, 0.0),
-        (0.0, 1.8, 0.0),
-        (0.0, 0.0, 0.4),
+        (3.8299809658840567, 3.903127820947816e-18, 0.27503571146713046),
+        (3.903127820947816e-18, 3.645055902685227, -1.3877787807814457e-17),
+        (0.27503571146713046, -1.3877787807814457e-17, 0.4699549368011706),
     )
     foot_length_m: float = 0.22
     foot_width_m: float = 0.12
     hip_width_m: float = 0.16
-    leg_length_m: float = 0.59
-    com_above_hip_m: float = 0.07
+    leg_length_m: float = 0.5900000000000001
+    com_above_hip_m: float = 0.03046315192552873
     name: str = "mari3"
 
     def __post_init__(self) -> None:
-        from ezr.robots import get_robot
-
-        get_robot(self.name)
+        if not isinstance(self.name, str) or not self.name:
+            raise ConfigError(f"robot name={self.name!r} must be a robot's name (ezr robots)")
         for name, (low, high) in _ROBOT_RANGES.items():
             _check_range(name, getattr(self, name), low, high)
         inertia = np.asarray(self.inertia_kgm2, dtype=float)
@@ -261,15 +262,25 @@ class PlannerParams:
             )
 
 
+def _replace_checked(where: str, params: Any, values: Mapping[str, Any]) -> Any:
+    """``dataclasses.replace`` whose type errors in the checks become a ``ConfigError``."""
+    try:
+        return dataclasses.replace(params, **values)
+    except (TypeError, ValueError, OverflowError) as exc:
+        if isinstance(exc, ConfigError):
+            raise
+        raise ConfigError(f"[{where}] {dict(values)!r} is not valid: {exc}") from None
+
+
 def scaled_gait(robot: RobotParams, reference: RobotParams | None = None) -> GaitParams:
     """The default gait (made for MARI-3) scaled to another robot, Froude-matched.
 
     Lengths (stride, foot height) scale with the leg length ``L``, every duration with
     ``sqrt(L)`` (so that the Froude number v²/(g L) is MARI-3's), rounded to 10 ms; the step width
     is the robot's hip width and the ZMP offsets scale with its foot. The reference is
-    the packaged MARI-3 model.
+    the packaged MARI-3 model (the defaults of :class:`RobotParams`).
     """
-    ref = model_robot_params("mari3") if reference is None else reference
+    ref = RobotParams() if reference is None else reference
     base = GaitParams()
     if robot == ref:
         return base
@@ -293,43 +304,18 @@ def scaled_gait(robot: RobotParams, reference: RobotParams | None = None) -> Gai
     )
 
 
-def model_robot_params(name: str = "mari3") -> RobotParams:
-    """A packaged robot's figures at its standing keyframe, as stored beside its model.
-
-    The figures were computed by MuJoCo (:func:`ezr.robots.model.standing_robot_params`) and are
-    read from the robot's ``figures.json`` (a test checks them against the model), so
-    planning needs no MuJoCo. ``mari3`` is the default robot of :class:`Config`.
-
-    Raises:
-        ConfigError: ``name`` is not a packaged robot.
-    """
-    return _stored_robot_params(name)
-
-
-@functools.cache
-def _stored_robot_params(name: str) -> RobotParams:
-    from ezr.robots import get_robot
-
-    figures = get_robot(name).figures()
-    fields = {f.name for f in dataclasses.fields(RobotParams)} - {"name"}
-    values = {k: figures[k] for k in fields if k in figures}
-    if "inertia_kgm2" in values:
-        values["inertia_kgm2"] = tuple(
-            tuple(float(v) for v in row) for row in values["inertia_kgm2"]
-        )
-    return RobotParams(**values, name=name)
-
-
 @dataclass(frozen=True)
 class Config:
     """Everything a walk needs: robot, gait, planner, and the closed loop's settings.
 
     The closed loop's are the stabilizer and the simulation profile.
     The default robot is the packaged MARI-3-class model, its mass, CoM height and CoM
-    inertia computed by MuJoCo (:func:`model_robot_params`).
+    inertia computed by MuJoCo (:class:`RobotParams`' defaults). Another packaged robot's
+    figures, scaled gait and gains come from its registry entry:
+    ``ezr.robots.config("g1")``.
     """
 
-    robot: RobotParams = field(default_factory=model_robot_params)
+    robot: RobotParams = field(default_factory=RobotParams)
     gait: GaitParams = field(default_factory=GaitParams)
     planner: PlannerParams = field(default_factory=PlannerParams)
     stabilizer: StabilizerParams = field(default_factory=StabilizerParams)
@@ -396,27 +382,34 @@ class Config:
                 f"zmp_y_m < step_width_m / 2 = {g.step_width_m / 2}"
             )
 
-    @classmethod
-    def for_robot(cls, name: str) -> Config:
-        """The built-in defaults for a packaged robot (:mod:`ezr.robots`).
-
-        Its figures, the default gait scaled to it (:func:`scaled_gait`) and its own
-        stabilizer gains, if any (:attr:`ezr.robots.Robot.stabilizer`); ``mari3`` gets the
-        built-in defaults unchanged.
-        """
-        from ezr.robots import get_robot
-
-        robot = model_robot_params(name)
-        gains = dict(get_robot(name).stabilizer)
-        stabilizer = dataclasses.replace(StabilizerParams(), **gains)
-        return cls(robot=robot, gait=scaled_gait(robot), stabilizer=stabilizer)
-
     def replace(self, **sections: Any) -> Config:
-        """Return a copy with fields of sections replaced, e.g. ``gait={"steps": 4}``."""
+        """Return a copy with fields of sections replaced, e.g. ``gait={"steps": 4}``.
+
+        Raises:
+            ConfigError: an unknown section or field, a section that is not a mapping, or
+                a value its parameter class refuses.
+        """
+        names = [f.name for f in dataclasses.fields(self)]
         changes = {}
         for section, values in sections.items():
-            changes[section] = dataclasses.replace(getattr(self, section), **values)
-        return dataclasses.replace(self, **changes)
+            if section not in names:
+                raise ConfigError(
+                    f"unknown section {section!r}: valid sections are {', '.join(names)}"
+                )
+            if not isinstance(values, Mapping):
+                raise ConfigError(
+                    f"section {section}={values!r} must be a mapping of parameters to values"
+                )
+            current = getattr(self, section)
+            fields = {f.name for f in dataclasses.fields(current)}
+            unknown = sorted(str(k) for k in values if k not in fields)
+            if unknown:
+                raise ConfigError(
+                    f"unknown parameter [{section}] {unknown[0]}: valid are "
+                    f"{', '.join(sorted(fields))}"
+                )
+            changes[section] = _replace_checked(section, current, values)
+        return _replace_checked("config", self, changes)
 
     def to_dict(self) -> dict[str, dict[str, Any]]:
         """All parameters as plain data, by section (as written in a TOML file)."""

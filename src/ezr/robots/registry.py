@@ -10,19 +10,24 @@ the stored figures against the model.
 
 Select a robot with ``[robot] name = "mari3"`` in a TOML file (other ``[robot]`` keys
 still override its figures), ``--robot NAME`` on the command line, or
-``Config.for_robot("mari3")``; ``ezr robots`` lists them.
+``ezr.robots.config("mari3")``; ``ezr robots`` lists them. This module is the one step
+by which a robot's figures reach a :class:`~ezr.params.Config` (the parameters know no
+robot); it holds data only and imports no MuJoCo.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import json
 from dataclasses import dataclass
 from importlib import resources
 from typing import Any
 
 from ezr.errors import ConfigError
+from ezr.params import Config, RobotParams, StabilizerParams, scaled_gait
 
-__all__ = ["ROBOTS", "Robot", "get_robot", "robot_names"]
+__all__ = ["ROBOTS", "Robot", "config", "get_robot", "robot_names"]
 
 
 @dataclass(frozen=True)
@@ -80,6 +85,33 @@ class Robot:
         if not isinstance(data, dict):
             raise ConfigError(f"robot {self.name!r}: figures.json must hold an object")
         return data
+
+    def params(self) -> RobotParams:
+        """The planner's figures at standing (:meth:`figures`) as :class:`RobotParams`."""
+        return _stored_params(self.name)
+
+    def config(self) -> Config:
+        """The built-in defaults for this robot: a :class:`~ezr.params.Config`.
+
+        Its figures, the default gait scaled to it (:func:`ezr.params.scaled_gait`) and
+        its own stabilizer gains, if any (:attr:`stabilizer`); ``mari3`` gets the
+        built-in defaults unchanged.
+        """
+        robot = self.params()
+        stabilizer = dataclasses.replace(StabilizerParams(), **dict(self.stabilizer))
+        return Config(robot=robot, gait=scaled_gait(robot), stabilizer=stabilizer)
+
+
+@functools.cache
+def _stored_params(name: str) -> RobotParams:
+    figures = ROBOTS[name].figures()
+    fields = {f.name for f in dataclasses.fields(RobotParams)} - {"name"}
+    values = {k: figures[k] for k in fields if k in figures}
+    if "inertia_kgm2" in values:
+        values["inertia_kgm2"] = tuple(
+            tuple(float(v) for v in row) for row in values["inertia_kgm2"]
+        )
+    return RobotParams(**values, name=name)
 
 
 _MARI3_LEGS = {
@@ -211,3 +243,12 @@ def get_robot(name: str) -> Robot:
             f"robot name={name!r} is not a packaged robot: valid are {', '.join(robot_names())}"
         )
     return ROBOTS[name]
+
+
+def config(name: str) -> Config:
+    """The built-in defaults for the packaged robot ``name`` (:meth:`Robot.config`).
+
+    Raises:
+        ConfigError: no robot of that name; the message lists the valid ones.
+    """
+    return get_robot(name).config()
