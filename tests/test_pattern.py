@@ -92,9 +92,7 @@ def test_feet_flat_on_the_floor_except_the_swing_foot(patterns):
     p = patterns["euler"]
     for foot, swinging in ((p.foot_left, p.support == 2), (p.foot_right, p.support == 1)):
         assert np.all(foot[~swinging, 2] == 0.0)
-        assert foot[swinging, 2].max() == pytest.approx(
-            p.meta["config"]["gait"]["foot_height_m"], rel=1e-3
-        )
+        assert foot[swinging, 2].max() == pytest.approx(p.config.gait.foot_height_m, rel=1e-3)
         # A foot only moves while it swings.
         moving = np.any(np.abs(np.diff(foot, axis=0)) > 0, axis=1)
         assert np.all(swinging[1:][moving] | swinging[:-1][moving])

@@ -16,8 +16,9 @@ from ezr.errors import ConfigError, EzrError
 from ezr.params import Config
 from ezr.pattern import Pattern
 from ezr.pipeline import plan_pattern
+from ezr.report.tables import format_table
 from ezr.sim.simulate import METRIC_KEYS, SimulationResult
-from ezr.workflows import compare, demo, format_table, simulate_pattern_file
+from ezr.workflows import compare, demo, simulate_pattern_file
 
 FIGURES = ("grf.png", "torso.png", "com.png", "zmp.png")
 #: A real figure is much larger than an empty canvas [bytes].

@@ -1,21 +1,29 @@
 """ezr: biped walking patterns by Eulerian ZMP Resolution.
 
-Plan a straight walk whose single supports solve the ZMP equations with the intrinsic
-angular momentum rate change (IAMR) about the CoM (Ugurlu & Kawamura, ICRA 2010), turn
-it into joint motion for a biped (MARI-3-class, Unitree G1, Talos), and check it in
-MuJoCo::
+Plan a walk whose single supports solve the ZMP equations with the intrinsic angular
+momentum rate change (IAMR) about the CoM (Ugurlu & Kawamura, ICRA 2010), turn it into
+joint motion for a biped (MARI-3-class, Unitree G1, Talos), and check it in MuJoCo::
 
-    from ezr import Config, plan
-    pattern = plan(Config().replace(gait={"steps": 6}))
-    pattern.save("out/pattern.npz")
+    from ezr import robots, walk
 
-Planning in a one-body IAMR mode (``euler``, ``euler_inertia_rate``, ``zero``) needs
-numpy, scipy and numba only; the ``multibody`` mode, the robot models, the inverse
-kinematics and the simulation import MuJoCo where they are used.
+    config = robots.config("mari3").replace(gait={"steps": 6})
+    done = walk.run(config)            # plan -> multibody check -> MuJoCo -> metrics
+    print(done.metrics["fell"], done.check["rms_x_m"])
+
+The public names:
+
+* :class:`Config` (and :func:`load_config` for a TOML file), :mod:`ezr.robots`
+  (``robots.config(name)``: a packaged robot's defaults);
+* :func:`plan`: the pattern alone (a one-body IAMR mode needs numpy, scipy and numba
+  only; ``multibody`` adds the robot's model); :class:`Pattern` and
+  :func:`load_pattern`;
+* :mod:`ezr.walk`: one walk end to end (``walk.run``, ``walk.plan``, ``walk.simulate``);
+  :func:`compare`: the same walk in several IAMR modes, written to a folder;
+* the errors, all :class:`EzrError`.
 """
 
-__version__ = "0.1.0"
-
+from ezr import robots, walk
+from ezr._version import __version__
 from ezr.config_file import config_from_dict, load_config
 from ezr.errors import (
     ConfigError,
@@ -28,6 +36,10 @@ from ezr.errors import (
 from ezr.params import IAMR_MODES, Config, GaitParams, PlannerParams, RobotParams
 from ezr.pattern import Pattern
 from ezr.pipeline import plan
+from ezr.workflows import compare
+
+#: Load a ``pattern.npz`` (:meth:`Pattern.load`).
+load_pattern = Pattern.load
 
 __all__ = [
     "IAMR_MODES",
@@ -43,7 +55,11 @@ __all__ = [
     "RobotParams",
     "SimulationError",
     "__version__",
+    "compare",
     "config_from_dict",
     "load_config",
+    "load_pattern",
     "plan",
+    "robots",
+    "walk",
 ]

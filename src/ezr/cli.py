@@ -281,7 +281,8 @@ def _cmd_plan(args: argparse.Namespace) -> None:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> None:
-    from ezr.workflows import format_table, simulate_pattern_file
+    from ezr.report.tables import format_table
+    from ezr.workflows import simulate_pattern_file
 
     metrics = simulate_pattern_file(
         args.pattern, args.out, video=not args.no_video, viewer=args.viewer,
@@ -293,7 +294,8 @@ def _cmd_simulate(args: argparse.Namespace) -> None:
 
 
 def _cmd_compare(args: argparse.Namespace) -> None:
-    from ezr.workflows import compare, format_table
+    from ezr.report.tables import format_table
+    from ezr.workflows import compare
 
     config = _config(args).replace(**_loop_overrides(args))
     metrics = compare(config, args.out, modes=args.modes, video=args.video)

@@ -132,7 +132,6 @@ def plan_multibody(config: Config, model: mujoco.MjModel | None = None) -> Multi
     """
     from ezr.planning.planner import plan, sample_count
     from ezr.robots.centroidal import Centroidal
-    from ezr.robots.ik import reach_hint
     from ezr.robots.leg_ik import make_ik
     from ezr.robots.model import load_model
     from ezr.robots.registry import get_robot
@@ -150,7 +149,7 @@ def plan_multibody(config: Config, model: mujoco.MjModel | None = None) -> Multi
     passes: list[dict[str, Any]] = []
 
     def reach_error(k: int, exc: KinematicsError) -> KinematicsError:
-        hint = reach_hint(config.to_dict())
+        hint = config.reach_hint()
         return KinematicsError(f"{hint}, in pass {k} of the multibody iteration: {exc}")
 
     for k in range(1, planner.multibody_max_iter + 1):

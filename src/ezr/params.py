@@ -411,6 +411,16 @@ class Config:
             changes[section] = _replace_checked(section, current, values)
         return _replace_checked("config", self, changes)
 
+    def reach_hint(self) -> str:
+        """The gait and robot parameters that set the legs' reach, for an IK failure."""
+        gait = self.gait
+        return (
+            f"stride_m={gait.stride_m} is out of reach for the model (the reach is set by "
+            f"stride_m, step_width_m={gait.step_width_m}, foot_height_m="
+            f"{gait.foot_height_m}, zmp_x_m={gait.zmp_x_m}, zmp_y_m={gait.zmp_y_m} and "
+            f"com_height_m={self.robot.com_height_m:.4f})"
+        )
+
     def to_dict(self) -> dict[str, dict[str, Any]]:
         """All parameters as plain data, by section (as written in a TOML file)."""
         out: dict[str, dict[str, Any]] = {}

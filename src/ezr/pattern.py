@@ -15,8 +15,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ezr.errors import PatternError
+from ezr.config_file import config_from_dict
+from ezr.errors import ConfigError, PatternError
 from ezr.io import load_npz, save_npz, write_atomic
+from ezr.params import Config
 
 __all__ = ["SUPPORT_DOUBLE", "SUPPORT_LEFT", "SUPPORT_RIGHT", "Pattern"]
 
@@ -47,6 +49,21 @@ _SHAPES = {
     "iamr": 2,
 }
 _SUPPORT_CODES = (0, 1, 2)
+
+
+def _stored_config(meta: Any) -> Config:
+    """The configuration saved in ``meta["config"]`` (removed from ``meta``)."""
+    if not isinstance(meta, dict):
+        raise PatternError(f"meta must be a JSON object, got {type(meta).__name__}")
+    stored = meta.pop("config", None)
+    if not isinstance(stored, dict):
+        raise PatternError(
+            f"meta config={stored!r:.60} must be an object of configuration sections"
+        )
+    try:
+        return config_from_dict(stored)
+    except ConfigError as exc:
+        raise PatternError(f"meta config: {exc}") from None
 
 
 def _check_array(name: str, value: Any, shape: tuple[int | None, ...] | None) -> int:
@@ -82,7 +99,10 @@ class Pattern:
         iamr: (N, 2) IAMR (L̇x, L̇y) about the CoM used by the planner [N·m] (0 in
             double support, where the planning model is a point mass).
         meta: version, ``iamr_mode``, ``dt``, ``gravity``, ``mass``, ``com_height``,
-            ``inertia_init``, ``phases`` and the full ``config``.
+            ``inertia_init``, ``steps`` and ``phases`` (and ``multibody``, the record of
+            the ``multibody`` iteration).
+        config: every parameter the walk was planned with (saved as ``meta["config"]``
+            in ``pattern.npz``).
         q: (N, 13) joint angles in model order [rad], once inverse kinematics has run.
         joint_names: (13,) joint names in model order.
         base_pos: (N, 3) pelvis position [m].
@@ -100,6 +120,7 @@ class Pattern:
     support: NDArray[np.int64]
     iamr: NDArray[np.float64]
     meta: dict[str, Any]
+    config: Config
     q: NDArray[np.float64] | None = None
     joint_names: NDArray[np.str_] | None = None
     base_pos: NDArray[np.float64] | None = None
@@ -116,10 +137,8 @@ class Pattern:
 
     @property
     def robot(self) -> str:
-        """The packaged robot the pattern was planned for (``mari3`` for older files)."""
-        config = self.meta.get("config", {})
-        robot = config.get("robot", {}) if isinstance(config, dict) else {}
-        return str(robot.get("name", "mari3")) if isinstance(robot, dict) else "mari3"
+        """The packaged robot the pattern was planned for."""
+        return self.config.robot.name
 
     @property
     def dt(self) -> float:
@@ -154,7 +173,8 @@ class Pattern:
 
     def save(self, path: str | Path) -> Path:
         """Write ``pattern.npz`` (atomically) and return its path."""
-        return save_npz(path, self.arrays(), json.dumps(self.meta, sort_keys=True))
+        meta = {**self.meta, "config": self.config.to_dict()}
+        return save_npz(path, self.arrays(), json.dumps(meta, sort_keys=True))
 
     def save_csv(self, path: str | Path) -> Path:
         """Write the sampled pattern as CSV with a header row (atomically)."""
@@ -193,8 +213,9 @@ class Pattern:
         arrays, meta = load_npz(path, "pattern", _REQUIRED)
         fields: dict[str, Any] = {k: arrays.pop(k) for k in _REQUIRED}
         joints: dict[str, Any] = {k: arrays.pop(k, None) for k in _JOINTS}
-        pattern = cls(**fields, meta=meta, **joints, extra=arrays)
         try:
+            config = _stored_config(meta)
+            pattern = cls(**fields, meta=meta, config=config, **joints, extra=arrays)
             pattern.validate()
         except PatternError as exc:
             raise PatternError(f"pattern file {str(path)!r}: {exc}") from None

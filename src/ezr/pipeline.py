@@ -42,7 +42,6 @@ def add_joints(pattern: Pattern, model: mujoco.MjModel | None = None) -> Pattern
             parameters that set the reach (stride, step width, CoM height) and the sample.
     """
     from ezr.errors import KinematicsError
-    from ezr.robots.ik import reach_hint
     from ezr.robots.leg_ik import make_ik
     from ezr.robots.model import load_model
     from ezr.robots.registry import get_robot
@@ -53,7 +52,7 @@ def add_joints(pattern: Pattern, model: mujoco.MjModel | None = None) -> Pattern
             pattern.t, pattern.com_pos, pattern.foot_left, pattern.foot_right
         )
     except KinematicsError as exc:
-        raise KinematicsError(f"{reach_hint(pattern.meta['config'])}: {exc}") from exc
+        raise KinematicsError(f"{pattern.config.reach_hint()}: {exc}") from exc
     names = get_robot(pattern.robot).joint_names
     return pattern.with_joints(result.q, names, result.base_pos, result.base_quat)
 
@@ -98,12 +97,12 @@ def multibody_check(
             support_labels(pattern.support),
         )
     except NoZmpError as exc:
-        gait = pattern.meta["config"]["gait"]
+        gait = pattern.config.gait
         raise ConfigError(
             f"the planned motion is not realizable on the floor ({exc}); its accelerations "
-            f"are set by swing_rise_s={gait['swing_rise_s']}, foot_height_m="
-            f"{gait['foot_height_m']}, single_support_s={gait['single_support_s']}, "
-            f"double_support_s={gait['double_support_s']} and stride_m={gait['stride_m']}: "
+            f"are set by swing_rise_s={gait.swing_rise_s}, foot_height_m="
+            f"{gait.foot_height_m}, single_support_s={gait.single_support_s}, "
+            f"double_support_s={gait.double_support_s} and stride_m={gait.stride_m}: "
             "make the swing slower or lower"
         ) from exc
     single = pattern.support != SUPPORT_DOUBLE
@@ -154,8 +153,8 @@ def support_margin(pattern: Pattern, zmp: NDArray[np.float64]) -> NDArray[np.flo
     """
     from ezr.sim.simulate import signed_distance_to_polygon, support_polygons
 
-    robot = pattern.meta["config"]["robot"]
-    half = np.array([robot["foot_length_m"], robot["foot_width_m"]]) / 2
+    robot = pattern.config.robot
+    half = np.array([robot.foot_length_m, robot.foot_width_m]) / 2
     signs = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
 
     def rect(sole: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -1,11 +1,13 @@
-"""End-to-end simulation jobs behind ``ezr simulate``, ``ezr compare`` and ``ezr demo``.
+"""The jobs behind ``ezr simulate``, ``ezr compare`` and ``ezr demo``: which walks, which files.
 
-Each job writes its outputs through :func:`ezr.io.staged_directory`: files appear in the
-output folder only once the whole job has succeeded.
+Each walk runs through :mod:`ezr.walk` (plan → check → simulate → measure); these jobs
+choose the walks and write their outputs through :func:`ezr.io.staged_directory`: files
+appear in the output folder only once the whole job has succeeded.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import sys
 import time
@@ -13,53 +15,15 @@ from collections.abc import Callable, Collection, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from ezr.errors import EzrError
+import ezr.walk as walk
+from ezr.errors import ConfigError, EzrError
 from ezr.io import staged_directory, write_json
 from ezr.params import IAMR_MODES, Config
 from ezr.pattern import Pattern
+from ezr.report.tables import format_table
+from ezr.robots.registry import get_robot
 
-__all__ = [
-    "COMPARE_MODES",
-    "PLAN_ROWS",
-    "SUMMARY_ROWS",
-    "compare",
-    "demo",
-    "format_table",
-    "make_stabilizer",
-    "simulate_pattern_file",
-]
-
-#: The figures of merit shown by :func:`format_table`: key, label, unit, scale, format.
-SUMMARY_ROWS: tuple[tuple[str, str, str, float, str], ...] = (
-    ("fell", "fell", "", 1.0, ""),
-    ("time_walked_s", "time walked", "s", 1.0, ".2f"),
-    ("distance_m", "distance (CoM x)", "m", 1.0, ".3f"),
-    ("mean_speed_mps", "mean speed", "m/s", 1.0, ".3f"),
-    ("zmp_inside_support_ratio", "ZMP inside support polygon", "%", 100.0, ".1f"),
-    ("zmp_on_edge_ratio", "ZMP on polygon edge (tipping)", "%", 100.0, ".1f"),
-    ("zmp_min_margin_m", "ZMP min margin", "mm", 1000.0, ".1f"),
-    ("swing_contact_ratio", "swing foot on the floor", "%", 100.0, ".1f"),
-    ("torso_roll_pp_deg", "torso roll p-p (steady)", "deg", 1.0, ".2f"),
-    ("torso_pitch_pp_deg", "torso pitch p-p (steady)", "deg", 1.0, ".2f"),
-    ("torso_roll_max_deg", "torso |roll| max", "deg", 1.0, ".2f"),
-    ("torso_pitch_max_deg", "torso |pitch| max", "deg", 1.0, ".2f"),
-    ("torso_yaw_max_deg", "torso |yaw| max (heading)", "deg", 1.0, ".1f"),
-    ("com_rms_error_m", "CoM RMS error (horizontal)", "mm", 1000.0, ".1f"),
-    ("slip_max_m", "max foot slip", "mm", 1000.0, ".1f"),
-    ("foot_tilt_max_deg", "support foot tilt max", "deg", 1.0, ".2f"),
-    ("airborne_s", "both feet off the floor", "ms", 1000.0, ".0f"),
-    ("normal_force_peak_ratio", "floor normal force peak", "× weight", 1.0, ".2f"),
-)
-
-#: Rows of :func:`format_table` from the plan's multibody check: key, label, axis.
-PLAN_ROWS: tuple[tuple[str, str, int], ...] = (
-    ("rms_x_m", "plan: multibody ZMP error RMS x [mm]", 0),
-    ("rms_y_m", "plan: multibody ZMP error RMS y [mm]", 0),
-    ("max_x_m", "plan: multibody ZMP error max x [mm]", 0),
-    ("double_support_margin_min_m", "plan: double-support ZMP margin [mm]", 0),
-    ("iamr_correlation", "plan: IAMR vs robot L̇x, correlation", 0),
-    ("iamr_correlation", "plan: IAMR vs robot L̇y, correlation", 1),
-)
+__all__ = ["COMPARE_MODES", "compare", "demo", "simulate_pattern_file"]
 
 #: The IAMR modes :func:`compare` and :func:`demo` show by default: the paper's, its
 #: baseline, and the plan consistent with the whole robot.
@@ -67,74 +31,6 @@ COMPARE_MODES: tuple[str, ...] = ("euler", "zero", "multibody")
 
 #: ``progress(fraction_done, what)``, fraction in [0, 1].
 JobProgress = Callable[[float, str], None]
-
-
-def _cell(value: Any, scale: float, fmt: str) -> str:
-    if value is None:
-        return "n/a"
-    if isinstance(value, bool):
-        return "yes" if value else "no"
-    if isinstance(value, int | float):
-        return format(float(value) * scale, fmt) if fmt else str(value)
-    return str(value)
-
-
-def format_table(
-    metrics_by_mode: Mapping[str, Mapping[str, Any]], *, markdown: bool = False
-) -> str:
-    """A table of the main metrics, one column per IAMR mode.
-
-    Args:
-        metrics_by_mode: ``{mode: SimulationResult.metrics()}``.
-        markdown: a Markdown table instead of aligned plain text.
-
-    Returns:
-        The table, without a trailing newline.
-    """
-    modes = list(metrics_by_mode)
-    header = ["metric", *modes]
-    rows = []
-    for key, label, unit, scale, fmt in SUMMARY_ROWS:
-        name = f"{label} [{unit}]" if unit else label
-        cells = [_cell(metrics_by_mode[m].get(key), scale, fmt) for m in modes]
-        if key == "fell":
-            cells = [
-                c + (f" (t={metrics_by_mode[m]['fall_time_s']:.2f} s)" if c == "yes" else "")
-                for c, m in zip(cells, modes, strict=True)
-            ]
-        rows.append([name, *cells])
-    for key, label, axis in PLAN_ROWS:
-        cells = []
-        for m in modes:
-            value = metrics_by_mode[m].get("multibody_zmp", {}).get(key)
-            if isinstance(value, list):
-                value = value[axis]
-            if value is None:
-                cells.append("n/a")
-            elif key.endswith("_m"):
-                cells.append(f"{value * 1000:.2f}")
-            else:
-                cells.append(f"{value:+.3f}")
-        if any(c != "n/a" for c in cells):
-            rows.append([label, *cells])
-    stabilizers = [str(metrics_by_mode[m].get("stabilizer")) for m in modes]
-    rows.append(["stabilizer", *("none" if s == "None" else s for s in stabilizers)])
-    rows.append(["profile", *(str(metrics_by_mode[m].get("profile", "ideal")) for m in modes)])
-    rows.append(["steps", *(_cell(metrics_by_mode[m].get("steps"), 1.0, "") for m in modes)])
-    if markdown:
-        lines = [
-            "| " + " | ".join(header) + " |",
-            "|" + "|".join(["---"] + [":-:"] * len(modes)) + "|",
-        ]
-        lines += ["| " + " | ".join(r) + " |" for r in rows]
-        return "\n".join(lines)
-    widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
-    fmt_row = "  ".join(
-        f"{{:<{widths[0]}}}" if i == 0 else f"{{:>{w}}}" for i, w in enumerate(widths)
-    )
-    lines = [fmt_row.format(*header), "  ".join("-" * w for w in widths)]
-    lines += [fmt_row.format(*r) for r in rows]
-    return "\n".join(lines)
 
 
 def _write_run(result: Any, folder: Path, extra: Mapping[str, Any] | None = None) -> dict[str, Any]:
@@ -151,6 +47,22 @@ def _write_run(result: Any, folder: Path, extra: Mapping[str, Any] | None = None
     write_json(folder / "metrics.json", metrics)
     plot_simulation(result, folder)
     return metrics
+
+
+def _planned_check(out_dir: Path) -> dict[str, Any]:
+    """What ``ezr plan`` measured (the multibody ZMP) in ``out_dir/metrics.json``, if any."""
+    previous = out_dir / "metrics.json"
+    if not previous.is_file():
+        return {}
+    try:
+        stored = json.loads(previous.read_text())
+    except (OSError, ValueError):
+        return {}
+    return (
+        {k: v for k, v in stored.items() if k == "multibody_zmp"}
+        if isinstance(stored, dict)
+        else {}
+    )
 
 
 def simulate_pattern_file(
@@ -172,7 +84,7 @@ def simulate_pattern_file(
     replace some of them (``{"stabilizer": {"type": "dcm"}}``).
 
     Returns:
-        The metrics (:meth:`ezr.sim.simulate.SimulationResult.metrics`).
+        The metrics (:meth:`ezr.sim.result.SimulationResult.metrics`).
 
     Raises:
         EzrError: the pattern cannot be read or has no joint angles.
@@ -186,61 +98,37 @@ def simulate_pattern_file(
             f"pattern file {str(pattern_path)!r} has no joint angles (q): run `ezr plan` first "
             "to compute them by inverse kinematics"
         )
-    # Keep what `ezr plan` measured (the multibody ZMP) when simulating into its folder.
-    previous = Path(out_dir) / "metrics.json"
-    planned: dict[str, Any] = {}
-    if previous.is_file():
-        try:
-            planned = {k: v for k, v in json.loads(previous.read_text()).items()
-                       if k == "multibody_zmp"}  # fmt: skip
-        except (OSError, ValueError):
-            planned = {}
-    if config is None:
-        from ezr.config_file import config_from_dict
-
-        stored = pattern.meta.get("config", {})
-        config = config_from_dict(
-            {k: v for k, v in stored.items() if k in ("stabilizer", "simulation")}
-        )
-    config = config.replace(robot={"name": pattern.robot}, **(overrides or {}))
+    planned = _planned_check(Path(out_dir))  # kept when simulating into `ezr plan`'s folder
+    loop = pattern.config if config is None else config
+    loop = dataclasses.replace(
+        pattern.config, stabilizer=loop.stabilizer, simulation=loop.simulation
+    ).replace(**(overrides or {}))
     with staged_directory(out_dir) as stage:
-        result = _simulate(pattern, config, video_path=stage / "walk.mp4" if video else None)
+        video_path = stage / "walk.mp4" if video else None
+        result, _ = walk.simulate(pattern, loop, video_path=video_path)
         metrics = _write_run(result, stage, planned)
     if viewer:
         view(pattern)
     return metrics
 
 
-def _simulate(pattern: Pattern, config: Config, **kwargs: Any) -> Any:
-    """:func:`ezr.sim.simulate.simulate` with ``config``'s stabilizer and profile."""
-    from ezr.sim.simulate import simulate
-
-    return simulate(
-        pattern,
-        stabilizer=make_stabilizer(config),
-        profile=config.simulation.profile,
-        seed=config.simulation.seed,
-        **kwargs,
-    )
-
-
-def make_stabilizer(config: Config, model: Any = None) -> Any:
-    """The stabilizer ``config.stabilizer`` asks for (None for ``type = "none"``).
-
-    ``model`` is the controller's model of the robot (the bare planning model, loaded
-    when omitted).
-    """
-    if config.stabilizer.type == "none":
-        return None
-    from ezr.control.dcm import DcmStabilizer
-
-    return DcmStabilizer(config.stabilizer, robot=config.robot.name, model=model)
-
-
 def _video_modes(video: bool | Collection[str], modes: Sequence[str]) -> set[str]:
     if isinstance(video, bool):
         return set(modes) if video else set()
     return set(video)
+
+
+def _check_modes(modes: Sequence[str], stabilized: Sequence[str]) -> None:
+    if not modes:
+        raise ConfigError("modes=() is empty: give at least one IAMR mode")
+    unknown = [m for m in modes if m not in IAMR_MODES]
+    if unknown:
+        raise ConfigError(f"modes={unknown} unknown: valid are {', '.join(IAMR_MODES)}")
+    if len(set(modes)) != len(modes):
+        raise ConfigError(f"modes={list(modes)} has duplicates")
+    unknown = [m for m in stabilized if m not in modes]
+    if unknown:
+        raise ConfigError(f"stabilized={unknown} are not among modes={list(modes)}")
 
 
 def compare(
@@ -279,68 +167,71 @@ def compare(
         ConfigError: an unknown mode.
         EzrError: planning or simulation failed.
     """
-    from ezr.errors import ConfigError
-    from ezr.pipeline import plan_and_check
-    from ezr.report.outputs import write_pattern_outputs
     from ezr.report.sim_plots import plot_iamr_compare, plot_step_traces, plot_torso_compare
 
     modes = list(modes)
-    if not modes:
-        raise ConfigError("modes=() is empty: give at least one IAMR mode")
-    unknown = [m for m in modes if m not in IAMR_MODES]
-    if unknown:
-        raise ConfigError(f"modes={unknown} unknown: valid are {', '.join(IAMR_MODES)}")
-    if len(set(modes)) != len(modes):
-        raise ConfigError(f"modes={modes} has duplicates")
+    _check_modes(modes, stabilized)
     config = Config() if config is None else config
-    filmed = _video_modes(video, modes)
-    unknown = [m for m in stabilized if m not in modes]
-    if unknown:
-        raise ConfigError(f"stabilized={unknown} are not among modes={modes}")
-
     runs = [(mode, mode, config) for mode in modes]
     dcm = config.replace(stabilizer={"type": "dcm"})
     runs += [(f"{mode}+dcm", mode, dcm) for mode in stabilized]
-    share = 1.0 / len(runs)
-
-    def report(i: int, within: float, what: str) -> None:
-        if progress is not None:
-            progress(min(1.0, (i + within) * share), what)
-
-    results: dict[str, Any] = {}
-    patterns: dict[str, Pattern] = {}
-    metrics: dict[str, dict[str, Any]] = {}
+    job = _Compare(config, _video_modes(video, modes), progress, len(runs))
     with staged_directory(out_dir) as stage:
         for i, (label, mode, run_config) in enumerate(runs):
-            report(i, 0.0, f"{label}: planning")
-            folder = stage / label
-            if mode in patterns:  # a '+dcm' run: the plan (and its files) are the mode's
-                pattern, checked = patterns[mode], metrics[mode]["multibody_zmp"]
-            else:
-                pattern, multibody = plan_and_check(config.replace(planner={"iamr_mode": mode}))
-                checked = multibody[mode]
-                write_pattern_outputs(pattern, folder)
+            job.run(i, label, mode, run_config, stage / label)
+        plot_torso_compare(job.results, stage / "torso_compare.png")
+        plot_iamr_compare({m: p.pattern for m, p in job.planned.items()},
+                          stage / "iamr_compare.png")  # fmt: skip
+        plot_step_traces(job.results, stage / "steps.png")
+        write_json(stage / "metrics.json", job.metrics)
+        (stage / "comparison.md").write_text(_comparison_md(job.metrics, config), encoding="utf-8")
+        job.report(len(runs), 0.0, "done")
+    return job.metrics
 
-            def sim_progress(done: float, total: float, i: int = i, label: str = label) -> None:
-                report(i, 0.1 + 0.7 * done / max(total, 1e-12), f"{label}: simulating")
 
-            result = _simulate(
-                pattern,
-                run_config,
-                video_path=folder / "walk.mp4" if label in filmed else None,
-                progress=sim_progress,
-            )
-            report(i, 0.8, f"{label}: writing")
-            metrics[label] = _write_run(result, folder, {"multibody_zmp": checked})
-            results[label] = result
-            patterns.setdefault(mode, pattern)
-        plot_torso_compare(results, stage / "torso_compare.png")
-        plot_iamr_compare(patterns, stage / "iamr_compare.png")
-        plot_step_traces(results, stage / "steps.png")
-        write_json(stage / "metrics.json", metrics)
-        (stage / "comparison.md").write_text(_comparison_md(metrics, config), encoding="utf-8")
-        report(len(runs), 0.0, "done")
-    return metrics
+class _Compare:
+    """The walks of one :func:`compare`: each mode planned once, every run simulated."""
+
+    def __init__(
+        self, config: Config, filmed: set[str], progress: JobProgress | None, runs: int
+    ) -> None:
+        self.robot = walk.models(config.robot.name)
+        self.config = config
+        self.filmed = filmed
+        self.progress = progress
+        self.share = 1.0 / runs
+        self.planned: dict[str, walk.Planned] = {}
+        self.results: dict[str, Any] = {}
+        self.metrics: dict[str, dict[str, Any]] = {}
+
+    def report(self, i: int, within: float, what: str) -> None:
+        if self.progress is not None:
+            self.progress(min(1.0, (i + within) * self.share), what)
+
+    def run(self, i: int, label: str, mode: str, run_config: Config, folder: Path) -> None:
+        """Plan ``mode`` (once: a '+dcm' run reuses the mode's plan) and simulate it."""
+        from ezr.report.outputs import write_pattern_outputs
+
+        self.report(i, 0.0, f"{label}: planning")
+        planned = self.planned.get(mode)
+        if planned is None:
+            planned = walk.plan(self.config.replace(planner={"iamr_mode": mode}), self.robot)
+            write_pattern_outputs(planned.pattern, folder)
+            self.planned[mode] = planned
+
+        def sim_progress(done: float, total: float) -> None:
+            self.report(i, 0.1 + 0.7 * done / max(total, 1e-12), f"{label}: simulating")
+
+        result, _ = walk.simulate(
+            planned.pattern,
+            run_config,
+            robot=self.robot,
+            video_path=folder / "walk.mp4" if label in self.filmed else None,
+            progress=sim_progress,
+        )
+        self.report(i, 0.8, f"{label}: writing")
+        self.metrics[label] = _write_run(result, folder, {"multibody_zmp": planned.check})
+        self.results[label] = result
 
 
 def _comparison_md(metrics: Mapping[str, Mapping[str, Any]], config: Config) -> str:
@@ -405,14 +296,16 @@ def demo(
         ``metrics`` (``{mode: metrics}``), ``table`` (:func:`format_table`),
         ``out_dir`` and ``wall_time_s``.
     """
-    from ezr.errors import ConfigError
-
     if isinstance(steps, bool) or not isinstance(steps, int) or steps < 2:
         raise ConfigError(f"steps={steps!r} must be an integer >= 2")
-    config = Config.for_robot(robot).replace(
-        gait={"steps": steps},
-        stabilizer={"type": stabilizer},
-        simulation={"profile": profile, "seed": seed},
+    config = (
+        get_robot(robot)
+        .config()
+        .replace(
+            gait={"steps": steps},
+            stabilizer={"type": stabilizer},
+            simulation={"profile": profile, "seed": seed},
+        )
     )
     start = time.perf_counter()
     bar: Any = None

@@ -335,7 +335,6 @@ def plan(config: Config | None = None, iamr_input: ArrayLike | None = None) -> P
         "inertia_init": [list(row) for row in robot.inertia_kgm2],
         "steps": gait.steps,
         "phases": meta_phases,
-        "config": config.to_dict(),
     }
     return Pattern(
         t=t,
@@ -348,4 +347,5 @@ def plan(config: Config | None = None, iamr_input: ArrayLike | None = None) -> P
         support=support,
         iamr=iamr,
         meta=meta,
+        config=config,
     )

@@ -73,13 +73,13 @@ def write_pattern_outputs(
 def pattern_summary(pattern: Pattern) -> str:
     """A few lines describing the walk: mode, steps, duration, distance, IAMR range."""
     meta = pattern.meta
-    gait = meta["config"]["gait"]
+    gait = pattern.config.gait
     distance = float(pattern.com_pos[-1, 0] - pattern.com_pos[0, 0])
     single = pattern.support != SUPPORT_DOUBLE
     duration = float(pattern.t[-1])
     lines = [
         f"EZR pattern: IAMR mode '{meta['iamr_mode']}', {meta['steps']} steps, "
-        f"stride {gait['stride_m']:.3f} m, {duration:.2f} s, {distance:.3f} m "
+        f"stride {gait.stride_m:.3f} m, {duration:.2f} s, {distance:.3f} m "
         f"({distance / duration:.3f} m/s mean)",
         f"  {len(pattern)} samples at dt = {meta['dt'] * 1e3:g} ms; mass {meta['mass']:.2f} kg, "
         f"CoM height {meta['com_height']:.4f} m",

@@ -13,6 +13,7 @@ import numpy as np
 
 from ezr.io import write_atomic
 from ezr.pattern import SUPPORT_DOUBLE, SUPPORT_LEFT, Pattern
+from ezr.robots.registry import get_robot
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -93,9 +94,9 @@ def _foot_rectangles(ax: Axes, pattern: Pattern, length: float, width: float) ->
 
 def plot_pattern_xy(pattern: Pattern, path: str | Path) -> Path:
     """CoM, ZMP reference and footprints in the x-y plane."""
-    robot = pattern.meta["config"]["robot"]
+    robot = pattern.config.robot
     fig, ax = _figure(figsize=(10, 3.6))
-    _foot_rectangles(ax, pattern, robot["foot_length_m"], robot["foot_width_m"])
+    _foot_rectangles(ax, pattern, robot.foot_length_m, robot.foot_width_m)
     ax.plot(pattern.com_pos[:, 0], pattern.com_pos[:, 1], color="k", lw=1.5, label="CoM")
     ax.plot(pattern.zmp_ref[:, 0], pattern.zmp_ref[:, 1], color="tab:green", lw=1.0,
             label="ZMP reference")  # fmt: skip
@@ -141,13 +142,13 @@ def plot_joints(pattern: Pattern, path: str | Path) -> Path:
     if pattern.q is None or pattern.joint_names is None:
         raise ValueError("the pattern has no joint motion")
     names = [str(n) for n in pattern.joint_names]
+    legs = get_robot(pattern.robot).leg_joints
     fig, axes = _figure(2, 1, figsize=(10, 6.5), sharex=True)
     for ax, side in zip(axes, ("right", "left"), strict=True):
         shade_phases(ax, pattern.t, pattern.support, label=side == "right")
-        for i, name in enumerate(names):
-            if name.startswith(side):
-                ax.plot(pattern.t, np.degrees(pattern.q[:, i]), lw=1.1,
-                        label=name.removeprefix(f"{side}_"))  # fmt: skip
+        for name in legs[side]:
+            ax.plot(pattern.t, np.degrees(pattern.q[:, names.index(name)]), lw=1.1,
+                    label=name.removeprefix(f"{side}_"))  # fmt: skip
         ax.set_ylabel(f"{side} leg [deg]")
         ax.legend(loc="upper left", fontsize=8, ncols=4)
         ax.grid(alpha=0.3)

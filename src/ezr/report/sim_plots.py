@@ -142,8 +142,8 @@ def plot_torso_compare(results: Mapping[str, SimulationResult], path: str | Path
     ax.grid(alpha=0.3)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("torso angle [deg]")
-    stabilizers = {str(r.meta.get("stabilizer")) for r in results.values()}
-    stab = "no stabilizer" if stabilizers == {"None"} else f"stabilizer {', '.join(stabilizers)}"
+    stabilizers = sorted({r.meta.get("stabilizer") or "none" for r in results.values()})
+    stab = "no stabilizer" if stabilizers == ["none"] else f"stabilizer {', '.join(stabilizers)}"
     ax.set_title(f"Torso angles by IAMR mode (simulation, {stab})")
     ax.legend(loc="upper left", fontsize=8, ncols=3)
     return save_figure(fig, path)

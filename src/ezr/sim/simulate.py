@@ -77,12 +77,10 @@ def _meta(pattern: Pattern, loop: _ClosedLoop, stabilizer: Stabilizer | None) ->
         if stabilizer is None
         else {k: v if isinstance(v, bool) else float(v) for k, v in stabilizer.gains.items()}
     )
-    config = pattern.meta.get("config", {})
-    steps = pattern.meta.get("steps", config.get("gait", {}).get("steps"))
     return {
         "iamr_mode": pattern.meta.get("iamr_mode", "unknown"),
-        "steps": None if steps is None else int(steps),
-        "parameters": config,
+        "steps": int(pattern.meta.get("steps", pattern.config.gait.steps)),
+        "parameters": pattern.config.to_dict(),
         "stabilizer": None if stabilizer is None else str(stabilizer.name),
         "stabilizer_gains": gains,
         "profile": loop.profile.name,

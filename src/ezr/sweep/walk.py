@@ -1,13 +1,13 @@
-"""One walk of a sweep, as a Dask task: plan with IK, check, simulate, measure.
+"""One walk of a sweep, as a Dask task: :func:`ezr.walk.run`, measured into a row.
 
 :func:`run_walk` takes plain data and returns plain data (one result row), so it runs the
-same in this process, in a ``LocalCluster`` worker or on a remote ``dask worker``. A
-walk that cannot be planned or simulated is a row with its error class and message.
+same in this process, in a ``LocalCluster`` worker or on a remote ``dask worker`` (which
+loads each robot's models once, :func:`ezr.walk.models`). A walk that cannot be planned
+or simulated is a row with its error class and message.
 """
 
 from __future__ import annotations
 
-import functools
 import math
 import os
 import time
@@ -18,8 +18,6 @@ from ezr.errors import ConfigError, EzrError
 from ezr.sim.result import METRIC_KEYS
 
 if TYPE_CHECKING:
-    import mujoco
-
     from ezr.params import Config
     from ezr.pattern import Pattern
     from ezr.sim.loop import Push
@@ -59,47 +57,26 @@ OUTCOME_KEYS: tuple[str, ...] = (
 )
 
 
-@functools.cache
-def _models(robot: str) -> tuple[mujoco.MjModel, mujoco.MjModel]:
-    """The planning model and the simulated scene of a robot, loaded once per process."""
-    from ezr.robots.model import load_model
-
-    return load_model(scene=False, robot=robot), load_model(scene=True, robot=robot)
-
-
 def _measure(payload: Mapping[str, Any]) -> dict[str, Any]:
     from ezr.config_file import config_from_dict
-    from ezr.pipeline import multibody_check, plan_pattern
     from ezr.sim.perturb import Perturbation
-    from ezr.sim.simulate import simulate
-    from ezr.workflows import make_stabilizer
+    from ezr.walk import run as run_one
 
     config = config_from_dict(payload["config"])
-    perturb = Perturbation.from_dict(payload["perturb"])
-    planning, scene = _models(config.robot.name)
-    pattern = plan_pattern(config, model=planning)
-    _, check = multibody_check(pattern, planning)
-    push = perturb.push(pattern)
-    result = simulate(
-        pattern,
-        model=perturb.apply(scene),
-        stabilizer=make_stabilizer(config, planning),
-        profile=config.simulation.profile,
-        seed=config.simulation.seed,
-        push=push,
-    )
-    metrics = result.metrics()
+    run = run_one(config, perturb=Perturbation.from_dict(payload["perturb"]))
+    metrics = run.result.metrics()
     row = {key: metrics[key] for key in SIM_KEYS}
     speed = metrics["mean_speed_mps"]
     fell = metrics["fell"]
     row["froude"] = (
         None if fell else speed**2 / (config.planner.gravity_mps2 * config.robot.leg_length_m)
     )
-    row["fall_reason"] = result.meta.get("fall_reason")
+    row["fall_reason"] = run.result.meta.get("fall_reason")
+    push = run.push
     row["push_start_s"] = None if push is None else push.start_s
-    row["push_bound_n"] = None if push is None else _push_bound(config, pattern, push)
+    row["push_bound_n"] = None if push is None else _push_bound(config, run.pattern, push)
     for column, key, axis in PLAN_KEYS:
-        value = check.get(key)
+        value = run.check.get(key)
         row[column] = value[axis] if axis is not None and value is not None else value
     return row
 

@@ -1,0 +1,218 @@
+"""One walk, one path: plan → check → simulate → measure.
+
+Everything that runs a walk goes through here: ``ezr compare`` and ``ezr demo`` (one walk
+per IAMR mode), ``ezr simulate`` (a saved pattern), the sweep's Dask task (one walk per
+row) and the library (:func:`run`). A robot's MuJoCo models are loaded once per
+process (:func:`models`); the stabilizer is built here from ``[stabilizer]``; the
+outcome is one typed :class:`Walk`.
+
+Example::
+
+    from ezr import Config, walk
+
+    done = walk.run(Config().replace(gait={"steps": 6}, planner={"iamr_mode": "multibody"}))
+    print(done.metrics["fell"], done.check["rms_x_m"])
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from ezr.params import Config
+from ezr.pattern import Pattern
+
+if TYPE_CHECKING:
+    import mujoco
+
+    from ezr.control.dcm import DcmStabilizer
+    from ezr.sim.loop import Push
+    from ezr.sim.perturb import Perturbation
+    from ezr.sim.result import SimulationResult
+
+__all__ = ["Models", "Planned", "Walk", "make_stabilizer", "models", "plan", "run", "simulate"]
+
+#: ``progress(t_done_s, t_total_s)`` of the simulation, about every 0.1 s simulated.
+SimProgress = Callable[[float, float], None]
+
+
+@dataclass(frozen=True)
+class Models:
+    """A robot's two MuJoCo models.
+
+    Attributes:
+        planning: the bare robot: inverse kinematics, the multibody check, the
+            stabilizer's model of the robot.
+        scene: the robot on the floor, with light: what is simulated.
+    """
+
+    planning: mujoco.MjModel
+    scene: mujoco.MjModel
+
+
+@functools.cache
+def models(robot: str) -> Models:
+    """The packaged robot's models, loaded once per process (the sweep's workers too).
+
+    Raises:
+        ConfigError: no packaged robot of that name.
+        SimulationError: its model does not compile.
+    """
+    from ezr.robots.model import load_model
+
+    return Models(load_model(scene=False, robot=robot), load_model(scene=True, robot=robot))
+
+
+@dataclass(frozen=True)
+class Planned:
+    """A planned walk with its joint motion, checked against the whole robot's dynamics.
+
+    Attributes:
+        pattern: the pattern, with ``q`` and the pelvis pose, and the multibody ZMP and
+            centroidal L̇ of its motion among its ``extra`` arrays.
+        check: :func:`ezr.pipeline.multibody_check`'s metrics: the plan's own multibody
+            ZMP against ``zmp_ref`` [m], its margins, the IAMR correlation, …
+    """
+
+    pattern: Pattern
+    check: dict[str, Any]
+
+
+@dataclass(frozen=True)
+class Walk:
+    """A walk planned, checked, simulated and measured.
+
+    Attributes:
+        config: every parameter of the walk.
+        pattern: the planned pattern (see :class:`Planned`).
+        check: the plan's multibody check (see :class:`Planned`).
+        result: the simulation's measurements.
+        push: the push applied, in the walk's time line (None without one).
+    """
+
+    config: Config
+    pattern: Pattern
+    check: dict[str, Any]
+    result: SimulationResult
+    push: Push | None = None
+
+    @property
+    def metrics(self) -> dict[str, Any]:
+        """The plan's check (``multibody_zmp``) and the simulation's metrics."""
+        return {"multibody_zmp": self.check, **self.result.metrics()}
+
+
+def plan(config: Config, robot: Models | None = None) -> Planned:
+    """Plan ``config``'s walk with its joint motion and check it against the whole robot.
+
+    Args:
+        config: the parameters.
+        robot: the robot's models (:func:`models` of ``config.robot.name`` when None).
+
+    Raises:
+        ConfigError, ConvergenceError, KinematicsError: the walk cannot be planned; the
+            message names the parameters that set it.
+    """
+    from ezr.pipeline import multibody_check, plan_pattern, with_multibody
+
+    robot = models(config.robot.name) if robot is None else robot
+    pattern = plan_pattern(config, model=robot.planning)
+    mb, check = multibody_check(pattern, robot.planning)
+    return Planned(with_multibody(pattern, mb), check)
+
+
+def make_stabilizer(config: Config, robot: Models | None = None) -> DcmStabilizer | None:
+    """The stabilizer ``config.stabilizer`` asks for (None for ``type = "none"``).
+
+    Args:
+        config: the parameters (``[stabilizer]`` and the robot's name).
+        robot: the robot's models; the stabilizer's model of the robot is the bare
+            planning model.
+    """
+    if config.stabilizer.type == "none":
+        return None
+    from ezr.control.dcm import DcmStabilizer
+
+    robot = models(config.robot.name) if robot is None else robot
+    return DcmStabilizer(config.stabilizer, robot=config.robot.name, model=robot.planning)
+
+
+def simulate(
+    pattern: Pattern,
+    config: Config | None = None,
+    *,
+    robot: Models | None = None,
+    perturb: Perturbation | None = None,
+    video_path: str | Path | None = None,
+    progress: SimProgress | None = None,
+) -> tuple[SimulationResult, Push | None]:
+    """Play ``pattern`` in MuJoCo with ``config``'s stabilizer and simulation profile.
+
+    Args:
+        pattern: a pattern with joint motion.
+        config: ``[stabilizer]`` and ``[simulation]`` (the pattern's own when None).
+        robot: the pattern's robot's models (:func:`models` when None).
+        perturb: changes to the simulated world and a push (none when None).
+        video_path: write a video of the walk here.
+        progress: called as ``progress(t_done_s, t_total_s)``.
+
+    Returns:
+        The measurements and the push applied (None without one).
+
+    Raises:
+        ConfigError: a perturbation does not fit the walk or the model.
+        SimulationError: the simulation or the video failed.
+    """
+    from ezr.sim.simulate import simulate as simulate_pattern
+
+    config = pattern.config if config is None else config
+    robot = models(pattern.robot) if robot is None else robot
+    scene = robot.scene if perturb is None else perturb.apply(robot.scene)
+    push = None if perturb is None else perturb.push(pattern)
+    result = simulate_pattern(
+        pattern,
+        model=scene,
+        stabilizer=make_stabilizer(config, robot),
+        profile=config.simulation.profile,
+        seed=config.simulation.seed,
+        push=push,
+        video_path=video_path,
+        progress=progress,
+    )
+    return result, push
+
+
+def run(
+    config: Config | None = None,
+    *,
+    perturb: Perturbation | None = None,
+    video_path: str | Path | None = None,
+    progress: SimProgress | None = None,
+) -> Walk:
+    """Plan, check, simulate and measure one walk.
+
+    Args:
+        config: every parameter (the built-in defaults when None).
+        perturb: changes to the simulated world and a push
+            (:class:`ezr.sim.perturb.Perturbation`).
+        video_path: write a video of the walk here.
+        progress: called as ``progress(t_done_s, t_total_s)`` while simulating.
+
+    Raises:
+        EzrError: the walk cannot be planned or simulated (the message says why).
+    """
+    config = Config() if config is None else config
+    robot = models(config.robot.name)
+    planned = plan(config, robot)
+    result, push = simulate(
+        planned.pattern,
+        config,
+        robot=robot,
+        perturb=perturb,
+        video_path=video_path,
+        progress=progress,
+    )
+    return Walk(config, planned.pattern, planned.check, result, push)
