@@ -32,12 +32,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ezr.errors import ConvergenceError, KinematicsError
-from ezr.params import Config
+from ezr.params import Config, PlannerParams
 from ezr.pattern import SUPPORT_DOUBLE, Pattern
 
 if TYPE_CHECKING:
     import mujoco
 
+    from ezr.robots.centroidal import Centroidal
     from ezr.robots.ik import IKResult
 
 __all__ = ["MultibodyPlan", "plan_multibody"]
@@ -148,35 +149,16 @@ def plan_multibody(config: Config, model: mujoco.MjModel | None = None) -> Multi
     motion: IKResult | None = None
     passes: list[dict[str, Any]] = []
 
-    def reach_error(k: int, exc: KinematicsError) -> KinematicsError:
-        hint = config.reach_hint()
-        return KinematicsError(f"{hint}, in pass {k} of the multibody iteration: {exc}")
-
     for k in range(1, planner.multibody_max_iter + 1):
         pattern = plan(config, iamr_input=u)
-        targets = (pattern.t, pattern.com_pos, pattern.foot_left, pattern.foot_right)
         try:
-            if motion is None:
-                motion, exact = ik.solve_pattern(*targets), True
-            else:
-                # Newton steps from the last pass's joint motion until the targets have
-                # moved less than _ONE_STEP_M from it; then the motion is within ~10 µm.
-                for _ in range(_MAX_STEPS):
-                    motion, residual = ik.newton_step(*targets, motion.q, motion.base_pos)
-                    if residual.max() <= _ONE_STEP_M:
-                        break
-                exact = bool(residual.max() <= _VERIFIED_M)
-            for _ in range(2):
-                centroidal = dynamics.evaluate(pattern.t, motion.qpos)
-                change = float(np.max(np.abs(centroidal.angmom_rate[:, :2] - u)) / weight)
-                if exact or change > planner.multibody_tol_m:
-                    break
-                # Within tolerance but stepped from too far: one more step, whose guess is
-                # now within _VERIFIED_M, and measure the change again on that motion.
-                motion, residual = ik.newton_step(*targets, motion.q, motion.base_pos)
-                exact = bool(residual.max() <= _VERIFIED_M)
+            motion, centroidal, change, exact = _solve_pass(
+                ik, dynamics, pattern, motion, u, weight, planner.multibody_tol_m
+            )
         except KinematicsError as exc:
-            raise reach_error(k, exc) from exc
+            raise KinematicsError(
+                f"{config.reach_hint()}, in pass {k} of the multibody iteration: {exc}"
+            ) from exc
         if not np.all(np.isfinite(centroidal.zmp)):
             raise ConvergenceError(
                 f"multibody iteration, pass {k}: the planned motion needs the floor to pull "
@@ -184,27 +166,11 @@ def plan_multibody(config: Config, model: mujoco.MjModel | None = None) -> Multi
                 "foot_height_m, or lengthen single_support_s or swing_rise_s)"
             )
         single = pattern.support != SUPPORT_DOUBLE
-        passes.append(
-            {
-                "pass": k,
-                "iamr_change_m": change,
-                **_stats(centroidal.zmp[single] - pattern.zmp_ref[single]),
-            }
-        )
+        error = centroidal.zmp[single] - pattern.zmp_ref[single]
+        passes.append({"pass": k, "iamr_change_m": change, **_stats(error)})
         if exact and change <= planner.multibody_tol_m:
-            meta = dict(pattern.meta)
-            meta["multibody"] = {
-                "converged": True,
-                "passes": k,
-                "tol_m": planner.multibody_tol_m,
-                "max_iter": planner.multibody_max_iter,
-                "anderson_depth": planner.multibody_anderson_depth,
-                "history": passes,
-            }
             names = get_robot(config.robot.name).joint_names
-            pattern = pattern.with_joints(motion.q, names, motion.base_pos, motion.base_quat)
-            pattern.meta = meta
-            return MultibodyPlan(pattern=pattern, passes=passes)
+            return MultibodyPlan(_converged(pattern, motion, names, passes, planner), passes)
         if k >= 3 and change > passes[-2]["iamr_change_m"] > passes[-3]["iamr_change_m"]:
             break  # growing twice in a row: diverging
         u = update(u, centroidal.angmom_rate[:, :2])
@@ -216,3 +182,74 @@ def plan_multibody(config: Config, model: mujoco.MjModel | None = None) -> Multi
         "multibody_max_iter or multibody_tol_m, or make the gait gentler (stride_m, "
         "single_support_s, foot_height_m)"
     )
+
+
+def _solve_pass(
+    ik: Any,
+    dynamics: Centroidal,
+    pattern: Pattern,
+    motion: IKResult | None,
+    u: NDArray[np.float64],
+    weight: float,
+    tol_m: float,
+) -> tuple[IKResult, Any, float, bool]:
+    """One pass's joint motion and the robot's centroidal dynamics along it.
+
+    Args:
+        ik: the robot's CoM-based IK.
+        dynamics: the robot's centroidal dynamics.
+        pattern: the pass's plan.
+        motion: the previous pass's joint motion (None in the first pass: solved cold).
+        u: (N, 2) the IAMR input the pass was planned with [N·m].
+        weight: the robot's weight m g [N].
+        tol_m: ``multibody_tol_m`` [m].
+
+    Returns:
+        The joint motion, its centroidal dynamics, the change ``max |L̇ − u| / (m g)``
+        [m], and whether the motion is exact (solved cold, or stepped from within
+        :data:`_VERIFIED_M`).
+    """
+    targets = (pattern.t, pattern.com_pos, pattern.foot_left, pattern.foot_right)
+    if motion is None:
+        motion, exact = ik.solve_pattern(*targets), True
+    else:
+        # Newton steps from the last pass's joint motion until the targets have moved
+        # less than _ONE_STEP_M from it; then the motion is within ~10 µm.
+        for _ in range(_MAX_STEPS):
+            motion, residual = ik.newton_step(*targets, motion.q, motion.base_pos)
+            if residual.max() <= _ONE_STEP_M:
+                break
+        exact = bool(residual.max() <= _VERIFIED_M)
+    assert motion is not None
+    for _ in range(2):
+        centroidal = dynamics.evaluate(pattern.t, motion.qpos)
+        change = float(np.max(np.abs(centroidal.angmom_rate[:, :2] - u)) / weight)
+        if exact or change > tol_m:
+            break
+        # Within tolerance but stepped from too far: one more step, whose guess is now
+        # within _VERIFIED_M, and measure the change again on that motion.
+        motion, residual = ik.newton_step(*targets, motion.q, motion.base_pos)
+        exact = bool(residual.max() <= _VERIFIED_M)
+    return motion, centroidal, change, exact
+
+
+def _converged(
+    pattern: Pattern,
+    motion: IKResult,
+    names: tuple[str, ...],
+    passes: list[dict[str, Any]],
+    planner: PlannerParams,
+) -> Pattern:
+    """The last pass's pattern with its joint motion and the record of the iteration."""
+    meta = dict(pattern.meta)
+    meta["multibody"] = {
+        "converged": True,
+        "passes": len(passes),
+        "tol_m": planner.multibody_tol_m,
+        "max_iter": planner.multibody_max_iter,
+        "anderson_depth": planner.multibody_anderson_depth,
+        "history": passes,
+    }
+    pattern = pattern.with_joints(motion.q, names, motion.base_pos, motion.base_quat)
+    pattern.meta = meta
+    return pattern

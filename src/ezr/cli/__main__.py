@@ -1,0 +1,7 @@
+"""``python -m ezr.cli``: the ``ezr`` command."""
+
+import sys
+
+from ezr.cli import main
+
+sys.exit(main())

@@ -1,0 +1,126 @@
+"""What each ``ezr`` sub-command does with its parsed arguments: call the library, print."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+
+from ezr.config_file import load_config
+from ezr.params import IAMR_MODES, Config
+from ezr.robots import get_robot, robot_names
+
+
+def loop_overrides(args: argparse.Namespace) -> dict[str, dict[str, object]]:
+    """``[stabilizer]`` and ``[simulation]`` values given on the command line."""
+    stabilizer = {} if args.stabilizer is None else {"type": args.stabilizer}
+    simulation: dict[str, object] = {}
+    if args.profile is not None:
+        simulation["profile"] = args.profile
+    if args.seed is not None:
+        simulation["seed"] = args.seed
+    return {"stabilizer": stabilizer, "simulation": simulation}
+
+
+def _config(args: argparse.Namespace) -> Config:
+    base = None if getattr(args, "robot", None) is None else get_robot(args.robot).config()
+    config = load_config(args.config, base) if args.config is not None else (base or Config())
+    if getattr(args, "robot", None) is not None and config.robot.name != args.robot:
+        # --robot wins over a config file's [robot] name, with that robot's figures.
+        config = dataclasses.replace(config, robot=get_robot(args.robot).params())
+    gait = {}
+    if getattr(args, "steps", None) is not None:
+        gait["steps"] = args.steps
+    planner = {}
+    if getattr(args, "iamr", None) is not None:
+        planner["iamr_mode"] = args.iamr
+    return config.replace(gait=gait, planner=planner)
+
+
+def cmd_plan(args: argparse.Namespace) -> None:
+    """Ezr plan: the pattern with joints, its multibody check, its files and figures."""
+    from ezr.pipeline import plan_and_check
+    from ezr.report.outputs import multibody_table, pattern_summary, write_pattern_outputs
+
+    config = _config(args)
+    pattern, multibody = plan_and_check(config, IAMR_MODES if args.all_modes else ())
+    metrics = {"iamr_mode": config.planner.iamr_mode, "multibody_zmp": multibody}
+    paths = write_pattern_outputs(pattern, args.out, metrics)
+    print(pattern_summary(pattern))
+    print(multibody_table(multibody))
+    print(f"  wrote {len(paths)} files to {args.out}: {', '.join(p.name for p in paths)}")
+
+
+def cmd_simulate(args: argparse.Namespace) -> None:
+    """Ezr simulate: play a saved pattern in MuJoCo and write its measurements."""
+    from ezr.report.tables import format_table
+    from ezr.workflows import simulate_pattern_file
+
+    metrics = simulate_pattern_file(
+        args.pattern, args.out, video=not args.no_video, viewer=args.viewer,
+        config=None if args.config is None else load_config(args.config),
+        overrides=loop_overrides(args),
+    )  # fmt: skip
+    print(format_table({metrics["iamr_mode"]: metrics}))
+    print(f"  wrote {args.out}")
+
+
+def cmd_compare(args: argparse.Namespace) -> None:
+    """Ezr compare: the same walk in several IAMR modes, simulated and tabled."""
+    from ezr.report.tables import format_table
+    from ezr.workflows import compare
+
+    config = _config(args).replace(**loop_overrides(args))
+    metrics = compare(config, args.out, modes=args.modes, video=args.video)
+    print(format_table(metrics))
+    print(f"  wrote {args.out} (comparison.md, metrics.json, torso_compare.png, per-mode folders)")
+
+
+def cmd_demo(args: argparse.Namespace) -> None:
+    """Ezr demo: the paper's walk in the comparison's modes, with a video and ``+dcm``."""
+    from ezr.workflows import demo
+
+    result = demo(args.out, steps=args.steps, progress=not args.no_progress,
+                  robot=args.robot or "mari3", stabilizer=args.stabilizer or "none",
+                  profile=args.profile or "ideal",
+                  seed=0 if args.seed is None else args.seed)  # fmt: skip
+    print(result["table"])
+    print(
+        f"  wrote {result['out_dir']} in {result['wall_time_s']:.1f} s (comparison.md, "
+        "metrics.json, torso_compare.png, euler/walk.mp4, per-mode figures, multibody+dcm)"
+    )
+
+
+def cmd_sweep(args: argparse.Namespace) -> None:
+    """Ezr sweep: every walk of a sweep spec on Dask, one row per walk."""
+    from ezr.sweep.run import run_sweep
+    from ezr.sweep.spec import load_spec
+
+    spec = load_spec(args.spec)
+    outcome = run_sweep(spec, args.out, workers=args.workers, scheduler=args.scheduler,
+                        progress=not args.no_progress)  # fmt: skip
+    where = f" on {outcome.workers} workers" if outcome.ran else ""
+    print(
+        f"ezr sweep {spec.name}: {outcome.walks} walks, {outcome.skipped} already in "
+        f"{args.out}, {outcome.ran} run{where} in {outcome.wall_s:.1f} s; {outcome.fell} fell, "
+        f"{outcome.errors} could not be planned or simulated"
+    )
+    print(f"  wrote {args.out}: results.parquet, results.csv, summary.md, figures")
+
+
+def cmd_robots(args: argparse.Namespace) -> None:
+    """Ezr robots: the packaged robots and their planner figures."""
+    for name in robot_names():
+        robot = get_robot(name)
+        figures = robot.params()
+        inertia = figures.inertia
+        print(f"{name}: {robot.title}")
+        print(
+            f"  mass {figures.mass_kg:.2f} kg, CoM height {figures.com_height_m:.4f} m, leg "
+            f"{figures.leg_length_m:.3f} m, hip width {figures.hip_width_m:.3f} m, foot "
+            f"{figures.foot_length_m:.3f} x {figures.foot_width_m:.3f} m"
+        )
+        print(
+            f"  CoM inertia Ixx {inertia[0, 0]:.3f}, Iyy {inertia[1, 1]:.3f}, Izz "
+            f"{inertia[2, 2]:.3f} kg m^2; {len(robot.joint_names)} joints; IK {robot.ik}; "
+            f"model {robot.model_dir}/{robot.scene_file} ({robot.source})"
+        )
