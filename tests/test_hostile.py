@@ -182,7 +182,7 @@ def _arrays(path: Path) -> dict[str, np.ndarray]:
 MUTATIONS = (
     "drop", "nan", "inf", "shorter", "transpose", "strings", "bools", "reverse_t",
     "scalar", "meta_text", "meta_list", "meta_no_dt", "meta_phases", "truncate", "garbage",
-    "empty", "scale_q", "quat",
+    "empty", "scale_q", "quat", "lift", "shift_t", "meta_config_text", "sink_base",
 )  # fmt: skip
 
 
@@ -235,6 +235,17 @@ def _mutate(path: Path, out: Path, mutation: str, key: str, seed: int) -> None:
         arrays["q"] = arrays["q"] * rng.uniform(0.9, 1.1)
     elif mutation == "quat":
         arrays["base_quat"] = arrays["base_quat"] * 2.0
+    elif mutation == "lift":  # the whole walk in the air
+        lift = rng.uniform(0.01, 1e6)
+        for name in ("com_pos", "foot_left", "foot_right", "base_pos"):
+            arrays[name] = arrays[name] + [0.0, 0.0, lift]
+    elif mutation == "shift_t":
+        arrays["t"] = arrays["t"] + rng.uniform(1e-3, 1e6)
+    elif mutation == "meta_config_text":
+        meta["config"] = "robot = mari3"
+        arrays["meta"] = np.array(json.dumps(meta))
+    elif mutation == "sink_base":  # the pelvis below the feet
+        arrays["base_pos"] = arrays["base_pos"] - [0.0, 0.0, 2.0]
     buffer = io.BytesIO()
     np.savez(buffer, **arrays)
     out.write_bytes(buffer.getvalue())
@@ -274,6 +285,10 @@ def test_reported_pattern_files_name_the_key(real_pattern, tmp_path):
         "meta_text": "meta is not JSON",
         "meta_list": "meta must be a JSON object",
         "reverse_t": "t is not strictly increasing",
+        "lift": r"foot_left starts at z=.* a walk starts standing on the floor",
+        "shift_t": r"t must start at 0 and step by meta dt",
+        "meta_config_text": r"meta config='robot = mari3' must be an object",
+        "sink_base": r"base_pos is not above the soles",
     }
     for mutation, match in cases.items():
         out = tmp_path / f"{mutation}.npz"

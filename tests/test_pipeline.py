@@ -4,8 +4,10 @@ import mujoco
 import numpy as np
 import pytest
 
+from ezr import plan, robots
+from ezr.errors import ConfigError, KinematicsError
 from ezr.params import IAMR_MODES, Config
-from ezr.pipeline import plan_and_check, plan_pattern
+from ezr.pipeline import check_joint_limits, plan_and_check, plan_pattern
 from ezr.robots.model import load_model
 
 FK_TOL_M = 1e-5
@@ -55,3 +57,24 @@ def test_multibody_check_per_mode():
     # last two samples, with one-sided differences, left out).
     tail = slice(-100, -2)
     np.testing.assert_allclose(mb[tail], pattern.zmp_ref[tail], atol=3e-3)
+
+
+@pytest.mark.parametrize(("robot", "com_height_m"), [("mari3", 0.05), ("talos", 0.3)])
+def test_a_plan_past_a_joint_range_is_refused_naming_the_joint(robot, com_height_m):
+    # A knee or hip bent past its stop is a posture the robot cannot take: no valid plan.
+    config = robots.config(robot).replace(robot={"com_height_m": com_height_m}, gait={"steps": 2})
+    with pytest.raises(
+        KinematicsError, match=r"joint \w+ reaches -?[\d.]+° at t=.* outside its range"
+    ):
+        plan_pattern(config)
+
+
+def test_every_default_plan_keeps_its_joints_in_range():
+    for robot in robots.robot_names():
+        pattern = plan_pattern(robots.config(robot).replace(gait={"steps": 2}))
+        check_joint_limits(pattern)  # raises past a range
+
+
+def test_plan_refuses_what_is_not_a_config():
+    with pytest.raises(ConfigError, match=r"config=5 is not a Config"):
+        plan(5)  # type: ignore[arg-type]

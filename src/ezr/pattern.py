@@ -49,6 +49,10 @@ _SHAPES = {
     "iamr": 2,
 }
 _SUPPORT_CODES = (0, 1, 2)
+#: ``t`` starts at 0 and steps by ``meta["dt"]`` to within this [s].
+_TIME_TOL_S = 1e-9
+#: The soles start on the floor to within this [m].
+_FLOOR_TOL_M = 1e-3
 
 
 def _stored_config(meta: Any) -> Config:
@@ -240,12 +244,20 @@ class Pattern:
             raise PatternError(f"t is not strictly increasing (sample {bad + 1})")
         for name, width in _SHAPES.items():
             _check_array(name, getattr(self, name), (n, width) if width else (n,))
+        self._check_physical()
         _check_array("support", self.support, (n,))
         support = np.asarray(self.support)
         if support.dtype.kind not in "iu" or not np.isin(support, _SUPPORT_CODES).all():
             raise PatternError(
                 f"support must hold the integer codes 0, 1, 2 (dtype {support.dtype})"
             )
+        self._check_joints(n)
+        for name, value in self.extra.items():
+            if np.asarray(value).dtype.kind in "fc":
+                _check_array(name, value, None)
+        self._check_meta()
+
+    def _check_joints(self, n: int) -> None:
         joints = [self.q, self.joint_names, self.base_pos, self.base_quat]
         if any(j is not None for j in joints) and any(j is None for j in joints):
             missing = [k for k, j in zip(_JOINTS, joints, strict=True) if j is None]
@@ -262,15 +274,40 @@ class Pattern:
             norm = np.linalg.norm(np.asarray(self.base_quat, dtype=float), axis=1)
             if np.abs(norm - 1.0).max() > 1e-6:
                 raise PatternError("base_quat must hold unit quaternions (w, x, y, z)")
-        for name, value in self.extra.items():
-            if np.asarray(value).dtype.kind in "fc":
-                _check_array(name, value, None)
+            soles = np.maximum(self.foot_left[:, 2], self.foot_right[:, 2])
+            below = np.flatnonzero(np.asarray(self.base_pos)[:, 2] <= soles)
+            if below.size:
+                raise PatternError(
+                    f"base_pos is not above the soles at t={self.t[below[0]]:.6g} s: the "
+                    "pelvis must stay above the feet"
+                )
+
+    def _check_physical(self) -> None:
+        """The feet start on the floor (z = 0) and the CoM stays above it."""
+        for name in ("foot_left", "foot_right"):
+            z = float(np.asarray(getattr(self, name))[0, 2])
+            if abs(z) > _FLOOR_TOL_M:
+                raise PatternError(
+                    f"{name} starts at z={z:.6g} m: a walk starts standing on the floor "
+                    f"(|z| <= {_FLOOR_TOL_M} m)"
+                )
+        com_z = np.asarray(self.com_pos)[:, 2]
+        if com_z.min() <= 0.0:
+            raise PatternError(f"com_pos goes down to z={com_z.min():.6g} m, not above the floor")
+
+    def _check_meta(self) -> None:
         meta = self.meta
         if not isinstance(meta, dict):
             raise PatternError(f"meta must be a JSON object, got {type(meta).__name__}")
         dt = meta.get("dt")
         if isinstance(dt, bool) or not isinstance(dt, int | float) or not 0.0 < dt < 1.0:
             raise PatternError(f"meta dt={dt!r} must be a number in (0, 1) s")
+        steps = np.diff(np.asarray(self.t, dtype=float))
+        if abs(float(self.t[0])) > _TIME_TOL_S or np.abs(steps - dt).max() > _TIME_TOL_S:
+            raise PatternError(
+                f"t must start at 0 and step by meta dt={dt} s (it starts at {self.t[0]:.6g} "
+                f"s and steps by {steps.min():.6g} to {steps.max():.6g} s)"
+            )
         if not isinstance(meta.get("iamr_mode"), str):
             raise PatternError(f"meta iamr_mode={meta.get('iamr_mode')!r} must be a string")
         phases = meta.get("phases")

@@ -24,6 +24,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "add_joints",
+    "check_joint_limits",
     "multibody_check",
     "plan",
     "plan_and_check",
@@ -181,16 +182,16 @@ def plan(config: Config | None = None) -> Pattern:
     (:func:`ezr.consistency.plan_multibody`), whose pattern has its joint motion.
 
     Raises:
-        ConfigError: a parameter makes the walk impossible (e.g. out of reach).
+        ConfigError: ``config`` is not a :class:`Config`, or a parameter makes the walk
+            impossible.
         ConvergenceError: a boundary-value problem or the ``multibody`` iteration does
             not converge.
-        KinematicsError: (``multibody``) a planned sample is out of the legs' reach.
+        KinematicsError: (``multibody``) a planned sample is out of the legs' reach or
+            its joints' ranges.
     """
-    config = Config() if config is None else config
+    config = _checked(config)
     if config.planner.iamr_mode == "multibody":
-        from ezr.consistency import plan_multibody
-
-        return plan_multibody(config).pattern
+        return plan_pattern(config)
     return plan_one_pass(config)
 
 
@@ -200,14 +201,88 @@ def plan_pattern(
     """Plan a walk and, with ``joints``, add its joint motion for the packaged model.
 
     The ``multibody`` IAMR mode always has its joint motion: its plan is iterated with it.
+    Every joint motion is checked against the model's joint ranges
+    (:func:`check_joint_limits`).
     """
-    config = Config() if config is None else config
+    config = _checked(config)
     if config.planner.iamr_mode == "multibody":
         from ezr.consistency import plan_multibody
+        from ezr.robots.model import load_model
 
-        return plan_multibody(config, model).pattern
-    pattern = plan_one_pass(config)
-    return add_joints(pattern, model) if joints else pattern
+        model = load_model(robot=config.robot.name) if model is None else model
+        pattern = plan_multibody(config, model).pattern
+    else:
+        pattern = plan_one_pass(config)
+        if not joints:
+            return pattern
+        pattern = add_joints(pattern, model)
+    check_joint_limits(pattern, model)
+    return pattern
+
+
+def _checked(config: Any) -> Config:
+    """``config`` (the built-in defaults for None), refused unless it is a :class:`Config`."""
+    from ezr.errors import ConfigError
+
+    if config is None:
+        return Config()
+    if not isinstance(config, Config):
+        raise ConfigError(
+            f"config={config!r:.60} is not a Config: build one with ezr.Config(), "
+            "ezr.robots.config(name) or ezr.load_config(path)"
+        )
+    return config
+
+
+#: A planned joint may pass its range by this much (rounding of the IK's solution) [rad].
+JOINT_LIMIT_TOL_RAD = 1e-6
+
+
+def check_joint_limits(pattern: Pattern, model: mujoco.MjModel | None = None) -> None:
+    """Refuse a joint motion no robot can make: a joint out of its range, the pelvis low.
+
+    Args:
+        pattern: a pattern with its joint motion.
+        model: the robot's model (the pattern's robot's bare model when None).
+
+    Raises:
+        KinematicsError: a limited joint leaves its range (by more than
+            :data:`JOINT_LIMIT_TOL_RAD`) or the pelvis is not above both soles; the
+            message names the joint, the value, the range, the time and the parameters
+            that set the posture.
+    """
+    from ezr.errors import KinematicsError
+    from ezr.robots.model import load_model
+
+    if pattern.q is None or pattern.joint_names is None or pattern.base_pos is None:
+        raise ValueError("the pattern has no joint motion: call add_joints first")
+    model = load_model(scene=False, robot=pattern.robot) if model is None else model
+    config = pattern.config
+    for i, name in enumerate(pattern.joint_names):
+        joint = model.joint(str(name))
+        if not model.jnt_limited[joint.id]:
+            continue
+        low, high = (float(v) for v in model.jnt_range[joint.id])
+        q = pattern.q[:, i]
+        excess = np.maximum(low - q, q - high)
+        k = int(np.argmax(excess))
+        if excess[k] > JOINT_LIMIT_TOL_RAD:
+            raise KinematicsError(
+                f"joint {name} reaches {np.degrees(q[k]):.1f}° at t={pattern.t[k]:.3f} s, "
+                f"outside its range [{np.degrees(low):.1f}°, {np.degrees(high):.1f}°]; the "
+                f"posture is set by com_height_m={config.robot.com_height_m:.4f}, stride_m="
+                f"{config.gait.stride_m}, step_width_m={config.gait.step_width_m} and "
+                f"foot_height_m={config.gait.foot_height_m}"
+            )
+    soles = np.maximum(pattern.foot_left[:, 2], pattern.foot_right[:, 2])
+    low_pelvis = pattern.base_pos[:, 2] <= soles
+    if np.any(low_pelvis):
+        k = int(np.flatnonzero(low_pelvis)[0])
+        raise KinematicsError(
+            f"the pelvis is at z={pattern.base_pos[k, 2]:.3f} m at t={pattern.t[k]:.3f} s, "
+            f"not above the soles; com_height_m={config.robot.com_height_m} is "
+            "too low for the robot"
+        )
 
 
 def plan_and_check(
