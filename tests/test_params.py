@@ -115,3 +115,23 @@ def test_stride_the_model_cannot_reach_names_stride(default_config):
     cfg = dataclasses.replace(default_config, robot=robot).replace(gait={"stride_m": 0.3})
     with pytest.raises(KinematicsError, match=r"stride_m=0.3 is out of reach .* IK failed at t="):
         plan_pattern(cfg)
+
+
+def test_shooting_iterations_are_bounded():
+    # A tight tolerance with a huge iteration limit would never end: refused up front.
+    with pytest.raises(ConfigError, match=r"shooting_max_iter=1000000000 is out of range"):
+        Config().replace(planner={"shooting_max_iter": 10**9})
+
+
+@pytest.mark.parametrize(
+    ("sections", "match"),
+    [
+        ({"nope": {}}, r"unknown section 'nope'"),
+        ({"gait": 5}, r"section gait=5 must be a mapping"),
+        ({"gait": {"strides": 1}}, r"unknown parameter \[gait\] strides"),
+        ({"gait": {"stride_m": "far"}}, r"stride_m"),
+    ],
+)
+def test_replace_refuses_bad_sections_with_a_config_error(sections, match):
+    with pytest.raises(ConfigError, match=match):
+        Config().replace(**sections)

@@ -13,6 +13,7 @@ from ezr.errors import ConfigError
 __all__ = [
     "MAX_DOUBLE_SUPPORT_S",
     "MAX_SAMPLES",
+    "MAX_SHOOTING_ITER",
     "MAX_SINGLE_SUPPORT_OMEGA_T",
     "MIN_PHASE_SAMPLES",
     "MIN_RISE_SAMPLES",
@@ -31,6 +32,10 @@ MAX_SAMPLES = 400_000
 #: Longest single support in units of the pendulum's time constant sqrt(z/g): beyond it
 #: the shooting problem is too ill-conditioned (its sensitivity grows like e^(ωT)).
 MAX_SINGLE_SUPPORT_OMEGA_T = 12.0
+#: Most Newton iterations of one single support's shooting: it converges in under ten
+#: where it converges at all (quadratically), so more only spends time on a walk that
+#: will fail.
+MAX_SHOOTING_ITER = 200
 #: Longest double, start and stop support [s].
 MAX_DOUBLE_SUPPORT_S = 100.0
 

@@ -21,6 +21,7 @@ from ezr.errors import ConfigError
 from ezr.limits import (
     MAX_DOUBLE_SUPPORT_S,
     MAX_SAMPLES,
+    MAX_SHOOTING_ITER,
     MAX_SINGLE_SUPPORT_OMEGA_T,
     MIN_PHASE_SAMPLES,
     MIN_RISE_SAMPLES,
@@ -37,6 +38,7 @@ __all__ = [
     "RobotParams",
     "SimulationParams",
     "StabilizerParams",
+    "as_config",
     "scaled_gait",
 ]
 
@@ -238,8 +240,11 @@ class PlannerParams:
         _check_range("shooting_tol_m", self.shooting_tol_m, 1e-14, 1e-3)
         if isinstance(self.shooting_max_iter, bool) or not isinstance(self.shooting_max_iter, int):
             raise ConfigError(f"shooting_max_iter={self.shooting_max_iter!r} must be an integer")
-        if self.shooting_max_iter < 1:
-            raise ConfigError(f"shooting_max_iter={self.shooting_max_iter} must be >= 1")
+        if not 1 <= self.shooting_max_iter <= MAX_SHOOTING_ITER:
+            raise ConfigError(
+                f"shooting_max_iter={self.shooting_max_iter} is out of range: valid is "
+                f"[1, {MAX_SHOOTING_ITER}]"
+            )
         _check_range("multibody_tol_m", self.multibody_tol_m, 1e-9, 0.01)
         if isinstance(self.multibody_max_iter, bool) or not isinstance(
             self.multibody_max_iter, int
@@ -431,3 +436,19 @@ class Config:
                 for k, v in values.items()
             }
         return out
+
+
+def as_config(value: Any) -> Config:
+    """``value`` if it is a :class:`Config`, the built-in defaults for None.
+
+    Raises:
+        ConfigError: anything else.
+    """
+    if value is None:
+        return Config()
+    if not isinstance(value, Config):
+        raise ConfigError(
+            f"config={value!r:.60} is not a Config: build one with ezr.Config(), "
+            "ezr.robots.config(name) or ezr.load_config(path)"
+        )
+    return value

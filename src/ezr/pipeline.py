@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ezr.params import Config
+from ezr.params import Config, as_config
 from ezr.pattern import SUPPORT_DOUBLE, SUPPORT_LEFT, SUPPORT_RIGHT, Pattern
 from ezr.planning.planner import plan as plan_one_pass
 
@@ -189,7 +189,7 @@ def plan(config: Config | None = None) -> Pattern:
         KinematicsError: (``multibody``) a planned sample is out of the legs' reach or
             its joints' ranges.
     """
-    config = _checked(config)
+    config = as_config(config)
     if config.planner.iamr_mode == "multibody":
         return plan_pattern(config)
     return plan_one_pass(config)
@@ -204,7 +204,7 @@ def plan_pattern(
     Every joint motion is checked against the model's joint ranges
     (:func:`check_joint_limits`).
     """
-    config = _checked(config)
+    config = as_config(config)
     if config.planner.iamr_mode == "multibody":
         from ezr.consistency import plan_multibody
         from ezr.robots.model import load_model
@@ -218,20 +218,6 @@ def plan_pattern(
         pattern = add_joints(pattern, model)
     check_joint_limits(pattern, model)
     return pattern
-
-
-def _checked(config: Any) -> Config:
-    """``config`` (the built-in defaults for None), refused unless it is a :class:`Config`."""
-    from ezr.errors import ConfigError
-
-    if config is None:
-        return Config()
-    if not isinstance(config, Config):
-        raise ConfigError(
-            f"config={config!r:.60} is not a Config: build one with ezr.Config(), "
-            "ezr.robots.config(name) or ezr.load_config(path)"
-        )
-    return config
 
 
 #: A planned joint may pass its range by this much (rounding of the IK's solution) [rad].

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ezr.params import Config
+from ezr.params import Config, as_config
 from ezr.pattern import Pattern
 
 if TYPE_CHECKING:
@@ -204,7 +204,7 @@ def run(
     Raises:
         EzrError: the walk cannot be planned or simulated (the message says why).
     """
-    config = Config() if config is None else config
+    config = as_config(config)
     robot = models(config.robot.name)
     planned = plan(config, robot)
     result, push = simulate(

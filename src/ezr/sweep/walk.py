@@ -11,10 +11,10 @@ from __future__ import annotations
 import math
 import os
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING, Any
 
-from ezr.errors import ConfigError, EzrError
+from ezr.errors import ConfigError, EzrError, SimulationError
 from ezr.sim.result import METRIC_KEYS
 
 if TYPE_CHECKING:
@@ -57,13 +57,32 @@ OUTCOME_KEYS: tuple[str, ...] = (
 )
 
 
-def _measure(payload: Mapping[str, Any]) -> dict[str, Any]:
+#: A walk still simulating after this much wall time is stopped: an error row [s]. Its
+#: planning is bounded by the planner's iteration limits.
+WALK_TIME_LIMIT_S = 600.0
+
+
+def _deadline(start: float, limit_s: float) -> Callable[[float, float], None]:
+    """A simulation progress callback that stops the walk past ``limit_s`` of wall time."""
+
+    def check(done_s: float, total_s: float) -> None:
+        if time.perf_counter() - start > limit_s:
+            raise SimulationError(
+                f"the walk ran past the sweep's limit of {limit_s:g} s of wall time per walk "
+                f"(simulated {done_s:.2f} s of {total_s:.2f} s)"
+            )
+
+    return check
+
+
+def _measure(payload: Mapping[str, Any], start: float) -> dict[str, Any]:
     from ezr.config_file import config_from_dict
     from ezr.sim.perturb import Perturbation
     from ezr.walk import run as run_one
 
     config = config_from_dict(payload["config"])
-    run = run_one(config, perturb=Perturbation.from_dict(payload["perturb"]))
+    perturb = Perturbation.from_dict(payload["perturb"])
+    run = run_one(config, perturb=perturb, progress=_deadline(start, WALK_TIME_LIMIT_S))
     metrics = run.result.metrics()
     row = {key: metrics[key] for key in SIM_KEYS}
     speed = metrics["mean_speed_mps"]
@@ -123,7 +142,7 @@ def run_walk(payload: Mapping[str, Any]) -> dict[str, Any]:
     row: dict[str, Any] = dict.fromkeys(OUTCOME_KEYS)
     row["id"] = payload["id"]
     try:
-        row.update(_measure(payload), error="", message="")
+        row.update(_measure(payload, start), error="", message="")
     except EzrError as exc:
         row.update(error=type(exc).__name__, message=str(exc))
     except Exception as exc:  # one broken walk must not end a sweep of thousands
