@@ -206,3 +206,29 @@ def test_sigterm_cleans_up(tmp_path):
     assert proc.returncode == 143, err
     assert "terminated" in err and "Traceback" not in err, err
     assert not out.exists()
+
+
+@pytest.mark.slow
+def test_sigterm_to_the_group_while_encoding_the_video_exits_143(tmp_path):
+    # The ffmpeg encoder gets the same signal: its failure must not become exit 2.
+    import os
+    import signal
+    import time
+
+    walk = tmp_path / "walk"
+    assert main(["plan", "--steps", "2", "--out", str(walk)]) == 0
+    out = tmp_path / "o"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "ezr.cli", "simulate", "--pattern", str(walk / "pattern.npz"),
+         "--out", str(out)],
+        stderr=subprocess.PIPE, text=True, start_new_session=True,
+    )  # fmt: skip
+    deadline = time.time() + 120
+    while time.time() < deadline and not list(out.parent.glob("**/.walk-partial.*")):
+        time.sleep(0.02)  # the video is being written
+    time.sleep(0.3)
+    os.killpg(proc.pid, signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143, err
+    assert err.strip().splitlines() == ["ezr simulate: terminated"], err
+    assert not out.exists()

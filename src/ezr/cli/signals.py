@@ -12,8 +12,12 @@ from ezr.io import request_abort
 __all__ = ["Terminated", "on_sigterm"]
 
 
-class Terminated(Exception):
-    """SIGTERM, raised where the process is so that every cleanup runs."""
+class Terminated(BaseException):
+    """SIGTERM, raised where the process is so that every cleanup runs.
+
+    A ``BaseException``, like ``KeyboardInterrupt``, so that no ``except Exception`` on
+    the way (a video writer's, a solver's fallback) turns it into another error.
+    """
 
 
 def _in_compiler(frame: FrameType | None) -> bool:

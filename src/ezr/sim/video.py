@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ezr.errors import SimulationError
+from ezr.io import Aborted, abort_requested
 from ezr.pattern import Pattern
 from ezr.sim.loop import Stabilizer, _ClosedLoop
 
@@ -98,6 +99,8 @@ class _Video:
         try:
             self.writer.append_data(frame)
         except Exception as exc:
+            if abort_requested():  # the encoder was stopped by the same signal as we were
+                raise Aborted("terminated while writing the video") from None
             if self.frames == 0 and self.path.suffix == ".mp4":
                 self._discard()
                 self._open(False)
@@ -119,7 +122,13 @@ class _Video:
         if not keep or self.frames == 0:
             self._discard()
             return None
-        self.writer.close()
+        try:
+            self.writer.close()
+        except Exception as exc:
+            self.tmp.unlink(missing_ok=True)
+            if abort_requested():
+                raise Aborted("terminated while writing the video") from None
+            raise SimulationError(f"writing video {str(self.path)!r} failed: {exc}") from exc
         os.replace(self.tmp, self.path)
         return self.path
 
