@@ -1,12 +1,15 @@
 """The limits every configuration is checked against, and the checks of one number.
 
 Past a limit a :class:`~ezr.errors.ConfigError` names the parameter, the value and what
-is valid (see the README's Limits section for why each is what it is).
+is valid (the documentation's Limits page says why each is what it is).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from collections.abc import Collection, Mapping
+from typing import Any
 
 from ezr.errors import ConfigError
 
@@ -52,3 +55,24 @@ def _check_range(name: str, value: float, low: float, high: float) -> None:
     _check_finite(name, value)
     if not low <= value <= high:
         raise ConfigError(f"{name}={value!r} is out of range: valid is [{low}, {high}]")
+
+
+def _check_table(
+    params: Any, ranges: Mapping[str, tuple[float, float]], positive: Collection[str] = ()
+) -> None:
+    """Check the fields of a parameter dataclass named in its tables, in field order.
+
+    A field in ``positive`` must be > 0; one in ``ranges`` must lie in ``[low, high]``
+    (with ``high = inf``: at least ``low``).
+    """
+    for f in dataclasses.fields(params):
+        value = getattr(params, f.name)
+        if f.name in positive:
+            _check_positive(f.name, value)
+        if f.name in ranges:
+            low, high = ranges[f.name]
+            if math.isinf(high):
+                if value < low:
+                    raise ConfigError(f"{f.name}={value!r} must be >= {low}")
+            else:
+                _check_range(f.name, value, low, high)

@@ -11,7 +11,7 @@ import dataclasses
 import functools
 import math
 from dataclasses import dataclass, field
-from typing import Any, Literal, get_args
+from typing import Any, ClassVar, Literal, get_args
 
 import numpy as np
 from numpy.typing import NDArray
@@ -24,8 +24,7 @@ from ezr.limits import (
     MAX_SINGLE_SUPPORT_OMEGA_T,
     MIN_PHASE_SAMPLES,
     MIN_RISE_SAMPLES,
-    _check_positive,
-    _check_range,
+    _check_table,
 )
 
 __all__ = [
@@ -96,8 +95,7 @@ class RobotParams:
         from ezr.robots import get_robot
 
         get_robot(self.name)
-        for name, (low, high) in _ROBOT_RANGES.items():
-            _check_range(name, getattr(self, name), low, high)
+        _check_table(self, _ROBOT_RANGES)
         inertia = np.asarray(self.inertia_kgm2, dtype=float)
         if inertia.shape != (3, 3):
             raise ConfigError(f"inertia_kgm2 has shape {inertia.shape}: expected (3, 3)")
@@ -163,31 +161,51 @@ class GaitParams:
     first_support: Literal["right", "left"] = "right"
     double_support_order: int = 5
 
+    #: Valid range ``[low, high]`` of each field, checked in field order.
+    _RANGES: ClassVar[dict[str, tuple[float, float]]] = {
+        "steps": (2, 1000),
+        "stride_m": (0.0, 2.0),
+        "step_width_m": (0.0, 2.0),
+        "single_support_s": (0.0, MAX_DOUBLE_SUPPORT_S),
+        "double_support_s": (0.0, MAX_DOUBLE_SUPPORT_S),
+        "start_s": (0.0, MAX_DOUBLE_SUPPORT_S),
+        "stop_s": (0.0, MAX_DOUBLE_SUPPORT_S),
+        "zmp_x_m": (-1.0, 1.0),
+        "zmp_y_m": (-1.0, 1.0),
+        "foot_height_m": (0.0, 0.5),
+    }
+    #: Fields that must be > 0 (checked before their range).
+    _POSITIVE: ClassVar[frozenset[str]] = frozenset(
+        {
+            "step_width_m",
+            "single_support_s",
+            "double_support_s",
+            "start_s",
+            "stop_s",
+            "swing_rise_s",
+        }
+    )
+    #: Valid values of fields that take one of a few.
+    _CHOICES: ClassVar[dict[str, tuple[Any, ...]]] = {
+        "first_support": ("right", "left"),
+        "double_support_order": (5, 6),
+    }
+
     def __post_init__(self) -> None:
         if isinstance(self.steps, bool) or not isinstance(self.steps, int):
             raise ConfigError(f"steps={self.steps!r} must be an integer")
-        if not 2 <= self.steps <= 1000:
-            raise ConfigError(f"steps={self.steps} is out of range: valid is [2, 1000]")
-        _check_range("stride_m", self.stride_m, 0.0, 2.0)
-        _check_positive("step_width_m", self.step_width_m)
-        _check_range("step_width_m", self.step_width_m, 0.0, 2.0)
-        for name in ("single_support_s", "double_support_s", "start_s", "stop_s"):
-            _check_positive(name, getattr(self, name))
-            _check_range(name, getattr(self, name), 0.0, MAX_DOUBLE_SUPPORT_S)
-        _check_range("zmp_x_m", self.zmp_x_m, -1.0, 1.0)
-        _check_range("zmp_y_m", self.zmp_y_m, -1.0, 1.0)
-        _check_range("foot_height_m", self.foot_height_m, 0.0, 0.5)
-        _check_positive("swing_rise_s", self.swing_rise_s)
+        _check_table(self, self._RANGES, self._POSITIVE)
         if self.swing_rise_s > self.single_support_s / 2 + 1e-12:
             raise ConfigError(
                 f"swing_rise_s={self.swing_rise_s} is too long: valid is at most "
                 f"single_support_s / 2 = {self.single_support_s / 2}"
             )
-        if self.first_support not in ("right", "left"):
+        if self.first_support not in self._CHOICES["first_support"]:
             raise ConfigError(
                 f"first_support={self.first_support!r} is not valid: use 'right' or 'left'"
             )
-        if self.double_support_order not in (5, 6) or isinstance(self.double_support_order, bool):
+        order = self.double_support_order
+        if order not in self._CHOICES["double_support_order"] or isinstance(order, bool):
             raise ConfigError(
                 f"double_support_order={self.double_support_order!r} is not valid: use 5 or 6"
             )
@@ -227,38 +245,29 @@ class PlannerParams:
     multibody_max_iter: int = 15
     multibody_anderson_depth: int = 2
 
+    #: Valid range ``[low, high]`` of each field (``high = inf``: at least ``low``),
+    #: checked in field order.
+    _RANGES: ClassVar[dict[str, tuple[float, float]]] = {
+        "dt_s": (1e-5, 0.05),
+        "gravity_mps2": (0.1, 100.0),
+        "shooting_tol_m": (1e-14, 1e-3),
+        "shooting_max_iter": (1, math.inf),
+        "multibody_tol_m": (1e-9, 0.01),
+        "multibody_max_iter": (1, 100),
+        "multibody_anderson_depth": (0, 10),
+    }
+    _CHOICES: ClassVar[dict[str, tuple[Any, ...]]] = {"iamr_mode": IAMR_MODES}
+
     def __post_init__(self) -> None:
-        _check_range("dt_s", self.dt_s, 1e-5, 0.05)
-        if self.iamr_mode not in IAMR_MODES:
+        for name in ("shooting_max_iter", "multibody_max_iter", "multibody_anderson_depth"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ConfigError(f"{name}={value!r} must be an integer")
+        if self.iamr_mode not in self._CHOICES["iamr_mode"]:
             raise ConfigError(
                 f"iamr_mode={self.iamr_mode!r} is not valid: use one of {', '.join(IAMR_MODES)}"
             )
-        _check_range("gravity_mps2", self.gravity_mps2, 0.1, 100.0)
-        _check_range("shooting_tol_m", self.shooting_tol_m, 1e-14, 1e-3)
-        if isinstance(self.shooting_max_iter, bool) or not isinstance(self.shooting_max_iter, int):
-            raise ConfigError(f"shooting_max_iter={self.shooting_max_iter!r} must be an integer")
-        if self.shooting_max_iter < 1:
-            raise ConfigError(f"shooting_max_iter={self.shooting_max_iter} must be >= 1")
-        _check_range("multibody_tol_m", self.multibody_tol_m, 1e-9, 0.01)
-        if isinstance(self.multibody_max_iter, bool) or not isinstance(
-            self.multibody_max_iter, int
-        ):
-            raise ConfigError(f"multibody_max_iter={self.multibody_max_iter!r} must be an integer")
-        if isinstance(self.multibody_anderson_depth, bool) or not isinstance(
-            self.multibody_anderson_depth, int
-        ):
-            raise ConfigError(
-                f"multibody_anderson_depth={self.multibody_anderson_depth!r} must be an integer"
-            )
-        if not 0 <= self.multibody_anderson_depth <= 10:
-            raise ConfigError(
-                f"multibody_anderson_depth={self.multibody_anderson_depth} is out of range: "
-                "valid is [0, 10]"
-            )
-        if not 1 <= self.multibody_max_iter <= 100:
-            raise ConfigError(
-                f"multibody_max_iter={self.multibody_max_iter} is out of range: valid is [1, 100]"
-            )
+        _check_table(self, self._RANGES)
 
 
 def scaled_gait(robot: RobotParams, reference: RobotParams | None = None) -> GaitParams:

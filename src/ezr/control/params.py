@@ -1,16 +1,16 @@
 """Parameters of the closed loop: the stabilizer's gains and the simulation profile.
 
-Sections ``[stabilizer]`` and ``[simulation]`` of a configuration file. The README's
-"Closing the loop" section derives the default gains.
+Sections ``[stabilizer]`` and ``[simulation]`` of a configuration file. The documentation's
+stabilizer page gives the reason for each default gain.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal, get_args
+from typing import Any, ClassVar, Literal, get_args
 
 from ezr.errors import ConfigError
-from ezr.limits import _check_range
+from ezr.limits import _check_table
 
 __all__ = [
     "PROFILES",
@@ -113,6 +113,35 @@ class StabilizerParams:
     step_filter_s: float = 0.005
     feedforward: bool = True
 
+    #: Valid range ``[low, high]`` of each field, checked in field order.
+    _RANGES: ClassVar[dict[str, tuple[float, float]]] = {
+        "dcm_gain_per_s": (0.0, 200.0),
+        "dcm_integral_gain_per_s": (0.0, 100.0),
+        "zmp_margin_m": (0.0, 0.2),
+        "max_com_offset_m": (0.0, 0.5),
+        "ankle_damping_nms_per_rad": (1e-3, 1e6),
+        "ankle_recovery_s": (1e-3, 100.0),
+        "double_support_damping_scale": (0.01, 1e6),
+        "max_ankle_offset_rad": (0.0, 0.5),
+        "swing_level_gain_per_s": (0.0, 500.0),
+        "force_gain_m_per_ns": (0.0, 1e-2),
+        "force_recovery_s": (1e-3, 100.0),
+        "swing_gain_per_s": (0.0, 500.0),
+        "landing_clearance_m": (0.0, 0.05),
+        "landing_speed_mps": (1e-3, 100.0),
+        "max_height_offset_m": (0.0, 0.1),
+        "observer_bandwidth_hz": (0.1, 100.0),
+        "external_force_s": (0.0, 1.0),
+        "contact_ratio": (0.001, 0.5),
+        "step_max_m": (0.0, 0.3),
+        "step_inward_m": (0.0, 0.3),
+        "step_deadband_m": (0.0, 1.0),
+        "step_ankle_share": (0.0, 1.0),
+        "step_freeze_s": (0.0, 1.0),
+        "step_filter_s": (1e-3, 1.0),
+    }
+    _CHOICES: ClassVar[dict[str, tuple[Any, ...]]] = {"type": STABILIZERS}
+
     @property
     def step_inward_limit_m(self) -> float:
         """The largest footstep adjustment toward the support foot the stabilizer makes [m].
@@ -122,34 +151,11 @@ class StabilizerParams:
         return min(self.step_inward_m, self.step_max_m)
 
     def __post_init__(self) -> None:
-        if self.type not in STABILIZERS:
+        if self.type not in self._CHOICES["type"]:
             raise ConfigError(
                 f"[stabilizer] type={self.type!r} is not valid: use one of {', '.join(STABILIZERS)}"
             )
-        _check_range("dcm_gain_per_s", self.dcm_gain_per_s, 0.0, 200.0)
-        _check_range("dcm_integral_gain_per_s", self.dcm_integral_gain_per_s, 0.0, 100.0)
-        _check_range("zmp_margin_m", self.zmp_margin_m, 0.0, 0.2)
-        _check_range("max_com_offset_m", self.max_com_offset_m, 0.0, 0.5)
-        _check_range("ankle_damping_nms_per_rad", self.ankle_damping_nms_per_rad, 1e-3, 1e6)
-        _check_range("ankle_recovery_s", self.ankle_recovery_s, 1e-3, 100.0)
-        _check_range("double_support_damping_scale", self.double_support_damping_scale, 0.01, 1e6)
-        _check_range("max_ankle_offset_rad", self.max_ankle_offset_rad, 0.0, 0.5)
-        _check_range("swing_level_gain_per_s", self.swing_level_gain_per_s, 0.0, 500.0)
-        _check_range("force_gain_m_per_ns", self.force_gain_m_per_ns, 0.0, 1e-2)
-        _check_range("force_recovery_s", self.force_recovery_s, 1e-3, 100.0)
-        _check_range("swing_gain_per_s", self.swing_gain_per_s, 0.0, 500.0)
-        _check_range("landing_clearance_m", self.landing_clearance_m, 0.0, 0.05)
-        _check_range("landing_speed_mps", self.landing_speed_mps, 1e-3, 100.0)
-        _check_range("max_height_offset_m", self.max_height_offset_m, 0.0, 0.1)
-        _check_range("observer_bandwidth_hz", self.observer_bandwidth_hz, 0.1, 100.0)
-        _check_range("external_force_s", self.external_force_s, 0.0, 1.0)
-        _check_range("contact_ratio", self.contact_ratio, 0.001, 0.5)
-        _check_range("step_max_m", self.step_max_m, 0.0, 0.3)
-        _check_range("step_inward_m", self.step_inward_m, 0.0, 0.3)
-        _check_range("step_deadband_m", self.step_deadband_m, 0.0, 1.0)
-        _check_range("step_ankle_share", self.step_ankle_share, 0.0, 1.0)
-        _check_range("step_freeze_s", self.step_freeze_s, 0.0, 1.0)
-        _check_range("step_filter_s", self.step_filter_s, 1e-3, 1.0)
+        _check_table(self, self._RANGES)
         if not isinstance(self.feedforward, bool):
             raise ConfigError(
                 f"[stabilizer] feedforward={self.feedforward!r} must be true or false"
@@ -171,13 +177,18 @@ class SimulationParams:
     profile: ProfileName = "ideal"
     seed: int = 0
 
+    #: Valid range ``[low, high]`` of each field.
+    _RANGES: ClassVar[dict[str, tuple[float, float]]] = {"seed": (0, 2**32 - 1)}
+    _CHOICES: ClassVar[dict[str, tuple[Any, ...]]] = {"profile": PROFILES}
+
     def __post_init__(self) -> None:
-        if self.profile not in PROFILES:
+        if self.profile not in self._CHOICES["profile"]:
             raise ConfigError(
                 f"[simulation] profile={self.profile!r} is not valid: use one of "
                 f"{', '.join(PROFILES)}"
             )
         if isinstance(self.seed, bool) or not isinstance(self.seed, int):
             raise ConfigError(f"[simulation] seed={self.seed!r} must be an integer")
-        if not 0 <= self.seed < 2**32:
+        low, high = self._RANGES["seed"]
+        if not low <= self.seed <= high:
             raise ConfigError(f"[simulation] seed={self.seed} is out of range: valid is [0, 2**32)")
