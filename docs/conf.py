@@ -9,11 +9,11 @@ sys.path.insert(0, str(HERE / "_ext"))
 sys.path.insert(0, str(HERE.parent / "src"))
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import ezr  # noqa: E402
+import ezr
 
 project = "ezr"
 author = "the ezr authors"
-copyright = "the ezr authors, MIT licence"  # noqa: A001
+copyright = "the ezr authors, MIT licence"
 release = ezr.__version__
 version = release
 
