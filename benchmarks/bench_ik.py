@@ -10,6 +10,7 @@ import time
 
 import numpy as np
 
+from _provenance import print_provenance
 from ezr.robots.ik import CoMIK
 from ezr.robots.model import load_model, standing_robot_params
 
@@ -48,6 +49,7 @@ def walk_like_targets() -> tuple[np.ndarray, ...]:
 
 
 def main() -> None:
+    print_provenance()
     ik = CoMIK(load_model(scene=False))
     t, com, left, right = walk_like_targets()
     start = time.perf_counter()

@@ -14,6 +14,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from _provenance import print_provenance
 from ezr.consistency import plan_multibody
 from ezr.params import Config
 from ezr.pipeline import multibody_check
@@ -34,6 +35,7 @@ def best(fn: Callable[[], object], repeats: int = 5) -> float:
 
 
 def main() -> None:
+    print_provenance()
     model = load_model()
     config = Config().replace(gait={"steps": 20}, planner={"iamr_mode": "multibody"})
     result = plan_multibody(config, model)

@@ -9,6 +9,7 @@ import time
 
 import numpy as np
 
+from _provenance import print_provenance
 from ezr.params import Config
 from ezr.pipeline import add_joints
 from ezr.planning import dynamics
@@ -29,6 +30,7 @@ def best(fn, repeats=7):
 
 
 def main():
+    print_provenance()
     cfg = Config()
     rows = []
     for mode in ("euler", "euler_inertia_rate", "zero"):

@@ -20,6 +20,7 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+from _provenance import print_provenance
 from ezr.params import Config
 from ezr.pipeline import plan_pattern
 from ezr.sim.loop import _ClosedLoop
@@ -42,6 +43,7 @@ def physics_only(pattern) -> tuple[float, float]:
 
 
 def main() -> None:
+    print_provenance()
     pattern = plan_pattern(Config().replace(gait={"steps": STEPS}))
     simulate(pattern)  # warm up (imports, first model load)
 

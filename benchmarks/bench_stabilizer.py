@@ -13,6 +13,7 @@ import time
 
 import numpy as np
 
+from _provenance import print_provenance
 from ezr.control.dcm import DcmStabilizer
 from ezr.control.params import StabilizerParams
 from ezr.params import Config
@@ -44,6 +45,7 @@ class _Timed(DcmStabilizer):
 
 
 def main() -> None:
+    print_provenance()
     pattern = plan_pattern(Config().replace(planner={"iamr_mode": "multibody"}))
     stab = _Timed(StabilizerParams(type="dcm"))
     simulate(pattern, stabilizer=stab)  # warm-up (compilation)

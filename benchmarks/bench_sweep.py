@@ -3,7 +3,7 @@
 Run: ``.venv/bin/python benchmarks/bench_sweep.py [--walks 24] [--steps 6] [--repeat 2]``.
 
 The same walks (strides × modes, open loop, ideal profile) are run three ways, in turn,
-``--repeat`` times (best of each kept, since this VM's speed drifts): directly in this
+``--repeat`` times (best of each kept, since a shared machine's speed drifts): directly in this
 process (``run_walk`` in a loop, after one warm-up walk), by ``run_sweep`` on a
 ``LocalCluster`` of 1 worker, and on one of 2 workers, each into a fresh folder. For a
 sweep, *steady* is the time from its first finished walk to its last (cluster start and
@@ -22,6 +22,8 @@ import os
 import tempfile
 import time
 from pathlib import Path
+
+from _provenance import print_provenance
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -79,6 +81,7 @@ def _memory(spec, walks: int) -> list[float]:
 
 
 def main() -> None:
+    print_provenance()
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--walks", type=int, default=24)
     parser.add_argument("--steps", type=int, default=6)

@@ -1,4 +1,4 @@
-"""The closed-loop targets of the README's "Closing the loop" table (issue 10).
+"""The closed-loop targets: the tables of the documentation's stabilizer page.
 
 Run: ``.venv/bin/python benchmarks/closed_loop_targets.py``. Default gait, 20 steps:
 
@@ -14,6 +14,7 @@ with and without the stabilizer.
 
 from __future__ import annotations
 
+from _provenance import print_provenance
 from ezr.control.dcm import DcmStabilizer
 from ezr.control.params import StabilizerParams
 from ezr.params import Config
@@ -48,6 +49,7 @@ def _row(label: str, metrics: dict) -> str:  # type: ignore[type-arg]
 
 
 def main() -> None:
+    print_provenance()
     print("| run | " + " | ".join(name for _, name, _, _ in KEYS) + " |")
     print("|---|" + "---|" * len(KEYS))
     patterns = {

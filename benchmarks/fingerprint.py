@@ -19,6 +19,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from _provenance import print_provenance
+
 HERE = Path(__file__).resolve().parent
 #: Entries that differ between identical runs.
 VOLATILE = {"wall_time_s", "walk_wall_s", "video_path"}
@@ -42,6 +44,7 @@ def _run(*args: str) -> None:
 
 
 def main() -> None:
+    print_provenance()
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=None, help="keep the runs here")
     args = parser.parse_args()

@@ -1,10 +1,11 @@
-"""The multibody check of `multibody` plans at the issue's gaits, 10 steps each.
+"""The multibody check of `multibody` plans at the target gaits, 10 steps each.
 
 Run: ``.venv/bin/python benchmarks/multibody_targets.py``. Prints, per gait, the
 multibody ZMP error against the reference in single support (MuJoCo inverse dynamics),
 the smallest double-support margin inside both feet and the passes of the iteration.
 """
 
+from _provenance import print_provenance
 from ezr.consistency import plan_multibody
 from ezr.params import Config
 from ezr.pipeline import multibody_check
@@ -14,6 +15,7 @@ GAITS = ((0.08, 0.4, 0.2), (0.16, 0.3, 0.1), (0.16, 0.5, 0.2), (0.16, 0.4, 0.2))
 
 
 def main() -> None:
+    print_provenance()
     model = load_model()
     print(f"{'gait':<22}{'RMS x/y [mm]':>16}{'max x/y [mm]':>16}{'DS margin':>11}{'passes':>8}")
     for stride, t_ss, t_ds in GAITS:

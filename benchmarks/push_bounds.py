@@ -1,4 +1,4 @@
-"""The pendulum's bound on the pushes of ``examples/stabilizer_push.toml`` (issue 10).
+"""The pendulum's bound on the pushes of ``examples/stabilizer_push.toml``.
 
 Run: ``.venv/bin/python benchmarks/push_bounds.py [FORCE_N ...]``. For the push spec's
 walk (6 steps, default gait, ``multibody`` plan; 0.1 s at mid single support of step 3,
@@ -19,6 +19,7 @@ import sys
 import mujoco
 import numpy as np
 
+from _provenance import print_provenance
 from ezr.control.params import StabilizerParams
 from ezr.params import Config
 from ezr.pipeline import plan_pattern
@@ -35,6 +36,7 @@ DIRECTIONS = {
 
 
 def main(forces: list[float]) -> None:
+    print_provenance()
     config = Config().replace(gait={"steps": 6}, planner={"iamr_mode": "multibody"})
     model = load_model(scene=False)
     pattern = plan_pattern(config, model=model)

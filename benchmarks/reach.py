@@ -13,6 +13,7 @@ import sys
 
 import numpy as np
 
+from _provenance import print_provenance
 from ezr.errors import EzrError
 from ezr.params import Config
 from ezr.pipeline import plan_pattern
@@ -39,6 +40,7 @@ def longest(model, height: float, mode: str) -> tuple[float | None, str]:
 
 
 def main() -> None:
+    print_provenance()
     model = load_model()
     default = Config().robot.com_height_m
     heights = [float(h) for h in sys.argv[1:]] or [0.5747, default, 0.54, 0.52]

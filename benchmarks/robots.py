@@ -2,7 +2,7 @@
 
 Run: ``.venv/bin/python benchmarks/robots.py [--steps 10] [--modes multibody euler]``.
 The gait is MARI-3's default scaled to each robot (:func:`ezr.params.scaled_gait`); the
-table is the README's "Robots" table.
+table is the one on the documentation's robots page.
 """
 
 from __future__ import annotations
@@ -11,6 +11,7 @@ import argparse
 import os
 import time
 
+from _provenance import print_provenance
 from ezr import Config, plan
 from ezr.pipeline import multibody_check
 from ezr.robots import robot_names
@@ -19,6 +20,7 @@ from ezr.sim.simulate import simulate
 
 
 def main() -> None:
+    print_provenance()
     os.environ.setdefault("MUJOCO_GL", "egl")
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=10)
