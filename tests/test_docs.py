@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from ezr.config_file import _SECTIONS
-from ezr.params import _ROBOT_RANGES, Config, RobotParams
+from ezr.params import Config, RobotParams
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
@@ -51,7 +51,7 @@ def _sections_of(text: str) -> dict[str, dict[str, list[str]]]:
 
 def _expected_range(cls: type, name: str) -> str:
     """What is valid, written independently of the generator, from the class's tables."""
-    ranges = _ROBOT_RANGES if cls is RobotParams else getattr(cls, "_RANGES", {})
+    ranges = getattr(cls, "_RANGES", {})
     positive = name in getattr(cls, "_POSITIVE", frozenset())
     if name in ranges:
         low, high = ranges[name]
@@ -101,8 +101,6 @@ def test_every_range_table_names_real_fields():
     for cls in _SECTIONS.values():
         names = {f.name for f in dataclasses.fields(cls)}
         tables = [getattr(cls, t, {}) for t in ("_RANGES", "_POSITIVE", "_CHOICES")]
-        if cls is RobotParams:
-            tables.append(_ROBOT_RANGES)
         for table in tables:
             assert set(table) <= names, (cls.__name__, set(table) - names)
 
@@ -116,7 +114,7 @@ def test_every_numeric_key_has_a_range():
 
 def test_the_ranges_are_what_the_checks_enforce():
     for section, cls in _SECTIONS.items():
-        ranges = _ROBOT_RANGES if cls is RobotParams else getattr(cls, "_RANGES", {})
+        ranges = getattr(cls, "_RANGES", {})
         for name, (low, high) in ranges.items():
             if math.isinf(high) or section == "simulation":
                 continue
@@ -126,10 +124,10 @@ def test_the_ranges_are_what_the_checks_enforce():
 
 
 def test_cli_reference_lists_every_subcommand():
-    from ezr.cli import _build_parser
+    from ezr.cli import build_parser
 
     text = ref.cli_reference()
-    parser = _build_parser()
+    parser = build_parser()
     sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
     for name, subparser in sub.choices.items():
         assert f"## `ezr {name}`" in text

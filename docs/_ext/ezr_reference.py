@@ -61,11 +61,7 @@ def unit_of(description: str) -> str:
 
 
 def ranges_of(cls: type) -> dict[str, tuple[float, float]]:
-    """The class's table of valid ranges (the robot's is the module's ``_ROBOT_RANGES``)."""
-    from ezr import params
-
-    if cls is params.RobotParams:
-        return dict(params._ROBOT_RANGES)
+    """The class's table of valid ranges (``_RANGES``)."""
     return dict(getattr(cls, "_RANGES", {}))
 
 
@@ -188,9 +184,9 @@ def _option_row(action: argparse.Action) -> list[str]:
 
 def cli_reference() -> str:
     """Every subcommand of ``ezr``: usage, description and options."""
-    from ezr.cli import _build_parser
+    from ezr.cli import build_parser
 
-    parser = _build_parser()
+    parser = build_parser()
     parser.formatter_class = lambda prog: argparse.HelpFormatter(prog, width=88)
     out = [parser.description or "", "", "```text", parser.format_usage().strip(), "```", ""]
     for action in parser._actions:
