@@ -35,6 +35,7 @@ def test_plan_writes_pattern_figures_and_metrics(tmp_path, capsys):
     assert np.isfinite(m["rms_x_m"])
 
 
+@pytest.mark.slow
 def test_plan_all_modes_checks_every_mode(tmp_path, capsys):
     out = tmp_path / "plan"
     assert main(["plan", "--steps", "2", "--all-modes", "--out", str(out)]) == 0
@@ -45,6 +46,7 @@ def test_plan_all_modes_checks_every_mode(tmp_path, capsys):
         assert mode in printed
 
 
+@pytest.mark.slow
 def test_plan_multibody_records_its_iteration(tmp_path):
     out = tmp_path / "plan"
     assert main(["plan", "--steps", "2", "--iamr", "multibody", "--out", str(out)]) == 0

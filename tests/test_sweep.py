@@ -276,6 +276,7 @@ def test_push_lands_mid_single_support(patterns):
         Perturbation.from_dict({"mass": 1.0})
 
 
+@pytest.mark.slow
 def test_a_pushed_walk_carries_the_pendulums_bound():
     from ezr.config_file import config_from_dict
     from ezr.control.params import StabilizerParams

@@ -53,6 +53,7 @@ def pattern_file(tmp_path_factory) -> Path:
     return path
 
 
+@pytest.mark.slow
 def test_simulate_pattern_file_writes_everything(pattern_file: Path, tmp_path: Path) -> None:
     out = tmp_path / "sim"
     metrics = simulate_pattern_file(pattern_file, out, video=True)
@@ -84,6 +85,7 @@ def test_compare_unknown_mode(tmp_path: Path) -> None:
         compare(None, tmp_path, modes=("euler", "lipm"))
 
 
+@pytest.mark.slow
 def test_demo_two_steps_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "demo"
     summary = demo(out_dir=out, steps=2, progress=True)
