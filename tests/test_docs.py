@@ -139,7 +139,6 @@ def test_cli_reference_lists_every_subcommand():
                     assert f"`{flag}" in text, (name, flag)
 
 
-@pytest.mark.slow
 def test_strict_sphinx_build(tmp_path):
     pytest.importorskip("sphinx")
     pytest.importorskip("myst_parser")
