@@ -198,8 +198,8 @@ def test_short_walk_does_not_fall_and_keeps_zmp_inside(walk3_result: SimulationR
     """The measured ZMP stays in the planned support foot whenever the swing foot is off
     the floor; the misses are the few milliseconds around lift-off and touch-down in
     which the compliant robot still has the swing foot on the floor (then the ZMP lies
-    between the feet). The README reports the measured shares; the issue's goal of
-    *every* single-support sample inside is not met for that reason."""
+    between the feet). The docs' results page reports the measured shares; *every*
+    single-support sample inside is not reached for that reason."""
     m = walk3_result.metrics()
     assert not m["fell"], f"fell at t={m['fall_time_s']} s"
     assert m["zmp_inside_support_ratio"] >= MIN_ZMP_INSIDE_RATIO

@@ -1,6 +1,6 @@
 """The whole walk as one :class:`Pattern`: arrays sampled at the control period.
 
-A pattern is saved as ``pattern.npz`` (the format other tools read; see the README) and
+A pattern is saved as ``pattern.npz`` (the format other tools read; see the docs' quick start) and
 ``pattern.csv``, and loaded back with :meth:`Pattern.load`.
 """
 

@@ -53,7 +53,8 @@ class Robot:
             returns an ``MjModel``) when it is not an MJCF file in ``model_dir``.
         extra: the pip extra its model needs (``pip install 'ezr[extra]'``), if any.
         stabilizer: ``[stabilizer]`` gains of its own, where the defaults (MARI-3's) do
-            not suit it, as ``(name, value)`` pairs; each measured (the README says how).
+            not suit it, as ``(name, value)`` pairs; each measured (docs: robots, and
+            the stabilizer).
     """
 
     name: str
