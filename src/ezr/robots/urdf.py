@@ -5,9 +5,9 @@ what the walk needs, with :class:`mujoco.MjSpec`, under the names every packaged
 uses (the porting conventions of the docs' robots page): a free joint ``root`` on the
 ``pelvis`` body, a floor and a light, ``left_sole``/``right_sole`` sites at the sole
 centers (z up, x forward), ``left_foot_collision``/``right_foot_collision`` boxes as the
-feet's only contact geoms, a ``torso`` site, position servos on every hinge whose torque limits are
-the URDF's effort limits, no contacts between the robot's own bodies, and a ``stand``
-keyframe solved by the generic leg IK (:mod:`ezr.robots.leg_ik`).
+feet's only contact geoms, a ``torso`` site, position servos on every hinge whose
+torque limits are the URDF's effort limits, no contacts between the robot's own bodies,
+and a ``stand`` keyframe solved by the generic leg IK (:mod:`ezr.robots.leg_ik`).
 
 The G1 and Talos adapters are registered as ``g1`` and ``talos`` (:mod:`ezr.robots`);
 each model's README gives its choices.
