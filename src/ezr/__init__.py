@@ -4,14 +4,7 @@ Plan a walk whose single supports solve the ZMP equations with the intrinsic ang
 momentum rate change (IAMR) about the CoM (Ugurlu & Kawamura, ICRA 2010), turn it into
 joint motion for a biped (MARI-3-class, Unitree G1, Talos), and check it in MuJoCo::
 
-    import os as _os
-
-# Offscreen rendering (videos, snapshots) needs MuJoCo's OpenGL platform chosen before
-# MuJoCo is imported; without a display, EGL renders on the CPU.
-if not (_os.environ.get("DISPLAY") or _os.environ.get("WAYLAND_DISPLAY")):
-    _os.environ.setdefault("MUJOCO_GL", "egl")
-
-from ezr import robots, walk  # noqa: E402
+    from ezr import robots, walk
 
     config = robots.config("mari3").replace(gait={"steps": 6})
     done = walk.run(config)            # plan -> multibody check -> MuJoCo -> metrics
