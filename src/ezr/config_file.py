@@ -42,6 +42,15 @@ def _short(value: Any) -> str:
     return text if len(text) <= 40 else f"{text[:20]}…({len(text)} characters)"
 
 
+#: Largest magnitude of an integer parameter without a range of its own below.
+MAX_INT = 10**9
+#: Integer parameters whose own valid range (their class's check) is not the generic
+#: ``[-MAX_INT, MAX_INT]``: ``(section, key) -> (low, high)``, both included.
+_INT_RANGES: dict[tuple[str, str], tuple[int, int]] = {
+    ("simulation", "seed"): (0, 2**32 - 1),  # SimulationParams: 0 <= seed < 2**32
+}
+
+
 def _coerce(section: str, key: str, value: Any, default: Any) -> Any:
     where = f"[{section}] {key}"
     if isinstance(default, bool) or isinstance(value, bool):
@@ -53,8 +62,9 @@ def _coerce(section: str, key: str, value: Any, default: Any) -> Any:
     if isinstance(default, int) and not isinstance(default, bool):
         if not isinstance(value, int):
             raise ConfigError(f"{where}={_short(value)} has the wrong type: expected an integer")
-        if abs(value) > 10**9:
-            raise ConfigError(f"{where}={_short(value)} is out of range")
+        low, high = _INT_RANGES.get((section, key), (-MAX_INT, MAX_INT))
+        if not low <= value <= high:
+            raise ConfigError(f"{where}={_short(value)} is out of range: valid is [{low}, {high}]")
         return value
     if isinstance(default, float):
         if not isinstance(value, int | float):
@@ -121,22 +131,46 @@ def config_from_dict(data: Mapping[str, Any], base: Config | None = None) -> Con
 
 
 def read_toml(path: str | Path, what: str = "config file") -> dict[str, Any]:
-    """The data of a TOML file; ``what`` names the file in errors.
+    """The data of a TOML file of at most :data:`MAX_TOML_BYTES`; ``what`` names it in errors.
+
+    Only a regular file is read (not a device such as ``/dev/zero``, a pipe or a folder),
+    and never more than :data:`MAX_TOML_BYTES` + 1 bytes of it.
 
     Raises:
-        ConfigError: the file is missing, unreadable or not valid TOML.
+        ConfigError: the file is missing, not a regular file, larger than
+            :data:`MAX_TOML_BYTES`, unreadable, not UTF-8 or not valid TOML.
     """
+    import stat
+
     path = Path(path)
+    name = f"{what} {_short(str(path))}"
     try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
+        info = path.stat()
+        if not stat.S_ISREG(info.st_mode):
+            raise ConfigError(f"{name} is not a regular file: give a TOML file")
+        with path.open("rb") as f:
+            raw = f.read(MAX_TOML_BYTES + 1)
     except FileNotFoundError:
-        raise ConfigError(f"{what} {str(path)!r} does not exist") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"{what} {str(path)!r} cannot be read: {exc}") from None
+        raise ConfigError(f"{name} does not exist") from None
+    except (OSError, ValueError) as exc:  # ValueError: a NUL byte in the path
+        raise ConfigError(f"{name} cannot be read: {exc}") from None
+    if len(raw) > MAX_TOML_BYTES:
+        raise ConfigError(
+            f"{name} is larger than {MAX_TOML_BYTES} bytes (1 MiB): a TOML file of "
+            "parameters is at most that"
+        )
+    try:
+        return tomllib.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{name} is not UTF-8 text: {exc}") from None
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{what} {str(path)!r} is not valid TOML: {exc}") from None
+        raise ConfigError(f"{name} is not valid TOML: {exc}") from None
     except (ValueError, RecursionError) as exc:  # e.g. an integer of over 4300 digits
-        raise ConfigError(f"{what} {str(path)!r} cannot be parsed: {exc}") from None
+        raise ConfigError(f"{name} cannot be parsed: {exc}") from None
+
+
+#: Largest TOML file :func:`read_toml` reads (a spec or configuration) [bytes]: 1 MiB.
+MAX_TOML_BYTES = 1 << 20
 
 
 def load_config(path: str | Path, base: Config | None = None) -> Config:

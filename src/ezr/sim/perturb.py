@@ -19,6 +19,10 @@ copy that MuJoCo simulates (before the simulation profile's own changes), and
                             middle one, ``ceil(steps / 2)``) ...
 ``push_phase``              ... starting at this share of it (0.5: mid single support)
 ``push_duration_s``         ... for this long
+``push_body``               ... on this body, or on the body a site of this name is on:
+                            the default, ``torso``, is the robot's torso (the body of
+                            its model's ``torso`` site: ``torso`` on MARI-3,
+                            ``torso_link`` on the G1, ``torso_2_link`` on Talos)
 ``floor_tilt_deg``          the floor plane tilted by this angle about the world origin
 ``floor_tilt_direction_deg`` the heading that goes uphill (0: the walk climbs)
 ==========================  ==========================================================
@@ -28,6 +32,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -45,7 +50,7 @@ if TYPE_CHECKING:
 
     from ezr.pattern import Pattern
 
-__all__ = ["MAGNITUDES", "Perturbation"]
+__all__ = ["MAGNITUDES", "Perturbation", "push_body"]
 
 #: The fields that measure how large a perturbation is (their default: none at all);
 #: the others say where or when it acts.
@@ -74,7 +79,9 @@ class Perturbation:
         push_step: the single support it happens in, from 1; 0 for the middle one.
         push_phase: when it starts, as a share of that single support [-].
         push_duration_s: how long it lasts [s].
-        push_body: the body pushed (at its CoM).
+        push_body: the body pushed (at its CoM), or a site whose body is pushed; the
+            default ``torso`` is the body of the model's ``torso`` site, the robot's own
+            torso whatever its body is called.
         floor_tilt_deg: the floor's slope [deg].
         floor_tilt_direction_deg: the uphill heading, from +x toward +y [deg].
     """
@@ -116,13 +123,22 @@ class Perturbation:
         """From ``{field: value}``; an unknown field is a :class:`ConfigError`.
 
         Integers are accepted where a float is expected.
+
+        Raises:
+            ConfigError: ``values`` is not a mapping, or a field is unknown, of the wrong
+                type or out of range.
         """
+        if not isinstance(values, Mapping):
+            raise ConfigError(
+                f"perturb={_short(values)} must be a table of perturbations "
+                f"(perturb.<field> = value), got {type(values).__name__}"
+            )
         fields = {f.name: f for f in dataclasses.fields(cls)}
         checked = {}
         for key, value in values.items():
             if key not in fields:
                 raise ConfigError(
-                    f"unknown perturbation perturb.{key}: valid are "
+                    f"unknown perturbation perturb.{key if _plain(key) else _short(key)}: valid are "
                     + ", ".join(f"perturb.{k}" for k in fields)
                 )
             default = fields[key].default
@@ -134,7 +150,8 @@ class Perturbation:
                 value = float(value)
             elif type(value) is not type(default):
                 raise ConfigError(
-                    f"perturb.{key}={value!r} has the wrong type: expected {type(default).__name__}"
+                    f"perturb.{key}={_short(value)} has the wrong type: expected "
+                    f"{type(default).__name__}"
                 )
             checked[key] = value
         return cls(**checked)
@@ -180,11 +197,17 @@ class Perturbation:
         mujoco.mj_setConst(m, mujoco.MjData(m))
         return m
 
-    def push(self, pattern: Pattern) -> Push | None:
+    def push(self, pattern: Pattern, model: mujoco.MjModel | None = None) -> Push | None:
         """The push in ``pattern``'s time line (None without one).
 
+        Args:
+            pattern: the planned walk.
+            model: the simulated scene, where ``push_body`` is looked up (see
+                :func:`push_body`); default: the scene of ``pattern``'s robot.
+
         Raises:
-            ConfigError: ``push_step`` is past the walk's single supports.
+            ConfigError: ``push_step`` is past the walk's single supports, or
+                ``push_body`` is neither a body nor a site of the model.
         """
         if self.push_force_n == 0.0:
             return None
@@ -203,4 +226,54 @@ class Perturbation:
             self.push_force_n * math.sin(heading),
             0.0,
         )
-        return Push(force, float(start), self.push_duration_s, self.push_body)
+        if model is None:
+            model = _scene(pattern.robot)
+        body = push_body(model, self.push_body, pattern.robot)
+        return Push(force, float(start), self.push_duration_s, body)
+
+
+def _plain(key: object) -> bool:
+    """Whether ``key`` reads as it is in a message (a short printable string)."""
+    return isinstance(key, str) and len(key) <= 40 and key.isprintable()
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else f"{text[:20]}…({len(text)} characters)"
+
+
+@functools.cache
+def _scene(robot: str) -> mujoco.MjModel:
+    """The simulated scene of a packaged robot, loaded once per process."""
+    from ezr.robots.model import load_model
+
+    return load_model(scene=True, robot=robot)
+
+
+def push_body(model: mujoco.MjModel, name: str, robot: str = "the robot") -> str:
+    """The body a push on ``name`` acts on: the body ``name``, else the body of site ``name``.
+
+    So the default ``push_body = "torso"`` is each robot's torso, the body its model's
+    ``torso`` site is on, whatever that body is called.
+
+    Args:
+        model: the simulated scene.
+        name: a body or a site of it.
+        robot: the robot's name, for the message.
+
+    Raises:
+        ConfigError: ``name`` is neither a body nor a site of ``model``.
+    """
+    import mujoco
+
+    if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name) >= 0:
+        return name
+    site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, name)
+    if site >= 0:
+        return str(model.body(int(model.site_bodyid[site])).name)
+    bodies = [model.body(i).name for i in range(1, model.nbody)]
+    listed = ", ".join(bodies[:12]) + (", …" if len(bodies) > 12 else "")
+    raise ConfigError(
+        f"perturb.push_body={name!r} is neither a body nor a site of {robot}'s model: "
+        f"its bodies are {listed} (the default 'torso' is its torso site's body)"
+    )

@@ -22,7 +22,10 @@ from ezr.errors import ConfigError
 from ezr.params import Config
 from ezr.sim.perturb import Perturbation
 
-__all__ = ["Axis", "draws", "parse_axis"]
+__all__ = ["MAX_AXIS_VALUES", "Axis", "axis_size", "draws", "parse_axis"]
+
+#: Most values one grid axis may have (``values``, or ``num`` of ``start``/``stop``/``num``).
+MAX_AXIS_VALUES = 10_000
 
 _AXIS_KEYS = ("key", "keys", "values", "start", "stop", "num", "low", "high", "step")
 #: Parameters a category list owns: an axis over them is refused.
@@ -66,6 +69,11 @@ class Axis:
     def random(self) -> bool:
         """Whether the axis is drawn at random."""
         return self.low is not None
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else f"{text[:20]}…({len(text)} characters)"
 
 
 def _where(context: str, key: str) -> str:
@@ -127,7 +135,38 @@ def _axis_value(key: str, value: Any, context: str) -> Any:
         value = _tidy(value)
     if isinstance(default, tuple):
         raise ConfigError(f"{_where(context, 'key')}={key!r} cannot be varied: it is a matrix")
-    return _coerce(section if section != "perturb" else "perturb", name, value, default)
+    value = _coerce(section, name, value, default)
+    if section == "perturb":
+        try:  # the perturbation's own checks, as for [base.perturb]: refused up front
+            Perturbation.from_dict({name: value})
+        except ConfigError as exc:
+            raise ConfigError(f"{_where(context, 'values')}: {exc}") from None
+    return value
+
+
+def axis_size(data: Mapping[str, Any], context: str) -> int:
+    """How many grid points an axis table gives (1 for a random axis), before parsing it.
+
+    Only the table's ``values`` list or ``num`` are looked at, so that a spec too large
+    to run is refused before any of it is expanded.
+
+    Raises:
+        ConfigError: the axis has more than :data:`MAX_AXIS_VALUES` values.
+    """
+    values = data.get("values")
+    num = data.get("num")
+    if isinstance(values, list):
+        size, name = len(values), "values"
+    elif isinstance(num, int) and not isinstance(num, bool):
+        size, name = max(num, 0), "num"
+    else:
+        return 1
+    if size > MAX_AXIS_VALUES:
+        shown = f"{size} values" if name == "values" else f"{size}"
+        raise ConfigError(
+            f"{_where(context, name)}={shown}: an axis has at most {MAX_AXIS_VALUES} values"
+        )
+    return size
 
 
 def parse_axis(data: Any, context: str) -> Axis:
@@ -140,6 +179,7 @@ def parse_axis(data: Any, context: str) -> Axis:
     if not isinstance(data, Mapping):
         raise ConfigError(f"{_where(context, '')}must be a table with key and values")
     _check_keys(data, _AXIS_KEYS, context)
+    axis_size(data, context)
     if ("key" in data) == ("keys" in data):
         raise ConfigError(f"{_where(context, '')}needs exactly one of key or keys")
     keys = [data["key"]] if "key" in data else data["keys"]
@@ -166,13 +206,13 @@ def parse_axis(data: Any, context: str) -> Axis:
             row = v if linked else [v]
             if not isinstance(row, list) or len(row) != len(keys):
                 raise ConfigError(
-                    f"{_where(context, 'values')}: {v!r} must be a list of {len(keys)} "
+                    f"{_where(context, 'values')}: {_short(v)} must be a list of {len(keys)} "
                     "values, one per key"
                 )
             pairs = zip(keys, row, strict=True)
             points.append(tuple(_axis_value(k, x, context) for k, x in pairs))
         if len(set(points)) != len(points):
-            raise ConfigError(f"{_where(context, 'values')}={values!r} has a repeated value")
+            raise ConfigError(f"{_where(context, 'values')}={_short(values)} has a repeated value")
         return Axis(tuple(keys), tuple(points))
     if linked:
         raise ConfigError(f"{_where(context, '')}linked keys take values = [[...], ...] only")
@@ -202,7 +242,8 @@ def parse_axis(data: Any, context: str) -> Axis:
             raise ConfigError(f"{_where(context, name)}={v!r} must be a finite number")
     if not low < high or step < 0:
         raise ConfigError(f"{_where(context, '')}needs low < high and step >= 0")
-    _axis_value(key, float(low), context)
+    _axis_value(key, float(low), context)  # every draw lies in [low, high]: check both
+    _axis_value(key, float(high), context)
     return Axis((key,), (), float(low), float(high), float(step))
 
 
@@ -219,8 +260,9 @@ def draws(axes: Sequence[Axis], samples: int, seed: int) -> list[dict[str, Any]]
         for axis, x in zip(random, row, strict=True):
             assert axis.low is not None and axis.high is not None
             value = axis.low + x * (axis.high - axis.low)
-            if axis.step > 0:
-                value = axis.low + axis.step * round((value - axis.low) / axis.step)
+            if axis.step > 0:  # the nearest quantum, but never past high
+                top = math.floor((axis.high - axis.low) / axis.step + 1e-9)
+                value = axis.low + axis.step * min(round((value - axis.low) / axis.step), top)
             draw[axis.keys[0]] = _axis_value(axis.keys[0], _tidy(value), "random draw")
         draws.append(draw)
     return draws

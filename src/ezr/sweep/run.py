@@ -8,20 +8,32 @@ sweep (Ctrl-C, a killed job) keeps what was done and a rerun starts where it sto
 from __future__ import annotations
 
 import logging
+import os
+import re
+import signal
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
+from types import FrameType
 from typing import Any
 
 from ezr.errors import ConfigError, EzrError
+from ezr.io import check_out_dir
 from ezr.sweep.spec import Spec
-from ezr.sweep.store import WalkStore, result_rows, write_tables
+from ezr.sweep.store import JOURNAL, WalkStore, folder_lock, result_rows, write_tables
 from ezr.sweep.walk import run_walk
 
-__all__ = ["SweepOutcome", "run_sweep"]
+__all__ = ["MAX_WORKERS_PER_CPU", "SweepOutcome", "check_scheduler", "max_workers", "run_sweep"]
+
+#: Most worker processes of the embedded cluster per CPU (``--workers``).
+MAX_WORKERS_PER_CPU = 4
+#: The address forms of ``--scheduler``: ``[scheme://]host:port``.
+SCHEDULER_SCHEMES = ("tcp", "tls", "ws", "wss", "ucx")
+_HOST = re.compile(r"[A-Za-z0-9_]([A-Za-z0-9_.-]*[A-Za-z0-9_])?|\[[0-9A-Fa-f:.]+\]")
 
 #: The tables are rewritten at least this often while a sweep runs [s].
 TABLE_EVERY_S = 30.0
@@ -63,6 +75,71 @@ class SweepOutcome:
     out_dir: Path
 
 
+def max_workers() -> int:
+    """Most worker processes ``workers`` may ask for: :data:`MAX_WORKERS_PER_CPU` per CPU."""
+    return MAX_WORKERS_PER_CPU * (os.cpu_count() or 1)
+
+
+def check_scheduler(address: Any) -> str:
+    """``address`` if it has the form of a Dask scheduler's address, else a ConfigError.
+
+    Valid: ``tcp://host:port`` (also ``tls://``, ``ws://``, ``wss://``, ``ucx://``) or
+    ``host:port`` (TCP), host a name, an IPv4 address or a bracketed IPv6 address, port
+    1 to 65535. Whether a scheduler answers there is seen only on connecting.
+
+    Raises:
+        ConfigError: the address has none of those forms.
+    """
+    valid = (
+        "valid is tcp://host:port, host:port or tls://, ws://, wss://, ucx:// host:port "
+        "(port 1-65535)"
+    )
+    text = address if isinstance(address, str) else None
+    if text is None or not text.isprintable() or len(text) > 1000:
+        raise ConfigError(f"scheduler={address!r:.80} is not an address: {valid}")
+    scheme, sep, rest = text.partition("://")
+    if not sep:
+        scheme, rest = "tcp", text
+    host, colon, port = rest.rpartition(":")
+    if (
+        scheme not in SCHEDULER_SCHEMES
+        or not colon
+        or not _HOST.fullmatch(host)
+        or not port.isdigit()
+        or not 1 <= int(port) <= 65535
+    ):
+        raise ConfigError(f"scheduler={text!r:.80} is not an address: {valid}")
+    return text
+
+
+def _quiet_worker() -> None:
+    """In a worker process: leave Ctrl-C to the client, which closes the cluster.
+
+    Ctrl-C reaches every process of the terminal's process group; a worker that took
+    it would print its own traceback as it went down.
+    """
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def dask_setup(worker: object) -> None:
+    """Dask's preload hook (``distributed.worker.preload``): see :func:`_quiet_worker`."""
+    _quiet_worker()
+
+
+@contextmanager
+def _sigint_ignored() -> Iterator[None]:
+    """SIGINT ignored in this block: processes started in it inherit that."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, signal.SIG_DFL if previous is None else previous)
+
+
 @contextmanager
 def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
     """A Dask client on a new ``LocalCluster`` of ``workers`` processes, or ``scheduler``."""
@@ -81,8 +158,13 @@ def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
         return
     environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ"))
     environ["MALLOC_TRIM_THRESHOLD_"] = None  # None: not set
-    settings = {**LOCAL_WORKER_CONFIG, "distributed.nanny.pre-spawn-environ": environ}
-    with dask.config.set(settings):
+    settings = {
+        **LOCAL_WORKER_CONFIG,
+        "distributed.nanny.pre-spawn-environ": environ,
+        # A worker (and one restarted later) ignores Ctrl-C: see _quiet_worker.
+        "distributed.worker.preload": [__name__],
+    }
+    with dask.config.set(settings), _sigint_ignored():
         cluster = LocalCluster(
             n_workers=workers,
             threads_per_worker=1,  # MuJoCo and the compiled kernels are single-threaded
@@ -126,31 +208,72 @@ def run_sweep(
         progress: show a progress bar on stderr (walks done, falls, errors, ETA).
         on_row: called with each walk's outcome as it arrives.
 
-    Raises:
-        ConfigError: ``workers`` is not a positive integer, or both ``workers`` and
-            ``scheduler`` are given.
-        EzrError: the scheduler cannot be reached.
-    """
-    from ezr.sweep.report import write_report
+    The tables and the report are written once the spec has a finished walk: a run that
+    ends before its first walk (a scheduler that cannot be reached, Ctrl-C, SIGTERM)
+    writes none, and removes the folder again if it made it. The folder is locked while
+    the sweep runs (:func:`ezr.sweep.store.folder_lock`).
 
+    Raises:
+        ConfigError: ``workers`` is not an integer from 1 to :func:`max_workers`, both
+            ``workers`` and ``scheduler`` are given, or ``scheduler`` is not an address
+            (:func:`check_scheduler`).
+        EzrError: the scheduler cannot be reached, ``out_dir`` is a file, or another
+            sweep holds ``out_dir``.
+    """
     if scheduler is not None and workers is not None:
         raise ConfigError("give workers or scheduler, not both")
     if workers is not None and (
-        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
+        isinstance(workers, bool)
+        or not isinstance(workers, int)
+        or not 1 <= workers <= max_workers()
     ):
-        raise ConfigError(f"workers={workers!r} must be an integer >= 1")
+        raise ConfigError(
+            f"workers={workers!r} is not valid: give an integer from 1 to {max_workers()} "
+            f"({MAX_WORKERS_PER_CPU} per CPU)"
+        )
+    if scheduler is not None:
+        check_scheduler(scheduler)
     start = time.perf_counter()
+    out = check_out_dir(out_dir)
     walks = spec.walks()
-    out = Path(out_dir)
+    created = [p for p in (out, *out.parents) if not p.exists()]
     out.mkdir(parents=True, exist_ok=True)
+    try:
+        with folder_lock(out):
+            return _sweep(spec, walks, out, start, workers, scheduler, progress, on_row)
+    finally:
+        if not (out / JOURNAL).exists():  # no walk finished, ever: nothing to keep
+            for folder in created:  # deepest first
+                try:
+                    folder.rmdir()
+                except OSError:
+                    break
+
+
+def _sweep(
+    spec: Spec,
+    walks: list[Any],
+    out: Path,
+    start: float,
+    workers: int | None,
+    scheduler: str | None,
+    progress: bool,
+    on_row: Callable[[Mapping[str, Any]], None] | None,
+) -> SweepOutcome:
+    """:func:`run_sweep` on its locked folder."""
+    from ezr.sweep.report import write_report
+
     store = WalkStore(out)
+    store.repair()
     done_before = set(store.rows)
     todo = list({w.id: w for w in walks if w.id not in store}.values())
     n_workers = 0
+    rows: list[dict[str, Any]] = []
 
     def tables() -> list[dict[str, Any]]:
         columns, rows = result_rows(spec, walks, store)
-        write_tables(out, columns, rows)
+        if rows:  # a table with no row is no result: write none
+            write_tables(out, columns, rows)
         return rows
 
     try:
@@ -158,7 +281,8 @@ def run_sweep(
             n_workers = _run(todo, store, workers, scheduler, progress, on_row, tables)
     finally:
         rows = tables()
-    write_report(spec, rows, out)
+    if rows:
+        write_report(spec, rows, out)
     return SweepOutcome(
         walks=len(walks),
         skipped=sum(1 for w in walks if w.id in done_before),
@@ -169,6 +293,30 @@ def run_sweep(
         workers=n_workers,
         out_dir=out,
     )
+
+
+@contextmanager
+def _interruptible() -> Iterator[threading.Event]:
+    """Ctrl-C raises KeyboardInterrupt as usual, and also sets the event yielded.
+
+    Python loses an exception raised while a weak reference's callback or a destructor
+    runs (it prints "Exception ignored" and goes on), and Dask's client runs many: the
+    event lets the loop stop at the next walk anyway.
+    """
+    event = threading.Event()
+    if threading.current_thread() is not threading.main_thread():
+        yield event
+        return
+
+    def handler(signum: int, frame: FrameType | None) -> None:
+        event.set()
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield event
+    finally:
+        signal.signal(signal.SIGINT, signal.SIG_DFL if previous is None else previous)
 
 
 def _run(
@@ -190,7 +338,7 @@ def _run(
     errors = fell = 0
     last_tables = time.perf_counter()
     try:
-        with _client(workers, scheduler) as client:
+        with _client(workers, scheduler) as client, _interruptible() as interrupted:
             n_workers = len(client.scheduler_info(n_workers=-1)["workers"])
             futures = client.map(run_walk, [w.payload() for w in todo], key=list(by_key))
             for future in as_completed(futures):
@@ -207,6 +355,8 @@ def _run(
                 bar.update()
                 if on_row is not None:
                     on_row(row)
+                if interrupted.is_set():  # a Ctrl-C whose exception was lost
+                    raise KeyboardInterrupt
                 if time.perf_counter() - last_tables > TABLE_EVERY_S:
                     tables()
                     last_tables = time.perf_counter()

@@ -11,9 +11,12 @@ renamed) as the sweep goes and at its end.
 
 from __future__ import annotations
 
+import errno
+import fcntl
 import json
 import os
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -23,34 +26,110 @@ from ezr.sim.perturb import Perturbation
 from ezr.sweep.spec import Spec, Walk
 from ezr.sweep.walk import OUTCOME_KEYS
 
-__all__ = ["JOURNAL", "WalkStore", "result_rows", "write_tables"]
+__all__ = ["JOURNAL", "LOCK", "TABLES", "WalkStore", "folder_lock", "result_rows",
+           "write_tables"]  # fmt: skip
 
 JOURNAL = "walks.jsonl"
+#: The lock file a running sweep holds in its folder (removed when it ends).
+LOCK = ".ezr-sweep.lock"
+#: The spec's tables, rewritten whole.
+TABLES = ("results.parquet", "results.csv")
 #: The label columns every row starts with.
 LABEL_KEYS: tuple[str, ...] = ("id", "study", "robot", "mode", "stabilizer", "profile")
 
 
+@contextmanager
+def folder_lock(folder: Path) -> Iterator[None]:
+    """Hold the sweep folder ``folder`` for this process (an ``flock`` on its lock file).
+
+    A second sweep on the same folder, in this process or another, is refused while
+    the first runs; the lock goes with the process, so a killed sweep leaves none. The
+    lock file is removed at the end.
+
+    Raises:
+        EzrError: another sweep holds the folder.
+    """
+    path = folder / LOCK
+    while True:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o666)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as exc:
+            os.close(fd)
+            if exc.errno not in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
+                raise EzrError(f"--out {str(folder)!r} cannot be locked: {exc}") from None
+            raise EzrError(
+                f"--out {str(folder)!r} is in use by another sweep (it holds {LOCK}): wait "
+                "for it to end or sweep into another folder"
+            ) from None
+        try:  # the file may have been removed by the sweep that held it: lock the new one
+            if os.stat(path).st_ino == os.fstat(fd).st_ino:
+                break
+        except FileNotFoundError:
+            pass
+        os.close(fd)
+    try:
+        yield
+    finally:
+        try:
+            os.unlink(path)  # while still held: a waiting sweep sees another file
+        finally:
+            os.close(fd)
+
+
+def _row(line: bytes) -> dict[str, Any] | None:
+    """A journal line's row, or None for a line that is not one (cut short, garbled)."""
+    try:
+        row = json.loads(line.decode("utf-8"))
+    except ValueError:  # UnicodeDecodeError is one
+        return None
+    return row if isinstance(row, dict) and isinstance(row.get("id"), str) else None
+
+
 class WalkStore:
-    """The journal of a sweep folder: finished walks by id."""
+    """The journal of a sweep folder: finished walks by id.
+
+    Lines that are not rows (not UTF-8, not JSON, cut short by a crash) are skipped:
+    their walks run again. Hold :func:`folder_lock` and call :meth:`repair` before
+    :meth:`add`, so that a cut-short last line does not swallow the next row.
+    """
 
     def __init__(self, folder: Path) -> None:
         self.path = folder / JOURNAL
         self.rows: dict[str, dict[str, Any]] = {}
+        self._tail = b""
         if self.path.is_file():
-            with self.path.open(encoding="utf-8") as f:
-                for line in f:
-                    try:
-                        row = json.loads(line)
-                    except ValueError:  # a line cut short by a crash: run that walk again
-                        continue
-                    if isinstance(row, dict) and isinstance(row.get("id"), str):
-                        self.rows[row["id"]] = row
+            data = self.path.read_bytes()
+            lines = data.split(b"\n")
+            self._tail = lines.pop()  # after the last newline: b"" unless cut short
+            for line in lines:
+                row = _row(line)
+                if row is not None:
+                    self.rows[row["id"]] = row
+            tail = _row(self._tail) if self._tail.strip() else None
+            if tail is not None:  # a whole row that only lacks its newline
+                self.rows[tail["id"]] = tail
 
     def __contains__(self, walk_id: object) -> bool:
         return walk_id in self.rows
 
+    def repair(self) -> None:
+        """End the journal on a newline: a cut-short last line is cut off, a row kept."""
+        if not self._tail:
+            return
+        if _row(self._tail) is not None or not self._tail.strip():
+            with self.path.open("ab") as f:
+                f.write(b"\n")
+                os.fsync(f.fileno())
+        else:
+            with self.path.open("r+b") as f:
+                f.truncate(self.path.stat().st_size - len(self._tail))
+                os.fsync(f.fileno())
+        self._tail = b""
+
     def add(self, row: Mapping[str, Any]) -> None:
-        """Record a finished walk (appended to the journal at once)."""
+        """Record a finished walk (appended to the journal at once, on a line of its own)."""
+        self.repair()
         self.rows[str(row["id"])] = dict(row)
         with self.path.open("a", encoding="utf-8") as f:
             f.write(json.dumps(row, sort_keys=True) + "\n")
