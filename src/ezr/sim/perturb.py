@@ -137,8 +137,9 @@ class Perturbation:
         checked = {}
         for key, value in values.items():
             if key not in fields:
+                shown = key if _plain(key) else _short(key)
                 raise ConfigError(
-                    f"unknown perturbation perturb.{key if _plain(key) else _short(key)}: valid are "
+                    f"unknown perturbation perturb.{shown}: valid are "
                     + ", ".join(f"perturb.{k}" for k in fields)
                 )
             default = fields[key].default

@@ -7,6 +7,7 @@ sweep (Ctrl-C, a killed job) keeps what was done and a rerun starts where it sto
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import re
@@ -112,12 +113,20 @@ def check_scheduler(address: Any) -> str:
     return text
 
 
+#: The loggers of the Dask machinery, silenced while a sweep's client and cluster close.
+_LOGGERS = ("distributed", "tornado", "asyncio")
+#: How long the embedded cluster's workers may take to start [s].
+WORKER_START_S = 300.0
+
+
 def _quiet_worker() -> None:
-    """In a worker process: leave Ctrl-C to the client, which closes the cluster.
+    """In a worker process: no closing logs, and Ctrl-C left to the client.
 
     Ctrl-C reaches every process of the terminal's process group; a worker that took
-    it would print its own traceback as it went down.
+    it would print its traceback as it went down, and its closing logs after it (see
+    also :func:`_block_sigint`, which covers a worker that is still starting).
     """
+    logging.getLogger("distributed").setLevel(logging.CRITICAL)
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGINT, signal.SIG_IGN)
 
@@ -127,62 +136,121 @@ def dask_setup(worker: object) -> None:
     _quiet_worker()
 
 
+def _block_sigint(cluster: Any) -> None:
+    """Block SIGINT in the thread of ``cluster``'s event loop, where workers are started.
+
+    A thread's signal mask passes to the threads it starts and to their child
+    processes, through ``exec``: the worker processes never receive Ctrl-C (the
+    terminal sends it to the whole process group), not even while they import, and
+    leave it to the client, which closes the cluster. Python runs signal handlers in
+    the main thread only, so blocking SIGINT in another thread changes nothing else.
+    """
+    from multiprocessing import resource_tracker
+
+    # Started first, here: starting it unblocks SIGINT in the thread that does.
+    resource_tracker.ensure_running()
+    done = threading.Event()
+
+    def block() -> None:
+        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        done.set()
+
+    cluster.loop.add_callback(block)
+    done.wait(10.0)
+
+
 @contextmanager
-def _sigint_ignored() -> Iterator[None]:
-    """SIGINT ignored in this block: processes started in it inherit that."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+def _quiet_close(*closing: Callable[[], object]) -> Iterator[None]:
+    """At the block's end, silence Dask's loggers, then call each ``closing`` function.
+
+    They are called in reverse order, each one's failure swallowed (a cluster
+    interrupted as it started cannot always close cleanly, and there is nothing more to
+    do about it); the loggers' levels are restored after.
+    """
+    levels = {name: logging.getLogger(name).level for name in _LOGGERS}
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, signal.SIG_DFL if previous is None else previous)
+        for name in _LOGGERS:
+            logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+        try:
+            for close in reversed(closing):
+                with contextlib.suppress(Exception):
+                    close()
+        finally:
+            for name, level in levels.items():
+                logging.getLogger(name).setLevel(level)
 
 
 @contextmanager
 def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
-    """A Dask client on a new ``LocalCluster`` of ``workers`` processes, or ``scheduler``."""
+    """A Dask client on a new ``LocalCluster`` of ``workers`` processes, or ``scheduler``.
+
+    Ctrl-C while the cluster and the client start is held back to the points where
+    what has started can be closed (:func:`_sigint`): the cluster starts with no worker
+    and then scales to ``workers``, waited for in short steps.
+    """
     import dask
     from dask.distributed import Client, LocalCluster
 
-    if scheduler is not None:
+    with contextlib.ExitStack() as stack:
+        with _sigint(defer=True) as interrupted:
+            if scheduler is not None:
+                try:
+                    client = Client(scheduler, timeout="10s")
+                except (OSError, TimeoutError) as exc:
+                    raise EzrError(f"scheduler={scheduler!r} cannot be reached: {exc}") from None
+                stack.enter_context(_quiet_close(client.close))
+            else:
+                environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ"))
+                environ["MALLOC_TRIM_THRESHOLD_"] = None  # None: not set
+                settings = {
+                    **LOCAL_WORKER_CONFIG,
+                    "distributed.nanny.pre-spawn-environ": environ,
+                    # A worker (and one restarted later) ignores Ctrl-C: _quiet_worker.
+                    "distributed.worker.preload": [__name__],
+                }
+                n_workers = workers if workers is not None else max(1, dask.system.CPU_COUNT)
+                with dask.config.set(settings):
+                    cluster = LocalCluster(
+                        n_workers=0,
+                        threads_per_worker=1,  # MuJoCo and the kernels are single-threaded
+                        processes=True,
+                        dashboard_address=":0",  # a free port: sweeps side by side
+                        # CRITICAL, not ERROR: on a loaded machine a worker's last
+                        # heartbeat can reach the scheduler as it closes and log a
+                        # traceback the user need not see; a task's own error still
+                        # reaches the client as an exception.
+                        silence_logs=logging.CRITICAL,
+                    )
+                    stack.enter_context(_quiet_close(cluster.close))
+                    _block_sigint(cluster)
+                    cluster.scale(n_workers)
+                client = Client(cluster)
+                stack.enter_context(_quiet_close(client.close))
+                _wait_for_workers(client, n_workers, interrupted)
+        yield client
+
+
+def _wait_for_workers(client: Any, n_workers: int, interrupted: threading.Event) -> None:
+    """Wait for the cluster's workers, stopping at a Ctrl-C held back by :func:`_sigint`.
+
+    Raises:
+        EzrError: they did not start within :data:`WORKER_START_S`.
+    """
+    deadline = time.monotonic() + WORKER_START_S
+    while True:
+        if interrupted.is_set():
+            raise KeyboardInterrupt
         try:
-            client = Client(scheduler, timeout="10s")
-        except (OSError, TimeoutError) as exc:
-            raise EzrError(f"scheduler={scheduler!r} cannot be reached: {exc}") from None
-        try:
-            yield client
-        finally:
-            client.close()
-        return
-    environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ"))
-    environ["MALLOC_TRIM_THRESHOLD_"] = None  # None: not set
-    settings = {
-        **LOCAL_WORKER_CONFIG,
-        "distributed.nanny.pre-spawn-environ": environ,
-        # A worker (and one restarted later) ignores Ctrl-C: see _quiet_worker.
-        "distributed.worker.preload": [__name__],
-    }
-    with dask.config.set(settings), _sigint_ignored():
-        cluster = LocalCluster(
-            n_workers=workers,
-            threads_per_worker=1,  # MuJoCo and the compiled kernels are single-threaded
-            processes=True,
-            dashboard_address=":0",  # its HTTP server on a free port: sweeps side by side
-            # CRITICAL, not ERROR: on a loaded machine a worker's last heartbeat can
-            # reach the scheduler as it closes and log a traceback the user need not
-            # see; a task's own error still reaches the client as an exception.
-            silence_logs=logging.CRITICAL,
-        )
-    try:
-        client = Client(cluster)
-        try:
-            yield client
-        finally:
-            client.close()
-    finally:
-        cluster.close()
+            client.wait_for_workers(n_workers, timeout=0.25)
+            return
+        except TimeoutError:
+            if time.monotonic() > deadline:
+                raise EzrError(
+                    f"the embedded cluster's {n_workers} workers did not start within "
+                    f"{WORKER_START_S:g} s"
+                ) from None
 
 
 def run_sweep(
@@ -296,12 +364,14 @@ def _sweep(
 
 
 @contextmanager
-def _interruptible() -> Iterator[threading.Event]:
-    """Ctrl-C raises KeyboardInterrupt as usual, and also sets the event yielded.
+def _sigint(defer: bool = False) -> Iterator[threading.Event]:
+    """Ctrl-C in this block sets the event yielded; it also raises KeyboardInterrupt.
 
-    Python loses an exception raised while a weak reference's callback or a destructor
-    runs (it prints "Exception ignored" and goes on), and Dask's client runs many: the
-    event lets the loop stop at the next walk anyway.
+    At once, or with ``defer`` at the block's end (the code in it checks the event
+    where it can stop). The event matters even without ``defer``: Python loses an
+    exception raised while a weak reference's callback or a destructor runs (it prints
+    "Exception ignored" and goes on), and Dask's client runs many, so the loop over the
+    walks checks it too. Outside the main thread nothing changes.
     """
     event = threading.Event()
     if threading.current_thread() is not threading.main_thread():
@@ -310,13 +380,16 @@ def _interruptible() -> Iterator[threading.Event]:
 
     def handler(signum: int, frame: FrameType | None) -> None:
         event.set()
-        raise KeyboardInterrupt
+        if not defer:
+            raise KeyboardInterrupt
 
     previous = signal.signal(signal.SIGINT, handler)
     try:
         yield event
     finally:
         signal.signal(signal.SIGINT, signal.SIG_DFL if previous is None else previous)
+    if event.is_set():
+        raise KeyboardInterrupt
 
 
 def _run(
@@ -338,7 +411,7 @@ def _run(
     errors = fell = 0
     last_tables = time.perf_counter()
     try:
-        with _client(workers, scheduler) as client, _interruptible() as interrupted:
+        with _client(workers, scheduler) as client, _sigint() as interrupted:
             n_workers = len(client.scheduler_info(n_workers=-1)["workers"])
             futures = client.map(run_walk, [w.payload() for w in todo], key=list(by_key))
             for future in as_completed(futures):
