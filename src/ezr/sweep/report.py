@@ -18,9 +18,10 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from ezr.errors import EzrError
 from ezr.io import write_atomic
 from ezr.sim.perturb import MAGNITUDES, Perturbation
-from ezr.sweep.spec import Axis, Spec, Study
+from ezr.sweep.spec import Axis, Spec, Study, check_name
 
 __all__ = ["write_report"]
 
@@ -275,6 +276,19 @@ def _study_md(spec: Spec, study: Study, rows: Sequence[Mapping[str, Any]]) -> li
     return [*lines, ""]
 
 
+def _figure_path(out: Path, name: str, kind: str) -> Path:
+    """``out/<name>_<kind>.png``, for a study name that is a safe file name only.
+
+    Raises:
+        ConfigError: ``name`` cannot name a file (:func:`ezr.sweep.spec.check_name`).
+        EzrError: the path would leave ``out`` (cannot happen for a checked name).
+    """
+    path = out / f"{check_name(name, 'sweep spec study name')}_{kind}.png"
+    if path.parent != out:
+        raise EzrError(f"figure {str(path)!r} would be written outside {str(out)!r}")
+    return path
+
+
 def write_report(spec: Spec, rows: Sequence[Mapping[str, Any]], out: Path) -> list[Path]:
     """``summary.md`` and a figure per study into ``out``; the paths written."""
     written = []
@@ -298,10 +312,10 @@ def write_report(spec: Spec, rows: Sequence[Mapping[str, Any]], out: Path) -> li
         plotted = _plotted(study)
         path = None
         if len(plotted) == 2 and not any(a.random for a in plotted):
-            path = out / f"{study.name}_heatmap.png"
+            path = _figure_path(out, study.name, "heatmap")
             _heatmap(study, part, path)
         elif len(plotted) == 1 and not plotted[0].random:
-            path = out / f"{study.name}_lines.png"
+            path = _figure_path(out, study.name, "lines")
             _lines(study, part, path)
         if path is not None:
             written.append(path)

@@ -40,6 +40,15 @@ resolves to (defaults included) and its perturbation. A rerun skips the ids alre
 done, so a changed spec runs only its new walks, and a walk named two ways (a default
 value given explicitly, a range or a list) is one walk; new defaults make new walks.
 The id does not cover ezr's code: after changing it, sweep into a new folder.
+
+A spec is checked whole before any walk runs, in this order: the type of every table and
+key (:func:`_check_spec`); its size, from the lengths of its lists alone (at most
+:data:`MAX_WALKS` walks, an axis at most :data:`~ezr.sweep.axes.MAX_AXIS_VALUES`
+values); then every value, an axis's perturbations against the perturbation's own
+ranges. The sweep's and the studies' names name files: letters, digits, ``.``, ``_`` and
+``-`` only (:func:`check_name`). ``[base]`` choices of robot, IAMR mode, stabilizer,
+profile and steps are the categories' defaults; a list in ``[sweep]`` or a study that
+leaves the base's choice out is refused, as it would replace it.
 """
 
 from __future__ import annotations
@@ -258,7 +267,8 @@ def _check_table(table: Any, schema: Mapping[str, str], context: str) -> None:
 
 def _study_context(data: Mapping[str, Any], index: int) -> str:
     name = data.get("name")
-    return f"study {name if isinstance(name, str) and len(name) <= 40 else index + 1}"
+    safe = isinstance(name, str) and len(name) <= 40 and _NAME.fullmatch(name)
+    return f"study {name if safe else index + 1}"
 
 
 def _check_spec(data: Any) -> None:
@@ -348,7 +358,7 @@ def _parse_study(
     merged = {**defaults, **{k: v for k, v in data.items() if k != "axis"}}
 
     def where(key: str) -> str:  # a key of the study, else of [sweep]
-        return context if key in data or not context else "[sweep]"
+        return context if context and key in data else "[sweep]"
 
     axes = tuple(
         parse_axis(a, f"{context} axis {i + 1}".strip()) for i, a in enumerate(data.get("axis", []))
@@ -394,7 +404,7 @@ def _base(data: Mapping[str, Any], root: Path | None) -> dict[str, dict[str, Any
             path = root / path
         what = "sweep spec [base] config"
         config = read_toml(path, what)
-        _check_table(config, _CONFIG_SCHEMA, f"[base] config {_short(str(path))}")
+        _check_table(config, _CONFIG_SCHEMA, f"[base] config {str(path)!r}")
         base = {section: dict(values) for section, values in config.items()}
     for section in _CONFIG_SCHEMA:
         if section in data:
