@@ -219,7 +219,7 @@ def test_ctrl_c_to_the_process_group_prints_one_line(tmp_path):
 
 def test_read_toml_reads_regular_files_of_at_most_1_mib(tmp_path):
     start = time.perf_counter()
-    with pytest.raises(ConfigError, match=r"'/dev/zero' is not a regular file"):
+    with pytest.raises(ConfigError, match=r"^sweep spec '/dev/zero' is not a regular file: give"):
         read_toml("/dev/zero", "sweep spec")
     fifo = tmp_path / "fifo"
     os.mkfifo(fifo)
@@ -552,14 +552,18 @@ def test_mutated_spec_files_load_or_are_refused(tmp_path_factory, edits):
 # -- The command line: one line, status 2, nothing written ----------------------------
 
 CLI_REFUSALS = {
-    "escape": ('[sweep]\nname = "../escaped"\n', []),
-    "absolute": ('[[study]]\nname = "/tmp/ezr-escaped-abs"\n', []),
-    "huge": ('[[axis]]\nkey = "gait.stride_m"\nstart = 0.0\nstop = 1.0\nnum = 1000000000\n', []),
-    "config": ("[base]\nconfig = 5\n", []),
-    "perturb": ('[[axis]]\nkey = "perturb.mass_scale"\nvalues = [50.0]\n', []),
-    "scheduler": ('[sweep]\nsteps = 2\n', ["--scheduler", "not a url"]),
-    "workers": ('[sweep]\nsteps = 2\n', ["--workers", "1000"]),
-    "zero": (None, []),
+    "escape": ('[sweep]\nname = "../escaped"\n', [], "name='../escaped' cannot name"),
+    "absolute": ('[[study]]\nname = "/tmp/ezr-escaped-abs"\n', [], "cannot name the sweep's"),
+    "huge": ('[[axis]]\nkey = "gait.stride_m"\nstart = 0.0\nstop = 1.0\nnum = 1000000000\n', [],
+             "num=1000000000: an axis has at most 10000 values"),
+    "config": ("[base]\nconfig = 5\n", [], "[base] config=5 must be a string"),
+    "perturb": ('[[axis]]\nkey = "perturb.mass_scale"\nvalues = [50.0]\n', [],
+                "perturb.mass_scale=50.0 is out of range: valid is [0.1, 10.0]"),
+    "scheduler": ('[sweep]\nsteps = 2\n', ["--scheduler", "not a url"],
+                  "scheduler='not a url' is not an address"),
+    "workers": ('[sweep]\nsteps = 2\n', ["--workers", "1000"],
+                "workers=1000 is not valid: give an integer from 1 to"),
+    "zero": (None, [], "sweep spec '/dev/zero' is not a regular file: give a TOML file"),
 }  # fmt: skip
 
 
@@ -570,7 +574,7 @@ def test_cli_refusals_are_one_line_and_leave_nothing(tmp_path):
         "    code = main(args.split('\\x1f'))\n    print(code, file=sys.stderr, flush=True)\n"
     )
     runs = []
-    for name, (text, extra) in CLI_REFUSALS.items():
+    for name, (text, extra, _) in CLI_REFUSALS.items():
         spec = Path("/dev/zero") if text is None else tmp_path / f"{name}.toml"
         if text is not None:
             spec.write_text(text)
@@ -582,14 +586,14 @@ def test_cli_refusals_are_one_line_and_leave_nothing(tmp_path):
                             timeout=120, cwd=tmp_path)  # fmt: skip
     lines = result.stderr.decode().splitlines()
     assert result.returncode == 0 and len(lines) == 2 * len(runs), lines
-    for (name, _), message, code in zip(CLI_REFUSALS.items(), lines[::2], lines[1::2],
-                                        strict=True):  # fmt: skip
-        assert message.startswith("ezr sweep: error: "), (name, message)
+    for (name, (*_, expected)), message, code in zip(CLI_REFUSALS.items(), lines[::2],
+                                                     lines[1::2], strict=True):  # fmt: skip
+        assert message.startswith("ezr sweep: error: ") and expected in message, (name, message)
         assert code == "2", (name, code)
         assert not (tmp_path / name).exists(), name
     assert not (tmp_path.parent / "escaped").exists() and not Path("/tmp/ezr-escaped-abs").exists()
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
-        f"{n}.toml" for n, (t, _) in CLI_REFUSALS.items() if t is not None
+        f"{n}.toml" for n, (t, *_) in CLI_REFUSALS.items() if t is not None
     )
     single = subprocess.run(
         [sys.executable, "-m", "ezr.cli", "sweep", "--spec", str(tmp_path / "escape.toml"),

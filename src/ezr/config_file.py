@@ -145,15 +145,16 @@ def read_toml(path: str | Path, what: str = "config file") -> dict[str, Any]:
     path = Path(path)
     name = f"{what} {_short(str(path))}"
     try:
-        info = path.stat()
-        if not stat.S_ISREG(info.st_mode):
-            raise ConfigError(f"{name} is not a regular file: give a TOML file")
-        with path.open("rb") as f:
-            raw = f.read(MAX_TOML_BYTES + 1)
+        regular = stat.S_ISREG(path.stat().st_mode)
+        if regular:  # never opened otherwise: a pipe would block, a device never end
+            with path.open("rb") as f:
+                raw = f.read(MAX_TOML_BYTES + 1)
     except FileNotFoundError:
         raise ConfigError(f"{name} does not exist") from None
     except (OSError, ValueError) as exc:  # ValueError: a NUL byte in the path
         raise ConfigError(f"{name} cannot be read: {exc}") from None
+    if not regular:
+        raise ConfigError(f"{name} is not a regular file: give a TOML file")
     if len(raw) > MAX_TOML_BYTES:
         raise ConfigError(
             f"{name} is larger than {MAX_TOML_BYTES} bytes (1 MiB): a TOML file of "
