@@ -10,6 +10,7 @@ line's refusals in a subprocess.
 from __future__ import annotations
 
 import copy
+import hashlib
 import json
 import os
 import signal
@@ -460,6 +461,16 @@ def mutated(draw):
     return data
 
 
+def _plain_id(walk):
+    """A walk's id from its definition, without the expansion's cache."""
+    try:
+        resolved = config_from_dict(walk.config).to_dict()
+    except ConfigError:
+        resolved = {"invalid": walk.config}
+    text = json.dumps({"config": resolved, "perturb": walk.perturb}, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
 def _check_expansion(data, spec):
     """The walks of an accepted spec match it."""
     total = sum(s.size for s in spec.studies)
@@ -479,7 +490,7 @@ def _check_expansion(data, spec):
         assert config["stabilizer"]["type"] == walk.stabilizer
         assert config["simulation"]["profile"] == walk.profile
         Perturbation.from_dict(walk.perturb)  # every perturbation checked up front
-        assert len(walk.id) == 16 and int(walk.id, 16) >= 0
+        assert walk.id == _plain_id(walk)
         for axis in study.axes:
             if axis.random:
                 assert axis.low <= walk.labels[axis.keys[0]] <= axis.high

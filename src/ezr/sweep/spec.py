@@ -55,6 +55,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import functools
 import hashlib
 import itertools
 import json
@@ -483,11 +484,30 @@ def walk_id(config: Mapping[str, Any], perturb: Mapping[str, Any]) -> str:
     is invalid (its walk a row with its error) is hashed as given.
     """
     try:
-        resolved: Mapping[str, Any] = config_from_dict(config).to_dict()
-    except ConfigError:
-        resolved = {"invalid": config}
+        key = json.dumps(config, sort_keys=True)
+    except (TypeError, ValueError):  # not plain data: resolved each time
+        resolved = _resolve(config)
+    else:
+        resolved = _resolved(key)
     text = json.dumps({"config": resolved, "perturb": perturb}, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _resolve(config: Mapping[str, Any]) -> Mapping[str, Any]:
+    try:
+        return config_from_dict(config).to_dict()
+    except ConfigError:
+        return {"invalid": config}
+
+
+@functools.lru_cache(maxsize=4096)
+def _resolved(config_json: str) -> Mapping[str, Any]:
+    """:func:`_resolve` of a configuration given as JSON, kept for the walks that share it.
+
+    The walks of a perturbation axis share their configuration: resolving (and checking)
+    it once makes expanding such a sweep many times faster. Read only.
+    """
+    return _resolve(json.loads(config_json))
 
 
 def _expand(spec: Spec, study: Study) -> list[Walk]:
