@@ -267,6 +267,11 @@ def run_sweep(
     Writes ``out_dir/walks.jsonl`` (the journal), ``results.parquet``, ``results.csv``,
     ``summary.md`` and the figures (:mod:`ezr.sweep.report`).
 
+    The tables and the report are written once the spec has a finished walk: a run that
+    ends before its first walk (a scheduler that cannot be reached, Ctrl-C, SIGTERM)
+    writes none, and removes the folder again if it made it. The folder is locked while
+    the sweep runs (:func:`ezr.sweep.store.folder_lock`).
+
     Args:
         spec: the sweep.
         out_dir: the sweep's folder (created; it may hold an earlier run's walks).
@@ -275,11 +280,6 @@ def run_sweep(
             instead; its workers must have ezr installed.
         progress: show a progress bar on stderr (walks done, falls, errors, ETA).
         on_row: called with each walk's outcome as it arrives.
-
-    The tables and the report are written once the spec has a finished walk: a run that
-    ends before its first walk (a scheduler that cannot be reached, Ctrl-C, SIGTERM)
-    writes none, and removes the folder again if it made it. The folder is locked while
-    the sweep runs (:func:`ezr.sweep.store.folder_lock`).
 
     Raises:
         ConfigError: ``workers`` is not an integer from 1 to :func:`max_workers`, both
@@ -303,12 +303,11 @@ def run_sweep(
         check_scheduler(scheduler)
     start = time.perf_counter()
     out = check_out_dir(out_dir)
-    walks = spec.walks()
     created = [p for p in (out, *out.parents) if not p.exists()]
     out.mkdir(parents=True, exist_ok=True)
     try:
         with folder_lock(out):
-            return _sweep(spec, walks, out, start, workers, scheduler, progress, on_row)
+            return _sweep(spec, out, start, workers, scheduler, progress, on_row)
     finally:
         if not (out / JOURNAL).exists():  # no walk finished, ever: nothing to keep
             for folder in created:  # deepest first
@@ -320,7 +319,6 @@ def run_sweep(
 
 def _sweep(
     spec: Spec,
-    walks: list[Any],
     out: Path,
     start: float,
     workers: int | None,
@@ -328,9 +326,13 @@ def _sweep(
     progress: bool,
     on_row: Callable[[Mapping[str, Any]], None] | None,
 ) -> SweepOutcome:
-    """:func:`run_sweep` on its locked folder."""
+    """:func:`run_sweep` on its locked folder.
+
+    The folder is locked before the spec is expanded: a second sweep is refused at once.
+    """
     from ezr.sweep.report import write_report
 
+    walks = spec.walks()
     store = WalkStore(out)
     store.repair()
     done_before = set(store.rows)
