@@ -23,7 +23,7 @@ import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from ezr.config_file import MAX_TOML_BYTES, config_from_dict, read_toml
+from ezr.config_file import MAX_TOML_BYTES, config_from_dict, load_config, read_toml
 from ezr.errors import ConfigError, EzrError
 from ezr.params import Config
 from ezr.sim.perturb import Perturbation, push_body
@@ -238,6 +238,8 @@ def test_read_toml_reads_regular_files_of_at_most_1_mib(tmp_path):
     with pytest.raises(ConfigError, match="cannot be read"):
         read_toml("a\x00b.toml")
     _refused({"base": {"config": "/dev/zero"}}, r"\[base\] config '/dev/zero' is not a regular")
+    with pytest.raises(ConfigError, match=r"config file '/dev/zero' is not a regular file"):
+        load_config("/dev/zero")  # ezr plan --config
     assert time.perf_counter() - start < REFUSAL_S
 
 
