@@ -171,7 +171,7 @@ def simulate(
     config = pattern.config if config is None else config
     robot = models(pattern.robot) if robot is None else robot
     scene = robot.scene if perturb is None else perturb.apply(robot.scene)
-    push = None if perturb is None else perturb.push(pattern)
+    push = None if perturb is None else perturb.push(pattern, scene)
     result = simulate_pattern(
         pattern,
         model=scene,
