@@ -16,8 +16,19 @@ from hypothesis import strategies as st
 
 import ezr.control
 from ezr.control.dcm import DcmStabilizer, clamp_to_feet
+from ezr.control.estimator_groups import (
+    EstimateArrays,
+    EstimatorModel,
+    EstimatorState,
+    Posture,
+    Sensors,
+)
+from ezr.control.estimator_kernel import estimate
+from ezr.control.feedback_kernel import DampingGains, FeedbackGains
 from ezr.control.params import StabilizerParams
+from ezr.control.plan_arrays import PlanArrays
 from ezr.control.records import SensorRecord
+from ezr.control.step_kernel import StepGains
 from ezr.errors import ConfigError
 from ezr.params import Config
 from ezr.pipeline import plan_pattern
@@ -60,6 +71,26 @@ def test_estimator_recovers_com_and_dcm_against_ground_truth(dcm_run) -> None:  
     assert np.max(np.abs(est[:, 2] - dcm_run.com[:, 2])) < 0.006
 
 
+def _estimator_model(**values: float) -> EstimatorModel:
+    """The estimator kernel's model for the synthetic postures of :func:`_odometry_tick`.
+
+    Soles at sites 0, 1, F/T sensors at 2, 3, massless feet, a 40 kg robot; ``values``
+    replace its constants.
+    """
+    constants = {"gravity": 9.81, "contact_force_n": 20.0, "dt": 0.001, "omega": 4.1,
+                 "l1": 100.0, "l2": 1000.0, "half_length_m": 0.11, "half_width_m": 0.065,
+                 "pivot_force_n": 200.0, "external_force_s": 0.0, "mass_kg": 40.0}  # fmt: skip
+    return EstimatorModel(
+        sole_sites=np.array([0, 1]),
+        ft_sites=np.array([2, 3]),
+        foot_bodies=np.array([0, 1]),
+        pelvis_body=2,
+        ankle_joints=np.array([[0, 1], [2, 3]]),
+        foot_mass=np.zeros(2),
+        **(constants | values),
+    )
+
+
 def _odometry_tick(
     rel_soles: np.ndarray,  # type: ignore[type-arg]
     fz: tuple[float, float],
@@ -68,7 +99,7 @@ def _odometry_tick(
     cop: np.ndarray | None = None,  # type: ignore[type-arg]
     shear: np.ndarray | None = None,  # type: ignore[type-arg]
     imu_accel: np.ndarray | None = None,  # type: ignore[type-arg]
-    consts: np.ndarray | None = None,  # type: ignore[type-arg]
+    model: EstimatorModel | None = None,
     out: dict | None = None,  # type: ignore[type-arg]
 ) -> np.ndarray:  # type: ignore[type-arg]
     """One call of the estimator's kernel on a synthetic posture; returns the pelvis.
@@ -81,8 +112,6 @@ def _odometry_tick(
     centers, aligned with the world; the feet weigh nothing; the robot 40 kg. ``out``
     gets the kernel's outputs by name.
     """
-    from ezr.control.kernels import estimate
-
     rot = np.tile(np.eye(3), (2, 1, 1)) if sole_rot is None else sole_rot
     ft_pos = rel_soles + np.array([0.0, 0.0, 0.05])
     site_xpos = np.vstack([rel_soles, ft_pos])  # soles, F/T sites
@@ -94,23 +123,21 @@ def _odometry_tick(
         floor_force[:, :2] = shear
     ft_force = -floor_force  # what the foot exerts on the leg: the floor's, negated
     ft_torque = -np.cross(where - ft_pos, floor_force)
-    ids = np.array([0, 1, 2, 3, 0, 1, 2, 0, 1, 2, 3])
-    if consts is None:
-        consts = np.array([9.81, 20.0, 0.001, 4.1, 100.0, 1000.0, 0.11, 0.065, 200.0, 0.0, 40.0])
     state.setdefault("point", np.zeros((2, 2)))
     out = {} if out is None else out
     out |= {name: np.zeros(shape) for name, shape in (
         ("normal_force", 2), ("pelvis", 3), ("sole", (2, 3)), ("com_kinematic", 3),
         ("foot_cop", (2, 2)), ("zmp", 2), ("ankle_axes", (2, 2, 2)), ("sole_tilt", (2, 2)),
         ("sole_yaw", 2), ("com", 3), ("com_vel", 2), ("dcm", 2))}  # fmt: skip
-    estimate(site_xpos, site_xmat, subtree_com, np.zeros((4, 3)),
-             ids, ft_force, ft_torque, np.zeros(2), np.tile(np.eye(3).ravel(), (4, 1)),
-             np.zeros(3) if imu_accel is None else imu_accel, np.zeros(2), consts,
-             state["anchor"], state["point"],
-             state["was"], state["obs"], np.ones(2, dtype=bool), out["normal_force"],
-             out["pelvis"], out["sole"], out["com_kinematic"], out["foot_cop"], out["zmp"],
-             out["ankle_axes"], out["sole_tilt"], out["sole_yaw"], out["com"], out["com_vel"],
-             out["dcm"])  # fmt: skip
+    posture = Posture(site_xpos, site_xmat, subtree_com, np.zeros((4, 3)),
+                      np.tile(np.eye(3).ravel(), (4, 1)))  # fmt: skip
+    sensors = Sensors(ft_force, ft_torque, np.zeros(3) if imu_accel is None else imu_accel,
+                      np.zeros(2))  # fmt: skip
+    arrays = EstimateArrays(
+        np.ones(2, dtype=bool), *(out[name] for name in EstimateArrays._fields[1:])
+    )
+    kept = EstimatorState(state["anchor"], state["point"], state["was"], state["obs"])
+    estimate(posture, sensors, _estimator_model() if model is None else model, kept, arrays)
     return out["pelvis"]
 
 
@@ -125,7 +152,7 @@ def test_the_observer_takes_the_feet_forces_and_the_accelerometer_for_a_push_onl
     rel = np.array([[0.0, 0.08, -0.55], [0.0, -0.08, -0.25]])
 
     def velocity(tau: float, shear_x: float, accel: Callable[[int], float]) -> np.ndarray:  # type: ignore[type-arg]
-        consts = np.array([9.81, 20.0, 0.001, 4.1, 0.0, 0.0, 0.11, 0.065, 200.0, tau, 40.0])
+        model = _estimator_model(l1=0.0, l2=0.0, external_force_s=tau)
         state = {"anchor": np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.3]]),
                  "was": np.array([True, False]), "obs": np.zeros(7)}  # fmt: skip
         out: dict = {}  # type: ignore[type-arg]
@@ -133,7 +160,7 @@ def test_the_observer_takes_the_feet_forces_and_the_accelerometer_for_a_push_onl
         for k in range(100):
             shear = np.array([[shear_x, 0.0], [0.0, 0.0]])
             imu = np.array([accel(k), 0.0, 9.81])
-            _odometry_tick(rel, (392.4, 0.0), state, shear=shear, imu_accel=imu, consts=consts,
+            _odometry_tick(rel, (392.4, 0.0), state, shear=shear, imu_accel=imu, model=model,
                            out=out)  # fmt: skip
             v.append(out["com_vel"][0])
         return np.array(v)
@@ -581,7 +608,7 @@ def test_landing_clearance_is_shared_out_by_the_next_double_support() -> None:
 
 
 def test_dcm_share_is_the_stable_solution_of_the_ramped_zmp() -> None:
-    from ezr.control.kernels import _dcm_share
+    from ezr.control.step_kernel import dcm_share as _dcm_share
 
     omega, length = 4.1, 0.2
     s = np.linspace(-1.0, 8.0, 900_001)  # time from the start of the ramp [s]
@@ -615,7 +642,7 @@ def _pushed_step(
     the right foot (ticks 400-600) to touch-down, on it elsewhere. Returns the feet's
     offsets per tick and the shifted plan (DCM, ZMP, CoM, left and right feet)."""
     from ezr.control.dcm import phase_timing
-    from ezr.control.kernels import T_FOOT, T_SIZE, T_SUPPORT, step_adjust
+    from ezr.control.step_kernel import T_FOOT, T_SIZE, T_SUPPORT, step_adjust
 
     dt, omega = 0.001, 4.1
     n = support.size
@@ -624,7 +651,7 @@ def _pushed_step(
     left = np.tile([0.0, 0.08, 0.0], (n, 1))
     right = np.tile([0.0, -0.08, 0.0], (n, 1))
     soles = np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]])
-    gains = np.array([omega, dt, 0.08, 0.02, 0.02, 0.5, 0.1, 0.005, ds_cap])
+    gains = StepGains(omega, dt, 0.08, 0.02, 0.02, 0.5, 0.1, 0.005, float(ds_cap))
     state = np.zeros(T_SIZE)
     state[T_SUPPORT] = -1.0
     out = [np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 3)), left.copy(), right.copy()]
@@ -632,8 +659,8 @@ def _pushed_step(
     for k in range(n):
         dcm = out[0][k - 1].copy() if k and shifted else np.zeros(2)
         dcm[1] += 0.03 if 400 <= k < 600 else 0.0
-        step_adjust(k, int(support[k]), dcm, soles, zeros2, zeros2, zeros3, left, right,
-                    timing, np.array([0.095, 0.045]), gains, state, *out)  # fmt: skip
+        step_adjust(k, int(support[k]), dcm, soles, PlanArrays(zeros2, zeros2, zeros3, left, right),
+                    timing, np.array([0.095, 0.045]), gains, state, PlanArrays(*out))  # fmt: skip
         feet[k] = state[T_FOOT : T_FOOT + 4].reshape(2, 2)
     return feet, out
 
@@ -732,7 +759,7 @@ def test_feedforward_keeps_the_soft_servos_swing_foot_off_the_floor(walk4) -> No
 
 
 def test_double_support_damping_scale_softens_foot_damping_only_in_double_support() -> None:
-    from ezr.control.kernels import foot_damping
+    from ezr.control.feedback_kernel import foot_damping
 
     def ankle_rate(support: int, scale: float) -> np.ndarray:
         ankle = np.zeros((2, 2))
@@ -742,7 +769,7 @@ def test_double_support_damping_scale_softens_foot_damping_only_in_double_suppor
                      np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]]), np.zeros(2),
                      np.tile(np.eye(2), (2, 1, 1)), np.zeros((2, 2)), np.zeros(2),
                      np.zeros((1, 2)), np.array([0.095, 0.045]),
-                     np.array([150.0, 0.2, 0.1, 0.001, scale, 15.0]),
+                     DampingGains(150.0, 0.2, 0.1, 0.001, scale, 15.0),
                      ankle, np.arange(4), ctrl, np.zeros((2, 2)))  # fmt: skip
         return ankle
 
@@ -754,7 +781,7 @@ def test_double_support_damping_scale_softens_foot_damping_only_in_double_suppor
 
 
 def test_a_foot_in_the_air_is_turned_level_and_a_support_foot_is_not() -> None:
-    from ezr.control.kernels import estimate, foot_damping
+    from ezr.control.feedback_kernel import foot_damping
 
     # The sole's tilt as the estimator reads it: a sole rolled 0.05 rad about world x.
     roll = np.array([[1.0, 0.0, 0.0], [0.0, np.cos(0.05), -np.sin(0.05)],
@@ -764,13 +791,13 @@ def test_a_foot_in_the_air_is_turned_level_and_a_support_foot_is_not() -> None:
     tilt = np.zeros((2, 2))
     state = {"anchor": np.zeros((2, 3)), "was": np.ones(2, dtype=bool), "obs": np.zeros(7)}
     outs = [np.zeros(s) for s in (2, 3, (2, 3), 3, (2, 2), 2, (2, 2, 2))]
-    estimate(np.zeros((4, 3)), xmat, np.zeros((3, 3)), np.zeros((4, 3)),
-             np.array([0, 1, 2, 3, 0, 1, 2, 0, 1, 2, 3]), np.zeros((2, 3)), np.zeros((2, 3)),
-             np.zeros(2), xmat, np.zeros(3), np.zeros(2),
-             np.array([9.81, 20.0, 0.001, 4.1, 100.0, 1000.0, 0.11, 0.065, 200.0, 0.0, 40.0]),
-             state["anchor"], np.zeros((2, 2)), state["was"], state["obs"],
-             np.ones(2, dtype=bool), *outs, tilt, np.zeros(2), np.zeros(3), np.zeros(2),
-             np.zeros(2))  # fmt: skip
+    outs = [np.zeros(s) for s in (2, 3, (2, 3), 3, (2, 2), 2, (2, 2, 2))]
+    estimate(Posture(np.zeros((4, 3)), xmat, np.zeros((3, 3)), np.zeros((4, 3)), xmat),
+             Sensors(np.zeros((2, 3)), np.zeros((2, 3)), np.zeros(3), np.zeros(2)),
+             _estimator_model(), EstimatorState(state["anchor"], np.zeros((2, 2)), state["was"],
+                                                state["obs"]),
+             EstimateArrays(np.ones(2, dtype=bool), *outs, tilt, np.zeros(2), np.zeros(3),
+                            np.zeros(2), np.zeros(2)))  # fmt: skip
     np.testing.assert_allclose(tilt, [[0.0, 0.0], [0.05, 0.0]], atol=1e-12)
 
     def tick(gain: float, ankle: np.ndarray) -> np.ndarray:
@@ -781,7 +808,7 @@ def test_a_foot_in_the_air_is_turned_level_and_a_support_foot_is_not() -> None:
                      np.array([[0.0, 0.08, 0.0], [0.1, -0.08, 0.05]]), np.zeros(2),
                      np.tile(np.eye(2), (2, 1, 1)), tilt + np.array([[0.03, 0.0], [0.0, 0.0]]),
                      np.array([0.0, 0.08]), np.array([[0.0, 0.08]]), np.array([0.095, 0.045]),
-                     np.array([150.0, 0.2, 0.1, 0.001, 1.0, gain]), ankle, np.arange(4), ctrl,
+                     DampingGains(150.0, 0.2, 0.1, 0.001, 1.0, gain), ankle, np.arange(4), ctrl,
                      np.zeros((2, 2)))  # fmt: skip
         return ctrl
 
@@ -797,17 +824,18 @@ def test_a_foot_in_the_air_is_turned_level_and_a_support_foot_is_not() -> None:
 
 
 def test_the_landed_foot_is_let_down_no_faster_than_the_landing_speed() -> None:
-    from ezr.control.kernels import S_SWING_DZ, S_SWING_FOOT, feedback
+    from ezr.control.feedback_kernel import S_SWING_DZ, S_SWING_FOOT, feedback
 
     def let_down(dz: float, speed: float) -> float:
         """The swing-height offset after one double-support tick that starts at ``dz``."""
         state = np.zeros(9)
         state[S_SWING_DZ], state[S_SWING_FOOT] = dz, 0.0
         feet = np.array([[0.0, 0.08, 0.0]])
-        gains = np.array([2.0, 0.0, 0.01, 0.0, 0.5, 0.01, 50.0, 0.001, 4.2, 0.02, speed])
+        gains = FeedbackGains(2.0, 0.0, 0.01, 0.0, 0.5, 0.01, 50.0, 0.001, 4.2, 0.02, speed)
+        plan = PlanArrays(np.zeros((1, 2)), np.zeros((1, 2)), np.array([[0.0, 0.0, 0.55]]), feet,
+                          -feet)  # fmt: skip
         feedback(0, 0, np.zeros(2), np.zeros(3), np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]]),
-                 np.zeros(2), np.array([200.0, 200.0]), np.zeros((1, 2)), np.zeros((1, 2)),
-                 np.array([[0.0, 0.0, 0.55]]), feet, -feet, np.array([0.095, 0.045]), gains,
+                 np.zeros(2), np.array([200.0, 200.0]), plan, np.array([0.095, 0.045]), gains,
                  np.zeros(1), state, np.zeros(2), np.zeros(3), np.zeros((2, 3)))  # fmt: skip
         return float(state[S_SWING_DZ])
 

@@ -15,7 +15,7 @@ from ezr.errors import EzrError, SimulationError
 from ezr.params import Config
 from ezr.pattern import SUPPORT_DOUBLE, Pattern
 from ezr.pipeline import plan_pattern
-from ezr.sim.geometry import _convex_hull
+from ezr.planning.support_polygon import convex_hull
 from ezr.sim.simulate import (
     METRIC_KEYS,
     TAIL_S,
@@ -94,7 +94,9 @@ def test_signed_distance_nan_padding_and_missing_point() -> None:
 def test_convex_hull_of_two_feet_is_ccw_and_drops_inner_points() -> None:
     a = np.array([[0.11, 0.14], [-0.11, 0.14], [-0.11, 0.02], [0.11, 0.02]])
     b = a + np.array([0.15, -0.16])
-    hull = _convex_hull(np.concatenate([a, b]))
+    points = np.concatenate([a, b])
+    index, m = convex_hull(points)
+    hull = points[index[:m]]
     assert len(hull) == 6
     x, y = hull[:, 0], hull[:, 1]
     assert 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y) > 0.0  # counter-clockwise

@@ -152,17 +152,18 @@ def support_margin(pattern: Pattern, zmp: NDArray[np.float64]) -> NDArray[np.flo
         pattern: the pattern whose feet and support phases define the polygons.
         zmp: (N, 2) ZMP in the world frame [m].
     """
-    from ezr.sim.simulate import signed_distance_to_polygon, support_polygons
+    from ezr.planning.support_polygon import (
+        signed_distance_to_polygon,
+        sole_boxes,
+        support_polygons,
+    )
 
     robot = pattern.meta["config"]["robot"]
     half = np.array([robot["foot_length_m"], robot["foot_width_m"]]) / 2
-    signs = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
-
-    def rect(sole: NDArray[np.float64]) -> NDArray[np.float64]:
-        return sole[:, None, :2] + signs * half
-
-    polygons = support_polygons(pattern.support, rect(pattern.foot_left), rect(pattern.foot_right))
-    return signed_distance_to_polygon(zmp, polygons)
+    level = np.zeros(pattern.support.shape[0])  # the planned soles face +x
+    left = sole_boxes(np.ascontiguousarray(pattern.foot_left[:, :2]), level, half)
+    right = sole_boxes(np.ascontiguousarray(pattern.foot_right[:, :2]), level, half)
+    return signed_distance_to_polygon(zmp, support_polygons(pattern.support, left, right))
 
 
 def with_multibody(pattern: Pattern, mb: MultibodyZmp) -> Pattern:

@@ -4,7 +4,7 @@ Every 1 ms control tick, from a :class:`~ezr.control.records.SensorRecord` only:
 
 1. **Estimate** CoM, DCM ``ξ = c + ċ/ω``, measured ZMP and contacts
    (:class:`~ezr.control.estimator.Estimator`).
-2. **Footstep adjustment** (:func:`ezr.control.kernels.step_adjust`). In single support,
+2. **Footstep adjustment** (:func:`ezr.control.step_kernel.step_adjust`). In single support,
    with ``t`` left to touch-down, a DCM error ``e`` becomes ``e e^{ωt}`` at touch-down
    less what the ankles take, ``s r (e^{ωt} - 1)`` with the ZMP held a share ``s`` of the
    room ``r`` from the planned ZMP to the sole's edge. What is left past a dead band
@@ -67,36 +67,39 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ezr.control.estimator import Estimator
-from ezr.control.kernels import (
-    P_ELAPSED,
-    P_END_SHARE,
-    P_LENGTH,
-    P_NEXT_DS,
+from ezr.control.feedback_kernel import (
     S_DELTA_C,
-    T_FOOT,
-    T_SIZE,
-    T_SUPPORT,
-    clamp,
+    S_SIZE,
+    DampingGains,
+    FeedbackGains,
     feedback,
     foot_damping,
-    step_adjust,
 )
 from ezr.control.params import StabilizerParams
+from ezr.control.phases import CLEARANCE_FULL_DS_S, landing_clearance, phase_timing, phases
+from ezr.control.plan_arrays import PlanArrays
 from ezr.control.records import Reference, SensorRecord
+from ezr.control.step_kernel import T_FOOT, T_SIZE, T_SUPPORT, StepGains, step_adjust
 from ezr.errors import KinematicsError, SimulationError
+from ezr.planning.support_polygon import clamp_to_feet
 
 if TYPE_CHECKING:
     import mujoco
 
-__all__ = ["LOG_KEYS", "DcmStabilizer", "clamp_to_feet", "landing_clearance", "phase_timing"]
+__all__ = [
+    "CLEARANCE_FULL_DS_S",
+    "LOG_KEYS",
+    "DcmStabilizer",
+    "clamp_to_feet",
+    "landing_clearance",
+    "phase_timing",
+]
 
 _FloatArray = NDArray[np.float64]
 #: Time constant of the swing-height correction's return to zero after touch-down [s].
 _LANDING_S = 0.02
 #: Halvings of the corrections' share when the online IK cannot reach their target.
 _IK_TRIES = 4
-#: The double support the full landing clearance is for [s]; a shorter one gets a share.
-CLEARANCE_FULL_DS_S = 0.2
 
 #: The logged signals (arrays of :meth:`DcmStabilizer.log`), by name: shape per tick, in
 #: the order a tick writes them.
@@ -121,89 +124,6 @@ for _key, _shape in LOG_KEYS.items():
     _start = max((b for _, b in _LOG_COLUMNS.values()), default=0)
     _LOG_COLUMNS[_key] = (_start, _start + int(np.prod(_shape, dtype=int)))
 _LOG_WIDTH = max(b for _, b in _LOG_COLUMNS.values())
-
-
-def clamp_to_feet(
-    point: _FloatArray,
-    centers: _FloatArray,
-    half: _FloatArray,
-    feet: tuple[int, ...],
-    yaw: _FloatArray | None = None,
-) -> _FloatArray:
-    """The point of the feet's convex hull nearest ``point`` (itself when inside).
-
-    Args:
-        point: (2,) a point, world [m].
-        centers: (2, 2) sole centers (left, right), world [m].
-        half: (2,) half length and half width of the (level) soles, already shrunk by
-            any margin [m].
-        feet: the feet that support (indices 0 left, 1 right; one or two).
-        yaw: (2,) the soles' headings, from +x toward +y [rad]; forward (0) when omitted.
-
-    The compiled :func:`ezr.control.kernels.clamp` (a hull of its own, not the
-    simulation's Qhull polygons: ``ezr.control`` does not import ``ezr.sim``).
-    """
-    support = 0 if len(feet) == 2 else 1 if feet[0] == 0 else 2
-    heading = np.zeros(2) if yaw is None else np.asarray(yaw, dtype=float)
-    return clamp(np.asarray(point, dtype=float), np.asarray(centers, dtype=float),
-                 np.asarray(half, dtype=float), support, heading)  # fmt: skip
-
-
-def landing_clearance(timing: _FloatArray, clearance_m: float) -> _FloatArray:
-    """The landing clearance at each tick: ``clearance_m`` scaled by the next double support.
-
-    The clearance makes the swing foot land later, in the double support that follows;
-    it must leave that double support time to take the load. So the full clearance is
-    for a double support of :data:`CLEARANCE_FULL_DS_S` or longer and a shorter one gets
-    its share (2 mm at 0.2 s, 1 mm at 0.1 s: both measured best for their gait, see the
-    README).
-
-    Args:
-        timing: (K, 4) the phase timing table (:func:`phase_timing`).
-        clearance_m: ``landing_clearance_m`` [m].
-
-    Returns:
-        (K,) the clearance at each tick [m] (used in single support only).
-    """
-    next_ds = timing[:, P_NEXT_DS]
-    share = np.where(next_ds > 0.0, np.minimum(1.0, next_ds / CLEARANCE_FULL_DS_S), 1.0)
-    return clearance_m * share
-
-
-def _phases(support: NDArray[np.int64]) -> list[tuple[int, int]]:
-    """The (first, past-the-last) ticks of each run of equal support codes."""
-    change = np.flatnonzero(np.diff(support) != 0) + 1
-    starts = np.concatenate([[0], change]).astype(int)
-    ends = np.concatenate([change, [support.shape[0]]]).astype(int)
-    return list(zip(starts.tolist(), ends.tolist(), strict=True))
-
-
-def phase_timing(support: NDArray[np.int64], dt: float) -> _FloatArray:
-    """The footstep adjustment's timing table (:mod:`ezr.control.kernels`, ``P_*``).
-
-    Args:
-        support: (K,) support per tick: 0 double, 1 left, 2 right.
-        dt: tick [s].
-
-    Returns:
-        (K, 4): time into the phase, the phase's length, the length of the double
-        support that follows a single support (0 if none), and the share of a step's
-        offset the ZMP reference has moved by at the end of a double support (1; 0.5
-        for a double support no step follows, which ends between the feet) [s, -].
-    """
-    support = np.asarray(support)
-    out = np.zeros((support.shape[0], 4))
-    runs = _phases(support)
-    for i, (a, b) in enumerate(runs):
-        out[a:b, P_ELAPSED] = np.arange(b - a) * dt
-        out[a:b, P_LENGTH] = (b - a) * dt
-        follows = runs[i + 1] if i + 1 < len(runs) else None
-        if support[a] != 0:
-            if follows is not None and support[follows[0]] == 0:
-                out[a:b, P_NEXT_DS] = (follows[1] - follows[0]) * dt
-        else:
-            out[a:b, P_END_SHARE] = 1.0 if follows is not None else 0.5
-    return out
 
 
 class DcmStabilizer:
@@ -250,6 +170,34 @@ class DcmStabilizer:
         self.ref = ref
         n = ref.t.shape[0]
         self.dt = float(ref.t[1] - ref.t[0]) if n > 1 else 0.001
+        self._start_estimator(ref)
+        self.omega = self.estimator.omega
+        names = list(ref.joint_names)
+        self.ankle_col = np.array(
+            [names.index(self.ankle_joints[s][j]) for s in ("left", "right") for j in range(2)],
+            dtype=np.int64,
+        )  # left roll, pitch, right roll, pitch
+        self.dcm_ref = ref.com[:, :2] + ref.com_vel[:, :2] / self.omega
+        self.shrunk = np.maximum(self.foot_half - self.params.zmp_margin_m, 1e-3)
+        self._reset_feedback()
+        self._reset_step_adjustment(ref)
+        self._feedforward: _FloatArray | None = None
+        if self.params.feedforward:
+            from ezr.control.feedforward import inverse_dynamics, servo_offsets
+
+            dynamics = inverse_dynamics(self.model, ref, self.robot.sole_sites)
+            self._feedforward = servo_offsets(dynamics, ref)
+        self.q_last = np.asarray(ref.q[0], dtype=float).copy()
+        self.base_last: _FloatArray | None = None
+        # One row per tick, the LOG_KEYS signals flattened side by side: a tick's logging
+        # is one copy into it (a dozen row assignments cost ~10 µs, a tenth of the tick).
+        self._log = np.full((n, _LOG_WIDTH), np.nan)
+        self._heights = np.zeros(2)
+        self._reach = np.ones(1)  # the share of the corrections the legs reach this tick
+
+    def _start_estimator(self, ref: Reference) -> None:
+        """The estimator for the plan's pendulum height, at rest on the plan's first feet."""
+        n = ref.t.shape[0]
         sole_z = 0.5 * (ref.foot_left[0, 2] + ref.foot_right[0, 2])
         z_c = float(ref.com[0, 2] - sole_z) if self._com_height is None else self._com_height
         p = self.params
@@ -273,62 +221,53 @@ class DcmStabilizer:
         if n > 2:
             rate = np.gradient(offset, self.dt, axis=0)
             self._com_offset_acc = np.gradient(rate, self.dt, axis=0)
-        self.omega = self.estimator.omega
-        names = list(ref.joint_names)
-        self.ankle_col = np.array(
-            [names.index(self.ankle_joints[s][j]) for s in ("left", "right") for j in range(2)],
-            dtype=np.int64,
-        )  # left roll, pitch, right roll, pitch
-        self.dcm_ref = ref.com[:, :2] + ref.com_vel[:, :2] / self.omega
-        self.shrunk = np.maximum(self.foot_half - p.zmp_margin_m, 1e-3)
-        self.state = np.zeros(9)  # kernels.S_*: ∫e, Δc, Δċ, leg length diff., swing Δz, its foot
+
+    def _reset_feedback(self) -> None:
+        """The feedback's and foot damping's gains and zeroed states."""
+        p = self.params
+        # feedback_kernel.S_*: ∫e, Δc, Δċ, leg length difference, swing Δz, its foot.
+        self.state = np.zeros(S_SIZE)
         self.ankle = np.zeros((2, 2))  # per foot: rotation about world x, y [rad]
         self._desired = np.zeros(2)
         self._com = np.zeros(3)
         self._soles = np.zeros((2, 3))
         self._torque = np.zeros((2, 2))
-        self._feedback_gains = np.array([
+        self._feedback_gains = FeedbackGains(*map(float, (
             p.dcm_gain_per_s, p.dcm_integral_gain_per_s, p.max_com_offset_m,
             p.force_gain_m_per_ns, p.force_recovery_s, p.max_height_offset_m,
             p.swing_gain_per_s, self.dt, self.omega, _LANDING_S, p.landing_speed_mps,
-        ])  # fmt: skip
-        self._damping_gains = np.array([p.ankle_damping_nms_per_rad, p.ankle_recovery_s,
-                                        p.max_ankle_offset_rad, self.dt,
-                                        p.double_support_damping_scale,
-                                        p.swing_level_gain_per_s])  # fmt: skip
+        )))  # fmt: skip
+        self._damping_gains = DampingGains(*map(float, (
+            p.ankle_damping_nms_per_rad, p.ankle_recovery_s, p.max_ankle_offset_rad, self.dt,
+            p.double_support_damping_scale, p.swing_level_gain_per_s,
+        )))  # fmt: skip
+
+    def _reset_step_adjustment(self, ref: Reference) -> None:
+        """The footstep adjustment's timing, gains, zeroed state and unshifted plan."""
+        p = self.params
         self._timing = phase_timing(ref.support, self.dt)
         self._clearance = landing_clearance(self._timing, p.landing_clearance_m)
         # A step's share at touch-down is counted over a walking double support at most
         # (one between two single supports); the walk's last is longer (1.5 s here).
-        runs = _phases(np.asarray(ref.support))
+        runs = phases(np.asarray(ref.support))
         walking = [(b - a) * self.dt for i, (a, b) in enumerate(runs)
                    if ref.support[a] == 0 and 0 < i < len(runs) - 1]  # fmt: skip
         ds_cap = max(walking, default=np.inf)
-        self._step_gains = np.array([
+        self._step_gains = StepGains(*map(float, (
             self.omega, self.dt, p.step_max_m, p.step_inward_limit_m,
             p.step_deadband_m, p.step_ankle_share, p.step_freeze_s, p.step_filter_s, ds_cap,
-        ])  # fmt: skip
-        self.step_state = np.zeros(T_SIZE)  # kernels.T_*
+        )))  # fmt: skip
+        self.step_state = np.zeros(T_SIZE)  # step_kernel.T_*
         self.step_state[T_SUPPORT] = -1.0
+        self._plan = PlanArrays(self.dcm_ref, ref.zmp, ref.com, ref.foot_left, ref.foot_right)
         # The plan as the footstep adjustments have shifted it, filled tick by tick.
         self.plan_dcm = self.dcm_ref.copy()
         self.plan_zmp = np.array(ref.zmp, dtype=float)
         self.plan_com = np.array(ref.com, dtype=float)
         self.plan_left = np.array(ref.foot_left, dtype=float)
         self.plan_right = np.array(ref.foot_right, dtype=float)
-        self._feedforward: _FloatArray | None = None
-        if p.feedforward:
-            from ezr.control.feedforward import inverse_dynamics, servo_offsets
-
-            dynamics = inverse_dynamics(self.model, ref, self.robot.sole_sites)
-            self._feedforward = servo_offsets(dynamics, ref)
-        self.q_last = np.asarray(ref.q[0], dtype=float).copy()
-        self.base_last: _FloatArray | None = None
-        # One row per tick, the LOG_KEYS signals flattened side by side: a tick's logging
-        # is one copy into it (a dozen row assignments cost ~10 µs, a tenth of the tick).
-        self._log = np.full((n, _LOG_WIDTH), np.nan)
-        self._heights = np.zeros(2)
-        self._reach = np.ones(1)  # the share of the corrections the legs reach this tick
+        self._shifted = PlanArrays(self.plan_dcm, self.plan_zmp, self.plan_com, self.plan_left,
+                                   self.plan_right)  # fmt: skip
 
     def log(self, n: int | None = None) -> dict[str, _FloatArray]:
         """The internal signals of the first ``n`` ticks (all when omitted), by name."""
@@ -394,22 +333,20 @@ class DcmStabilizer:
         """Overwrite the tick's joint targets with the stabilized ones.
 
         ``ctrl`` is the (nj,) planned joint targets of tick ``k`` in the reference's
-        column order [rad]. Steps 2-5 and 7 are compiled (:mod:`ezr.control.kernels`).
+        column order [rad]. Steps 2-5 and 7 are compiled (:mod:`ezr.control.step_kernel`,
+        :mod:`ezr.control.feedback_kernel`).
         """
         ref = self.ref
         est = self.estimator.update(record, self._com_offset_acc[k])
         support = int(ref.support[k])
         desired, com, soles, torque = self._desired, self._com, self._soles, self._torque
-        plan_dcm, plan_zmp, plan_com = self.plan_dcm, self.plan_zmp, self.plan_com
+        plan_dcm, plan_zmp = self.plan_dcm, self.plan_zmp
         if self.params.step_max_m > 0.0:
-            step_adjust(k, support, est.dcm, est.sole, self.dcm_ref, ref.zmp, ref.com,
-                        ref.foot_left, ref.foot_right, self._timing, self.shrunk,
-                        self._step_gains, self.step_state, plan_dcm, plan_zmp, plan_com,
-                        self.plan_left, self.plan_right)  # fmt: skip
-        feedback(k, support, est.dcm, est.com, est.sole, est.sole_yaw, est.normal_force, plan_dcm,
-                 plan_zmp, plan_com, self.plan_left, self.plan_right, self.shrunk,
-                 self._feedback_gains, self._clearance, self.state, desired, com,
-                 soles)  # fmt: skip
+            step_adjust(k, support, est.dcm, est.sole, self._plan, self._timing, self.shrunk,
+                        self._step_gains, self.step_state, self._shifted)  # fmt: skip
+        feedback(k, support, est.dcm, est.com, est.sole, est.sole_yaw, est.normal_force,
+                 self._shifted, self.shrunk, self._feedback_gains, self._clearance, self.state,
+                 desired, com, soles)  # fmt: skip
         q, base = self._solve(k, com, soles)
         self.q_last, self.base_last = q, base
         ctrl[:] = q

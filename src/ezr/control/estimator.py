@@ -48,7 +48,15 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from ezr.control.kernels import O_SIZE, estimate
+from ezr.control.estimator_groups import (
+    O_SIZE,
+    EstimateArrays,
+    EstimatorModel,
+    EstimatorState,
+    Posture,
+    Sensors,
+)
+from ezr.control.estimator_kernel import estimate
 from ezr.control.records import SensorRecord
 
 if TYPE_CHECKING:
@@ -169,13 +177,32 @@ class Estimator:
         self._was = np.ones(2, dtype=bool)
         self._obs = np.zeros(O_SIZE)
         self._no_offset = np.zeros(2)
-        self._ids = np.concatenate([self.sole_ids, self.ft_ids, self.foot_body,
-                                    [self.pelvis_body], self.ankle_joint_ids.ravel()]
-                                   ).astype(np.int64)  # fmt: skip
-        self._consts = np.array([self.gravity, self.contact_force_n, self.dt, self.omega,
-                                 self.l1, self.l2, sole_half_m[0], sole_half_m[1],
-                                 PIVOT_SHARE * self.mass * gravity, external_force_s,
-                                 self.mass])  # fmt: skip
+        self._posture = Posture(self.data.site_xpos, self.data.site_xmat,
+                                self.data.subtree_com, self.data.xaxis, self.data.xmat)  # fmt: skip
+        self._model = EstimatorModel(
+            sole_sites=self.sole_ids.astype(np.int64),
+            ft_sites=self.ft_ids.astype(np.int64),
+            foot_bodies=self.foot_body.astype(np.int64),
+            pelvis_body=int(self.pelvis_body),
+            ankle_joints=self.ankle_joint_ids.astype(np.int64),
+            foot_mass=self.foot_mass,
+            gravity=self.gravity,
+            contact_force_n=self.contact_force_n,
+            dt=self.dt,
+            omega=self.omega,
+            l1=self.l1,
+            l2=self.l2,
+            half_length_m=float(sole_half_m[0]),
+            half_width_m=float(sole_half_m[1]),
+            pivot_force_n=PIVOT_SHARE * self.mass * gravity,
+            external_force_s=float(external_force_s),
+            mass_kg=self.mass,
+        )
+        self._state = EstimatorState(self.anchor, self.point, self._was, self._obs)
+        e = self.estimate
+        self._out = EstimateArrays(e.contact, e.normal_force, e.pelvis, e.sole, e.com_kinematic,
+                                   e.foot_cop, e.zmp, e.ankle_axes, e.sole_tilt, e.sole_yaw,
+                                   e.com, e.com_vel, e.dcm)  # fmt: skip
 
     def reset(self, foot_left: _FloatArray, foot_right: _FloatArray) -> None:
         """Start at rest with both feet down at the plan's first foot positions.
@@ -198,7 +225,7 @@ class Estimator:
                 pelvis, world [m/s²] (the controller's plan of it); none when omitted.
 
         MuJoCo's forward kinematics of the controller's model gives the posture; the
-        arithmetic of steps 2-5 is compiled (:func:`ezr.control.kernels.estimate`).
+        arithmetic of steps 2-5 is compiled (:func:`ezr.control.estimator_kernel.estimate`).
         """
         d, m, est = self.data, self.model, self.estimate
         d.qpos[0:3] = 0.0
@@ -207,10 +234,6 @@ class Estimator:
         self._kinematics(m, d)
         self._com_pos(m, d)
         offset = self._no_offset if com_offset_acc is None else com_offset_acc
-        estimate(d.site_xpos, d.site_xmat, d.subtree_com, d.xaxis, self._ids,
-                 record.ft_force, record.ft_torque, self.foot_mass, d.xmat, record.imu_accel,
-                 offset, self._consts, self.anchor, self.point, self._was, self._obs,
-                 est.contact, est.normal_force, est.pelvis, est.sole, est.com_kinematic,
-                 est.foot_cop, est.zmp, est.ankle_axes, est.sole_tilt, est.sole_yaw, est.com,
-                 est.com_vel, est.dcm)  # fmt: skip
+        sensors = Sensors(record.ft_force, record.ft_torque, record.imu_accel, offset)
+        estimate(self._posture, sensors, self._model, self._state, self._out)
         return est
