@@ -1,8 +1,8 @@
 """The closed loop: servo targets at the control period, physics, and the raw records.
 
 :func:`ezr.sim.simulate.simulate` drives it (its docstring gives the frames and
-conventions of every measurement); :func:`_measurements` turns the raw records into a
-:class:`~ezr.sim.result.SimulationResult`.
+conventions of every measurement); :func:`ezr.sim.measure.measurements` turns the raw
+records into a :class:`~ezr.sim.result.SimulationResult`.
 """
 
 from __future__ import annotations
@@ -17,16 +17,8 @@ from numpy.typing import NDArray
 
 from ezr.control.records import Reference, SensorRecord
 from ezr.errors import ConfigError, SimulationError
-from ezr.pattern import SUPPORT_DOUBLE, SUPPORT_LEFT, SUPPORT_RIGHT, Pattern
-from ezr.sim.geometry import (
-    _foot_corners,
-    _roll_pitch_yaw,
-    _to_frame,
-    signed_distance_to_polygon,
-    support_polygons,
-)
+from ezr.pattern import SUPPORT_DOUBLE, Pattern
 from ezr.sim.profile import IDEAL, Profile, simulated_model
-from ezr.sim.result import SimulationResult
 from ezr.sim.sensing import SensorReader
 
 if TYPE_CHECKING:
@@ -131,6 +123,32 @@ def _resample(t: NDArray[np.float64], t_pattern: NDArray[np.float64], values: An
     return np.column_stack([np.interp(t, t_pattern, values[:, j]) for j in range(values.shape[1])])
 
 
+def _check_pattern(pattern: Pattern) -> None:
+    """Raise unless the pattern has its joint motion and pelvis pose, and is valid."""
+    if pattern.q is None or pattern.joint_names is None or pattern.base_pos is None:
+        raise SimulationError(
+            "the pattern has no joint angles (q): run `ezr plan` (or "
+            "ezr.pipeline.plan_pattern) to add them by inverse kinematics first"
+        )
+    if pattern.base_quat is None:
+        raise SimulationError("the pattern has joint angles but no pelvis orientation")
+    pattern.validate()  # finite joint targets, shapes, monotonic time: or PatternError
+
+
+def _substeps(timestep: float) -> int:
+    """The physics steps per control period; raise unless they divide it."""
+    if timestep > CONTROL_DT_S + 1e-12:
+        raise SimulationError(
+            f"model timestep={timestep} s is too long: the physics step must be <= {CONTROL_DT_S} s"
+        )
+    substeps = round(CONTROL_DT_S / timestep)
+    if abs(substeps * timestep - CONTROL_DT_S) > 1e-9:
+        raise SimulationError(
+            f"model timestep={timestep} s does not divide the control period {CONTROL_DT_S} s"
+        )
+    return substeps
+
+
 class _ClosedLoop:
     """The model, its data and the pattern's servo targets at the control period."""
 
@@ -143,40 +161,44 @@ class _ClosedLoop:
         seed: int = 0,
         push: Push | None = None,
     ) -> None:
-        import mujoco
-
         from ezr.robots.model import load_model
 
-        if pattern.q is None or pattern.joint_names is None or pattern.base_pos is None:
-            raise SimulationError(
-                "the pattern has no joint angles (q): run `ezr plan` (or "
-                "ezr.pipeline.plan_pattern) to add them by inverse kinematics first"
-            )
-        if pattern.base_quat is None:
-            raise SimulationError("the pattern has joint angles but no pelvis orientation")
-        pattern.validate()  # finite joint targets, shapes, monotonic time: or PatternError
+        _check_pattern(pattern)
         if model is None:
             model = load_model(scene=True, robot=pattern.robot)
         self.profile = profile
         self.seed = int(seed)
         self.rng = np.random.default_rng(self.seed)
         self.model = simulated_model(model, profile, self.rng)  # the robot as built
-        m = self.model
-        timestep = float(m.opt.timestep)
-        if timestep > CONTROL_DT_S + 1e-12:
-            raise SimulationError(
-                f"model timestep={timestep} s is too long: the physics step must be "
-                f"<= {CONTROL_DT_S} s"
-            )
-        self.substeps = round(CONTROL_DT_S / timestep)
-        if abs(self.substeps * timestep - CONTROL_DT_S) > 1e-9:
-            raise SimulationError(
-                f"model timestep={timestep} s does not divide the control period {CONTROL_DT_S} s"
-            )
+        self.substeps = _substeps(float(self.model.opt.timestep))
         self.stabilizer = stabilizer
         self.pattern = pattern
+        self._columns(pattern)
+        self._servo_targets(pattern)
+        self.push = push
+        self.push_body = -1
+        if push is not None:
+            try:
+                self.push_body = self.model.body(push.body).id
+            except KeyError:
+                raise ConfigError(f"push body={push.body!r} is not a body of the model") from None
+        self._initial_state(pattern)
+        self.reader: SensorReader | None = None
+        self.reference = self._reference(pattern)
+        if stabilizer is not None:
+            self.reader = SensorReader(self.model, profile, self.rng)
+            stabilizer.start(self.reference)
+        self._scene_ids()
+        self.cos_tilt = math.cos(FALL_TILT_RAD)
+        self._force = np.zeros(6)
+        self.k = 0
 
-        names = [str(n) for n in pattern.joint_names]
+    def _columns(self, pattern: Pattern) -> None:
+        """The pattern's joints' qpos addresses and each actuator's pattern column."""
+        import mujoco
+
+        m = self.model
+        names = [str(n) for n in np.asarray(pattern.joint_names)]
         try:
             self.qpos_adr = np.array([m.jnt_qposadr[m.joint(n).id] for n in names])
         except KeyError as exc:
@@ -191,38 +213,33 @@ class _ClosedLoop:
                 )
             act_cols.append(column[joint])
         self.act_cols = np.asarray(act_cols)
+        self.joint_names = tuple(names)
 
-        # Servo targets at the control times: the walk, then TAIL_S of standing.
+    def _servo_targets(self, pattern: Pattern) -> None:
+        """The servo targets and references at the control times: the walk, then standing."""
         t_pat = np.asarray(pattern.t, dtype=float)
         self.t_walk_end = float(t_pat[-1])
         n_ctrl = round((self.t_walk_end - t_pat[0] + TAIL_S) / CONTROL_DT_S) + 1
         self.t = t_pat[0] + CONTROL_DT_S * np.arange(n_ctrl)
         tc = np.minimum(self.t, self.t_walk_end)
-        q = np.asarray(pattern.q, dtype=float)
-        self.q_ctrl = _resample(tc, t_pat, q)
+        self.q_ctrl = _resample(tc, t_pat, np.asarray(pattern.q, dtype=float))
         self.com_ref = _resample(tc, t_pat, pattern.com_pos)
         self.zmp_ref = _resample(tc, t_pat, pattern.zmp_ref[:, :2])
         self.foot_left_ref = _resample(tc, t_pat, pattern.foot_left)
         self.foot_right_ref = _resample(tc, t_pat, pattern.foot_right)
-        quat = _resample(tc, t_pat, pattern.base_quat)
-        # The servo gains the robot runs, by pattern column (0 for a joint without one).
-        servo_kp = np.zeros(len(names))
-        servo_kv = np.zeros(len(names))
-        servo_kp[self.act_cols] = m.actuator_gainprm[:, 0]
-        servo_kv[self.act_cols] = -m.actuator_biasprm[:, 2]
+        self._base_quat_ref = _resample(tc, t_pat, pattern.base_quat)
+        self._base_pos_ref = _resample(tc, t_pat, pattern.base_pos)
         idx = np.clip(np.searchsorted(t_pat, self.t - 1e-9), 0, len(t_pat) - 1)
         support = np.asarray(pattern.support, dtype=np.int64)[idx]
         support[self.t > self.t_walk_end + 1e-9] = SUPPORT_DOUBLE
         self.support = support
 
-        self.push = push
-        self.push_body = -1
-        if push is not None:
-            try:
-                self.push_body = m.body(push.body).id
-            except KeyError:
-                raise ConfigError(f"push body={push.body!r} is not a body of the model") from None
+    def _initial_state(self, pattern: Pattern) -> None:
+        """The data at the pattern's first sample, from the model's ``stand`` keyframe."""
+        import mujoco
 
+        m = self.model
+        assert pattern.base_pos is not None and pattern.base_quat is not None  # checked
         self.data = mujoco.MjData(m)
         key = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "stand")
         if key < 0:
@@ -230,15 +247,25 @@ class _ClosedLoop:
         mujoco.mj_resetDataKeyframe(m, self.data, key)
         self.data.qpos[0:3] = pattern.base_pos[0]
         self.data.qpos[3:7] = pattern.base_quat[0]
-        self.data.qpos[self.qpos_adr] = q[0]
+        self.data.qpos[self.qpos_adr] = np.asarray(pattern.q, dtype=float)[0]
         self.data.qvel[:] = 0.0
         self.data.time = float(self.t[0])
         self.data.ctrl[:] = self.q_ctrl[0, self.act_cols]
         mujoco.mj_forward(m, self.data)
-        self.reader: SensorReader | None = None
-        self.reference = Reference(
+
+    def _reference(self, pattern: Pattern) -> Reference:
+        """The plan at the control ticks, with the servo gains the robot runs."""
+        m = self.model
+        n = len(self.joint_names)
+        # The servo gains the robot runs, by pattern column (0 for a joint without one).
+        servo_kp = np.zeros(n)
+        servo_kv = np.zeros(n)
+        servo_kp[self.act_cols] = m.actuator_gainprm[:, 0]
+        servo_kv[self.act_cols] = -m.actuator_biasprm[:, 2]
+        quat = self._base_quat_ref
+        return Reference(
             t=self.t.copy(),
-            joint_names=tuple(names),
+            joint_names=self.joint_names,
             q=self.q_ctrl,
             com=self.com_ref,
             com_vel=np.gradient(self.com_ref, CONTROL_DT_S, axis=0),
@@ -247,15 +274,15 @@ class _ClosedLoop:
             foot_right=self.foot_right_ref,
             support=self.support,
             gravity=float(-m.opt.gravity[2]),
-            base_pos=_resample(tc, t_pat, pattern.base_pos),
+            base_pos=self._base_pos_ref,
             base_quat=quat / np.linalg.norm(quat, axis=1, keepdims=True),
             servo_kp=servo_kp,
             servo_kv=servo_kv,
         )
-        if stabilizer is not None:
-            self.reader = SensorReader(m, profile, self.rng)
-            stabilizer.start(self.reference)
 
+    def _scene_ids(self) -> None:
+        """The ids of the floor, the feet's boxes, the soles, the torso and the pelvis."""
+        m = self.model
         try:
             self.floor = m.geom("floor").id
             self.foot_geoms = (
@@ -269,9 +296,6 @@ class _ClosedLoop:
             raise SimulationError(
                 f"the model lacks {exc}: expected the MARI-3 scene (ezr.robots.model.load_model())"
             ) from None
-        self.cos_tilt = math.cos(FALL_TILT_RAD)
-        self._force = np.zeros(6)
-        self.k = 0
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
@@ -336,134 +360,3 @@ class _ClosedLoop:
                 xr += fn * px
                 yr += fn * py
         return fl, xl, yl, fr, xr, yr, fa, xa, ya
-
-
-def _frame_foot(support: NDArray[np.int64]) -> NDArray[np.int64]:
-    """Frame foot per sample: the support foot, else the next (or last) support foot."""
-    out = np.array(support, dtype=np.int64)
-    single = np.flatnonzero(out != SUPPORT_DOUBLE)
-    if single.size == 0:
-        return np.full_like(out, SUPPORT_RIGHT)
-    nxt = np.searchsorted(single, np.arange(out.size))
-    nxt = np.minimum(nxt, single.size - 1)
-    return np.asarray(out[single[nxt]], dtype=np.int64)
-
-
-def _slip(sole: NDArray[np.float64], on_ground: NDArray[np.bool_]) -> NDArray[np.float64]:
-    """Horizontal displacement from the touch-down position over each on-ground interval."""
-    slip = np.full(sole.shape[0], np.nan)
-    edges = np.flatnonzero(np.diff(on_ground.astype(np.int8)) != 0) + 1
-    starts = np.r_[0, edges]
-    ends = np.r_[edges, on_ground.size]
-    for s, e in zip(starts, ends, strict=True):
-        if on_ground[s]:
-            slip[s:e] = np.linalg.norm(sole[s:e, :2] - sole[s, :2], axis=1)
-    return slip
-
-
-def _measurements(
-    loop: _ClosedLoop,
-    n: int,
-    raw: dict[str, NDArray[np.float64]],
-    fell: bool,
-    fall_time: float | None,
-    meta: dict[str, Any],
-) -> SimulationResult:
-    """Turn the raw per-step records into a :class:`SimulationResult`."""
-    m = loop.model
-    sl = slice(0, n)
-    t = loop.t[sl]
-    support = loop.support[sl]
-    frame = _frame_foot(loop.support)[sl]
-
-    def cop(f: NDArray[np.float64], x: NDArray[np.float64], y: NDArray[np.float64]) -> Any:
-        with np.errstate(invalid="ignore", divide="ignore"):
-            ok = f > 1e-9
-            return np.where(ok[:, None], np.column_stack([x, y]) / np.where(ok, f, 1.0)[:, None],
-                            np.nan)  # fmt: skip
-
-    c = raw["cop"][sl]
-    zmp_left = cop(c[:, 0], c[:, 1], c[:, 2])
-    zmp_right = cop(c[:, 3], c[:, 4], c[:, 5])
-    zmp = cop(c[:, 6], c[:, 7], c[:, 8])
-
-    roll, pitch, yaw = _roll_pitch_yaw(raw["torso_xmat"][sl])
-    sole_pos = raw["sole_pos"][sl]  # (M, 2, 3): left, right
-    sole_mat = raw["sole_mat"][sl]
-    is_left = (frame == SUPPORT_LEFT)[:, None]
-    frame_pos = np.where(is_left, sole_pos[:, 0], sole_pos[:, 1])
-    frame_mat = np.where(is_left, sole_mat[:, 0], sole_mat[:, 1])
-    frame_ref = np.where(is_left, loop.foot_left_ref[sl], loop.foot_right_ref[sl])
-
-    com = raw["com"][sl]
-    com_ref = loop.com_ref[sl]
-    zmp_ref = loop.zmp_ref[sl]
-    com_support = _to_frame(com, frame_pos, frame_mat)
-    com_ref_support = com_ref - frame_ref  # the planned soles are level and face +x
-    zmp3 = np.column_stack([zmp, np.zeros(n)])
-    zmp_support = _to_frame(zmp3, frame_pos, frame_mat)[:, :2]
-    zmp_ref_support = zmp_ref - frame_ref[:, :2]
-
-    left_half = m.geom_size[loop.foot_geoms[0]]
-    right_half = m.geom_size[loop.foot_geoms[1]]
-    gpos = raw["geom_pos"][sl]
-    gmat = raw["geom_mat"][sl]
-    left_rect = _foot_corners(gpos[:, 0], gmat[:, 0], left_half)
-    right_rect = _foot_corners(gpos[:, 1], gmat[:, 1], right_half)
-    polygon = support_polygons(support, left_rect, right_rect)
-    margin = signed_distance_to_polygon(zmp, polygon)
-    poly3 = np.concatenate([polygon, np.zeros((*polygon.shape[:2], 1))], axis=-1)
-    rot = frame_mat.reshape(-1, 3, 3)
-    poly_local = np.einsum("mji,mkj->mki", rot, poly3 - frame_pos[:, None, :])
-    with np.errstate(invalid="ignore"):
-        bounds = np.column_stack(
-            [
-                np.nanmin(poly_local[..., 0], axis=1),
-                np.nanmax(poly_local[..., 0], axis=1),
-                np.nanmin(poly_local[..., 1], axis=1),
-                np.nanmax(poly_local[..., 1], axis=1),
-            ]
-        )
-
-    # A foot is a planned support foot while the pattern has it on the ground.
-    left_ground = support != SUPPORT_RIGHT
-    right_ground = support != SUPPORT_LEFT
-    slip_left = _slip(sole_pos[:, 0], left_ground)
-    slip_right = _slip(sole_pos[:, 1], right_ground)
-    # Tilt of a sole: the angle between its z axis (row-major entry 8) and the vertical.
-    tilt = np.arccos(np.clip(sole_mat[:, :, 8], -1.0, 1.0))  # (M, 2): left, right
-    foot_tilt = np.maximum(np.where(left_ground, tilt[:, 0], 0.0),
-                           np.where(right_ground, tilt[:, 1], 0.0))  # fmt: skip
-
-    return SimulationResult(
-        t=t.copy(),
-        grf_left=c[:, 0].copy(),
-        grf_right=c[:, 3].copy(),
-        torso_roll=roll,
-        torso_pitch=pitch,
-        torso_yaw=yaw,
-        com=com.copy(),
-        com_ref=com_ref.copy(),
-        com_support=com_support,
-        com_ref_support=com_ref_support,
-        support=support.copy(),
-        frame_foot=frame,
-        zmp=zmp,
-        zmp_left=zmp_left,
-        zmp_right=zmp_right,
-        zmp_ref=zmp_ref.copy(),
-        zmp_support=zmp_support,
-        zmp_ref_support=zmp_ref_support,
-        polygon=polygon,
-        polygon_support_bounds=bounds,
-        zmp_margin=margin,
-        sole_left=sole_pos[:, 0].copy(),
-        sole_right=sole_pos[:, 1].copy(),
-        slip_left=slip_left,
-        slip_right=slip_right,
-        foot_tilt=foot_tilt,
-        qpos=raw["qpos"][sl].copy(),
-        fell=fell,
-        fall_time=fall_time,
-        meta=meta,
-    )

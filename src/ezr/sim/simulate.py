@@ -31,6 +31,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ezr.errors import SimulationError
 from ezr.pattern import Pattern
@@ -44,8 +45,8 @@ from ezr.sim.loop import (
     Push,
     Stabilizer,
     _ClosedLoop,
-    _measurements,
 )
+from ezr.sim.measure import measurements
 from ezr.sim.profile import Profile, get_profile
 from ezr.sim.result import METRIC_KEYS, ZMP_EDGE_BAND_M, ZMP_EDGE_TOL_M, SimulationResult
 from ezr.sim.video import _Video, view
@@ -98,6 +99,92 @@ def _meta(pattern: Pattern, loop: _ClosedLoop, stabilizer: Stabilizer | None) ->
     }
 
 
+def _raw_records(loop: _ClosedLoop) -> dict[str, NDArray[np.float64]]:
+    """Zeroed buffers of the raw per-step records (see :func:`_record`)."""
+    n_total = len(loop)
+    return {
+        "cop": np.zeros((n_total, 9)),
+        "torso_xmat": np.zeros((n_total, 9)),
+        "com": np.zeros((n_total, 3)),
+        "sole_pos": np.zeros((n_total, 2, 3)),
+        "sole_mat": np.zeros((n_total, 2, 9)),
+        "geom_pos": np.zeros((n_total, 2, 3)),
+        "geom_mat": np.zeros((n_total, 2, 9)),
+        "qpos": np.zeros((n_total, loop.model.nq)),
+    }
+
+
+def _record(
+    loop: _ClosedLoop, raw: dict[str, NDArray[np.float64]], k: int, qpos: NDArray[np.float64]
+) -> None:
+    """Record step ``k``: contacts, torso, CoM, soles, foot boxes and ``qpos`` (before it)."""
+    d = loop.data
+    sites = list(loop.sole_sites)
+    geoms = list(loop.foot_geoms)
+    raw["cop"][k] = loop.contact_cop()
+    raw["qpos"][k] = qpos
+    raw["torso_xmat"][k] = d.site_xmat[loop.torso_site]
+    raw["com"][k] = d.subtree_com[loop.pelvis]
+    raw["sole_pos"][k] = d.site_xpos[sites]
+    raw["sole_mat"][k] = d.site_xmat[sites]
+    raw["geom_pos"][k] = d.geom_xpos[geoms]
+    raw["geom_mat"][k] = d.geom_xmat[geoms]
+
+
+def _fall_reason(loop: _ClosedLoop, raw: dict[str, NDArray[np.float64]], k: int) -> str | None:
+    """Why step ``k``'s records are a fall (torso tilt, CoM height), or None."""
+    if raw["torso_xmat"][k, 8] < loop.cos_tilt:
+        return "torso tilt above 30 deg"
+    if raw["com"][k, 2] < FALL_COM_HEIGHT_RATIO * loop.com_ref[k, 2]:
+        return "CoM below 60 % of the reference height"
+    return None
+
+
+def _run(
+    loop: _ClosedLoop,
+    raw: dict[str, NDArray[np.float64]],
+    video: _Video | None,
+    progress: ProgressCallback | None,
+    stop_on_fall: bool,
+) -> tuple[int, float | None, str | None]:
+    """Step the loop to its end (or a fall), recording; the steps recorded, fall time, reason.
+
+    Raises:
+        SimulationError: the simulation became unstable (MuJoCo's bad accelerations).
+    """
+    import mujoco
+
+    d = loop.data
+    n_total = len(loop)
+    report_every = max(1, round(0.1 / CONTROL_DT_S))
+    t_total = float(loop.t[-1] - loop.t[0])
+    fall_time: float | None = None
+    fall_reason = None
+    n = 0
+    for k in range(n_total):
+        if video is not None:
+            video.maybe_frame(d, float(loop.t[k]))
+        qpos_before = d.qpos.copy()
+        loop.step()
+        # Derived quantities now describe the state at t[k] (see _ClosedLoop.step).
+        if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
+            raise SimulationError(
+                f"the simulation became unstable at t={loop.t[k]:.3f} s (bad accelerations)"
+            )
+        _record(loop, raw, k, qpos_before)
+        n = k + 1
+        if fall_time is None:
+            fall_reason = _fall_reason(loop, raw, k)
+            if fall_reason is not None:
+                fall_time = float(loop.t[k])
+                if stop_on_fall:
+                    break
+        loop.finish_step()
+        if progress is not None and (k % report_every == 0 or k == n_total - 1):
+            progress(float(loop.t[k] - loop.t[0]), t_total)
+    return n, fall_time, fall_reason
+
+
 def simulate(
     pattern: Pattern,
     *,
@@ -143,8 +230,6 @@ def simulate(
         SimulationError: the pattern has no joint angles, the model does not fit it, or
             the simulation became unstable.
     """
-    import mujoco
-
     wall0 = time.perf_counter()
     if isinstance(profile, str):
         profile = get_profile(profile)
@@ -152,67 +237,18 @@ def simulate(
     video = None
     if video_path is not None:
         video = _Video(loop.model, Path(video_path), video_fps)
-    n_total = len(loop)
-    raw = {
-        "cop": np.zeros((n_total, 9)),
-        "torso_xmat": np.zeros((n_total, 9)),
-        "com": np.zeros((n_total, 3)),
-        "sole_pos": np.zeros((n_total, 2, 3)),
-        "sole_mat": np.zeros((n_total, 2, 9)),
-        "geom_pos": np.zeros((n_total, 2, 3)),
-        "geom_mat": np.zeros((n_total, 2, 9)),
-        "qpos": np.zeros((n_total, loop.model.nq)),
-    }
-    d = loop.data
-    sites = list(loop.sole_sites)
-    geoms = list(loop.foot_geoms)
-    fell = False
-    fall_time: float | None = None
-    fall_reason = None
-    report_every = max(1, round(0.1 / CONTROL_DT_S))
-    t_total = float(loop.t[-1] - loop.t[0])
-    n = 0
+    raw = _raw_records(loop)
     ok = False
     try:
-        for k in range(n_total):
-            if video is not None:
-                video.maybe_frame(d, float(loop.t[k]))
-            qpos_before = d.qpos.copy()
-            loop.step()
-            # Derived quantities now describe the state at t[k] (see _ClosedLoop.step).
-            if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
-                raise SimulationError(
-                    f"the simulation became unstable at t={loop.t[k]:.3f} s (bad accelerations)"
-                )
-            raw["cop"][k] = loop.contact_cop()
-            raw["qpos"][k] = qpos_before
-            torso = d.site_xmat[loop.torso_site]
-            raw["torso_xmat"][k] = torso
-            raw["com"][k] = d.subtree_com[loop.pelvis]
-            raw["sole_pos"][k] = d.site_xpos[sites]
-            raw["sole_mat"][k] = d.site_xmat[sites]
-            raw["geom_pos"][k] = d.geom_xpos[geoms]
-            raw["geom_mat"][k] = d.geom_xmat[geoms]
-            n = k + 1
-            if not fell:
-                if torso[8] < loop.cos_tilt:
-                    fell, fall_reason = True, "torso tilt above 30 deg"
-                elif raw["com"][k, 2] < FALL_COM_HEIGHT_RATIO * loop.com_ref[k, 2]:
-                    fell, fall_reason = True, "CoM below 60 % of the reference height"
-                if fell:
-                    fall_time = float(loop.t[k])
-                    if stop_on_fall:
-                        break
-            loop.finish_step()
-            if progress is not None and (k % report_every == 0 or k == n_total - 1):
-                progress(float(loop.t[k] - loop.t[0]), t_total)
+        n, fall_time, fall_reason = _run(loop, raw, video, progress, stop_on_fall)
         ok = True
     finally:
         video_file = video.close(keep=ok) if video is not None else None
+    fell = fall_time is not None
     meta = _meta(pattern, loop, stabilizer)
     meta["fall_reason"] = fall_reason
     meta["video_path"] = None if video_file is None else str(video_file)
-    result = _measurements(loop, n, raw, fell, fall_time, meta)
+    result = measurements(loop, n, raw, fell, fall_time, meta)
     if stabilizer is not None:
         result.control = stabilizer.log(n)
     result.meta["wall_time_s"] = time.perf_counter() - wall0

@@ -1,0 +1,182 @@
+"""The raw records of a closed-loop run turned into a :class:`SimulationResult`.
+
+:func:`ezr.sim.simulate.simulate` records, per control step, the contacts' force sums,
+the torso's orientation, the soles' and foot boxes' poses and the CoM; this module
+derives the measurements from them (frames and conventions: that function's docstring).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ezr.pattern import SUPPORT_DOUBLE, SUPPORT_LEFT, SUPPORT_RIGHT
+from ezr.sim.geometry import (
+    _foot_corners,
+    _roll_pitch_yaw,
+    _to_frame,
+    signed_distance_to_polygon,
+    support_polygons,
+)
+from ezr.sim.result import SimulationResult
+
+if TYPE_CHECKING:
+    from ezr.sim.loop import _ClosedLoop
+
+__all__ = ["measurements"]
+
+_FloatArray = NDArray[np.float64]
+
+
+def _frame_foot(support: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Frame foot per sample: the support foot, else the next (or last) support foot."""
+    out = np.array(support, dtype=np.int64)
+    single = np.flatnonzero(out != SUPPORT_DOUBLE)
+    if single.size == 0:
+        return np.full_like(out, SUPPORT_RIGHT)
+    nxt = np.searchsorted(single, np.arange(out.size))
+    nxt = np.minimum(nxt, single.size - 1)
+    return np.asarray(out[single[nxt]], dtype=np.int64)
+
+
+def _slip(sole: NDArray[np.float64], on_ground: NDArray[np.bool_]) -> NDArray[np.float64]:
+    """Horizontal displacement from the touch-down position over each on-ground interval."""
+    slip = np.full(sole.shape[0], np.nan)
+    edges = np.flatnonzero(np.diff(on_ground.astype(np.int8)) != 0) + 1
+    starts = np.r_[0, edges]
+    ends = np.r_[edges, on_ground.size]
+    for s, e in zip(starts, ends, strict=True):
+        if on_ground[s]:
+            slip[s:e] = np.linalg.norm(sole[s:e, :2] - sole[s, :2], axis=1)
+    return slip
+
+
+def _cop(f: _FloatArray, x: _FloatArray, y: _FloatArray) -> Any:
+    """(M, 2) centers of pressure from normal force sums and force-weighted x, y sums."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ok = f > 1e-9
+        return np.where(ok[:, None], np.column_stack([x, y]) / np.where(ok, f, 1.0)[:, None],
+                        np.nan)  # fmt: skip
+
+
+def _support_polygon_measures(
+    loop: _ClosedLoop, raw: dict[str, _FloatArray], sl: slice, zmp: _FloatArray,
+    frame_pos: _FloatArray, frame_mat: _FloatArray,
+) -> tuple[_FloatArray, _FloatArray, _FloatArray]:  # fmt: skip
+    """The measured support polygons, the ZMP's margin in them and their bounds.
+
+    Returns:
+        (M, 8, 2) polygons, world [m]; (M,) the ZMP's signed distance to them [m];
+        (M, 4) their x min, x max, y min, y max in the frame foot's axes [m].
+    """
+    m = loop.model
+    left_half = m.geom_size[loop.foot_geoms[0]]
+    right_half = m.geom_size[loop.foot_geoms[1]]
+    gpos = raw["geom_pos"][sl]
+    gmat = raw["geom_mat"][sl]
+    left_rect = _foot_corners(gpos[:, 0], gmat[:, 0], left_half)
+    right_rect = _foot_corners(gpos[:, 1], gmat[:, 1], right_half)
+    polygon = support_polygons(loop.support[sl], left_rect, right_rect)
+    margin = signed_distance_to_polygon(zmp, polygon)
+    poly3 = np.concatenate([polygon, np.zeros((*polygon.shape[:2], 1))], axis=-1)
+    rot = frame_mat.reshape(-1, 3, 3)
+    poly_local = np.einsum("mji,mkj->mki", rot, poly3 - frame_pos[:, None, :])
+    with np.errstate(invalid="ignore"):
+        bounds = np.column_stack(
+            [
+                np.nanmin(poly_local[..., 0], axis=1),
+                np.nanmax(poly_local[..., 0], axis=1),
+                np.nanmin(poly_local[..., 1], axis=1),
+                np.nanmax(poly_local[..., 1], axis=1),
+            ]
+        )
+    return polygon, margin, bounds
+
+
+def _feet_measures(
+    support: NDArray[np.int64], sole_pos: _FloatArray, sole_mat: _FloatArray
+) -> tuple[_FloatArray, _FloatArray, _FloatArray]:
+    """The planned support feet's slips (left, right) and largest tilt, (M,) each [m, rad]."""
+    # A foot is a planned support foot while the pattern has it on the ground.
+    left_ground = support != SUPPORT_RIGHT
+    right_ground = support != SUPPORT_LEFT
+    slip_left = _slip(sole_pos[:, 0], left_ground)
+    slip_right = _slip(sole_pos[:, 1], right_ground)
+    # Tilt of a sole: the angle between its z axis (row-major entry 8) and the vertical.
+    tilt = np.arccos(np.clip(sole_mat[:, :, 8], -1.0, 1.0))  # (M, 2): left, right
+    foot_tilt = np.maximum(np.where(left_ground, tilt[:, 0], 0.0),
+                           np.where(right_ground, tilt[:, 1], 0.0))  # fmt: skip
+    return slip_left, slip_right, foot_tilt
+
+
+def measurements(
+    loop: _ClosedLoop,
+    n: int,
+    raw: dict[str, NDArray[np.float64]],
+    fell: bool,
+    fall_time: float | None,
+    meta: dict[str, Any],
+) -> SimulationResult:
+    """Turn the first ``n`` raw per-step records into a :class:`SimulationResult`."""
+    sl = slice(0, n)
+    t = loop.t[sl]
+    support = loop.support[sl]
+    frame = _frame_foot(loop.support)[sl]
+    c = raw["cop"][sl]
+    zmp_left = _cop(c[:, 0], c[:, 1], c[:, 2])
+    zmp_right = _cop(c[:, 3], c[:, 4], c[:, 5])
+    zmp = _cop(c[:, 6], c[:, 7], c[:, 8])
+
+    roll, pitch, yaw = _roll_pitch_yaw(raw["torso_xmat"][sl])
+    sole_pos = raw["sole_pos"][sl]  # (M, 2, 3): left, right
+    sole_mat = raw["sole_mat"][sl]
+    is_left = (frame == SUPPORT_LEFT)[:, None]
+    frame_pos = np.where(is_left, sole_pos[:, 0], sole_pos[:, 1])
+    frame_mat = np.where(is_left, sole_mat[:, 0], sole_mat[:, 1])
+    frame_ref = np.where(is_left, loop.foot_left_ref[sl], loop.foot_right_ref[sl])
+
+    com = raw["com"][sl]
+    com_ref = loop.com_ref[sl]
+    zmp_ref = loop.zmp_ref[sl]
+    com_support = _to_frame(com, frame_pos, frame_mat)
+    com_ref_support = com_ref - frame_ref  # the planned soles are level and face +x
+    zmp3 = np.column_stack([zmp, np.zeros(n)])
+    zmp_support = _to_frame(zmp3, frame_pos, frame_mat)[:, :2]
+    zmp_ref_support = zmp_ref - frame_ref[:, :2]
+    polygon, margin, bounds = _support_polygon_measures(loop, raw, sl, zmp, frame_pos, frame_mat)
+    slip_left, slip_right, foot_tilt = _feet_measures(support, sole_pos, sole_mat)
+
+    return SimulationResult(
+        t=t.copy(),
+        grf_left=c[:, 0].copy(),
+        grf_right=c[:, 3].copy(),
+        torso_roll=roll,
+        torso_pitch=pitch,
+        torso_yaw=yaw,
+        com=com.copy(),
+        com_ref=com_ref.copy(),
+        com_support=com_support,
+        com_ref_support=com_ref_support,
+        support=support.copy(),
+        frame_foot=frame,
+        zmp=zmp,
+        zmp_left=zmp_left,
+        zmp_right=zmp_right,
+        zmp_ref=zmp_ref.copy(),
+        zmp_support=zmp_support,
+        zmp_ref_support=zmp_ref_support,
+        polygon=polygon,
+        polygon_support_bounds=bounds,
+        zmp_margin=margin,
+        sole_left=sole_pos[:, 0].copy(),
+        sole_right=sole_pos[:, 1].copy(),
+        slip_left=slip_left,
+        slip_right=slip_right,
+        foot_tilt=foot_tilt,
+        qpos=raw["qpos"][sl].copy(),
+        fell=fell,
+        fall_time=fall_time,
+        meta=meta,
+    )
