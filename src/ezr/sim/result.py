@@ -253,51 +253,16 @@ class SimulationResult:
             fall, in which the stabilizer's corrections were scaled back to what the
             legs reach; None without a stabilizer) and ``parameters``.
         """
-        single = self.support != SUPPORT_DOUBLE
-        margin = self.zmp_margin[single]
-        finite = margin[np.isfinite(margin)]
-        # A ZMP that is undefined (no contact) counts as outside.
-        inside = np.nan_to_num(margin, nan=-np.inf) >= -ZMP_EDGE_TOL_M
-        on_edge = np.abs(np.nan_to_num(margin, nan=np.inf)) <= ZMP_EDGE_BAND_M
-        steady = self.steady_mask(steady_from)
-        swing_force = np.where(self.support == SUPPORT_LEFT, self.grf_right, self.grf_left)
-        swing_contact = swing_force[single] > 0.0
-        roll = np.degrees(self.torso_roll)
-        pitch = np.degrees(self.torso_pitch)
-        t_walk_end = float(self.meta.get("t_walk_end", self.t[-1]))
-        walked = float(self.fall_time) if self.fell and self.fall_time is not None else t_walk_end
-        distance = float(self.com[-1, 0] - self.com[0, 0])
-        err = self.com[:, :2] - self.com_ref[:, :2]
-        slip = np.concatenate([self.slip_left, self.slip_right])
+        walked = self._time_walked()
         walking = self.t <= walked
-        tilt = self.foot_tilt[walking] if walking.any() else self.foot_tilt
-        normal = (self.grf_left + self.grf_right)[walking]
-        normal = normal[int(np.argmax(normal > 0.0)) :]  # no contact is read before the first step
         dt = float(self.t[1] - self.t[0]) if self.t.size > 1 else 0.0
-        mass = self.meta.get("mass")
-        weight = None if mass is None else float(mass) * float(self.meta.get("gravity", 9.81))
+        err = self.com[:, :2] - self.com_ref[:, :2]
         return {
-            "fell": bool(self.fell),
-            "fall_time_s": None if self.fall_time is None else float(self.fall_time),
-            "time_walked_s": walked,
-            "distance_m": distance,
-            "mean_speed_mps": distance / walked if walked > 0 else 0.0,
-            "zmp_inside_support_ratio": float(np.mean(inside)) if margin.size else 0.0,
-            "zmp_min_margin_m": float(np.min(finite)) if finite.size else None,
-            "zmp_on_edge_ratio": float(np.mean(on_edge)) if margin.size else 0.0,
-            "swing_contact_ratio": float(np.mean(swing_contact)) if margin.size else 0.0,
-            "torso_roll_pp_deg": float(np.ptp(roll[steady])),
-            "torso_pitch_pp_deg": float(np.ptp(pitch[steady])),
-            "torso_roll_max_deg": float(np.max(np.abs(roll))),
-            "torso_pitch_max_deg": float(np.max(np.abs(pitch))),
-            "torso_yaw_max_deg": float(np.max(np.abs(np.degrees(np.unwrap(self.torso_yaw))))),
+            **self._walk_metrics(walked),
+            **self._support_metrics(),
+            **self._torso_metrics(steady_from),
             "com_rms_error_m": float(np.sqrt(np.mean(np.sum(err**2, axis=1)))),
-            "slip_max_m": float(np.nanmax(slip)) if np.isfinite(slip).any() else 0.0,
-            "foot_tilt_max_deg": float(np.degrees(np.max(tilt))) if tilt.size else 0.0,
-            "airborne_s": float(np.count_nonzero(normal <= 0.0)) * dt,
-            "normal_force_peak_ratio": (
-                float(np.max(normal)) / weight if normal.size and weight else None
-            ),
+            **self._feet_metrics(walking, dt),
             "iamr_mode": self.iamr_mode,
             "steps": self.meta.get("steps"),
             "stabilizer": self.meta.get("stabilizer"),
@@ -305,6 +270,69 @@ class SimulationResult:
             **self._estimator_errors(),
             "reach_limited_s": self._reach_limited(walking, dt),
             "parameters": self.meta.get("parameters"),
+        }
+
+    def _time_walked(self) -> float:
+        """The walk's duration, or the time of the fall [s]."""
+        t_walk_end = float(self.meta.get("t_walk_end", self.t[-1]))
+        return float(self.fall_time) if self.fell and self.fall_time is not None else t_walk_end
+
+    def _walk_metrics(self, walked: float) -> dict[str, Any]:
+        """``fell``, ``fall_time_s``, ``time_walked_s``, ``distance_m``, ``mean_speed_mps``."""
+        distance = float(self.com[-1, 0] - self.com[0, 0])
+        return {
+            "fell": bool(self.fell),
+            "fall_time_s": None if self.fall_time is None else float(self.fall_time),
+            "time_walked_s": walked,
+            "distance_m": distance,
+            "mean_speed_mps": distance / walked if walked > 0 else 0.0,
+        }
+
+    def _support_metrics(self) -> dict[str, Any]:
+        """The single-support ZMP's share inside, margin, share on the edge; swing contact."""
+        single = self.support != SUPPORT_DOUBLE
+        margin = self.zmp_margin[single]
+        finite = margin[np.isfinite(margin)]
+        # A ZMP that is undefined (no contact) counts as outside.
+        inside = np.nan_to_num(margin, nan=-np.inf) >= -ZMP_EDGE_TOL_M
+        on_edge = np.abs(np.nan_to_num(margin, nan=np.inf)) <= ZMP_EDGE_BAND_M
+        swing_force = np.where(self.support == SUPPORT_LEFT, self.grf_right, self.grf_left)
+        swing_contact = swing_force[single] > 0.0
+        return {
+            "zmp_inside_support_ratio": float(np.mean(inside)) if margin.size else 0.0,
+            "zmp_min_margin_m": float(np.min(finite)) if finite.size else None,
+            "zmp_on_edge_ratio": float(np.mean(on_edge)) if margin.size else 0.0,
+            "swing_contact_ratio": float(np.mean(swing_contact)) if margin.size else 0.0,
+        }
+
+    def _torso_metrics(self, steady_from: int) -> dict[str, float]:
+        """The torso's peak-to-peak roll and pitch over the steady walk, its largest angles."""
+        steady = self.steady_mask(steady_from)
+        roll = np.degrees(self.torso_roll)
+        pitch = np.degrees(self.torso_pitch)
+        return {
+            "torso_roll_pp_deg": float(np.ptp(roll[steady])),
+            "torso_pitch_pp_deg": float(np.ptp(pitch[steady])),
+            "torso_roll_max_deg": float(np.max(np.abs(roll))),
+            "torso_pitch_max_deg": float(np.max(np.abs(pitch))),
+            "torso_yaw_max_deg": float(np.max(np.abs(np.degrees(np.unwrap(self.torso_yaw))))),
+        }
+
+    def _feet_metrics(self, walking: NDArray[np.bool_], dt: float) -> dict[str, Any]:
+        """The largest slip and sole tilt, the time airborne and the peak normal force."""
+        slip = np.concatenate([self.slip_left, self.slip_right])
+        tilt = self.foot_tilt[walking] if walking.any() else self.foot_tilt
+        normal = (self.grf_left + self.grf_right)[walking]
+        normal = normal[int(np.argmax(normal > 0.0)) :]  # no contact is read before the first step
+        mass = self.meta.get("mass")
+        weight = None if mass is None else float(mass) * float(self.meta.get("gravity", 9.81))
+        return {
+            "slip_max_m": float(np.nanmax(slip)) if np.isfinite(slip).any() else 0.0,
+            "foot_tilt_max_deg": float(np.degrees(np.max(tilt))) if tilt.size else 0.0,
+            "airborne_s": float(np.count_nonzero(normal <= 0.0)) * dt,
+            "normal_force_peak_ratio": (
+                float(np.max(normal)) / weight if normal.size and weight else None
+            ),
         }
 
     def _reach_limited(self, walking: NDArray[np.bool_], dt: float) -> float | None:
