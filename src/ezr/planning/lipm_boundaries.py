@@ -1,0 +1,96 @@
+"""The ``multibody`` mode's single-support boundaries from the whole walk's LIPM.
+
+With the robot's IAMR as an input, :func:`lipm_boundaries` solves the linear inverted
+pendulum over the whole walk at once for a ZMP reference that is constant in single
+support and moves smoothly between the feet in double support, and takes every single
+support's boundary CoM from it (:mod:`ezr.planning.planner` uses them).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ezr.params import Config
+from ezr.planning.footsteps import StepDesign
+from ezr.planning.swing import smoothstep
+
+__all__ = ["lipm_boundaries"]
+
+
+def _zmp_path(
+    n: int, starts: list[int], m_ss: int, refs: list[NDArray[np.float64]]
+) -> NDArray[np.float64]:
+    """(n, 2) continuous ZMP reference: constant in single support, smoothstep between."""
+    path = np.empty((n, 2))
+    ends = [0, *[i + m_ss for i in starts]]
+    begins = [*starts, n - 1]
+    for k, (a, b) in enumerate(zip(ends, begins, strict=True)):
+        blend = smoothstep((np.arange(a, b + 1) - a) / max(b - a, 1))[0][:, None]
+        path[a : b + 1] = (1.0 - blend) * refs[k] + blend * refs[k + 1]
+        if k < len(starts):
+            path[b : b + m_ss + 1] = refs[k + 1]
+    return path
+
+
+def lipm_boundaries(
+    config: Config,
+    designs: list[StepDesign],
+    starts: list[int],
+    m_ss: int,
+    refs: list[NDArray[np.float64]],
+    shift: NDArray[np.float64],
+) -> list[StepDesign]:
+    """Single-support boundaries of the ``multibody`` mode from the whole walk's LIPM.
+
+    With the robot's IAMR as an input and no one-body term, the single-support ZMP
+    equations (13) are the linear inverted pendulum ``x − (z/g) ẍ = X + L̇y/(m g)``. This
+    solves that equation over the whole walk at once (second-order differences, the ends
+    at the standing ZMP) for a ZMP reference that is constant in single support and
+    moves smoothly between the feet in double support, and takes the CoM at the start
+    and end of every single support from it. A double support whose ends come from this
+    solution can keep its ZMP on that path (:func:`ezr.planning.double_support.fit_double_support`);
+    the gait designer's boundaries, made for a ZMP that jumps between the feet, cannot
+    when the double support is short or the swing leg's momentum large.
+
+    Args:
+        config: the parameters.
+        designs: the gait designer's steps (footsteps and ZMP references are kept).
+        starts: first sample of each single support.
+        m_ss: samples per single support.
+        refs: ZMP references, standing start, each step, standing end (world) [m].
+        shift: (N, 2) ZMP shift of the IAMR input, ``(L̇x, L̇y) / (m g)`` [m].
+
+    Returns:
+        The designs with new ``com_start_support``, ``com_end_support`` and
+        ``lipm_velocity_start``.
+    """
+    from scipy.linalg import solve_banded
+
+    z, g, dt = config.robot.com_height_m, config.planner.gravity_mps2, config.planner.dt_s
+    n = shift.shape[0]
+    target = _zmp_path(n, starts, m_ss, refs)
+    target[:, 0] += shift[:, 1]
+    target[:, 1] -= shift[:, 0]
+    c = z / (g * dt * dt)
+    bands = np.zeros((3, n))
+    bands[0, 2:] = -c
+    bands[1, 1:-1] = 1.0 + 2.0 * c
+    bands[2, :-2] = -c
+    bands[1, 0] = bands[1, -1] = 1.0  # standing: the CoM over the ZMP at both ends
+    com = solve_banded((1, 1), bands, target)
+    out = []
+    for d, i0 in zip(designs, starts, strict=True):
+        sole = d.sole_world[:2]
+        velocity = (com[i0 + 1] - com[i0 - 1]) / (2.0 * dt)
+        out.append(
+            dataclasses.replace(
+                d,
+                com_start_support=com[i0] - sole,
+                com_end_support=com[i0 + m_ss] - sole,
+                lipm_velocity_start=velocity,
+            )
+        )
+    return out
