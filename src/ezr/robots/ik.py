@@ -25,8 +25,7 @@ CoMs); ``tests/test_ik.py`` checks them against MuJoCo's ``mj_kinematics``,
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -44,6 +43,7 @@ from ezr.robots.ik_kernel import (
     _solve_sample,
     _solve_series,
 )
+from ezr.robots.ik_protocol import IKResult, level_quats, reach_hint
 from ezr.robots.tree import KinematicTree, _kinematics, kinematic_tree
 
 if TYPE_CHECKING:
@@ -56,39 +56,12 @@ __all__ = [
     "KinematicTree",
     "expand_heuristic",
     "kinematic_tree",
+    "level_quats",
     "reach_hint",
     "reduce_heuristic",
 ]
 
 _FloatArray = NDArray[np.float64]
-
-
-# --------------------------------------------------------------------------- public API
-
-
-@dataclass(frozen=True)
-class IKResult:
-    """Joint motion of a whole walking pattern.
-
-    Attributes:
-        t: (N,) sample times [s].
-        q: (N, 13) joint angles in model joint order (:data:`ezr.robots.model.JOINT_NAMES`) [rad].
-        base_pos: (N, 3) pelvis (free joint ``root``) position in the world frame [m].
-        base_quat: (N, 4) pelvis orientation (w, x, y, z) in the world frame; identity
-            under the heuristic (17).
-        iterations: (N,) Newton-Raphson iterations used per sample.
-    """
-
-    t: _FloatArray
-    q: _FloatArray
-    base_pos: _FloatArray
-    base_quat: _FloatArray
-    iterations: NDArray[np.int64]
-
-    @property
-    def qpos(self) -> _FloatArray:
-        """(N, 20) MuJoCo ``qpos`` rows: base position, base quaternion, joint angles."""
-        return np.hstack([self.base_pos, self.base_quat, self.q])
 
 
 class CoMIK:
@@ -414,28 +387,6 @@ class CoMIK:
             iterations=np.ones(n, dtype=np.int64),
         )  # fmt: skip
         return result, residual
-
-
-def level_quats(n: int) -> _FloatArray:
-    """(n, 4) identity quaternions (w, x, y, z): the pelvis upright and facing +x."""
-    quats = np.zeros((n, 4))
-    quats[:, 0] = 1.0
-    return quats
-
-
-def reach_hint(config: dict[str, Any]) -> str:
-    """The gait and robot parameters that set the legs' reach, for an IK failure message.
-
-    Args:
-        config: :meth:`ezr.params.Config.to_dict` of the walk.
-    """
-    gait, robot = config["gait"], config["robot"]
-    return (
-        f"stride_m={gait['stride_m']} is out of reach for the model (the reach is set by "
-        f"stride_m, step_width_m={gait['step_width_m']}, foot_height_m="
-        f"{gait['foot_height_m']}, zmp_x_m={gait['zmp_x_m']}, zmp_y_m={gait['zmp_y_m']} and "
-        f"com_height_m={robot['com_height_m']:.4f})"
-    )
 
 
 def _vec3(name: str, value: ArrayLike) -> _FloatArray:

@@ -9,6 +9,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from ezr.robots.small_linalg import inverse_into, norm1
 from ezr.robots.tree import _kinematics_into, _workspace
 
 _FloatArray = NDArray[np.float64]
@@ -58,65 +59,6 @@ def _expand_rows(q6: _FloatArray) -> _FloatArray:
     for i in range(q6.shape[0]):
         _expand_into(q6[i], q[i])
     return q
-
-
-@numba.njit(cache=True)
-def _inverse(a: _FloatArray) -> tuple[_FloatArray, bool]:
-    """Inverse of a small square matrix; returns it and whether ``a`` was invertible."""
-    inv = np.empty_like(a)
-    ok = _inverse_into(a, a.copy(), inv)
-    return inv, ok
-
-
-@numba.njit(cache=True)
-def _inverse_into(a: _FloatArray, m: _FloatArray, inv: _FloatArray) -> bool:
-    """Invert ``a`` into ``inv`` by Gauss-Jordan elimination with partial pivoting.
-
-    ``m`` is scratch of ``a``'s shape. Returns whether ``a`` was invertible (a zero pivot
-    makes it false). A hand-written loop: for a 6×6 matrix LAPACK's call overhead and
-    the allocations are most of the cost.
-    """
-    n = a.shape[0]
-    for r in range(n):
-        for c in range(n):
-            m[r, c] = a[r, c]
-            inv[r, c] = 1.0 if r == c else 0.0
-    for col in range(n):
-        piv = col
-        big = abs(m[col, col])
-        for r in range(col + 1, n):
-            if abs(m[r, col]) > big:
-                big = abs(m[r, col])
-                piv = r
-        if big == 0.0 or not np.isfinite(big):
-            return False
-        if piv != col:
-            for c in range(n):
-                m[col, c], m[piv, c] = m[piv, c], m[col, c]
-                inv[col, c], inv[piv, c] = inv[piv, c], inv[col, c]
-        d = 1.0 / m[col, col]
-        for c in range(n):
-            m[col, c] *= d
-            inv[col, c] *= d
-        for r in range(n):
-            if r != col:
-                f = m[r, col]
-                if f != 0.0:
-                    for c in range(n):
-                        m[r, c] -= f * m[col, c]
-                        inv[r, c] -= f * inv[col, c]
-    return True
-
-
-@numba.njit(cache=True)
-def _norm1(a: _FloatArray) -> float:
-    best = 0.0
-    for c in range(a.shape[1]):
-        s = 0.0
-        for r in range(a.shape[0]):
-            s += abs(a[r, c])
-        best = max(best, s)
-    return best
 
 
 @numba.njit(cache=True)
@@ -239,7 +181,7 @@ def _solve_series(
     per_sample = guesses.shape[0] == n
     ws = _workspace(parent.shape[0])
     out = _outputs()
-    res, jac, rs = out[1], out[2], out[3]
+    jac, rs = out[2], out[3]
     scratch = np.empty((6, 6))
     inv = np.empty((6, 6))
     dq = np.empty(6)
@@ -250,43 +192,88 @@ def _solve_series(
             q[:] = 2.0 * q_out[s - 1] - q_out[s - 2]
         elif s >= 1:
             q[:] = q_out[s - 1]
-        status = _STATUS_NO_CONVERGENCE
-        err = np.inf
-        for it in range(max_iter + 1):
-            _residual_jacobian_into(
-                ws, out, q, targets[s], hmap, parent, body_pos, body_rot, body_jnt,
-                jnt_axis, jnt_pos, mass, ipos, site_body, site_pos,
-            )  # fmt: skip
-            err = np.max(np.abs(res))
-            if err < tol:
-                status = _STATUS_OK
-                iters[s] = it
-                sole[s] = rs
-                break
-            if it == max_iter or not np.isfinite(err):
-                break
-            if not _inverse_into(jac, scratch, inv):
-                status = _STATUS_ILL_CONDITIONED
-                break
-            for i in range(6):
-                dq[i] = 0.0
-                for c in range(6):
-                    dq[i] += inv[i, c] * res[c]
-            step = np.max(np.abs(dq))
-            scale = max_step / step if step > max_step else 1.0
-            for i in range(6):
-                q[i] -= scale * dq[i]
+        status, it, err = _newton(
+            ws, out, q, targets[s], tol, max_iter, max_step, scratch, inv, dq, hmap, parent,
+            body_pos, body_rot, body_jnt, jnt_axis, jnt_pos, mass, ipos, site_body, site_pos,
+        )  # fmt: skip
         if status == _STATUS_OK:
-            ok = _inverse_into(jac, scratch, inv)
-            if -(q[1] + q[2]) < min_knee or -(q[4] + q[5]) < min_knee:
-                status = _STATUS_KNEE_STRAIGHT
-            elif not ok or _norm1(jac) * _norm1(inv) > max_cond:
-                status = _STATUS_ILL_CONDITIONED
+            iters[s] = it
+            sole[s] = rs
+            status = _check_solution(q, jac, scratch, inv, min_knee, max_cond)
         if status != _STATUS_OK:
             q_out[s] = q
             return q_out, iters, sole, s, status, err
         q_out[s] = q
     return q_out, iters, sole, -1, _STATUS_OK, 0.0
+
+
+@numba.njit(cache=True)
+def _newton(
+    ws: tuple[_FloatArray, ...],
+    out: tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray, _FloatArray],
+    q: _FloatArray,
+    target: _FloatArray,
+    tol: float,
+    max_iter: int,
+    max_step: float,
+    scratch: _FloatArray,
+    inv: _FloatArray,
+    dq: _FloatArray,
+    hmap: _FloatArray,
+    parent: NDArray[np.int64],
+    body_pos: _FloatArray,
+    body_rot: _FloatArray,
+    body_jnt: NDArray[np.int64],
+    jnt_axis: _FloatArray,
+    jnt_pos: _FloatArray,
+    mass: _FloatArray,
+    ipos: _FloatArray,
+    site_body: NDArray[np.int64],
+    site_pos: _FloatArray,
+) -> tuple[int, int, float]:
+    """Newton-Raphson from ``q`` (updated) to ``target``, steps clipped to ``max_step``.
+
+    ``out`` is left at the last iterate (:func:`_residual_jacobian_into`); ``scratch``,
+    ``inv`` (6, 6) and ``dq`` (6,) are scratch. Returns the status, the iterations and
+    the residual.
+    """
+    res, jac = out[1], out[2]
+    err = np.inf
+    for it in range(max_iter + 1):
+        _residual_jacobian_into(
+            ws, out, q, target, hmap, parent, body_pos, body_rot, body_jnt,
+            jnt_axis, jnt_pos, mass, ipos, site_body, site_pos,
+        )  # fmt: skip
+        err = np.max(np.abs(res))
+        if err < tol:
+            return _STATUS_OK, it, err
+        if it == max_iter or not np.isfinite(err):
+            break
+        if not inverse_into(jac, scratch, inv):
+            return _STATUS_ILL_CONDITIONED, it, err
+        for i in range(6):
+            dq[i] = 0.0
+            for c in range(6):
+                dq[i] += inv[i, c] * res[c]
+        step = np.max(np.abs(dq))
+        scale = max_step / step if step > max_step else 1.0
+        for i in range(6):
+            q[i] -= scale * dq[i]
+    return _STATUS_NO_CONVERGENCE, max_iter, err
+
+
+@numba.njit(cache=True)
+def _check_solution(
+    q: _FloatArray, jac: _FloatArray, scratch: _FloatArray, inv: _FloatArray, min_knee: float,
+    max_cond: float,
+) -> int:  # fmt: skip
+    """The status of a converged ``Q``: a knee (nearly) straight, the Jacobian singular."""
+    ok = inverse_into(jac, scratch, inv)
+    if -(q[1] + q[2]) < min_knee or -(q[4] + q[5]) < min_knee:
+        return _STATUS_KNEE_STRAIGHT
+    if not ok or norm1(jac) * norm1(inv) > max_cond:
+        return _STATUS_ILL_CONDITIONED
+    return _STATUS_OK
 
 
 @numba.njit(cache=True)
@@ -381,11 +368,11 @@ def _newton_series(
             jnt_pos, mass, ipos, site_body, site_pos,
         )  # fmt: skip
         residual[s] = np.max(np.abs(res))
-        ok = _inverse_into(jac, scratch, inv)
+        ok = inverse_into(jac, scratch, inv)
         if -(g[1] + g[2]) < min_knee or -(g[4] + g[5]) < min_knee:
             status[s] = _STATUS_KNEE_STRAIGHT
             continue
-        if not ok or _norm1(jac) * _norm1(inv) > max_cond:
+        if not ok or norm1(jac) * norm1(inv) > max_cond:
             status[s] = _STATUS_ILL_CONDITIONED
             continue
         scale = 1.0

@@ -29,7 +29,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ezr.errors import KinematicsError
-from ezr.robots.ik import CoMIK, IKResult, level_quats
+from ezr.robots.ik import CoMIK
+from ezr.robots.ik_protocol import IKResult, InverseKinematics, level_quats
 from ezr.robots.leg_ik_kernel import solve_series, step_series
 from ezr.robots.tree import kinematic_tree
 
@@ -262,7 +263,7 @@ class LegIK:
         )  # fmt: skip
 
 
-def make_ik(model: mujoco.MjModel, robot: str) -> CoMIK | LegIK:
+def make_ik(model: mujoco.MjModel, robot: str) -> InverseKinematics:
     """The CoM-based IK of a packaged robot: the paper's heuristic or the generic one."""
     from ezr.robots.registry import get_robot
 

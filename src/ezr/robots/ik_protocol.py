@@ -1,0 +1,144 @@
+"""What every CoM-based IK of :mod:`ezr.robots` gives and promises.
+
+:class:`IKResult` is the joint motion of a pattern; :class:`InverseKinematics` the
+methods the planner, the ``multibody`` iteration and the stabilizer call, which the
+paper's heuristic IK (:class:`ezr.robots.ik.CoMIK`) and the generic leg IK
+(:class:`ezr.robots.leg_ik.LegIK`) both implement (:func:`ezr.robots.leg_ik.make_ik`
+returns one of them).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = ["IKResult", "InverseKinematics", "level_quats", "reach_hint"]
+
+_FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """Joint motion of a whole walking pattern.
+
+    Attributes:
+        t: (N,) sample times [s].
+        q: (N, 13) joint angles in model joint order (:data:`ezr.robots.model.JOINT_NAMES`) [rad].
+        base_pos: (N, 3) pelvis (free joint ``root``) position in the world frame [m].
+        base_quat: (N, 4) pelvis orientation (w, x, y, z) in the world frame; identity
+            under the heuristic (17).
+        iterations: (N,) Newton-Raphson iterations used per sample.
+    """
+
+    t: _FloatArray
+    q: _FloatArray
+    base_pos: _FloatArray
+    base_quat: _FloatArray
+    iterations: NDArray[np.int64]
+
+    @property
+    def qpos(self) -> _FloatArray:
+        """(N, 20) MuJoCo ``qpos`` rows: base position, base quaternion, joint angles."""
+        return np.hstack([self.base_pos, self.base_quat, self.q])
+
+
+class InverseKinematics(Protocol):
+    """A CoM-based IK: joint angles and pelvis position that put the CoM and soles on targets.
+
+    Targets are world frame [m]; the soles are level and face +x; joint angles are in
+    the robot's joint order (``Robot.joint_names``) [rad].
+    """
+
+    def solve_pattern(
+        self,
+        t: ArrayLike,
+        com_pos: ArrayLike,
+        foot_left: ArrayLike,
+        foot_right: ArrayLike,
+        *,
+        q_guess: ArrayLike | None = None,
+    ) -> IKResult:
+        """Joint motion of a whole pattern, warm-started sample to sample.
+
+        Args:
+            t: (N,) sample times [s].
+            com_pos: (N, 3) whole-body CoM targets [m].
+            foot_left: (N, 3) left sole centers [m].
+            foot_right: (N, 3) right sole centers [m].
+            q_guess: (N, nj) a nearby joint motion to start every sample from [rad].
+
+        Raises:
+            KinematicsError: a sample is unreachable or singular.
+        """
+        ...
+
+    def solve_sample(
+        self,
+        com: _FloatArray,
+        foot_left: _FloatArray,
+        foot_right: _FloatArray,
+        q_guess: _FloatArray,
+        base_guess: _FloatArray | None = None,
+    ) -> tuple[_FloatArray, _FloatArray]:
+        """One sample from a guess, for online use: joint angles (nj,), pelvis (3,).
+
+        Args:
+            com: (3,) CoM target [m].
+            foot_left: (3,) left sole center [m].
+            foot_right: (3,) right sole center [m].
+            q_guess: (nj,) joint angles to start from [rad].
+            base_guess: (3,) pelvis position to start from [m], where the IK uses one.
+
+        Raises:
+            KinematicsError: the target is unreachable or singular.
+        """
+        ...
+
+    def newton_step(
+        self,
+        t: ArrayLike,
+        com_pos: ArrayLike,
+        foot_left: ArrayLike,
+        foot_right: ArrayLike,
+        q_guess: ArrayLike,
+        base_guess: ArrayLike | None = None,
+    ) -> tuple[IKResult, _FloatArray]:
+        """One Newton step per sample from a nearby motion, and each guess's residual (N,) [m].
+
+        Args:
+            t: (N,) sample times [s].
+            com_pos: (N, 3) whole-body CoM targets [m].
+            foot_left: (N, 3) left sole centers [m].
+            foot_right: (N, 3) right sole centers [m].
+            q_guess: (N, nj) the motion to step from [rad].
+            base_guess: (N, 3) its pelvis positions [m], where the IK uses them.
+
+        Raises:
+            KinematicsError: a guess is singular.
+        """
+        ...
+
+
+def level_quats(n: int) -> _FloatArray:
+    """(n, 4) identity quaternions (w, x, y, z): the pelvis upright and facing +x."""
+    quats = np.zeros((n, 4))
+    quats[:, 0] = 1.0
+    return quats
+
+
+def reach_hint(config: dict[str, Any]) -> str:
+    """The gait and robot parameters that set the legs' reach, for an IK failure message.
+
+    Args:
+        config: :meth:`ezr.params.Config.to_dict` of the walk.
+    """
+    gait, robot = config["gait"], config["robot"]
+    return (
+        f"stride_m={gait['stride_m']} is out of reach for the model (the reach is set by "
+        f"stride_m, step_width_m={gait['step_width_m']}, foot_height_m="
+        f"{gait['foot_height_m']}, zmp_x_m={gait['zmp_x_m']}, zmp_y_m={gait['zmp_y_m']} and "
+        f"com_height_m={robot['com_height_m']:.4f})"
+    )

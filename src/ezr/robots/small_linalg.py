@@ -1,0 +1,75 @@
+"""Small dense matrices, compiled: inverse by Gauss-Jordan elimination and the 1-norm.
+
+For the IK kernels' 6×6 Jacobians, where LAPACK's call overhead and the allocations
+are most of the cost.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["inverse", "inverse_into", "norm1"]
+
+_FloatArray = NDArray[np.float64]
+
+
+@numba.njit(cache=True)
+def inverse(a: _FloatArray) -> tuple[_FloatArray, bool]:
+    """Inverse of a small square matrix; returns it and whether ``a`` was invertible."""
+    inv = np.empty_like(a)
+    ok = inverse_into(a, a.copy(), inv)
+    return inv, ok
+
+
+@numba.njit(cache=True)
+def inverse_into(a: _FloatArray, m: _FloatArray, inv: _FloatArray) -> bool:
+    """Invert ``a`` into ``inv`` by Gauss-Jordan elimination with partial pivoting.
+
+    ``m`` is scratch of ``a``'s shape. Returns whether ``a`` was invertible (a zero pivot
+    makes it false). A hand-written loop: for a 6×6 matrix LAPACK's call overhead and
+    the allocations are most of the cost.
+    """
+    n = a.shape[0]
+    for r in range(n):
+        for c in range(n):
+            m[r, c] = a[r, c]
+            inv[r, c] = 1.0 if r == c else 0.0
+    for col in range(n):
+        piv = col
+        big = abs(m[col, col])
+        for r in range(col + 1, n):
+            if abs(m[r, col]) > big:
+                big = abs(m[r, col])
+                piv = r
+        if big == 0.0 or not np.isfinite(big):
+            return False
+        if piv != col:
+            for c in range(n):
+                m[col, c], m[piv, c] = m[piv, c], m[col, c]
+                inv[col, c], inv[piv, c] = inv[piv, c], inv[col, c]
+        d = 1.0 / m[col, col]
+        for c in range(n):
+            m[col, c] *= d
+            inv[col, c] *= d
+        for r in range(n):
+            if r != col:
+                f = m[r, col]
+                if f != 0.0:
+                    for c in range(n):
+                        m[r, c] -= f * m[col, c]
+                        inv[r, c] -= f * inv[col, c]
+    return True
+
+
+@numba.njit(cache=True)
+def norm1(a: _FloatArray) -> float:
+    """The 1-norm of a matrix: its largest column sum of absolute values."""
+    best = 0.0
+    for c in range(a.shape[1]):
+        s = 0.0
+        for r in range(a.shape[0]):
+            s += abs(a[r, c])
+        best = max(best, s)
+    return best
