@@ -24,11 +24,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ezr.errors import SimulationError
+from ezr.robots.centroidal_kernel import centroidal
 
 if TYPE_CHECKING:
     import mujoco
@@ -124,210 +124,6 @@ def central_differences(vmid: _FloatArray, h: _FloatArray) -> tuple[_FloatArray,
     return qvel, qacc
 
 
-# Small fixed-size algebra on tuples, which numba keeps in registers (no allocation in
-# the per-sample loop).
-_V3 = tuple[float, float, float]
-
-
-@numba.njit(cache=True, inline="always")
-def _cross(a: _V3, b: _V3) -> _V3:
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-
-
-@numba.njit(cache=True, inline="always")
-def _add(a: _V3, b: _V3) -> _V3:
-    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
-
-
-@numba.njit(cache=True, inline="always")
-def _sub(a: _V3, b: _V3) -> _V3:
-    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
-
-
-@numba.njit(cache=True, inline="always")
-def _scale(a: _V3, s: float) -> _V3:
-    return (a[0] * s, a[1] * s, a[2] * s)
-
-
-@numba.njit(cache=True, inline="always")
-def _mv(m: _FloatArray, v: _V3) -> _V3:
-    return (
-        m[0, 0] * v[0] + m[0, 1] * v[1] + m[0, 2] * v[2],
-        m[1, 0] * v[0] + m[1, 1] * v[1] + m[1, 2] * v[2],
-        m[2, 0] * v[0] + m[2, 1] * v[1] + m[2, 2] * v[2],
-    )
-
-
-@numba.njit(cache=True, inline="always")
-def _row(a: _FloatArray) -> _V3:
-    return (a[0], a[1], a[2])
-
-
-@numba.njit(cache=True, inline="always")
-def _put(out: _FloatArray, v: _V3) -> None:
-    out[0], out[1], out[2] = v[0], v[1], v[2]
-
-
-@numba.njit(cache=True, inline="always")
-def _rigid(acc: _V3, alpha: _V3, omega: _V3, r: _V3) -> _V3:
-    # Acceleration of a point at offset r on a body: a + α × r + ω × (ω × r).
-    return _add(_add(acc, _cross(alpha, r)), _cross(omega, _cross(omega, r)))
-
-
-@numba.njit(cache=True)
-def _quat_to_mat(q: _FloatArray, r: _FloatArray) -> None:
-    w, x, y, z = q[0], q[1], q[2], q[3]
-    s = 2.0 / (w * w + x * x + y * y + z * z)
-    r[0, 0] = 1.0 - s * (y * y + z * z)
-    r[0, 1] = s * (x * y - w * z)
-    r[0, 2] = s * (x * z + w * y)
-    r[1, 0] = s * (x * y + w * z)
-    r[1, 1] = 1.0 - s * (x * x + z * z)
-    r[1, 2] = s * (y * z - w * x)
-    r[2, 0] = s * (x * z - w * y)
-    r[2, 1] = s * (y * z + w * x)
-    r[2, 2] = 1.0 - s * (x * x + y * y)
-
-
-@numba.njit(cache=True)
-def _centroidal(
-    qpos: _FloatArray,
-    qvel: _FloatArray,
-    qacc: _FloatArray,
-    gravity: float,
-    parent: NDArray[np.int64],
-    body_pos: _FloatArray,
-    body_rot: _FloatArray,
-    body_jnt: NDArray[np.int64],
-    jnt_axis: _FloatArray,
-    jnt_pos: _FloatArray,
-    mass: _FloatArray,
-    ipos: _FloatArray,
-    inertia: _FloatArray,
-) -> tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray]:
-    """Per sample: CoM, CoM acceleration, floor force, centroidal L̇ (all (N, 3))."""
-    n = qpos.shape[0]
-    nb = parent.shape[0]
-    com_out = np.zeros((n, 3))
-    acc_out = np.zeros((n, 3))
-    force_out = np.zeros((n, 3))
-    ldot_out = np.zeros((n, 3))
-    xpos = np.zeros((nb, 3))
-    xmat = np.zeros((nb, 3, 3))
-    omega = np.zeros((nb, 3))
-    alpha = np.zeros((nb, 3))
-    acc = np.zeros((nb, 3))  # acceleration of the body origin
-    cpos = np.zeros((nb, 3))
-    cacc = np.zeros((nb, 3))
-    rot = np.zeros((3, 3))
-    iw = np.zeros((3, 3))
-    total = 0.0
-    for b in range(1, nb):
-        total += mass[b]
-    for k in range(n):
-        # Floating base (body 1): free joint, angular rates in the base frame.
-        _put(xpos[1], _row(qpos[k, 0:3]))
-        _quat_to_mat(qpos[k, 3:7], xmat[1])
-        _put(omega[1], _mv(xmat[1], _row(qvel[k, 3:6])))
-        _put(alpha[1], _mv(xmat[1], _row(qacc[k, 3:6])))
-        _put(acc[1], _row(qacc[k, 0:3]))
-        for b in range(2, nb):
-            p = parent[b]
-            for i in range(3):
-                for c in range(3):
-                    rot[i, c] = (
-                        xmat[p, i, 0] * body_rot[b, 0, c]
-                        + xmat[p, i, 1] * body_rot[b, 1, c]
-                        + xmat[p, i, 2] * body_rot[b, 2, c]
-                    )
-            xp = _row(xpos[p])
-            wp = _row(omega[p])
-            ap = _row(alpha[p])
-            origin = _add(xp, _mv(xmat[p], _row(body_pos[b])))
-            j = body_jnt[b]
-            if j >= 0:
-                anchor = _add(origin, _mv(rot, _row(jnt_pos[b])))
-                w = _mv(rot, _row(jnt_axis[b]))
-                angle = qpos[k, 7 + j]
-                cs, sn = np.cos(angle), np.sin(angle)
-                v = 1.0 - cs
-                # Rodrigues rotation about the world axis w through the anchor.
-                r00, r01, r02 = (
-                    cs + w[0] * w[0] * v,
-                    w[0] * w[1] * v - w[2] * sn,
-                    w[0] * w[2] * v + w[1] * sn,
-                )
-                r10, r11, r12 = (
-                    w[1] * w[0] * v + w[2] * sn,
-                    cs + w[1] * w[1] * v,
-                    w[1] * w[2] * v - w[0] * sn,
-                )
-                r20, r21, r22 = (
-                    w[2] * w[0] * v - w[1] * sn,
-                    w[2] * w[1] * v + w[0] * sn,
-                    cs + w[2] * w[2] * v,
-                )
-                d0 = _sub(origin, anchor)
-                d = (r00 * d0[0] + r01 * d0[1] + r02 * d0[2],
-                     r10 * d0[0] + r11 * d0[1] + r12 * d0[2],
-                     r20 * d0[0] + r21 * d0[1] + r22 * d0[2])  # fmt: skip
-                _put(xpos[b], _add(anchor, d))
-                for c in range(3):
-                    a0, a1, a2 = rot[0, c], rot[1, c], rot[2, c]
-                    xmat[b, 0, c] = r00 * a0 + r01 * a1 + r02 * a2
-                    xmat[b, 1, c] = r10 * a0 + r11 * a1 + r12 * a2
-                    xmat[b, 2, c] = r20 * a0 + r21 * a1 + r22 * a2
-                a_anchor = _rigid(_row(acc[p]), ap, wp, _sub(anchor, xp))
-                dq = qvel[k, 6 + j]
-                wb = _add(wp, _scale(w, dq))
-                ab = _add(_add(ap, _scale(w, qacc[k, 6 + j])), _scale(_cross(wp, w), dq))
-                _put(omega[b], wb)
-                _put(alpha[b], ab)
-                _put(acc[b], _rigid(a_anchor, ab, wb, d))
-            else:
-                _put(xpos[b], origin)
-                xmat[b] = rot
-                _put(omega[b], wp)
-                _put(alpha[b], ap)
-                _put(acc[b], _rigid(_row(acc[p]), ap, wp, _sub(origin, xp)))
-        com = (0.0, 0.0, 0.0)
-        lin = (0.0, 0.0, 0.0)
-        for b in range(1, nb):
-            d = _mv(xmat[b], _row(ipos[b]))
-            cb = _add(_row(xpos[b]), d)
-            a = _rigid(_row(acc[b]), _row(alpha[b]), _row(omega[b]), d)
-            _put(cpos[b], cb)
-            _put(cacc[b], a)
-            com = _add(com, _scale(cb, mass[b]))
-            lin = _add(lin, _scale(a, mass[b]))
-        com = _scale(com, 1.0 / total)
-        ldot = (0.0, 0.0, 0.0)
-        for b in range(1, nb):
-            # World inertia R I Rᵀ of body b about its CoM.
-            for i in range(3):
-                for c in range(3):
-                    rot[i, c] = (
-                        xmat[b, i, 0] * inertia[b, 0, c]
-                        + xmat[b, i, 1] * inertia[b, 1, c]
-                        + xmat[b, i, 2] * inertia[b, 2, c]
-                    )
-            for i in range(3):
-                for c in range(3):
-                    iw[i, c] = (
-                        rot[i, 0] * xmat[b, c, 0]
-                        + rot[i, 1] * xmat[b, c, 1]
-                        + rot[i, 2] * xmat[b, c, 2]
-                    )
-            wb = _row(omega[b])
-            ldot = _add(ldot, _scale(_cross(_sub(_row(cpos[b]), com), _row(cacc[b])), mass[b]))
-            ldot = _add(ldot, _add(_mv(iw, _row(alpha[b])), _cross(wb, _mv(iw, wb))))
-        _put(com_out[k], com)
-        _put(acc_out[k], _scale(lin, 1.0 / total))
-        _put(force_out[k], (lin[0], lin[1], lin[2] + total * gravity))
-        _put(ldot_out[k], ldot)
-    return com_out, acc_out, force_out, ldot_out
-
-
 class Centroidal:
     """Compiled centroidal dynamics of a MuJoCo biped model.
 
@@ -379,7 +175,7 @@ class Centroidal:
         if not np.all(np.diff(t) > 0.0):
             raise SimulationError("t must be strictly increasing")
         qvel, qacc = differentiate(t, qpos)
-        com, com_acc, force, ldot = _centroidal(qpos, qvel, qacc, self.gravity, *self._tree)
+        com, com_acc, force, ldot = centroidal(qpos, qvel, qacc, self.gravity, *self._tree)
         fz = force[:, 2]
         with np.errstate(divide="ignore", invalid="ignore"):
             zmp = np.column_stack(

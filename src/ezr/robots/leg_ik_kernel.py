@@ -67,12 +67,34 @@ def residual_jacobian(
         q, parent, body_pos, body_rot, body_jnt, jnt_axis, jnt_pos, mass, ipos,
         xpos, xmat, anchor, axis, np.empty((3, 3)), np.empty((3, 3)), sub_m, sub_mc,
     )  # fmt: skip
-    total = sub_m[1]
     column = np.full(nj, -1, dtype=np.int64)  # hinge -> Jacobian column (legs only)
     for k in range(legs.shape[0]):
         column[legs[k]] = 3 + k
     res = np.empty(15)
     jac = np.zeros((15, 15))
+    _com_rows(p, target, body_jnt, column, axis, anchor, sub_m, sub_mc, res, jac)
+    for side in range(2):
+        _sole_rows(side, p, target, parent, body_jnt, site_body, site_pos, column, xpos, xmat,
+                   anchor, axis, res, jac)  # fmt: skip
+    return res, jac
+
+
+@numba.njit(cache=True)
+def _com_rows(
+    p: _FloatArray,
+    target: _FloatArray,
+    body_jnt: NDArray[np.int64],
+    column: NDArray[np.int64],
+    axis: _FloatArray,
+    anchor: _FloatArray,
+    sub_m: _FloatArray,
+    sub_mc: _FloatArray,
+    res: _FloatArray,
+    jac: _FloatArray,
+) -> None:
+    """The CoM's residual and Jacobian rows (0-2) from the subtree masses and CoMs."""
+    nb = body_jnt.shape[0]
+    total = sub_m[1]
     for i in range(3):
         res[i] = p[i] + sub_mc[1, i] / total - target[i]
         jac[i, i] = 1.0
@@ -89,39 +111,57 @@ def residual_jacobian(
         jac[0, col] = f * (w[1] * r2 - w[2] * r1)
         jac[1, col] = f * (w[2] * r0 - w[0] * r2)
         jac[2, col] = f * (w[0] * r1 - w[1] * r0)
-    for s in range(2):
-        row = 3 + 6 * s
-        b = site_body[s]
-        site = np.empty(3)
-        for i in range(3):
-            acc = xpos[b, i]
-            for k in range(3):
-                acc += xmat[b, i, k] * site_pos[s, k]
-            site[i] = acc
-            res[row + i] = p[i] + acc - target[row + i]
-            jac[row + i, i] = 1.0
-        rv = _rotvec(xmat[b])
-        for i in range(3):
-            res[row + 3 + i] = rv[i]
-        bb = b
-        while bb > 1:
-            j = body_jnt[bb]
-            if j >= 0 and column[j] >= 0:
-                w = axis[bb]
-                col = column[j]
-                r0, r1, r2 = (
-                    site[0] - anchor[bb, 0],
-                    site[1] - anchor[bb, 1],
-                    site[2] - anchor[bb, 2],
-                )
-                jac[row, col] = w[1] * r2 - w[2] * r1
-                jac[row + 1, col] = w[2] * r0 - w[0] * r2
-                jac[row + 2, col] = w[0] * r1 - w[1] * r0
-                jac[row + 3, col] = w[0]
-                jac[row + 4, col] = w[1]
-                jac[row + 5, col] = w[2]
-            bb = parent[bb]
-    return res, jac
+
+
+@numba.njit(cache=True)
+def _sole_rows(
+    s: int,
+    p: _FloatArray,
+    target: _FloatArray,
+    parent: NDArray[np.int64],
+    body_jnt: NDArray[np.int64],
+    site_body: NDArray[np.int64],
+    site_pos: _FloatArray,
+    column: NDArray[np.int64],
+    xpos: _FloatArray,
+    xmat: _FloatArray,
+    anchor: _FloatArray,
+    axis: _FloatArray,
+    res: _FloatArray,
+    jac: _FloatArray,
+) -> None:
+    """Sole site ``s``'s position and rotation residual and Jacobian rows (3 + 6 s ...)."""
+    row = 3 + 6 * s
+    b = site_body[s]
+    site = np.empty(3)
+    for i in range(3):
+        acc = xpos[b, i]
+        for k in range(3):
+            acc += xmat[b, i, k] * site_pos[s, k]
+        site[i] = acc
+        res[row + i] = p[i] + acc - target[row + i]
+        jac[row + i, i] = 1.0
+    rv = _rotvec(xmat[b])
+    for i in range(3):
+        res[row + 3 + i] = rv[i]
+    bb = b
+    while bb > 1:
+        j = body_jnt[bb]
+        if j >= 0 and column[j] >= 0:
+            w = axis[bb]
+            col = column[j]
+            r0, r1, r2 = (
+                site[0] - anchor[bb, 0],
+                site[1] - anchor[bb, 1],
+                site[2] - anchor[bb, 2],
+            )
+            jac[row, col] = w[1] * r2 - w[2] * r1
+            jac[row + 1, col] = w[2] * r0 - w[0] * r2
+            jac[row + 2, col] = w[0] * r1 - w[1] * r0
+            jac[row + 3, col] = w[0]
+            jac[row + 4, col] = w[1]
+            jac[row + 5, col] = w[2]
+        bb = parent[bb]
 
 
 @numba.njit(cache=True)

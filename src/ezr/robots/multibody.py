@@ -180,9 +180,56 @@ def multibody_zmp(
         SimulationError: inputs of wrong shapes, non-increasing times, or a sample where
             the floor would have to pull (:class:`NoZmpError`, f_z <= 0, no ZMP).
     """
-    import mujoco
-
     t = np.asarray(t, dtype=float)
+    arrays, labels = _checked_inputs(model, t, q, base_pos, base_quat, foot_left, foot_right,
+                                     support)  # fmt: skip
+    quat = arrays["base_quat"] / np.linalg.norm(arrays["base_quat"], axis=1, keepdims=True)
+    qpos = np.hstack([arrays["base_pos"], quat, arrays["q"]])
+    force, moment_o, origin, com = _floor_wrench(model, t, qpos)
+    fz = force[:, 2]
+    bad = np.flatnonzero(fz <= _MIN_FZ_N)
+    if bad.size:
+        k = int(bad[0])
+        raise NoZmpError(
+            f"no ZMP at t={t[k]:.4f} s: the floor would have to pull (f_z={fz[k]:.3g} N, "
+            f"expected > 0); the motion is not realizable on the floor"
+        )
+    zmp = np.empty((t.shape[0], 2))
+    zmp[:, 0] = origin[:, 0] - (moment_o[:, 1] + origin[:, 2] * force[:, 0]) / fz
+    zmp[:, 1] = origin[:, 1] + (moment_o[:, 0] - origin[:, 2] * force[:, 1]) / fz
+    moment = moment_o + np.cross(origin, force)
+    angmom_rate = moment_o + np.cross(origin - com, force)
+
+    ref = 0.5 * (arrays["foot_left"] + arrays["foot_right"])
+    ref[labels == "left"] = arrays["foot_left"][labels == "left"]
+    ref[labels == "right"] = arrays["foot_right"][labels == "right"]
+    return MultibodyZmp(
+        t=t,
+        zmp=zmp,
+        force=force,
+        moment=moment,
+        angmom_rate=angmom_rate,
+        com=com,
+        support=labels,
+        zmp_support=zmp - ref[:, :2],
+    )
+
+
+def _checked_inputs(
+    model: mujoco.MjModel,
+    t: _FloatArray,
+    q: ArrayLike,
+    base_pos: ArrayLike,
+    base_quat: ArrayLike,
+    foot_left: ArrayLike,
+    foot_right: ArrayLike,
+    support: ArrayLike,
+) -> tuple[dict[str, _FloatArray], NDArray[np.str_]]:
+    """:func:`multibody_zmp`'s arrays by name and its support labels, shapes checked.
+
+    Raises:
+        SimulationError: a wrong shape, or times not strictly increasing.
+    """
     if t.ndim != 1 or t.shape[0] < 3:
         raise SimulationError(f"t has shape {t.shape}: expected (N,) with N >= 3")
     n = t.shape[0]
@@ -203,11 +250,22 @@ def multibody_zmp(
     labels = np.asarray(support).astype(str)
     if labels.shape != (n,):
         raise SimulationError(f"support has shape {labels.shape}: expected ({n},)")
+    return arrays, labels
 
-    quat = arrays["base_quat"] / np.linalg.norm(arrays["base_quat"], axis=1, keepdims=True)
-    qpos = np.hstack([arrays["base_pos"], quat, arrays["q"]])
+
+def _floor_wrench(
+    model: mujoco.MjModel, t: _FloatArray, qpos: _FloatArray
+) -> tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray]:
+    """MuJoCo's inverse dynamics of the free-floating motion, sample by sample.
+
+    Returns:
+        (N, 3) each: the force on the pelvis (the floor's, world axes) [N], its moment
+        about the pelvis origin (world axes) [N·m], that origin and the CoM [m].
+    """
+    import mujoco
+
+    n = t.shape[0]
     qvel, qacc = motion_derivatives(model, t, qpos)
-
     inv_model = _inverse_model(model)
     data = mujoco.MjData(inv_model)
     force = np.zeros((n, 3))
@@ -225,34 +283,7 @@ def multibody_zmp(
         moment_o[k] = rot.reshape(3, 3) @ data.qfrc_inverse[3:6]
         origin[k] = data.qpos[0:3]
         com[k] = data.subtree_com[0]
-
-    fz = force[:, 2]
-    bad = np.flatnonzero(fz <= _MIN_FZ_N)
-    if bad.size:
-        k = int(bad[0])
-        raise NoZmpError(
-            f"no ZMP at t={t[k]:.4f} s: the floor would have to pull (f_z={fz[k]:.3g} N, "
-            f"expected > 0); the motion is not realizable on the floor"
-        )
-    zmp = np.empty((n, 2))
-    zmp[:, 0] = origin[:, 0] - (moment_o[:, 1] + origin[:, 2] * force[:, 0]) / fz
-    zmp[:, 1] = origin[:, 1] + (moment_o[:, 0] - origin[:, 2] * force[:, 1]) / fz
-    moment = moment_o + np.cross(origin, force)
-    angmom_rate = moment_o + np.cross(origin - com, force)
-
-    ref = 0.5 * (arrays["foot_left"] + arrays["foot_right"])
-    ref[labels == "left"] = arrays["foot_left"][labels == "left"]
-    ref[labels == "right"] = arrays["foot_right"][labels == "right"]
-    return MultibodyZmp(
-        t=t,
-        zmp=zmp,
-        force=force,
-        moment=moment,
-        angmom_rate=angmom_rate,
-        com=com,
-        support=labels,
-        zmp_support=zmp - ref[:, :2],
-    )
+    return force, moment_o, origin, com
 
 
 def _inverse_model(model: mujoco.MjModel) -> mujoco.MjModel:

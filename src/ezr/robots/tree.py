@@ -66,56 +66,106 @@ def _forward_into(
         xmat[0, i, i] = 1.0
         xmat[1, i, i] = 1.0
     for b in range(2, nb):
-        p = parent[b]
-        for i in range(3):
-            acc = xpos[p, i]
-            for k in range(3):
-                acc += xmat[p, i, k] * body_pos[b, k]
-            xpos[b, i] = acc
-            for c in range(3):
-                rot[i, c] = (
-                    xmat[p, i, 0] * body_rot[b, 0, c]
-                    + xmat[p, i, 1] * body_rot[b, 1, c]
-                    + xmat[p, i, 2] * body_rot[b, 2, c]
-                )
+        _place_body(b, parent[b], body_pos, body_rot, xpos, xmat, rot)
         j = body_jnt[b]
         if j >= 0:
-            for i in range(3):
-                a = xpos[b, i]
-                w = 0.0
-                for k in range(3):
-                    a += rot[i, k] * jnt_pos[b, k]
-                    w += rot[i, k] * jnt_axis[b, k]
-                anchor[b, i] = a
-                axis[b, i] = w
-            # Rodrigues rotation about the world axis through the anchor.
-            ux, uy, uz = axis[b, 0], axis[b, 1], axis[b, 2]
-            c_ = np.cos(q[j])
-            s_ = np.sin(q[j])
-            v = 1.0 - c_
-            rj[0, 0] = c_ + ux * ux * v
-            rj[0, 1] = ux * uy * v - uz * s_
-            rj[0, 2] = ux * uz * v + uy * s_
-            rj[1, 0] = uy * ux * v + uz * s_
-            rj[1, 1] = c_ + uy * uy * v
-            rj[1, 2] = uy * uz * v - ux * s_
-            rj[2, 0] = uz * ux * v - uy * s_
-            rj[2, 1] = uz * uy * v + ux * s_
-            rj[2, 2] = c_ + uz * uz * v
-            d0 = xpos[b, 0] - anchor[b, 0]
-            d1 = xpos[b, 1] - anchor[b, 1]
-            d2 = xpos[b, 2] - anchor[b, 2]
-            for i in range(3):
-                xpos[b, i] = anchor[b, i] + rj[i, 0] * d0 + rj[i, 1] * d1 + rj[i, 2] * d2
-                for c in range(3):
-                    xmat[b, i, c] = (
-                        rj[i, 0] * rot[0, c] + rj[i, 1] * rot[1, c] + rj[i, 2] * rot[2, c]
-                    )
+            _turn_about_joint(b, q[j], jnt_axis, jnt_pos, xpos, xmat, anchor, axis, rot, rj)
         else:
             for i in range(3):
                 for c in range(3):
                     xmat[b, i, c] = rot[i, c]
-    # Body CoMs and subtree masses / CoMs.
+    _subtree_masses(parent, mass, ipos, xpos, xmat, sub_m, sub_mc)
+
+
+@numba.njit(cache=True)
+def _place_body(
+    b: int,
+    p: int,
+    body_pos: _FloatArray,
+    body_rot: _FloatArray,
+    xpos: _FloatArray,
+    xmat: _FloatArray,
+    rot: _FloatArray,
+) -> None:
+    """Body ``b``'s position from its parent ``p``'s frame, and its unturned rotation.
+
+    The position goes into ``xpos[b]``, the rotation before its joint turns into ``rot``
+    (3, 3).
+    """
+    for i in range(3):
+        acc = xpos[p, i]
+        for k in range(3):
+            acc += xmat[p, i, k] * body_pos[b, k]
+        xpos[b, i] = acc
+        for c in range(3):
+            rot[i, c] = (
+                xmat[p, i, 0] * body_rot[b, 0, c]
+                + xmat[p, i, 1] * body_rot[b, 1, c]
+                + xmat[p, i, 2] * body_rot[b, 2, c]
+            )
+
+
+@numba.njit(cache=True)
+def _turn_about_joint(
+    b: int,
+    angle: float,
+    jnt_axis: _FloatArray,
+    jnt_pos: _FloatArray,
+    xpos: _FloatArray,
+    xmat: _FloatArray,
+    anchor: _FloatArray,
+    axis: _FloatArray,
+    rot: _FloatArray,
+    rj: _FloatArray,
+) -> None:
+    """Turn body ``b`` (frame ``xpos[b]``, ``rot``) by its hinge's ``angle`` [rad].
+
+    Writes the joint's world anchor and axis, then the body's position and rotation
+    ``xmat[b]``; ``rj`` (3, 3) is scratch.
+    """
+    for i in range(3):
+        a = xpos[b, i]
+        w = 0.0
+        for k in range(3):
+            a += rot[i, k] * jnt_pos[b, k]
+            w += rot[i, k] * jnt_axis[b, k]
+        anchor[b, i] = a
+        axis[b, i] = w
+    # Rodrigues rotation about the world axis through the anchor.
+    ux, uy, uz = axis[b, 0], axis[b, 1], axis[b, 2]
+    c_ = np.cos(angle)
+    s_ = np.sin(angle)
+    v = 1.0 - c_
+    rj[0, 0] = c_ + ux * ux * v
+    rj[0, 1] = ux * uy * v - uz * s_
+    rj[0, 2] = ux * uz * v + uy * s_
+    rj[1, 0] = uy * ux * v + uz * s_
+    rj[1, 1] = c_ + uy * uy * v
+    rj[1, 2] = uy * uz * v - ux * s_
+    rj[2, 0] = uz * ux * v - uy * s_
+    rj[2, 1] = uz * uy * v + ux * s_
+    rj[2, 2] = c_ + uz * uz * v
+    d0 = xpos[b, 0] - anchor[b, 0]
+    d1 = xpos[b, 1] - anchor[b, 1]
+    d2 = xpos[b, 2] - anchor[b, 2]
+    for i in range(3):
+        xpos[b, i] = anchor[b, i] + rj[i, 0] * d0 + rj[i, 1] * d1 + rj[i, 2] * d2
+        for c in range(3):
+            xmat[b, i, c] = rj[i, 0] * rot[0, c] + rj[i, 1] * rot[1, c] + rj[i, 2] * rot[2, c]
+
+
+@numba.njit(cache=True)
+def _subtree_masses(
+    parent: NDArray[np.int64],
+    mass: _FloatArray,
+    ipos: _FloatArray,
+    xpos: _FloatArray,
+    xmat: _FloatArray,
+    sub_m: _FloatArray,
+    sub_mc: _FloatArray,
+) -> None:
+    """Subtree masses ``sub_m`` (nb,) and mass-weighted CoMs ``sub_mc`` (nb, 3)."""
+    nb = parent.shape[0]
     sub_m[0] = 0.0
     sub_mc[0] = 0.0
     for b in range(1, nb):
