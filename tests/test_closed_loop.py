@@ -462,7 +462,7 @@ def test_controller_receives_a_sensor_record_not_the_simulator_state() -> None:
     fields = {f.name for f in dataclasses.fields(SensorRecord)}
     assert fields == {"t", "encoders", "imu_quat", "imu_gyro", "imu_accel", "ft_force",
                       "ft_torque"}  # fmt: skip
-    # No module of ezr.control imports the simulator side or touches MjData.
+    # No module of ezr.control imports the simulator side.
     for path in Path(inspect.getfile(ezr.control)).parent.glob("*.py"):
         tree = ast.parse(path.read_text(encoding="utf-8"))
         for node in ast.walk(tree):
@@ -470,16 +470,46 @@ def test_controller_receives_a_sensor_record_not_the_simulator_state() -> None:
                 assert not node.module.startswith("ezr.sim"), path.name
             if isinstance(node, ast.Import):
                 assert not any(a.name.startswith("ezr.sim") for a in node.names), path.name
-        # Only the estimator (posture on the controller's model) and the feed-forward
-        # (inverse dynamics of the plan on it) make MjData, of the model they are given:
-        # the stabilizer's own (DcmStabilizer.model), never the simulator's.
-        own_model = path.name in ("estimator.py", "feedforward.py")
-        assert "MjData(m" not in path.read_text() or own_model
-        assert "subtree_linvel" not in path.read_text()
-        assert "data.qvel" not in path.read_text() or path.name == "feedforward.py"
-    # The feed-forward's data gets the plan's velocities; it reads none back.
-    source = (Path(inspect.getfile(ezr.control)).parent / "feedforward.py").read_text()
-    assert source.count("data.qvel") == 1 and "data.qvel[:] = qvel[k]" in source
+
+
+class _Recording:
+    """A stabilizer passed through, keeping a copy of every sensor record and output."""
+
+    def __init__(self, inner: DcmStabilizer) -> None:
+        self.inner, self.name, self.gains = inner, inner.name, inner.gains
+        self.ticks: list[tuple[int, SensorRecord, np.ndarray]] = []  # type: ignore[type-arg]
+
+    def start(self, reference) -> None:  # type: ignore[no-untyped-def]
+        self.reference = reference
+        self.inner.start(reference)
+
+    def __call__(self, k: int, record: SensorRecord, ctrl: np.ndarray) -> None:  # type: ignore[type-arg]
+        kept = SensorRecord(**{f.name: np.array(getattr(record, f.name), copy=True)
+                               for f in dataclasses.fields(SensorRecord)})  # fmt: skip
+        self.inner(k, record, ctrl)
+        self.ticks.append((k, kept, ctrl.copy()))
+
+    def log(self, n: int | None = None) -> dict:  # type: ignore[type-arg]
+        return self.inner.log(n)
+
+
+def test_the_stabilizer_replayed_on_its_sensor_records_alone_gives_the_same_targets(walk4) -> None:  # type: ignore[no-untyped-def]
+    # A pushed hardware-profile walk in closed loop, then a fresh stabilizer fed only the
+    # plan and the recorded sensor records, no simulator: its joint targets are the same
+    # to the bit, so nothing of the simulator's state reaches the controller but them.
+    params = StabilizerParams(type="dcm")
+    recording = _Recording(DcmStabilizer(params))
+    push = Push(force=(0.0, 120.0, 0.0), start_s=_mid_single_support(walk4))
+    simulate(walk4, stabilizer=recording, profile="hardware", push=push)
+    replay = DcmStabilizer(params)
+    replay.start(recording.reference)
+    for k, record, expected in recording.ticks:
+        ctrl = np.array(recording.reference.q[k], dtype=float)
+        replay(k, record, ctrl)
+        np.testing.assert_array_equal(ctrl, expected)
+    assert len(recording.ticks) == len(recording.reference.t)
+    # The controller's own models: the estimator's data is of the stabilizer's model.
+    assert replay.estimator.model is replay.model
 
 
 def test_hardware_profile_is_bit_identical_for_the_same_seed(walk4) -> None:  # type: ignore[no-untyped-def]
@@ -731,6 +761,17 @@ def test_inverse_dynamics_wrenches_obey_newton_and_put_the_cop_on_the_plan(walk4
     # In single support the swing foot carries nothing.
     swing_left = ref.support == 2
     assert np.max(np.abs(dyn.wrench[swing_left, 0])) < 1e-9
+
+
+def test_inverse_dynamics_takes_the_plans_velocities(walk4_dynamics) -> None:  # type: ignore[no-untyped-def]
+    # The feed-forward's joint velocities are the plan's own (its finite differences),
+    # none read back from a simulation; the same plan gives the same torques.
+    from ezr.control.feedforward import inverse_dynamics
+
+    ref, model, dyn = walk4_dynamics
+    np.testing.assert_array_equal(dyn.qvel, np.gradient(ref.q, float(ref.t[1] - ref.t[0]), axis=0))
+    again = inverse_dynamics(model, ref, {"left": "left_sole", "right": "right_sole"})
+    np.testing.assert_array_equal(again.torque, dyn.torque)
 
 
 def test_servo_offsets_are_the_servo_lag_of_the_torques(walk4_dynamics) -> None:  # type: ignore[no-untyped-def]
