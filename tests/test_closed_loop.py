@@ -147,6 +147,9 @@ def _yaw(angle: float) -> np.ndarray:  # type: ignore[type-arg]
 
 
 def test_the_observer_takes_the_feet_forces_and_the_accelerometer_for_a_push_only() -> None:
+    # The thresholds are today's filter (10 ms) on a 50 Hz shake: what they protect is
+    # that the pelvis's shaking on the legs does not reach the velocity estimate while a
+    # push the feet do not feel does, with the filter's lag.
     # Left single support, 40 kg. The observer's kinematic correction is off (gains 0),
     # so its velocity is the integral of the acceleration it uses.
     rel = np.array([[0.0, 0.08, -0.55], [0.0, -0.08, -0.25]])
@@ -295,6 +298,10 @@ def test_the_accelerometer_lets_the_dcm_estimate_follow_a_push(walk6) -> None:  
 
 
 def test_dcm_short_walk_meets_the_shares(dcm_run) -> None:  # type: ignore[no-untyped-def]
+    # Today's gains on the unpushed 4-step walk. What the shares protect: the feet stay
+    # flat (the ZMP inside the soles, hardly ever on an edge the foot would tip about),
+    # the swing foot clears the floor, and it lands without a hammer blow (the floor's
+    # peak force under twice the weight).
     m = dcm_run.metrics()
     assert not m["fell"]
     assert m["zmp_inside_support_ratio"] >= 0.995
@@ -321,13 +328,15 @@ def test_the_swing_foot_is_let_down_onto_the_floor_not_dropped(dcm_run) -> None:
 
 
 def test_dcm_survives_a_lateral_push_at_mid_single_support(walk4) -> None:  # type: ignore[no-untyped-def]
+    # A small sideways push (40 N for 0.1 s, 4 N·s) that the ankles and CoM correction
+    # absorb, no step needed.
     push = Push(force=(0.0, 40.0, 0.0), start_s=_mid_single_support(walk4), duration_s=0.1)
     closed = simulate(walk4, push=push, stabilizer=DcmStabilizer(StabilizerParams(type="dcm")))
     assert not closed.fell
 
 
 def test_lateral_push_that_fells_open_loop_is_survived_with_dcm(walk4) -> None:  # type: ignore[no-untyped-def]
-    # 140 N for 0.1 s at mid single support on the right foot, to the left (the swing
+    # 160 N for 0.1 s at mid single support on the right foot, to the left (the swing
     # side): open loop falls; the stabilizer steps the left foot out and walks on.
     push = Push(force=(0.0, 160.0, 0.0), start_s=_mid_single_support(walk4, 2), duration_s=0.1)
     open_loop = simulate(walk4, push=push)
@@ -788,6 +797,8 @@ def test_servo_offsets_are_the_servo_lag_of_the_torques(walk4_dynamics) -> None:
 
 
 def test_feedforward_keeps_the_soft_servos_swing_foot_off_the_floor(walk4) -> None:  # type: ignore[no-untyped-def]
+    # The hardware profile's soft servos sag under the swing leg's weight; the planned
+    # torques as servo offsets lift it clear: at least halve the time it drags.
     runs = {
         ff: simulate(walk4, profile="hardware",
                      stabilizer=DcmStabilizer(StabilizerParams(type="dcm", feedforward=ff)))
