@@ -197,6 +197,6 @@ def test_compiled_leg_jacobian_equals_mujoco(name: str) -> None:
     target = rng.normal(0.0, 0.1, 15)
     res_mj, jac_mj = leg_ik._residual(qpos, target, True)
     args = (qpos[0:3].copy(), qpos[7:].copy(), target, leg_ik._legs)
-    res, jac = residual_jacobian(*args, *leg_ik._tree)
+    res, jac = residual_jacobian(*args, leg_ik._tree)
     np.testing.assert_allclose(res, res_mj, atol=1e-12)
     np.testing.assert_allclose(jac, jac_mj, atol=1e-12)

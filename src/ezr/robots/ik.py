@@ -161,7 +161,7 @@ class CoMIK:
         q6 = np.asarray(q6, dtype=float)
         if q6.shape != (6,):
             raise KinematicsError(f"q6 has shape {q6.shape}: expected (6,)")
-        _, jac, _, _ = _residual_jacobian(q6, np.zeros(6), self._hmap, *self._tree)
+        _, jac, _, _ = _residual_jacobian(q6, np.zeros(6), self._hmap, self._tree)
         return jac
 
     # ---------------------------------------------------------------- solving
@@ -176,7 +176,7 @@ class CoMIK:
         guesses = np.zeros((0, 6)) if guesses is None else guesses
         q6, iters, sole, fail, status, err = _solve_series(
             targets, q6_start, guesses, self.tol_m, self.max_iter, self.max_step_rad,
-            self.min_knee_rad, self.max_cond, predict, self._hmap, *self._tree,
+            self.min_knee_rad, self.max_cond, predict, self._hmap, self._tree,
         )  # fmt: skip
         if fail >= 0:
             when = f"t={t[fail]:.4f} s (sample {fail})" if t is not None else "the single solve"
@@ -325,7 +325,7 @@ class CoMIK:
         q, base, status, err = _solve_sample(
             com, foot_left, foot_right, q_guess, self._sample_target, self.tol_m,
             self.max_iter, self.max_step_rad, self.min_knee_rad, self.max_cond, self._hmap,
-            *self._tree,
+            self._tree,
         )  # fmt: skip
         if status != _STATUS_OK:
             raise self._failure("the single solve", self._sample_target[0], status, err)
@@ -372,7 +372,7 @@ class CoMIK:
         targets = np.ascontiguousarray(np.hstack([com - right, left - right]))
         q6, sole, residual, fail, status = _newton_series(
             targets, np.ascontiguousarray(qg[:, list(_FREE)]), self.max_step_rad,
-            self.min_knee_rad, self.max_cond, self._hmap, *self._tree,
+            self.min_knee_rad, self.max_cond, self._hmap, self._tree,
         )  # fmt: skip
         if fail >= 0:
             p = targets[fail]

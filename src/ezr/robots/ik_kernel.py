@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ezr.robots.small_linalg import inverse_into, norm1
-from ezr.robots.tree import _kinematics_into, _workspace
+from ezr.robots.tree import KinematicTree, _kinematics_into, _workspace
 
 _FloatArray = NDArray[np.float64]
 
@@ -68,16 +68,7 @@ def _residual_jacobian_into(
     q6: _FloatArray,
     target: _FloatArray,
     hmap: _FloatArray,
-    parent: NDArray[np.int64],
-    body_pos: _FloatArray,
-    body_rot: _FloatArray,
-    body_jnt: NDArray[np.int64],
-    jnt_axis: _FloatArray,
-    jnt_pos: _FloatArray,
-    mass: _FloatArray,
-    ipos: _FloatArray,
-    site_body: NDArray[np.int64],
-    site_pos: _FloatArray,
+    tree: KinematicTree,
 ) -> None:
     """Residual ``P(Q) - target`` (6,), Jacobian dP/dQ (6, 6), right sole in pelvis frame.
 
@@ -87,8 +78,8 @@ def _residual_jacobian_into(
     q13, res, jac, sole, jac_sole = out
     _expand_into(q6, q13)
     _kinematics_into(
-        ws, q13, parent, body_pos, body_rot, body_jnt, jnt_axis, jnt_pos, mass, ipos,
-        site_body, site_pos, True,
+        ws, q13, tree.parent, tree.body_pos, tree.body_rot, tree.body_jnt, tree.jnt_axis,
+        tree.jnt_pos, tree.mass, tree.ipos, tree.site_body, tree.site_pos, True,
     )  # fmt: skip
     com, sites, jc, js = ws[8], ws[9], ws[10], ws[11]
     for i in range(3):
@@ -121,22 +112,12 @@ def _residual_jacobian(
     q6: _FloatArray,
     target: _FloatArray,
     hmap: _FloatArray,
-    parent: NDArray[np.int64],
-    body_pos: _FloatArray,
-    body_rot: _FloatArray,
-    body_jnt: NDArray[np.int64],
-    jnt_axis: _FloatArray,
-    jnt_pos: _FloatArray,
-    mass: _FloatArray,
-    ipos: _FloatArray,
-    site_body: NDArray[np.int64],
-    site_pos: _FloatArray,
+    tree: KinematicTree,
 ) -> tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray]:
     """:func:`_residual_jacobian_into` with fresh arrays: ``res, jac, sole, jac_sole``."""
     out = _outputs()
     _residual_jacobian_into(
-        _workspace(parent.shape[0]), out, q6, target, hmap, parent, body_pos, body_rot,
-        body_jnt, jnt_axis, jnt_pos, mass, ipos, site_body, site_pos,
+        _workspace(tree.parent.shape[0]), out, q6, target, hmap, tree,
     )  # fmt: skip
     return out[1], out[2], out[3], out[4]
 
@@ -153,16 +134,7 @@ def _solve_series(
     max_cond: float,
     predict: bool,
     hmap: _FloatArray,
-    parent: NDArray[np.int64],
-    body_pos: _FloatArray,
-    body_rot: _FloatArray,
-    body_jnt: NDArray[np.int64],
-    jnt_axis: _FloatArray,
-    jnt_pos: _FloatArray,
-    mass: _FloatArray,
-    ipos: _FloatArray,
-    site_body: NDArray[np.int64],
-    site_pos: _FloatArray,
+    tree: KinematicTree,
 ) -> tuple[_FloatArray, NDArray[np.int64], _FloatArray, int, int, float]:
     """Warm-started Newton-Raphson over a series of targets.
 
@@ -179,7 +151,7 @@ def _solve_series(
     sole = np.zeros((n, 3))
     q = q6_start.copy()
     per_sample = guesses.shape[0] == n
-    ws = _workspace(parent.shape[0])
+    ws = _workspace(tree.parent.shape[0])
     out = _outputs()
     jac, rs = out[2], out[3]
     scratch = np.empty((6, 6))
@@ -193,8 +165,7 @@ def _solve_series(
         elif s >= 1:
             q[:] = q_out[s - 1]
         status, it, err = _newton(
-            ws, out, q, targets[s], tol, max_iter, max_step, scratch, inv, dq, hmap, parent,
-            body_pos, body_rot, body_jnt, jnt_axis, jnt_pos, mass, ipos, site_body, site_pos,
+            ws, out, q, targets[s], tol, max_iter, max_step, scratch, inv, dq, hmap, tree,
         )  # fmt: skip
         if status == _STATUS_OK:
             iters[s] = it
@@ -220,16 +191,7 @@ def _newton(
     inv: _FloatArray,
     dq: _FloatArray,
     hmap: _FloatArray,
-    parent: NDArray[np.int64],
-    body_pos: _FloatArray,
-    body_rot: _FloatArray,
-    body_jnt: NDArray[np.int64],
-    jnt_axis: _FloatArray,
-    jnt_pos: _FloatArray,
-    mass: _FloatArray,
-    ipos: _FloatArray,
-    site_body: NDArray[np.int64],
-    site_pos: _FloatArray,
+    tree: KinematicTree,
 ) -> tuple[int, int, float]:
     """Newton-Raphson from ``q`` (updated) to ``target``, steps clipped to ``max_step``.
 
@@ -241,8 +203,7 @@ def _newton(
     err = np.inf
     for it in range(max_iter + 1):
         _residual_jacobian_into(
-            ws, out, q, target, hmap, parent, body_pos, body_rot, body_jnt,
-            jnt_axis, jnt_pos, mass, ipos, site_body, site_pos,
+            ws, out, q, target, hmap, tree,
         )  # fmt: skip
         err = np.max(np.abs(res))
         if err < tol:
@@ -289,16 +250,7 @@ def _solve_sample(
     min_knee: float,
     max_cond: float,
     hmap: _FloatArray,
-    parent: NDArray[np.int64],
-    body_pos: _FloatArray,
-    body_rot: _FloatArray,
-    body_jnt: NDArray[np.int64],
-    jnt_axis: _FloatArray,
-    jnt_pos: _FloatArray,
-    mass: _FloatArray,
-    ipos: _FloatArray,
-    site_body: NDArray[np.int64],
-    site_pos: _FloatArray,
+    tree: KinematicTree,
 ) -> tuple[_FloatArray, _FloatArray, int, float]:
     """One sample of :func:`_solve_series` from world targets and 13 joint angles.
 
@@ -313,8 +265,7 @@ def _solve_sample(
         q6[i] = q_guess[_FREE[i]]
     q_out, _, sole, _, status, err = _solve_series(
         target, q6, np.zeros((0, 6)), tol, max_iter, max_step, min_knee, max_cond, False,
-        hmap, parent, body_pos, body_rot, body_jnt, jnt_axis, jnt_pos, mass, ipos,
-        site_body, site_pos,
+        hmap, tree,
     )  # fmt: skip
     q13 = np.empty(13)
     _expand_into(q_out[0], q13)
@@ -332,16 +283,7 @@ def _newton_series(
     min_knee: float,
     max_cond: float,
     hmap: _FloatArray,
-    parent: NDArray[np.int64],
-    body_pos: _FloatArray,
-    body_rot: _FloatArray,
-    body_jnt: NDArray[np.int64],
-    jnt_axis: _FloatArray,
-    jnt_pos: _FloatArray,
-    mass: _FloatArray,
-    ipos: _FloatArray,
-    site_body: NDArray[np.int64],
-    site_pos: _FloatArray,
+    tree: KinematicTree,
 ) -> tuple[_FloatArray, _FloatArray, _FloatArray, int, int]:
     """One Newton-Raphson step per sample from ``guesses`` towards ``targets``.
 
@@ -355,7 +297,7 @@ def _newton_series(
     sole = np.empty((n, 3))
     residual = np.empty(n)
     status = np.zeros(n, dtype=np.int64)
-    ws = _workspace(parent.shape[0])
+    ws = _workspace(tree.parent.shape[0])
     out = _outputs()
     res, jac, rs, jac_sole = out[1], out[2], out[3], out[4]
     scratch = np.empty((6, 6))
@@ -364,8 +306,7 @@ def _newton_series(
     for s in range(n):
         g = guesses[s]
         _residual_jacobian_into(
-            ws, out, g, targets[s], hmap, parent, body_pos, body_rot, body_jnt, jnt_axis,
-            jnt_pos, mass, ipos, site_body, site_pos,
+            ws, out, g, targets[s], hmap, tree,
         )  # fmt: skip
         residual[s] = np.max(np.abs(res))
         ok = inverse_into(jac, scratch, inv)

@@ -8,13 +8,11 @@ left sole position and rotation) with respect to ``p`` and the twelve leg joints
 
 from __future__ import annotations
 
-from typing import Any
-
 import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from ezr.robots.tree import _forward_into
+from ezr.robots.tree import KinematicTree, _forward_into
 
 _FloatArray = NDArray[np.float64]
 
@@ -39,22 +37,14 @@ def residual_jacobian(
     q: _FloatArray,
     target: _FloatArray,
     legs: NDArray[np.int64],
-    parent: NDArray[np.int64],
-    body_pos: _FloatArray,
-    body_rot: _FloatArray,
-    body_jnt: NDArray[np.int64],
-    jnt_axis: _FloatArray,
-    jnt_pos: _FloatArray,
-    mass: _FloatArray,
-    ipos: _FloatArray,
-    site_body: NDArray[np.int64],
-    site_pos: _FloatArray,
+    tree: KinematicTree,
 ) -> tuple[_FloatArray, _FloatArray]:
     """Residual (15,) and Jacobian (15, 15) at pelvis position ``p`` and hinges ``q``.
 
     ``target`` (15,): CoM (3), right sole (3), 0 (3), left sole (3), 0 (3); ``legs`` (12,)
     the hinge indices of the right then the left leg; sites are (right, left).
     """
+    parent, body_pos, body_rot, body_jnt, jnt_axis, jnt_pos, mass, ipos, site_body, site_pos = tree
     nb = parent.shape[0]
     nj = q.shape[0]
     xpos = np.zeros((nb, 3))
@@ -171,10 +161,10 @@ def _newton(
     target: _FloatArray,
     legs: NDArray[np.int64],
     max_step: float,
-    tree: tuple[Any, ...],
+    tree: KinematicTree,
 ) -> float:
     """One Newton step in place on ``p``, ``q``; returns the residual before it."""
-    res, jac = residual_jacobian(p, q, target, legs, *tree)
+    res, jac = residual_jacobian(p, q, target, legs, tree)
     dx = np.linalg.solve(jac, res)
     step = np.max(np.abs(dx))
     scale = max_step / step if step > max_step else 1.0
@@ -196,7 +186,7 @@ def solve_series(
     tol: float,
     max_iter: int,
     max_step: float,
-    tree: tuple[Any, ...],
+    tree: KinematicTree,
 ) -> tuple[_FloatArray, _FloatArray, NDArray[np.int64], int, float]:
     """Newton-Raphson over a series of targets.
 
@@ -219,7 +209,7 @@ def solve_series(
             q[:] = guesses_q[s]
         err = np.inf
         for it in range(max_iter + 1):
-            res, _ = residual_jacobian(p, q, targets[s], legs, *tree)
+            res, _ = residual_jacobian(p, q, targets[s], legs, tree)
             err = np.max(np.abs(res))
             if err < tol:
                 iters[s] = it
@@ -239,7 +229,7 @@ def step_series(
     guesses_q: _FloatArray,
     legs: NDArray[np.int64],
     max_step: float,
-    tree: tuple[Any, ...],
+    tree: KinematicTree,
 ) -> tuple[_FloatArray, _FloatArray, _FloatArray]:
     """One Newton step per sample from the guesses; the residuals before the steps."""
     n = targets.shape[0]

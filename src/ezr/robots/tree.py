@@ -9,7 +9,7 @@ and their joint Jacobians. ``tests/test_ik.py`` checks them against MuJoCo's
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numba
 import numpy as np
@@ -25,11 +25,33 @@ __all__ = ["KinematicTree", "kinematic_tree"]
 _FloatArray = NDArray[np.float64]
 _IntArray = NDArray[np.int64]
 
-#: The arrays of :func:`kinematic_tree`, in the compiled functions' argument order.
-KinematicTree = tuple[
-    _IntArray, _FloatArray, _FloatArray, _IntArray, _FloatArray, _FloatArray, _FloatArray,
-    _FloatArray, _IntArray, _FloatArray,
-]  # fmt: skip
+
+class KinematicTree(NamedTuple):
+    """The arrays of :func:`kinematic_tree`, in the compiled functions' argument order.
+
+    Attributes:
+        parent: (nb,) each body's parent.
+        body_pos: (nb, 3) each body's position in its parent [m].
+        body_rot: (nb, 3, 3) its rotation in its parent.
+        body_jnt: (nb,) its hinge among the hinges (-1 for none).
+        jnt_axis: (nb, 3) the hinge's axis, body frame.
+        jnt_pos: (nb, 3) its anchor, body frame [m].
+        mass: (nb,) body masses [kg].
+        ipos: (nb, 3) body CoMs, body frame [m].
+        site_body: (2,) the bodies of the sites ``right_sole``, ``left_sole``.
+        site_pos: (2, 3) their positions in those bodies [m].
+    """
+
+    parent: _IntArray
+    body_pos: _FloatArray
+    body_rot: _FloatArray
+    body_jnt: _IntArray
+    jnt_axis: _FloatArray
+    jnt_pos: _FloatArray
+    mass: _FloatArray
+    ipos: _FloatArray
+    site_body: _IntArray
+    site_pos: _FloatArray
 
 
 @numba.njit(cache=True)
@@ -326,7 +348,7 @@ def kinematic_tree(model: mujoco.MjModel) -> KinematicTree:
         mujoco.mju_quat2Mat(mat, model.body_quat[b])
         body_rot[b] = mat.reshape(3, 3)
     site_ids = [model.site("right_sole").id, model.site("left_sole").id]
-    return (
+    return KinematicTree(
         model.body_parentid.astype(np.int64),
         model.body_pos.copy(),
         body_rot,
