@@ -16,8 +16,19 @@ from hypothesis import strategies as st
 
 import ezr.control
 from ezr.control.dcm import DcmStabilizer, clamp_to_feet
+from ezr.control.estimator_groups import (
+    EstimateArrays,
+    EstimatorModel,
+    EstimatorState,
+    Posture,
+    Sensors,
+)
+from ezr.control.estimator_kernel import estimate
+from ezr.control.feedback_kernel import DampingGains, FeedbackGains
 from ezr.control.params import StabilizerParams
+from ezr.control.plan_arrays import PlanArrays
 from ezr.control.records import SensorRecord
+from ezr.control.step_kernel import StepGains
 from ezr.errors import ConfigError
 from ezr.params import Config
 from ezr.pipeline import plan_pattern
@@ -60,6 +71,26 @@ def test_estimator_recovers_com_and_dcm_against_ground_truth(dcm_run) -> None:  
     assert np.max(np.abs(est[:, 2] - dcm_run.com[:, 2])) < 0.006
 
 
+def _estimator_model(**values: float) -> EstimatorModel:
+    """The estimator kernel's model for the synthetic postures of :func:`_odometry_tick`.
+
+    Soles at sites 0, 1, F/T sensors at 2, 3, massless feet, a 40 kg robot; ``values``
+    replace its constants.
+    """
+    constants = {"gravity": 9.81, "contact_force_n": 20.0, "dt": 0.001, "omega": 4.1,
+                 "l1": 100.0, "l2": 1000.0, "half_length_m": 0.11, "half_width_m": 0.065,
+                 "pivot_force_n": 200.0, "external_force_s": 0.0, "mass_kg": 40.0}  # fmt: skip
+    return EstimatorModel(
+        sole_sites=np.array([0, 1]),
+        ft_sites=np.array([2, 3]),
+        foot_bodies=np.array([0, 1]),
+        pelvis_body=2,
+        ankle_joints=np.array([[0, 1], [2, 3]]),
+        foot_mass=np.zeros(2),
+        **(constants | values),
+    )
+
+
 def _odometry_tick(
     rel_soles: np.ndarray,  # type: ignore[type-arg]
     fz: tuple[float, float],
@@ -68,7 +99,7 @@ def _odometry_tick(
     cop: np.ndarray | None = None,  # type: ignore[type-arg]
     shear: np.ndarray | None = None,  # type: ignore[type-arg]
     imu_accel: np.ndarray | None = None,  # type: ignore[type-arg]
-    consts: np.ndarray | None = None,  # type: ignore[type-arg]
+    model: EstimatorModel | None = None,
     out: dict | None = None,  # type: ignore[type-arg]
 ) -> np.ndarray:  # type: ignore[type-arg]
     """One call of the estimator's kernel on a synthetic posture; returns the pelvis.
@@ -81,8 +112,6 @@ def _odometry_tick(
     centers, aligned with the world; the feet weigh nothing; the robot 40 kg. ``out``
     gets the kernel's outputs by name.
     """
-    from ezr.control.kernels import estimate
-
     rot = np.tile(np.eye(3), (2, 1, 1)) if sole_rot is None else sole_rot
     ft_pos = rel_soles + np.array([0.0, 0.0, 0.05])
     site_xpos = np.vstack([rel_soles, ft_pos])  # soles, F/T sites
@@ -94,23 +123,21 @@ def _odometry_tick(
         floor_force[:, :2] = shear
     ft_force = -floor_force  # what the foot exerts on the leg: the floor's, negated
     ft_torque = -np.cross(where - ft_pos, floor_force)
-    ids = np.array([0, 1, 2, 3, 0, 1, 2, 0, 1, 2, 3])
-    if consts is None:
-        consts = np.array([9.81, 20.0, 0.001, 4.1, 100.0, 1000.0, 0.11, 0.065, 200.0, 0.0, 40.0])
     state.setdefault("point", np.zeros((2, 2)))
     out = {} if out is None else out
     out |= {name: np.zeros(shape) for name, shape in (
         ("normal_force", 2), ("pelvis", 3), ("sole", (2, 3)), ("com_kinematic", 3),
         ("foot_cop", (2, 2)), ("zmp", 2), ("ankle_axes", (2, 2, 2)), ("sole_tilt", (2, 2)),
         ("sole_yaw", 2), ("com", 3), ("com_vel", 2), ("dcm", 2))}  # fmt: skip
-    estimate(site_xpos, site_xmat, subtree_com, np.zeros((4, 3)),
-             ids, ft_force, ft_torque, np.zeros(2), np.tile(np.eye(3).ravel(), (4, 1)),
-             np.zeros(3) if imu_accel is None else imu_accel, np.zeros(2), consts,
-             state["anchor"], state["point"],
-             state["was"], state["obs"], np.ones(2, dtype=bool), out["normal_force"],
-             out["pelvis"], out["sole"], out["com_kinematic"], out["foot_cop"], out["zmp"],
-             out["ankle_axes"], out["sole_tilt"], out["sole_yaw"], out["com"], out["com_vel"],
-             out["dcm"])  # fmt: skip
+    posture = Posture(site_xpos, site_xmat, subtree_com, np.zeros((4, 3)),
+                      np.tile(np.eye(3).ravel(), (4, 1)))  # fmt: skip
+    sensors = Sensors(ft_force, ft_torque, np.zeros(3) if imu_accel is None else imu_accel,
+                      np.zeros(2))  # fmt: skip
+    arrays = EstimateArrays(
+        np.ones(2, dtype=bool), *(out[name] for name in EstimateArrays._fields[1:])
+    )
+    kept = EstimatorState(state["anchor"], state["point"], state["was"], state["obs"])
+    estimate(posture, sensors, _estimator_model() if model is None else model, kept, arrays)
     return out["pelvis"]
 
 
@@ -120,12 +147,15 @@ def _yaw(angle: float) -> np.ndarray:  # type: ignore[type-arg]
 
 
 def test_the_observer_takes_the_feet_forces_and_the_accelerometer_for_a_push_only() -> None:
+    # The thresholds are today's filter (10 ms) on a 50 Hz shake: what they protect is
+    # that the pelvis's shaking on the legs does not reach the velocity estimate while a
+    # push the feet do not feel does, with the filter's lag.
     # Left single support, 40 kg. The observer's kinematic correction is off (gains 0),
     # so its velocity is the integral of the acceleration it uses.
     rel = np.array([[0.0, 0.08, -0.55], [0.0, -0.08, -0.25]])
 
     def velocity(tau: float, shear_x: float, accel: Callable[[int], float]) -> np.ndarray:  # type: ignore[type-arg]
-        consts = np.array([9.81, 20.0, 0.001, 4.1, 0.0, 0.0, 0.11, 0.065, 200.0, tau, 40.0])
+        model = _estimator_model(l1=0.0, l2=0.0, external_force_s=tau)
         state = {"anchor": np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.3]]),
                  "was": np.array([True, False]), "obs": np.zeros(7)}  # fmt: skip
         out: dict = {}  # type: ignore[type-arg]
@@ -133,7 +163,7 @@ def test_the_observer_takes_the_feet_forces_and_the_accelerometer_for_a_push_onl
         for k in range(100):
             shear = np.array([[shear_x, 0.0], [0.0, 0.0]])
             imu = np.array([accel(k), 0.0, 9.81])
-            _odometry_tick(rel, (392.4, 0.0), state, shear=shear, imu_accel=imu, consts=consts,
+            _odometry_tick(rel, (392.4, 0.0), state, shear=shear, imu_accel=imu, model=model,
                            out=out)  # fmt: skip
             v.append(out["com_vel"][0])
         return np.array(v)
@@ -268,6 +298,10 @@ def test_the_accelerometer_lets_the_dcm_estimate_follow_a_push(walk6) -> None:  
 
 
 def test_dcm_short_walk_meets_the_shares(dcm_run) -> None:  # type: ignore[no-untyped-def]
+    # Today's gains on the unpushed 4-step walk. What the shares protect: the feet stay
+    # flat (the ZMP inside the soles, hardly ever on an edge the foot would tip about),
+    # the swing foot clears the floor, and it lands without a hammer blow (the floor's
+    # peak force under twice the weight).
     m = dcm_run.metrics()
     assert not m["fell"]
     assert m["zmp_inside_support_ratio"] >= 0.995
@@ -294,13 +328,15 @@ def test_the_swing_foot_is_let_down_onto_the_floor_not_dropped(dcm_run) -> None:
 
 
 def test_dcm_survives_a_lateral_push_at_mid_single_support(walk4) -> None:  # type: ignore[no-untyped-def]
+    # A small sideways push (40 N for 0.1 s, 4 N·s) that the ankles and CoM correction
+    # absorb, no step needed.
     push = Push(force=(0.0, 40.0, 0.0), start_s=_mid_single_support(walk4), duration_s=0.1)
     closed = simulate(walk4, push=push, stabilizer=DcmStabilizer(StabilizerParams(type="dcm")))
     assert not closed.fell
 
 
 def test_lateral_push_that_fells_open_loop_is_survived_with_dcm(walk4) -> None:  # type: ignore[no-untyped-def]
-    # 140 N for 0.1 s at mid single support on the right foot, to the left (the swing
+    # 160 N for 0.1 s at mid single support on the right foot, to the left (the swing
     # side): open loop falls; the stabilizer steps the left foot out and walks on.
     push = Push(force=(0.0, 160.0, 0.0), start_s=_mid_single_support(walk4, 2), duration_s=0.1)
     open_loop = simulate(walk4, push=push)
@@ -435,7 +471,7 @@ def test_controller_receives_a_sensor_record_not_the_simulator_state() -> None:
     fields = {f.name for f in dataclasses.fields(SensorRecord)}
     assert fields == {"t", "encoders", "imu_quat", "imu_gyro", "imu_accel", "ft_force",
                       "ft_torque"}  # fmt: skip
-    # No module of ezr.control imports the simulator side or touches MjData.
+    # No module of ezr.control imports the simulator side.
     for path in Path(inspect.getfile(ezr.control)).parent.glob("*.py"):
         tree = ast.parse(path.read_text(encoding="utf-8"))
         for node in ast.walk(tree):
@@ -443,16 +479,46 @@ def test_controller_receives_a_sensor_record_not_the_simulator_state() -> None:
                 assert not node.module.startswith("ezr.sim"), path.name
             if isinstance(node, ast.Import):
                 assert not any(a.name.startswith("ezr.sim") for a in node.names), path.name
-        # Only the estimator (posture on the controller's model) and the feed-forward
-        # (inverse dynamics of the plan on it) make MjData, of the model they are given:
-        # the stabilizer's own (DcmStabilizer.model), never the simulator's.
-        own_model = path.name in ("estimator.py", "feedforward.py")
-        assert "MjData(m" not in path.read_text() or own_model
-        assert "subtree_linvel" not in path.read_text()
-        assert "data.qvel" not in path.read_text() or path.name == "feedforward.py"
-    # The feed-forward's data gets the plan's velocities; it reads none back.
-    source = (Path(inspect.getfile(ezr.control)).parent / "feedforward.py").read_text()
-    assert source.count("data.qvel") == 1 and "data.qvel[:] = qvel[k]" in source
+
+
+class _Recording:
+    """A stabilizer passed through, keeping a copy of every sensor record and output."""
+
+    def __init__(self, inner: DcmStabilizer) -> None:
+        self.inner, self.name, self.gains = inner, inner.name, inner.gains
+        self.ticks: list[tuple[int, SensorRecord, np.ndarray]] = []  # type: ignore[type-arg]
+
+    def start(self, reference) -> None:  # type: ignore[no-untyped-def]
+        self.reference = reference
+        self.inner.start(reference)
+
+    def __call__(self, k: int, record: SensorRecord, ctrl: np.ndarray) -> None:  # type: ignore[type-arg]
+        kept = SensorRecord(**{f.name: np.array(getattr(record, f.name), copy=True)
+                               for f in dataclasses.fields(SensorRecord)})  # fmt: skip
+        self.inner(k, record, ctrl)
+        self.ticks.append((k, kept, ctrl.copy()))
+
+    def log(self, n: int | None = None) -> dict:  # type: ignore[type-arg]
+        return self.inner.log(n)
+
+
+def test_the_stabilizer_replayed_on_its_sensor_records_alone_gives_the_same_targets(walk4) -> None:  # type: ignore[no-untyped-def]
+    # A pushed hardware-profile walk in closed loop, then a fresh stabilizer fed only the
+    # plan and the recorded sensor records, no simulator: its joint targets are the same
+    # to the bit, so nothing of the simulator's state reaches the controller but them.
+    params = StabilizerParams(type="dcm")
+    recording = _Recording(DcmStabilizer(params))
+    push = Push(force=(0.0, 120.0, 0.0), start_s=_mid_single_support(walk4))
+    simulate(walk4, stabilizer=recording, profile="hardware", push=push)
+    replay = DcmStabilizer(params)
+    replay.start(recording.reference)
+    for k, record, expected in recording.ticks:
+        ctrl = np.array(recording.reference.q[k], dtype=float)
+        replay(k, record, ctrl)
+        np.testing.assert_array_equal(ctrl, expected)
+    assert len(recording.ticks) == len(recording.reference.t)
+    # The controller's own models: the estimator's data is of the stabilizer's model.
+    assert replay.estimator.model is replay.model
 
 
 def test_hardware_profile_is_bit_identical_for_the_same_seed(walk4) -> None:  # type: ignore[no-untyped-def]
@@ -581,7 +647,7 @@ def test_landing_clearance_is_shared_out_by_the_next_double_support() -> None:
 
 
 def test_dcm_share_is_the_stable_solution_of_the_ramped_zmp() -> None:
-    from ezr.control.kernels import _dcm_share
+    from ezr.control.step_kernel import dcm_share as _dcm_share
 
     omega, length = 4.1, 0.2
     s = np.linspace(-1.0, 8.0, 900_001)  # time from the start of the ramp [s]
@@ -615,7 +681,7 @@ def _pushed_step(
     the right foot (ticks 400-600) to touch-down, on it elsewhere. Returns the feet's
     offsets per tick and the shifted plan (DCM, ZMP, CoM, left and right feet)."""
     from ezr.control.dcm import phase_timing
-    from ezr.control.kernels import T_FOOT, T_SIZE, T_SUPPORT, step_adjust
+    from ezr.control.step_kernel import T_FOOT, T_SIZE, T_SUPPORT, step_adjust
 
     dt, omega = 0.001, 4.1
     n = support.size
@@ -624,7 +690,7 @@ def _pushed_step(
     left = np.tile([0.0, 0.08, 0.0], (n, 1))
     right = np.tile([0.0, -0.08, 0.0], (n, 1))
     soles = np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]])
-    gains = np.array([omega, dt, 0.08, 0.02, 0.02, 0.5, 0.1, 0.005, ds_cap])
+    gains = StepGains(omega, dt, 0.08, 0.02, 0.02, 0.5, 0.1, 0.005, float(ds_cap))
     state = np.zeros(T_SIZE)
     state[T_SUPPORT] = -1.0
     out = [np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 3)), left.copy(), right.copy()]
@@ -632,8 +698,8 @@ def _pushed_step(
     for k in range(n):
         dcm = out[0][k - 1].copy() if k and shifted else np.zeros(2)
         dcm[1] += 0.03 if 400 <= k < 600 else 0.0
-        step_adjust(k, int(support[k]), dcm, soles, zeros2, zeros2, zeros3, left, right,
-                    timing, np.array([0.095, 0.045]), gains, state, *out)  # fmt: skip
+        step_adjust(k, int(support[k]), dcm, soles, PlanArrays(zeros2, zeros2, zeros3, left, right),
+                    timing, np.array([0.095, 0.045]), gains, state, PlanArrays(*out))  # fmt: skip
         feet[k] = state[T_FOOT : T_FOOT + 4].reshape(2, 2)
     return feet, out
 
@@ -706,6 +772,17 @@ def test_inverse_dynamics_wrenches_obey_newton_and_put_the_cop_on_the_plan(walk4
     assert np.max(np.abs(dyn.wrench[swing_left, 0])) < 1e-9
 
 
+def test_inverse_dynamics_takes_the_plans_velocities(walk4_dynamics) -> None:  # type: ignore[no-untyped-def]
+    # The feed-forward's joint velocities are the plan's own (its finite differences),
+    # none read back from a simulation; the same plan gives the same torques.
+    from ezr.control.feedforward import inverse_dynamics
+
+    ref, model, dyn = walk4_dynamics
+    np.testing.assert_array_equal(dyn.qvel, np.gradient(ref.q, float(ref.t[1] - ref.t[0]), axis=0))
+    again = inverse_dynamics(model, ref, {"left": "left_sole", "right": "right_sole"})
+    np.testing.assert_array_equal(again.torque, dyn.torque)
+
+
 def test_servo_offsets_are_the_servo_lag_of_the_torques(walk4_dynamics) -> None:  # type: ignore[no-untyped-def]
     from ezr.control.feedforward import servo_offsets
 
@@ -720,6 +797,8 @@ def test_servo_offsets_are_the_servo_lag_of_the_torques(walk4_dynamics) -> None:
 
 
 def test_feedforward_keeps_the_soft_servos_swing_foot_off_the_floor(walk4) -> None:  # type: ignore[no-untyped-def]
+    # The hardware profile's soft servos sag under the swing leg's weight; the planned
+    # torques as servo offsets lift it clear: at least halve the time it drags.
     runs = {
         ff: simulate(walk4, profile="hardware",
                      stabilizer=DcmStabilizer(StabilizerParams(type="dcm", feedforward=ff)))
@@ -732,7 +811,7 @@ def test_feedforward_keeps_the_soft_servos_swing_foot_off_the_floor(walk4) -> No
 
 
 def test_double_support_damping_scale_softens_foot_damping_only_in_double_support() -> None:
-    from ezr.control.kernels import foot_damping
+    from ezr.control.feedback_kernel import foot_damping
 
     def ankle_rate(support: int, scale: float) -> np.ndarray:
         ankle = np.zeros((2, 2))
@@ -742,7 +821,7 @@ def test_double_support_damping_scale_softens_foot_damping_only_in_double_suppor
                      np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]]), np.zeros(2),
                      np.tile(np.eye(2), (2, 1, 1)), np.zeros((2, 2)), np.zeros(2),
                      np.zeros((1, 2)), np.array([0.095, 0.045]),
-                     np.array([150.0, 0.2, 0.1, 0.001, scale, 15.0]),
+                     DampingGains(150.0, 0.2, 0.1, 0.001, scale, 15.0),
                      ankle, np.arange(4), ctrl, np.zeros((2, 2)))  # fmt: skip
         return ankle
 
@@ -754,7 +833,7 @@ def test_double_support_damping_scale_softens_foot_damping_only_in_double_suppor
 
 
 def test_a_foot_in_the_air_is_turned_level_and_a_support_foot_is_not() -> None:
-    from ezr.control.kernels import estimate, foot_damping
+    from ezr.control.feedback_kernel import foot_damping
 
     # The sole's tilt as the estimator reads it: a sole rolled 0.05 rad about world x.
     roll = np.array([[1.0, 0.0, 0.0], [0.0, np.cos(0.05), -np.sin(0.05)],
@@ -764,13 +843,13 @@ def test_a_foot_in_the_air_is_turned_level_and_a_support_foot_is_not() -> None:
     tilt = np.zeros((2, 2))
     state = {"anchor": np.zeros((2, 3)), "was": np.ones(2, dtype=bool), "obs": np.zeros(7)}
     outs = [np.zeros(s) for s in (2, 3, (2, 3), 3, (2, 2), 2, (2, 2, 2))]
-    estimate(np.zeros((4, 3)), xmat, np.zeros((3, 3)), np.zeros((4, 3)),
-             np.array([0, 1, 2, 3, 0, 1, 2, 0, 1, 2, 3]), np.zeros((2, 3)), np.zeros((2, 3)),
-             np.zeros(2), xmat, np.zeros(3), np.zeros(2),
-             np.array([9.81, 20.0, 0.001, 4.1, 100.0, 1000.0, 0.11, 0.065, 200.0, 0.0, 40.0]),
-             state["anchor"], np.zeros((2, 2)), state["was"], state["obs"],
-             np.ones(2, dtype=bool), *outs, tilt, np.zeros(2), np.zeros(3), np.zeros(2),
-             np.zeros(2))  # fmt: skip
+    outs = [np.zeros(s) for s in (2, 3, (2, 3), 3, (2, 2), 2, (2, 2, 2))]
+    estimate(Posture(np.zeros((4, 3)), xmat, np.zeros((3, 3)), np.zeros((4, 3)), xmat),
+             Sensors(np.zeros((2, 3)), np.zeros((2, 3)), np.zeros(3), np.zeros(2)),
+             _estimator_model(), EstimatorState(state["anchor"], np.zeros((2, 2)), state["was"],
+                                                state["obs"]),
+             EstimateArrays(np.ones(2, dtype=bool), *outs, tilt, np.zeros(2), np.zeros(3),
+                            np.zeros(2), np.zeros(2)))  # fmt: skip
     np.testing.assert_allclose(tilt, [[0.0, 0.0], [0.05, 0.0]], atol=1e-12)
 
     def tick(gain: float, ankle: np.ndarray) -> np.ndarray:
@@ -781,7 +860,7 @@ def test_a_foot_in_the_air_is_turned_level_and_a_support_foot_is_not() -> None:
                      np.array([[0.0, 0.08, 0.0], [0.1, -0.08, 0.05]]), np.zeros(2),
                      np.tile(np.eye(2), (2, 1, 1)), tilt + np.array([[0.03, 0.0], [0.0, 0.0]]),
                      np.array([0.0, 0.08]), np.array([[0.0, 0.08]]), np.array([0.095, 0.045]),
-                     np.array([150.0, 0.2, 0.1, 0.001, 1.0, gain]), ankle, np.arange(4), ctrl,
+                     DampingGains(150.0, 0.2, 0.1, 0.001, 1.0, gain), ankle, np.arange(4), ctrl,
                      np.zeros((2, 2)))  # fmt: skip
         return ctrl
 
@@ -797,17 +876,18 @@ def test_a_foot_in_the_air_is_turned_level_and_a_support_foot_is_not() -> None:
 
 
 def test_the_landed_foot_is_let_down_no_faster_than_the_landing_speed() -> None:
-    from ezr.control.kernels import S_SWING_DZ, S_SWING_FOOT, feedback
+    from ezr.control.feedback_kernel import S_SWING_DZ, S_SWING_FOOT, feedback
 
     def let_down(dz: float, speed: float) -> float:
         """The swing-height offset after one double-support tick that starts at ``dz``."""
         state = np.zeros(9)
         state[S_SWING_DZ], state[S_SWING_FOOT] = dz, 0.0
         feet = np.array([[0.0, 0.08, 0.0]])
-        gains = np.array([2.0, 0.0, 0.01, 0.0, 0.5, 0.01, 50.0, 0.001, 4.2, 0.02, speed])
+        gains = FeedbackGains(2.0, 0.0, 0.01, 0.0, 0.5, 0.01, 50.0, 0.001, 4.2, 0.02, speed)
+        plan = PlanArrays(np.zeros((1, 2)), np.zeros((1, 2)), np.array([[0.0, 0.0, 0.55]]), feet,
+                          -feet)  # fmt: skip
         feedback(0, 0, np.zeros(2), np.zeros(3), np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]]),
-                 np.zeros(2), np.array([200.0, 200.0]), np.zeros((1, 2)), np.zeros((1, 2)),
-                 np.array([[0.0, 0.0, 0.55]]), feet, -feet, np.array([0.095, 0.045]), gains,
+                 np.zeros(2), np.array([200.0, 200.0]), plan, np.array([0.095, 0.045]), gains,
                  np.zeros(1), state, np.zeros(2), np.zeros(3), np.zeros((2, 3)))  # fmt: skip
         return float(state[S_SWING_DZ])
 

@@ -25,8 +25,7 @@ CoMs); ``tests/test_ik.py`` checks them against MuJoCo's ``mj_kinematics``,
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -44,6 +43,7 @@ from ezr.robots.ik_kernel import (
     _solve_sample,
     _solve_series,
 )
+from ezr.robots.ik_protocol import IKResult, level_quats, reach_hint
 from ezr.robots.tree import KinematicTree, _kinematics, kinematic_tree
 
 if TYPE_CHECKING:
@@ -56,39 +56,12 @@ __all__ = [
     "KinematicTree",
     "expand_heuristic",
     "kinematic_tree",
+    "level_quats",
     "reach_hint",
     "reduce_heuristic",
 ]
 
 _FloatArray = NDArray[np.float64]
-
-
-# --------------------------------------------------------------------------- public API
-
-
-@dataclass(frozen=True)
-class IKResult:
-    """Joint motion of a whole walking pattern.
-
-    Attributes:
-        t: (N,) sample times [s].
-        q: (N, 13) joint angles in model joint order (:data:`ezr.robots.model.JOINT_NAMES`) [rad].
-        base_pos: (N, 3) pelvis (free joint ``root``) position in the world frame [m].
-        base_quat: (N, 4) pelvis orientation (w, x, y, z) in the world frame; identity
-            under the heuristic (17).
-        iterations: (N,) Newton-Raphson iterations used per sample.
-    """
-
-    t: _FloatArray
-    q: _FloatArray
-    base_pos: _FloatArray
-    base_quat: _FloatArray
-    iterations: NDArray[np.int64]
-
-    @property
-    def qpos(self) -> _FloatArray:
-        """(N, 20) MuJoCo ``qpos`` rows: base position, base quaternion, joint angles."""
-        return np.hstack([self.base_pos, self.base_quat, self.q])
 
 
 class CoMIK:
@@ -188,7 +161,7 @@ class CoMIK:
         q6 = np.asarray(q6, dtype=float)
         if q6.shape != (6,):
             raise KinematicsError(f"q6 has shape {q6.shape}: expected (6,)")
-        _, jac, _, _ = _residual_jacobian(q6, np.zeros(6), self._hmap, *self._tree)
+        _, jac, _, _ = _residual_jacobian(q6, np.zeros(6), self._hmap, self._tree)
         return jac
 
     # ---------------------------------------------------------------- solving
@@ -203,7 +176,7 @@ class CoMIK:
         guesses = np.zeros((0, 6)) if guesses is None else guesses
         q6, iters, sole, fail, status, err = _solve_series(
             targets, q6_start, guesses, self.tol_m, self.max_iter, self.max_step_rad,
-            self.min_knee_rad, self.max_cond, predict, self._hmap, *self._tree,
+            self.min_knee_rad, self.max_cond, predict, self._hmap, self._tree,
         )  # fmt: skip
         if fail >= 0:
             when = f"t={t[fail]:.4f} s (sample {fail})" if t is not None else "the single solve"
@@ -352,7 +325,7 @@ class CoMIK:
         q, base, status, err = _solve_sample(
             com, foot_left, foot_right, q_guess, self._sample_target, self.tol_m,
             self.max_iter, self.max_step_rad, self.min_knee_rad, self.max_cond, self._hmap,
-            *self._tree,
+            self._tree,
         )  # fmt: skip
         if status != _STATUS_OK:
             raise self._failure("the single solve", self._sample_target[0], status, err)
@@ -399,7 +372,7 @@ class CoMIK:
         targets = np.ascontiguousarray(np.hstack([com - right, left - right]))
         q6, sole, residual, fail, status = _newton_series(
             targets, np.ascontiguousarray(qg[:, list(_FREE)]), self.max_step_rad,
-            self.min_knee_rad, self.max_cond, self._hmap, *self._tree,
+            self.min_knee_rad, self.max_cond, self._hmap, self._tree,
         )  # fmt: skip
         if fail >= 0:
             p = targets[fail]
@@ -414,28 +387,6 @@ class CoMIK:
             iterations=np.ones(n, dtype=np.int64),
         )  # fmt: skip
         return result, residual
-
-
-def level_quats(n: int) -> _FloatArray:
-    """(n, 4) identity quaternions (w, x, y, z): the pelvis upright and facing +x."""
-    quats = np.zeros((n, 4))
-    quats[:, 0] = 1.0
-    return quats
-
-
-def reach_hint(config: dict[str, Any]) -> str:
-    """The gait and robot parameters that set the legs' reach, for an IK failure message.
-
-    Args:
-        config: :meth:`ezr.params.Config.to_dict` of the walk.
-    """
-    gait, robot = config["gait"], config["robot"]
-    return (
-        f"stride_m={gait['stride_m']} is out of reach for the model (the reach is set by "
-        f"stride_m, step_width_m={gait['step_width_m']}, foot_height_m="
-        f"{gait['foot_height_m']}, zmp_x_m={gait['zmp_x_m']}, zmp_y_m={gait['zmp_y_m']} and "
-        f"com_height_m={robot['com_height_m']:.4f})"
-    )
 
 
 def _vec3(name: str, value: ArrayLike) -> _FloatArray:
