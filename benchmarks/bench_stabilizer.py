@@ -15,8 +15,8 @@ import numpy as np
 
 from _provenance import print_provenance
 from ezr.control.dcm import DcmStabilizer
-from ezr.control.params import StabilizerParams
 from ezr.params import Config
+from ezr.params.loop import StabilizerParams
 from ezr.pipeline import plan_pattern
 from ezr.sim.simulate import simulate
 

@@ -16,8 +16,8 @@ from __future__ import annotations
 
 from _provenance import print_provenance
 from ezr.control.dcm import DcmStabilizer
-from ezr.control.params import StabilizerParams
 from ezr.params import Config
+from ezr.params.loop import StabilizerParams
 from ezr.pipeline import plan_pattern
 from ezr.sim.loop import Push
 from ezr.sim.simulate import simulate

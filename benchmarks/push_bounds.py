@@ -20,8 +20,8 @@ import mujoco
 import numpy as np
 
 from _provenance import print_provenance
-from ezr.control.params import StabilizerParams
 from ezr.params import Config
+from ezr.params.loop import StabilizerParams
 from ezr.pipeline import plan_pattern
 from ezr.robots.model import load_model
 from ezr.sim.capture import push_bound

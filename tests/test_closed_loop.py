@@ -25,12 +25,12 @@ from ezr.control.estimator_groups import (
 )
 from ezr.control.estimator_kernel import estimate
 from ezr.control.feedback_kernel import DampingGains, FeedbackGains
-from ezr.control.params import StabilizerParams
 from ezr.control.plan_arrays import PlanArrays
 from ezr.control.records import SensorRecord
 from ezr.control.step_kernel import StepGains
 from ezr.errors import ConfigError
 from ezr.params import Config
+from ezr.params.loop import StabilizerParams
 from ezr.pipeline import plan_pattern
 from ezr.sim.loop import Push
 from ezr.sim.simulate import simulate

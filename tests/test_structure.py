@@ -22,14 +22,16 @@ LONG_MODULES = {"ezr.planning._generated": "generated from the derivation (sympy
 #: Longest function or method [lines, decorators excluded], and the declarative tables
 #: it does not apply to.
 MAX_FUNCTION_LINES = 80
-LONG_FUNCTIONS = {"ezr.cli._build_parser": "argparse set-up: one declarative table"}
+LONG_FUNCTIONS = {"ezr.cli.parser.build_parser": "argparse set-up: one declarative table"}
 
 #: STYLE.md's floors, lowest first: a module's floor is that of its longest prefix here.
 FLOORS: dict[str, int] = {
     "ezr.errors": 0,
     "ezr.limits": 0,
     "ezr.io": 0,  # atomic writes and npz files, for every floor above
+    "ezr._version": 0,
     "ezr.params": 1,
+    "ezr.robots.registry": 1,  # the robot catalogue: data only, how figures reach a Config
     "ezr.config_file": 1,
     "ezr.pattern": 1,  # the planner's result type, read by every floor above
     "ezr.planning": 2,

@@ -279,7 +279,7 @@ def test_push_lands_mid_single_support(patterns):
 @pytest.mark.slow
 def test_a_pushed_walk_carries_the_pendulums_bound():
     from ezr.config_file import config_from_dict
-    from ezr.control.params import StabilizerParams
+    from ezr.params.loop import StabilizerParams
     from ezr.pipeline import plan_pattern
     from ezr.sim.capture import push_bound
 

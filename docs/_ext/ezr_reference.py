@@ -2,7 +2,7 @@
 
 A page holds a marker line, ``<!-- ezr:configuration -->`` or ``<!-- ezr:cli -->``, which
 the ``source-read`` hook replaces with Markdown generated from the parameter dataclasses
-(:mod:`ezr.params`, :mod:`ezr.control.params`: fields, defaults, units from the
+(:mod:`ezr.params`, :mod:`ezr.params.loop`: fields, defaults, units from the
 ``Attributes:`` docstrings, ranges from the classes' ``_RANGES``/``_POSITIVE``/``_CHOICES``
 tables) and from the argparse parser of :mod:`ezr.cli`. Nothing is written to disk, so the
 pages cannot drift from the code.

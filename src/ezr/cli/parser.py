@@ -7,9 +7,9 @@ from pathlib import Path
 from typing import NoReturn
 
 from ezr._version import __version__
-from ezr.cli import commands
-from ezr.control.params import PROFILES, STABILIZERS
+from ezr.cli.commands import cmd_compare, cmd_demo, cmd_plan, cmd_robots, cmd_simulate, cmd_sweep
 from ezr.params import IAMR_MODES
+from ezr.params.loop import PROFILES, STABILIZERS
 from ezr.robots import robot_names
 from ezr.workflows import COMPARE_MODES
 
@@ -120,7 +120,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="also plan and check the same walk in every other IAMR mode (the table)",
     )
     p.add_argument("--out", type=_out_dir, required=True, metavar="DIR", help="output folder")
-    p.set_defaults(func=commands.cmd_plan)
+    p.set_defaults(func=cmd_plan)
 
     p = sub.add_parser(
         "simulate",
@@ -147,7 +147,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="then replay the walk in MuJoCo's interactive viewer (needs a display)",
     )
-    p.set_defaults(func=commands.cmd_simulate)
+    p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser(
         "compare",
@@ -167,7 +167,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--video", action="store_true", help="also write a video of every mode")
     _add_loop_args(p)
     p.add_argument("--out", type=_out_dir, required=True, metavar="DIR", help="output folder")
-    p.set_defaults(func=commands.cmd_compare)
+    p.set_defaults(func=cmd_compare)
 
     p = sub.add_parser(
         "demo",
@@ -187,7 +187,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     _add_robot_arg(p, "mari3")
     _add_loop_args(p)
-    p.set_defaults(func=commands.cmd_demo)
+    p.set_defaults(func=cmd_demo)
 
     p = sub.add_parser(
         "sweep",
@@ -214,7 +214,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="a running Dask scheduler, e.g. tcp://host:8786, whose workers "
                        "have ezr installed")  # fmt: skip
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.set_defaults(func=commands.cmd_sweep)
+    p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser(
         "robots",
@@ -224,5 +224,5 @@ def build_parser() -> argparse.ArgumentParser:
             "planner's figures at their standing posture, as stored beside each model."
         ),
     )
-    p.set_defaults(func=commands.cmd_robots)
+    p.set_defaults(func=cmd_robots)
     return parser

@@ -75,12 +75,12 @@ from ezr.control.feedback_kernel import (
     feedback,
     foot_damping,
 )
-from ezr.control.params import StabilizerParams
 from ezr.control.phases import CLEARANCE_FULL_DS_S, landing_clearance, phase_timing, phases
 from ezr.control.plan_arrays import PlanArrays
 from ezr.control.records import Reference, SensorRecord
 from ezr.control.step_kernel import T_FOOT, T_SIZE, T_SUPPORT, StepGains, step_adjust
 from ezr.errors import KinematicsError, SimulationError
+from ezr.params.loop import StabilizerParams
 from ezr.planning.support_polygon import clamp_to_feet
 
 if TYPE_CHECKING:

@@ -32,7 +32,7 @@ S_SIZE = 9
 
 
 class FeedbackGains(NamedTuple):
-    """The DCM feedback's gains and limits (:class:`~ezr.control.params.StabilizerParams`).
+    """The DCM feedback's gains and limits (:class:`~ezr.params.loop.StabilizerParams`).
 
     Attributes:
         dcm_gain: k [1/s].

@@ -5,14 +5,14 @@ All parameters are frozen dataclasses validated in ``__post_init__``: a bad valu
 Lengths are in metres, times in seconds, masses in kilograms, angles in radians.
 
 One module per TOML section (:mod:`~ezr.params.robot`, :mod:`~ezr.params.gait`,
-:mod:`~ezr.params.planner`; the closed loop's in :mod:`ezr.control.params`) and the
+:mod:`~ezr.params.planner`; the closed loop's in :mod:`ezr.params.loop`) and the
 aggregate (:mod:`~ezr.params.config`). The parameters know no robot: a packaged robot's
 figures come from its registry entry (``ezr.robots.config(name)``).
 """
 
-from ezr.control.params import SimulationParams, StabilizerParams
 from ezr.params.config import Config, as_config, scaled_gait
 from ezr.params.gait import GaitParams
+from ezr.params.loop import SimulationParams, StabilizerParams
 from ezr.params.planner import IAMR_MODES, IamrMode, PlannerParams
 from ezr.params.robot import RobotParams
 

@@ -8,7 +8,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from ezr.control.params import SimulationParams, StabilizerParams
 from ezr.errors import ConfigError
 from ezr.limits import (
     MAX_SAMPLES,
@@ -17,6 +16,7 @@ from ezr.limits import (
     MIN_RISE_SAMPLES,
 )
 from ezr.params.gait import GaitParams
+from ezr.params.loop import SimulationParams, StabilizerParams
 from ezr.params.planner import PlannerParams
 from ezr.params.robot import RobotParams
 

@@ -43,7 +43,7 @@ from ezr.robots.ik_kernel import (
     _solve_sample,
     _solve_series,
 )
-from ezr.robots.ik_protocol import IKResult, level_quats, reach_hint
+from ezr.robots.ik_protocol import IKResult, level_quats
 from ezr.robots.tree import KinematicTree, _kinematics, kinematic_tree
 
 if TYPE_CHECKING:
@@ -57,7 +57,6 @@ __all__ = [
     "expand_heuristic",
     "kinematic_tree",
     "level_quats",
-    "reach_hint",
     "reduce_heuristic",
 ]
 

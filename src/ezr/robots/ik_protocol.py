@@ -10,12 +10,12 @@ returns one of them).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["IKResult", "InverseKinematics", "level_quats", "reach_hint"]
+__all__ = ["IKResult", "InverseKinematics", "level_quats"]
 
 _FloatArray = NDArray[np.float64]
 
@@ -127,18 +127,3 @@ def level_quats(n: int) -> _FloatArray:
     quats = np.zeros((n, 4))
     quats[:, 0] = 1.0
     return quats
-
-
-def reach_hint(config: dict[str, Any]) -> str:
-    """The gait and robot parameters that set the legs' reach, for an IK failure message.
-
-    Args:
-        config: :meth:`ezr.params.Config.to_dict` of the walk.
-    """
-    gait, robot = config["gait"], config["robot"]
-    return (
-        f"stride_m={gait['stride_m']} is out of reach for the model (the reach is set by "
-        f"stride_m, step_width_m={gait['step_width_m']}, foot_height_m="
-        f"{gait['foot_height_m']}, zmp_x_m={gait['zmp_x_m']}, zmp_y_m={gait['zmp_y_m']} and "
-        f"com_height_m={robot['com_height_m']:.4f})"
-    )

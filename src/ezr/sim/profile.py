@@ -36,8 +36,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ezr.control.params import PROFILES
 from ezr.errors import ConfigError
+from ezr.params.loop import PROFILES
 
 if TYPE_CHECKING:
     import mujoco

@@ -66,9 +66,9 @@ from pathlib import Path
 from typing import Any
 
 from ezr.config_file import _SECTIONS, config_from_dict, read_toml
-from ezr.control.params import PROFILES, STABILIZERS
 from ezr.errors import ConfigError
 from ezr.params import IAMR_MODES
+from ezr.params.loop import PROFILES, STABILIZERS
 from ezr.robots import robot_names
 from ezr.sim.perturb import Perturbation
 from ezr.sweep.axes import Axis, _check_keys, _short, _where, axis_size, draws, parse_axis
