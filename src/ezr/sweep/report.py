@@ -280,7 +280,7 @@ def _figure_path(out: Path, name: str, kind: str) -> Path:
     """``out/<name>_<kind>.png``, for a study name that is a safe file name only.
 
     Raises:
-        ConfigError: ``name`` cannot name a file (:func:`ezr.sweep.spec.check_name`).
+        ConfigError: ``name`` cannot name a file (:func:`ezr.sweep.schema.check_name`).
         EzrError: the path would leave ``out`` (cannot happen for a checked name).
     """
     path = out / f"{check_name(name, 'sweep spec study name')}_{kind}.png"

@@ -42,36 +42,44 @@ value given explicitly, a range or a list) is one walk; new defaults make new wa
 The id does not cover ezr's code: after changing it, sweep into a new folder.
 
 A spec is checked whole before any walk runs, in this order: the type of every table and
-key (:func:`_check_spec`); its size, from the lengths of its lists alone (at most
-:data:`MAX_WALKS` walks, an axis at most :data:`~ezr.sweep.axes.MAX_AXIS_VALUES`
-values); then every value, an axis's perturbations against the perturbation's own
-ranges. The sweep's and the studies' names name files: letters, digits, ``.``, ``_`` and
-``-`` only (:func:`check_name`). ``[base]`` choices of robot, IAMR mode, stabilizer,
-profile and steps are the categories' defaults; a list in ``[sweep]`` or a study that
-leaves the base's choice out is refused, as it would replace it.
+key (:func:`~ezr.sweep.schema._check_spec`); its size, from the lengths of its lists
+alone (at most :data:`MAX_WALKS` walks, an axis at most
+:data:`~ezr.sweep.axes.MAX_AXIS_VALUES` values); then every value, an axis's
+perturbations against the perturbation's own ranges. The sweep's and the studies' names
+name files: letters, digits, ``.``, ``_`` and ``-`` only
+(:func:`~ezr.sweep.schema.check_name`). ``[base]`` choices of robot, IAMR mode,
+stabilizer, profile and steps are the categories' defaults; a list in ``[sweep]`` or a
+study that leaves the base's choice out is refused, as it would replace it.
 """
 
 from __future__ import annotations
 
 import copy
 import dataclasses
-import functools
-import hashlib
 import itertools
-import json
-import re
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ezr.config_file import _SECTIONS, config_from_dict, read_toml
-from ezr.control.params import PROFILES, STABILIZERS
+from ezr.config_file import config_from_dict, read_toml
 from ezr.errors import ConfigError
-from ezr.params import IAMR_MODES
-from ezr.robots import robot_names
 from ezr.sim.perturb import Perturbation
-from ezr.sweep.axes import Axis, _check_keys, _short, _where, axis_size, draws, parse_axis
+from ezr.sweep.axes import Axis, _where, draws, parse_axis
+from ezr.sweep.ids import walk_id
+from ezr.sweep.schema import (
+    _CATEGORIES,
+    _CATEGORY_KEYS,
+    _CONFIG_SCHEMA,
+    MAX_NAME_CHARS,
+    _check_spec,
+    _check_table,
+    _count,
+    _integer,
+    _string_list,
+    _study_context,
+    check_name,
+)
 
 __all__ = ["MAX_NAME_CHARS", "MAX_WALKS", "Axis", "Spec", "Study", "Walk", "check_name",
            "load_spec", "spec_from_dict"]  # fmt: skip
@@ -79,72 +87,6 @@ __all__ = ["MAX_NAME_CHARS", "MAX_WALKS", "Axis", "Spec", "Study", "Walk", "chec
 #: Most walks one spec may expand to, all studies together; counted from the sizes of
 #: the categories and axes before anything is expanded.
 MAX_WALKS = 100_000
-#: Longest sweep or study name: a study's name starts its figures' file names.
-MAX_NAME_CHARS = 100
-#: A sweep or study name: letters, digits, ``.``, ``_``, ``-``, starting with a letter
-#: or a digit (so no path separator, no ``..``, no control character).
-_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
-
-#: The category lists, the base parameter each one sets, and its built-in default.
-_CATEGORIES: tuple[tuple[str, str, str, str, Sequence[str]], ...] = (
-    ("robots", "robot", "name", "mari3", robot_names()),
-    ("modes", "planner", "iamr_mode", "euler", IAMR_MODES),
-    ("stabilizers", "stabilizer", "type", "none", STABILIZERS),
-    ("profiles", "simulation", "profile", "ideal", PROFILES),
-)
-
-# The spec's schema: every table's keys and the kind of value each takes, checked in
-# one place (:func:`_check_spec`) before any value is read.
-_KINDS: dict[str, Callable[[Any], bool]] = {
-    "a table": lambda v: isinstance(v, Mapping),
-    "an array of tables": lambda v: isinstance(v, list) and all(isinstance(x, Mapping) for x in v),
-    "a string": lambda v: isinstance(v, str),
-    "an integer": lambda v: isinstance(v, int) and not isinstance(v, bool),
-    "a number": lambda v: isinstance(v, int | float) and not isinstance(v, bool),
-    "a list": lambda v: isinstance(v, list),
-    "a list of strings": lambda v: isinstance(v, list) and all(isinstance(x, str) for x in v),
-    "a name or a list of names": lambda v: isinstance(v, str) or (
-        isinstance(v, list) and all(isinstance(x, str) for x in v)),
-}  # fmt: skip
-_CATEGORY_SCHEMA = {
-    "steps": "an integer",
-    **{key: "a name or a list of names" for key, *_ in _CATEGORIES},
-    "samples": "an integer",
-    "seed": "an integer",
-}
-_TOP_SCHEMA = {"sweep": "a table", "base": "a table", "axis": "an array of tables",
-               "study": "an array of tables"}  # fmt: skip
-_SWEEP_SCHEMA = {"name": "a string", **_CATEGORY_SCHEMA, "clean_tilt_deg": "a number"}
-_STUDY_SCHEMA = {"name": "a string", "axis": "an array of tables", **_CATEGORY_SCHEMA}
-_AXIS_SCHEMA = {
-    "key": "a string", "keys": "a list of strings", "values": "a list", "start": "a number",
-    "stop": "a number", "num": "an integer", "low": "a number", "high": "a number",
-    "step": "a number",
-}  # fmt: skip
-_CONFIG_SCHEMA = {section: "a table" for section in (*_SECTIONS, "perturb")}
-_BASE_SCHEMA = {"config": "a string", **_CONFIG_SCHEMA}
-_CATEGORY_KEYS = tuple(_CATEGORY_SCHEMA)
-
-
-def check_name(value: Any, where: str) -> str:
-    """``value`` if it is a safe sweep or study name (it names files), else a ConfigError.
-
-    Args:
-        value: the name.
-        where: what it is, for the message (``sweep spec [sweep] name``).
-
-    Raises:
-        ConfigError: not a string of 1 to :data:`MAX_NAME_CHARS` letters, digits, ``.``,
-            ``_`` or ``-`` starting with a letter or digit (a path separator, ``..``, a
-            NUL byte or any other control character is refused).
-    """
-    if not isinstance(value, str) or len(value) > MAX_NAME_CHARS or not _NAME.fullmatch(value):
-        raise ConfigError(
-            f"{where}={_short(value)} cannot name the sweep's files: use 1 to "
-            f"{MAX_NAME_CHARS} letters, digits, '.', '_' or '-', starting with a letter "
-            "or a digit"
-        )
-    return value
 
 
 @dataclass(frozen=True)
@@ -153,7 +95,7 @@ class Study:
 
     Attributes:
         name: the study's name (a column of the results, part of the figure names; see
-            :func:`check_name`).
+            :func:`~ezr.sweep.schema.check_name`).
         axes: the axes, grid and random.
         modes: IAMR modes.
         robots: packaged robots.
@@ -224,7 +166,7 @@ class Spec:
     """A parsed sweep spec.
 
     Attributes:
-        name: the sweep's name (see :func:`check_name`).
+        name: the sweep's name (see :func:`~ezr.sweep.schema.check_name`).
         base: the base configuration's sections (config file merged with inline tables),
             ``perturb`` included.
         studies: the studies.
@@ -252,77 +194,6 @@ class Spec:
         several studies, a push of 0 N in every direction. Such a walk is run once.
         """
         return [w for study in self.studies for w in _expand(self, study)]
-
-
-def _check_table(table: Any, schema: Mapping[str, str], context: str) -> None:
-    """``table`` is a mapping with only ``schema``'s keys, each of its kind."""
-    if not isinstance(table, Mapping):
-        raise ConfigError(
-            f"{_where(context, '')}must be a table, got {type(table).__name__} {_short(table)}"
-        )
-    _check_keys(table, tuple(schema), context)
-    for key, kind in schema.items():
-        if key in table and not _KINDS[kind](table[key]):
-            raise ConfigError(f"{_where(context, key)}={_short(table[key])} must be {kind}")
-
-
-def _study_context(data: Mapping[str, Any], index: int) -> str:
-    name = data.get("name")
-    safe = isinstance(name, str) and len(name) <= 40 and _NAME.fullmatch(name)
-    return f"study {name if safe else index + 1}"
-
-
-def _check_spec(data: Any) -> None:
-    """The types of every table and key of a spec (the values' ranges come later)."""
-    if not isinstance(data, Mapping):
-        raise ConfigError(
-            "sweep spec must be a table of [sweep], [base], [[axis]] and [[study]], got "
-            f"{type(data).__name__} {_short(data)}"
-        )
-    _check_table(data, _TOP_SCHEMA, "")
-    _check_table(data.get("sweep", {}), _SWEEP_SCHEMA, "[sweep]")
-    _check_table(data.get("base", {}), _BASE_SCHEMA, "[base]")
-    for i, axis in enumerate(data.get("axis", [])):
-        _check_table(axis, _AXIS_SCHEMA, f"axis {i + 1}")
-    for i, study in enumerate(data.get("study", [])):
-        context = _study_context(study, i)
-        _check_table(study, _STUDY_SCHEMA, context)
-        for j, axis in enumerate(study.get("axis", [])):
-            _check_table(axis, _AXIS_SCHEMA, f"{context} axis {j + 1}")
-
-
-def _count(data: Mapping[str, Any], defaults: Mapping[str, Any], context: str) -> int:
-    """Walks a study's table expands to, from its sizes alone (nothing expanded)."""
-    merged = {**defaults, **data}
-    n = 1
-    for key, *_ in _CATEGORIES:
-        value = merged.get(key)
-        n *= len(value) if isinstance(value, list) else 1
-    for i, axis in enumerate(data.get("axis", [])):
-        n *= axis_size(axis, f"{context} axis {i + 1}".strip())
-    return n * max(merged.get("samples", 0), 1)
-
-
-def _string_list(value: Any, name: str, valid: Sequence[str], context: str) -> tuple[str, ...]:
-    where = _where(context, name)
-    if isinstance(value, str):
-        value = [value]
-    if not isinstance(value, list) or not value:
-        raise ConfigError(f"{where}={_short(value)} must be a non-empty list of names")
-    for item in value:
-        if item not in valid:
-            raise ConfigError(f"{where}: {_short(item)} is not valid; use {', '.join(valid)}")
-    if len(set(value)) != len(value):
-        raise ConfigError(f"{where}={_short(value)} has duplicates")
-    return tuple(value)
-
-
-def _integer(value: Any, name: str, low: int, high: int, context: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
-        raise ConfigError(
-            f"{_where(context, name)}={_short(value)} must be an integer in [{low}, {high}]"
-        )
-    return value
 
 
 def _categories(
@@ -475,39 +346,6 @@ def load_spec(path: str | Path) -> Spec:
     path = Path(path)
     data = read_toml(path, "sweep spec")
     return dataclasses.replace(spec_from_dict(data, path.parent), source=path)
-
-
-def walk_id(config: Mapping[str, Any], perturb: Mapping[str, Any]) -> str:
-    """The id of the walk ``config`` and ``perturb`` set (16 hex digits).
-
-    The hash is of the full configuration ``config`` resolves to; a configuration that
-    is invalid (its walk a row with its error) is hashed as given.
-    """
-    try:
-        key = json.dumps(config, sort_keys=True)
-    except (TypeError, ValueError):  # not plain data: resolved each time
-        resolved = _resolve(config)
-    else:
-        resolved = _resolved(key)
-    text = json.dumps({"config": resolved, "perturb": perturb}, sort_keys=True)
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
-
-
-def _resolve(config: Mapping[str, Any]) -> Mapping[str, Any]:
-    try:
-        return config_from_dict(config).to_dict()
-    except ConfigError:
-        return {"invalid": config}
-
-
-@functools.lru_cache(maxsize=4096)
-def _resolved(config_json: str) -> Mapping[str, Any]:
-    """:func:`_resolve` of a configuration given as JSON, kept for the walks that share it.
-
-    The walks of a perturbation axis share their configuration: resolving (and checking)
-    it once makes expanding such a sweep many times faster. Read only.
-    """
-    return _resolve(json.loads(config_json))
 
 
 def _expand(spec: Spec, study: Study) -> list[Walk]:
