@@ -191,9 +191,11 @@ def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
                     stack.enter_context(_quiet_close(cluster.close))
                     _block_sigint(cluster)
                     cluster.scale(n_workers)
-                client = Client(cluster)
-                stack.enter_context(_quiet_close(client.close))
-                _wait_for_workers(client, n_workers, interrupted)
+                    # The workers start on the cluster's event loop, later: the settings
+                    # (preload, environment) must hold until they are up.
+                    client = Client(cluster)
+                    stack.enter_context(_quiet_close(client.close))
+                    _wait_for_workers(client, n_workers, interrupted)
         yield client
 
 
