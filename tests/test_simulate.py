@@ -305,3 +305,23 @@ def test_model_without_floor_is_refused(walk3: Pattern) -> None:
 
     with pytest.raises(SimulationError, match="floor"):
         simulate(walk3, model=load_model(scene=False))
+
+
+def test_servos_too_stiff_for_the_timestep_are_an_error_not_a_walk() -> None:
+    # Semi-implicit Euler of the servo springs diverges from omega*h = 2 on: MARI-3 walks
+    # at 6.5x its servo stiffness (omega*h = 1.96) and chatters off the floor at 8x
+    # (2.17, airborne 0.7 s of 4 steps), which the fall detector alone did not call a fall.
+    from ezr import walk
+    from ezr.errors import SimulationError
+    from ezr.sim.perturb import Perturbation
+    from ezr.sim.stability import servo_frequency_step
+
+    config = Config().replace(gait={"steps": 4})
+    scene = walk.models("mari3").scene
+    stand = scene.key("stand").qpos
+    assert servo_frequency_step(scene, stand)[0] < 1.0  # the nominal robot: well inside
+    six = Perturbation(servo_scale=6.5).apply(scene)
+    assert 1.9 < servo_frequency_step(six, stand)[0] < 2.0
+    assert not walk.run(config, perturb=Perturbation(servo_scale=6.5)).metrics["fell"]
+    with pytest.raises(SimulationError, match=r"too stiff for the timestep.*omega\*h=2\.\d\d"):
+        walk.run(config, perturb=Perturbation(servo_scale=8.0))

@@ -71,3 +71,13 @@ def test_a_sweep_walk_past_its_wall_time_limit_stops():
 def test_bad_input_to_the_walk_is_a_config_error():
     with pytest.raises(ConfigError, match="is not a Config"):
         walk.run(5)  # type: ignore[arg-type]
+
+
+def test_a_walk_on_ice_is_not_clean(config):
+    # Friction 0.001: the feet slide in place; the fall detector may not fire in time,
+    # the walk's verdict does (distance, slip or fall).
+    from ezr.sim.verdict import not_clean
+
+    iced = walk.run(config, perturb=Perturbation(friction=0.001))
+    assert not_clean(iced.metrics) is not None
+    assert not_clean(walk.run(config).metrics) is None

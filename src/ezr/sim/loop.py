@@ -20,6 +20,7 @@ from ezr.errors import ConfigError, SimulationError
 from ezr.pattern import SUPPORT_DOUBLE, Pattern
 from ezr.sim.profile import IDEAL, Profile, simulated_model
 from ezr.sim.sensing import SensorReader
+from ezr.sim.stability import check_servo_stability
 
 if TYPE_CHECKING:
     import mujoco
@@ -183,6 +184,7 @@ class _ClosedLoop:
             except KeyError:
                 raise ConfigError(f"push body={push.body!r} is not a body of the model") from None
         self._initial_state(pattern)
+        check_servo_stability(self.model, self.data.qpos)
         self.reader: SensorReader | None = None
         self.reference = self._reference(pattern)
         if stabilizer is not None:

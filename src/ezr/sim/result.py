@@ -28,6 +28,7 @@ METRIC_KEYS: tuple[str, ...] = (
     "fall_time_s",
     "time_walked_s",
     "distance_m",
+    "planned_distance_m",
     "mean_speed_mps",
     "zmp_inside_support_ratio",
     "zmp_min_margin_m",
@@ -227,8 +228,9 @@ class SimulationResult:
         Returns:
             ``fell``, ``fall_time_s`` (None without a fall), ``time_walked_s`` (the walk's
             duration, or the time of the fall), ``distance_m`` (CoM x travelled),
-            ``mean_speed_mps``, ``zmp_inside_support_ratio`` (share of single-support
-            samples whose measured ZMP lies in the support polygon),
+            ``planned_distance_m`` (the plan's CoM x travel), ``mean_speed_mps``,
+            ``zmp_inside_support_ratio`` (share of single-support samples whose measured
+            ZMP lies in the support polygon),
             ``zmp_min_margin_m`` (smallest signed distance over single-support samples,
             negative outside), ``zmp_on_edge_ratio`` (share of single-support samples
             whose ZMP is within :data:`ZMP_EDGE_BAND_M` of the edge: the foot rotates
@@ -278,13 +280,14 @@ class SimulationResult:
         return float(self.fall_time) if self.fell and self.fall_time is not None else t_walk_end
 
     def _walk_metrics(self, walked: float) -> dict[str, Any]:
-        """``fell``, ``fall_time_s``, ``time_walked_s``, ``distance_m``, ``mean_speed_mps``."""
+        """``fell``, ``fall_time_s``, ``time_walked_s``, distances and ``mean_speed_mps``."""
         distance = float(self.com[-1, 0] - self.com[0, 0])
         return {
             "fell": bool(self.fell),
             "fall_time_s": None if self.fall_time is None else float(self.fall_time),
             "time_walked_s": walked,
             "distance_m": distance,
+            "planned_distance_m": float(self.com_ref[-1, 0] - self.com_ref[0, 0]),
             "mean_speed_mps": distance / walked if walked > 0 else 0.0,
         }
 

@@ -21,6 +21,7 @@ from typing import Any
 from ezr.errors import EzrError
 from ezr.io import write_atomic
 from ezr.sim.perturb import MAGNITUDES, Perturbation
+from ezr.sim.verdict import CLEAN_AIRBORNE_S, CLEAN_DISTANCE_TOL, CLEAN_SLIP_M
 from ezr.sweep.spec import Axis, Spec, Study, check_name
 
 __all__ = ["write_report"]
@@ -235,7 +236,7 @@ def _study_md(spec: Spec, study: Study, rows: Sequence[Mapping[str, Any]]) -> li
             "",
             "Largest perturbation survived, from the nominal value outward without a gap, "
             "for each value of the other axes: *survived* with no fall (the walk planned), "
-            f"*clean* also with no support foot tilting over {spec.clean_tilt_deg:g}°; the "
+            "*clean* as defined in the first paragraph; the "
             "first value past them that fell (or was not clean); for a push, the linear "
             "inverted pendulum's bound on one of its direction and timing (no controller "
             "stops more: the ZMP on the sole's far edge from the push's first instant, one "
@@ -298,8 +299,11 @@ def write_report(spec: Spec, rows: Sequence[Mapping[str, Any]], out: Path) -> li
         f"# Sweep `{spec.name}`",
         "",
         f"Spec {source}; {len(rows)} walks done; {sum(1 for r in rows if r['fell'])} fell, "
-        f"{n_err} could not be planned or simulated. A walk is *clean* with no fall and no "
-        f"planned support foot tilting more than {spec.clean_tilt_deg:g}°; Froude number "
+        f"{n_err} could not be planned or simulated. A walk is *clean* with no fall, no "
+        f"planned support foot tilting more than {spec.clean_tilt_deg:g}°, both feet off "
+        f"the floor for at most {CLEAN_AIRBORNE_S * 1e3:g} ms, no planted foot sliding more "
+        f"than {CLEAN_SLIP_M * 1e3:g} mm and the plan's distance walked to within "
+        f"{CLEAN_DISTANCE_TOL:.0%} (column `not_clean` says why not); Froude number "
         "v²/(g · leg length) of the mean CoM speed. Every row is in `results.parquet` / "
         "`results.csv`.",
         "",

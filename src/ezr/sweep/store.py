@@ -23,6 +23,7 @@ from typing import Any
 from ezr.errors import EzrError
 from ezr.io import write_atomic
 from ezr.sim.perturb import Perturbation
+from ezr.sim.verdict import not_clean
 from ezr.sweep.spec import Spec, Walk
 from ezr.sweep.walk import OUTCOME_KEYS
 
@@ -141,7 +142,7 @@ def _columns(spec: Spec) -> list[str]:
     varied = [k for s in spec.studies for a in s.axes for k in a.keys]
     perturb = [f"perturb.{k}" for k in Perturbation().to_dict()]
     labels = list(dict.fromkeys([*LABEL_KEYS, *varied, *perturb]))
-    return [*labels, "clean", *OUTCOME_KEYS]
+    return [*labels, "clean", "not_clean", *OUTCOME_KEYS]
 
 
 def result_rows(
@@ -150,9 +151,10 @@ def result_rows(
     """The spec's table: columns and one row per finished walk, in the spec's order.
 
     A row has the walk's labels (a parameter a study does not vary is None there; every
-    ``perturb.*`` column holds the walk's value, defaults included), ``clean`` (no fall
-    and no support foot tilt above the spec's ``clean_tilt_deg``; None for an error
-    row) and the outcome (:data:`ezr.sweep.walk.OUTCOME_KEYS`).
+    ``perturb.*`` column holds the walk's value, defaults included), ``clean`` and
+    ``not_clean``, why not (:func:`ezr.sim.verdict.not_clean`, with the spec's
+    ``clean_tilt_deg``; None for an error row) and the outcome
+    (:data:`ezr.sweep.walk.OUTCOME_KEYS`).
     """
     columns = _columns(spec)
     nominal = Perturbation().to_dict()
@@ -170,9 +172,8 @@ def result_rows(
         for key in OUTCOME_KEYS:
             row[key] = outcome.get(key)
         if not row["error"]:
-            tilt = row["foot_tilt_max_deg"]
-            row["clean"] = bool(not row["fell"] and tilt is not None and
-                                tilt <= spec.clean_tilt_deg)  # fmt: skip
+            row["not_clean"] = not_clean(row, spec.clean_tilt_deg)
+            row["clean"] = row["not_clean"] is None
         rows.append(row)
     return columns, rows
 
