@@ -142,8 +142,17 @@ def plot_torso_compare(results: Mapping[str, SimulationResult], path: str | Path
     ax.grid(alpha=0.3)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("torso angle [deg]")
-    stabilizers = sorted({r.meta.get("stabilizer") or "none" for r in results.values()})
-    stab = "no stabilizer" if stabilizers == ["none"] else f"stabilizer {', '.join(stabilizers)}"
+    runs: dict[str, list[str]] = {}
+    for label, r in results.items():
+        runs.setdefault(r.meta.get("stabilizer") or "none", []).append(label)
+    stab = (
+        "open loop"
+        if list(runs) == ["none"]
+        else "; ".join(
+            ("open loop" if s == "none" else f"stabilizer {s}") + ": " + ", ".join(labels)
+            for s, labels in runs.items()
+        )
+    )
     ax.set_title(f"Torso angles by IAMR mode (simulation, {stab})")
     ax.legend(loc="upper left", fontsize=8, ncols=3)
     return save_figure(fig, path)
