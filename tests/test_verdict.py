@@ -28,7 +28,7 @@ def test_a_walk_as_planned_is_clean():
     ("change", "match"),
     [
         ({"fell": True, "fall_time_s": 2.1}, r"fell at t=2.1 s"),
-        ({"foot_tilt_max_deg": 4.0}, r"support foot tilted 4.0° > 2°"),
+        ({"foot_tilt_max_deg": 4.0}, r"support foot tilted 4.00° > 2°"),
         ({"airborne_s": CLEAN_AIRBORNE_S + 0.2}, r"both feet off the floor for 0.250 s"),
         ({"slip_max_m": CLEAN_SLIP_M * 4}, r"a planted foot slid 80.0 mm > 20 mm"),
         # The friction-0.001 walk: it slid in place, 2 cm walked of the plan's 24 cm.

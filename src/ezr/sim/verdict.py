@@ -63,8 +63,10 @@ def not_clean(metrics: Mapping[str, Any], tilt_limit_deg: float = CLEAN_TILT_DEG
     if metrics.get("fell"):
         return f"fell at t={metrics.get('fall_time_s')} s"
     tilt = metrics.get("foot_tilt_max_deg")
-    if tilt is None or tilt > tilt_limit_deg:
-        return f"support foot tilted {tilt}° > {tilt_limit_deg:g}°"
+    if tilt is None:
+        return "support foot tilt unknown"
+    if tilt > tilt_limit_deg:
+        return f"support foot tilted {tilt:.2f}° > {tilt_limit_deg:g}°"
     airborne = metrics.get("airborne_s") or 0.0
     if airborne > CLEAN_AIRBORNE_S:
         return f"both feet off the floor for {airborne:.3f} s > {CLEAN_AIRBORNE_S:g} s"
