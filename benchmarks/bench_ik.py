@@ -10,7 +10,7 @@ import time
 
 import numpy as np
 
-from _provenance import print_provenance
+from ezr.provenance import print_provenance
 from ezr.robots.ik import CoMIK
 from ezr.robots.model import load_model, standing_robot_params
 

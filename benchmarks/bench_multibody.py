@@ -14,11 +14,11 @@ from collections.abc import Callable
 
 import numpy as np
 
-from _provenance import print_provenance
 from ezr.consistency import plan_multibody
 from ezr.params import Config
 from ezr.pipeline import multibody_check
 from ezr.planning.planner import plan
+from ezr.provenance import print_provenance
 from ezr.robots.centroidal import Centroidal
 from ezr.robots.ik import CoMIK
 from ezr.robots.model import load_model

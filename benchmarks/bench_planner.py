@@ -9,13 +9,13 @@ import time
 
 import numpy as np
 
-from _provenance import print_provenance
 from ezr.params import Config
 from ezr.pipeline import add_joints
 from ezr.planning import dynamics
 from ezr.planning.footsteps import design_steps
 from ezr.planning.planner import plan
 from ezr.planning.single_support import solve_single_support
+from ezr.provenance import print_provenance
 from ezr.robots.model import load_model
 
 

@@ -20,9 +20,9 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from _provenance import print_provenance
 from ezr.params import Config
 from ezr.pipeline import plan_pattern
+from ezr.provenance import print_provenance
 from ezr.sim.loop import _ClosedLoop
 from ezr.sim.simulate import simulate
 

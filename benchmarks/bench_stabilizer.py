@@ -13,11 +13,11 @@ import time
 
 import numpy as np
 
-from _provenance import print_provenance
 from ezr.control.dcm import DcmStabilizer
 from ezr.params import Config
 from ezr.params.loop import StabilizerParams
 from ezr.pipeline import plan_pattern
+from ezr.provenance import print_provenance
 from ezr.sim.simulate import simulate
 
 

@@ -23,7 +23,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from _provenance import print_provenance
+from ezr.provenance import print_provenance
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 

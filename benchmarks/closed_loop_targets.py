@@ -14,11 +14,11 @@ with and without the stabilizer.
 
 from __future__ import annotations
 
-from _provenance import print_provenance
 from ezr.control.dcm import DcmStabilizer
 from ezr.params import Config
 from ezr.params.loop import StabilizerParams
 from ezr.pipeline import plan_pattern
+from ezr.provenance import print_provenance
 from ezr.sim.loop import Push
 from ezr.sim.simulate import simulate
 

@@ -19,7 +19,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from _provenance import print_provenance
+from ezr.provenance import print_provenance
 
 HERE = Path(__file__).resolve().parent
 #: Entries that differ between identical runs.

@@ -5,10 +5,10 @@ multibody ZMP error against the reference in single support (MuJoCo inverse dyna
 the smallest double-support margin inside both feet and the passes of the iteration.
 """
 
-from _provenance import print_provenance
 from ezr.consistency import plan_multibody
 from ezr.params import Config
 from ezr.pipeline import multibody_check
+from ezr.provenance import print_provenance
 from ezr.robots.model import load_model
 
 GAITS = ((0.08, 0.4, 0.2), (0.16, 0.3, 0.1), (0.16, 0.5, 0.2), (0.16, 0.4, 0.2))

@@ -19,10 +19,10 @@ import sys
 import mujoco
 import numpy as np
 
-from _provenance import print_provenance
 from ezr.params import Config
 from ezr.params.loop import StabilizerParams
 from ezr.pipeline import plan_pattern
+from ezr.provenance import print_provenance
 from ezr.robots.model import load_model
 from ezr.sim.capture import push_bound
 from ezr.sim.perturb import Perturbation

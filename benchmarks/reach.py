@@ -13,10 +13,10 @@ import sys
 
 import numpy as np
 
-from _provenance import print_provenance
 from ezr.errors import EzrError
 from ezr.params import Config
 from ezr.pipeline import plan_pattern
+from ezr.provenance import print_provenance
 from ezr.robots.model import load_model
 
 MODES = ("euler", "zero", "multibody")

@@ -11,9 +11,9 @@ import argparse
 import os
 import time
 
-from _provenance import print_provenance
 from ezr import plan, robots
 from ezr.pipeline import multibody_check
+from ezr.provenance import print_provenance
 from ezr.robots import robot_names
 from ezr.robots.model import load_model
 from ezr.sim.simulate import simulate

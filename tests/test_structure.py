@@ -30,6 +30,7 @@ FLOORS: dict[str, int] = {
     "ezr.limits": 0,
     "ezr.io": 0,  # atomic writes and npz files, for every floor above
     "ezr._version": 0,
+    "ezr.provenance": 0,  # the commit and machine, for every table written
     "ezr.params": 1,
     "ezr.robots.registry": 1,  # the robot catalogue: data only, how figures reach a Config
     "ezr.config_file": 1,

@@ -20,6 +20,7 @@ from ezr.errors import ConfigError, EzrError
 from ezr.io import staged_directory, write_json
 from ezr.params import IAMR_MODES, Config
 from ezr.pattern import Pattern
+from ezr.provenance import source_line
 from ezr.report.tables import format_table
 from ezr.robots.registry import get_robot
 
@@ -239,6 +240,8 @@ def _comparison_md(metrics: Mapping[str, Mapping[str, Any]], config: Config) -> 
     fell = [m for m, v in metrics.items() if v.get("fell")]
     lines = [
         "# Closed-loop comparison of IAMR modes",
+        "",
+        f"Measured by {source_line()}.",
         "",
         f"Straight walk of {gait.steps} steps, stride {gait.stride_m} m, single support "
         f"{gait.single_support_s} s, double support {gait.double_support_s} s, ZMP reference "

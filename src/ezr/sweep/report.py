@@ -20,6 +20,7 @@ from typing import Any
 
 from ezr.errors import EzrError
 from ezr.io import write_atomic
+from ezr.provenance import source_line
 from ezr.sim.perturb import MAGNITUDES, Perturbation
 from ezr.sim.verdict import CLEAN_AIRBORNE_S, CLEAN_DISTANCE_TOL, CLEAN_SLIP_M
 from ezr.sweep.spec import Axis, Spec, Study, check_name
@@ -297,6 +298,8 @@ def write_report(spec: Spec, rows: Sequence[Mapping[str, Any]], out: Path) -> li
     n_err = sum(1 for r in rows if r["error"])
     lines = [
         f"# Sweep `{spec.name}`",
+        "",
+        f"Measured by {source_line()}.",
         "",
         f"Spec {source}; {len(rows)} walks done; {sum(1 for r in rows if r['fell'])} fell, "
         f"{n_err} could not be planned or simulated. A walk is *clean* with no fall, no "

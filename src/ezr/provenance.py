@@ -1,8 +1,9 @@
-"""Where a benchmark's numbers come from: printed first by every script in this folder.
+"""Where numbers come from: the commit, the machine and the packages that produced them.
 
-``print_provenance()`` writes one block: the git commit (``+dirty`` with uncommitted
-changes), the machine (CPU model, logical cores, OS), Python and the versions of the
-packages the timings depend on, and the date (UTC).
+Every benchmark prints :func:`provenance` first (with the date); the tables ezr writes
+(``comparison.md``, a sweep's ``summary.md``) start with :func:`source_line` (no date, so
+that the same inputs give the same files). The commit is the git checkout's the package
+runs from (``+dirty`` with uncommitted changes; ``unknown`` outside a checkout).
 """
 
 from __future__ import annotations
@@ -14,7 +15,9 @@ import subprocess
 from importlib import metadata
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+__all__ = ["commit", "cpu_model", "print_provenance", "provenance", "source_line", "versions"]
+
+ROOT = Path(__file__).resolve().parent
 PACKAGES = ("ezr", "numpy", "scipy", "numba", "mujoco", "dask", "distributed")
 
 
@@ -70,10 +73,14 @@ def provenance() -> str:
     )
 
 
+def source_line() -> str:
+    """One line for a written table: ezr's version and commit, the machine, Python."""
+    return (
+        f"ezr {versions()['ezr']} (commit {commit()}) on {cpu_model()}, {os.cpu_count()} "
+        f"cores, Python {platform.python_version()}, MuJoCo {versions()['mujoco']}"
+    )
+
+
 def print_provenance() -> None:
     """Print the provenance block and a blank line."""
     print(provenance(), end="\n\n", flush=True)
-
-
-if __name__ == "__main__":
-    print_provenance()
