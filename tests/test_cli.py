@@ -234,3 +234,23 @@ def test_sigterm_to_the_group_while_encoding_the_video_exits_143(tmp_path):
     assert proc.returncode == 143, err
     assert err.strip().splitlines() == ["ezr simulate: terminated"], err
     assert not out.exists()
+
+
+def test_an_internal_error_is_one_line_and_status_1(monkeypatch, capsys, tmp_path):
+    # A bug (not bad input) still gives one line, not a traceback; EZR_DEBUG=1 shows it.
+    import ezr.cli.commands as commands
+
+    def broken(args):  # type: ignore[no-untyped-def]
+        raise RuntimeError("something inside broke")
+
+    monkeypatch.setattr(commands, "cmd_robots", broken)
+    monkeypatch.setattr("ezr.cli.parser.cmd_robots", broken)
+    assert main(["robots"]) == 1
+    err = capsys.readouterr().err
+    assert err.strip().splitlines() == [
+        "ezr robots: internal error: RuntimeError: something inside broke (a bug in ezr: "
+        "EZR_DEBUG=1 shows the traceback; please report it with the command)"
+    ]
+    monkeypatch.setenv("EZR_DEBUG", "1")
+    with pytest.raises(RuntimeError, match="something inside broke"):
+        main(["robots"])

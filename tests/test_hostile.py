@@ -182,7 +182,7 @@ def _arrays(path: Path) -> dict[str, np.ndarray]:
 MUTATIONS = (
     "drop", "nan", "inf", "shorter", "transpose", "strings", "bools", "reverse_t",
     "scalar", "meta_text", "meta_list", "meta_no_dt", "meta_phases", "truncate", "garbage",
-    "empty", "scale_q", "quat", "lift", "shift_t", "meta_config_text", "sink_base",
+    "empty", "npy", "scale_q", "quat", "lift", "shift_t", "meta_config_text", "sink_base",
 )  # fmt: skip
 
 
@@ -197,6 +197,10 @@ def _mutate(path: Path, out: Path, mutation: str, key: str, seed: int) -> None:
         return
     if mutation == "empty":
         out.write_bytes(b"")
+        return
+    if mutation == "npy":  # a single array saved under the archive's name
+        np.save(out.with_suffix(".npy"), np.zeros(3))
+        out.with_suffix(".npy").rename(out)
         return
     arrays = _arrays(path)
     meta = json.loads(str(arrays["meta"]))
@@ -289,6 +293,7 @@ def test_reported_pattern_files_name_the_key(real_pattern, tmp_path):
         "shift_t": r"t must start at 0 and step by meta dt",
         "meta_config_text": r"meta config='robot = mari3' must be an object",
         "sink_base": r"base_pos is not above the soles",
+        "npy": r"holds a single array \(\.npy\), not an \.npz archive",
     }
     for mutation, match in cases.items():
         out = tmp_path / f"{mutation}.npz"

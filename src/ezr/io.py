@@ -175,9 +175,10 @@ def load_npz(
     if path.is_dir():
         raise PatternError(f"{what} file {str(path)!r} is a directory, not an .npz file")
     try:
-        with np.load(path, allow_pickle=False) as data:
-            if not hasattr(data, "files"):
-                raise ValueError("it holds a single array, not an .npz archive")
+        data = np.load(path, allow_pickle=False)
+        if not isinstance(data, np.lib.npyio.NpzFile):
+            raise ValueError("it holds a single array (.npy), not an .npz archive")
+        with data:
             arrays = {k: data[k] for k in data.files}
     except FileNotFoundError:
         raise PatternError(f"{what} file {str(path)!r} does not exist") from None

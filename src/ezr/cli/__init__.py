@@ -64,8 +64,26 @@ def main(argv: Sequence[str] | None = None) -> int:
         if isinstance(cause, KeyboardInterrupt):
             print(f"ezr {args.command}: interrupted", file=sys.stderr)
             return 130
-        raise
+        return _internal_error(args.command, exc)
+    except Exception as exc:  # a bug, not bad input: still one line, the traceback on demand
+        return _internal_error(args.command, exc)
     finally:
         if in_main_thread:
             signal.signal(signal.SIGTERM, previous)
     return 0
+
+
+#: Set to show the traceback of an internal error instead of its one line.
+DEBUG_ENV = "EZR_DEBUG"
+
+
+def _internal_error(command: str, exc: Exception) -> int:
+    """One line for an error that is ezr's, not the input's (exit status 1)."""
+    if os.environ.get(DEBUG_ENV):
+        raise exc
+    print(
+        f"ezr {command}: internal error: {type(exc).__name__}: {exc} (a bug in ezr: "
+        f"{DEBUG_ENV}=1 shows the traceback; please report it with the command)",
+        file=sys.stderr,
+    )
+    return 1
