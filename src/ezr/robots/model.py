@@ -65,19 +65,27 @@ def load_model(scene: bool = True, robot: str = "mari3") -> mujoco.MjModel:
         robot: the robot's registry name.
 
     Returns:
-        The compiled model, with the sensors of :mod:`ezr.robots.sensors`.
+        The compiled model, with the sensors of :mod:`ezr.robots.sensors`: a copy of
+        the one compiled (or assembled) once per process, so that a caller may change it.
 
     Raises:
         ConfigError: no packaged robot of that name.
         SimulationError: the model file is missing or does not compile.
     """
+    entry = get_robot(robot)
+    if entry.builder is not None:
+        return copy.copy(_built(robot, scene))
+    return copy.copy(_compiled(robot, scene))
+
+
+@functools.cache
+def _compiled(robot: str, scene: bool) -> mujoco.MjModel:
+    """A robot's MJCF model compiled once per process (callers get copies)."""
     import mujoco
 
     from ezr.robots.sensors import add_sensors, foot_bodies
 
     entry = get_robot(robot)
-    if entry.builder is not None:
-        return copy.copy(_built(robot, scene))
     name = entry.scene_file if scene else entry.robot_file
     root = resources.files("ezr").joinpath(entry.model_dir)
     try:
