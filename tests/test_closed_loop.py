@@ -17,11 +17,12 @@ from hypothesis import strategies as st
 import ezr.control
 from ezr.control.dcm import DcmStabilizer, clamp_to_feet
 from ezr.control.estimator_groups import (
-    EstimateArrays,
-    EstimatorModel,
-    EstimatorState,
-    Posture,
-    Sensors,
+    ESTIMATE_DTYPE,
+    MODEL_DTYPE,
+    SENSORS_DTYPE,
+    STATE_DTYPE,
+    field_views,
+    new_group,
 )
 from ezr.control.estimator_kernel import estimate
 from ezr.control.feedback_kernel import DampingGains, FeedbackGains
@@ -71,7 +72,7 @@ def test_estimator_recovers_com_and_dcm_against_ground_truth(dcm_run) -> None:  
     assert np.max(np.abs(est[:, 2] - dcm_run.com[:, 2])) < 0.006
 
 
-def _estimator_model(**values: float) -> EstimatorModel:
+def _estimator_model(**values: float) -> np.ndarray:  # type: ignore[type-arg]
     """The estimator kernel's model for the synthetic postures of :func:`_odometry_tick`.
 
     Soles at sites 0, 1, F/T sensors at 2, 3, massless feet, a 40 kg robot; ``values``
@@ -80,7 +81,8 @@ def _estimator_model(**values: float) -> EstimatorModel:
     constants = {"gravity": 9.81, "contact_force_n": 20.0, "dt": 0.001, "omega": 4.1,
                  "l1": 100.0, "l2": 1000.0, "half_length_m": 0.11, "half_width_m": 0.065,
                  "pivot_force_n": 200.0, "external_force_s": 0.0, "mass_kg": 40.0}  # fmt: skip
-    return EstimatorModel(
+    return new_group(
+        MODEL_DTYPE,
         sole_sites=np.array([0, 1]),
         ft_sites=np.array([2, 3]),
         foot_bodies=np.array([0, 1]),
@@ -99,7 +101,7 @@ def _odometry_tick(
     cop: np.ndarray | None = None,  # type: ignore[type-arg]
     shear: np.ndarray | None = None,  # type: ignore[type-arg]
     imu_accel: np.ndarray | None = None,  # type: ignore[type-arg]
-    model: EstimatorModel | None = None,
+    model: np.ndarray | None = None,  # type: ignore[type-arg]
     out: dict | None = None,  # type: ignore[type-arg]
 ) -> np.ndarray:  # type: ignore[type-arg]
     """One call of the estimator's kernel on a synthetic posture; returns the pelvis.
@@ -125,19 +127,18 @@ def _odometry_tick(
     ft_torque = -np.cross(where - ft_pos, floor_force)
     state.setdefault("point", np.zeros((2, 2)))
     out = {} if out is None else out
-    out |= {name: np.zeros(shape) for name, shape in (
-        ("normal_force", 2), ("pelvis", 3), ("sole", (2, 3)), ("com_kinematic", 3),
-        ("foot_cop", (2, 2)), ("zmp", 2), ("ankle_axes", (2, 2, 2)), ("sole_tilt", (2, 2)),
-        ("sole_yaw", 2), ("com", 3), ("com_vel", 2), ("dcm", 2))}  # fmt: skip
-    posture = Posture(site_xpos, site_xmat, subtree_com, np.zeros((4, 3)),
-                      np.tile(np.eye(3).ravel(), (4, 1)))  # fmt: skip
-    sensors = Sensors(ft_force, ft_torque, np.zeros(3) if imu_accel is None else imu_accel,
-                      np.zeros(2))  # fmt: skip
-    arrays = EstimateArrays(
-        np.ones(2, dtype=bool), *(out[name] for name in EstimateArrays._fields[1:])
+    sensors = new_group(SENSORS_DTYPE, ft_force=ft_force, ft_torque=ft_torque,
+                        imu_accel=np.zeros(3) if imu_accel is None else imu_accel)  # fmt: skip
+    arrays = new_group(ESTIMATE_DTYPE, contact=True)
+    kept = new_group(
+        STATE_DTYPE, **{name: state[name] for name in ("anchor", "point", "was", "obs")}
     )
-    kept = EstimatorState(state["anchor"], state["point"], state["was"], state["obs"])
-    estimate(posture, sensors, _estimator_model() if model is None else model, kept, arrays)
+    estimate(site_xpos, site_xmat, subtree_com, np.zeros((4, 3)),
+             np.tile(np.eye(3).ravel(), (4, 1)), sensors,
+             _estimator_model() if model is None else model, kept, arrays)  # fmt: skip
+    for name, view in field_views(kept).items():  # the state, kept in the caller's arrays
+        state[name][...] = view
+    out |= {name: view for name, view in field_views(arrays).items() if name != "contact"}
     return out["pelvis"]
 
 
@@ -840,16 +841,11 @@ def test_a_foot_in_the_air_is_turned_level_and_a_support_foot_is_not() -> None:
                      [0.0, np.sin(0.05), np.cos(0.05)]])  # fmt: skip
     xmat = np.tile(np.eye(3).ravel(), (4, 1))
     xmat[1] = roll.ravel()
-    tilt = np.zeros((2, 2))
-    state = {"anchor": np.zeros((2, 3)), "was": np.ones(2, dtype=bool), "obs": np.zeros(7)}
-    outs = [np.zeros(s) for s in (2, 3, (2, 3), 3, (2, 2), 2, (2, 2, 2))]
-    outs = [np.zeros(s) for s in (2, 3, (2, 3), 3, (2, 2), 2, (2, 2, 2))]
-    estimate(Posture(np.zeros((4, 3)), xmat, np.zeros((3, 3)), np.zeros((4, 3)), xmat),
-             Sensors(np.zeros((2, 3)), np.zeros((2, 3)), np.zeros(3), np.zeros(2)),
-             _estimator_model(), EstimatorState(state["anchor"], np.zeros((2, 2)), state["was"],
-                                                state["obs"]),
-             EstimateArrays(np.ones(2, dtype=bool), *outs, tilt, np.zeros(2), np.zeros(3),
-                            np.zeros(2), np.zeros(2)))  # fmt: skip
+    out = new_group(ESTIMATE_DTYPE, contact=True)
+    estimate(np.zeros((4, 3)), xmat, np.zeros((3, 3)), np.zeros((4, 3)), xmat,
+             new_group(SENSORS_DTYPE), _estimator_model(), new_group(STATE_DTYPE, was=True),
+             out)  # fmt: skip
+    tilt = out["sole_tilt"][0]
     np.testing.assert_allclose(tilt, [[0.0, 0.0], [0.05, 0.0]], atol=1e-12)
 
     def tick(gain: float, ankle: np.ndarray) -> np.ndarray:

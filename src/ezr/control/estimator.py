@@ -49,12 +49,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ezr.control.estimator_groups import (
-    O_SIZE,
-    EstimateArrays,
-    EstimatorModel,
-    EstimatorState,
-    Posture,
-    Sensors,
+    ESTIMATE_DTYPE,
+    MODEL_DTYPE,
+    SENSORS_DTYPE,
+    STATE_DTYPE,
+    field_views,
+    new_group,
 )
 from ezr.control.estimator_kernel import estimate
 from ezr.control.records import SensorRecord
@@ -75,6 +75,10 @@ _SIDES = ("left", "right")
 class Estimate:
     """The estimator's output at one tick (arrays updated in place, tick after tick).
 
+    The arrays view the fields of one record array, :attr:`group`
+    (:data:`~ezr.control.estimator_groups.ESTIMATE_DTYPE`), which the compiled kernel
+    writes.
+
     Attributes:
         com: (3,) CoM, world [m].
         com_kinematic: (3,) CoM from the posture and leg odometry alone [m].
@@ -93,19 +97,21 @@ class Estimate:
     """
 
     def __init__(self) -> None:
-        self.com = np.zeros(3)
-        self.com_kinematic = np.zeros(3)
-        self.com_vel = np.zeros(2)
-        self.dcm = np.zeros(2)
-        self.zmp = np.zeros(2)
-        self.contact = np.ones(2, dtype=bool)
-        self.normal_force = np.zeros(2)
-        self.foot_cop = np.zeros((2, 2))
-        self.sole = np.zeros((2, 3))
-        self.ankle_axes = np.zeros((2, 2, 2))
-        self.sole_tilt = np.zeros((2, 2))
-        self.sole_yaw = np.zeros(2)
-        self.pelvis = np.zeros(3)
+        self.group = new_group(ESTIMATE_DTYPE, contact=True)
+        views = field_views(self.group)
+        self.com = views["com"]
+        self.com_kinematic = views["com_kinematic"]
+        self.com_vel = views["com_vel"]
+        self.dcm = views["dcm"]
+        self.zmp = views["zmp"]
+        self.contact = views["contact"]
+        self.normal_force = views["normal_force"]
+        self.foot_cop = views["foot_cop"]
+        self.sole = views["sole"]
+        self.ankle_axes = views["ankle_axes"]
+        self.sole_tilt = views["sole_tilt"]
+        self.sole_yaw = views["sole_yaw"]
+        self.pelvis = views["pelvis"]
 
 
 class Estimator:
@@ -171,20 +177,24 @@ class Estimator:
         b = 2.0 * math.pi * observer_bandwidth_hz
         self.l1 = 2.0 * b
         self.l2 = b * b
-        self.anchor = np.zeros((2, 3))
-        self.point = np.zeros((2, 2))
         self.estimate = Estimate()
-        self._was = np.ones(2, dtype=bool)
-        self._obs = np.zeros(O_SIZE)
-        self._no_offset = np.zeros(2)
-        self._posture = Posture(self.data.site_xpos, self.data.site_xmat,
-                                self.data.subtree_com, self.data.xaxis, self.data.xmat)  # fmt: skip
-        self._model = EstimatorModel(
-            sole_sites=self.sole_ids.astype(np.int64),
-            ft_sites=self.ft_ids.astype(np.int64),
-            foot_bodies=self.foot_body.astype(np.int64),
-            pelvis_body=int(self.pelvis_body),
-            ankle_joints=self.ankle_joint_ids.astype(np.int64),
+        self._state = new_group(STATE_DTYPE, was=True)
+        state = field_views(self._state)
+        self.anchor, self.point = state["anchor"], state["point"]
+        self._was, self._obs = state["was"], state["obs"]
+        self._sensors = new_group(SENSORS_DTYPE)
+        sensors = field_views(self._sensors)
+        self._ft_force, self._ft_torque = sensors["ft_force"], sensors["ft_torque"]
+        self._imu_accel, self._offset_acc = sensors["imu_accel"], sensors["offset_acc"]
+        d = self.data
+        self._posture = (d.site_xpos, d.site_xmat, d.subtree_com, d.xaxis, d.xmat)
+        self._model = new_group(
+            MODEL_DTYPE,
+            sole_sites=self.sole_ids,
+            ft_sites=self.ft_ids,
+            foot_bodies=self.foot_body,
+            pelvis_body=self.pelvis_body,
+            ankle_joints=self.ankle_joint_ids,
             foot_mass=self.foot_mass,
             gravity=self.gravity,
             contact_force_n=self.contact_force_n,
@@ -198,11 +208,6 @@ class Estimator:
             external_force_s=float(external_force_s),
             mass_kg=self.mass,
         )
-        self._state = EstimatorState(self.anchor, self.point, self._was, self._obs)
-        e = self.estimate
-        self._out = EstimateArrays(e.contact, e.normal_force, e.pelvis, e.sole, e.com_kinematic,
-                                   e.foot_cop, e.zmp, e.ankle_axes, e.sole_tilt, e.sole_yaw,
-                                   e.com, e.com_vel, e.dcm)  # fmt: skip
 
     def reset(self, foot_left: _FloatArray, foot_right: _FloatArray) -> None:
         """Start at rest with both feet down at the plan's first foot positions.
@@ -233,7 +238,12 @@ class Estimator:
         d.qpos[self.encoder_qadr] = record.encoders
         self._kinematics(m, d)
         self._com_pos(m, d)
-        offset = self._no_offset if com_offset_acc is None else com_offset_acc
-        sensors = Sensors(record.ft_force, record.ft_torque, record.imu_accel, offset)
-        estimate(self._posture, sensors, self._model, self._state, self._out)
+        self._ft_force[...] = record.ft_force
+        self._ft_torque[...] = record.ft_torque
+        self._imu_accel[...] = record.imu_accel
+        if com_offset_acc is None:
+            self._offset_acc[...] = 0.0
+        else:
+            self._offset_acc[...] = com_offset_acc
+        estimate(*self._posture, self._sensors, self._model, self._state, est.group)
         return est

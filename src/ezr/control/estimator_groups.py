@@ -1,24 +1,27 @@
-"""The estimator kernel's inputs and outputs, in named groups (numba takes namedtuples).
+"""The estimator kernel's inputs and outputs, in named groups: one-element record arrays.
 
-:class:`~ezr.control.estimator.Estimator` builds them once: the posture (:class:`Posture`,
-views of its MjData), the model's fixed numbers (:class:`EstimatorModel`), the state
-(:class:`EstimatorState`) and the outputs (:class:`EstimateArrays`, the arrays of its
-:class:`~ezr.control.estimator.Estimate`); the sensors (:class:`Sensors`) every tick.
+:class:`~ezr.control.estimator.Estimator` builds them once: the model's fixed numbers
+(:data:`MODEL_DTYPE`), the state (:data:`STATE_DTYPE`), the outputs
+(:data:`ESTIMATE_DTYPE`, whose fields :class:`~ezr.control.estimator.Estimate`'s arrays
+view) and the sensors' buffer (:data:`SENSORS_DTYPE`, filled every tick); the posture
+(:class:`Posture`) is its MjData's arrays. A group is a numpy structured array of one
+element, read ``group[0].field`` in the kernels and ``group["field"][0]`` in Python:
+numba resolves its type in one step on each call, where a namedtuple of the same fields
+costs one per field (a 43-field call 9 µs, the record arrays under 1 µs). Flags are
+``uint8`` fields (numba's records hold no ``bool`` arrays), viewed as ``bool`` in Python.
 """
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["O_C", "O_EXT", "O_SIZE", "O_STARTED", "O_V", "EstimateArrays", "EstimatorModel",
-           "EstimatorState", "Posture", "Sensors"]  # fmt: skip
+__all__ = ["ESTIMATE_DTYPE", "MODEL_DTYPE", "O_C", "O_EXT", "O_SIZE", "O_STARTED", "O_V",
+           "SENSORS_DTYPE", "STATE_DTYPE", "Posture", "field_views", "new_group"]  # fmt: skip
 
 _FloatArray = NDArray[np.float64]
-_IntArray = NDArray[np.int64]
-_BoolArray = NDArray[np.bool_]
 
 #: Slots of the estimator's observer state: CoM (2), its velocity (2), started flag, the
 #: external force's acceleration (2).
@@ -29,6 +32,9 @@ O_SIZE = 7
 
 class Posture(NamedTuple):
     """The controller's model's forward kinematics, pelvis at the origin (MjData arrays).
+
+    Built inside the compiled kernel from its arguments (a namedtuple costs nothing
+    there, only at a call from Python).
 
     Attributes:
         site_xpos: (nsite, 3) site positions relative to the pelvis, world axes [m].
@@ -45,95 +51,79 @@ class Posture(NamedTuple):
     xmat: _FloatArray
 
 
-class Sensors(NamedTuple):
-    """One tick's sensor readings and the plan's CoM offset acceleration.
+#: One tick's sensor readings and the plan's CoM offset acceleration:
+#: ``ft_force`` (2, 3) each ankle F/T sensor's force, its site's axes [N];
+#: ``ft_torque`` (2, 3) its torque [N·m]; ``imu_accel`` (3,) the IMU's specific force,
+#: pelvis axes [m/s²]; ``offset_acc`` (2,) the plan's horizontal acceleration of the CoM
+#: relative to the pelvis, world [m/s²] (with the IMU's, the CoM's measured acceleration).
+SENSORS_DTYPE = np.dtype(
+    [("ft_force", np.float64, (2, 3)), ("ft_torque", np.float64, (2, 3)),
+     ("imu_accel", np.float64, (3,)), ("offset_acc", np.float64, (2,))],
+    align=True,
+)  # fmt: skip
 
-    Attributes:
-        ft_force: (2, 3) each ankle F/T sensor's force, its site's axes [N].
-        ft_torque: (2, 3) its torque [N·m].
-        imu_accel: (3,) the IMU's specific force, pelvis axes [m/s²].
-        offset_acc: (2,) the plan's horizontal acceleration of the CoM relative to the
-            pelvis, world [m/s²] (with the IMU's, the CoM's measured acceleration).
+#: The model's indices and the estimator's constants: ``sole_sites`` (2,) the sole center
+#: sites; ``ft_sites`` (2,) the F/T sensor sites; ``foot_bodies`` (2,) the feet's bodies
+#: (below the sensors); ``pelvis_body`` the pelvis body (carries the IMU);
+#: ``ankle_joints`` (2, 2) per foot the ankle (roll, pitch) joints; ``foot_mass`` (2,) the
+#: feet's mass below the sensors [kg]; ``gravity`` g [m/s²]; ``contact_force_n`` the
+#: normal force above which a foot is in contact [N]; ``dt`` the control period [s];
+#: ``omega`` the pendulum's ω [1/s]; ``l1`` the observer's position gain [1/s]; ``l2`` its
+#: velocity gain [1/s²]; ``half_length_m``, ``half_width_m`` the soles' half length and
+#: width [m]; ``pivot_force_n`` the load above which a foot's anchor moves to its CoP
+#: [N]; ``external_force_s`` the external force estimate's time constant (0: the
+#: accelerometer alone) [s]; ``mass_kg`` the robot's mass [kg].
+MODEL_DTYPE = np.dtype(
+    [("sole_sites", np.int64, (2,)), ("ft_sites", np.int64, (2,)),
+     ("foot_bodies", np.int64, (2,)), ("pelvis_body", np.int64),
+     ("ankle_joints", np.int64, (2, 2)), ("foot_mass", np.float64, (2,))]
+    + [(name, np.float64) for name in (
+        "gravity", "contact_force_n", "dt", "omega", "l1", "l2", "half_length_m",
+        "half_width_m", "pivot_force_n", "external_force_s", "mass_kg")],
+    align=True,
+)  # fmt: skip
+
+#: The estimator's state, updated in place: ``anchor`` (2, 3) per foot the world point of
+#: its sole that stays on the floor [m]; ``point`` (2, 2) that point in its sole's axes,
+#: from the sole's center [m]; ``obs`` (O_SIZE,) the observer's state (the ``O_*``
+#: slots); ``was`` (2,) per foot whether it was anchored on the last tick (a flag).
+STATE_DTYPE = np.dtype(
+    [("anchor", np.float64, (2, 3)), ("point", np.float64, (2, 2)),
+     ("obs", np.float64, (O_SIZE,)), ("was", np.uint8, (2,))],
+    align=True,
+)  # fmt: skip
+
+#: The outputs, written in place (the arrays of
+#: :class:`~ezr.control.estimator.Estimate`, which gives each one's unit and shape);
+#: ``contact`` (2,) is a flag.
+ESTIMATE_DTYPE = np.dtype(
+    [("normal_force", np.float64, (2,)), ("pelvis", np.float64, (3,)),
+     ("sole", np.float64, (2, 3)), ("com_kinematic", np.float64, (3,)),
+     ("foot_cop", np.float64, (2, 2)), ("zmp", np.float64, (2,)),
+     ("ankle_axes", np.float64, (2, 2, 2)), ("sole_tilt", np.float64, (2, 2)),
+     ("sole_yaw", np.float64, (2,)), ("com", np.float64, (3,)), ("com_vel", np.float64, (2,)),
+     ("dcm", np.float64, (2,)), ("contact", np.uint8, (2,))],
+    align=True,
+)  # fmt: skip
+
+
+def new_group(dtype: np.dtype[Any], **values: Any) -> NDArray[np.void]:
+    """A zeroed one-element record array of ``dtype``, the given fields set."""
+    group = np.zeros(1, dtype)
+    for name, value in values.items():
+        group[name][0] = value
+    return group
+
+
+def field_views(group: NDArray[np.void]) -> dict[str, NDArray[Any]]:
+    """Writable views of a group's array fields by name (``uint8`` flags as ``bool``).
+
+    Scalar fields are left out: ``group["name"][0]`` reads one (a copy).
     """
-
-    ft_force: _FloatArray
-    ft_torque: _FloatArray
-    imu_accel: _FloatArray
-    offset_acc: _FloatArray
-
-
-class EstimatorModel(NamedTuple):
-    """The model's indices and the estimator's constants.
-
-    Attributes:
-        sole_sites: (2,) the sole center sites.
-        ft_sites: (2,) the F/T sensor sites.
-        foot_bodies: (2,) the feet's bodies (below the sensors).
-        pelvis_body: the pelvis body (carries the IMU).
-        ankle_joints: (2, 2) per foot the ankle (roll, pitch) joints.
-        foot_mass: (2,) the feet's mass below the sensors [kg].
-        gravity: g [m/s²].
-        contact_force_n: the normal force above which a foot is in contact [N].
-        dt: the control period [s].
-        omega: the pendulum's ω [1/s].
-        l1: the observer's position gain [1/s].
-        l2: its velocity gain [1/s²].
-        half_length_m: the soles' half length [m].
-        half_width_m: their half width [m].
-        pivot_force_n: the load above which a foot's anchor moves to its CoP [N].
-        external_force_s: the external force estimate's time constant (0: the
-            accelerometer alone) [s].
-        mass_kg: the robot's mass [kg].
-    """
-
-    sole_sites: _IntArray
-    ft_sites: _IntArray
-    foot_bodies: _IntArray
-    pelvis_body: int
-    ankle_joints: _IntArray
-    foot_mass: _FloatArray
-    gravity: float
-    contact_force_n: float
-    dt: float
-    omega: float
-    l1: float
-    l2: float
-    half_length_m: float
-    half_width_m: float
-    pivot_force_n: float
-    external_force_s: float
-    mass_kg: float
-
-
-class EstimatorState(NamedTuple):
-    """The estimator's state, updated in place.
-
-    Attributes:
-        anchor: (2, 3) per foot the world point of its sole that stays on the floor [m].
-        point: (2, 2) that point in its sole's axes, from the sole's center [m].
-        was: (2,) per foot whether it was anchored on the last tick.
-        obs: (O_SIZE,) the observer's state (the ``O_*`` slots).
-    """
-
-    anchor: _FloatArray
-    point: _FloatArray
-    was: _BoolArray
-    obs: _FloatArray
-
-
-class EstimateArrays(NamedTuple):
-    """The outputs (:class:`~ezr.control.estimator.Estimate`'s arrays), written in place."""
-
-    contact: _BoolArray
-    normal_force: _FloatArray
-    pelvis: _FloatArray
-    sole: _FloatArray
-    com_kinematic: _FloatArray
-    foot_cop: _FloatArray
-    zmp: _FloatArray
-    ankle_axes: _FloatArray
-    sole_tilt: _FloatArray
-    sole_yaw: _FloatArray
-    com: _FloatArray
-    com_vel: _FloatArray
-    dcm: _FloatArray
+    views: dict[str, NDArray[Any]] = {}
+    names = group.dtype.names or ()
+    for name in names:
+        view = group[name][0]
+        if isinstance(view, np.ndarray):
+            views[name] = view.view(np.bool_) if view.dtype == np.uint8 else view
+    return views

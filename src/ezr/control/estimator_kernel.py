@@ -4,7 +4,8 @@ One 1 ms tick is a few hundred scalar operations on 2- and 3-vectors; written as
 calls each costs a microsecond of interpreter and array overhead. :func:`estimate` does
 the same arithmetic in scalar loops under numba; MuJoCo's forward kinematics of the
 controller's model stays outside. Its inputs come in the named groups of
-:mod:`ezr.control.estimator_groups`.
+:mod:`ezr.control.estimator_groups` (one-element record arrays; the helpers take their
+records, ``group[0]``, and read fields by name).
 
 Index conventions: foot 0 is the left, 1 the right.
 """
@@ -12,27 +13,25 @@ Index conventions: foot 0 is the left, 1 the right.
 from __future__ import annotations
 
 import math
+from typing import TypeAlias
 
 import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from ezr.control.estimator_groups import (
-    O_C,
-    O_EXT,
-    O_STARTED,
-    O_V,
-    EstimateArrays,
-    EstimatorModel,
-    EstimatorState,
-    Posture,
-    Sensors,
-)
+from ezr.control.estimator_groups import O_C, O_EXT, O_STARTED, O_V, Posture
 
 __all__ = ["estimate"]
 
 _FloatArray = NDArray[np.float64]
 _BoolArray = NDArray[np.bool_]
+_Group = NDArray[np.void]
+#: A group's record (``group[0]``): :data:`~ezr.control.estimator_groups.SENSORS_DTYPE`,
+#: ``MODEL_DTYPE``, ``STATE_DTYPE`` or ``ESTIMATE_DTYPE``.
+Sensors: TypeAlias = np.record
+EstimatorModel: TypeAlias = np.record
+EstimatorState: TypeAlias = np.record
+EstimateArrays: TypeAlias = np.record
 
 
 @numba.njit(cache=True)
@@ -316,18 +315,37 @@ def _observe(
 
 @numba.njit(cache=True)
 def estimate(
-    posture: Posture,
-    sensors: Sensors,
-    model: EstimatorModel,
-    state: EstimatorState,
-    out: EstimateArrays,
+    site_xpos: _FloatArray,
+    site_xmat: _FloatArray,
+    subtree_com: _FloatArray,
+    xaxis: _FloatArray,
+    xmat: _FloatArray,
+    sensors_group: _Group,
+    model_group: _Group,
+    state_group: _Group,
+    out_group: _Group,
 ) -> None:  # pragma: no cover - compiled
     """One estimator update from the posture (pelvis at the origin) and the F/T wrenches.
 
-    ``state`` is updated; ``out`` gets the estimate
-    (:class:`~ezr.control.estimator.Estimate`). The steps are the module docstring's of
-    :mod:`ezr.control.estimator`: contact, leg odometry, ZMP, observer.
+    Args:
+        site_xpos: (nsite, 3) the posture's site positions, the
+            :class:`~ezr.control.estimator_groups.Posture`'s fields (MjData's arrays) [m].
+        site_xmat: (nsite, 9) its site orientations.
+        subtree_com: (nbody, 3) its subtree CoMs [m].
+        xaxis: (njnt, 3) its joint axes.
+        xmat: (nbody, 9) its body orientations.
+        sensors_group: (1,) the tick's sensors (``SENSORS_DTYPE``).
+        model_group: (1,) the model (``MODEL_DTYPE``).
+        state_group: (1,) the state (``STATE_DTYPE``), updated.
+        out_group: (1,) gets the estimate (``ESTIMATE_DTYPE``,
+            :class:`~ezr.control.estimator.Estimate`).
+
+    The steps are the module docstring's of :mod:`ezr.control.estimator`: contact, leg
+    odometry, ZMP, observer.
     """
+    posture = Posture(site_xpos, site_xmat, subtree_com, xaxis, xmat)
+    sensors, model = sensors_group[0], model_group[0]
+    state, out = state_group[0], out_group[0]
     accel = _imu_acceleration(posture, sensors, model.pelvis_body)
     f_floor, tau_floor, fz = _floor_wrenches(posture, sensors, model)
     loaded = np.empty(2, dtype=np.bool_)
