@@ -21,11 +21,10 @@ from ezr.control.estimator_groups import (
     MODEL_DTYPE,
     SENSORS_DTYPE,
     STATE_DTYPE,
-    field_views,
-    new_group,
 )
 from ezr.control.estimator_kernel import estimate
 from ezr.control.feedback_kernel import DampingGains, FeedbackGains
+from ezr.control.groups import field_views, new_group
 from ezr.control.plan_arrays import PlanArrays
 from ezr.control.records import SensorRecord
 from ezr.control.step_kernel import StepGains
@@ -691,18 +690,19 @@ def _pushed_step(
     left = np.tile([0.0, 0.08, 0.0], (n, 1))
     right = np.tile([0.0, -0.08, 0.0], (n, 1))
     soles = np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]])
-    gains = StepGains(omega, dt, 0.08, 0.02, 0.02, 0.5, 0.1, 0.005, float(ds_cap))
+    gains = StepGains(omega, dt, 0.08, 0.02, 0.02, 0.5, 0.1, 0.005, float(ds_cap)).group()
     state = np.zeros(T_SIZE)
     state[T_SUPPORT] = -1.0
-    out = [np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 3)), left.copy(), right.copy()]
+    plan = PlanArrays(zeros2, zeros2, zeros3, left, right).table()
+    table = plan.copy()
     feet = np.zeros((n, 2, 2))
     for k in range(n):
-        dcm = out[0][k - 1].copy() if k and shifted else np.zeros(2)
+        dcm = table["dcm"][k - 1].copy() if k and shifted else np.zeros(2)
         dcm[1] += 0.03 if 400 <= k < 600 else 0.0
-        step_adjust(k, int(support[k]), dcm, soles, PlanArrays(zeros2, zeros2, zeros3, left, right),
-                    timing, np.array([0.095, 0.045]), gains, state, PlanArrays(*out))  # fmt: skip
+        step_adjust(k, int(support[k]), dcm, soles, plan, timing, np.array([0.095, 0.045]),
+                    gains, state, table)  # fmt: skip
         feet[k] = state[T_FOOT : T_FOOT + 4].reshape(2, 2)
-    return feet, out
+    return feet, [table[name] for name in PlanArrays._fields]
 
 
 def test_step_adjustment_moves_the_foot_smoothly_and_keeps_the_plan_consistent() -> None:
@@ -822,7 +822,7 @@ def test_double_support_damping_scale_softens_foot_damping_only_in_double_suppor
                      np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]]), np.zeros(2),
                      np.tile(np.eye(2), (2, 1, 1)), np.zeros((2, 2)), np.zeros(2),
                      np.zeros((1, 2)), np.array([0.095, 0.045]),
-                     DampingGains(150.0, 0.2, 0.1, 0.001, scale, 15.0),
+                     DampingGains(150.0, 0.2, 0.1, 0.001, scale, 15.0).group(),
                      ankle, np.arange(4), ctrl, np.zeros((2, 2)))  # fmt: skip
         return ankle
 
@@ -856,8 +856,8 @@ def test_a_foot_in_the_air_is_turned_level_and_a_support_foot_is_not() -> None:
                      np.array([[0.0, 0.08, 0.0], [0.1, -0.08, 0.05]]), np.zeros(2),
                      np.tile(np.eye(2), (2, 1, 1)), tilt + np.array([[0.03, 0.0], [0.0, 0.0]]),
                      np.array([0.0, 0.08]), np.array([[0.0, 0.08]]), np.array([0.095, 0.045]),
-                     DampingGains(150.0, 0.2, 0.1, 0.001, 1.0, gain), ankle, np.arange(4), ctrl,
-                     np.zeros((2, 2)))  # fmt: skip
+                     DampingGains(150.0, 0.2, 0.1, 0.001, 1.0, gain).group(), ankle,
+                     np.arange(4), ctrl, np.zeros((2, 2)))  # fmt: skip
         return ctrl
 
     ankle = np.zeros((2, 2))
@@ -881,10 +881,11 @@ def test_the_landed_foot_is_let_down_no_faster_than_the_landing_speed() -> None:
         feet = np.array([[0.0, 0.08, 0.0]])
         gains = FeedbackGains(2.0, 0.0, 0.01, 0.0, 0.5, 0.01, 50.0, 0.001, 4.2, 0.02, speed)
         plan = PlanArrays(np.zeros((1, 2)), np.zeros((1, 2)), np.array([[0.0, 0.0, 0.55]]), feet,
-                          -feet)  # fmt: skip
+                          -feet).table()  # fmt: skip
         feedback(0, 0, np.zeros(2), np.zeros(3), np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]]),
-                 np.zeros(2), np.array([200.0, 200.0]), plan, np.array([0.095, 0.045]), gains,
-                 np.zeros(1), state, np.zeros(2), np.zeros(3), np.zeros((2, 3)))  # fmt: skip
+                 np.zeros(2), np.array([200.0, 200.0]), plan, np.array([0.095, 0.045]),
+                 gains.group(), np.zeros(1), state, np.zeros(2), np.zeros(3),
+                 np.zeros((2, 3)))  # fmt: skip
         return float(state[S_SWING_DZ])
 
     # The 2 mm landing clearance comes down as before (20 ms time constant, 0.1 m/s at

@@ -236,11 +236,11 @@ class DcmStabilizer:
             p.dcm_gain_per_s, p.dcm_integral_gain_per_s, p.max_com_offset_m,
             p.force_gain_m_per_ns, p.force_recovery_s, p.max_height_offset_m,
             p.swing_gain_per_s, self.dt, self.omega, _LANDING_S, p.landing_speed_mps,
-        )))  # fmt: skip
+        ))).group()  # fmt: skip
         self._damping_gains = DampingGains(*map(float, (
             p.ankle_damping_nms_per_rad, p.ankle_recovery_s, p.max_ankle_offset_rad, self.dt,
             p.double_support_damping_scale, p.swing_level_gain_per_s,
-        )))  # fmt: skip
+        ))).group()  # fmt: skip
 
     def _reset_step_adjustment(self, ref: Reference) -> None:
         """The footstep adjustment's timing, gains, zeroed state and unshifted plan."""
@@ -256,18 +256,16 @@ class DcmStabilizer:
         self._step_gains = StepGains(*map(float, (
             self.omega, self.dt, p.step_max_m, p.step_inward_limit_m,
             p.step_deadband_m, p.step_ankle_share, p.step_freeze_s, p.step_filter_s, ds_cap,
-        )))  # fmt: skip
+        ))).group()  # fmt: skip
         self.step_state = np.zeros(T_SIZE)  # step_kernel.T_*
         self.step_state[T_SUPPORT] = -1.0
-        self._plan = PlanArrays(self.dcm_ref, ref.zmp, ref.com, ref.foot_left, ref.foot_right)
+        plan = PlanArrays(self.dcm_ref, ref.zmp, ref.com, ref.foot_left, ref.foot_right)
+        self._plan = plan.table()
         # The plan as the footstep adjustments have shifted it, filled tick by tick.
-        self.plan_dcm = self.dcm_ref.copy()
-        self.plan_zmp = np.array(ref.zmp, dtype=float)
-        self.plan_com = np.array(ref.com, dtype=float)
-        self.plan_left = np.array(ref.foot_left, dtype=float)
-        self.plan_right = np.array(ref.foot_right, dtype=float)
-        self._shifted = PlanArrays(self.plan_dcm, self.plan_zmp, self.plan_com, self.plan_left,
-                                   self.plan_right)  # fmt: skip
+        self._shifted = plan.table()
+        shifted = self._shifted
+        self.plan_dcm, self.plan_zmp, self.plan_com = shifted["dcm"], shifted["zmp"], shifted["com"]
+        self.plan_left, self.plan_right = shifted["foot_left"], shifted["foot_right"]
 
     def log(self, n: int | None = None) -> dict[str, _FloatArray]:
         """The internal signals of the first ``n`` ticks (all when omitted), by name."""

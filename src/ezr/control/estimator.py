@@ -53,10 +53,9 @@ from ezr.control.estimator_groups import (
     MODEL_DTYPE,
     SENSORS_DTYPE,
     STATE_DTYPE,
-    field_views,
-    new_group,
 )
 from ezr.control.estimator_kernel import estimate
+from ezr.control.groups import field_views, new_group
 from ezr.control.records import SensorRecord
 
 if TYPE_CHECKING:

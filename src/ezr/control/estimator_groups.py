@@ -4,22 +4,20 @@
 (:data:`MODEL_DTYPE`), the state (:data:`STATE_DTYPE`), the outputs
 (:data:`ESTIMATE_DTYPE`, whose fields :class:`~ezr.control.estimator.Estimate`'s arrays
 view) and the sensors' buffer (:data:`SENSORS_DTYPE`, filled every tick); the posture
-(:class:`Posture`) is its MjData's arrays. A group is a numpy structured array of one
-element, read ``group[0].field`` in the kernels and ``group["field"][0]`` in Python:
-numba resolves its type in one step on each call, where a namedtuple of the same fields
-costs one per field (a 43-field call 9 µs, the record arrays under 1 µs). Flags are
-``uint8`` fields (numba's records hold no ``bool`` arrays), viewed as ``bool`` in Python.
+(:class:`Posture`) is its MjData's arrays. Each group is a one-element record array
+(:mod:`ezr.control.groups` says why); flags are ``uint8`` fields (numba's records hold
+no ``bool`` arrays), viewed as ``bool`` in Python.
 """
 
 from __future__ import annotations
 
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
 __all__ = ["ESTIMATE_DTYPE", "MODEL_DTYPE", "O_C", "O_EXT", "O_SIZE", "O_STARTED", "O_V",
-           "SENSORS_DTYPE", "STATE_DTYPE", "Posture", "field_views", "new_group"]  # fmt: skip
+           "SENSORS_DTYPE", "STATE_DTYPE", "Posture"]  # fmt: skip
 
 _FloatArray = NDArray[np.float64]
 
@@ -105,25 +103,3 @@ ESTIMATE_DTYPE = np.dtype(
      ("dcm", np.float64, (2,)), ("contact", np.uint8, (2,))],
     align=True,
 )  # fmt: skip
-
-
-def new_group(dtype: np.dtype[Any], **values: Any) -> NDArray[np.void]:
-    """A zeroed one-element record array of ``dtype``, the given fields set."""
-    group = np.zeros(1, dtype)
-    for name, value in values.items():
-        group[name][0] = value
-    return group
-
-
-def field_views(group: NDArray[np.void]) -> dict[str, NDArray[Any]]:
-    """Writable views of a group's array fields by name (``uint8`` flags as ``bool``).
-
-    Scalar fields are left out: ``group["name"][0]`` reads one (a copy).
-    """
-    views: dict[str, NDArray[Any]] = {}
-    names = group.dtype.names or ()
-    for name in names:
-        view = group[name][0]
-        if isinstance(view, np.ndarray):
-            views[name] = view.view(np.bool_) if view.dtype == np.uint8 else view
-    return views

@@ -15,7 +15,8 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from ezr.control.plan_arrays import PlanArrays
+from ezr.control.groups import float_group
+from ezr.control.plan_arrays import PlanArrays, plan_views
 from ezr.planning.support_polygon import clamp, in_sole
 
 __all__ = ["S_DELTA_C", "S_DELTA_V", "S_INTEGRAL", "S_SIZE", "S_SWING_DZ", "S_SWING_FOOT",
@@ -60,6 +61,10 @@ class FeedbackGains(NamedTuple):
     landing_s: float
     landing_speed_mps: float
 
+    def group(self) -> NDArray[np.void]:
+        """The gains as the kernels take them: a one-element record array."""
+        return float_group(self)
+
 
 class DampingGains(NamedTuple):
     """Foot damping's gains and limits.
@@ -79,6 +84,10 @@ class DampingGains(NamedTuple):
     dt: float
     double_support_scale: float
     level_gain: float
+
+    def group(self) -> NDArray[np.void]:
+        """The gains as the kernels take them: a one-element record array."""
+        return float_group(self)
 
 
 @numba.njit(cache=True)
@@ -194,9 +203,9 @@ def feedback(
     sole_est: _FloatArray,
     sole_yaw: _FloatArray,
     normal_force: _FloatArray,
-    plan: PlanArrays,
+    plan_table: NDArray[np.void],
     shrunk: _FloatArray,
-    gains: FeedbackGains,
+    gains_group: NDArray[np.void],
     clearance: _FloatArray,
     state: _FloatArray,
     desired: _FloatArray,
@@ -205,12 +214,17 @@ def feedback(
 ) -> None:  # pragma: no cover - compiled
     """DCM feedback, the CoM correction and the foot heights of tick ``k``.
 
+    ``plan_table`` is the plan (:meth:`~ezr.control.plan_arrays.PlanArrays.table`),
+    ``gains_group`` the gains (:meth:`FeedbackGains.group`).
+
     The corrected ZMP is clamped to the support soles at their estimated centers
     (``sole_est``) and headings (``sole_yaw``); ``clearance`` is the landing clearance
     per tick [m]. ``state`` (the ``S_*`` slots) is updated; outputs: ``desired`` (the
     corrected ZMP), ``com_cmd`` (the commanded CoM) and ``soles`` (the commanded sole
     centers, left and right).
     """
+    plan = plan_views(plan_table)
+    gains = gains_group[0]
     centers = sole_est[:, :2]
     _corrected_zmp(k, support, dcm, centers, sole_yaw, plan, shrunk, gains, state, desired)
     _com_correction(k, com_est, plan, gains, state, desired)
@@ -241,7 +255,7 @@ def foot_damping(
     desired: _FloatArray,
     zmp_ref: _FloatArray,
     shrunk: _FloatArray,
-    gains: DampingGains,
+    gains_group: NDArray[np.void],
     ankle: _FloatArray,
     ankle_col: NDArray[np.int64],
     ctrl: _FloatArray,
@@ -256,8 +270,10 @@ def foot_damping(
     turns with it, and the swing foot would land on its own edge. Any other foot (with
     a levelling gain of 0, one in the air too) lets its offset decay, ``δθ̇ = -δθ / T``.
     In double support each foot's share of the ZMP correction is kept inside its sole,
-    turned by its heading (``sole_yaw``).
+    turned by its heading (``sole_yaw``). ``gains_group`` is the gains
+    (:meth:`DampingGains.group`).
     """
+    gains = gains_group[0]
     damping, t_rec, max_a, dt = gains.damping, gains.recovery_s, gains.max_offset_rad, gains.dt
     ds_scale, k_level = gains.double_support_scale, gains.level_gain
     for i in range(2):

@@ -15,7 +15,8 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from ezr.control.plan_arrays import PlanArrays
+from ezr.control.groups import float_group
+from ezr.control.plan_arrays import PlanArrays, plan_views
 
 __all__ = ["P_ELAPSED", "P_END_SHARE", "P_LENGTH", "P_NEXT_DS", "T_FOOT", "T_SIZE",
            "T_SUPPORT", "StepGains", "dcm_share", "step_adjust"]  # fmt: skip
@@ -59,6 +60,10 @@ class StepGains(NamedTuple):
     freeze_s: float
     filter_s: float
     ds_cap_s: float
+
+    def group(self) -> NDArray[np.void]:
+        """The gains as the kernels take them: a one-element record array."""
+        return float_group(self)
 
 
 @numba.njit(cache=True)
@@ -201,19 +206,23 @@ def step_adjust(
     support: int,
     dcm: _FloatArray,
     sole_est: _FloatArray,
-    plan: PlanArrays,
+    plan_table: NDArray[np.void],
     timing: _FloatArray,
     shrunk: _FloatArray,
-    gains: StepGains,
+    gains_group: NDArray[np.void],
     state: _FloatArray,
-    out: PlanArrays,
+    out_table: NDArray[np.void],
 ) -> None:  # pragma: no cover - compiled
     """Footstep adjustment: move the landing foot by what the ankles cannot absorb.
 
     ``state`` (the ``T_*`` slots) is updated; row ``k`` of ``out``'s arrays gets
     ``plan`` shifted by the adjustments so far (see :mod:`ezr.control.dcm`); ``timing``
-    is the phase timing table (the ``P_*`` columns).
+    is the phase timing table (the ``P_*`` columns). ``plan_table`` and ``out_table`` are
+    plan tables (:meth:`~ezr.control.plan_arrays.PlanArrays.table`), ``gains_group`` the
+    gains (:meth:`StepGains.group`).
     """
+    plan, out = plan_views(plan_table), plan_views(out_table)
+    gains = gains_group[0]
     elapsed, length = timing[k, P_ELAPSED], timing[k, P_LENGTH]
     if support != int(state[T_SUPPORT]):  # a phase begins
         _begin_phase(support, state)
