@@ -178,7 +178,7 @@ def _solve_series(
     return q_out, iters, sole, -1, _STATUS_OK, 0.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _newton(
     ws: tuple[_FloatArray, ...],
     out: tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray, _FloatArray],
@@ -223,7 +223,7 @@ def _newton(
     return _STATUS_NO_CONVERGENCE, max_iter, err
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _check_solution(
     q: _FloatArray, jac: _FloatArray, scratch: _FloatArray, inv: _FloatArray, min_knee: float,
     max_cond: float,

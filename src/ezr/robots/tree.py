@@ -99,7 +99,7 @@ def _forward_into(
     _subtree_masses(parent, mass, ipos, xpos, xmat, sub_m, sub_mc)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _place_body(
     b: int,
     p: int,
@@ -127,7 +127,7 @@ def _place_body(
             )
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _turn_about_joint(
     b: int,
     angle: float,
@@ -176,7 +176,7 @@ def _turn_about_joint(
             xmat[b, i, c] = rj[i, 0] * rot[0, c] + rj[i, 1] * rot[1, c] + rj[i, 2] * rot[2, c]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _subtree_masses(
     parent: NDArray[np.int64],
     mass: _FloatArray,
