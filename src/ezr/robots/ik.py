@@ -42,6 +42,7 @@ from ezr.robots.ik_kernel import (
     _residual_jacobian,
     _solve_sample,
     _solve_series,
+    sample_settings,
 )
 from ezr.robots.ik_protocol import IKResult, level_quats
 from ezr.robots.tree import KinematicTree, _kinematics, kinematic_tree
@@ -113,7 +114,10 @@ class CoMIK:
             self.q_stand = model.key_qpos[key, 7:].copy()
         else:
             self.q_stand = expand_heuristic([0.0, -0.4, -0.4, 0.0, -0.4, -0.4])
-        self._sample_target = np.zeros((1, 6))
+        self._sample = sample_settings(self.tol_m, self.max_iter, self.max_step_rad,
+                                       self.min_knee_rad, self.max_cond, self._hmap)  # fmt: skip
+        self._sample_target = self._sample["target"][0]
+        self._tree_group = self._tree.group()
 
     # ---------------------------------------------------------------- kinematics
     def fk(self, q13: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
@@ -322,10 +326,8 @@ class CoMIK:
             KinematicsError: the target is unreachable or singular.
         """
         q, base, status, err = _solve_sample(
-            com, foot_left, foot_right, q_guess, self._sample_target, self.tol_m,
-            self.max_iter, self.max_step_rad, self.min_knee_rad, self.max_cond, self._hmap,
-            self._tree,
-        )  # fmt: skip
+            com, foot_left, foot_right, q_guess, self._sample, self._tree_group
+        )
         if status != _STATUS_OK:
             raise self._failure("the single solve", self._sample_target[0], status, err)
         return q, base

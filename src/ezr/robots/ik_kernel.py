@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ezr.robots.small_linalg import inverse_into, norm1
-from ezr.robots.tree import KinematicTree, _kinematics_into, _workspace
+from ezr.robots.tree import KinematicTree, _kinematics_into, _workspace, tree_views
 
 _FloatArray = NDArray[np.float64]
 
@@ -20,6 +20,37 @@ _L_HIP_YAW, _L_HIP_ROLL, _L_HIP_PITCH, _L_KNEE, _L_ANKLE_PITCH, _L_ANKLE_ROLL = 
 _WAIST_YAW = 12
 #: The six free joints ``Q`` of the heuristic (17), as indices into the 13.
 _FREE = (_R_HIP_ROLL, _R_HIP_PITCH, _R_ANKLE_PITCH, _L_HIP_ROLL, _L_HIP_PITCH, _L_ANKLE_PITCH)
+
+#: The online solve's settings and scratch (:func:`_solve_sample`), one record: ``tol``
+#: the residual tolerance [m]; ``max_iter`` the most Newton-Raphson iterations;
+#: ``max_step`` the largest step of any joint [rad]; ``min_knee`` the least knee bend
+#: [rad]; ``max_cond`` the largest condition number of the Jacobian; ``hmap`` (13, 6) the
+#: heuristic map from ``Q`` to the 13 joints; ``target`` (1, 6) scratch for
+#: ``P = [P_CR, P_LR]`` [m].
+SAMPLE_DTYPE = np.dtype(
+    [("tol", np.float64), ("max_iter", np.int64), ("max_step", np.float64),
+     ("min_knee", np.float64), ("max_cond", np.float64), ("hmap", np.float64, (13, 6)),
+     ("target", np.float64, (1, 6))],
+    align=True,
+)  # fmt: skip
+
+
+def sample_settings(
+    tol: float,
+    max_iter: int,
+    max_step: float,
+    min_knee: float,
+    max_cond: float,
+    hmap: _FloatArray,
+) -> NDArray[np.void]:
+    """(1,) the online solve's settings, a record of :data:`SAMPLE_DTYPE` (its fields)."""
+    group = np.zeros(1, SAMPLE_DTYPE)
+    for name, value in (("tol", tol), ("max_iter", max_iter), ("max_step", max_step),
+                        ("min_knee", min_knee), ("max_cond", max_cond),
+                        ("hmap", hmap)):  # fmt: skip
+        group[name] = value
+    return group
+
 
 _STATUS_OK = 0
 _STATUS_NO_CONVERGENCE = 1
@@ -243,20 +274,18 @@ def _solve_sample(
     foot_left: _FloatArray,
     foot_right: _FloatArray,
     q_guess: _FloatArray,
-    target: _FloatArray,
-    tol: float,
-    max_iter: int,
-    max_step: float,
-    min_knee: float,
-    max_cond: float,
-    hmap: _FloatArray,
-    tree: KinematicTree,
+    settings_group: NDArray[np.void],
+    tree_group: NDArray[np.void],
 ) -> tuple[_FloatArray, _FloatArray, int, float]:
     """One sample of :func:`_solve_series` from world targets and 13 joint angles.
 
-    ``target`` (1, 6) is scratch for ``P = [P_CR, P_LR]``. Returns the 13 joint angles,
-    the pelvis position (world), the status code and the residual.
+    ``settings_group`` (1,) is the settings and scratch (:data:`SAMPLE_DTYPE`; its
+    ``target`` gets ``P``), ``tree_group`` the tree (:meth:`KinematicTree.group`). Returns
+    the 13 joint angles, the pelvis position (world), the status code and the residual.
     """
+    s = settings_group[0]
+    target = s.target
+    tree = tree_views(tree_group)
     for i in range(3):
         target[0, i] = com[i] - foot_right[i]
         target[0, 3 + i] = foot_left[i] - foot_right[i]
@@ -264,8 +293,8 @@ def _solve_sample(
     for i in range(6):
         q6[i] = q_guess[_FREE[i]]
     q_out, _, sole, _, status, err = _solve_series(
-        target, q6, np.zeros((0, 6)), tol, max_iter, max_step, min_knee, max_cond, False,
-        hmap, tree,
+        target, q6, np.zeros((0, 6)), s.tol, s.max_iter, s.max_step, s.min_knee, s.max_cond,
+        False, s.hmap, tree,
     )  # fmt: skip
     q13 = np.empty(13)
     _expand_into(q_out[0], q13)

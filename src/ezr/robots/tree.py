@@ -9,7 +9,7 @@ and their joint Jacobians. ``tests/test_ik.py`` checks them against MuJoCo's
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numba
 import numpy as np
@@ -20,7 +20,7 @@ from ezr.errors import KinematicsError
 if TYPE_CHECKING:
     import mujoco
 
-__all__ = ["KinematicTree", "kinematic_tree"]
+__all__ = ["KinematicTree", "kinematic_tree", "tree_views"]
 
 _FloatArray = NDArray[np.float64]
 _IntArray = NDArray[np.int64]
@@ -28,6 +28,10 @@ _IntArray = NDArray[np.int64]
 
 class KinematicTree(NamedTuple):
     """The arrays of :func:`kinematic_tree`, in the compiled functions' argument order.
+
+    A kernel called on every control tick takes it as one record (:meth:`group`, which
+    numba types in one step where this tuple costs a step per field) and reads it back
+    as this tuple (:func:`tree_views`).
 
     Attributes:
         parent: (nb,) each body's parent.
@@ -52,6 +56,31 @@ class KinematicTree(NamedTuple):
     ipos: _FloatArray
     site_body: _IntArray
     site_pos: _FloatArray
+
+    def group(self) -> NDArray[np.void]:
+        """The tree as a one-element record array whose fields are these arrays.
+
+        The record's fields have the arrays' shapes, (nb, ·): a tree of another body count
+        is another type to numba (compiled, and cached, once for each).
+        """
+        arrays = self._asdict()
+        dtype = np.dtype([(name, a.dtype, a.shape) for name, a in arrays.items()], align=True)
+        group = np.zeros(1, dtype)
+        for name, a in arrays.items():
+            group[name][0] = a
+        return group
+
+
+@numba.njit(cache=True)
+def tree_views(group: Any) -> KinematicTree:  # pragma: no cover - compiled
+    """The tree of a :meth:`KinematicTree.group`, its fields viewed, in compiled code.
+
+    Args:
+        group: (1,) the tree's record array.
+    """
+    t = group[0]
+    return KinematicTree(t.parent, t.body_pos, t.body_rot, t.body_jnt, t.jnt_axis, t.jnt_pos,
+                         t.mass, t.ipos, t.site_body, t.site_pos)  # fmt: skip
 
 
 @numba.njit(cache=True)
