@@ -72,13 +72,12 @@ from ezr.control.feedback_kernel import (
     S_SIZE,
     DampingGains,
     FeedbackGains,
-    feedback,
-    foot_damping,
 )
 from ezr.control.phases import CLEARANCE_FULL_DS_S, landing_clearance, phase_timing, phases
 from ezr.control.plan_arrays import PlanArrays
 from ezr.control.records import Reference, SensorRecord
-from ezr.control.step_kernel import T_FOOT, T_SIZE, T_SUPPORT, StepGains, step_adjust
+from ezr.control.step_kernel import T_FOOT, T_SIZE, T_SUPPORT, StepGains
+from ezr.control.tick_kernel import adjust_and_feedback, damp_feet
 from ezr.errors import KinematicsError, SimulationError
 from ezr.params.loop import StabilizerParams
 from ezr.planning.support_polygon import clamp_to_feet
@@ -332,25 +331,23 @@ class DcmStabilizer:
 
         ``ctrl`` is the (nj,) planned joint targets of tick ``k`` in the reference's
         column order [rad]. Steps 2-5 and 7 are compiled (:mod:`ezr.control.step_kernel`,
-        :mod:`ezr.control.feedback_kernel`).
+        :mod:`ezr.control.feedback_kernel`), called in two kernels
+        (:mod:`ezr.control.tick_kernel`).
         """
         ref = self.ref
         est = self.estimator.update(record, self._com_offset_acc[k])
         support = int(ref.support[k])
         desired, com, soles, torque = self._desired, self._com, self._soles, self._torque
         plan_dcm, plan_zmp = self.plan_dcm, self.plan_zmp
-        if self.params.step_max_m > 0.0:
-            step_adjust(k, support, est.dcm, est.sole, self._plan, self._timing, self.shrunk,
-                        self._step_gains, self.step_state, self._shifted)  # fmt: skip
-        feedback(k, support, est.dcm, est.com, est.sole, est.sole_yaw, est.normal_force,
-                 self._shifted, self.shrunk, self._feedback_gains, self._clearance, self.state,
-                 desired, com, soles)  # fmt: skip
+        adjust_and_feedback(k, support, est.group, self._plan, self._timing, self.shrunk,
+                            self._step_gains, self.step_state, self._shifted,
+                            self._feedback_gains, self._clearance, self.state, desired, com,
+                            soles)  # fmt: skip
         q, base = self._solve(k, com, soles)
         self.q_last, self.base_last = q, base
         ctrl[:] = q
-        foot_damping(k, support, est.contact, est.normal_force, est.foot_cop, est.sole,
-                     est.sole_yaw, est.ankle_axes, est.sole_tilt, desired, plan_zmp, self.shrunk,
-                     self._damping_gains, self.ankle, self.ankle_col, ctrl, torque)  # fmt: skip
+        damp_feet(k, support, est.group, desired, plan_zmp, self.shrunk, self._damping_gains,
+                  self.ankle, self.ankle_col, ctrl, torque)  # fmt: skip
         if self._feedforward is not None:
             ctrl += self._feedforward[k]
 
