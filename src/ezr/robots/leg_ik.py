@@ -97,6 +97,7 @@ class LegIK:
         self._joint_col = np.array([hinges.index(n) for n in names])
         self._legs = np.array([hinges.index(n) for n in legs], dtype=np.int64)
         self._tree = kinematic_tree(model)
+        self._tree_group = self._tree.group()
         site_quat = model.site_quat[self.sites]
         if not np.allclose(site_quat, [1.0, 0.0, 0.0, 0.0]):
             raise KinematicsError("the sole sites must be aligned with their bodies (quat 1 0 0 0)")
@@ -190,7 +191,7 @@ class LegIK:
         try:
             p, q, iters, fail, err = solve_series(
                 targets, p0, q0, gp, gq, self._legs, self.tol_m, self.max_iter,
-                self.max_step, self._tree,
+                self.max_step, self._tree_group,
             )  # fmt: skip
         except np.linalg.LinAlgError:
             raise KinematicsError("the leg Jacobian is singular (a knee straight?)") from None

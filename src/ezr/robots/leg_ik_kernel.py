@@ -12,7 +12,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from ezr.robots.tree import KinematicTree, _forward_into
+from ezr.robots.tree import KinematicTree, _forward_into, tree_views
 
 _FloatArray = NDArray[np.float64]
 
@@ -186,16 +186,18 @@ def solve_series(
     tol: float,
     max_iter: int,
     max_step: float,
-    tree: KinematicTree,
+    tree_group: NDArray[np.void],
 ) -> tuple[_FloatArray, _FloatArray, NDArray[np.int64], int, float]:
     """Newton-Raphson over a series of targets.
 
     Each sample starts from the previous solution, or from its row of the guesses when
-    they have one per sample.
+    they have one per sample. ``tree_group`` is the tree as one record
+    (:meth:`~ezr.robots.tree.KinematicTree.group`: called on every tick online).
 
     Returns pelvis positions (N, 3), hinges (N, nj), iterations (N,), the first sample
     that did not converge (-1 if none) and its residual.
     """
+    tree = tree_views(tree_group)
     n = targets.shape[0]
     p_out = np.empty((n, 3))
     q_out = np.empty((n, q_start.shape[0]))
