@@ -1,9 +1,10 @@
 """Named groups of kernel inputs as numpy record arrays, which numba dispatches cheaply.
 
 A compiled kernel called from Python pays for resolving its arguments' types on every
-call: an array or a record array in one step (~0.05-0.4 µs), a namedtuple one step per
-field (~0.2 µs each: a no-op kernel taking the estimator's 43 fields as namedtuples cost
-9 µs a call, as one-element record arrays under 1 µs). So the groups the Python side
+call: an array ~0.03 µs, a record array ~0.25 µs, a namedtuple ~0.2 µs per field (a
+no-op kernel taking the estimator's 43 fields as namedtuples cost 9.1 µs a call, as
+positional arguments 3.2 µs, as five MjData arrays and four record arrays 1.2 µs, on
+the development machine). So the groups the Python side
 passes on every tick are structured arrays: one element, a record dtype whose fields are
 the group's named scalars and fixed-size sub-arrays, read ``group[0].field`` in the
 kernels and ``group["field"][0]`` (a writable view for an array field) in Python. The
