@@ -17,14 +17,14 @@ from hypothesis import strategies as st
 import ezr.control
 from ezr.control.dcm import DcmStabilizer, clamp_to_feet
 from ezr.control.estimator_groups import (
-    EstimateArrays,
-    EstimatorModel,
-    EstimatorState,
-    Posture,
-    Sensors,
+    ESTIMATE_DTYPE,
+    MODEL_DTYPE,
+    SENSORS_DTYPE,
+    STATE_DTYPE,
 )
 from ezr.control.estimator_kernel import estimate
 from ezr.control.feedback_kernel import DampingGains, FeedbackGains
+from ezr.control.groups import field_views, new_group
 from ezr.control.plan_arrays import PlanArrays
 from ezr.control.records import SensorRecord
 from ezr.control.step_kernel import StepGains
@@ -71,7 +71,7 @@ def test_estimator_recovers_com_and_dcm_against_ground_truth(dcm_run) -> None:  
     assert np.max(np.abs(est[:, 2] - dcm_run.com[:, 2])) < 0.006
 
 
-def _estimator_model(**values: float) -> EstimatorModel:
+def _estimator_model(**values: float) -> np.ndarray:  # type: ignore[type-arg]
     """The estimator kernel's model for the synthetic postures of :func:`_odometry_tick`.
 
     Soles at sites 0, 1, F/T sensors at 2, 3, massless feet, a 40 kg robot; ``values``
@@ -80,7 +80,8 @@ def _estimator_model(**values: float) -> EstimatorModel:
     constants = {"gravity": 9.81, "contact_force_n": 20.0, "dt": 0.001, "omega": 4.1,
                  "l1": 100.0, "l2": 1000.0, "half_length_m": 0.11, "half_width_m": 0.065,
                  "pivot_force_n": 200.0, "external_force_s": 0.0, "mass_kg": 40.0}  # fmt: skip
-    return EstimatorModel(
+    return new_group(
+        MODEL_DTYPE,
         sole_sites=np.array([0, 1]),
         ft_sites=np.array([2, 3]),
         foot_bodies=np.array([0, 1]),
@@ -99,7 +100,7 @@ def _odometry_tick(
     cop: np.ndarray | None = None,  # type: ignore[type-arg]
     shear: np.ndarray | None = None,  # type: ignore[type-arg]
     imu_accel: np.ndarray | None = None,  # type: ignore[type-arg]
-    model: EstimatorModel | None = None,
+    model: np.ndarray | None = None,  # type: ignore[type-arg]
     out: dict | None = None,  # type: ignore[type-arg]
 ) -> np.ndarray:  # type: ignore[type-arg]
     """One call of the estimator's kernel on a synthetic posture; returns the pelvis.
@@ -125,19 +126,18 @@ def _odometry_tick(
     ft_torque = -np.cross(where - ft_pos, floor_force)
     state.setdefault("point", np.zeros((2, 2)))
     out = {} if out is None else out
-    out |= {name: np.zeros(shape) for name, shape in (
-        ("normal_force", 2), ("pelvis", 3), ("sole", (2, 3)), ("com_kinematic", 3),
-        ("foot_cop", (2, 2)), ("zmp", 2), ("ankle_axes", (2, 2, 2)), ("sole_tilt", (2, 2)),
-        ("sole_yaw", 2), ("com", 3), ("com_vel", 2), ("dcm", 2))}  # fmt: skip
-    posture = Posture(site_xpos, site_xmat, subtree_com, np.zeros((4, 3)),
-                      np.tile(np.eye(3).ravel(), (4, 1)))  # fmt: skip
-    sensors = Sensors(ft_force, ft_torque, np.zeros(3) if imu_accel is None else imu_accel,
-                      np.zeros(2))  # fmt: skip
-    arrays = EstimateArrays(
-        np.ones(2, dtype=bool), *(out[name] for name in EstimateArrays._fields[1:])
+    sensors = new_group(SENSORS_DTYPE, ft_force=ft_force, ft_torque=ft_torque,
+                        imu_accel=np.zeros(3) if imu_accel is None else imu_accel)  # fmt: skip
+    arrays = new_group(ESTIMATE_DTYPE, contact=True)
+    kept = new_group(
+        STATE_DTYPE, **{name: state[name] for name in ("anchor", "point", "was", "obs")}
     )
-    kept = EstimatorState(state["anchor"], state["point"], state["was"], state["obs"])
-    estimate(posture, sensors, _estimator_model() if model is None else model, kept, arrays)
+    estimate(site_xpos, site_xmat, subtree_com, np.zeros((4, 3)),
+             np.tile(np.eye(3).ravel(), (4, 1)), sensors,
+             _estimator_model() if model is None else model, kept, arrays)  # fmt: skip
+    for name, view in field_views(kept).items():  # the state, kept in the caller's arrays
+        state[name][...] = view
+    out |= {name: view for name, view in field_views(arrays).items() if name != "contact"}
     return out["pelvis"]
 
 
@@ -690,18 +690,19 @@ def _pushed_step(
     left = np.tile([0.0, 0.08, 0.0], (n, 1))
     right = np.tile([0.0, -0.08, 0.0], (n, 1))
     soles = np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]])
-    gains = StepGains(omega, dt, 0.08, 0.02, 0.02, 0.5, 0.1, 0.005, float(ds_cap))
+    gains = StepGains(omega, dt, 0.08, 0.02, 0.02, 0.5, 0.1, 0.005, float(ds_cap)).group()
     state = np.zeros(T_SIZE)
     state[T_SUPPORT] = -1.0
-    out = [np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 3)), left.copy(), right.copy()]
+    plan = PlanArrays(zeros2, zeros2, zeros3, left, right).table()
+    table = plan.copy()
     feet = np.zeros((n, 2, 2))
     for k in range(n):
-        dcm = out[0][k - 1].copy() if k and shifted else np.zeros(2)
+        dcm = table["dcm"][k - 1].copy() if k and shifted else np.zeros(2)
         dcm[1] += 0.03 if 400 <= k < 600 else 0.0
-        step_adjust(k, int(support[k]), dcm, soles, PlanArrays(zeros2, zeros2, zeros3, left, right),
-                    timing, np.array([0.095, 0.045]), gains, state, PlanArrays(*out))  # fmt: skip
+        step_adjust(k, int(support[k]), dcm, soles, plan, timing, np.array([0.095, 0.045]),
+                    gains, state, table)  # fmt: skip
         feet[k] = state[T_FOOT : T_FOOT + 4].reshape(2, 2)
-    return feet, out
+    return feet, [table[name] for name in PlanArrays._fields]
 
 
 def test_step_adjustment_moves_the_foot_smoothly_and_keeps_the_plan_consistent() -> None:
@@ -821,7 +822,7 @@ def test_double_support_damping_scale_softens_foot_damping_only_in_double_suppor
                      np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]]), np.zeros(2),
                      np.tile(np.eye(2), (2, 1, 1)), np.zeros((2, 2)), np.zeros(2),
                      np.zeros((1, 2)), np.array([0.095, 0.045]),
-                     DampingGains(150.0, 0.2, 0.1, 0.001, scale, 15.0),
+                     DampingGains(150.0, 0.2, 0.1, 0.001, scale, 15.0).group(),
                      ankle, np.arange(4), ctrl, np.zeros((2, 2)))  # fmt: skip
         return ankle
 
@@ -840,16 +841,11 @@ def test_a_foot_in_the_air_is_turned_level_and_a_support_foot_is_not() -> None:
                      [0.0, np.sin(0.05), np.cos(0.05)]])  # fmt: skip
     xmat = np.tile(np.eye(3).ravel(), (4, 1))
     xmat[1] = roll.ravel()
-    tilt = np.zeros((2, 2))
-    state = {"anchor": np.zeros((2, 3)), "was": np.ones(2, dtype=bool), "obs": np.zeros(7)}
-    outs = [np.zeros(s) for s in (2, 3, (2, 3), 3, (2, 2), 2, (2, 2, 2))]
-    outs = [np.zeros(s) for s in (2, 3, (2, 3), 3, (2, 2), 2, (2, 2, 2))]
-    estimate(Posture(np.zeros((4, 3)), xmat, np.zeros((3, 3)), np.zeros((4, 3)), xmat),
-             Sensors(np.zeros((2, 3)), np.zeros((2, 3)), np.zeros(3), np.zeros(2)),
-             _estimator_model(), EstimatorState(state["anchor"], np.zeros((2, 2)), state["was"],
-                                                state["obs"]),
-             EstimateArrays(np.ones(2, dtype=bool), *outs, tilt, np.zeros(2), np.zeros(3),
-                            np.zeros(2), np.zeros(2)))  # fmt: skip
+    out = new_group(ESTIMATE_DTYPE, contact=True)
+    estimate(np.zeros((4, 3)), xmat, np.zeros((3, 3)), np.zeros((4, 3)), xmat,
+             new_group(SENSORS_DTYPE), _estimator_model(), new_group(STATE_DTYPE, was=True),
+             out)  # fmt: skip
+    tilt = out["sole_tilt"][0]
     np.testing.assert_allclose(tilt, [[0.0, 0.0], [0.05, 0.0]], atol=1e-12)
 
     def tick(gain: float, ankle: np.ndarray) -> np.ndarray:
@@ -860,8 +856,8 @@ def test_a_foot_in_the_air_is_turned_level_and_a_support_foot_is_not() -> None:
                      np.array([[0.0, 0.08, 0.0], [0.1, -0.08, 0.05]]), np.zeros(2),
                      np.tile(np.eye(2), (2, 1, 1)), tilt + np.array([[0.03, 0.0], [0.0, 0.0]]),
                      np.array([0.0, 0.08]), np.array([[0.0, 0.08]]), np.array([0.095, 0.045]),
-                     DampingGains(150.0, 0.2, 0.1, 0.001, 1.0, gain), ankle, np.arange(4), ctrl,
-                     np.zeros((2, 2)))  # fmt: skip
+                     DampingGains(150.0, 0.2, 0.1, 0.001, 1.0, gain).group(), ankle,
+                     np.arange(4), ctrl, np.zeros((2, 2)))  # fmt: skip
         return ctrl
 
     ankle = np.zeros((2, 2))
@@ -885,10 +881,11 @@ def test_the_landed_foot_is_let_down_no_faster_than_the_landing_speed() -> None:
         feet = np.array([[0.0, 0.08, 0.0]])
         gains = FeedbackGains(2.0, 0.0, 0.01, 0.0, 0.5, 0.01, 50.0, 0.001, 4.2, 0.02, speed)
         plan = PlanArrays(np.zeros((1, 2)), np.zeros((1, 2)), np.array([[0.0, 0.0, 0.55]]), feet,
-                          -feet)  # fmt: skip
+                          -feet).table()  # fmt: skip
         feedback(0, 0, np.zeros(2), np.zeros(3), np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]]),
-                 np.zeros(2), np.array([200.0, 200.0]), plan, np.array([0.095, 0.045]), gains,
-                 np.zeros(1), state, np.zeros(2), np.zeros(3), np.zeros((2, 3)))  # fmt: skip
+                 np.zeros(2), np.array([200.0, 200.0]), plan, np.array([0.095, 0.045]),
+                 gains.group(), np.zeros(1), state, np.zeros(2), np.zeros(3),
+                 np.zeros((2, 3)))  # fmt: skip
         return float(state[S_SWING_DZ])
 
     # The 2 mm landing clearance comes down as before (20 ms time constant, 0.1 m/s at

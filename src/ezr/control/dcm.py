@@ -72,13 +72,12 @@ from ezr.control.feedback_kernel import (
     S_SIZE,
     DampingGains,
     FeedbackGains,
-    feedback,
-    foot_damping,
 )
 from ezr.control.phases import CLEARANCE_FULL_DS_S, landing_clearance, phase_timing, phases
 from ezr.control.plan_arrays import PlanArrays
 from ezr.control.records import Reference, SensorRecord
-from ezr.control.step_kernel import T_FOOT, T_SIZE, T_SUPPORT, StepGains, step_adjust
+from ezr.control.step_kernel import T_FOOT, T_SIZE, T_SUPPORT, StepGains
+from ezr.control.tick_kernel import adjust_and_feedback, damp_feet
 from ezr.errors import KinematicsError, SimulationError
 from ezr.params.loop import StabilizerParams
 from ezr.planning.support_polygon import clamp_to_feet
@@ -236,11 +235,11 @@ class DcmStabilizer:
             p.dcm_gain_per_s, p.dcm_integral_gain_per_s, p.max_com_offset_m,
             p.force_gain_m_per_ns, p.force_recovery_s, p.max_height_offset_m,
             p.swing_gain_per_s, self.dt, self.omega, _LANDING_S, p.landing_speed_mps,
-        )))  # fmt: skip
+        ))).group()  # fmt: skip
         self._damping_gains = DampingGains(*map(float, (
             p.ankle_damping_nms_per_rad, p.ankle_recovery_s, p.max_ankle_offset_rad, self.dt,
             p.double_support_damping_scale, p.swing_level_gain_per_s,
-        )))  # fmt: skip
+        ))).group()  # fmt: skip
 
     def _reset_step_adjustment(self, ref: Reference) -> None:
         """The footstep adjustment's timing, gains, zeroed state and unshifted plan."""
@@ -256,18 +255,16 @@ class DcmStabilizer:
         self._step_gains = StepGains(*map(float, (
             self.omega, self.dt, p.step_max_m, p.step_inward_limit_m,
             p.step_deadband_m, p.step_ankle_share, p.step_freeze_s, p.step_filter_s, ds_cap,
-        )))  # fmt: skip
+        ))).group()  # fmt: skip
         self.step_state = np.zeros(T_SIZE)  # step_kernel.T_*
         self.step_state[T_SUPPORT] = -1.0
-        self._plan = PlanArrays(self.dcm_ref, ref.zmp, ref.com, ref.foot_left, ref.foot_right)
+        plan = PlanArrays(self.dcm_ref, ref.zmp, ref.com, ref.foot_left, ref.foot_right)
+        self._plan = plan.table()
         # The plan as the footstep adjustments have shifted it, filled tick by tick.
-        self.plan_dcm = self.dcm_ref.copy()
-        self.plan_zmp = np.array(ref.zmp, dtype=float)
-        self.plan_com = np.array(ref.com, dtype=float)
-        self.plan_left = np.array(ref.foot_left, dtype=float)
-        self.plan_right = np.array(ref.foot_right, dtype=float)
-        self._shifted = PlanArrays(self.plan_dcm, self.plan_zmp, self.plan_com, self.plan_left,
-                                   self.plan_right)  # fmt: skip
+        self._shifted = plan.table()
+        shifted = self._shifted
+        self.plan_dcm, self.plan_zmp, self.plan_com = shifted["dcm"], shifted["zmp"], shifted["com"]
+        self.plan_left, self.plan_right = shifted["foot_left"], shifted["foot_right"]
 
     def log(self, n: int | None = None) -> dict[str, _FloatArray]:
         """The internal signals of the first ``n`` ticks (all when omitted), by name."""
@@ -334,25 +331,23 @@ class DcmStabilizer:
 
         ``ctrl`` is the (nj,) planned joint targets of tick ``k`` in the reference's
         column order [rad]. Steps 2-5 and 7 are compiled (:mod:`ezr.control.step_kernel`,
-        :mod:`ezr.control.feedback_kernel`).
+        :mod:`ezr.control.feedback_kernel`), called in two kernels
+        (:mod:`ezr.control.tick_kernel`).
         """
         ref = self.ref
         est = self.estimator.update(record, self._com_offset_acc[k])
         support = int(ref.support[k])
         desired, com, soles, torque = self._desired, self._com, self._soles, self._torque
         plan_dcm, plan_zmp = self.plan_dcm, self.plan_zmp
-        if self.params.step_max_m > 0.0:
-            step_adjust(k, support, est.dcm, est.sole, self._plan, self._timing, self.shrunk,
-                        self._step_gains, self.step_state, self._shifted)  # fmt: skip
-        feedback(k, support, est.dcm, est.com, est.sole, est.sole_yaw, est.normal_force,
-                 self._shifted, self.shrunk, self._feedback_gains, self._clearance, self.state,
-                 desired, com, soles)  # fmt: skip
+        adjust_and_feedback(k, support, est.group, self._plan, self._timing, self.shrunk,
+                            self._step_gains, self.step_state, self._shifted,
+                            self._feedback_gains, self._clearance, self.state, desired, com,
+                            soles)  # fmt: skip
         q, base = self._solve(k, com, soles)
         self.q_last, self.base_last = q, base
         ctrl[:] = q
-        foot_damping(k, support, est.contact, est.normal_force, est.foot_cop, est.sole,
-                     est.sole_yaw, est.ankle_axes, est.sole_tilt, desired, plan_zmp, self.shrunk,
-                     self._damping_gains, self.ankle, self.ankle_col, ctrl, torque)  # fmt: skip
+        damp_feet(k, support, est.group, desired, plan_zmp, self.shrunk, self._damping_gains,
+                  self.ankle, self.ankle_col, ctrl, torque)  # fmt: skip
         if self._feedforward is not None:
             ctrl += self._feedforward[k]
 
