@@ -147,7 +147,7 @@ def _yaw(angle: float) -> np.ndarray:  # type: ignore[type-arg]
 
 
 def test_the_observer_takes_the_feet_forces_and_the_accelerometer_for_a_push_only() -> None:
-    # The thresholds are today's filter (10 ms) on a 50 Hz shake: what they protect is
+    # The thresholds are the default filter's (10 ms) on a 50 Hz shake: what they protect is
     # that the pelvis's shaking on the legs does not reach the velocity estimate while a
     # push the feet do not feel does, with the filter's lag.
     # Left single support, 40 kg. The observer's kinematic correction is off (gains 0),
@@ -298,7 +298,7 @@ def test_the_accelerometer_lets_the_dcm_estimate_follow_a_push(walk6) -> None:  
 
 
 def test_dcm_short_walk_meets_the_shares(dcm_run) -> None:  # type: ignore[no-untyped-def]
-    # Today's gains on the unpushed 4-step walk. What the shares protect: the feet stay
+    # The default gains on the unpushed 4-step walk. What the shares protect: the feet stay
     # flat (the ZMP inside the soles, hardly ever on an edge the foot would tip about),
     # the swing foot clears the floor, and it lands without a hammer blow (the floor's
     # peak force under twice the weight).
