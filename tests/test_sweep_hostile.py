@@ -447,6 +447,8 @@ def mutated(draw):
     data = draw(spec_data())
     for _ in range(draw(st.integers(1, 3))):
         paths = [p for p in _paths(data) if p]
+        if not paths:  # everything deleted: an empty spec is a mutation too
+            break
         path = draw(st.sampled_from(paths))
         parent = data
         for step in path[:-1]:
@@ -522,8 +524,15 @@ def _accepts_or_refuses(data):
     assert time.perf_counter() - start < REFUSAL_S
 
 
-HOSTILE_SETTINGS = settings(derandomize=True, max_examples=150, deadline=None,
-                            suppress_health_check=[HealthCheck.too_slow])  # fmt: skip
+#: More examples than the default profile's 40 (the expansion is cheap); the ``long``
+#: profile (``HYPOTHESIS_PROFILE=long``) searches 5,000 at random.
+LONG = os.environ.get("HYPOTHESIS_PROFILE") == "long"
+HOSTILE_SETTINGS = settings(
+    derandomize=not LONG,
+    max_examples=5000 if LONG else 150,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow],
+)
 
 
 @HOSTILE_SETTINGS
@@ -542,7 +551,7 @@ def test_mutated_specs_expand_or_are_refused(data):
 SPEC_TEXT = (ROOT / "examples" / "robustness.toml").read_bytes()
 
 
-@settings(derandomize=True, max_examples=60, deadline=None)
+@settings(derandomize=not LONG, max_examples=5000 if LONG else 60, deadline=None)
 @given(st.lists(st.tuples(st.integers(0, len(SPEC_TEXT) - 1), st.binary(min_size=0, max_size=3)),
                 min_size=1, max_size=4))  # fmt: skip
 def test_mutated_spec_files_load_or_are_refused(tmp_path_factory, edits):
