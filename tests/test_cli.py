@@ -254,3 +254,13 @@ def test_an_internal_error_is_one_line_and_status_1(monkeypatch, capsys, tmp_pat
     monkeypatch.setenv("EZR_DEBUG", "1")
     with pytest.raises(RuntimeError, match="something inside broke"):
         main(["robots"])
+
+
+def test_a_reader_that_stops_early_is_not_an_error():
+    # `ezr robots | head -1`: the pipe closes; no error line, the shell's status 141.
+    proc = subprocess.run(
+        f"{sys.executable} -m ezr.cli robots | head -1", shell=True, capture_output=True,
+        text=True, check=False,
+    )  # fmt: skip
+    assert proc.stdout.startswith("g1:")
+    assert proc.stderr == ""

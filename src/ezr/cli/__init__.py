@@ -45,6 +45,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except EzrError as exc:
         print(f"ezr {args.command}: error: {exc}", file=sys.stderr)
         return EXIT_ERROR
+    except BrokenPipeError:  # `ezr robots | head`: the reader has what it wanted
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # no second error flushing stdout at exit
+        return 128 + signal.SIGPIPE
     except OSError as exc:
         print(f"ezr {args.command}: error: {exc}", file=sys.stderr)
         return EXIT_ERROR
