@@ -257,10 +257,13 @@ def test_an_internal_error_is_one_line_and_status_1(monkeypatch, capsys, tmp_pat
 
 
 def test_a_reader_that_stops_early_is_not_an_error():
-    # `ezr robots | head -1`: the pipe closes; no error line, the shell's status 141.
-    proc = subprocess.run(
-        f"{sys.executable} -m ezr.cli robots | head -1", shell=True, capture_output=True,
-        text=True, check=False,
+    # `ezr robots | head -1`: the reader closes the pipe; no error line, the shell's 141.
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "ezr.cli", "robots"], stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
-    assert proc.stdout.startswith("g1:")
-    assert proc.stderr == ""
+    assert proc.stdout is not None and proc.stderr is not None
+    proc.stdout.close()  # before the child (still importing) writes its first line
+    err = proc.stderr.read()
+    assert proc.wait(timeout=60) == 141, err
+    assert err == ""
