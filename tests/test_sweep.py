@@ -70,8 +70,8 @@ def test_sweep_on_two_workers_equals_direct_runs_and_resumes(tmp_path, direct):
         assert row["gait.stride_m"] in (0.06, 0.9) and row["mode"] in ("euler", "zero")
     walked = [r for r in rows if not r["error"]]
     assert all(r["clean"] and not r["fell"] and r["mean_speed_mps"] > 0 for r in walked)
-    assert all(r["froude"] == pytest.approx(r["mean_speed_mps"] ** 2 / (9.81 * 0.59))
-               for r in walked)  # fmt: skip
+    # Two steps have no steady gait (the first and last two are left out): no Froude number.
+    assert all(r["steady_speed_mps"] is None and r["froude"] is None for r in walked)
     csv_lines = (tmp_path / "results.csv").read_text().splitlines()
     assert len(csv_lines) == 5 and csv_lines[0].startswith('"id","study","robot","mode"')
 

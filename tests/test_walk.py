@@ -81,3 +81,19 @@ def test_a_walk_on_ice_is_not_clean(config):
     iced = walk.run(config, perturb=Perturbation(friction=0.001))
     assert not_clean(iced.metrics) is not None
     assert not_clean(walk.run(config).metrics) is None
+
+
+def test_the_steady_speed_is_the_gaits_not_the_walks_average():
+    # Stride over step cycle on the steady steps (the first and last two left out): the
+    # mean speed, start and stop included, is well below it.
+    config = Config().replace(gait={"steps": 6})
+    done = walk.run(config)
+    gait = config.gait
+    cycle = gait.single_support_s + gait.double_support_s
+    m = done.metrics
+    assert m["steady_speed_mps"] == pytest.approx(gait.stride_m / cycle, rel=0.03)
+    assert m["mean_speed_mps"] < 0.8 * m["steady_speed_mps"]
+    g, leg = 9.81, config.robot.leg_length_m
+    assert m["froude"] == pytest.approx(m["steady_speed_mps"] ** 2 / (g * leg), rel=1e-3)
+    short = walk.run(Config().replace(gait={"steps": 4})).metrics
+    assert short["steady_speed_mps"] is None and short["froude"] is None

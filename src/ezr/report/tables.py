@@ -13,6 +13,8 @@ SUMMARY_ROWS: tuple[tuple[str, str, str, float, str], ...] = (
     ("time_walked_s", "time walked", "s", 1.0, ".2f"),
     ("distance_m", "distance (CoM x)", "m", 1.0, ".3f"),
     ("mean_speed_mps", "mean speed", "m/s", 1.0, ".3f"),
+    ("steady_speed_mps", "steady speed (steps 3 to n-2)", "m/s", 1.0, ".3f"),
+    ("froude", "Froude number v²/(gL), steady", "", 1.0, ".4f"),
     ("zmp_inside_support_ratio", "ZMP inside support polygon", "%", 100.0, ".1f"),
     ("zmp_on_edge_ratio", "ZMP on polygon edge (tipping)", "%", 100.0, ".1f"),
     ("zmp_min_margin_m", "ZMP min margin", "mm", 1000.0, ".1f"),

@@ -22,6 +22,9 @@ ZMP_EDGE_TOL_M = 1e-6
 #: A ZMP this close to the polygon's edge means the foot is tipping about it [m].
 ZMP_EDGE_BAND_M = 1e-3
 
+#: The steady gait leaves out this many steps at each end of the walk (its start and stop).
+STEADY_SKIP_STEPS = 2
+
 #: Keys of :meth:`SimulationResult.metrics`, in this order.
 METRIC_KEYS: tuple[str, ...] = (
     "fell",
@@ -30,6 +33,8 @@ METRIC_KEYS: tuple[str, ...] = (
     "distance_m",
     "planned_distance_m",
     "mean_speed_mps",
+    "steady_speed_mps",
+    "froude",
     "zmp_inside_support_ratio",
     "zmp_min_margin_m",
     "zmp_on_edge_ratio",
@@ -194,6 +199,29 @@ class SimulationResult:
                 out.append((float(phase["t_start"]), float(phase["t_end"]), foot))
         return out
 
+    def steady_speed(self, skip: int = STEADY_SKIP_STEPS) -> float | None:
+        """The steady gait's speed: CoM travel over the steady steps by their time [m/s].
+
+        The steady steps leave out ``skip`` steps at each end (the start and the stop):
+        from the start of single support ``skip + 1`` to the start of single support
+        ``n − skip + 1`` of ``n``, a whole number of step cycles (each a single and a
+        double support), so that the lateral sway cancels. The travel is the measured
+        CoM's displacement along the plan's over that window. None with fewer than
+        ``2 skip + 1`` steps, or when the robot fell before the window's end.
+        """
+        singles = self.single_support_intervals()
+        if len(singles) < 2 * skip + 1:
+            return None
+        t0, t1 = singles[skip][0], singles[len(singles) - skip][0]
+        if (self.fell and self.fall_time is not None and self.fall_time < t1) or t1 > self.t[-1]:
+            return None
+        i0, i1 = (int(np.searchsorted(self.t, t)) for t in (t0, t1))
+        planned = self.com_ref[i1, :2] - self.com_ref[i0, :2]
+        moved = self.com[i1, :2] - self.com[i0, :2]
+        length = float(np.linalg.norm(planned))
+        travel = float(moved @ planned) / length if length > 1e-9 else float(np.linalg.norm(moved))
+        return travel / (t1 - t0)
+
     def steady_mask(self, steady_from: int = 1) -> NDArray[np.bool_]:
         """(M,) samples of the steady walk.
 
@@ -228,7 +256,10 @@ class SimulationResult:
         Returns:
             ``fell``, ``fall_time_s`` (None without a fall), ``time_walked_s`` (the walk's
             duration, or the time of the fall), ``distance_m`` (CoM x travelled),
-            ``planned_distance_m`` (the plan's CoM x travel), ``mean_speed_mps``,
+            ``planned_distance_m`` (the plan's CoM x travel), ``mean_speed_mps`` (over the
+            whole walk, start and stop included), ``steady_speed_mps``
+            (:meth:`steady_speed`: the steady gait's, None with under five steps),
+            ``froude`` (``v² / (g L)`` of the steady speed, ``L`` the leg length),
             ``zmp_inside_support_ratio`` (share of single-support samples whose measured
             ZMP lies in the support polygon),
             ``zmp_min_margin_m`` (smallest signed distance over single-support samples,
@@ -280,8 +311,10 @@ class SimulationResult:
         return float(self.fall_time) if self.fell and self.fall_time is not None else t_walk_end
 
     def _walk_metrics(self, walked: float) -> dict[str, Any]:
-        """``fell``, ``fall_time_s``, ``time_walked_s``, distances and ``mean_speed_mps``."""
+        """``fell``, ``fall_time_s``, ``time_walked_s``, distances, speeds, ``froude``."""
         distance = float(self.com[-1, 0] - self.com[0, 0])
+        steady = self.steady_speed()
+        leg, g = self.meta.get("leg_length"), float(self.meta.get("gravity", 9.81))
         return {
             "fell": bool(self.fell),
             "fall_time_s": None if self.fall_time is None else float(self.fall_time),
@@ -289,6 +322,8 @@ class SimulationResult:
             "distance_m": distance,
             "planned_distance_m": float(self.com_ref[-1, 0] - self.com_ref[0, 0]),
             "mean_speed_mps": distance / walked if walked > 0 else 0.0,
+            "steady_speed_mps": steady,
+            "froude": None if steady is None or leg is None else steady**2 / (g * float(leg)),
         }
 
     def _support_metrics(self) -> dict[str, Any]:

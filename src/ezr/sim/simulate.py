@@ -90,6 +90,7 @@ def _meta(pattern: Pattern, loop: _ClosedLoop, stabilizer: Stabilizer | None) ->
         "phases": pattern.phases,
         "mass": float(sum(loop.model.body_mass)),
         "gravity": float(-loop.model.opt.gravity[2]),
+        "leg_length": pattern.config.robot.leg_length_m,
         "t_walk_end": loop.t_walk_end,
         "tail_s": TAIL_S,
         "timestep": float(loop.model.opt.timestep),

@@ -56,9 +56,15 @@ def _group_title(group: tuple[Any, ...], groups: Sequence[tuple[Any, ...]]) -> s
     return ", ".join(parts)
 
 
+def _speed(row: Mapping[str, Any]) -> float:
+    """The walk's steady speed (its mean speed for a walk too short to have one) [m/s]."""
+    steady = row.get("steady_speed_mps")
+    return float(row["mean_speed_mps"] if steady is None else steady)
+
+
 def _fastest(rows: Sequence[Mapping[str, Any]]) -> Mapping[str, Any] | None:
     clean = [r for r in rows if r["clean"]]
-    return max(clean, key=lambda r: r["mean_speed_mps"]) if clean else None
+    return max(clean, key=_speed) if clean else None
 
 
 def _plotted(study: Study) -> list[Axis]:
@@ -78,7 +84,7 @@ def _heatmap(study: Study, rows: Sequence[Mapping[str, Any]], path: Path) -> Non
     ys = [p for p in ax_y.values]
     groups = _groups(rows)
     modes = list(study.modes)
-    speeds = [r["mean_speed_mps"] for r in rows if not r["error"] and not r["fell"]]
+    speeds = [_speed(r) for r in rows if not r["error"] and not r["fell"]]
     norm = Normalize(0.0, max(max(speeds, default=1.0), 1e-9))
     cmap = plt.get_cmap("viridis")
     fig, axes = plt.subplots(
@@ -92,6 +98,7 @@ def _heatmap(study: Study, rows: Sequence[Mapping[str, Any]], path: Path) -> Non
         best = _fastest(panel)
         for (i, x), (j, y) in itertools.product(enumerate(xs), enumerate(ys)):
             r = cells.get((x, y))
+            face: Any  # a colour: a name, a grey level or an RGBA tuple
             if r is None:
                 face, text, hatch = "white", "", None
             elif r["error"]:
@@ -99,12 +106,12 @@ def _heatmap(study: Study, rows: Sequence[Mapping[str, Any]], path: Path) -> Non
             elif r["fell"]:
                 face, text, hatch = "#7a1010", "×", None
             else:
-                face, text = cmap(norm(r["mean_speed_mps"])), f"{r['mean_speed_mps']:.2f}"
+                face, text = cmap(norm(_speed(r))), f"{_speed(r):.2f}"
                 hatch = None if r["clean"] else "///"
             ax.add_patch(plt.Rectangle((i - 0.5, j - 0.5), 1, 1, facecolor=face,
                                        hatch=hatch, edgecolor="0.3", linewidth=0.5))  # fmt: skip
             if r is not None and text:
-                dark = r["fell"] or (not r["error"] and norm(r["mean_speed_mps"]) < 0.6)
+                dark = r["fell"] or (not r["error"] and norm(_speed(r)) < 0.6)
                 ax.text(i, j, text, ha="center", va="center", fontsize=6.5,
                         color="white" if dark else "black")  # fmt: skip
             if best is not None and r is best:
@@ -121,7 +128,7 @@ def _heatmap(study: Study, rows: Sequence[Mapping[str, Any]], path: Path) -> Non
         if mi == 0:
             ax.set_ylabel(ax_y.label.replace(" / ", " /\n"), fontsize=7)
     fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap=cmap), ax=axes, shrink=0.8,
-                 label="mean speed [m/s]")  # fmt: skip
+                 label="steady speed [m/s]")  # fmt: skip
     fig.suptitle(
         f"{study.name}: speed where it walked; /// support foot tilted, × fell, – no plan; "
         "★ fastest clean walk", fontsize=9,
@@ -154,7 +161,7 @@ def _lines(study: Study, rows: Sequence[Mapping[str, Any]], path: Path) -> None:
         x = [position[_point(r, axis)] if categorical else r[axis.keys[0]] for r in line]
         title = _group_title(group, groups)
         # A fall's mean speed is the fall's, not the walk's: a gap in the line, a × below.
-        speed = [math.nan if r["fell"] else r["mean_speed_mps"] for r in line]
+        speed = [math.nan if r["fell"] else _speed(r) for r in line]
         (handle,) = ax.plot(x, speed, "-o", markersize=3,
                             label=mode + (f" ({title})" if title else ""))  # fmt: skip
         falls = [xi for xi, r in zip(x, line, strict=True) if r["fell"]]
@@ -164,7 +171,7 @@ def _lines(study: Study, rows: Sequence[Mapping[str, Any]], path: Path) -> None:
     if categorical:
         ax.set_xticks(range(len(axis.values)), [_value_text(v) for v in axis.values])
     ax.set_xlabel(axis.label)
-    ax.set_ylabel("mean speed [m/s]")
+    ax.set_ylabel("steady speed [m/s]")
     ax.set_title(f"{study.name}: mean speed of the walks that did not fall; × fell", fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
@@ -215,8 +222,8 @@ def _study_md(spec: Spec, study: Study, rows: Sequence[Mapping[str, Any]]) -> li
         f"{len(rows)} walks over {axes or 'no axis'}; modes {', '.join(study.modes)}; "
         f"{n_fell} fell, {n_err} could not be planned or simulated.",
         "",
-        "| robot | stabilizer | profile | mode | clean walks | fastest clean walk | speed "
-        "[m/s] | Froude |",
+        "| robot | stabilizer | profile | mode | clean walks | fastest clean walk | steady "
+        "speed [m/s] | Froude |",
         "|---|---|---|---|---|---|---|---|",
     ]
     keys = [k for a in study.axes for k in a.keys]
@@ -226,7 +233,7 @@ def _study_md(spec: Spec, study: Study, rows: Sequence[Mapping[str, Any]]) -> li
         clean = sum(1 for r in part if r["clean"])
         where = "-" if best is None else ", ".join(f"{k} = {best[k]:g}" if isinstance(
             best[k], float) else f"{k} = {best[k]}" for k in keys) or "the base walk"  # fmt: skip
-        speed = "-" if best is None else f"{best['mean_speed_mps']:.3f}"
+        speed = "-" if best is None else f"{_speed(best):.3f}"
         froude = "-" if best is None or best["froude"] is None else f"{best['froude']:.4f}"
         lines.append(f"| {' | '.join(map(str, group))} | {mode} | {clean} of {len(part)} | "
                      f"{where} | {speed} | {froude} |")  # fmt: skip
@@ -306,9 +313,10 @@ def write_report(spec: Spec, rows: Sequence[Mapping[str, Any]], out: Path) -> li
         f"planned support foot tilting more than {spec.clean_tilt_deg:g}°, both feet off "
         f"the floor for at most {CLEAN_AIRBORNE_S * 1e3:g} ms, no planted foot sliding more "
         f"than {CLEAN_SLIP_M * 1e3:g} mm and the plan's distance walked to within "
-        f"{CLEAN_DISTANCE_TOL:.0%} (column `not_clean` says why not); Froude number "
-        "v²/(g · leg length) of the mean CoM speed. Every row is in `results.parquet` / "
-        "`results.csv`.",
+        f"{CLEAN_DISTANCE_TOL:.0%} (column `not_clean` says why not). Speeds and Froude "
+        "numbers v²/(g · leg length) are the steady gait's: the CoM over every step but "
+        "the first and last two (a walk of under five steps shows its mean speed and no "
+        "Froude number). Every row is in `results.parquet` / `results.csv`.",
         "",
     ]
     for study in spec.studies:

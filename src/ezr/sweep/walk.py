@@ -41,14 +41,14 @@ PLAN_KEYS: tuple[tuple[str, str, int | None], ...] = (
     ("plan_iamr_correlation_x", "iamr_correlation", 0),
     ("plan_iamr_correlation_y", "iamr_correlation", 1),
 )
-#: Every outcome column of a row, in order: the error, the metrics, the Froude number
-#: ``v² / (g · leg length)``, the push's start and the pendulum's bound on a push of its
-#: direction and timing, the plan's multibody check, the walk's own wall time.
+#: Every outcome column of a row, in order: the error, the metrics (the Froude number
+#: ``v² / (g · leg length)`` of the steady speed among them), the push's start and the
+#: pendulum's bound on a push of its direction and timing, the plan's multibody check,
+#: the walk's own wall time.
 OUTCOME_KEYS: tuple[str, ...] = (
     "error",
     "message",
     *SIM_KEYS,
-    "froude",
     "fall_reason",
     "push_start_s",
     "push_bound_n",
@@ -85,11 +85,6 @@ def _measure(payload: Mapping[str, Any], start: float) -> dict[str, Any]:
     run = run_one(config, perturb=perturb, progress=_deadline(start, WALK_TIME_LIMIT_S))
     metrics = run.result.metrics()
     row = {key: metrics[key] for key in SIM_KEYS}
-    speed = metrics["mean_speed_mps"]
-    fell = metrics["fell"]
-    row["froude"] = (
-        None if fell else speed**2 / (config.planner.gravity_mps2 * config.robot.leg_length_m)
-    )
     row["fall_reason"] = run.result.meta.get("fall_reason")
     push = run.push
     row["push_start_s"] = None if push is None else push.start_s
