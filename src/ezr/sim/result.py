@@ -14,6 +14,8 @@ from numpy.typing import NDArray
 from ezr.errors import EzrError
 from ezr.io import load_npz, save_npz
 from ezr.pattern import SUPPORT_DOUBLE, SUPPORT_LEFT, SUPPORT_RIGHT
+from ezr.sim.speed import STEADY_SKIP_STEPS
+from ezr.sim.speed import steady_speed as _steady_speed
 
 __all__ = ["METRIC_KEYS", "ZMP_EDGE_BAND_M", "ZMP_EDGE_TOL_M", "SimulationResult"]
 
@@ -21,9 +23,6 @@ __all__ = ["METRIC_KEYS", "ZMP_EDGE_BAND_M", "ZMP_EDGE_TOL_M", "SimulationResult
 ZMP_EDGE_TOL_M = 1e-6
 #: A ZMP this close to the polygon's edge means the foot is tipping about it [m].
 ZMP_EDGE_BAND_M = 1e-3
-
-#: The steady gait leaves out this many steps at each end of the walk (its start and stop).
-STEADY_SKIP_STEPS = 2
 
 #: Keys of :meth:`SimulationResult.metrics`, in this order.
 METRIC_KEYS: tuple[str, ...] = (
@@ -200,27 +199,10 @@ class SimulationResult:
         return out
 
     def steady_speed(self, skip: int = STEADY_SKIP_STEPS) -> float | None:
-        """The steady gait's speed: CoM travel over the steady steps by their time [m/s].
-
-        The steady steps leave out ``skip`` steps at each end (the start and the stop):
-        from the start of single support ``skip + 1`` to the start of single support
-        ``n − skip + 1`` of ``n``, a whole number of step cycles (each a single and a
-        double support), so that the lateral sway cancels. The travel is the measured
-        CoM's displacement along the plan's over that window. None with fewer than
-        ``2 skip + 1`` steps, or when the robot fell before the window's end.
-        """
-        singles = self.single_support_intervals()
-        if len(singles) < 2 * skip + 1:
-            return None
-        t0, t1 = singles[skip][0], singles[len(singles) - skip][0]
-        if (self.fell and self.fall_time is not None and self.fall_time < t1) or t1 > self.t[-1]:
-            return None
-        i0, i1 = (int(np.searchsorted(self.t, t)) for t in (t0, t1))
-        planned = self.com_ref[i1, :2] - self.com_ref[i0, :2]
-        moved = self.com[i1, :2] - self.com[i0, :2]
-        length = float(np.linalg.norm(planned))
-        travel = float(moved @ planned) / length if length > 1e-9 else float(np.linalg.norm(moved))
-        return travel / (t1 - t0)
+        """The steady gait's speed [m/s] (:func:`ezr.sim.speed.steady_speed`)."""
+        fall = self.fall_time if self.fell else None
+        singles = [t0 for t0, _, _ in self.single_support_intervals()]
+        return _steady_speed(self.t, self.com, self.com_ref, singles, fall, skip)
 
     def steady_mask(self, steady_from: int = 1) -> NDArray[np.bool_]:
         """(M,) samples of the steady walk.
