@@ -77,6 +77,7 @@ class CoMIK:
         min_knee_rad: smallest knee flexion accepted; straighter knees are singular [rad].
         max_cond: largest accepted condition number of the (6, 6) Jacobian, in the
             1-norm ``‖J‖₁ ‖J⁻¹‖₁`` (within a factor of 6 of the 2-norm one, and cheap).
+            These five are fixed at construction (the per-tick solve keeps a copy).
     """
 
     def __init__(
