@@ -73,9 +73,11 @@ class _Video:
             try:
                 self.path = self.target.with_suffix(".mp4")
                 self.tmp = self.path.with_name(f".{self.path.stem}-partial.mp4")
+                # ffmpeg writes to our stderr: "quiet", or a signal to the process group
+                # (which stops ffmpeg too) prints its complaints beside our one line.
                 self.writer = imageio.get_writer(
                     self.tmp, fps=self.fps, codec="libx264", quality=7, macro_block_size=8,
-                    format="FFMPEG",
+                    format="FFMPEG", ffmpeg_log_level="quiet",
                 )  # fmt: skip
                 return
             except Exception as exc:
