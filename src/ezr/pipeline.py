@@ -205,19 +205,20 @@ def plan_pattern(
     Every joint motion is checked against the model's joint ranges
     (:func:`check_joint_limits`).
     """
-    config = as_config(config)
-    if config.planner.iamr_mode == "multibody":
-        from ezr.consistency import plan_multibody
-        from ezr.robots.model import load_model
+    from ezr.robots.model import load_model
 
-        model = load_model(robot=config.robot.name) if model is None else model
+    config = as_config(config)
+    multibody = config.planner.iamr_mode == "multibody"
+    if not (joints or multibody):
+        return plan_one_pass(config)
+    model = load_model(robot=config.robot.name) if model is None else model
+    if multibody:
+        from ezr.consistency import plan_multibody
+
         pattern = plan_multibody(config, model).pattern
     else:
-        pattern = plan_one_pass(config)
-        if not joints:
-            return pattern
-        pattern = add_joints(pattern, model)
-    check_joint_limits(pattern, model)
+        pattern = add_joints(plan_one_pass(config), model)
+    check_joint_limits(pattern, model)  # the same model the joints were solved on
     return pattern
 
 
