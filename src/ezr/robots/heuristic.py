@@ -3,7 +3,9 @@
 Both hip yaws and the waist are zero, ``q_hip_roll + q_ankle_roll = 0`` and
 ``q_hip_pitch + q_knee + q_ankle_pitch = 0`` in each leg, so the feet stay parallel to
 the pelvis; ``Q = [q2 q3 q5 q8 q9 q11]`` (right hip roll, hip pitch, ankle pitch, then
-the left ones) remain.
+the left ones) remain. Turning, each hip yaw is set to its sole's yaw relative to the
+pelvis instead: the hip yaw is the first joint of its leg and turns it about the
+pelvis's vertical, so the two sums still keep that sole level, turned by the hip yaw.
 """
 
 from __future__ import annotations
@@ -37,21 +39,26 @@ def _heuristic_map() -> _FloatArray:
 HEURISTIC_MAP: _FloatArray = _heuristic_map()
 
 
-def expand_heuristic(q6: ArrayLike) -> _FloatArray:
+def expand_heuristic(q6: ArrayLike, hip_yaw: ArrayLike = (0.0, 0.0)) -> _FloatArray:
     """Joint angles of all 13 joints from the six free ones under the heuristic (17).
 
     Args:
         q6: (6,) ``Q = [q2 q3 q5 q8 q9 q11]`` [rad].
+        hip_yaw: (2,) right and left hip yaw [rad]: each sole's yaw relative to the
+            pelvis (0 for straight walking).
 
     Returns:
-        (13,) joint angles in model joint order [rad]; yaws and waist are 0, each ankle
-        roll is minus its hip roll (exactly) and each knee is minus the sum of its hip and
-        ankle pitch.
+        (13,) joint angles in model joint order [rad]; hip yaws as given, the waist 0,
+        each ankle roll is minus its hip roll (exactly) and each knee is minus the sum of
+        its hip and ankle pitch.
     """
     q6 = np.asarray(q6, dtype=float)
     if q6.shape != (6,):
         raise KinematicsError(f"q6 has shape {q6.shape}: expected (6,)")
-    return _expand(q6)
+    yaw = np.asarray(hip_yaw, dtype=float)
+    if yaw.shape != (2,):
+        raise KinematicsError(f"hip_yaw has shape {yaw.shape}: expected (2,) (right, left)")
+    return _expand(q6, yaw[0], yaw[1])
 
 
 def reduce_heuristic(q13: ArrayLike) -> _FloatArray:
@@ -61,7 +68,7 @@ def reduce_heuristic(q13: ArrayLike) -> _FloatArray:
         q13: (13,) joint angles in model joint order [rad].
 
     Returns:
-        (6,) ``Q = [q2 q3 q5 q8 q9 q11]`` [rad].
+        (6,) ``Q = [q2 q3 q5 q8 q9 q11]`` [rad] (the hip yaws and the waist are not in it).
     """
     q13 = np.asarray(q13, dtype=float)
     if q13.shape != (13,):

@@ -1,21 +1,18 @@
 """CoM-based inverse kinematics (paper Sec. II-C, equations (17)-(19)).
 
-The heuristic (17) fixes the orientation of both feet to that of the pelvis (straight
-walking on flat ground): both hip yaws and the waist are zero, ``q_hip_roll +
-q_ankle_roll = 0`` and ``q_hip_pitch + q_knee + q_ankle_pitch = 0`` in each leg. The pelvis
-then stays level (identity orientation) and six joint angles remain,
+Under the heuristic (17) (:mod:`ezr.robots.heuristic`: hip yaws and waist set, both soles
+kept level) six joint angles remain, ``Q = [q2 q3 q5 q8 q9 q11]`` (right hip roll, hip
+pitch, ankle pitch, then the left ones) [rad], found by Newton-Raphson so that
+``P = [P_CR, P_LR]`` [m] matches its target (18): ``P_CR`` is the true multibody CoM
+relative to the right sole center and ``P_LR`` the left sole center relative to the
+right one, both in the pelvis's axes. Left support targets ``P_CL, P_RL`` are converted
+with (19).
 
-    Q = [q2 q3 q5 q8 q9 q11]
-      = [right hip roll, right hip pitch, right ankle pitch,
-         left hip roll, left hip pitch, left ankle pitch]  [rad],
-
-which are found by Newton-Raphson so that
-
-    P = [P_CR, P_LR]  [m]
-
-matches its target (18): ``P_CR`` is the true multibody CoM relative to the right sole
-center and ``P_LR`` the left sole center relative to the right sole center, both in world
-axes. Left support targets ``P_CL, P_RL`` are converted with (19).
+Walking straight, the hip yaws are zero and the pelvis is level and faces +x (its axes
+are the world's). Turning (the ``yaw`` of :mod:`ezr.robots.ik_protocol`), each hip yaw is
+its sole's yaw relative to the pelvis, the pelvis stays upright at its own yaw ψ, the
+targets are turned into its axes, ``R_z(ψ)ᵀ P`` (:mod:`ezr.robots.heading`), and its
+position back into the world.
 
 Forward kinematics, the whole-body CoM and the analytic Jacobian are computed in numba
 from the kinematic tree extracted from the ``MjModel`` (body offsets, joint axes, masses,
@@ -31,6 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ezr.errors import KinematicsError
+from ezr.robots.heading import checked_targets, checked_yaw, heuristic_targets, pelvis_pose
 from ezr.robots.heuristic import HEURISTIC_MAP, expand_heuristic, reduce_heuristic
 from ezr.robots.ik_kernel import (
     _FREE,
@@ -50,16 +48,8 @@ from ezr.robots.tree import KinematicTree, _kinematics, kinematic_tree
 if TYPE_CHECKING:
     import mujoco
 
-__all__ = [
-    "HEURISTIC_MAP",
-    "CoMIK",
-    "IKResult",
-    "KinematicTree",
-    "expand_heuristic",
-    "kinematic_tree",
-    "level_quats",
-    "reduce_heuristic",
-]
+__all__ = ["HEURISTIC_MAP", "CoMIK", "IKResult", "KinematicTree", "expand_heuristic",
+           "kinematic_tree", "level_quats", "reduce_heuristic"]  # fmt: skip
 
 _FloatArray = NDArray[np.float64]
 
@@ -119,8 +109,16 @@ class CoMIK:
                                        self.min_knee_rad, self.max_cond, self._hmap)  # fmt: skip
         self._sample_target = self._sample["target"][0]
         self._tree_group = self._tree.group()
+        self._no_yaw = np.zeros(3)
 
     # ---------------------------------------------------------------- kinematics
+    def _com_sites(self, q13: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
+        q13 = np.asarray(q13, dtype=float)
+        if q13.shape != (13,):
+            raise KinematicsError(f"q13 has shape {q13.shape}: expected (13,)")
+        com, sites, _, _ = _kinematics(q13, *self._tree, False)
+        return com, sites
+
     def fk(self, q13: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
         """Forward kinematics of ``P`` with the pelvis level (any 13 joint angles).
 
@@ -130,12 +128,9 @@ class CoMIK:
         Returns:
             ``p_cr`` (3,): whole-body CoM relative to the right sole center [m] and
             ``p_lr`` (3,): left sole center relative to the right sole center [m], both
-            in world axes.
+            in the pelvis's axes.
         """
-        q13 = np.asarray(q13, dtype=float)
-        if q13.shape != (13,):
-            raise KinematicsError(f"q13 has shape {q13.shape}: expected (13,)")
-        com, sites, _, _ = _kinematics(q13, *self._tree, False)
+        com, sites = self._com_sites(q13)
         return com - sites[0], sites[1] - sites[0]
 
     def com_and_soles(self, q13: ArrayLike) -> tuple[_FloatArray, _FloatArray, _FloatArray]:
@@ -147,25 +142,25 @@ class CoMIK:
         Returns:
             ``com`` (3,), ``right_sole`` (3,) and ``left_sole`` (3,) [m].
         """
-        q13 = np.asarray(q13, dtype=float)
-        if q13.shape != (13,):
-            raise KinematicsError(f"q13 has shape {q13.shape}: expected (13,)")
-        com, sites, _, _ = _kinematics(q13, *self._tree, False)
+        com, sites = self._com_sites(q13)
         return com, sites[0], sites[1]
 
-    def jacobian(self, q6: ArrayLike) -> _FloatArray:
+    def jacobian(self, q6: ArrayLike, hip_yaw: ArrayLike = (0.0, 0.0)) -> _FloatArray:
         """Analytic Jacobian dP/dQ of (18) at ``Q``.
 
         Args:
             q6: (6,) ``Q = [q2 q3 q5 q8 q9 q11]`` [rad].
+            hip_yaw: (2,) right and left hip yaw [rad] (fixed, not unknowns).
 
         Returns:
-            (6, 6) Jacobian [m/rad]; rows ``[P_CR, P_LR]``, columns ``Q``.
+            (6, 6) Jacobian [m/rad]; rows ``[P_CR, P_LR]`` (pelvis axes), columns ``Q``.
         """
         q6 = np.asarray(q6, dtype=float)
         if q6.shape != (6,):
             raise KinematicsError(f"q6 has shape {q6.shape}: expected (6,)")
-        _, jac, _, _ = _residual_jacobian(q6, np.zeros(6), self._hmap, self._tree)
+        target = np.zeros(8)
+        target[6:8] = hip_yaw
+        _, jac, _, _ = _residual_jacobian(q6, target, self._hmap, self._tree)
         return jac
 
     # ---------------------------------------------------------------- solving
@@ -187,13 +182,17 @@ class CoMIK:
             raise self._failure(when, targets[fail], status, err)
         return q6, iters, sole
 
-    def _failure(self, when: str, p: _FloatArray, status: int, err: float) -> KinematicsError:
+    def _failure(
+        self, when: str, p: _FloatArray, status: int, err: float | None = None
+    ) -> KinematicsError:
+        """The error of a failed sample, target ``p`` (8,), after ``err`` when solved."""
+        done = f"after {self.max_iter} iterations at most; "
+        tried = "" if err is None else f"residual {err:.3g} m {done}"
         return KinematicsError(
             f"IK failed at {when}: target P_CR={np.round(p[:3], 6).tolist()} m, "
-            f"P_LR={np.round(p[3:], 6).tolist()} m is unreachable or singular: "
-            f"{_STATUS_TEXT[status]} (residual {err:.3g} m after {self.max_iter} "
-            f"iterations at most; need knee >= {self.min_knee_rad} rad and Jacobian "
-            f"condition <= {self.max_cond:g})"
+            f"P_LR={np.round(p[3:6], 6).tolist()} m is unreachable or singular: "
+            f"{_STATUS_TEXT[status]} ({tried}need knee >= {self.min_knee_rad} rad and "
+            f"Jacobian condition <= {self.max_cond:g})"
         )
 
     def _start(self, q0: ArrayLike | None) -> _FloatArray:
@@ -220,9 +219,10 @@ class CoMIK:
         Raises:
             KinematicsError: the target is unreachable or the solution singular.
         """
-        target = np.concatenate([_vec3("p_cr", p_cr), _vec3("p_lr", p_lr)])
-        q6, iters, _ = self._run(target[None, :], self._start(q0), None, False)
-        return _expand(q6[0]), int(iters[0])
+        target = np.zeros((1, 8))
+        target[0, :3], target[0, 3:6] = _vec3("p_cr", p_cr), _vec3("p_lr", p_lr)
+        q6, iters, _ = self._run(target, self._start(q0), None, False)
+        return _expand(q6[0], 0.0, 0.0), int(iters[0])
 
     def solve_left(
         self, p_cl: ArrayLike, p_rl: ArrayLike, q0: ArrayLike | None = None
@@ -252,6 +252,8 @@ class CoMIK:
         foot_right: ArrayLike,
         q0: ArrayLike | None = None,
         q_guess: ArrayLike | None = None,
+        *,
+        yaw: ArrayLike | None = None,
     ) -> IKResult:
         """Joint motion of a whole pattern, warm-started sample to sample.
 
@@ -268,11 +270,13 @@ class CoMIK:
             q0: (13,) initial guess for the first sample [rad].
             q_guess: (N, 13) initial guess of every sample [rad]; only its heuristic
                 coordinates ``Q`` are used.
+            yaw: (N, 3) pelvis, left sole and right sole yaw in the world frame [rad];
+                all facing +x when omitted (the straight walk's solution, exactly).
 
         Returns:
             The joint angles and the pelvis pose of every sample: MuJoCo's forward
             kinematics of ``IKResult.qpos`` reproduces ``com_pos``, ``foot_left`` and
-            ``foot_right``.
+            ``foot_right`` (and the sole yaws).
 
         Raises:
             KinematicsError: a sample is unreachable or singular (the message names its
@@ -282,17 +286,9 @@ class CoMIK:
         if t.ndim != 1:
             raise KinematicsError(f"t has shape {t.shape}: expected (N,)")
         n = t.shape[0]
-        arrays = []
-        for name, value in (("com_pos", com_pos), ("foot_left", foot_left),
-                            ("foot_right", foot_right)):  # fmt: skip
-            a = np.asarray(value, dtype=float)
-            if a.shape != (n, 3):
-                raise KinematicsError(f"{name} has shape {a.shape}: expected ({n}, 3)")
-            if not np.all(np.isfinite(a)):
-                raise KinematicsError(f"{name} contains non-finite values")
-            arrays.append(a)
-        com, left, right = arrays
-        targets = np.ascontiguousarray(np.hstack([com - right, left - right]))
+        com, left, right = checked_targets(n, com_pos=com_pos, foot_left=foot_left,
+                                           foot_right=foot_right)  # fmt: skip
+        targets, heading = heuristic_targets(com, left, right, checked_yaw(yaw, n))
         guesses = None
         if q_guess is not None:
             qg = np.asarray(q_guess, dtype=float)
@@ -300,8 +296,9 @@ class CoMIK:
                 raise KinematicsError(f"q_guess has shape {qg.shape}: expected ({n}, 13)")
             guesses = np.ascontiguousarray(qg[:, list(_FREE)])
         q6, iters, sole = self._run(targets, self._start(q0), t, True, guesses)
-        return IKResult(t=t, q=_expand_rows(q6), base_pos=right - sole,
-                        base_quat=level_quats(n), iterations=iters)  # fmt: skip
+        base_pos, base_quat = pelvis_pose(right, sole, heading)
+        return IKResult(t=t, q=_expand_rows(q6, targets), base_pos=base_pos,
+                        base_quat=base_quat, iterations=iters)  # fmt: skip
 
     def solve_sample(
         self,
@@ -310,6 +307,8 @@ class CoMIK:
         foot_right: _FloatArray,
         q_guess: _FloatArray,
         base_guess: _FloatArray | None = None,
+        *,
+        yaw: _FloatArray | None = None,
     ) -> tuple[_FloatArray, _FloatArray]:
         """One sample solved from a guess, for online use (no argument checks).
 
@@ -319,16 +318,20 @@ class CoMIK:
             foot_right: (3,) right sole center [m].
             q_guess: (13,) joint angles to start from [rad].
             base_guess: unused (the pelvis follows from the right sole).
+            yaw: (3,) pelvis, left sole and right sole yaw, world [rad] (float64); all
+                facing +x when omitted.
 
         Returns:
-            The joint angles (13,) [rad] and the pelvis position (3,) [m].
+            The joint angles (13,) [rad] and the pelvis position (3,) [m]; the pelvis
+            orientation is the yaw ``yaw[0]``.
 
         Raises:
             KinematicsError: the target is unreachable or singular.
         """
         q, base, status, err = _solve_sample(
-            com, foot_left, foot_right, q_guess, self._sample, self._tree_group
-        )
+            com, foot_left, foot_right, q_guess, self._no_yaw if yaw is None else yaw,
+            self._sample, self._tree_group,
+        )  # fmt: skip
         if status != _STATUS_OK:
             raise self._failure("the single solve", self._sample_target[0], status, err)
         return q, base
@@ -341,6 +344,8 @@ class CoMIK:
         foot_right: ArrayLike,
         q_guess: ArrayLike,
         base_guess: ArrayLike | None = None,
+        *,
+        yaw: ArrayLike | None = None,
     ) -> tuple[IKResult, _FloatArray]:
         """One Newton-Raphson step per sample from a nearby joint motion.
 
@@ -355,9 +360,12 @@ class CoMIK:
             com_pos: (N, 3) whole-body CoM targets in the world frame [m].
             foot_left: (N, 3) left sole centers [m].
             foot_right: (N, 3) right sole centers [m].
-            q_guess: (N, 13) joint motion to step from [rad].
+            q_guess: (N, 13) joint motion to step from [rad] (its hip yaws are replaced
+                by those of ``yaw``).
             base_guess: its pelvis positions; not needed here (the pelvis follows from
                 the right sole), accepted for the interface of the generic leg IK.
+            yaw: (N, 3) pelvis, left sole and right sole yaw, world [rad]; all facing +x
+                when omitted.
 
         Returns:
             The joint motion after the step (its ``base_pos`` puts the right sole on
@@ -371,23 +379,16 @@ class CoMIK:
         com, left, right = (np.asarray(a, dtype=float) for a in (com_pos, foot_left, foot_right))
         qg = np.asarray(q_guess, dtype=float)
         n = t.shape[0]
-        targets = np.ascontiguousarray(np.hstack([com - right, left - right]))
+        targets, heading = heuristic_targets(com, left, right, checked_yaw(yaw, n))
         q6, sole, residual, fail, status = _newton_series(
             targets, np.ascontiguousarray(qg[:, list(_FREE)]), self.max_step_rad,
             self.min_knee_rad, self.max_cond, self._hmap, self._tree,
         )  # fmt: skip
         if fail >= 0:
-            p = targets[fail]
-            raise KinematicsError(
-                f"IK failed at t={t[fail]:.4f} s (sample {fail}): target "
-                f"P_CR={np.round(p[:3], 6).tolist()} m, P_LR={np.round(p[3:], 6).tolist()} m "
-                f"is unreachable or singular: {_STATUS_TEXT[status]} (need knee >= "
-                f"{self.min_knee_rad} rad and Jacobian condition <= {self.max_cond:g})"
-            )
-        result = IKResult(
-            t=t, q=_expand_rows(q6), base_pos=right - sole, base_quat=level_quats(n),
-            iterations=np.ones(n, dtype=np.int64),
-        )  # fmt: skip
+            raise self._failure(f"t={t[fail]:.4f} s (sample {fail})", targets[fail], status)
+        base_pos, base_quat = pelvis_pose(right, sole, heading)
+        result = IKResult(t=t, q=_expand_rows(q6, targets), base_pos=base_pos,
+                          base_quat=base_quat, iterations=np.ones(n, dtype=np.int64))  # fmt: skip
         return result, residual
 
 

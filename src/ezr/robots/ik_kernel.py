@@ -25,12 +25,12 @@ _FREE = (_R_HIP_ROLL, _R_HIP_PITCH, _R_ANKLE_PITCH, _L_HIP_ROLL, _L_HIP_PITCH, _
 #: the residual tolerance [m]; ``max_iter`` the most Newton-Raphson iterations;
 #: ``max_step`` the largest step of any joint [rad]; ``min_knee`` the least knee bend
 #: [rad]; ``max_cond`` the largest condition number of the Jacobian; ``hmap`` (13, 6) the
-#: heuristic map from ``Q`` to the 13 joints; ``target`` (1, 6) scratch for
-#: ``P = [P_CR, P_LR]`` [m].
+#: heuristic map from ``Q`` to the 13 joints; ``target`` (1, 8) scratch for the target
+#: (``P = [P_CR, P_LR]`` [m] and the two hip yaws [rad], :func:`_solve_series`).
 SAMPLE_DTYPE = np.dtype(
     [("tol", np.float64), ("max_iter", np.int64), ("max_step", np.float64),
      ("min_knee", np.float64), ("max_cond", np.float64), ("hmap", np.float64, (13, 6)),
-     ("target", np.float64, (1, 6))],
+     ("target", np.float64, (1, 8))],
     align=True,
 )  # fmt: skip
 
@@ -64,10 +64,10 @@ _STATUS_TEXT = {
 
 
 @numba.njit(cache=True)
-def _expand_into(q6: _FloatArray, q13: _FloatArray) -> None:
-    """The 13 joint angles of the heuristic (17) from ``Q``, written into ``q13``."""
-    for base, k in ((0, 0), (6, 3)):
-        q13[base] = 0.0
+def _expand_into(q6: _FloatArray, yaw_right: float, yaw_left: float, q13: _FloatArray) -> None:
+    """The 13 joint angles of the heuristic (17) from ``Q`` and the hip yaws, into ``q13``."""
+    for base, k, yaw in ((0, 0, yaw_right), (6, 3, yaw_left)):
+        q13[base] = yaw
         q13[base + 1] = q6[k]
         q13[base + 5] = -q6[k]
         q13[base + 2] = q6[k + 1]
@@ -77,18 +77,18 @@ def _expand_into(q6: _FloatArray, q13: _FloatArray) -> None:
 
 
 @numba.njit(cache=True)
-def _expand(q6: _FloatArray) -> _FloatArray:
+def _expand(q6: _FloatArray, yaw_right: float, yaw_left: float) -> _FloatArray:
     q = np.empty(13)
-    _expand_into(q6, q)
+    _expand_into(q6, yaw_right, yaw_left, q)
     return q
 
 
 @numba.njit(cache=True)
-def _expand_rows(q6: _FloatArray) -> _FloatArray:
-    """(N, 13) joint angles of (N, 6) rows of ``Q``."""
+def _expand_rows(q6: _FloatArray, targets: _FloatArray) -> _FloatArray:
+    """(N, 13) joint angles of (N, 6) rows of ``Q``, the hip yaws from ``targets`` (N, 8)."""
     q = np.empty((q6.shape[0], 13))
     for i in range(q6.shape[0]):
-        _expand_into(q6[i], q[i])
+        _expand_into(q6[i], targets[i, 6], targets[i, 7], q[i])
     return q
 
 
@@ -103,11 +103,12 @@ def _residual_jacobian_into(
 ) -> None:
     """Residual ``P(Q) - target`` (6,), Jacobian dP/dQ (6, 6), right sole in pelvis frame.
 
+    ``target`` (8,) is ``P`` (6,) then the right and left hip yaws [rad] (joints it sets).
     Writes into ``out = (q13, res, jac, right_sole, jac_sole)``, ``jac_sole`` (3, 6) being
     the Jacobian of the right sole (pelvis frame) with respect to Q.
     """
     q13, res, jac, sole, jac_sole = out
-    _expand_into(q6, q13)
+    _expand_into(q6, target[6], target[7], q13)
     _kinematics_into(
         ws, q13, tree.parent, tree.body_pos, tree.body_rot, tree.body_jnt, tree.jnt_axis,
         tree.jnt_pos, tree.mass, tree.ipos, tree.site_body, tree.site_pos, True,
@@ -167,7 +168,9 @@ def _solve_series(
     hmap: _FloatArray,
     tree: KinematicTree,
 ) -> tuple[_FloatArray, NDArray[np.int64], _FloatArray, int, int, float]:
-    """Warm-started Newton-Raphson over a series of targets.
+    """Warm-started Newton-Raphson over a series of targets (N, 8): ``P`` and hip yaws.
+
+    ``P`` is in the pelvis's axes (the world's when the pelvis faces +x).
 
     Each sample starts from ``guesses[s]`` when ``guesses`` has a row per sample (e.g. the
     solution of a nearby motion), otherwise from the previous solutions (linearly
@@ -274,21 +277,31 @@ def _solve_sample(
     foot_left: _FloatArray,
     foot_right: _FloatArray,
     q_guess: _FloatArray,
+    yaw: _FloatArray,
     settings_group: NDArray[np.void],
     tree_group: NDArray[np.void],
 ) -> tuple[_FloatArray, _FloatArray, int, float]:
     """One sample of :func:`_solve_series` from world targets and 13 joint angles.
 
-    ``settings_group`` (1,) is the settings and scratch (:data:`SAMPLE_DTYPE`; its
-    ``target`` gets ``P``), ``tree_group`` the tree (:meth:`KinematicTree.group`). Returns
-    the 13 joint angles, the pelvis position (world), the status code and the residual.
+    ``yaw`` (3,) is the pelvis, left sole and right sole yaw (world) [rad];
+    ``settings_group`` (1,) the settings and scratch (:data:`SAMPLE_DTYPE`; its
+    ``target`` gets ``P`` in the pelvis's axes and the hip yaws), ``tree_group`` the tree
+    (:meth:`KinematicTree.group`). Returns the 13 joint angles, the pelvis position
+    (world), the status code and the residual.
     """
     s = settings_group[0]
     target = s.target
     tree = tree_views(tree_group)
+    cos, sin = np.cos(yaw[0]), np.sin(yaw[0])
     for i in range(3):
         target[0, i] = com[i] - foot_right[i]
         target[0, 3 + i] = foot_left[i] - foot_right[i]
+    for k in (0, 3):  # into the pelvis's axes, R_z(ψ)ᵀ P
+        x, y = target[0, k], target[0, k + 1]
+        target[0, k] = cos * x + sin * y
+        target[0, k + 1] = cos * y - sin * x
+    target[0, 6] = _wrap(yaw[2] - yaw[0])
+    target[0, 7] = _wrap(yaw[1] - yaw[0])
     q6 = np.empty(6)
     for i in range(6):
         q6[i] = q_guess[_FREE[i]]
@@ -297,11 +310,19 @@ def _solve_sample(
         False, s.hmap, tree,
     )  # fmt: skip
     q13 = np.empty(13)
-    _expand_into(q_out[0], q13)
+    _expand_into(q_out[0], target[0, 6], target[0, 7], q13)
     base = np.empty(3)
-    for i in range(3):
-        base[i] = foot_right[i] - sole[0, i]
+    x, y = sole[0, 0], sole[0, 1]
+    base[0] = foot_right[0] - (cos * x - sin * y)
+    base[1] = foot_right[1] - (sin * x + cos * y)
+    base[2] = foot_right[2] - sole[0, 2]
     return q13, base, status, err
+
+
+@numba.njit(cache=True, inline="always")
+def _wrap(angle: float) -> float:
+    """``angle`` [rad] wrapped to [-π, π] (as :func:`ezr.robots.ik_protocol.wrap_angle`)."""
+    return angle - (2.0 * np.pi) * np.round(angle / (2.0 * np.pi))
 
 
 @numba.njit(cache=True)

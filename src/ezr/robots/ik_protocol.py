@@ -5,6 +5,11 @@ methods the planner, the ``multibody`` iteration and the stabilizer call, which 
 paper's heuristic IK (:class:`ezr.robots.ik.CoMIK`) and the generic leg IK
 (:class:`ezr.robots.leg_ik.LegIK`) both implement (:func:`ezr.robots.leg_ik.make_ik`
 returns one of them).
+
+Turning walks give every method an optional ``yaw`` (N, 3): the pelvis heading and the
+two soles' yaws about the world's vertical, ``(pelvis, left sole, right sole)`` [rad].
+The soles stay level and the pelvis upright (yaw only); without it (``None``) both face
++x and the results are those of straight walking, exactly.
 """
 
 from __future__ import annotations
@@ -15,7 +20,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["IKResult", "InverseKinematics", "level_quats"]
+__all__ = ["IKResult", "InverseKinematics", "level_quats", "yaw_quats"]
 
 _FloatArray = NDArray[np.float64]
 
@@ -28,8 +33,8 @@ class IKResult:
         t: (N,) sample times [s].
         q: (N, 13) joint angles in model joint order (:data:`ezr.robots.model.JOINT_NAMES`) [rad].
         base_pos: (N, 3) pelvis (free joint ``root``) position in the world frame [m].
-        base_quat: (N, 4) pelvis orientation (w, x, y, z) in the world frame; identity
-            under the heuristic (17).
+        base_quat: (N, 4) pelvis orientation (w, x, y, z) in the world frame: its yaw
+            (:func:`yaw_quats`), the identity without one.
         iterations: (N,) Newton-Raphson iterations used per sample.
     """
 
@@ -48,8 +53,9 @@ class IKResult:
 class InverseKinematics(Protocol):
     """A CoM-based IK: joint angles and pelvis position that put the CoM and soles on targets.
 
-    Targets are world frame [m]; the soles are level and face +x; joint angles are in
-    the robot's joint order (``Robot.joint_names``) [rad].
+    Targets are world frame [m]; the soles are level and face +x, or the yaws of
+    ``yaw`` (module docstring); joint angles are in the robot's joint order
+    (``Robot.joint_names``) [rad].
     """
 
     def solve_pattern(
@@ -60,6 +66,7 @@ class InverseKinematics(Protocol):
         foot_right: ArrayLike,
         *,
         q_guess: ArrayLike | None = None,
+        yaw: ArrayLike | None = None,
     ) -> IKResult:
         """Joint motion of a whole pattern, warm-started sample to sample.
 
@@ -69,6 +76,8 @@ class InverseKinematics(Protocol):
             foot_left: (N, 3) left sole centers [m].
             foot_right: (N, 3) right sole centers [m].
             q_guess: (N, nj) a nearby joint motion to start every sample from [rad].
+            yaw: (N, 3) pelvis, left sole and right sole yaw, world frame [rad]; facing +x
+                when omitted.
 
         Raises:
             KinematicsError: a sample is unreachable or singular.
@@ -82,6 +91,8 @@ class InverseKinematics(Protocol):
         foot_right: _FloatArray,
         q_guess: _FloatArray,
         base_guess: _FloatArray | None = None,
+        *,
+        yaw: _FloatArray | None = None,
     ) -> tuple[_FloatArray, _FloatArray]:
         """One sample from a guess, for online use: joint angles (nj,), pelvis (3,).
 
@@ -91,6 +102,7 @@ class InverseKinematics(Protocol):
             foot_right: (3,) right sole center [m].
             q_guess: (nj,) joint angles to start from [rad].
             base_guess: (3,) pelvis position to start from [m], where the IK uses one.
+            yaw: (3,) pelvis, left sole and right sole yaw [rad]; facing +x when omitted.
 
         Raises:
             KinematicsError: the target is unreachable or singular.
@@ -105,6 +117,8 @@ class InverseKinematics(Protocol):
         foot_right: ArrayLike,
         q_guess: ArrayLike,
         base_guess: ArrayLike | None = None,
+        *,
+        yaw: ArrayLike | None = None,
     ) -> tuple[IKResult, _FloatArray]:
         """One Newton step per sample from a nearby motion, and each guess's residual (N,) [m].
 
@@ -115,6 +129,7 @@ class InverseKinematics(Protocol):
             foot_right: (N, 3) right sole centers [m].
             q_guess: (N, nj) the motion to step from [rad].
             base_guess: (N, 3) its pelvis positions [m], where the IK uses them.
+            yaw: (N, 3) pelvis, left sole and right sole yaw [rad]; facing +x when omitted.
 
         Raises:
             KinematicsError: a guess is singular.
@@ -126,4 +141,13 @@ def level_quats(n: int) -> _FloatArray:
     """(n, 4) identity quaternions (w, x, y, z): the pelvis upright and facing +x."""
     quats = np.zeros((n, 4))
     quats[:, 0] = 1.0
+    return quats
+
+
+def yaw_quats(psi: ArrayLike) -> _FloatArray:
+    """(n, 4) quaternions (w, x, y, z) of the pelvis upright, turned by ``psi`` (n,) [rad]."""
+    half = 0.5 * np.asarray(psi, dtype=float)
+    quats = np.zeros((half.shape[0], 4))
+    quats[:, 0] = np.cos(half)
+    quats[:, 3] = np.sin(half)
     return quats

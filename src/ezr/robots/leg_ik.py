@@ -1,19 +1,23 @@
 """CoM-based IK for any biped with two 6-DOF legs, by Newton-Raphson on MuJoCo's Jacobians.
 
-For a robot without the MARI-3 heuristic (17): the pelvis stays upright and faces +x,
-the upper-body joints hold their standing angles, and the fifteen unknowns
+For a robot without the MARI-3 heuristic (17): the pelvis stays upright and faces +x
+(or turns by its yaw ψ), the upper-body joints hold their standing angles, and the
+fifteen unknowns
 
     x = [pelvis position (3), right leg (6), left leg (6)]
 
 solve the fifteen equations
 
-    CoM(x) = CoM target (3),   sole pose(x) = sole target, level, facing +x (6 per foot),
+    CoM(x) = CoM target (3),   sole pose(x) = sole target, level, at its yaw (6 per foot),
 
-the CoM being the true multibody CoM. The Jacobian is exact (the subtree-CoM and site
-Jacobians restricted to the free joint's translation and the twelve leg joints); the
-orientation residual of a sole is the rotation vector of ``R_target^T R``, whose
-Jacobian is the site's rotational Jacobian to first order (Newton then still converges
-quadratically, as the error vanishes).
+the CoM being the true multibody CoM. They are solved in the pelvis heading frame
+(:mod:`ezr.robots.heading`): the targets turned by ``R_z(ψ)ᵀ``, each sole's target
+orientation ``R_target = R_z(sole yaw − ψ)``, the pelvis position turned back into the
+world. The Jacobian is exact (the subtree-CoM and site Jacobians restricted to the free
+joint's translation and the twelve leg joints); the orientation residual of a sole is
+the rotation vector of ``R_target^T R``, whose Jacobian is ``R_target^T`` times the
+site's rotational Jacobian to first order (Newton then still converges quadratically, as
+the error vanishes).
 
 The residual and Jacobian are compiled (:mod:`ezr.robots.leg_ik_kernel`, on the
 kinematic tree of :mod:`ezr.robots.tree`); :meth:`LegIK._residual` computes the same
@@ -23,15 +27,17 @@ nothing of the robot beyond the joint names of its legs and its sole sites.
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ezr.errors import KinematicsError
+from ezr.robots.heading import Heading, checked_yaw, pelvis_quats
 from ezr.robots.ik import CoMIK
-from ezr.robots.ik_protocol import IKResult, InverseKinematics, level_quats
-from ezr.robots.leg_ik_kernel import solve_series, step_series
+from ezr.robots.ik_protocol import IKResult, InverseKinematics
+from ezr.robots.leg_ik_kernel import solve_series, step_series, turn_z, turned_sample
 from ezr.robots.tree import kinematic_tree
 
 if TYPE_CHECKING:
@@ -53,6 +59,16 @@ def _rotation_error(rot: _FloatArray) -> _FloatArray:
         return vec
     c = 0.5 * (np.trace(rot) - 1.0)
     return vec * (np.arctan2(s, c) / s)
+
+
+def _rotation_matrix(vec: _FloatArray) -> _FloatArray:
+    """(3, 3) rotation matrix of a rotation vector (3,) [rad] (Rodrigues)."""
+    angle = np.linalg.norm(vec)
+    if angle == 0.0:
+        return np.eye(3)
+    k = vec / angle
+    skew = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + np.sin(angle) * skew + (1.0 - np.cos(angle)) * skew @ skew
 
 
 class LegIK:
@@ -126,23 +142,39 @@ class LegIK:
             jac[0:3] = self._jp[:, self.dofs]
         for k, site in enumerate(self.sites):
             row = 3 + 6 * k
+            rot_t = _rotation_matrix(target[row + 3 : row + 6])  # the sole's target
             res[row : row + 3] = d.site_xpos[site] - target[row : row + 3]
-            res[row + 3 : row + 6] = _rotation_error(d.site_xmat[site].reshape(3, 3))
+            res[row + 3 : row + 6] = _rotation_error(rot_t.T @ d.site_xmat[site].reshape(3, 3))
             if want_jac:
                 mujoco.mj_jacSite(m, d, self._jp, self._jr, site)
                 jac[row : row + 3] = self._jp[:, self.dofs]
-                jac[row + 3 : row + 6] = self._jr[:, self.dofs]
+                jac[row + 3 : row + 6] = rot_t.T @ self._jr[:, self.dofs]
         return res, jac
 
     def _targets(
-        self, com_pos: ArrayLike, foot_left: ArrayLike, foot_right: ArrayLike
-    ) -> _FloatArray:
+        self,
+        com_pos: ArrayLike,
+        foot_left: ArrayLike,
+        foot_right: ArrayLike,
+        yaw: _FloatArray | None = None,
+    ) -> tuple[_FloatArray, Heading | None]:
+        """The kernel's targets (N, 15) in the pelvis heading frame, and that heading.
+
+        From world targets (N, 3) each [m] and ``yaw`` (N, 3) (pelvis, left, right) [rad].
+        """
         com, left, right = (np.asarray(a, dtype=float) for a in (com_pos, foot_left, foot_right))
         targets = np.zeros((com.shape[0], 15))
         targets[:, 0:3] = com
         targets[:, 3:6] = right
         targets[:, 9:12] = left
-        return targets
+        if yaw is None:
+            return targets, None
+        heading = Heading(yaw[:, 0])
+        for col in (0, 3, 9):
+            targets[:, col : col + 3] = heading.to_local(targets[:, col : col + 3])
+        targets[:, 8] = heading.relative(yaw[:, 2])  # rotation vectors (0, 0, sole yaw - ψ)
+        targets[:, 14] = heading.relative(yaw[:, 1])
+        return targets, heading
 
     def solve_pattern(
         self,
@@ -151,6 +183,8 @@ class LegIK:
         foot_left: ArrayLike,
         foot_right: ArrayLike,
         q_guess: ArrayLike | None = None,
+        *,
+        yaw: ArrayLike | None = None,
     ) -> IKResult:
         """Joint motion of a whole pattern, each sample from the previous (or its guess).
 
@@ -160,8 +194,8 @@ class LegIK:
             KinematicsError: a sample does not converge (out of reach or singular).
         """
         t = np.asarray(t, dtype=float)
-        targets = self._targets(com_pos, foot_left, foot_right)
         n = t.shape[0]
+        targets, heading = self._targets(com_pos, foot_left, foot_right, checked_yaw(yaw, n))
         p0 = self._pelvis_under(targets[0, 0:3])
         q0 = self.q_stand[7:].copy()
         if q_guess is None:
@@ -172,7 +206,7 @@ class LegIK:
             gq[:, self._joint_col] = np.asarray(q_guess, dtype=float)
             gp = self._pelvis_under(targets[:, 0:3])
         p, q, iters = self._solve(targets, p0, q0, gp, gq, t)
-        return self._assemble(t, p, q, iters)
+        return self._assemble(t, p, q, iters, heading)
 
     def _pelvis_under(self, com: _FloatArray) -> _FloatArray:
         """The standing posture's pelvis position(s) moved under CoM target(s) [m]."""
@@ -210,21 +244,34 @@ class LegIK:
         foot_right: _FloatArray,
         q_guess: _FloatArray,
         base_guess: _FloatArray | None = None,
+        *,
+        yaw: _FloatArray | None = None,
     ) -> tuple[_FloatArray, _FloatArray]:
         """One sample solved from a guess, for online use (as CoMIK's).
 
         ``q_guess`` is in the robot's joint order; ``base_guess`` the pelvis position to
-        start from (the standing one under the CoM when omitted).
+        start from (world; the standing one under the CoM when omitted); ``yaw`` (3,) the
+        pelvis, left sole and right sole yaw [rad]. Returns the joint angles and the
+        pelvis position (world).
 
         Raises:
             KinematicsError: the target is unreachable or singular.
         """
-        targets = self._targets(com[None, :], foot_left[None, :], foot_right[None, :])
+        if yaw is None:
+            targets, _ = self._targets(com[None, :], foot_left[None, :], foot_right[None, :])
+            cos, sin = 1.0, 0.0
+        else:
+            targets = turned_sample(com, foot_left, foot_right, yaw)
+            cos, sin = math.cos(yaw[0]), math.sin(yaw[0])
         q0 = self.q_stand[7:].copy()
         q0[self._joint_col] = q_guess
-        p0 = self._pelvis_under(com) if base_guess is None else base_guess
+        if base_guess is None:
+            p0 = self._pelvis_under(targets[0, 0:3])
+        else:
+            p0 = base_guess if yaw is None else turn_z(base_guess, cos, -sin)
         p, q, _ = self._solve(targets, p0, q0, self._no_guess_p, self._no_guess_q, None)
-        return q[0, self._joint_col], p[0]
+        base = p[0] if yaw is None else turn_z(p[0], cos, sin)
+        return q[0, self._joint_col], base
 
     def newton_step(
         self,
@@ -234,33 +281,44 @@ class LegIK:
         foot_right: ArrayLike,
         q_guess: ArrayLike,
         base_guess: ArrayLike | None = None,
+        *,
+        yaw: ArrayLike | None = None,
     ) -> tuple[IKResult, _FloatArray]:
         """One Newton step per sample from a nearby joint motion (as CoMIK's).
 
-        ``base_guess`` (N, 3) is the pelvis position of that motion (by default the
-        stand posture's pelvis under the CoM targets).
+        ``base_guess`` (N, 3) is the pelvis position of that motion, world (by default
+        the stand posture's pelvis under the CoM targets); ``yaw`` (N, 3) as in
+        :meth:`solve_pattern`.
         """
         t = np.asarray(t, dtype=float)
-        targets = self._targets(com_pos, foot_left, foot_right)
         n = t.shape[0]
+        targets, heading = self._targets(com_pos, foot_left, foot_right, checked_yaw(yaw, n))
         gq = np.tile(self.q_stand[7:], (n, 1))
         gq[:, self._joint_col] = np.asarray(q_guess, dtype=float)
         if base_guess is None:
             gp = self._pelvis_under(targets[:, 0:3])
         else:
             gp = np.array(base_guess, dtype=float)
+            gp = gp if heading is None else heading.to_local(gp)
         try:
             p, q, residual = step_series(targets, gp, gq, self._legs, self.max_step, self._tree)
         except np.linalg.LinAlgError:
             raise KinematicsError("the leg Jacobian is singular (a knee straight?)") from None
-        return self._assemble(t, p, q, np.ones(n, dtype=np.int64)), residual
+        return self._assemble(t, p, q, np.ones(n, dtype=np.int64), heading), residual
 
     def _assemble(
-        self, t: _FloatArray, p: _FloatArray, q: _FloatArray, iters: NDArray[np.int64]
+        self,
+        t: _FloatArray,
+        p: _FloatArray,
+        q: _FloatArray,
+        iters: NDArray[np.int64],
+        heading: Heading | None,
     ) -> IKResult:
+        """The result in world axes from the solve's (pelvis ``p`` in the heading frame)."""
+        base_pos = p if heading is None else heading.to_world(p)
         return IKResult(
-            t=t, q=q[:, self._joint_col], base_pos=p, base_quat=level_quats(t.shape[0]),
-            iterations=iters,
+            t=t, q=q[:, self._joint_col], base_pos=base_pos,
+            base_quat=pelvis_quats(heading, t.shape[0]), iterations=iters,
         )  # fmt: skip
 
 
