@@ -18,6 +18,7 @@ import numpy as np
 from ezr.errors import ConfigError
 from ezr.params import (
     Config,
+    FootstepsParams,
     GaitParams,
     PlannerParams,
     RobotParams,
@@ -31,6 +32,7 @@ __all__ = ["config_from_dict", "load_config", "read_toml"]
 _SECTIONS: dict[str, type] = {
     "robot": RobotParams,
     "gait": GaitParams,
+    "footsteps": FootstepsParams,
     "planner": PlannerParams,
     "stabilizer": StabilizerParams,
     "simulation": SimulationParams,
@@ -177,8 +179,17 @@ MAX_TOML_BYTES = 1 << 20
 def load_config(path: str | Path, base: Config | None = None) -> Config:
     """Load a TOML configuration file (see ``examples/paper.toml``).
 
+    A relative ``[footsteps] file`` is taken relative to the configuration file's folder
+    (``examples/walks/s_curve.toml`` names ``s_curve.csv`` beside it).
+
     Raises:
         ConfigError: the file is missing or not valid TOML, or a key is unknown, of the
             wrong type or out of range.
     """
-    return config_from_dict(read_toml(path), base)
+    data = read_toml(path)
+    footsteps = data.get("footsteps")
+    if isinstance(footsteps, dict):
+        file = footsteps.get("file")
+        if isinstance(file, str) and file.strip() and not Path(file).is_absolute():
+            data["footsteps"] = {**footsteps, "file": str(Path(path).parent / file)}
+    return config_from_dict(data, base)

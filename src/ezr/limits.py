@@ -15,6 +15,8 @@ from ezr.errors import ConfigError
 
 __all__ = [
     "MAX_DOUBLE_SUPPORT_S",
+    "MAX_FOOTSTEPS",
+    "MAX_FOOTSTEP_FILE_BYTES",
     "MAX_SAMPLES",
     "MAX_SHOOTING_ITER",
     "MAX_SINGLE_SUPPORT_OMEGA_T",
@@ -41,6 +43,13 @@ MAX_SINGLE_SUPPORT_OMEGA_T = 12.0
 MAX_SHOOTING_ITER = 200
 #: Longest double, start and stop support [s].
 MAX_DOUBLE_SUPPORT_S = 100.0
+#: Most steps (landings, single supports) of a footstep plan, as ``[gait] steps``: a
+#: list holds at most this many footsteps and the two it starts standing on. A walk's
+#: samples are limited by :data:`MAX_SAMPLES` too.
+MAX_FOOTSTEPS = 1000
+#: Largest footstep list read (CSV or TOML) [bytes]: 1 MiB, some twenty times a list of
+#: :data:`MAX_FOOTSTEPS` rows.
+MAX_FOOTSTEP_FILE_BYTES = 1 << 20
 
 
 def _check_finite(name: str, value: float) -> None:

@@ -15,12 +15,13 @@ from ezr.limits import (
     MIN_PHASE_SAMPLES,
     MIN_RISE_SAMPLES,
 )
+from ezr.params.footsteps import FootstepsParams, StepLimits
 from ezr.params.gait import GaitParams
 from ezr.params.loop import SimulationParams, StabilizerParams
 from ezr.params.planner import PlannerParams
 from ezr.params.robot import RobotParams
 
-__all__ = ["Config", "as_config", "scaled_gait"]
+__all__ = ["Config", "as_config", "scaled_gait", "scaled_limits"]
 
 
 def _replace_checked(where: str, params: Any, values: Mapping[str, Any]) -> Any:
@@ -65,11 +66,38 @@ def scaled_gait(robot: RobotParams, reference: RobotParams | None = None) -> Gai
     )
 
 
+def scaled_limits(robot: RobotParams, reference: RobotParams | None = None) -> StepLimits:
+    """The default step limits (MARI-3's, :class:`StepLimits`) scaled to another robot.
+
+    The step length and the lateral reach beyond the hips scale with the leg length
+    ``L`` (as the stride does in :func:`scaled_gait`); the gap scales with the foot's
+    width, and the narrowest stance is the robot's foot width plus that gap (two
+    parallel soles just clear of each other); the widest is its hip width plus the
+    scaled lateral reach. The yaw limit, an angle, is MARI-3's. The reference is the
+    packaged MARI-3 model (the defaults of :class:`RobotParams`).
+    """
+    ref = RobotParams() if reference is None else reference
+    base = StepLimits()
+    if robot == ref:
+        return base
+    s = robot.leg_length_m / ref.leg_length_m
+    gap = round(base.min_gap_m * robot.foot_width_m / ref.foot_width_m, 4)
+    reach = base.max_width_m - ref.hip_width_m  # lateral reach beyond the hips
+    return StepLimits(
+        max_length_m=round(base.max_length_m * s, 4),
+        min_width_m=round(robot.foot_width_m + gap, 4),
+        max_width_m=round(robot.hip_width_m + reach * s, 4),
+        max_yaw_deg=base.max_yaw_deg,
+        min_gap_m=gap,
+    )
+
+
 @dataclass(frozen=True)
 class Config:
-    """Everything a walk needs: robot, gait, planner, and the closed loop's settings.
+    """Everything a walk needs: robot, gait, footsteps, planner, and the closed loop's settings.
 
-    The closed loop's are the stabilizer and the simulation profile.
+    The closed loop's are the stabilizer and the simulation profile. The footsteps
+    (``[footsteps]``) choose the footstep plan; the default is ``[gait]``'s straight walk.
     The default robot is the packaged MARI-3-class model, its mass, CoM height and CoM
     inertia computed by MuJoCo (:class:`RobotParams`' defaults). Another packaged robot's
     figures, scaled gait and gains come from its registry entry:
@@ -81,6 +109,7 @@ class Config:
     planner: PlannerParams = field(default_factory=PlannerParams)
     stabilizer: StabilizerParams = field(default_factory=StabilizerParams)
     simulation: SimulationParams = field(default_factory=SimulationParams)
+    footsteps: FootstepsParams = field(default_factory=FootstepsParams)
 
     def __post_init__(self) -> None:
         g, r, dt = self.gait, self.robot, self.planner.dt_s
@@ -113,15 +142,9 @@ class Config:
                 f"constants sqrt(com_height_m/gravity_mps2) at com_height_m="
                 f"{r.com_height_m:.4g}); its boundary-value problem is too ill-conditioned"
             )
-        durations = [g.start_s, g.stop_s, *[g.single_support_s] * g.steps]
-        durations += [g.double_support_s] * (g.steps - 1)
-        samples = sum(round(d / dt) for d in durations) + 1
-        if samples > MAX_SAMPLES:
-            raise ConfigError(
-                f"the walk would have {samples} samples (steps={g.steps}, {sum(durations):g} s "
-                f"at dt_s={dt}): at most {MAX_SAMPLES} are allowed; lower steps or the phase "
-                "durations, or raise dt_s"
-            )
+        if self.footsteps.walk == "straight":
+            # Another walk's steps are its plan's: ezr.planning.footstep_plan counts them.
+            self._check_straight_samples()
         if abs(g.zmp_x_m) >= r.foot_length_m / 2:
             raise ConfigError(
                 f"zmp_x_m={g.zmp_x_m} is outside the foot: valid is |zmp_x_m| < "
@@ -141,6 +164,19 @@ class Config:
             raise ConfigError(
                 f"zmp_y_m={g.zmp_y_m} puts the ZMP references past each other: valid is "
                 f"zmp_y_m < step_width_m / 2 = {g.step_width_m / 2}"
+            )
+
+    def _check_straight_samples(self) -> None:
+        """Refuse a straight walk of more than :data:`~ezr.limits.MAX_SAMPLES` samples."""
+        g, dt = self.gait, self.planner.dt_s
+        durations = [g.start_s, g.stop_s, *[g.single_support_s] * g.steps]
+        durations += [g.double_support_s] * (g.steps - 1)
+        samples = sum(round(d / dt) for d in durations) + 1
+        if samples > MAX_SAMPLES:
+            raise ConfigError(
+                f"the walk would have {samples} samples (steps={g.steps}, {sum(durations):g} s "
+                f"at dt_s={dt}): at most {MAX_SAMPLES} are allowed; lower steps or the phase "
+                "durations, or raise dt_s"
             )
 
     def replace(self, **sections: Any) -> Config:
@@ -185,7 +221,7 @@ class Config:
     def to_dict(self) -> dict[str, dict[str, Any]]:
         """All parameters as plain data, by section (as written in a TOML file)."""
         out: dict[str, dict[str, Any]] = {}
-        for section in ("robot", "gait", "planner", "stabilizer", "simulation"):
+        for section in ("robot", "gait", "footsteps", "planner", "stabilizer", "simulation"):
             values = dataclasses.asdict(getattr(self, section))
             out[section] = {
                 k: [list(row) for row in v] if isinstance(v, tuple) else v

@@ -25,7 +25,14 @@ from importlib import resources
 from typing import Any
 
 from ezr.errors import ConfigError
-from ezr.params import Config, RobotParams, StabilizerParams, scaled_gait
+from ezr.params import (
+    Config,
+    FootstepsParams,
+    RobotParams,
+    StabilizerParams,
+    scaled_gait,
+    scaled_limits,
+)
 
 __all__ = ["ROBOTS", "Robot", "config", "get_robot", "robot_names"]
 
@@ -94,13 +101,17 @@ class Robot:
     def config(self) -> Config:
         """The built-in defaults for this robot: a :class:`~ezr.params.Config`.
 
-        Its figures, the default gait scaled to it (:func:`ezr.params.scaled_gait`) and
-        its own stabilizer gains, if any (:attr:`stabilizer`); ``mari3`` gets the
-        built-in defaults unchanged.
+        Its figures, the default gait and step limits scaled to it
+        (:func:`ezr.params.scaled_gait`, :func:`ezr.params.scaled_limits`) and its own
+        stabilizer gains, if any (:attr:`stabilizer`); ``mari3`` gets the built-in
+        defaults unchanged.
         """
         robot = self.params()
         stabilizer = dataclasses.replace(StabilizerParams(), **dict(self.stabilizer))
-        return Config(robot=robot, gait=scaled_gait(robot), stabilizer=stabilizer)
+        footsteps = FootstepsParams().with_limits(scaled_limits(robot))
+        return Config(
+            robot=robot, gait=scaled_gait(robot), stabilizer=stabilizer, footsteps=footsteps
+        )
 
 
 @functools.cache
