@@ -285,6 +285,7 @@ def demo(
     stabilizer: str = "none",
     profile: str = "ideal",
     seed: int = 0,
+    footsteps: str | Path | None = None,
 ) -> dict[str, Any]:
     """The paper's walk in the IAMR modes of :data:`COMPARE_MODES`, with a video of ``euler``.
 
@@ -293,7 +294,8 @@ def demo(
     ``multibody+dcm``, unless ``stabilizer`` is already ``dcm``); shows a progress bar on
     stderr while it works. ``robot`` is the packaged robot (:mod:`ezr.robots`);
     ``stabilizer``, ``profile`` and ``seed`` as ``[stabilizer] type`` and
-    ``[simulation]``.
+    ``[simulation]``; ``footsteps``, a footstep list (CSV or TOML) walked instead of the
+    straight walk (``[footsteps] file``; ``steps`` is then the list's).
 
     Returns:
         ``metrics`` (``{mode: metrics}``), ``table`` (:func:`format_table`),
@@ -310,6 +312,11 @@ def demo(
             simulation={"profile": profile, "seed": seed},
         )
     )
+    if footsteps is not None:
+        from ezr.planning.footstep_plan import footstep_plan
+
+        config = config.replace(footsteps={"walk": "file", "file": str(footsteps)})
+        footstep_plan(config)  # a bad list is refused before any work
     start = time.perf_counter()
     bar: Any = None
     callback: JobProgress | None = None

@@ -33,7 +33,15 @@ def _config(args: argparse.Namespace) -> Config:
     planner = {}
     if getattr(args, "iamr", None) is not None:
         planner["iamr_mode"] = args.iamr
-    return config.replace(gait=gait, planner=planner)
+    footsteps = {}
+    if getattr(args, "footsteps", None) is not None:
+        footsteps = {"walk": "file", "file": str(args.footsteps)}
+    config = config.replace(gait=gait, planner=planner, footsteps=footsteps)
+    if config.footsteps.walk != "straight":
+        from ezr.planning.footstep_plan import footstep_plan
+
+        footstep_plan(config)  # a bad list or walk is refused before any work
+    return config
 
 
 def cmd_plan(args: argparse.Namespace) -> None:
@@ -82,7 +90,8 @@ def cmd_demo(args: argparse.Namespace) -> None:
     result = demo(args.out, steps=args.steps, progress=not args.no_progress,
                   robot=args.robot or "mari3", stabilizer=args.stabilizer or "none",
                   profile=args.profile or "ideal",
-                  seed=0 if args.seed is None else args.seed)  # fmt: skip
+                  seed=0 if args.seed is None else args.seed,
+                  footsteps=args.footsteps)  # fmt: skip
     print(result["table"])
     print(
         f"  wrote {result['out_dir']} in {result['wall_time_s']:.1f} s (comparison.md, "

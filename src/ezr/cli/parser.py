@@ -51,6 +51,17 @@ def _add_config_args(p: argparse.ArgumentParser, steps_default: str = "from the 
         "--steps", type=int, metavar="N", help=f"number of steps (default: {steps_default})"
     )
     _add_robot_arg(p, "from the config, else mari3")
+    _add_footsteps_arg(p)
+
+
+def _add_footsteps_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--footsteps",
+        type=Path,
+        metavar="FILE",
+        help="walk this footstep list (CSV or TOML, see docs: footsteps) instead of the "
+        'config\'s walk: sets [footsteps] walk = "file", file = FILE',
+    )
 
 
 def _add_robot_arg(p: argparse.ArgumentParser, default: str) -> None:
@@ -186,6 +197,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="output folder (default: out/demo)")  # fmt: skip
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     _add_robot_arg(p, "mari3")
+    _add_footsteps_arg(p)
     _add_loop_args(p)
     p.set_defaults(func=cmd_demo)
 
