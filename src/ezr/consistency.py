@@ -38,6 +38,7 @@ from ezr.pattern import SUPPORT_DOUBLE, Pattern
 if TYPE_CHECKING:
     import mujoco
 
+    from ezr.planning.layout import Layout
     from ezr.robots.centroidal import Centroidal
     from ezr.robots.ik import IKResult
 
@@ -106,7 +107,9 @@ class _Anderson:
         return (self._g[-1] - d_g @ gamma).reshape(g.shape)
 
 
-def plan_multibody(config: Config, model: mujoco.MjModel | None = None) -> MultibodyPlan:
+def plan_multibody(
+    config: Config, model: mujoco.MjModel | None = None, layout: Layout | None = None
+) -> MultibodyPlan:
     """Plan a walk whose own multibody ZMP is its reference (``multibody`` IAMR mode).
 
     Pass 1 solves the IK of the whole walk; later passes take Newton steps per sample
@@ -121,6 +124,7 @@ def plan_multibody(config: Config, model: mujoco.MjModel | None = None) -> Multi
             ``[planner] multibody_tol_m``, ``multibody_max_iter`` and
             ``multibody_anderson_depth`` control the iteration.
         model: the robot's MuJoCo model (the packaged MARI-3 model when omitted).
+        layout: the walk's footsteps and timing (default: the config's ``walk_layout``).
 
     Returns:
         The consistent pattern, with joints, and the record of every pass.
@@ -131,7 +135,7 @@ def plan_multibody(config: Config, model: mujoco.MjModel | None = None) -> Multi
             change and the parameters to change.
         KinematicsError: a planned sample is out of the legs' reach.
     """
-    from ezr.planning.planner import plan, sample_count
+    from ezr.planning.planner import plan, walk_layout
     from ezr.robots.centroidal import Centroidal
     from ezr.robots.leg_ik import make_ik
     from ezr.robots.model import load_model
@@ -144,13 +148,14 @@ def plan_multibody(config: Config, model: mujoco.MjModel | None = None) -> Multi
     dynamics = Centroidal(model)
     weight = config.robot.mass_kg * planner.gravity_mps2
     update = _Anderson(planner.multibody_anderson_depth)
-    n = sample_count(config)
+    layout = walk_layout(config) if layout is None else layout
+    n = layout.timeline.samples()
     u = np.zeros((n, 2))
     motion: IKResult | None = None
     passes: list[dict[str, Any]] = []
 
     for k in range(1, planner.multibody_max_iter + 1):
-        pattern = plan(config, iamr_input=u)
+        pattern = plan(config, iamr_input=u, layout=layout)
         try:
             motion, centroidal, change, exact = _solve_pass(
                 ik, dynamics, pattern, motion, u, weight, planner.multibody_tol_m
@@ -211,12 +216,12 @@ def _solve_pass(
     """
     targets = (pattern.t, pattern.com_pos, pattern.foot_left, pattern.foot_right)
     if motion is None:
-        motion, exact = ik.solve_pattern(*targets), True
+        motion, exact = ik.solve_pattern(*targets, yaw=pattern.yaw), True
     else:
         # Newton steps from the last pass's joint motion until the targets have moved
         # less than _ONE_STEP_M from it; then the motion is within ~10 µm.
         for _ in range(_MAX_STEPS):
-            motion, residual = ik.newton_step(*targets, motion.q, motion.base_pos)
+            motion, residual = ik.newton_step(*targets, motion.q, motion.base_pos, yaw=pattern.yaw)
             if residual.max() <= _ONE_STEP_M:
                 break
         exact = bool(residual.max() <= _VERIFIED_M)
@@ -228,7 +233,7 @@ def _solve_pass(
             break
         # Within tolerance but stepped from too far: one more step, whose guess is now
         # within _VERIFIED_M, and measure the change again on that motion.
-        motion, residual = ik.newton_step(*targets, motion.q, motion.base_pos)
+        motion, residual = ik.newton_step(*targets, motion.q, motion.base_pos, yaw=pattern.yaw)
         exact = bool(residual.max() <= _VERIFIED_M)
     return motion, centroidal, change, exact
 

@@ -38,6 +38,8 @@ _REQUIRED = (
     "iamr",
 )
 _JOINTS = ("q", "joint_names", "base_pos", "base_quat")
+#: Arrays a pattern may carry beside the required ones (a straight walk has no ``yaw``).
+_OPTIONAL = ("yaw",)
 #: Second dimension of each required array (0: one-dimensional), ``support`` aside.
 _SHAPES = {
     "com_pos": 3,
@@ -111,6 +113,9 @@ class Pattern:
         joint_names: (13,) joint names in model order.
         base_pos: (N, 3) pelvis position [m].
         base_quat: (N, 4) pelvis orientation (w, x, y, z).
+        yaw: (N, 3) headings of the pelvis, the left and the right sole about the vertical,
+            world frame, unwrapped [rad]; None on a straight walk (every heading 0; see
+            :attr:`headings`).
         extra: further named arrays saved alongside (e.g. multibody figures).
     """
 
@@ -129,6 +134,7 @@ class Pattern:
     joint_names: NDArray[np.str_] | None = None
     base_pos: NDArray[np.float64] | None = None
     base_quat: NDArray[np.float64] | None = None
+    yaw: NDArray[np.float64] | None = None
     extra: dict[str, NDArray[Any]] = field(default_factory=dict)
 
     def __len__(self) -> int:
@@ -138,6 +144,11 @@ class Pattern:
     def phases(self) -> list[dict[str, Any]]:
         """The phase list of ``meta`` (kind, t_start, t_end, support, sole_center, …)."""
         return list(self.meta["phases"])
+
+    @property
+    def headings(self) -> NDArray[np.float64]:
+        """(N, 3) pelvis, left and right sole headings [rad] (zeros on a straight walk)."""
+        return np.zeros((len(self), 3)) if self.yaw is None else np.asarray(self.yaw)
 
     @property
     def robot(self) -> str:
@@ -152,7 +163,7 @@ class Pattern:
     def arrays(self) -> dict[str, NDArray[Any]]:
         """Every array by its name in ``pattern.npz`` (``meta`` excluded)."""
         out: dict[str, NDArray[Any]] = {name: getattr(self, name) for name in _REQUIRED}
-        for name in _JOINTS:
+        for name in (*_JOINTS, *_OPTIONAL):
             value = getattr(self, name)
             if value is not None:
                 out[name] = value
@@ -193,6 +204,10 @@ class Pattern:
         ):
             values = getattr(self, name)
             columns += [(f"{name}_{c}", values[:, i]) for i, c in enumerate(labels)]
+        if self.yaw is not None:
+            columns += [
+                (f"yaw_{c}", self.yaw[:, i]) for i, c in enumerate(("pelvis", "left", "right"))
+            ]
         columns.append(("support", self.support))
         columns += [("iamr_x", self.iamr[:, 0]), ("iamr_y", self.iamr[:, 1])]
         if self.q is not None and self.joint_names is not None:
@@ -216,7 +231,7 @@ class Pattern:
         """
         arrays, meta = load_npz(path, "pattern", _REQUIRED)
         fields: dict[str, Any] = {k: arrays.pop(k) for k in _REQUIRED}
-        joints: dict[str, Any] = {k: arrays.pop(k, None) for k in _JOINTS}
+        joints: dict[str, Any] = {k: arrays.pop(k, None) for k in (*_JOINTS, *_OPTIONAL)}
         try:
             config = _stored_config(meta)
             pattern = cls(**fields, meta=meta, config=config, **joints, extra=arrays)
@@ -252,6 +267,8 @@ class Pattern:
                 f"support must hold the integer codes 0, 1, 2 (dtype {support.dtype})"
             )
         self._check_joints(n)
+        if self.yaw is not None:
+            _check_array("yaw", self.yaw, (n, 3))
         for name, value in self.extra.items():
             if np.asarray(value).dtype.kind in "fc":
                 _check_array(name, value, None)

@@ -50,7 +50,7 @@ def add_joints(pattern: Pattern, model: mujoco.MjModel | None = None) -> Pattern
     model = load_model(robot=pattern.robot) if model is None else model
     try:
         result = make_ik(model, pattern.robot).solve_pattern(
-            pattern.t, pattern.com_pos, pattern.foot_left, pattern.foot_right
+            pattern.t, pattern.com_pos, pattern.foot_left, pattern.foot_right, yaw=pattern.yaw
         )
     except KinematicsError as exc:
         raise KinematicsError(f"{pattern.config.reach_hint()}: {exc}") from exc
@@ -126,12 +126,42 @@ def multibody_check(
         "iamr_rms_error_nm": np.sqrt(np.mean((planner_ldot - robot_ldot) ** 2, axis=0)).tolist(),
         "single_support_margin_min_m": float(np.min(margin[single])),
         "double_support_margin_min_m": float(np.min(margin[~single])),
+        "yaw_friction_margin": _yaw_friction(pattern, mb, model, single),
     }
     if "multibody" in pattern.meta:
         history = pattern.meta["multibody"]
         metrics["iterations"] = history["passes"]
         metrics["iteration_history"] = history["history"]
     return mb, metrics
+
+
+def _yaw_friction(
+    pattern: Pattern, mb: MultibodyZmp, model: mujoco.MjModel, single: NDArray[np.bool_]
+) -> float:
+    """The single support's yaw friction margin (:mod:`ezr.planning.yaw_friction`).
+
+    The planned ZMP and CoM motion, the robot's L̇_z along the joint motion, and the
+    sliding friction of the robot's foot geoms (a contact's is the larger of its two
+    geoms'; the packaged floors' is 1, no more than the feet's).
+    """
+    from ezr.planning.yaw_friction import yaw_friction_margin
+    from ezr.robots.registry import get_robot
+
+    robot = pattern.config.robot
+    left = pattern.support == SUPPORT_LEFT
+    sole = np.where(left[:, None], pattern.foot_left[:, :2], pattern.foot_right[:, :2])
+    yaw = pattern.headings
+    sole_yaw = np.where(left, yaw[:, 1], yaw[:, 2])
+    sites = get_robot(pattern.robot).sole_sites.values()
+    feet = [int(model.site(name).bodyid[0]) for name in sites]
+    friction = float(model.geom_friction[np.isin(model.geom_bodyid, feet), 0].max())
+    half = np.array([robot.foot_length_m, robot.foot_width_m]) / 2
+    margin, _ = yaw_friction_margin(
+        pattern.com_pos[single], pattern.com_acc[single], pattern.zmp_ref[single],
+        mb.angmom_rate[single, 2], sole[single], sole_yaw[single], half, robot.mass_kg,
+        pattern.config.planner.gravity_mps2, friction,
+    )  # fmt: skip
+    return margin
 
 
 def _correlation(a: NDArray[np.float64], b: NDArray[np.float64]) -> float | None:
@@ -145,8 +175,8 @@ def support_margin(pattern: Pattern, zmp: NDArray[np.float64]) -> NDArray[np.flo
     """Signed distance of a ZMP series to the planned support polygon, positive inside [m].
 
     The polygon is the support foot's sole rectangle (``foot_length_m`` ×
-    ``foot_width_m`` of the pattern's robot, level, facing +x) in single support and the
-    convex hull of both soles in double support.
+    ``foot_width_m`` of the pattern's robot, level, turned by the sole's planned heading)
+    in single support and the convex hull of both soles in double support.
 
     Args:
         pattern: the pattern whose feet and support phases define the polygons.
@@ -160,9 +190,11 @@ def support_margin(pattern: Pattern, zmp: NDArray[np.float64]) -> NDArray[np.flo
 
     robot = pattern.config.robot
     half = np.array([robot.foot_length_m, robot.foot_width_m]) / 2
-    level = np.zeros(pattern.support.shape[0])  # the planned soles face +x
-    left = sole_boxes(np.ascontiguousarray(pattern.foot_left[:, :2]), level, half)
-    right = sole_boxes(np.ascontiguousarray(pattern.foot_right[:, :2]), level, half)
+    yaw = pattern.headings
+    left = sole_boxes(np.ascontiguousarray(pattern.foot_left[:, :2]),
+                      np.ascontiguousarray(yaw[:, 1]), half)  # fmt: skip
+    right = sole_boxes(np.ascontiguousarray(pattern.foot_right[:, :2]),
+                       np.ascontiguousarray(yaw[:, 2]), half)  # fmt: skip
     return signed_distance_to_polygon(zmp, support_polygons(pattern.support, left, right))
 
 
@@ -175,7 +207,7 @@ def with_multibody(pattern: Pattern, mb: MultibodyZmp) -> Pattern:
 
 
 def plan(config: Config | None = None) -> Pattern:
-    """Plan a straight walk from standing to standing, in the config's IAMR mode.
+    """Plan a walk from standing to standing (``[footsteps]``), in the config's IAMR mode.
 
     The one-body modes (``euler``, ``euler_inertia_rate``, ``zero``) are the planner
     alone (:func:`ezr.planning.planner.plan`: numpy and numba, no robot model); the

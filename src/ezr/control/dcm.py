@@ -43,7 +43,9 @@ Every 1 ms control tick, from a :class:`~ezr.control.records.SensorRecord` only:
    warm-started from the previous tick's solution; with ``feedforward`` the targets are
    moved ahead by the servo lag the plan's joint torques cause
    (:mod:`ezr.control.feedforward`). Corrections past the legs' reach are scaled back
-   toward the plan until they solve (the logged ``reach_scale``).
+   toward the plan until they solve (the logged ``reach_scale``). The soles' headings
+   are kept in the world (:mod:`ezr.control.heading`): the feet on the floor at their
+   estimated headings, the swing foot turned back to its planned heading by touch-down.
 7. **Foot damping** (ibid.). The ankle F/T torque about each loaded sole's center is
    driven to the torque that puts its center of pressure on its share of ``p_d``:
    ``δθ̇ = (τ_measured - τ_desired) / D - δθ / T`` per ankle axis (``D`` times
@@ -73,12 +75,13 @@ from ezr.control.feedback_kernel import (
     DampingGains,
     FeedbackGains,
 )
+from ezr.control.heading import HeadingKeeper
 from ezr.control.phases import CLEARANCE_FULL_DS_S, landing_clearance, phase_timing, phases
 from ezr.control.plan_arrays import PlanArrays
+from ezr.control.reach import solve_within_reach
 from ezr.control.records import Reference, SensorRecord
 from ezr.control.step_kernel import T_FOOT, T_SIZE, T_SUPPORT, StepGains
 from ezr.control.tick_kernel import adjust_and_feedback, damp_feet
-from ezr.errors import KinematicsError, SimulationError
 from ezr.params.loop import StabilizerParams
 from ezr.planning.support_polygon import clamp_to_feet
 
@@ -97,8 +100,6 @@ __all__ = [
 _FloatArray = NDArray[np.float64]
 #: Time constant of the swing-height correction's return to zero after touch-down [s].
 _LANDING_S = 0.02
-#: Halvings of the corrections' share when the online IK cannot reach their target.
-_IK_TRIES = 4
 
 #: The logged signals (arrays of :meth:`DcmStabilizer.log`), by name: shape per tick, in
 #: the order a tick writes them.
@@ -180,6 +181,8 @@ class DcmStabilizer:
         self.shrunk = np.maximum(self.foot_half - self.params.zmp_margin_m, 1e-3)
         self._reset_feedback()
         self._reset_step_adjustment(ref)
+        self._heading = (HeadingKeeper(ref, self.params.heading_max_rad)
+                         if self.params.heading_max_rad > 0.0 else None)  # fmt: skip
         self._feedforward: _FloatArray | None = None
         if self.params.feedforward:
             from ezr.control.feedforward import inverse_dynamics, servo_offsets
@@ -266,6 +269,35 @@ class DcmStabilizer:
         self.plan_dcm, self.plan_zmp, self.plan_com = shifted["dcm"], shifted["zmp"], shifted["com"]
         self.plan_left, self.plan_right = shifted["foot_left"], shifted["foot_right"]
 
+    def replan(self, k0: int) -> None:
+        """Take a plan whose ticks from ``k0`` on were replaced in the reference's arrays.
+
+        The reference's arrays (``q``, ``com``, ``com_vel``, ``zmp``, the feet, the
+        pelvis, ``yaw``) have been overwritten from tick ``k0`` on by a plan that starts
+        from the estimated state and the landed feet (:mod:`ezr.control.replan`); the
+        support sequence is the same. The tables derived from them are refreshed from
+        ``k0`` on; the estimator and the feedback keep their state, and the footstep
+        adjustment's offsets are cleared (the new plan starts from where the feet are).
+        """
+        ref = self.ref
+        rows = slice(k0, None)
+        self.dcm_ref[rows] = ref.com[rows, :2] + ref.com_vel[rows, :2] / self.omega
+        plan = PlanArrays(self.dcm_ref, ref.zmp, ref.com, ref.foot_left, ref.foot_right)
+        fresh = plan.table()
+        self._plan[rows] = fresh[rows]
+        self._shifted[rows] = fresh[rows]
+        self.step_state[T_FOOT : T_FOOT + 4] = 0.0
+        offset = ref.com[:, :2] - ref.base_pos[:, :2]
+        if offset.shape[0] > 2:
+            first = max(k0 - 2, 0)
+            rate = np.gradient(offset[first:], self.dt, axis=0)
+            self._com_offset_acc[first + 2 :] = np.gradient(rate, self.dt, axis=0)[2:]
+        if self._feedforward is not None:
+            from ezr.control.feedforward import inverse_dynamics, servo_offsets
+
+            dynamics = inverse_dynamics(self.model, ref, self.robot.sole_sites)
+            self._feedforward[rows] = servo_offsets(dynamics, ref)[rows]
+
     def log(self, n: int | None = None) -> dict[str, _FloatArray]:
         """The internal signals of the first ``n`` ticks (all when omitted), by name."""
         rows = self._log[:n]
@@ -276,55 +308,22 @@ class DcmStabilizer:
     def _solve(
         self, k: int, com: _FloatArray, soles: _FloatArray
     ) -> tuple[_FloatArray, _FloatArray]:
-        """The online IK of tick ``k``, its corrections scaled back to what the legs reach.
+        """The online IK of tick ``k``, corrections scaled back to what the legs reach.
 
-        The plan's posture at the tick is reachable (the offline IK solved it), and so
-        is that posture moved as a whole onto the foot that carries the robot (the
-        support foot; in double support the one the estimator finds more loaded): that
-        foot stays where it is. When the corrected targets are not reachable (a
-        footstep adjustment or CoM correction past the legs' reach, a knee straight),
-        the largest share ``s`` of the corrections, ``moved plan + s (target - moved
-        plan)``, that solves is found by bisection (:data:`_IK_TRIES` halvings) and
-        logged as ``reach_scale``: the walk goes on, to a fall if it must, as on a
-        robot, instead of ending in an exception.
+        :func:`ezr.control.reach.solve_within_reach`, with the heading targets of
+        :mod:`ezr.control.heading` (the plan's without heading keeping).
 
         Raises:
             SimulationError: not even the moved plan solves from the last tick's posture.
         """
-        ik, q0, b0, scale = self.ik, self.q_last, self.base_last, self._reach
-        scale[0] = 1.0
-        try:
-            return ik.solve_sample(com, soles[0], soles[1], q0, b0)
-        except KinematicsError as exc:
-            error = exc
-        ref = self.ref
-        support = int(ref.support[k])
-        if support == 0:
-            normal = self.estimator.estimate.normal_force
-            carrier = 0 if normal[0] >= normal[1] else 1
-        else:
-            carrier = support - 1
-        feet = (ref.foot_left[k], ref.foot_right[k])
-        shift = soles[carrier] - feet[carrier]
-        plan = (ref.com[k] + shift, feet[0] + shift, feet[1] + shift)
-        target = (com, soles[0], soles[1])
-        low, high = 0.0, 1.0
-        best = None
-        for _ in range(_IK_TRIES):
-            share = 0.5 * (low + high)
-            try:
-                c, left, right = (p + share * (t - p) for p, t in zip(plan, target, strict=True))
-                best = ik.solve_sample(c, left, right, q0, b0)
-                low = share
-            except KinematicsError:
-                high = share
-        if best is None:
-            try:
-                best = ik.solve_sample(plan[0], plan[1], plan[2], q0, b0)
-            except KinematicsError:
-                raise SimulationError(f"DCM stabilizer at t={ref.t[k]:.3f} s: {error}") from None
-        scale[0] = low
-        return best
+        yaw: _FloatArray | None = None
+        if self._heading is not None:
+            yaw = self._heading(k, self.estimator.estimate.sole_yaw)
+        elif self.ref.yaw is not None:
+            yaw = self.ref.yaw[k]
+        normal = self.estimator.estimate.normal_force
+        return solve_within_reach(self.ik, self.ref, k, com, soles, yaw, normal, self.q_last,
+                                  self.base_last, self._reach)  # fmt: skip
 
     def __call__(self, k: int, record: SensorRecord, ctrl: _FloatArray) -> None:
         """Overwrite the tick's joint targets with the stabilized ones.

@@ -64,6 +64,8 @@ class Reference:
             a joint without one) [N·m/rad]: a setting of the robot's, as on hardware,
             where the controller configures its servos.
         servo_kv: (nj,) the servos' damping [N·m·s/rad].
+        yaw: (K, 3) planned headings of the pelvis, the left and the right sole, world,
+            unwrapped [rad]; None on a straight walk (all 0).
     """
 
     t: _FloatArray
@@ -80,3 +82,4 @@ class Reference:
     base_quat: _FloatArray
     servo_kp: _FloatArray
     servo_kv: _FloatArray
+    yaw: _FloatArray | None = None

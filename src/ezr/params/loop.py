@@ -84,6 +84,10 @@ class StabilizerParams:
         feedforward: add the plan's inverse-dynamics joint torques to the servo targets
             as offsets ``τ / kp`` (:mod:`ezr.control.feedforward`); on by default (off in
             the G1's registry entry, which falls with it).
+        heading_max_rad: heading keeping (:mod:`ezr.control.heading`): the IK takes each
+            foot on the floor at its estimated heading and turns the swing foot to its
+            planned heading in the world, by at most this much more than the plan turns
+            it [rad]; 0 turns heading keeping off (the IK takes the plan's headings).
     """
 
     type: StabilizerName = "none"
@@ -112,6 +116,7 @@ class StabilizerParams:
     step_freeze_s: float = 0.1
     step_filter_s: float = 0.005
     feedforward: bool = True
+    heading_max_rad: float = 0.35
 
     #: Valid range ``[low, high]`` of each field, checked in field order.
     _RANGES: ClassVar[dict[str, tuple[float, float]]] = {
@@ -139,6 +144,7 @@ class StabilizerParams:
         "step_ankle_share": (0.0, 1.0),
         "step_freeze_s": (0.0, 1.0),
         "step_filter_s": (1e-3, 1.0),
+        "heading_max_rad": (0.0, 1.0),
     }
     _CHOICES: ClassVar[dict[str, tuple[Any, ...]]] = {"type": STABILIZERS}
 

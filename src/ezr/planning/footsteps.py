@@ -52,7 +52,13 @@ class StepDesign:
         zmp_support: (2,) ZMP reference in the support-foot frame [m].
         com_start_support: (2,) CoM (x, y) at the start, support-foot frame [m].
         com_end_support: (2,) CoM (x, y) at the end, support-foot frame [m].
-        lipm_velocity_start: (2,) LIPM CoM velocity at the start (the shooting guess) [m/s].
+        lipm_velocity_start: (2,) LIPM CoM velocity at the start (the shooting guess),
+            support-foot frame [m/s].
+        yaw: heading of the support sole, world frame [rad]; the support-foot frame is
+            turned by it (0 on a straight walk).
+        swing_from_yaw: heading of the swing sole at lift-off [rad].
+        swing_to_yaw: heading of the swing sole at touch-down [rad].
+        single_support_s: the phase's duration [s]; None: the gait's.
     """
 
     index: int
@@ -64,6 +70,10 @@ class StepDesign:
     com_start_support: NDArray[np.float64]
     com_end_support: NDArray[np.float64]
     lipm_velocity_start: NDArray[np.float64]
+    yaw: float = 0.0
+    swing_from_yaw: float = 0.0
+    swing_to_yaw: float = 0.0
+    single_support_s: float | None = None
 
 
 def _side(support: str) -> float:

@@ -15,33 +15,77 @@ from numpy.typing import NDArray
 
 from ezr.params import Config
 from ezr.planning.footsteps import StepDesign
+from ezr.planning.frames import to_support
 from ezr.planning.swing import smoothstep
 
-__all__ = ["lipm_boundaries"]
+__all__ = ["lipm_boundaries", "lipm_com"]
 
 
 def _zmp_path(
-    n: int, starts: list[int], m_ss: int, refs: list[NDArray[np.float64]]
+    n: int, starts: list[int], m_ss: list[int], refs: list[NDArray[np.float64]]
 ) -> NDArray[np.float64]:
     """(n, 2) continuous ZMP reference: constant in single support, smoothstep between."""
     path = np.empty((n, 2))
-    ends = [0, *[i + m_ss for i in starts]]
+    ends = [0, *[i + m for i, m in zip(starts, m_ss, strict=True)]]
     begins = [*starts, n - 1]
     for k, (a, b) in enumerate(zip(ends, begins, strict=True)):
         blend = smoothstep((np.arange(a, b + 1) - a) / max(b - a, 1))[0][:, None]
         path[a : b + 1] = (1.0 - blend) * refs[k] + blend * refs[k + 1]
         if k < len(starts):
-            path[b : b + m_ss + 1] = refs[k + 1]
+            path[b : b + m_ss[k] + 1] = refs[k + 1]
     return path
+
+
+def lipm_com(
+    config: Config,
+    starts: list[int],
+    m_ss: list[int],
+    refs: list[NDArray[np.float64]],
+    shift: NDArray[np.float64],
+    com_start: NDArray[np.float64] | None = None,
+) -> NDArray[np.float64]:
+    """(N, 2) the whole walk's LIPM CoM for the ZMP path of ``refs`` plus ``shift``.
+
+    The linear inverted pendulum ``x − (z/g) ẍ = target`` by second-order differences,
+    the CoM over the ZMP at both ends (standing), the target constant in each single
+    support and a smoothstep between consecutive references (see :func:`lipm_boundaries`).
+
+    Args:
+        config: the parameters.
+        starts: first sample of each single support.
+        m_ss: samples of each single support.
+        refs: ZMP references, standing start, each step, standing end (world) [m].
+        shift: (N, 2) ZMP shift of the IAMR input, ``(L̇x, L̇y) / (m g)`` [m].
+        com_start: (2,) the CoM at the first sample, for a walk that starts moving
+            (default: standing, over the first reference).
+    """
+    from scipy.linalg import solve_banded
+
+    z, g, dt = config.robot.com_height_m, config.planner.gravity_mps2, config.planner.dt_s
+    n = shift.shape[0]
+    target = _zmp_path(n, starts, m_ss, refs)
+    target[:, 0] += shift[:, 1]
+    target[:, 1] -= shift[:, 0]
+    c = z / (g * dt * dt)
+    bands = np.zeros((3, n))
+    bands[0, 2:] = -c
+    bands[1, 1:-1] = 1.0 + 2.0 * c
+    bands[2, :-2] = -c
+    bands[1, 0] = bands[1, -1] = 1.0  # standing: the CoM over the ZMP at both ends
+    if com_start is not None:
+        target[0] = com_start
+    result: NDArray[np.float64] = solve_banded((1, 1), bands, target)
+    return result
 
 
 def lipm_boundaries(
     config: Config,
     designs: list[StepDesign],
     starts: list[int],
-    m_ss: int,
+    m_ss: list[int],
     refs: list[NDArray[np.float64]],
     shift: NDArray[np.float64],
+    com_start: NDArray[np.float64] | None = None,
 ) -> list[StepDesign]:
     """Single-support boundaries of the ``multibody`` mode from the whole walk's LIPM.
 
@@ -59,38 +103,27 @@ def lipm_boundaries(
         config: the parameters.
         designs: the gait designer's steps (footsteps and ZMP references are kept).
         starts: first sample of each single support.
-        m_ss: samples per single support.
+        m_ss: samples of each single support.
         refs: ZMP references, standing start, each step, standing end (world) [m].
         shift: (N, 2) ZMP shift of the IAMR input, ``(L̇x, L̇y) / (m g)`` [m].
+        com_start: (2,) the CoM at the start of a walk that starts moving (None: standing).
 
     Returns:
         The designs with new ``com_start_support``, ``com_end_support`` and
-        ``lipm_velocity_start``.
+        ``lipm_velocity_start`` (in each support sole's turned frame).
     """
-    from scipy.linalg import solve_banded
-
-    z, g, dt = config.robot.com_height_m, config.planner.gravity_mps2, config.planner.dt_s
-    n = shift.shape[0]
-    target = _zmp_path(n, starts, m_ss, refs)
-    target[:, 0] += shift[:, 1]
-    target[:, 1] -= shift[:, 0]
-    c = z / (g * dt * dt)
-    bands = np.zeros((3, n))
-    bands[0, 2:] = -c
-    bands[1, 1:-1] = 1.0 + 2.0 * c
-    bands[2, :-2] = -c
-    bands[1, 0] = bands[1, -1] = 1.0  # standing: the CoM over the ZMP at both ends
-    com = solve_banded((1, 1), bands, target)
+    dt = config.planner.dt_s
+    com = lipm_com(config, starts, m_ss, refs, shift, com_start)
     out = []
-    for d, i0 in zip(designs, starts, strict=True):
+    for d, i0, m in zip(designs, starts, m_ss, strict=True):
         sole = d.sole_world[:2]
         velocity = (com[i0 + 1] - com[i0 - 1]) / (2.0 * dt)
         out.append(
             dataclasses.replace(
                 d,
-                com_start_support=com[i0] - sole,
-                com_end_support=com[i0 + m_ss] - sole,
-                lipm_velocity_start=velocity,
+                com_start_support=to_support(d.yaw, com[i0] - sole),
+                com_end_support=to_support(d.yaw, com[i0 + m] - sole),
+                lipm_velocity_start=to_support(d.yaw, velocity),
             )
         )
     return out

@@ -24,19 +24,30 @@ from ezr.errors import ConfigError
 from ezr.params import Config
 from ezr.pattern import SUPPORT_DOUBLE, SUPPORT_LEFT, SUPPORT_RIGHT, Pattern
 from ezr.planning.double_support import DoubleSupport, fit_double_support, plan_double_support
-from ezr.planning.footsteps import StepDesign, design_steps
+from ezr.planning.footsteps import StepDesign
+from ezr.planning.frames import to_support, to_world, wrap_angle
+from ezr.planning.layout import Layout, footstep_layout, straight_layout
 from ezr.planning.lipm_boundaries import lipm_boundaries
 from ezr.planning.single_support import SingleSupport, solve_single_support
 from ezr.planning.swing import smoothstep, swing_trajectory
 
-__all__ = ["plan", "sample_count"]
+__all__ = ["plan", "sample_count", "walk_layout"]
 
 
 def _world_state(design: StepDesign, ss: SingleSupport, index: int) -> NDArray[np.float64]:
     """(3, 2) world position, velocity, acceleration of the CoM's (x, y) at a sample."""
-    out = ss.com_support[index, :, :2].copy()
+    out = to_world(design.yaw, ss.com_support[index, :, :2])
     out[0] += design.sole_world[:2]
     return out
+
+
+def walk_layout(config: Config) -> Layout:
+    """The walk's layout: the straight designer's, or its footstep plan's (``[footsteps]``)."""
+    if config.footsteps.walk == "straight":
+        return straight_layout(config)
+    from ezr.planning.footstep_plan import footstep_plan
+
+    return footstep_layout(config, footstep_plan(config).rows)
 
 
 def _point_mass_zmp(state: NDArray[np.float64], z: float, g: float) -> NDArray[np.float64]:
@@ -45,14 +56,20 @@ def _point_mass_zmp(state: NDArray[np.float64], z: float, g: float) -> NDArray[n
 
 def sample_count(config: Config) -> int:
     """Number of samples of the planned walk, both ends included."""
-    g, dt = config.gait, config.planner.dt_s
-    durations = [g.start_s, g.stop_s, *[g.single_support_s] * g.steps]
-    durations += [g.double_support_s] * (g.steps - 1)
-    return sum(round(d / dt) for d in durations) + 1
+    if config.footsteps.walk == "straight":
+        g, dt = config.gait, config.planner.dt_s
+        durations = [g.start_s, g.stop_s, *[g.single_support_s] * g.steps]
+        durations += [g.double_support_s] * (g.steps - 1)
+        return sum(round(d / dt) for d in durations) + 1
+    return walk_layout(config).timeline.samples()
 
 
-def plan(config: Config | None = None, iamr_input: ArrayLike | None = None) -> Pattern:
-    """Plan a straight walk from standing to standing.
+def plan(
+    config: Config | None = None,
+    iamr_input: ArrayLike | None = None,
+    layout: Layout | None = None,
+) -> Pattern:
+    """Plan a walk from standing to standing: straight, or on a footstep plan.
 
     One pass of the planner. The ``multibody`` IAMR mode needs the robot's L̇ as
     ``iamr_input``: its whole iteration, with the robot model, is
@@ -64,6 +81,8 @@ def plan(config: Config | None = None, iamr_input: ArrayLike | None = None) -> P
             (:func:`sample_count`), world axes [N·m], added to the mode's own IAMR in single
             support. In double support, where the CoM polynomial is fixed, it shifts the
             reported ``zmp_ref`` to the ZMP that CoM motion has with this IAMR.
+        layout: the walk's footsteps and timing (default: :func:`walk_layout` of the
+            config), e.g. a replanned walk's that starts from a moving state.
 
     Returns:
         The sampled pattern, without joint angles (see :mod:`ezr.robots.ik`).
@@ -73,13 +92,15 @@ def plan(config: Config | None = None, iamr_input: ArrayLike | None = None) -> P
         ConvergenceError: a single-support boundary-value problem has no solution.
     """
     config = Config() if config is None else config
-    u = _iamr_input(config, iamr_input)
-    designs = design_steps(config)
-    m_ss, starts = _single_support_starts(config)
-    standing_end, refs = _zmp_references(designs)
+    layout = walk_layout(config) if layout is None else layout
+    timeline = layout.timeline
+    u = _iamr_input(config, iamr_input, timeline.samples())
+    designs = layout.designs
+    starts, m_ss = timeline.starts(), timeline.single_samples()
     weight = config.robot.mass_kg * config.planner.gravity_mps2
     if config.planner.iamr_mode == "multibody":
-        designs = lipm_boundaries(config, designs, starts, m_ss, refs, u / weight)
+        designs = lipm_boundaries(config, designs, starts, m_ss, layout.refs, u / weight,
+                                  layout.com_start)  # fmt: skip
     singles = [
         solve_single_support(
             config,
@@ -87,24 +108,26 @@ def plan(config: Config | None = None, iamr_input: ArrayLike | None = None) -> P
             d.com_end_support,
             d.zmp_support,
             d.lipm_velocity_start,
-            u[i0 : i0 + m_ss + 1],
+            to_support(d.yaw, u[i0 : i0 + m + 1]),
+            duration_s=d.single_support_s,
         )
-        for d, i0 in zip(designs, starts, strict=True)
+        for d, i0, m in zip(designs, starts, m_ss, strict=True)
     ]
-    joins = _Joins(config, refs, u, weight)
-    phases = _phase_list(config, designs, singles, starts, m_ss, standing_end, joins)
-    samples = _Samples(config, u.shape[0])
+    fit = config.planner.iamr_mode == "multibody" or layout.fit_double_supports
+    joins = _Joins(config, layout.refs, u, weight, fit)
+    phases = _phase_list(layout, designs, singles, joins)
+    samples = _Samples(config, layout)
     i0 = 0
     for idx, (kind, item) in enumerate(phases):
         if kind == "double":
             i0 += samples.double(i0, item, final=idx == len(phases) - 1, u=u)
         else:
             assert i0 == starts[item]
-            i0 += samples.single(i0, designs[item], singles[item], m_ss)
+            i0 += samples.single(i0, designs[item], singles[item], m_ss[item])
     return samples.pattern(config)
 
 
-def _iamr_input(config: Config, iamr_input: ArrayLike | None) -> NDArray[np.float64]:
+def _iamr_input(config: Config, iamr_input: ArrayLike | None, n: int) -> NDArray[np.float64]:
     """(N, 2) the IAMR input, zeros when omitted; checked against the mode and the walk.
 
     Raises:
@@ -116,37 +139,10 @@ def _iamr_input(config: Config, iamr_input: ArrayLike | None) -> NDArray[np.floa
             "iamr_mode='multibody' needs the robot's centroidal L̇ as iamr_input: plan it with "
             "ezr.plan or ezr.consistency.plan_multibody, which iterate with the robot model"
         )
-    n = sample_count(config)
     u = np.zeros((n, 2)) if iamr_input is None else np.asarray(iamr_input, dtype=float)
     if u.shape != (n, 2) or not np.all(np.isfinite(u)):
         raise ValueError(f"iamr_input must be finite of shape ({n}, 2): got {u.shape}")
     return u
-
-
-def _single_support_starts(config: Config) -> tuple[int, list[int]]:
-    """Samples per single support, and the first sample of each."""
-    gait, dt = config.gait, config.planner.dt_s
-    m_ss = round(gait.single_support_s / dt)
-    starts = [
-        round((gait.start_s + k * (gait.single_support_s + gait.double_support_s)) / dt)
-        for k in range(gait.steps)
-    ]
-    return m_ss, starts
-
-
-def _zmp_references(
-    designs: list[StepDesign],
-) -> tuple[NDArray[np.float64], list[NDArray[np.float64]]]:
-    """The standing end's (3, 2) CoM state and the ZMP references at the double supports' ends.
-
-    The references, world frame [m]: standing over the midpoint of the soles, then each
-    single support's constant reference, then standing at the end.
-    """
-    standing_end = np.zeros((3, 2))
-    standing_end[0] = [designs[-1].sole_world[0], 0.0]
-    refs = [np.zeros(2), *[d.zmp_support + d.sole_world[:2] for d in designs]]
-    refs.append(standing_end[0].copy())
-    return standing_end, refs
 
 
 class _Joins:
@@ -154,9 +150,9 @@ class _Joins:
 
     def __init__(
         self, config: Config, refs: list[NDArray[np.float64]], u: NDArray[np.float64],
-        weight: float,
+        weight: float, fit: bool,
     ) -> None:  # fmt: skip
-        self.config, self.refs, self.u, self.weight = config, refs, u, weight
+        self.config, self.refs, self.u, self.weight, self.fit = config, refs, u, weight, fit
 
     def __call__(
         self, start: NDArray[np.float64], end: NDArray[np.float64], T: float, i0: int, k: int
@@ -168,7 +164,7 @@ class _Joins:
         gait, planner = self.config.gait, self.config.planner
         z, g, dt = self.config.robot.com_height_m, planner.gravity_mps2, planner.dt_s
         refs = self.refs
-        if planner.iamr_mode == "multibody":
+        if self.fit:
             # Fit the ZMP, with the robot's L̇, to a smooth path between the references.
             m = round(T / dt)
             tau = np.arange(m + 1) * dt
@@ -186,30 +182,28 @@ class _Joins:
 
 
 def _phase_list(
-    config: Config,
+    layout: Layout,
     designs: list[StepDesign],
     singles: list[SingleSupport],
-    starts: list[int],
-    m_ss: int,
-    standing_end: NDArray[np.float64],
     transition: _Joins,
 ) -> list[tuple[str, Any]]:
     """The walk's phases in order: ("double", DoubleSupport) or ("single", index)."""
-    gait = config.gait
+    timeline = layout.timeline
+    starts, m_ss = timeline.starts(), timeline.single_samples()
     first = _world_state(designs[0], singles[0], 0)
     phases: list[tuple[str, Any]] = [
-        ("double", transition(np.zeros((3, 2)), first, gait.start_s, 0, 0))
+        ("double", transition(layout.standing_start, first, timeline.start_s, 0, 0))
     ]
     for k, (d, ss) in enumerate(zip(designs, singles, strict=True)):
         phases.append(("single", k))
-        i_end = starts[k] + m_ss
+        i_end = starts[k] + m_ss[k]
         if k + 1 < len(designs):
             nxt = _world_state(designs[k + 1], singles[k + 1], 0)
-            between = transition(_world_state(d, ss, -1), nxt, gait.double_support_s, i_end, k + 1)
+            between = transition(_world_state(d, ss, -1), nxt, timeline.double_s[k], i_end, k + 1)
             phases.append(("double", between))
-    i_end = starts[-1] + m_ss
-    stop = transition(_world_state(designs[-1], singles[-1], -1), standing_end, gait.stop_s,
-                      i_end, len(designs))  # fmt: skip
+    i_end = starts[-1] + m_ss[-1]
+    stop = transition(_world_state(designs[-1], singles[-1], -1), layout.standing_end,
+                      timeline.stop_s, i_end, len(designs))  # fmt: skip
     phases.append(("double", stop))
     return phases
 
@@ -217,9 +211,9 @@ def _phase_list(
 class _Samples:
     """The pattern's arrays, filled phase by phase."""
 
-    def __init__(self, config: Config, n: int) -> None:
-        gait, dt = config.gait, config.planner.dt_s
-        self.config = config
+    def __init__(self, config: Config, layout: Layout) -> None:
+        dt, n = config.planner.dt_s, layout.timeline.samples()
+        self.config, self.turned = config, layout.turned
         self.t = np.arange(n, dtype=float) * dt
         self.com_pos = np.zeros((n, 3))
         self.com_pos[:, 2] = config.robot.com_height_m
@@ -229,10 +223,16 @@ class _Samples:
         self.iamr = np.zeros((n, 2))
         self.support = np.zeros(n, dtype=np.int64)
         self.feet = {
-            "left": np.tile([0.0, gait.step_width_m / 2, 0.0], (n, 1)),
-            "right": np.tile([0.0, -gait.step_width_m / 2, 0.0], (n, 1)),
+            "left": np.tile(layout.feet_start[0], (n, 1)),
+            "right": np.tile(layout.feet_start[1], (n, 1)),
         }
         self.current = {side: self.feet[side][0].copy() for side in ("left", "right")}
+        # Sole headings, unwrapped along the walk [rad].
+        self.yaw = {
+            "left": np.full(n, layout.yaw_start[0]),
+            "right": np.full(n, layout.yaw_start[1]),
+        }
+        self.current_yaw = {"left": float(layout.yaw_start[0]), "right": float(layout.yaw_start[1])}
         self.meta_phases: list[dict[str, Any]] = []
 
     def double(self, i0: int, ds: DoubleSupport, final: bool, u: NDArray[np.float64]) -> int:
@@ -256,6 +256,7 @@ class _Samples:
         self.support[sl] = SUPPORT_DOUBLE
         for side in ("left", "right"):
             self.feet[side][sl] = self.current[side]
+            self.yaw[side][sl] = self.current_yaw[side]
         self.meta_phases.append(
             {
                 "kind": "double",
@@ -271,28 +272,47 @@ class _Samples:
     def single(self, i0: int, d: StepDesign, ss: SingleSupport, m: int) -> int:
         """Sample a single support of ``m`` samples from ``i0``, swing foot included."""
         gait, dt = self.config.gait, self.config.planner.dt_s
+        duration = gait.single_support_s if d.single_support_s is None else d.single_support_s
         sl = slice(i0, i0 + m)
-        self.com_pos[sl, :2] = ss.com_support[:m, 0, :2] + d.sole_world[:2]
-        self.com_vel[sl, :2] = ss.com_support[:m, 1, :2]
-        self.com_acc[sl, :2] = ss.com_support[:m, 2, :2]
-        self.zmp_ref[sl] = d.zmp_support + d.sole_world[:2]
-        self.iamr[sl] = ss.iamr[:m, :2]
+        self.com_pos[sl, :2] = to_world(d.yaw, ss.com_support[:m, 0, :2]) + d.sole_world[:2]
+        self.com_vel[sl, :2] = to_world(d.yaw, ss.com_support[:m, 1, :2])
+        self.com_acc[sl, :2] = to_world(d.yaw, ss.com_support[:m, 2, :2])
+        self.zmp_ref[sl] = to_world(d.yaw, d.zmp_support) + d.sole_world[:2]
+        self.iamr[sl] = to_world(d.yaw, ss.iamr[:m, :2])
         self.support[sl] = SUPPORT_LEFT if d.support == "left" else SUPPORT_RIGHT
         swing_side = "right" if d.support == "left" else "left"
         self.feet[d.support][sl] = d.sole_world
+        tau = np.arange(m) * dt
         swing = swing_trajectory(
             d.swing_from_world,
             d.swing_to_world,
             gait.foot_height_m,
-            gait.single_support_s,
-            np.arange(m) * dt,
-            rise=gait.swing_rise_s / gait.single_support_s,
+            duration,
+            tau,
+            rise=gait.swing_rise_s / duration,
         )
         self.feet[swing_side][sl] = swing[:, 0]
+        # The swing sole turns with the same smoothstep as it travels: zero end rates.
+        turn = wrap_angle(d.swing_to_yaw - d.swing_from_yaw)
+        start_yaw = self.current_yaw[swing_side]
+        self.yaw[d.support][sl] = self.current_yaw[d.support]
+        self.yaw[swing_side][sl] = start_yaw + turn * smoothstep(np.asarray(tau / duration))[0]
         self.current[d.support] = d.sole_world.copy()
         self.current[swing_side] = d.swing_to_world.copy()
+        self.current_yaw[swing_side] = start_yaw + turn
         self.meta_phases.append(_single_meta(i0, m, dt, d, ss))
         return m
+
+    def headings(self) -> NDArray[np.float64] | None:
+        """(N, 3) pelvis, left and right sole headings [rad], None on a straight walk.
+
+        The pelvis faces the mean of the two soles' headings.
+        """
+        if not self.turned:
+            return None
+        left, right = self.yaw["left"], self.yaw["right"]
+        gap = np.mod(right - left + np.pi, 2.0 * np.pi) - np.pi
+        return np.column_stack([left + 0.5 * gap, left, right])
 
     def pattern(self, config: Config) -> Pattern:
         """The sampled pattern, with its meta."""
@@ -305,7 +325,7 @@ class _Samples:
             "mass": robot.mass_kg,
             "com_height": robot.com_height_m,
             "inertia_init": [list(row) for row in robot.inertia_kgm2],
-            "steps": config.gait.steps,
+            "steps": sum(p["kind"] == "single" for p in self.meta_phases),
             "phases": self.meta_phases,
         }
         return Pattern(
@@ -320,6 +340,7 @@ class _Samples:
             iamr=self.iamr,
             meta=meta,
             config=config,
+            yaw=self.headings(),
         )
 
 
@@ -332,6 +353,7 @@ def _single_meta(i0: int, m: int, dt: float, d: StepDesign, ss: SingleSupport) -
         "t_end": (i0 + m) * dt,
         "support": d.support,
         "sole_center": d.sole_world.tolist(),
+        "sole_yaw": d.yaw,
         "zmp_support": d.zmp_support.tolist(),
         "com_init_support": ss.com_init_support.tolist(),
         "com_end_support": d.com_end_support.tolist(),

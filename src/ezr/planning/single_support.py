@@ -57,8 +57,9 @@ def _params(config: Config, com_init: ArrayLike, zmp: ArrayLike) -> NDArray[np.f
     )
 
 
-def _n_samples(config: Config) -> int:
-    return round(config.gait.single_support_s / config.planner.dt_s)
+def _n_samples(config: Config, duration_s: float | None = None) -> int:
+    duration = config.gait.single_support_s if duration_s is None else duration_s
+    return round(duration / config.planner.dt_s)
 
 
 def _finish(
@@ -67,8 +68,9 @@ def _finish(
     params: NDArray[np.float64],
     iterations: int,
     u: NDArray[np.float64],
+    n: int,
 ) -> SingleSupport:
-    traj = dynamics.integrate(state0, params, config.planner.dt_s, _n_samples(config), u)
+    traj = dynamics.integrate(state0, params, config.planner.dt_s, n, u)
     kin = dynamics.com_kinematics(traj, config.robot.com_height_m)
     n = traj.shape[0]
     com = np.zeros((n, 3, 3))
@@ -79,7 +81,7 @@ def _finish(
         raise ConvergenceError(
             "single support diverged: the 2x2 ZMP system became singular or the state "
             f"non-finite (initial state {state0.tolist()}); the gait is too extreme for "
-            f"single_support_s={config.gait.single_support_s} and com_height_m="
+            f"single_support_s={n * config.planner.dt_s:g} and com_height_m="
             f"{config.robot.com_height_m:.4g}"
         )
     return SingleSupport(
@@ -115,7 +117,18 @@ def integrate_single_support(
         kin = dynamics.com_kinematics(np.r_[state0, 0.0, 0.0][None, :], config.robot.com_height_m)
         com_init_support = [kin[0, 0], kin[0, 1], config.robot.com_height_m]
     params = _params(config, com_init_support, zmp_support)
-    return _finish(config, state0, params, 0, dynamics.input_series(iamr_input, _n_samples(config)))
+    n = _n_samples(config)
+    return _finish(config, state0, params, 0, dynamics.input_series(iamr_input, n), n)
+
+
+def _rates_of(th0: float, ph0: float, z: float, velocity: ArrayLike) -> NDArray[np.float64]:
+    """The spherical rates (θ̇, φ̇) of a CoM velocity (ẋ, ẏ) at (θ0, φ0) (the initial guess)."""
+    jac = dynamics.com_kinematics(np.array([[th0, ph0, 1.0, 0.0, 0, 0], [th0, ph0, 0, 1, 0, 0]]), z)
+    d_xy = np.column_stack([jac[0, 2:4], jac[1, 2:4]])  # d(x, y)/d(θ̇, φ̇)
+    result: NDArray[np.float64] = np.linalg.solve(
+        d_xy, np.asarray(velocity, dtype=float).reshape(2)
+    )
+    return result
 
 
 def solve_single_support(
@@ -125,6 +138,7 @@ def solve_single_support(
     zmp_support: ArrayLike,
     velocity_guess: ArrayLike,
     iamr_input: ArrayLike | None = None,
+    duration_s: float | None = None,
 ) -> SingleSupport:
     """Solve the two-point boundary-value problem of one single support by shooting.
 
@@ -136,6 +150,7 @@ def solve_single_support(
         velocity_guess: (2,) CoM (ẋ, ẏ) at the start to begin the search from [m/s].
         iamr_input: (n+1, 2) IAMR input (L̇x, L̇y) about the CoM at the phase's samples,
             added to the mode's own IAMR [N·m]; the ``multibody`` mode's whole-robot L̇.
+        duration_s: the phase's duration [s] (default: ``single_support_s``).
 
     Raises:
         ConvergenceError: no initial velocity reaches ``com_end`` within
@@ -146,13 +161,9 @@ def solve_single_support(
     end = np.asarray(com_end, dtype=float).reshape(2)
     th0, ph0 = dynamics.cartesian_to_spherical(start[0], start[1], z)
     params = _params(config, [start[0], start[1], z], zmp_support)
-    dt, n = config.planner.dt_s, _n_samples(config)
-    u = dynamics.input_series(iamr_input, _n_samples(config))
-
-    # Initial guess: the spherical rates of the LIPM velocity (dx, dy) at (θ0, φ0).
-    jac = dynamics.com_kinematics(np.array([[th0, ph0, 1.0, 0.0, 0, 0], [th0, ph0, 0, 1, 0, 0]]), z)
-    d_xy = np.column_stack([jac[0, 2:4], jac[1, 2:4]])  # d(x, y)/d(θ̇, φ̇)
-    guess = np.linalg.solve(d_xy, np.asarray(velocity_guess, dtype=float).reshape(2))
+    dt, n = config.planner.dt_s, _n_samples(config, duration_s)
+    u = dynamics.input_series(iamr_input, n)
+    guess = _rates_of(th0, ph0, z, velocity_guess)
 
     def residual(rates: NDArray[np.float64]) -> NDArray[np.float64]:
         x, y = dynamics.end_position([th0, ph0, rates[0], rates[1]], params, dt, n, u)
@@ -174,7 +185,7 @@ def solve_single_support(
             raise ConvergenceError(
                 f"single-support shooting is singular (end position insensitive to the "
                 f"initial velocity) after {evaluations} evaluations: single_support_s="
-                f"{config.gait.single_support_s} with com_height_m="
+                f"{n * dt:g} with com_height_m="
                 f"{config.robot.com_height_m:.4g} is too long or the gait too extreme"
             )
         step = np.linalg.solve(jac, -res)
@@ -194,7 +205,7 @@ def solve_single_support(
             f"evaluations (start {start.tolist()}, end {end.tolist()}, "
             f"zmp {np.asarray(zmp_support).tolist()}); raise shooting_max_iter="
             f"{config.planner.shooting_max_iter} or shooting_tol_m, or shorten "
-            f"single_support_s={config.gait.single_support_s}"
+            f"single_support_s={n * dt:g}"
         )
     state0 = np.array([th0, ph0, rates[0], rates[1]])
-    return _finish(config, state0, params, evaluations, u)
+    return _finish(config, state0, params, evaluations, u, n)

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ezr.io import write_atomic
 from ezr.pattern import SUPPORT_DOUBLE, SUPPORT_LEFT, Pattern
@@ -24,6 +25,7 @@ __all__ = [
     "plot_pattern_xy",
     "save_figure",
     "shade_phases",
+    "sole_outline",
 ]
 
 _LEFT_COLOR = "tab:blue"
@@ -71,31 +73,36 @@ def shade_phases(ax: Axes, t: np.ndarray, support: np.ndarray, label: bool = Tru
         seen.add(kind)
 
 
-def _foot_rectangles(ax: Axes, pattern: Pattern, length: float, width: float) -> None:
-    from matplotlib.patches import Rectangle
+def sole_outline(x: float, y: float, yaw: float, length: float, width: float) -> NDArray[Any]:
+    """(5, 2) closed outline of a sole rectangle centered at (x, y), turned by ``yaw``."""
+    corners = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1], [1, 1]]) * [length / 2, width / 2]
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.column_stack([x + c * corners[:, 0] - s * corners[:, 1],
+                            y + s * corners[:, 0] + c * corners[:, 1]])  # fmt: skip
 
+
+def _foot_rectangles(ax: Axes, pattern: Pattern, length: float, width: float) -> None:
     for phase in pattern.phases:
         if phase["kind"] != "single":
             continue
         cx, cy = phase["sole_center"][:2]
         color = _LEFT_COLOR if phase["support"] == "left" else _RIGHT_COLOR
-        ax.add_patch(
-            Rectangle((cx - length / 2, cy - width / 2), length, width, fill=False, ec=color, lw=1)
-        )
-    for foot, color in ((pattern.foot_left, _LEFT_COLOR), (pattern.foot_right, _RIGHT_COLOR)):
-        for p in (foot[0], foot[-1]):
-            ax.add_patch(
-                Rectangle(
-                    (p[0] - length / 2, p[1] - width / 2), length, width,
-                    fill=False, ec=color, lw=1, ls=":",
-                )
-            )  # fmt: skip
+        outline = sole_outline(cx, cy, float(phase.get("sole_yaw", 0.0)), length, width)
+        ax.plot(outline[:, 0], outline[:, 1], color=color, lw=1)
+    yaw = pattern.headings
+    for foot, col, color in ((pattern.foot_left, 1, _LEFT_COLOR),
+                             (pattern.foot_right, 2, _RIGHT_COLOR)):  # fmt: skip
+        for i in (0, -1):
+            outline = sole_outline(foot[i, 0], foot[i, 1], yaw[i, col], length, width)
+            ax.plot(outline[:, 0], outline[:, 1], color=color, lw=1, ls=":")
 
 
 def plot_pattern_xy(pattern: Pattern, path: str | Path) -> Path:
     """CoM, ZMP reference and footprints in the x-y plane."""
     robot = pattern.config.robot
-    fig, ax = _figure(figsize=(10, 3.6))
+    span = np.ptp(np.vstack([pattern.foot_left[:, :2], pattern.foot_right[:, :2]]), axis=0)
+    wide = span[0] >= 2.0 * span[1]  # a long straight walk, or a turning one
+    fig, ax = _figure(figsize=(10, 3.6) if wide else (7, 7))
     _foot_rectangles(ax, pattern, robot.foot_length_m, robot.foot_width_m)
     ax.plot(pattern.com_pos[:, 0], pattern.com_pos[:, 1], color="k", lw=1.5, label="CoM")
     ax.plot(pattern.zmp_ref[:, 0], pattern.zmp_ref[:, 1], color="tab:green", lw=1.0,

@@ -38,7 +38,7 @@ __all__ = [
 ]
 
 #: The figures :func:`plot_simulation` writes.
-FIGURE_NAMES: tuple[str, ...] = ("grf.png", "torso.png", "com.png", "zmp.png")
+FIGURE_NAMES: tuple[str, ...] = ("grf.png", "torso.png", "com.png", "zmp.png", "footsteps.png")
 
 _LEFT = "tab:blue"
 _RIGHT = "tab:red"
@@ -361,12 +361,15 @@ def plot_simulation(result: SimulationResult, out_dir: str | Path) -> list[Path]
 
     :data:`FIGURE_NAMES`, and ``stabilizer.png`` when a stabilizer ran.
     """
+    from ezr.report.footstep_plots import plot_footsteps
+
     out = Path(out_dir)
     paths = [
         plot_grf(result, out / "grf.png"),
         plot_torso(result, out / "torso.png"),
         plot_com(result, out / "com.png"),
         plot_zmp(result, out / "zmp.png"),
+        plot_footsteps(result, out / "footsteps.png"),
     ]
     if result.control:
         paths.append(plot_stabilizer(result, out / "stabilizer.png"))

@@ -32,6 +32,7 @@ __all__ = [
     "TAIL_S",
     "ProgressCallback",
     "Push",
+    "Replanning",
     "Stabilizer",
     "control_reference",
 ]
@@ -74,6 +75,21 @@ class Stabilizer(Protocol):
 
     def log(self, n: int | None = None) -> dict[str, NDArray[np.float64]]:
         """Internal signals of the first ``n`` ticks, by name (saved with the run)."""
+
+
+class Replanning(Protocol):
+    """Replans the walk online (:class:`ezr.control.replan.Replanner`).
+
+    It is given the stabilizer once (:meth:`attach`), and called at every tick before
+    the stabilizer; at a touch-down it rewrites the reference's arrays from that tick on
+    from the stabilizer's estimate, never from the simulator's state.
+    """
+
+    def attach(self, stabilizer: Any) -> None:
+        """Replan through this stabilizer, already started on the reference."""
+
+    def __call__(self, k: int) -> None:
+        """Tick ``k``: replan if it is a touch-down."""
 
 
 @dataclass(frozen=True)
@@ -161,6 +177,7 @@ class _ClosedLoop:
         profile: Profile = IDEAL,
         seed: int = 0,
         push: Push | None = None,
+        replanner: Replanning | None = None,
     ) -> None:
         from ezr.robots.model import load_model
 
@@ -190,6 +207,11 @@ class _ClosedLoop:
         if stabilizer is not None:
             self.reader = SensorReader(self.model, profile, self.rng)
             stabilizer.start(self.reference)
+        self.replanner = replanner
+        if replanner is not None:
+            if stabilizer is None:
+                raise ConfigError("replanning online needs a stabilizer: its estimator's state")
+            replanner.attach(stabilizer)
         self._scene_ids()
         self.cos_tilt = math.cos(FALL_TILT_RAD)
         self._force = np.zeros(6)
@@ -231,6 +253,7 @@ class _ClosedLoop:
         self.foot_right_ref = _resample(tc, t_pat, pattern.foot_right)
         self._base_quat_ref = _resample(tc, t_pat, pattern.base_quat)
         self._base_pos_ref = _resample(tc, t_pat, pattern.base_pos)
+        self.yaw_ref = None if pattern.yaw is None else _resample(tc, t_pat, pattern.yaw)
         idx = np.clip(np.searchsorted(t_pat, self.t - 1e-9), 0, len(t_pat) - 1)
         support = np.asarray(pattern.support, dtype=np.int64)[idx]
         support[self.t > self.t_walk_end + 1e-9] = SUPPORT_DOUBLE
@@ -280,6 +303,7 @@ class _ClosedLoop:
             base_quat=quat / np.linalg.norm(quat, axis=1, keepdims=True),
             servo_kp=servo_kp,
             servo_kv=servo_kv,
+            yaw=self.yaw_ref,
         )
 
     def _scene_ids(self) -> None:
@@ -313,6 +337,8 @@ class _ClosedLoop:
         import mujoco
 
         k, d = self.k, self.data
+        if self.replanner is not None:
+            self.replanner(k)
         if self.stabilizer is not None and self.reader is not None:
             ctrl = self.q_ctrl[k].copy()
             self.stabilizer(k, self.reader.read(d, float(self.t[k])), ctrl)

@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ezr.pattern import SUPPORT_DOUBLE, SUPPORT_LEFT, SUPPORT_RIGHT
+from ezr.sim.footprints import landings
 from ezr.sim.geometry import (
     _foot_corners,
     _roll_pitch_yaw,
@@ -111,6 +112,22 @@ def _feet_measures(
     return slip_left, slip_right, foot_tilt
 
 
+def _planned_support(
+    loop: _ClosedLoop, sl: slice, frame_ref: _FloatArray, is_left: NDArray[np.bool_],
+    com_ref: _FloatArray, zmp_ref: _FloatArray,
+) -> tuple[_FloatArray, _FloatArray]:  # fmt: skip
+    """The reference CoM and ZMP in the planned frame foot's frame (level, turned) [m]."""
+    com_ref_support = com_ref - frame_ref
+    zmp_ref_support = zmp_ref - frame_ref[:, :2]
+    if loop.yaw_ref is not None:  # turned by the planned frame foot's heading
+        psi = np.where(is_left, loop.yaw_ref[sl, 1], loop.yaw_ref[sl, 2])
+        cos, sin = np.cos(psi), np.sin(psi)
+        for arr in (com_ref_support, zmp_ref_support):
+            x, y = arr[:, 0].copy(), arr[:, 1].copy()
+            arr[:, 0], arr[:, 1] = cos * x + sin * y, -sin * x + cos * y
+    return com_ref_support, zmp_ref_support
+
+
 def measurements(
     loop: _ClosedLoop,
     n: int,
@@ -141,12 +158,19 @@ def measurements(
     com_ref = loop.com_ref[sl]
     zmp_ref = loop.zmp_ref[sl]
     com_support = _to_frame(com, frame_pos, frame_mat)
-    com_ref_support = com_ref - frame_ref  # the planned soles are level and face +x
     zmp3 = np.column_stack([zmp, np.zeros(n)])
     zmp_support = _to_frame(zmp3, frame_pos, frame_mat)[:, :2]
-    zmp_ref_support = zmp_ref - frame_ref[:, :2]
+    com_ref_support, zmp_ref_support = _planned_support(loop, sl, frame_ref, is_left[:, 0],
+                                                        com_ref, zmp_ref)  # fmt: skip
     polygon, margin, bounds = _support_polygon_measures(loop, raw, sl, zmp, frame_pos, frame_mat)
     slip_left, slip_right, foot_tilt = _feet_measures(support, sole_pos, sole_mat)
+    walked = float(fall_time) if fell and fall_time is not None else loop.t_walk_end
+    feet_ref = (loop.foot_left_ref[sl], loop.foot_right_ref[sl])
+    yaw_ref = None if loop.yaw_ref is None else loop.yaw_ref[sl]
+    offset = raw.get("foot_offset")
+    touchdowns = landings(t, support, sole_pos, sole_mat, feet_ref, yaw_ref,
+                          None if offset is None else offset[sl], walked)  # fmt: skip
+    meta = {**meta, "planned_heading_final_rad": 0.0 if yaw_ref is None else float(yaw_ref[-1, 0])}
 
     return SimulationResult(
         t=t.copy(),
@@ -175,6 +199,8 @@ def measurements(
         slip_left=slip_left,
         slip_right=slip_right,
         foot_tilt=foot_tilt,
+        heading_ref=np.zeros(n) if yaw_ref is None else yaw_ref[:, 0].copy(),
+        landings=touchdowns,
         qpos=raw["qpos"][sl].copy(),
         fell=fell,
         fall_time=fall_time,

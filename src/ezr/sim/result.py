@@ -14,6 +14,7 @@ from numpy.typing import NDArray
 from ezr.errors import EzrError
 from ezr.io import load_npz, save_npz
 from ezr.pattern import SUPPORT_DOUBLE, SUPPORT_LEFT, SUPPORT_RIGHT
+from ezr.sim.footprints import estimator_errors, footstep_metrics, heading_error
 from ezr.sim.speed import STEADY_SKIP_STEPS
 from ezr.sim.speed import steady_speed as _steady_speed
 
@@ -26,37 +27,17 @@ ZMP_EDGE_BAND_M = 1e-3
 
 #: Keys of :meth:`SimulationResult.metrics`, in this order.
 METRIC_KEYS: tuple[str, ...] = (
-    "fell",
-    "fall_time_s",
-    "time_walked_s",
-    "distance_m",
-    "planned_distance_m",
-    "mean_speed_mps",
-    "steady_speed_mps",
-    "froude",
-    "zmp_inside_support_ratio",
-    "zmp_min_margin_m",
-    "zmp_on_edge_ratio",
-    "swing_contact_ratio",
-    "torso_roll_pp_deg",
-    "torso_pitch_pp_deg",
-    "torso_roll_max_deg",
-    "torso_pitch_max_deg",
-    "torso_yaw_max_deg",
-    "com_rms_error_m",
-    "slip_max_m",
-    "foot_tilt_max_deg",
-    "airborne_s",
-    "normal_force_peak_ratio",
-    "iamr_mode",
-    "steps",
-    "stabilizer",
-    "profile",
-    "estimator_com_rms_m",
-    "estimator_dcm_rms_m",
-    "reach_limited_s",
+    "fell", "fall_time_s", "time_walked_s", "distance_m", "planned_distance_m",
+    "mean_speed_mps", "steady_speed_mps", "froude", "zmp_inside_support_ratio",
+    "zmp_min_margin_m", "zmp_on_edge_ratio", "swing_contact_ratio", "torso_roll_pp_deg",
+    "torso_pitch_pp_deg", "torso_roll_max_deg", "torso_pitch_max_deg", "torso_yaw_max_deg",
+    "com_rms_error_m", "slip_max_m", "foot_tilt_max_deg", "airborne_s",
+    "normal_force_peak_ratio", "footstep_error_rms_m", "footstep_error_max_m",
+    "footstep_adjusted_error_rms_m", "footstep_adjusted_error_max_m",
+    "footstep_yaw_error_max_deg", "heading_error_final_deg", "iamr_mode", "steps",
+    "stabilizer", "profile", "estimator_com_rms_m", "estimator_dcm_rms_m", "reach_limited_s",
     "parameters",
-)
+)  # fmt: skip
 
 
 @dataclass
@@ -99,6 +80,10 @@ class SimulationResult:
         slip_right: (M,) the same for the right sole [m].
         foot_tilt: (M,) tilt of the planned support foot's sole from the horizontal, the
             larger of the two feet in double support [rad].
+        heading_ref: (M,) the plan's pelvis heading, world, unwrapped [rad].
+        landings: (S, 10) one row per touch-down before the end or the fall, columns
+            :data:`ezr.sim.footprints.LANDING_COLUMNS` (time, foot, planned pose, the
+            stabilizer's footstep offset, landed pose) [s, -, m, rad].
         qpos: (M, nq) the model's generalized positions (pelvis position, quaternion,
             joint angles in model order) [m, -, rad].
         fell: whether the fall detector stopped the run.
@@ -137,6 +122,8 @@ class SimulationResult:
     slip_left: NDArray[np.float64]
     slip_right: NDArray[np.float64]
     foot_tilt: NDArray[np.float64]
+    heading_ref: NDArray[np.float64]
+    landings: NDArray[np.float64]
     qpos: NDArray[np.float64]
     fell: bool
     fall_time: float | None
@@ -260,7 +247,13 @@ class SimulationResult:
             ``airborne_s`` (time with neither foot on the floor, from the first contact
             to a fall: the robot hopped), ``normal_force_peak_ratio`` (the largest total
             floor normal force on the feet over the robot's weight, before a fall: how
-            hard it landed),
+            hard it landed), ``footstep_error_rms_m``, ``footstep_error_max_m`` (landed
+            sole centers against the plan, :mod:`ezr.sim.footprints`),
+            ``footstep_adjusted_error_rms_m``, ``footstep_adjusted_error_max_m``
+            (against the plan shifted by the stabilizer's footstep adjustment),
+            ``footstep_yaw_error_max_deg`` (landed sole heading against the plan's),
+            ``heading_error_final_deg`` (the pelvis heading at the end of the run
+            against the plan's final heading, wrapped to ±180°),
             ``iamr_mode``, ``steps``, ``stabilizer``, ``profile``,
             ``estimator_com_rms_m`` and ``estimator_dcm_rms_m`` (horizontal RMS of the
             stabilizer's estimates against the simulator's CoM and DCM ``c + ċ/ω``, the
@@ -272,17 +265,29 @@ class SimulationResult:
         walking = self.t <= walked
         dt = float(self.t[1] - self.t[0]) if self.t.size > 1 else 0.0
         err = self.com[:, :2] - self.com_ref[:, :2]
+        g = float(self.meta.get("gravity", 9.81))
+        planned_heading = float(self.meta.get("planned_heading_final_rad", 0.0))
         return {
             **self._walk_metrics(walked),
             **self._support_metrics(),
             **self._torso_metrics(steady_from),
             "com_rms_error_m": float(np.sqrt(np.mean(np.sum(err**2, axis=1)))),
             **self._feet_metrics(walking, dt),
+            **footstep_metrics(self.landings),
+            "heading_error_final_deg": heading_error(self.qpos[-1], planned_heading),
             "iamr_mode": self.iamr_mode,
             "steps": self.meta.get("steps"),
             "stabilizer": self.meta.get("stabilizer"),
             "profile": self.meta.get("profile", "ideal"),
-            **self._estimator_errors(),
+            **estimator_errors(
+                self.t,
+                self.com,
+                self.com_ref,
+                self.sole_left[0, 2],
+                self.sole_right[0, 2],
+                g,
+                self.control,
+            ),
             "reach_limited_s": self._reach_limited(walking, dt),
             "parameters": self.meta.get("parameters"),
         }
@@ -360,25 +365,6 @@ class SimulationResult:
         if scale is None:
             return None
         return float(np.count_nonzero(scale[walking, 0] < 1.0)) * dt
-
-    def _estimator_errors(self) -> dict[str, float | None]:
-        est = self.control.get("com_estimated")
-        dcm = self.control.get("dcm")
-        if est is None or dcm is None or len(self) < 3:
-            return {"estimator_com_rms_m": None, "estimator_dcm_rms_m": None}
-        dt = float(self.t[1] - self.t[0])
-        z = float(
-            np.mean(self.com_ref[:, 2] - 0.5 * (self.sole_left[0, 2] + self.sole_right[0, 2]))
-        )
-        omega = np.sqrt(float(self.meta.get("gravity", 9.81)) / z)
-        truth = self.com[:, :2] + np.gradient(self.com[:, :2], dt, axis=0) / omega
-        ok = np.isfinite(est[:, 0]) & np.isfinite(dcm[:, 0])
-        com_err = est[ok, :2] - self.com[ok, :2]
-        dcm_err = dcm[ok] - truth[ok]
-        return {
-            "estimator_com_rms_m": float(np.sqrt(np.mean(np.sum(com_err**2, axis=1)))),
-            "estimator_dcm_rms_m": float(np.sqrt(np.mean(np.sum(dcm_err**2, axis=1)))),
-        }
 
 
 _SCALARS = ("fell", "fall_time", "meta", "control")

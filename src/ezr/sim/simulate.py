@@ -43,6 +43,7 @@ from ezr.sim.loop import (
     TAIL_S,
     ProgressCallback,
     Push,
+    Replanning,
     Stabilizer,
     _ClosedLoop,
 )
@@ -196,6 +197,7 @@ def simulate(
     push: Push | None = None,
     progress: ProgressCallback | None = None,
     stop_on_fall: bool = True,
+    replanner: Replanning | None = None,
 ) -> SimulationResult:
     """Run the pattern in closed loop on the MuJoCo model and measure the walk.
 
@@ -218,6 +220,8 @@ def simulate(
             simulated time.
         stop_on_fall: stop at the first detected fall (the default); when false the
             fall is recorded and the run goes on to the end (for benchmarks).
+        replanner: replans the walk online from the stabilizer's estimate
+            (:class:`ezr.control.replan.Replanner`; needs ``stabilizer``).
 
     Returns:
         The measurements. A fall (torso tilt above 30° or CoM below 60 % of the
@@ -232,7 +236,7 @@ def simulate(
     wall0 = time.perf_counter()
     if isinstance(profile, str):
         profile = get_profile(profile)
-    loop = _ClosedLoop(pattern, model, stabilizer, profile, seed, push)
+    loop = _ClosedLoop(pattern, model, stabilizer, profile, seed, push, replanner)
     video = None
     if video_path is not None:
         video = _Video(loop.model, Path(video_path), video_fps)
@@ -247,8 +251,10 @@ def simulate(
     meta = _meta(pattern, loop, stabilizer)
     meta["fall_reason"] = fall_reason
     meta["video_path"] = None if video_file is None else str(video_file)
+    control = stabilizer.log(n) if stabilizer is not None else {}
+    if "foot_offset" in control:
+        raw["foot_offset"] = control["foot_offset"]
     result = measurements(loop, n, raw, fell, fall_time, meta)
-    if stabilizer is not None:
-        result.control = stabilizer.log(n)
+    result.control = control
     result.meta["wall_time_s"] = time.perf_counter() - wall0
     return result

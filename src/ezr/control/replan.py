@@ -1,0 +1,269 @@
+"""Velocity commands, replanned online from the estimated state at every touch-down.
+
+A command schedule (:class:`Commands`: segments of forward, leftward and turning speed,
+then a stop) fixes the walk's timing: ``ceil(duration / step period)`` steps of the
+gait's single and double supports and a closing step, so the support sequence is known
+from the start and the first plan (:meth:`Replanner.first_pattern`) is the whole
+schedule's, from standing. At every touch-down (the first tick of a double support
+after a step), :class:`Replanner` plans the next ``horizon_steps`` of the schedule again
+(:func:`ezr.planning.footstep_velocity.from_schedule` from the soles where the robot
+stands, a closing step after them, and the stop), from the stabilizer's **estimate** of
+the CoM position and velocity and of the two soles' poses (never the simulator's
+state: it sees the stabilizer's estimator only), with the planner of the config's IAMR
+mode and the robot's IK, and writes that plan into the reference from the touch-down
+on, through the end of its last full step (a plan's stop is only walked at the end of
+the schedule); the stabilizer then refreshes its tables (:meth:`DcmStabilizer.replan`).
+Every replan's wall time is kept (:attr:`Replanner.costs_s`): it must fit inside a double
+support to run on a robot.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ezr.config_file import read_toml
+from ezr.errors import ConfigError
+from ezr.params import Config
+from ezr.pattern import SUPPORT_DOUBLE, Pattern
+
+if TYPE_CHECKING:
+    import mujoco
+
+    from ezr.control.dcm import DcmStabilizer
+    from ezr.control.records import Reference
+    from ezr.planning.footstep_list import Foot, Footstep, FootstepPlan
+    from ezr.robots.ik_protocol import InverseKinematics
+
+__all__ = ["Commands", "Replanner", "read_commands"]
+
+_FloatArray = NDArray[np.float64]
+#: One command segment: vx [m/s], vy [m/s], wz [rad/s], duration [s].
+Segment = tuple[float, float, float, float]
+#: The most steps a replan looks ahead.
+MAX_HORIZON_STEPS = 20
+
+
+@dataclass(frozen=True)
+class Commands:
+    """A velocity command schedule and the replanning horizon.
+
+    Attributes:
+        segments: ``(vx_mps, vy_mps, wz_radps, duration_s)`` in order: forward and
+            leftward speed in the walk's heading frame [m/s], turning rate [rad/s], and
+            how long [s]; the walk stops after the last.
+        horizon_steps: steps each replan plans ahead (a closing step and the stop follow).
+    """
+
+    segments: tuple[Segment, ...]
+    horizon_steps: int = 3
+
+    def __post_init__(self) -> None:
+        h = self.horizon_steps
+        if isinstance(h, bool) or not isinstance(h, int) or not 1 <= h <= MAX_HORIZON_STEPS:
+            raise ConfigError(
+                f"horizon_steps={h!r} is not valid: use an integer in [1, {MAX_HORIZON_STEPS}]"
+            )
+
+    @property
+    def duration_s(self) -> float:
+        """The schedule's length [s]."""
+        return float(sum(s[3] for s in self.segments))
+
+    def after(self, t0: float, span: float = math.inf) -> tuple[Segment, ...]:
+        """The segments of the window ``[t0, t0 + span)`` of the schedule [s]."""
+        out, start = [], 0.0
+        for vx, vy, wz, duration in self.segments:
+            lo, hi = max(t0, start), min(t0 + span, start + duration)
+            if hi - lo > 1e-9:
+                out.append((vx, vy, wz, hi - lo))
+            start += duration
+        return tuple(out)
+
+
+def read_commands(path: str | Path) -> Commands:
+    """A command schedule from TOML: ``horizon_steps`` and ``[[segment]]`` tables.
+
+    Each ``[[segment]]`` has ``vx_mps``, ``vy_mps``, ``wz_radps`` (each 0 when omitted)
+    and ``duration_s``.
+
+    Raises:
+        ConfigError: the file is not valid TOML, a key is unknown or a value invalid.
+    """
+    data = read_toml(path, "commands file")
+    unknown = sorted(set(data) - {"segment", "horizon_steps"})
+    if unknown:
+        raise ConfigError(f"commands file: unknown key {unknown[0]!r}: valid are horizon_steps, "
+                          "[[segment]]")  # fmt: skip
+    tables = data.get("segment")
+    if not isinstance(tables, list) or not tables:
+        raise ConfigError("commands file: give at least one [[segment]] table")
+    keys = ("vx_mps", "vy_mps", "wz_radps", "duration_s")
+    segments = []
+    for i, table in enumerate(tables):
+        if not isinstance(table, dict):
+            raise ConfigError(f"commands file: segment {i + 1} must be a table")
+        bad = sorted(set(table) - set(keys))
+        if bad:
+            raise ConfigError(f"commands file: segment {i + 1} has unknown key {bad[0]!r}: "
+                              f"valid are {', '.join(keys)}")  # fmt: skip
+        if "duration_s" not in table:
+            raise ConfigError(f"commands file: segment {i + 1} needs duration_s")
+        segments.append(tuple(table.get(k, 0.0) for k in keys))
+    from ezr.planning.footstep_velocity import _checked
+
+    return Commands(tuple(_checked(segments)), data.get("horizon_steps", 3))
+
+
+def _near(angle: float, reference: float) -> float:
+    return reference + (angle - reference + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@dataclass
+class Replanner:
+    """Plans a command schedule and replans it at every touch-down (module docstring).
+
+    Args:
+        config: the walk's parameters (gait timing, IAMR mode, robot, step limits).
+        commands: the schedule.
+        ik: the robot's CoM-based IK.
+        model: the robot's bare model, for the ``multibody`` mode's iteration.
+    """
+
+    config: Config
+    commands: Commands
+    ik: InverseKinematics
+    model: mujoco.MjModel | None = None
+    costs_s: list[float] = field(default_factory=list)
+    _touchdowns: dict[int, int] = field(default_factory=dict)
+    _stabilizer: DcmStabilizer | None = None
+    _steps: int = 0
+
+    # ------------------------------------------------------------------ planning
+    def _footsteps(
+        self, segments: tuple[Segment, ...], start: tuple[Footstep, Footstep] | None,
+        first_support: str | None,
+    ) -> FootstepPlan:  # fmt: skip
+        from ezr.planning.footstep_velocity import from_schedule
+
+        return from_schedule(self.config.gait, self.config.footsteps.limits, segments,
+                             start=start, first_support=first_support,
+                             robot=self.config.robot)  # fmt: skip
+
+    def _pattern(self, config: Config, rows: Any, start: _FloatArray | None) -> Pattern:
+        """The plan of ``rows`` from ``start`` with its joint motion."""
+        from ezr.consistency import plan_multibody
+        from ezr.planning.layout import footstep_layout
+        from ezr.planning.planner import plan
+
+        layout = footstep_layout(config, rows, start)
+        if config.planner.iamr_mode == "multibody":
+            return plan_multibody(config, self.model, layout).pattern
+        pattern = plan(config, layout=layout)
+        motion = self.ik.solve_pattern(pattern.t, pattern.com_pos, pattern.foot_left,
+                                       pattern.foot_right, yaw=pattern.headings)  # fmt: skip
+        from ezr.robots.registry import get_robot
+
+        names = get_robot(config.robot.name).joint_names
+        return pattern.with_joints(motion.q, names, motion.base_pos, motion.base_quat)
+
+    def first_pattern(self) -> Pattern:
+        """The whole schedule's plan from standing, with joints and headings."""
+        plan = self._footsteps(self.commands.segments, None, None)
+        self._steps = plan.steps
+        pattern = self._pattern(self.config, plan.rows, None)
+        if pattern.yaw is None:
+            pattern.yaw = np.zeros((len(pattern), 3))
+        return pattern
+
+    # ------------------------------------------------------------------ online
+    def attach(self, stabilizer: DcmStabilizer) -> None:
+        """Replan through this stabilizer (started on the first pattern's reference)."""
+        self._stabilizer = stabilizer
+        support = np.asarray(stabilizer.ref.support)
+        ends = np.flatnonzero((support[:-1] != SUPPORT_DOUBLE) & (support[1:] == SUPPORT_DOUBLE))
+        self._touchdowns = {int(e) + 1: j + 1 for j, e in enumerate(ends[:-1])}
+
+    def __call__(self, k: int) -> None:
+        """At a touch-down tick, replan the rest from the stabilizer's estimate."""
+        landed = self._touchdowns.get(k)
+        if landed is None or self._stabilizer is None:
+            return
+        wall = time.perf_counter()
+        self._replan(k, landed)
+        self.costs_s.append(time.perf_counter() - wall)
+
+    def _replan(self, k0: int, landed: int) -> None:
+        stab = self._stabilizer
+        assert stab is not None
+        ref, est = stab.ref, stab.estimator.estimate
+        gait, h = self.config.gait, self.commands.horizon_steps
+        period = gait.single_support_s + gait.double_support_s
+        left_steps = self._steps - landed  # landings still to come, closing one included
+        horizon = min(h, left_steps - 1)
+        # A hair short of whole periods: the step count is the periods' ceiling.
+        segments = self.commands.after(landed * period, horizon * period * (1.0 - 1e-9))
+        if not segments:
+            return
+        stance = self._stance(ref, k0, est.sole, est.sole_yaw)
+        support = "left" if int(ref.support[k0 - 1]) == 1 else "right"
+        plan = self._footsteps(segments, stance, support)
+        start = np.zeros((3, 2))
+        start[0], start[1] = est.com[:2], est.com_vel[:2]
+        start[2] = (ref.com_vel[k0, :2] - ref.com_vel[k0 - 1, :2]) / stab.dt
+        ds = float(np.argmax(np.asarray(ref.support[k0:]) != SUPPORT_DOUBLE)) * stab.dt
+        config = self.config.replace(gait={"start_s": round(ds, 9)})
+        final = horizon + 1 >= left_steps
+        window = self._window(ref, k0, horizon + 1, final)
+        pattern = self._pattern(config, plan.rows, start)
+        self._splice(ref, pattern, k0, window, final)
+        stab.replan(k0)
+
+    @staticmethod
+    def _stance(ref: Reference, k0: int, sole: _FloatArray, yaw: _FloatArray) -> tuple[Any, Any]:
+        from ezr.planning.footstep_list import Footstep
+
+        planned = np.zeros(3) if ref.yaw is None else ref.yaw[k0]
+
+        def foot(i: int) -> Footstep:
+            name: Foot = "left" if i == 0 else "right"
+            heading = math.degrees(_near(float(yaw[i]), float(planned[1 + i])))
+            return Footstep(name, float(sole[i, 0]), float(sole[i, 1]), heading)
+
+        return foot(0), foot(1)
+
+    @staticmethod
+    def _window(ref: Reference, k0: int, steps: int, final: bool) -> int:
+        """Ticks from ``k0`` through the end of the ``steps``-th single support (all if final)."""
+        n = ref.t.shape[0]
+        if final:
+            return n - k0
+        support = np.asarray(ref.support[k0:])
+        ends = np.flatnonzero((support[:-1] != SUPPORT_DOUBLE) & (support[1:] == SUPPORT_DOUBLE))
+        return int(ends[steps - 1]) + 1 if ends.size >= steps else n - k0
+
+    @staticmethod
+    def _splice(ref: Reference, pattern: Pattern, k0: int, window: int, final: bool) -> None:
+        """Write the new plan into the reference's arrays from tick ``k0`` on."""
+        m = min(window, len(pattern))
+        rows = slice(k0, k0 + m)
+        quat = np.asarray(pattern.base_quat)
+        arrays = (
+            (ref.q, pattern.q), (ref.com, pattern.com_pos), (ref.com_vel, pattern.com_vel),
+            (ref.zmp, pattern.zmp_ref), (ref.foot_left, pattern.foot_left),
+            (ref.foot_right, pattern.foot_right), (ref.base_pos, pattern.base_pos),
+            (ref.base_quat, quat / np.linalg.norm(quat, axis=1, keepdims=True)),
+            (ref.yaw, pattern.headings),
+        )  # fmt: skip
+        for target, values in arrays:
+            if target is None:
+                continue
+            target[rows] = np.asarray(values)[:m]
+            if final:  # standing after the walk: the last sample held
+                target[k0 + m :] = np.asarray(values)[-1]

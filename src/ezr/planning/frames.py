@@ -1,0 +1,43 @@
+"""The horizontal frames of a walk: headings, and vectors between world and sole axes.
+
+A single support's quantities (CoM, ZMP reference, velocities) are expressed in its
+support sole's frame: the sole center as origin, axes turned by the sole's heading (yaw)
+about the vertical. A zero yaw leaves every value bit for bit as it is, so a straight
+walk is computed exactly as before headings existed.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = ["rotation", "to_support", "to_world", "wrap_angle"]
+
+_FloatArray = NDArray[np.float64]
+
+
+def wrap_angle(angle: float) -> float:
+    """``angle`` wrapped to [−π, π) [rad]."""
+    return float((angle + math.pi) % (2.0 * math.pi) - math.pi)
+
+
+def rotation(yaw: float) -> _FloatArray:
+    """(2, 2) rotation of the horizontal plane by ``yaw`` [rad]: sole axes to world axes."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s], [s, c]])
+
+
+def to_support(yaw: float, world: ArrayLike) -> _FloatArray:
+    """(…, 2) world vectors (x, y) in the axes of a sole turned by ``yaw`` [rad]."""
+    if yaw == 0.0:
+        return np.array(world, dtype=float)
+    return np.asarray(world, dtype=float) @ rotation(yaw)
+
+
+def to_world(yaw: float, local: ArrayLike) -> _FloatArray:
+    """(…, 2) vectors (x, y) in the axes of a sole turned by ``yaw`` [rad], in world axes."""
+    if yaw == 0.0:
+        return np.array(local, dtype=float)
+    return np.asarray(local, dtype=float) @ rotation(yaw).T
