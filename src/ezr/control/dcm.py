@@ -63,6 +63,7 @@ simulator's state. Its internal signals are logged for the figures
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -181,6 +182,7 @@ class DcmStabilizer:
         self.shrunk = np.maximum(self.foot_half - self.params.zmp_margin_m, 1e-3)
         self._reset_feedback()
         self._reset_step_adjustment(ref)
+        self._pelvis_yaw = 0.0
         self._heading = (HeadingKeeper(ref, self.params.heading_max_rad)
                          if self.params.heading_max_rad > 0.0 else None)  # fmt: skip
         self._feedforward: _FloatArray | None = None
@@ -318,7 +320,10 @@ class DcmStabilizer:
         """
         yaw: _FloatArray | None = None
         if self._heading is not None:
-            yaw = self._heading(k, self.estimator.estimate.sole_yaw)
+            est = self.estimator.estimate
+            error = est.dcm - self.plan_dcm[k]
+            recovering = float(np.hypot(error[0], error[1])) > self.params.step_deadband_m
+            yaw = self._heading(k, self._pelvis_yaw, recovering)
         elif self.ref.yaw is not None:
             yaw = self.ref.yaw[k]
         normal = self.estimator.estimate.normal_force
@@ -335,6 +340,8 @@ class DcmStabilizer:
         """
         ref = self.ref
         est = self.estimator.update(record, self._com_offset_acc[k])
+        w, x, y, z = record.imu_quat
+        self._pelvis_yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
         support = int(ref.support[k])
         desired, com, soles, torque = self._desired, self._com, self._soles, self._torque
         plan_dcm, plan_zmp = self.plan_dcm, self.plan_zmp
