@@ -29,11 +29,22 @@ if TYPE_CHECKING:
     import mujoco
 
     from ezr.control.dcm import DcmStabilizer
+    from ezr.control.replan import Commands
     from ezr.sim.loop import Push
     from ezr.sim.perturb import Perturbation
     from ezr.sim.result import SimulationResult
 
-__all__ = ["Models", "Planned", "Walk", "make_stabilizer", "models", "plan", "run", "simulate"]
+__all__ = [
+    "Models",
+    "Planned",
+    "Walk",
+    "make_stabilizer",
+    "models",
+    "plan",
+    "run",
+    "run_commands",
+    "simulate",
+]
 
 #: ``progress(t_done_s, t_total_s)`` of the simulation, about every 0.1 s simulated.
 SimProgress = Callable[[float, float], None]
@@ -216,3 +227,54 @@ def run(
         progress=progress,
     )
     return Walk(config, planned.pattern, planned.check, result, push)
+
+
+def run_commands(
+    config: Config,
+    commands: Commands,
+    *,
+    video_path: str | Path | None = None,
+    progress: SimProgress | None = None,
+) -> Walk:
+    """Walk a velocity command schedule, replanned online at every touch-down.
+
+    The first plan is the whole schedule's from standing; at every touch-down the next
+    ``commands.horizon_steps`` are replanned from the stabilizer's estimate
+    (:class:`ezr.control.replan.Replanner`). The result's ``meta`` holds
+    ``replan_costs_s`` (every replan's wall time), ``replan_failures`` (replans that
+    left the last plan in place, and why) and ``commands`` (the tracking of
+    the command: :func:`ezr.control.replan.command_tracking`).
+
+    Raises:
+        ConfigError: no stabilizer (replanning reads its estimate), or the schedule
+            cannot be walked within the step limits.
+    """
+    from ezr.control.replan import Replanner, command_tracking
+    from ezr.errors import ConfigError
+    from ezr.robots.leg_ik import make_ik
+    from ezr.sim.simulate import simulate as simulate_pattern
+
+    config = as_config(config)
+    if config.stabilizer.type != "dcm":
+        raise ConfigError(
+            f"[stabilizer] type={config.stabilizer.type!r}: walking velocity commands needs "
+            "type='dcm' (each replan starts from its estimate of the robot's state)"
+        )
+    robot = models(config.robot.name)
+    ik = make_ik(robot.planning, config.robot.name)
+    replanner = Replanner(config, commands, ik, robot.planning)
+    pattern = replanner.first_pattern()
+    result = simulate_pattern(
+        pattern,
+        model=robot.scene,
+        stabilizer=make_stabilizer(config, robot),
+        profile=config.simulation.profile,
+        seed=config.simulation.seed,
+        video_path=video_path,
+        progress=progress,
+        replanner=replanner,
+    )
+    result.meta["replan_costs_s"] = list(replanner.costs_s)
+    result.meta["replan_failures"] = [f"tick {k}: {text}" for k, text in replanner.failures]
+    result.meta["commands"] = command_tracking(commands, result)
+    return Walk(config, pattern, {}, result)

@@ -127,6 +127,14 @@ for _key, _shape in LOG_KEYS.items():
 _LOG_WIDTH = max(b for _, b in _LOG_COLUMNS.values())
 
 
+def _rows(ref: Reference, rows: slice) -> Reference:
+    """The reference at some ticks only (every per-tick array sliced)."""
+    per_tick = {f.name: getattr(ref, f.name)[rows] for f in dataclasses.fields(ref)
+                if isinstance(getattr(ref, f.name), np.ndarray)
+                and getattr(ref, f.name).shape[:1] == ref.t.shape}  # fmt: skip
+    return dataclasses.replace(ref, **per_tick)
+
+
 class DcmStabilizer:
     """The DCM stabilizer (see the module docstring).
 
@@ -271,8 +279,8 @@ class DcmStabilizer:
         self.plan_dcm, self.plan_zmp, self.plan_com = shifted["dcm"], shifted["zmp"], shifted["com"]
         self.plan_left, self.plan_right = shifted["foot_left"], shifted["foot_right"]
 
-    def replan(self, k0: int) -> None:
-        """Take a plan whose ticks from ``k0`` on were replaced in the reference's arrays.
+    def replan(self, k0: int, stop: int | None = None) -> None:
+        """Take a plan whose ticks ``k0`` to ``stop`` were replaced in the reference's arrays.
 
         The reference's arrays (``q``, ``com``, ``com_vel``, ``zmp``, the feet, the
         pelvis, ``yaw``) have been overwritten from tick ``k0`` on by a plan that starts
@@ -282,7 +290,8 @@ class DcmStabilizer:
         adjustment's offsets are cleared (the new plan starts from where the feet are).
         """
         ref = self.ref
-        rows = slice(k0, None)
+        stop = ref.t.shape[0] if stop is None else stop
+        rows = slice(k0, stop)
         self.dcm_ref[rows] = ref.com[rows, :2] + ref.com_vel[rows, :2] / self.omega
         plan = PlanArrays(self.dcm_ref, ref.zmp, ref.com, ref.foot_left, ref.foot_right)
         fresh = plan.table()
@@ -290,15 +299,18 @@ class DcmStabilizer:
         self._shifted[rows] = fresh[rows]
         self.step_state[T_FOOT : T_FOOT + 4] = 0.0
         offset = ref.com[:, :2] - ref.base_pos[:, :2]
-        if offset.shape[0] > 2:
-            first = max(k0 - 2, 0)
-            rate = np.gradient(offset[first:], self.dt, axis=0)
-            self._com_offset_acc[first + 2 :] = np.gradient(rate, self.dt, axis=0)[2:]
-        if self._feedforward is not None:
+        # The derivatives over the rows, two ticks of margin on either side.
+        first, last = max(k0 - 2, 0), min(stop + 2, ref.t.shape[0])
+        if last - first > 2:
+            rate = np.gradient(offset[first:last], self.dt, axis=0)
+            acc = np.gradient(rate, self.dt, axis=0)
+            self._com_offset_acc[k0:stop] = acc[k0 - first : stop - first]
+        if self._feedforward is not None and last - first > 2:
             from ezr.control.feedforward import inverse_dynamics, servo_offsets
 
-            dynamics = inverse_dynamics(self.model, ref, self.robot.sole_sites)
-            self._feedforward[rows] = servo_offsets(dynamics, ref)[rows]
+            part = _rows(ref, slice(first, last))
+            dynamics = inverse_dynamics(self.model, part, self.robot.sole_sites)
+            self._feedforward[k0:stop] = servo_offsets(dynamics, part)[k0 - first : stop - first]
 
     def log(self, n: int | None = None) -> dict[str, _FloatArray]:
         """The internal signals of the first ``n`` ticks (all when omitted), by name."""

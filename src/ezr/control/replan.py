@@ -14,7 +14,9 @@ mode and the robot's IK, and writes that plan into the reference from the touch-
 on, through the end of its last full step (a plan's stop is only walked at the end of
 the schedule); the stabilizer then refreshes its tables (:meth:`DcmStabilizer.replan`).
 Every replan's wall time is kept (:attr:`Replanner.costs_s`): it must fit inside a double
-support to run on a robot.
+support to run on a robot. A replan that fails (a step out of reach, an IK or shooting
+failure) leaves the last plan in place, as a robot's controller would, and is recorded
+(:attr:`Replanner.failures`).
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ezr.config_file import read_toml
-from ezr.errors import ConfigError
+from ezr.errors import ConfigError, EzrError
 from ezr.params import Config
 from ezr.pattern import SUPPORT_DOUBLE, Pattern
 
@@ -41,7 +43,7 @@ if TYPE_CHECKING:
     from ezr.planning.footstep_list import Foot, Footstep, FootstepPlan
     from ezr.robots.ik_protocol import InverseKinematics
 
-__all__ = ["Commands", "Replanner", "read_commands"]
+__all__ = ["Commands", "Replanner", "command_tracking", "read_commands"]
 
 _FloatArray = NDArray[np.float64]
 #: One command segment: vx [m/s], vy [m/s], wz [rad/s], duration [s].
@@ -70,6 +72,12 @@ class Commands:
             raise ConfigError(
                 f"horizon_steps={h!r} is not valid: use an integer in [1, {MAX_HORIZON_STEPS}]"
             )
+
+    def path(self) -> tuple[float, float]:
+        """The command's path length [m] and total turn [rad], integrated exactly."""
+        length = sum(math.hypot(vx, vy) * duration for vx, vy, _, duration in self.segments)
+        turn = sum(wz * duration for _, _, wz, duration in self.segments)
+        return float(length), float(turn)
 
     @property
     def duration_s(self) -> float:
@@ -141,6 +149,7 @@ class Replanner:
     ik: InverseKinematics
     model: mujoco.MjModel | None = None
     costs_s: list[float] = field(default_factory=list)
+    failures: list[tuple[int, str]] = field(default_factory=list)
     _touchdowns: dict[int, int] = field(default_factory=dict)
     _stabilizer: DcmStabilizer | None = None
     _steps: int = 0
@@ -152,9 +161,11 @@ class Replanner:
     ) -> FootstepPlan:  # fmt: skip
         from ezr.planning.footstep_velocity import from_schedule
 
+        # The foot that has just landed supports the next step.
+        landed = first_support
         return from_schedule(self.config.gait, self.config.footsteps.limits, segments,
                              start=start, first_support=first_support,
-                             robot=self.config.robot)  # fmt: skip
+                             robot=self.config.robot, landed=landed)  # fmt: skip
 
     def _pattern(self, config: Config, rows: Any, start: _FloatArray | None) -> Pattern:
         """The plan of ``rows`` from ``start`` with its joint motion."""
@@ -196,7 +207,10 @@ class Replanner:
         if landed is None or self._stabilizer is None:
             return
         wall = time.perf_counter()
-        self._replan(k, landed)
+        try:
+            self._replan(k, landed)
+        except EzrError as exc:  # the walk goes on with the last plan, as a robot's would
+            self.failures.append((k, str(exc)))
         self.costs_s.append(time.perf_counter() - wall)
 
     def _replan(self, k0: int, landed: int) -> None:
@@ -211,19 +225,24 @@ class Replanner:
         segments = self.commands.after(landed * period, horizon * period * (1.0 - 1e-9))
         if not segments:
             return
-        stance = self._stance(ref, k0, est.sole, est.sole_yaw)
-        support = "left" if int(ref.support[k0 - 1]) == 1 else "right"
-        plan = self._footsteps(segments, stance, support)
+        carrier = 0 if int(ref.support[k0 - 1]) == 1 else 1  # the last single support's
+        placed = (stab.plan_left[k0 - 1], stab.plan_right[k0 - 1])  # where it put them
+        stance = self._stance(ref, k0, np.asarray(est.sole), est.sole_yaw)
+        # The last single support's foot swings next; the one that has just landed carries.
+        plan = self._footsteps(segments, stance, "right" if carrier == 0 else "left")
+        # The plan's CoM state, moved as the foot that carried the robot is estimated to
+        # lie from where the controller put it: the IK's targets stay continuous.
         start = np.zeros((3, 2))
-        start[0], start[1] = est.com[:2], est.com_vel[:2]
+        start[0] = ref.com[k0, :2] + np.asarray(est.sole[carrier, :2]) - placed[carrier][:2]
+        start[1] = ref.com_vel[k0, :2]
         start[2] = (ref.com_vel[k0, :2] - ref.com_vel[k0 - 1, :2]) / stab.dt
         ds = float(np.argmax(np.asarray(ref.support[k0:]) != SUPPORT_DOUBLE)) * stab.dt
-        config = self.config.replace(gait={"start_s": round(ds, 9)})
         final = horizon + 1 >= left_steps
+        config = self.config.replace(gait={"start_s": round(ds, 9)})
         window = self._window(ref, k0, horizon + 1, final)
         pattern = self._pattern(config, plan.rows, start)
         self._splice(ref, pattern, k0, window, final)
-        stab.replan(k0)
+        stab.replan(k0, None if final else k0 + window)
 
     @staticmethod
     def _stance(ref: Reference, k0: int, sole: _FloatArray, yaw: _FloatArray) -> tuple[Any, Any]:
@@ -267,3 +286,40 @@ class Replanner:
             target[rows] = np.asarray(values)[:m]
             if final:  # standing after the walk: the last sample held
                 target[k0 + m :] = np.asarray(values)[-1]
+
+
+def command_tracking(commands: Commands, result: Any) -> dict[str, Any]:
+    """How the walk followed the command: path length and heading against the command's.
+
+    The travelled path is the polyline through the feet's midpoint after every
+    touch-down (the stance the robot stood on, sway left out), from the start stance;
+    the heading is the pelvis's at the end of the run.
+
+    Args:
+        commands: the schedule.
+        result: the run's :class:`~ezr.sim.result.SimulationResult`.
+
+    Returns:
+        ``commanded_path_m``, ``travelled_path_m``, ``path_error_ratio`` (relative),
+        ``commanded_turn_deg``, ``heading_final_deg``, ``heading_error_deg``.
+    """
+    length, turn = commands.path()
+    feet = np.stack([result.sole_left[:, :2], result.sole_right[:, :2]])
+    marks = [0.5 * (feet[0, 0] + feet[1, 0])]
+    for row in result.landings:
+        i = min(int(np.searchsorted(result.t, row[0])), result.t.shape[0] - 1)
+        other = feet[1 if int(row[1]) == 1 else 0, i]
+        marks.append(0.5 * (row[7:9] + other))
+    marks.append(0.5 * (feet[0, -1] + feet[1, -1]))
+    travelled = float(np.sum(np.linalg.norm(np.diff(np.array(marks), axis=0), axis=1)))
+    w, x, y, z = (float(v) for v in result.qpos[-1, 3:7])
+    heading = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    error = (heading - turn + math.pi) % (2.0 * math.pi) - math.pi
+    return {
+        "commanded_path_m": length,
+        "travelled_path_m": travelled,
+        "path_error_ratio": (travelled - length) / length if length > 0 else None,
+        "commanded_turn_deg": math.degrees(turn),
+        "heading_final_deg": math.degrees(turn + error),
+        "heading_error_deg": math.degrees(error),
+    }

@@ -170,6 +170,7 @@ def from_schedule(
     start: tuple[Footstep, Footstep] | None = None,
     first_support: str | None = None,
     robot: RobotParams | None = None,
+    landed: str | None = None,
 ) -> FootstepPlan:
     """The footsteps of a piecewise-constant velocity command (module docstring).
 
@@ -188,6 +189,10 @@ def from_schedule(
             ``gait.first_support``).
         robot: its soles: landings are also kept ``limits.min_gap_m`` clear of the
             support sole (default: the limits alone).
+        landed: the start sole that has just landed, for a walk that goes on (a
+            replan): the unicycle then starts from the pose that sole belongs to (half
+            a step width to its side), where the walk's own unicycle was, instead of
+            from the soles' midpoint, half a step behind it.
 
     Raises:
         ConfigError: a bad segment, start or support foot, or too many steps.
@@ -203,6 +208,10 @@ def from_schedule(
     width = gait.step_width_m
     pose: Pose = ((left.x_m + right.x_m) / 2, (left.y_m + right.y_m) / 2,
                   (left.yaw_rad + right.yaw_rad) / 2)  # fmt: skip
+    if landed is not None:
+        if landed not in ("left", "right"):
+            raise ConfigError(f"landed={landed!r} is not valid: use left or right")
+        pose = _pelvis_of(left if landed == "left" else right, width)
     rows, last = [left, right], {"left": left, "right": right}
     swing = other_foot(first)
     for k in range(n):

@@ -30,7 +30,7 @@ from ezr.params import Config
 from ezr.planning.footstep_list import Footstep
 from ezr.planning.footsteps import StepDesign, design_steps
 from ezr.planning.frames import rotation, to_world, wrap_angle
-from ezr.planning.lipm_boundaries import lipm_boundaries
+from ezr.planning.lipm_boundaries import lipm_boundaries, lipm_com
 
 __all__ = ["Layout", "Timeline", "check_reach", "footstep_layout", "straight_layout"]
 
@@ -198,9 +198,7 @@ def footstep_layout(
     if start is not None:
         standing_start = np.array(start, dtype=float).reshape(3, 2)
         com_start = standing_start[0].copy()
-        # The point-mass ZMP of the state the walk starts in.
-        gravity, z = config.planner.gravity_mps2, config.robot.com_height_m
-        refs[0] = standing_start[0] - z / gravity * standing_start[2]
+        refs[0] = _moving_start_zmp(config, timeline, refs, standing_start)
     designs = lipm_boundaries(config, designs, timeline.starts(), timeline.single_samples(),
                               refs, np.zeros((timeline.samples(), 2)), com_start)  # fmt: skip
     turned = bool(np.any(yaw_start != 0.0) or any(r.yaw_rad != 0.0 for r in landings))
@@ -208,6 +206,32 @@ def footstep_layout(
                     standing_end, turned, com_start, fit_double_supports=True)  # fmt: skip
     check_reach(config, layout)
     return layout
+
+
+def _moving_start_zmp(
+    config: Config, timeline: Timeline, refs: list[_FloatArray], start: _FloatArray
+) -> _FloatArray:
+    """(2,) the first ZMP reference that makes the whole walk's LIPM leave at ``start``.
+
+    The LIPM is solved between two positions, the start's and the standing end's; its
+    velocity at the start then follows from the ZMP path. The path in the first double
+    support runs from ``refs[0]`` to the first single support's reference, and the
+    solution is affine in ``refs[0]``: this is the ``refs[0]`` whose solution starts at
+    ``start``'s velocity (two solves give the affine map, per axis).
+    """
+    starts, m_ss = timeline.starts(), timeline.single_samples()
+    shift = np.zeros((timeline.samples(), 2))
+    dt = config.planner.dt_s
+    guess = start[0] - config.robot.com_height_m / config.planner.gravity_mps2 * start[2]
+
+    def velocity(first: _FloatArray) -> _FloatArray:
+        com = lipm_com(config, starts, m_ss, [first, *refs[1:]], shift, start[0])
+        result: _FloatArray = (com[1] - com[0]) / dt
+        return result
+
+    base = velocity(guess)
+    gain = velocity(guess + 1.0) - base  # per axis: the path's weight is the same on both
+    return guess + (start[1] - base) / gain
 
 
 def check_reach(config: Config, layout: Layout) -> None:
