@@ -66,6 +66,44 @@ def _planned_check(out_dir: Path) -> dict[str, Any]:
     )
 
 
+def simulate_commands(
+    commands_path: str | Path,
+    out_dir: str | Path,
+    config: Config,
+    *,
+    video: bool = True,
+) -> dict[str, Any]:
+    """Walk a velocity command schedule, replanned online, and write its measurements.
+
+    Writes into ``out_dir`` what :func:`simulate_pattern_file` writes, the first plan
+    as ``pattern.npz``, and in ``metrics.json`` the ``commands`` tracking, the replans'
+    wall times (``replan_ms``: count, mean, max) and the failed replans.
+
+    Raises:
+        ConfigError: the commands file or the configuration is invalid.
+        SimulationError: the simulation or the video failed.
+    """
+    from ezr.control.replan import read_commands
+
+    commands = read_commands(commands_path)
+    with staged_directory(out_dir) as stage:
+        video_path = stage / "walk.mp4" if video else None
+        done = walk.run_commands(config, commands, video_path=video_path)
+        done.pattern.save(stage / "pattern.npz")
+        costs = [1000.0 * c for c in done.result.meta["replan_costs_s"]]
+        extra = {
+            "commands": done.result.meta["commands"],
+            "replan_ms": {
+                "count": len(costs),
+                "mean": sum(costs) / len(costs) if costs else None,
+                "max": max(costs, default=None),
+            },
+            "replan_failures": done.result.meta["replan_failures"],
+        }
+        metrics = _write_run(done.result, stage, extra)
+    return metrics
+
+
 def simulate_pattern_file(
     pattern_path: str | Path,
     out_dir: str | Path,

@@ -59,10 +59,25 @@ def cmd_plan(args: argparse.Namespace) -> None:
 
 
 def cmd_simulate(args: argparse.Namespace) -> None:
-    """Ezr simulate: play a saved pattern in MuJoCo and write its measurements."""
+    """Ezr simulate: play a saved pattern, or walk velocity commands, in MuJoCo."""
     from ezr.report.tables import format_table
-    from ezr.workflows import simulate_pattern_file
+    from ezr.workflows import simulate_commands, simulate_pattern_file
 
+    if args.commands is not None:
+        config = _config(args).replace(**loop_overrides(args))
+        if args.stabilizer is None and config.stabilizer.type == "none":
+            config = config.replace(stabilizer={"type": "dcm"})
+        metrics = simulate_commands(args.commands, args.out, config, video=not args.no_video)
+        print(format_table({metrics["iamr_mode"]: metrics}))
+        tracking, cost = metrics["commands"], metrics["replan_ms"]
+        print(
+            f"  path {tracking['travelled_path_m']:.3f} m of {tracking['commanded_path_m']:.3f} m "
+            f"commanded, heading {tracking['heading_final_deg']:.1f}° of "
+            f"{tracking['commanded_turn_deg']:.1f}°; {cost['count']} replans, "
+            f"{cost['mean'] or 0:.0f} ms mean, {cost['max'] or 0:.0f} ms max"
+        )
+        print(f"  wrote {args.out}")
+        return
     metrics = simulate_pattern_file(
         args.pattern, args.out, video=not args.no_video, viewer=args.viewer,
         config=None if args.config is None else load_config(args.config),

@@ -141,17 +141,26 @@ def build_parser() -> argparse.ArgumentParser:
             "robot starts at its stand posture on a flat floor and its position servos "
             "track the planned joint angles at 1 ms (no fixed base, no external forces), "
             "open loop or with the DCM stabilizer (--stabilizer dcm), on the ideal or a "
-            "hardware-like robot (--profile). Writes DIR/sim.npz, DIR/metrics.json, grf.png, "
-            "torso.png, com.png, zmp.png (stabilizer.png) and walk.mp4, and prints the metrics."
+            "hardware-like robot (--profile). Or walk a velocity command schedule "
+            "(--commands), planned from the config (--config, --robot) and replanned at every "
+            "touch-down from the DCM stabilizer's estimate. Writes DIR/sim.npz, "
+            "DIR/metrics.json, grf.png, torso.png, com.png, zmp.png, footsteps.png "
+            "(stabilizer.png) and walk.mp4, and prints the metrics."
         ),
     )
-    p.add_argument("--pattern", type=Path, required=True, metavar="FILE.npz",
-                   help="pattern.npz written by ezr plan")  # fmt: skip
+    source = p.add_mutually_exclusive_group(required=True)
+    source.add_argument("--pattern", type=Path, metavar="FILE.npz",
+                        help="pattern.npz written by ezr plan")  # fmt: skip
+    source.add_argument("--commands", type=Path, metavar="FILE.toml",
+                        help="walk this velocity command schedule ([[segment]] vx_mps, vy_mps, "
+                        "wz_radps, duration_s), replanned at every touch-down from the DCM "
+                        "stabilizer's estimate (docs: footsteps)")  # fmt: skip
     p.add_argument("--out", type=_out_dir, required=True, metavar="DIR", help="output folder")
     p.add_argument("--no-video", action="store_true", help="skip the MP4 video")
     p.add_argument("--config", type=Path, metavar="FILE.toml",
                    help="[stabilizer] and [simulation] from this file (default: the "
-                   "pattern's own)")  # fmt: skip
+                   "pattern's own); with --commands, every parameter")  # fmt: skip
+    _add_robot_arg(p, "mari3, with --commands")
     _add_loop_args(p)
     p.add_argument(
         "--viewer",

@@ -297,10 +297,13 @@ class DcmStabilizer:
         fresh = plan.table()
         self._plan[rows] = fresh[rows]
         self._shifted[rows] = fresh[rows]
-        self.step_state[T_FOOT : T_FOOT + 4] = 0.0
+        # Every offset and the landing in progress start over (the support code is kept).
+        self.step_state[:T_SUPPORT] = 0.0
+        self.step_state[T_SUPPORT + 1 :] = 0.0
         offset = ref.com[:, :2] - ref.base_pos[:, :2]
-        # The derivatives over the rows, two ticks of margin on either side.
-        first, last = max(k0 - 2, 0), min(stop + 2, ref.t.shape[0])
+        # The derivatives of the new rows alone (across k0 the reference may jump a little:
+        # differenced, the jump was a kick of the feed-forward torques at every touch-down).
+        first, last = k0, min(stop + 2, ref.t.shape[0])
         if last - first > 2:
             rate = np.gradient(offset[first:last], self.dt, axis=0)
             acc = np.gradient(rate, self.dt, axis=0)

@@ -230,11 +230,13 @@ class Replanner:
         stance = self._stance(ref, k0, np.asarray(est.sole), est.sole_yaw)
         # The last single support's foot swings next; the one that has just landed carries.
         plan = self._footsteps(segments, stance, "right" if carrier == 0 else "left")
-        # The plan's CoM state, moved as the foot that carried the robot is estimated to
-        # lie from where the controller put it: the IK's targets stay continuous.
+        # The CoM state of the plan as the footstep adjustment shifted it, moved as the foot
+        # that carried the robot is estimated to lie from where the controller put it:
+        # the IK's targets stay continuous.
         start = np.zeros((3, 2))
-        start[0] = ref.com[k0, :2] + np.asarray(est.sole[carrier, :2]) - placed[carrier][:2]
-        start[1] = ref.com_vel[k0, :2]
+        shifted = stab.plan_com[k0 - 1, :2]
+        start[0] = shifted + np.asarray(est.sole[carrier, :2]) - placed[carrier][:2]
+        start[1] = stab.omega * (stab.plan_dcm[k0 - 1] - shifted)
         start[2] = (ref.com_vel[k0, :2] - ref.com_vel[k0 - 1, :2]) / stab.dt
         ds = float(np.argmax(np.asarray(ref.support[k0:]) != SUPPORT_DOUBLE)) * stab.dt
         final = horizon + 1 >= left_steps

@@ -1,0 +1,191 @@
+"""The "walk anywhere" targets: the example walks on each robot, and heading after a push.
+
+Run: ``.venv/bin/python benchmarks/walks.py [--robots mari3 talos] [--walks arc sidestep]
+[--cases ideal hardware open-loop g1 heading] [--heading]``. Every walk is one
+:func:`ezr.walk.run` of ``examples/walks/<walk>.toml`` on the robot's own defaults
+(:func:`ezr.robots.config`: its gait and step limits), ``multibody`` plan:
+
+1. ``ideal``: DCM stabilizer, ideal profile, on each robot;
+2. ``hardware``: DCM stabilizer, hardware profile (seed 0), on each robot;
+3. ``open-loop``: no stabilizer, ideal profile, the arc and the turn in place, MARI-3;
+4. ``g1``: the G1, as ``ideal`` (a walk that cannot be planned is a row with its error);
+
+then ``heading`` (or ``--heading`` alone): the default straight walk, 6 steps, DCM,
+hardware profile, a forward push on the torso at mid single support of the middle step,
+seeds 0-4, with heading keeping (``heading_max_rad`` 0.35) and without (0).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+from typing import Any
+
+from ezr import robots, walk
+from ezr.config_file import load_config
+from ezr.errors import EzrError
+from ezr.params import Config
+from ezr.provenance import print_provenance
+from ezr.sim.perturb import Perturbation
+
+WALKS = ("arc", "turn_in_place", "sidestep", "backward", "s_curve")
+CASES = ("ideal", "hardware", "open-loop", "g1", "heading")
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples" / "walks"
+# (metric, column, scale, format)
+KEYS = (
+    ("zmp_inside_support_ratio", "inside %", 100.0, ".1f"),
+    ("zmp_on_edge_ratio", "edge %", 100.0, ".1f"),
+    ("foot_tilt_max_deg", "tilt deg", 1.0, ".2f"),
+    ("footstep_error_rms_m", "step RMS mm", 1000.0, ".1f"),
+    ("footstep_adjusted_error_rms_m", "adj. step RMS mm", 1000.0, ".1f"),
+    ("footstep_yaw_error_max_deg", "step yaw max deg", 1.0, ".2f"),
+    ("heading_error_final_deg", "final heading deg", 1.0, ".2f"),
+)
+# The targets of the DCM stabilizer on the ideal profile: (metric, bound, label, scale).
+IDEAL_MAX = (
+    ("zmp_on_edge_ratio", 0.01, "edge", 100.0),
+    ("foot_tilt_max_deg", 2.0, "tilt", 1.0),
+    ("footstep_error_rms_m", 0.010, "step RMS", 1000.0),
+    ("footstep_yaw_error_max_deg", 2.0, "step yaw", 1.0),
+    ("abs_heading_deg", 2.0, "heading", 1.0),
+    ("plan_rms_m", 0.0005, "plan RMS", 1000.0),
+)
+PUSH_TARGETS_DEG = {200.0: 5.0, 240.0: 10.0}
+HEADING_MAX_RAD = (0.0, 0.35)
+SEEDS = range(5)
+
+
+def walk_config(robot: str, name: str, case: str) -> Config:
+    """The example walk ``name`` on ``robot``'s defaults, for ``case``."""
+    config = load_config(EXAMPLES / f"{name}.toml", base=robots.config(robot))
+    profile = "hardware" if case == "hardware" else "ideal"
+    stabilizer = "none" if case == "open-loop" else "dcm"
+    return config.replace(
+        planner={"iamr_mode": "multibody"},
+        stabilizer={"type": stabilizer},
+        simulation={"profile": profile, "seed": 0},
+    )
+
+
+def misses(case: str, m: dict[str, Any]) -> list[str]:
+    """The targets of ``case`` that the walk's metrics ``m`` miss, each with its value."""
+    out = [f"fell at {m['fall_time_s']:.2f} s"] if m["fell"] else []
+    inside = m["zmp_inside_support_ratio"]
+    floor = {"ideal": 0.99, "g1": 0.99, "hardware": 0.98}.get(case)
+    if floor is not None and inside < floor:
+        out.append(f"inside {inside * 100:.1f} %")
+    if case not in ("ideal", "g1"):
+        return out
+    for key, bound, label, scale in IDEAL_MAX:
+        value = m.get(key)
+        if value is None or value > bound:
+            out.append(f"{label} {'n/a' if value is None else format(value * scale, '.2f')}")
+    return out
+
+
+def _cell(value: Any, scale: float, fmt: str) -> str:
+    return "n/a" if value is None else format(value * scale, fmt)
+
+
+def row(case: str, robot: str, name: str) -> str:
+    """One walk's table row; an :class:`EzrError` becomes a row with its message."""
+    label = f"| {case} | {robot} | {name} |"
+    try:
+        m = walk.run(walk_config(robot, name, case)).metrics
+    except EzrError as exc:
+        message = str(exc).replace("|", "/").replace("\n", " ")[:80]
+        return f"{label} error: {message} |" + " |" * (len(KEYS) + 3)
+    check = m["multibody_zmp"]
+    m["plan_rms_m"] = math.hypot(check["rms_x_m"], check["rms_y_m"])
+    m["abs_heading_deg"] = abs(m["heading_error_final_deg"])
+    fell = f"yes ({m['fall_time_s']:.2f} s)" if m["fell"] else "no"
+    cells = [fell] + [_cell(m.get(key), scale, fmt) for key, _, scale, fmt in KEYS]
+    cells.append(f"{m['plan_rms_m'] * 1e3:.3f}")
+    cells.append(_cell(check.get("yaw_friction_margin"), 1.0, ".2f"))
+    missed = misses(case, m)
+    cells.append("yes" if not missed else "no: " + ", ".join(missed))
+    return f"{label} " + " | ".join(cells) + " |"
+
+
+def walk_table(cases: list[str], robot_names: list[str], walks: list[str]) -> None:
+    """An example walks' table: one row per case in ``cases``, robot and walk."""
+    columns = ["case", "robot", "walk", "fell", *(name for _, name, _, _ in KEYS)]
+    columns += ["plan RMS mm", "yaw friction margin", "meets targets"]
+    print("| " + " | ".join(columns) + " |")
+    print("|---" * len(columns) + "|")
+    for case in cases:
+        names = ["g1"] if case == "g1" else robot_names
+        if case == "open-loop":
+            names = [r for r in names if r == "mari3"]
+        chosen = [w for w in walks if case != "open-loop" or w in ("arc", "turn_in_place")]
+        for robot in names:
+            for name in chosen:
+                print(row(case, robot, name), flush=True)
+
+
+def push_walk(force_n: float, heading_max_rad: float, seed: int) -> dict[str, Any]:
+    """The metrics of the 6-step straight walk pushed forward by ``force_n`` [N]."""
+    config = Config().replace(
+        gait={"steps": 6},
+        planner={"iamr_mode": "multibody"},
+        stabilizer={"type": "dcm", "heading_max_rad": heading_max_rad},
+        simulation={"profile": "hardware", "seed": seed},
+    )
+    push = Perturbation(push_force_n=force_n, push_direction_deg=0.0)
+    return walk.run(config, perturb=push).metrics
+
+
+def heading_table() -> None:
+    """Falls and final heading after a forward push, with and without heading keeping."""
+    seeds = " | ".join(f"seed {s}" for s in SEEDS)
+    print(f"| push N | heading_max_rad | falls | {seeds} | max standing | torso yaw max deg "
+          "| target |")  # fmt: skip
+    print("|---" * (6 + len(SEEDS)) + "|")
+    for force, bound in PUSH_TARGETS_DEG.items():
+        for h in HEADING_MAX_RAD:
+            cells, standing, yaw = [], [], []
+            for seed in SEEDS:
+                try:
+                    m = push_walk(force, h, seed)
+                except EzrError as exc:
+                    cells.append(f"error: {str(exc)[:40]}")
+                    continue
+                heading = abs(m["heading_error_final_deg"])
+                cells.append(f"{heading:.2f}" + (" (fell)" if m["fell"] else ""))
+                if not m["fell"]:
+                    standing.append(heading)
+                    yaw.append(m["torso_yaw_max_deg"])
+            falls = sum("fell" in c or "error" in c for c in cells)
+            worst = max(standing) if standing else None
+            met = worst is not None and worst <= bound
+            print(
+                f"| {force:g} | {h:g} | {falls}/{len(SEEDS)} | " + " | ".join(cells)
+                + f" | {_cell(worst, 1.0, '.2f')} | {_cell(max(yaw, default=None), 1.0, '.2f')}"
+                + f" | {'yes' if met else 'no'} (≤ {bound:g}°) |",
+                flush=True,
+            )  # fmt: skip
+
+
+def main() -> None:
+    print_provenance()
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--robots", nargs="+", default=["mari3", "talos"])
+    parser.add_argument("--walks", nargs="+", choices=WALKS, default=list(WALKS))
+    parser.add_argument("--cases", nargs="+", choices=CASES, default=list(CASES))
+    parser.add_argument("--heading", action="store_true", help="only the push/heading study")
+    args = parser.parse_args()
+    cases = ["heading"] if args.heading else args.cases
+    mari3_talos = [case for case in ("ideal", "hardware", "open-loop") if case in cases]
+    if mari3_talos:
+        walk_table(mari3_talos, args.robots, args.walks)
+        print()
+    if "g1" in cases:  # reported apart: the G1 does not walk cleanly even straight
+        walk_table(["g1"], args.robots, args.walks)
+        print()
+    if "heading" in cases:
+        heading_table()
+
+
+if __name__ == "__main__":
+    main()
