@@ -42,14 +42,14 @@ KEYS = (
     ("footstep_yaw_error_max_deg", "step yaw max deg", 1.0, ".2f"),
     ("heading_error_final_deg", "final heading deg", 1.0, ".2f"),
 )
-# The targets of the DCM stabilizer on the ideal profile: (metric, bound, label, scale).
+# The DCM stabilizer's targets on the ideal profile: (metric, bound, label, scale, unit).
 IDEAL_MAX = (
-    ("zmp_on_edge_ratio", 0.01, "edge", 100.0),
-    ("foot_tilt_max_deg", 2.0, "tilt", 1.0),
-    ("footstep_error_rms_m", 0.010, "step RMS", 1000.0),
-    ("footstep_yaw_error_max_deg", 2.0, "step yaw", 1.0),
-    ("abs_heading_deg", 2.0, "heading", 1.0),
-    ("plan_rms_m", 0.0005, "plan RMS", 1000.0),
+    ("zmp_on_edge_ratio", 0.01, "edge", 100.0, " %"),
+    ("foot_tilt_max_deg", 2.0, "tilt", 1.0, "°"),
+    ("footstep_error_rms_m", 0.010, "step RMS", 1000.0, " mm"),
+    ("footstep_yaw_error_max_deg", 2.0, "step yaw", 1.0, "°"),
+    ("abs_heading_deg", 2.0, "heading", 1.0, "°"),
+    ("plan_rms_m", 0.0005, "plan RMS", 1000.0, " mm"),
 )
 PUSH_TARGETS_DEG = {200.0: 5.0, 240.0: 10.0}
 HEADING_MAX_RAD = (0.0, 0.35)
@@ -77,10 +77,11 @@ def misses(case: str, m: dict[str, Any]) -> list[str]:
         out.append(f"inside {inside * 100:.1f} %")
     if case not in ("ideal", "g1"):
         return out
-    for key, bound, label, scale in IDEAL_MAX:
+    for key, bound, label, scale, unit in IDEAL_MAX:
         value = m.get(key)
         if value is None or value > bound:
-            out.append(f"{label} {'n/a' if value is None else format(value * scale, '.2f')}")
+            shown = "n/a" if value is None else format(value * scale, ".2f") + unit
+            out.append(f"{label} {shown}")
     return out
 
 

@@ -1,0 +1,187 @@
+"""Walking anywhere in closed loop: every generator, heading keeping, online replanning."""
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from ezr import Config, walk
+from ezr.control.heading import HeadingKeeper
+from ezr.control.replan import Commands, Replanner, read_commands
+from ezr.errors import ConfigError
+from ezr.planning.footstep_list import Footstep
+from ezr.sim.footprints import footstep_metrics, landings
+
+_MB_DCM = {"planner": {"iamr_mode": "multibody"}, "stabilizer": {"type": "dcm"}}
+
+
+# ------------------------------------------------------------------ measurements
+def test_landings_read_each_touch_down_against_the_plan_and_its_adjustment():
+    n = 10
+    t = np.arange(n) * 0.1
+    support = np.array([0, 2, 2, 2, 0, 0, 1, 1, 0, 0])  # the left foot lands at 4, the right at 8
+    sole = np.zeros((n, 2, 3))
+    sole[:, 0] = [0.1, 0.1, 0.0]
+    sole[:, 1] = [0.0, -0.1, 0.0]
+    mat = np.tile(np.eye(3).ravel(), (n, 2, 1))
+    c, s = math.cos(0.1), math.sin(0.1)
+    mat[:, 0] = [c, -s, 0, s, c, 0, 0, 0, 1]  # the left sole landed turned by 0.1 rad
+    feet = (np.tile([0.1, 0.102, 0.0], (n, 1)), np.tile([0.0, -0.1, 0.0], (n, 1)))
+    offset = np.zeros((n, 2, 2))
+    offset[4, 0] = [0.0, 0.002]  # the stabilizer moved the left landing 2 mm to the left
+    table = landings(t, support, sole, mat, feet, None, offset, walked_s=1.0)
+    assert table[:, 1].tolist() == [1.0, 2.0]
+    m = footstep_metrics(table)
+    assert m["footstep_error_max_m"] == pytest.approx(0.002)
+    assert m["footstep_adjusted_error_max_m"] == pytest.approx(0.004)
+    assert m["footstep_yaw_error_max_deg"] == pytest.approx(math.degrees(0.1))
+    assert landings(t, support, sole, mat, feet, None, None, walked_s=0.5).shape[0] == 1
+
+
+# ------------------------------------------------------------------ heading keeping
+def _reference(n: int = 12):
+    support = np.array([0, 0, 2, 2, 2, 2, 0, 0, 1, 1, 1, 0])[:n]
+    return SimpleNamespace(t=np.arange(n) * 0.001, yaw=None, support=support)
+
+
+def test_heading_keeping_turns_the_swing_foot_back_by_the_pelvis_error_at_lift_off():
+    keeper = HeadingKeeper(_reference(), max_rad=0.2)
+    out = [keeper(k, pelvis_yaw=-0.1, recovering=False).copy() for k in range(12)]
+    assert np.array_equal(out[0], np.zeros(3))  # double support: the plan's
+    # Right support (ticks 2-5): the left foot swings; by touch-down it has turned +0.1.
+    assert out[2][1] == pytest.approx(0.0) and out[5][1] == pytest.approx(0.1)
+    assert out[5][0] == 0.0 and out[5][2] == 0.0  # pelvis and support hip: the plan's
+    capped = HeadingKeeper(_reference(), max_rad=0.05)
+    last = [capped(k, pelvis_yaw=-0.1, recovering=False)[1] for k in range(6)][-1]
+    assert last == pytest.approx(0.05)
+    calm = HeadingKeeper(_reference(), max_rad=0.2)
+    assert all(calm(k, -0.1, recovering=True)[1] == 0.0 for k in range(6))
+
+
+# ------------------------------------------------------------------ commands
+def test_a_commands_file_is_read_and_its_errors_name_what_is_wrong(tmp_path):
+    path = tmp_path / "c.toml"
+    path.write_text("horizon_steps = 2\n[[segment]]\nvx_mps = 0.1\nduration_s = 1.2\n")
+    commands = read_commands(path)
+    assert commands.segments == ((0.1, 0.0, 0.0, 1.2),) and commands.horizon_steps == 2
+    assert commands.path() == pytest.approx((0.12, 0.0))
+    assert commands.after(0.6) == ((0.1, 0.0, 0.0, pytest.approx(0.6)),)
+    for text, word in (
+        ("[[segment]]\nvx_mps = 0.1\n", "duration_s"),
+        ("[[segment]]\nspeed = 1\nduration_s = 1\n", "speed"),
+        ("horizon = 3\n[[segment]]\nduration_s = 1\n", "horizon"),
+        ("horizon_steps = 0\n[[segment]]\nduration_s = 1\n", "horizon_steps"),
+        ("[[segment]]\nvx_mps = 'fast'\nduration_s = 1\n", "vx_mps"),
+        ("", "segment"),
+    ):
+        path.write_text(text)
+        with pytest.raises(ConfigError, match=word):
+            read_commands(path)
+
+
+def test_commands_need_the_stabilizer():
+    with pytest.raises(ConfigError, match="dcm"):
+        walk.run_commands(Config(), Commands(((0.1, 0.0, 0.0, 1.2),)))
+
+
+@pytest.fixture(scope="module")
+def replanner():
+    config = Config().replace(**_MB_DCM)
+    models = walk.models("mari3")
+    from ezr.robots.leg_ik import make_ik
+
+    commands = Commands(((0.15, 0.0, 0.2, 2.4),), horizon_steps=2)
+    return Replanner(config, commands, make_ik(models.planning, "mari3"), models.planning)
+
+
+def test_replanning_an_undisturbed_walk_gives_back_its_plan(replanner):
+    first = replanner.first_pattern()
+    full = replanner._footsteps(replanner.commands.segments, None, None)
+    sup = np.asarray(first.support)
+    k0 = int(np.flatnonzero((sup[:-1] != 0) & (sup[1:] == 0))[0]) + 1
+    yaw = first.headings[k0]
+    stance = (Footstep("left", first.foot_left[k0, 0], first.foot_left[k0, 1],
+                       math.degrees(yaw[1])),
+              Footstep("right", first.foot_right[k0, 0], first.foot_right[k0, 1],
+                       math.degrees(yaw[2])))  # fmt: skip
+    period = 0.6
+    again = replanner._footsteps(replanner.commands.after(period, 2 * period * (1 - 1e-9)),
+                                 stance, "left" if sup[k0 - 1] == 2 else "right")  # fmt: skip
+    for a, b in zip(full.rows[3:5], again.rows[2:4], strict=True):
+        assert (a.foot, a.x_m, a.y_m) == (b.foot, pytest.approx(b.x_m), pytest.approx(b.y_m))
+        assert a.yaw_deg == pytest.approx(b.yaw_deg)
+
+
+@pytest.mark.slow
+def test_a_command_walk_replans_from_the_estimate_not_the_simulators_state(monkeypatch):
+    """Structurally (the replanner holds no simulator data) and by perturbing the estimate."""
+    import ezr.control.replan as replan_module
+
+    config = Config().replace(**_MB_DCM)
+    commands = Commands(((0.15, 0.0, 0.0, 2.4),), horizon_steps=2)
+    seen = []
+    original = replan_module.Replanner._replan
+
+    def spy(self, k0, landed):
+        import mujoco
+
+        assert not any(isinstance(v, mujoco.MjData) for v in vars(self).values())
+        est, ref = self._stabilizer.estimator.estimate, self._stabilizer.ref
+        est.sole[:, 0] += 0.003  # the estimate, moved 3 mm ahead of the truth
+        before = ref.foot_left[k0, 0]
+        original(self, k0, landed)
+        if ref.foot_left[k0, 0] != before:  # it replanned (the last steps need none)
+            seen.append((ref.foot_left[k0, 0], ref.foot_right[k0, 0], est.sole[:, 0].copy()))
+
+    monkeypatch.setattr(replan_module.Replanner, "_replan", spy)
+    done = walk.run_commands(config, commands)
+    assert len(seen) >= 2 and not done.result.fell
+    for left, right, estimated in seen:  # the replanned stance is the estimated one
+        assert left == pytest.approx(estimated[0], abs=1e-9)
+        assert right == pytest.approx(estimated[1], abs=1e-9)
+
+
+@pytest.mark.slow
+def test_velocity_commands_walk_and_follow_the_command():
+    config = Config().replace(**_MB_DCM)
+    commands = Commands(((0.0, 0.0, 0.0, 0.6), (0.15, 0.0, 0.25, 2.4)), horizon_steps=3)
+    done = walk.run_commands(config, commands)
+    m, tracking = done.result.metrics(), done.result.meta["commands"]
+    assert not m["fell"] and m["zmp_inside_support_ratio"] > 0.99
+    assert abs(tracking["heading_error_deg"]) < 5.0
+    assert abs(tracking["path_error_ratio"]) < 0.15
+    assert len(done.result.meta["replan_costs_s"]) >= 3 and not done.result.meta["replan_failures"]
+
+
+# ------------------------------------------------------------------ every generator
+_WALKS = {
+    "arc": {"walk": "arc", "radius_m": 0.5, "turn_deg": 45.0},
+    "turn_in_place": {"walk": "turn_in_place", "turn_deg": 60.0},
+    "sidestep": {"walk": "sidestep", "distance_m": 0.1, "direction": "right"},
+    "backward": {"walk": "backward", "distance_m": 0.16},
+    "velocity": {"walk": "velocity", "vx_mps": 0.1, "wz_radps": -0.2, "duration_s": 1.8},
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sorted(_WALKS))
+def test_each_generated_walk_walks_on_its_footsteps_and_heading(name):
+    config = Config().replace(footsteps=_WALKS[name], **_MB_DCM)
+    done = walk.run(config)
+    m = done.metrics
+    assert done.check["rms_x_m"] < 5e-4 and done.check["rms_y_m"] < 5e-4  # consistent plan
+    assert not m["fell"] and m["zmp_inside_support_ratio"] > 0.99
+    assert m["footstep_error_rms_m"] < 0.01 and m["footstep_yaw_error_max_deg"] < 2.0
+    assert abs(m["heading_error_final_deg"]) < 2.0
+    assert done.check["yaw_friction_margin"] > 0.0
+
+
+@pytest.mark.slow
+def test_a_footstep_list_walks_open_loop_too(tmp_path):
+    from ezr.config_file import load_config
+
+    config = load_config("examples/walks/s_curve.toml").replace(stabilizer={"type": "none"})
+    done = walk.run(config)
+    assert not done.metrics["fell"]
+    assert done.pattern.yaw is not None and np.ptp(done.pattern.headings[:, 0]) > 0.5
