@@ -151,6 +151,7 @@ class Replanner:
     costs_s: list[float] = field(default_factory=list)
     failures: list[tuple[int, str]] = field(default_factory=list)
     _touchdowns: dict[int, int] = field(default_factory=dict)
+    _stale: tuple[int, int] | None = None  # rows of the plan the stabilizer has not taken
     _stabilizer: DcmStabilizer | None = None
     _steps: int = 0
 
@@ -211,7 +212,14 @@ class Replanner:
             self._replan(k, landed)
         except EzrError as exc:  # the walk goes on with the last plan, as a robot's would
             self.failures.append((k, str(exc)))
+            self._take_stale(k)
         self.costs_s.append(time.perf_counter() - wall)
+
+    def _take_stale(self, k: int) -> None:
+        """The stabilizer takes the last plan's rows from tick ``k`` on, if it has not yet."""
+        if self._stale is not None and self._stabilizer is not None:
+            self._stabilizer.replan(max(k, self._stale[0]), self._stale[1])
+            self._stale = None
 
     def _replan(self, k0: int, landed: int) -> None:
         stab = self._stabilizer
@@ -223,7 +231,8 @@ class Replanner:
         horizon = min(h, left_steps - 1)
         # A hair short of whole periods: the step count is the periods' ceiling.
         segments = self.commands.after(landed * period, horizon * period * (1.0 - 1e-9))
-        if not segments:
+        if not segments:  # the last steps are planned: walk them
+            self._take_stale(k0)
             return
         carrier = 0 if int(ref.support[k0 - 1]) == 1 else 1  # the last single support's
         placed = (stab.plan_left[k0 - 1], stab.plan_right[k0 - 1])  # where it put them
@@ -244,7 +253,13 @@ class Replanner:
         window = self._window(ref, k0, horizon + 1, final)
         pattern = self._pattern(config, plan.rows, start)
         self._splice(ref, pattern, k0, window, final)
-        stab.replan(k0, None if final else k0 + window)
+        end = ref.t.shape[0] if final else k0 + window
+        # The stabilizer's tables up to the next replan (two ticks of margin); the rest of
+        # the new rows only if that replan fails (:meth:`__call__`).
+        later = [t for t in self._touchdowns if k0 < t < end]
+        upto = min(later) + 2 if later else end
+        stab.replan(k0, upto)
+        self._stale = (upto, end) if upto < end else None
 
     @staticmethod
     def _stance(ref: Reference, k0: int, sole: _FloatArray, yaw: _FloatArray) -> tuple[Any, Any]:

@@ -1,0 +1,91 @@
+"""Replan cost: one online replan of a velocity-command walk, per IAMR mode and robot.
+
+Run: .venv/bin/python benchmarks/bench_replan.py [--robots mari3 g1 talos] [--modes ...]
+
+A replan (:class:`ezr.control.replan.Replanner`) plans the next ``horizon_steps`` (3) of
+a command from a moving state at a touch-down: the footsteps
+(:func:`ezr.planning.footstep_velocity.from_schedule`), the layout with its moving
+start, the plan of the IAMR mode with its joint motion (the IK; the ``multibody``
+iteration with the robot model), and the stabilizer's tables over the new rows (its
+feed-forward torques included). Timed here on the first touch-down of a 0.2 m/s walk
+turning at 0.3 rad/s, from the plan's own state, best of several repeats after a
+warm-up; the target is to fit inside a double support (0.2 s on MARI-3): one-body modes
+at most 5 ms, ``multibody`` 100 ms (G1 and Talos 300 ms).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from ezr import Config, robots, walk
+from ezr.control.replan import Commands, Replanner
+from ezr.provenance import print_provenance
+from ezr.robots.leg_ik import make_ik
+from ezr.sim.loop import _ClosedLoop
+
+_COMMANDS = Commands(((0.2, 0.0, 0.3, 4.8),), horizon_steps=3)
+_TARGET_MS = {"mari3": (5.0, 100.0), "g1": (5.0, 300.0), "talos": (5.0, 300.0)}
+
+
+def _replanner_at_touchdown(robot: str, mode: str) -> tuple[Replanner, int]:
+    """A replanner attached to a started stabilizer, and the first touch-down tick."""
+    config = robots.config(robot).replace(planner={"iamr_mode": mode},
+                                          stabilizer={"type": "dcm"})  # fmt: skip
+    models = walk.models(robot)
+    replanner = Replanner(config, _COMMANDS, make_ik(models.planning, robot), models.planning)
+    pattern = replanner.first_pattern()
+    stabilizer = walk.make_stabilizer(config, models)
+    assert stabilizer is not None
+    _ClosedLoop(pattern, models.scene, stabilizer, replanner=replanner)  # starts and attaches
+    # The estimate as the plan has it at rest: the soles where planned.
+    estimate = stabilizer.estimator.estimate
+    support = np.asarray(stabilizer.ref.support)
+    k0 = int(np.flatnonzero((support[:-1] != 0) & (support[1:] == 0))[0]) + 1
+    estimate.sole[0], estimate.sole[1] = pattern.foot_left[k0], pattern.foot_right[k0]
+    estimate.sole_yaw[:] = pattern.headings[k0, 1:]
+    return replanner, k0
+
+
+def best_ms(robot: str, mode: str, repeats: int) -> tuple[float, int]:
+    """The best replan time [ms] and the plan's samples."""
+    times = []
+    samples = 0
+    for _ in range(repeats + 1):  # the first one warms up
+        replanner, k0 = _replanner_at_touchdown(robot, mode)
+        t0 = time.perf_counter()
+        replanner(k0)
+        times.append(time.perf_counter() - t0)
+        assert not replanner.failures, replanner.failures
+        samples = len(replanner._stabilizer.ref.t) if replanner._stabilizer else 0
+    return 1000.0 * min(times[1:]), samples
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--robots", nargs="+", default=["mari3", "g1", "talos"])
+    parser.add_argument("--modes", nargs="+",
+                        default=["zero", "euler", "euler_inertia_rate", "multibody"])  # fmt: skip
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+    print_provenance()
+    print("| robot | IAMR mode | replan [ms] (best) | target [ms] | met |")
+    print("|---|---|---|---|---|")
+    for robot in args.robots:
+        for mode in args.modes:
+            target = _TARGET_MS[robot][1 if mode == "multibody" else 0]
+            try:
+                ms, _ = best_ms(robot, mode, args.repeats)
+            except Exception as exc:  # noqa: BLE001 - a row, not a crash
+                print(f"| {robot} | {mode} | failed: {str(exc)[:60]} | {target:g} | no |")
+                continue
+            print(
+                f"| {robot} | {mode} | {ms:.1f} | {target:g} | {'yes' if ms <= target else 'no'} |"
+            )
+
+
+if __name__ == "__main__":
+    Config()  # the defaults load before anything is timed
+    main()
