@@ -78,7 +78,7 @@ def main() -> None:
             target = _TARGET_MS[robot][1 if mode == "multibody" else 0]
             try:
                 ms, _ = best_ms(robot, mode, args.repeats)
-            except Exception as exc:  # noqa: BLE001 - a row, not a crash
+            except Exception as exc:  # a row, not a crash
                 print(f"| {robot} | {mode} | failed: {str(exc)[:60]} | {target:g} | no |")
                 continue
             print(
