@@ -101,18 +101,16 @@ def plan(
     if config.planner.iamr_mode == "multibody":
         designs = lipm_boundaries(config, designs, starts, m_ss, layout.refs, u / weight,
                                   layout.com_start)  # fmt: skip
-    singles = [
-        solve_single_support(
-            config,
-            d.com_start_support,
-            d.com_end_support,
-            d.zmp_support,
-            d.lipm_velocity_start,
-            to_support(d.yaw, u[i0 : i0 + m + 1]),
-            duration_s=d.single_support_s,
-        )
-        for d, i0, m in zip(designs, starts, m_ss, strict=True)
-    ]
+    singles = _solve_singles(config, designs, starts, m_ss, u)
+    if layout.fit_double_supports and config.planner.iamr_mode in _OWN_IAMR:
+        # The whole walk's LIPM again, with the mode's own IAMR as the ZMP shift (as the
+        # multibody mode's L̇): boundaries the mode's single supports reach smoothly.
+        own = np.zeros_like(u)
+        for d, ss, i0, m in zip(designs, singles, starts, m_ss, strict=True):
+            own[i0 : i0 + m + 1] = to_world(d.yaw, ss.iamr[:, :2])
+        designs = lipm_boundaries(config, designs, starts, m_ss, layout.refs, own / weight,
+                                  layout.com_start)  # fmt: skip
+        singles = _solve_singles(config, designs, starts, m_ss, u)
     fit = config.planner.iamr_mode == "multibody" or layout.fit_double_supports
     joins = _Joins(config, layout.refs, u, weight, fit)
     phases = _phase_list(layout, designs, singles, joins)
@@ -125,6 +123,33 @@ def plan(
             assert i0 == starts[item]
             i0 += samples.single(i0, designs[item], singles[item], m_ss[item])
     return samples.pattern(config)
+
+
+#: One-body IAMR modes with an IAMR of their own (``zero`` has none: its single supports
+#: are the LIPM's, whose boundaries the whole walk's LIPM already is).
+_OWN_IAMR = ("euler", "euler_inertia_rate")
+
+
+def _solve_singles(
+    config: Config,
+    designs: list[StepDesign],
+    starts: list[int],
+    m_ss: list[int],
+    u: NDArray[np.float64],
+) -> list[SingleSupport]:
+    """Every single support's boundary-value problem, in its sole's turned frame."""
+    return [
+        solve_single_support(
+            config,
+            d.com_start_support,
+            d.com_end_support,
+            d.zmp_support,
+            d.lipm_velocity_start,
+            to_support(d.yaw, u[i0 : i0 + m + 1]),
+            duration_s=d.single_support_s,
+        )
+        for d, i0, m in zip(designs, starts, m_ss, strict=True)
+    ]
 
 
 def _iamr_input(config: Config, iamr_input: ArrayLike | None, n: int) -> NDArray[np.float64]:
