@@ -84,10 +84,11 @@ class StabilizerParams:
         feedforward: add the plan's inverse-dynamics joint torques to the servo targets
             as offsets ``τ / kp`` (:mod:`ezr.control.feedforward`); on by default (off in
             the G1's registry entry, which falls with it).
-        heading_max_rad: heading keeping (:mod:`ezr.control.heading`): the IK takes each
-            foot on the floor at its estimated heading and turns the swing foot to its
-            planned heading in the world, by at most this much more than the plan turns
-            it [rad]; 0 turns heading keeping off (the IK takes the plan's headings).
+        heading_max_rad: heading keeping (:mod:`ezr.control.heading`): the swing foot is
+            turned back by the pelvis's heading error at lift-off, at most this much [rad];
+            0 (the default) turns heading keeping off: the IK takes the plan's
+            headings (measured after pushes, docs: stabilizer, keeping did not bring the
+            heading closer and made 2 of 5 pushes of 240 N fall).
     """
 
     type: StabilizerName = "none"
@@ -116,7 +117,7 @@ class StabilizerParams:
     step_freeze_s: float = 0.1
     step_filter_s: float = 0.005
     feedforward: bool = True
-    heading_max_rad: float = 0.35
+    heading_max_rad: float = 0.0
 
     #: Valid range ``[low, high]`` of each field, checked in field order.
     _RANGES: ClassVar[dict[str, tuple[float, float]]] = {
