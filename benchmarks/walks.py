@@ -1,8 +1,8 @@
 """The "walk anywhere" targets: the example walks on each robot, and heading after a push.
 
 Run: ``.venv/bin/python benchmarks/walks.py [--robots mari3 talos] [--walks arc sidestep]
-[--cases ideal hardware open-loop g1 heading] [--heading]``. Every walk is one
-:func:`ezr.walk.run` of ``examples/walks/<walk>.toml`` on the robot's own defaults
+[--cases ideal hardware open-loop g1 heading commands] [--heading] [--figures DIR]``.
+Every walk is one :func:`ezr.walk.run` of ``examples/walks/<walk>.toml`` on the robot's own defaults
 (:func:`ezr.robots.config`: its gait and step limits), ``multibody`` plan:
 
 1. ``ideal``: DCM stabilizer, ideal profile, on each robot;
@@ -12,7 +12,10 @@ Run: ``.venv/bin/python benchmarks/walks.py [--robots mari3 talos] [--walks arc 
 
 then ``heading`` (or ``--heading`` alone): the default straight walk, 6 steps, DCM,
 hardware profile, a forward push on the torso at mid single support of the middle step,
-seeds 0-4, with heading keeping (``heading_max_rad`` 0.35) and without (0).
+seeds 0-4, with heading keeping (``heading_max_rad`` 0.35) and without (0); and
+``commands``: ``examples/commands/forward_turn_side.toml`` walked by
+:func:`ezr.walk.run_commands` (MARI-3, ``multibody`` + DCM, ideal and hardware profiles),
+replanned at every touch-down.
 """
 
 from __future__ import annotations
@@ -30,7 +33,8 @@ from ezr.provenance import print_provenance
 from ezr.sim.perturb import Perturbation
 
 WALKS = ("arc", "turn_in_place", "sidestep", "backward", "s_curve")
-CASES = ("ideal", "hardware", "open-loop", "g1", "heading")
+CASES = ("ideal", "hardware", "open-loop", "g1", "heading", "commands")
+COMMANDS = Path(__file__).resolve().parent.parent / "examples" / "commands"
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples" / "walks"
 # (metric, column, scale, format)
 KEYS = (
@@ -54,6 +58,8 @@ IDEAL_MAX = (
 PUSH_TARGETS_DEG = {200.0: 5.0, 240.0: 10.0}
 HEADING_MAX_RAD = (0.0, 0.35)
 SEEDS = range(5)
+#: Where the MARI-3 ideal walks' and the hardware command walk's top views go (--figures).
+FIGURES: Path | None = None
 
 
 def walk_config(robot: str, name: str, case: str) -> Config:
@@ -93,7 +99,12 @@ def row(case: str, robot: str, name: str) -> str:
     """One walk's table row; an :class:`EzrError` becomes a row with its message."""
     label = f"| {case} | {robot} | {name} |"
     try:
-        m = walk.run(walk_config(robot, name, case)).metrics
+        done = walk.run(walk_config(robot, name, case))
+        m = done.metrics
+        if FIGURES is not None and case == "ideal" and robot == "mari3":
+            from ezr.report.footstep_plots import plot_footsteps
+
+            plot_footsteps(done.result, FIGURES / f"{name}.png")
     except EzrError as exc:
         message = str(exc).replace("|", "/").replace("\n", " ")[:80]
         return f"{label} error: {message} |" + " |" * (len(KEYS) + 3)
@@ -168,6 +179,34 @@ def heading_table() -> None:
             )  # fmt: skip
 
 
+def commands_table() -> None:
+    """The command schedule walked with online replanning, ideal and hardware profiles."""
+    from ezr.control.replan import read_commands
+
+    commands = read_commands(COMMANDS / "forward_turn_side.toml")
+    print(
+        "| profile | fell | inside % | edge % | path travelled / commanded m | path error % "
+        "| final heading error deg | replans | replan mean / max ms | failed replans |"
+    )
+    print("|---" * 10 + "|")  # fmt: skip
+    for profile in ("ideal", "hardware"):
+        config = Config().replace(planner={"iamr_mode": "multibody"}, stabilizer={"type": "dcm"},
+                                  simulation={"profile": profile, "seed": 0})  # fmt: skip
+        done = walk.run_commands(config, commands)
+        if FIGURES is not None and profile == "hardware":
+            from ezr.report.footstep_plots import plot_footsteps
+
+            plot_footsteps(done.result, FIGURES / "commands.png")
+        m, track = done.result.metrics(), done.result.meta["commands"]
+        costs = [1000.0 * c for c in done.result.meta["replan_costs_s"]]
+        print(f"| {profile} | {'yes' if m['fell'] else 'no'} | "
+              f"{100 * m['zmp_inside_support_ratio']:.1f} | {100 * m['zmp_on_edge_ratio']:.1f} | "
+              f"{track['travelled_path_m']:.3f} / {track['commanded_path_m']:.3f} | "
+              f"{100 * track['path_error_ratio']:.1f} | {track['heading_error_deg']:.2f} | "
+              f"{len(costs)} | {sum(costs) / len(costs):.0f} / {max(costs):.0f} | "
+              f"{len(done.result.meta['replan_failures'])} |", flush=True)  # fmt: skip
+
+
 def main() -> None:
     print_provenance()
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -175,7 +214,14 @@ def main() -> None:
     parser.add_argument("--walks", nargs="+", choices=WALKS, default=list(WALKS))
     parser.add_argument("--cases", nargs="+", choices=CASES, default=list(CASES))
     parser.add_argument("--heading", action="store_true", help="only the push/heading study")
+    parser.add_argument("--figures", type=Path, metavar="DIR",
+                        help="write the top views of MARI-3's ideal walks and of the hardware "
+                        "command walk here (the documentation's: docs/figures/walks)")  # fmt: skip
     args = parser.parse_args()
+    global FIGURES
+    FIGURES = args.figures
+    if FIGURES is not None:
+        FIGURES.mkdir(parents=True, exist_ok=True)
     cases = ["heading"] if args.heading else args.cases
     mari3_talos = [case for case in ("ideal", "hardware", "open-loop") if case in cases]
     if mari3_talos:
@@ -186,6 +232,9 @@ def main() -> None:
         print()
     if "heading" in cases:
         heading_table()
+        print()
+    if "commands" in cases:
+        commands_table()
 
 
 if __name__ == "__main__":

@@ -43,9 +43,9 @@ Every 1 ms control tick, from a :class:`~ezr.control.records.SensorRecord` only:
    warm-started from the previous tick's solution; with ``feedforward`` the targets are
    moved ahead by the servo lag the plan's joint torques cause
    (:mod:`ezr.control.feedforward`). Corrections past the legs' reach are scaled back
-   toward the plan until they solve (the logged ``reach_scale``). The soles' headings
-   are kept in the world (:mod:`ezr.control.heading`): the feet on the floor at their
-   estimated headings, the swing foot turned back to its planned heading by touch-down.
+   toward the plan until they solve (the logged ``reach_scale``). The headings are the
+   plan's; with ``heading_max_rad`` > 0 the swing foot is turned back by the pelvis's
+   heading error at lift-off (:mod:`ezr.control.heading`).
 7. **Foot damping** (ibid.). The ankle F/T torque about each loaded sole's center is
    driven to the torque that puts its center of pressure on its share of ``p_d``:
    ``δθ̇ = (τ_measured - τ_desired) / D - δθ / T`` per ankle axis (``D`` times

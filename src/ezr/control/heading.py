@@ -1,21 +1,20 @@
-"""Heading keeping: the soles' headings the online IK is given, every tick.
+"""Heading keeping (``heading_max_rad`` > 0; off by default): the IK's headings per tick.
 
 A push that spins the robot on its support foot turns the whole robot with that foot;
 an IK that keeps the plan's relative headings then puts every later footstep turned by
-the same error, and nothing brings the heading back (a 240 N push left the walk 11°
-off, 28° at most on the way). Heading keeping turns the swing foot, in the air, back
-to its planned heading in the world: with the pelvis ``e`` off its planned heading at
-lift-off (the IMU's heading), the swing hip turns the foot by ``−clip(e,
-±heading_max_rad) σ(s)`` more than the plan (``σ`` the plan's smoothstep of the phase
-``s``), so it lands on the plan's heading and the next single support stands there.
-A swing that starts while the DCM is off the plan by more than the footstep
-adjustment's dead band is a recovery step and corrects nothing (turning it as well
-made three of six 240 N pushes fall that the plan's headings survive). Everything else
-is the plan's: the support hip keeps its planned yaw (a support foot
-that turned on the floor moved the pelvis, whose hip yaw then turned the foot further:
-targets fed back from the feet's estimated headings every tick, or once per phase, set
-the heading oscillating after a 240 N push until the robot fell), and in double support
-both feet keep the plan's relative heading.
+the same error. Heading keeping turns the swing foot, in the air, back to its planned
+heading in the world: with the pelvis ``e`` off its planned heading at lift-off (the
+IMU's heading), the swing hip turns the foot by ``−clip(e, ±heading_max_rad) σ(s)`` more
+than the plan (``σ`` the plan's smoothstep of the phase ``s``), so it lands on the plan's
+heading and the next single support stands there. A swing that starts while the DCM is
+off the plan by more than the footstep adjustment's dead band is a recovery step and
+corrects nothing. Everything else is the plan's: the support hip keeps its planned yaw,
+and in double support both feet keep the plan's relative heading.
+
+Measured after forward pushes (docs: stabilizer, heading keeping) it brings the heading
+no closer than the plan's headings and makes some 240 N pushes fall, so it is off by
+default; the targets fed back from the feet's estimated headings that were tried first
+are listed there.
 """
 
 from __future__ import annotations
