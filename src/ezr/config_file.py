@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from ezr.errors import ConfigError
+from ezr.io import read_regular
 from ezr.params import (
     Config,
     FootstepsParams,
@@ -142,26 +143,9 @@ def read_toml(path: str | Path, what: str = "config file") -> dict[str, Any]:
         ConfigError: the file is missing, not a regular file, larger than
             :data:`MAX_TOML_BYTES`, unreadable, not UTF-8 or not valid TOML.
     """
-    import stat
-
     path = Path(path)
     name = f"{what} {_short(str(path))}"
-    try:
-        regular = stat.S_ISREG(path.stat().st_mode)
-        if regular:  # never opened otherwise: a pipe would block, a device never end
-            with path.open("rb") as f:
-                raw = f.read(MAX_TOML_BYTES + 1)
-    except FileNotFoundError:
-        raise ConfigError(f"{name} does not exist") from None
-    except (OSError, ValueError) as exc:  # ValueError: a NUL byte in the path
-        raise ConfigError(f"{name} cannot be read: {exc}") from None
-    if not regular:
-        raise ConfigError(f"{name} is not a regular file: give a TOML file")
-    if len(raw) > MAX_TOML_BYTES:
-        raise ConfigError(
-            f"{name} is larger than {MAX_TOML_BYTES} bytes (1 MiB): a TOML file of "
-            "parameters is at most that"
-        )
+    raw = read_regular(path, name, MAX_TOML_BYTES, "a TOML file")
     try:
         return tomllib.loads(raw.decode("utf-8"))
     except UnicodeDecodeError as exc:

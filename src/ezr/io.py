@@ -37,6 +37,43 @@ class Aborted(Exception):
 _abort = threading.Event()
 
 
+def read_regular(path: str | Path, name: str, max_bytes: int, expected: str) -> bytes:
+    """The bytes of a regular file of at most ``max_bytes``; ``name`` names it in errors.
+
+    Only a regular file is opened (not a device such as ``/dev/zero``, a pipe or a
+    folder), and never more than ``max_bytes`` + 1 bytes of it are read.
+
+    Args:
+        path: the file.
+        name: how errors name it (``"config file 'a.toml'"``).
+        max_bytes: the largest size accepted [bytes].
+        expected: what a regular file should be, for the error (``"a TOML file"``).
+
+    Raises:
+        ConfigError: missing, not a regular file, unreadable or larger than ``max_bytes``.
+    """
+    import stat
+
+    from ezr.errors import ConfigError
+
+    path = Path(path)
+    try:
+        regular = stat.S_ISREG(path.stat().st_mode)
+        if regular:  # never opened otherwise: a pipe would block, a device never end
+            with path.open("rb") as f:
+                raw = f.read(max_bytes + 1)
+    except FileNotFoundError:
+        raise ConfigError(f"{name} does not exist") from None
+    except (OSError, ValueError) as exc:  # ValueError: a NUL byte in the path
+        raise ConfigError(f"{name} cannot be read: {exc}") from None
+    if not regular:
+        raise ConfigError(f"{name} is not a regular file: give {expected}")
+    if len(raw) > max_bytes:
+        raise ConfigError(f"{name} is larger than {max_bytes} bytes ({max_bytes / 2**20:g} "
+                          f"MiB): {expected} is at most that")  # fmt: skip
+    return raw
+
+
 def request_abort() -> None:
     """Ask every later :func:`staged_directory` commit to fail (a signal handler's job).
 

@@ -15,14 +15,13 @@ from __future__ import annotations
 import csv
 import io
 import math
-import stat
 import tomllib
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
 from ezr.errors import ConfigError
-from ezr.io import atomic_path
+from ezr.io import atomic_path, read_regular
 from ezr.limits import MAX_FOOTSTEP_FILE_BYTES, MAX_FOOTSTEPS
 from ezr.planning.footstep_list import FEET, Footstep, FootstepPlan
 
@@ -41,22 +40,7 @@ def _short(value: str) -> str:
 
 def _read_text(path: Path, name: str) -> str:
     """The file's text: a regular file of at most MAX_FOOTSTEP_FILE_BYTES, UTF-8."""
-    try:
-        regular = stat.S_ISREG(path.stat().st_mode)
-        if regular:  # never opened otherwise: a pipe would block, a device never end
-            with path.open("rb") as f:
-                raw = f.read(MAX_FOOTSTEP_FILE_BYTES + 1)
-    except FileNotFoundError:
-        raise ConfigError(f"{name} does not exist") from None
-    except (OSError, ValueError) as exc:  # ValueError: a NUL byte in the path
-        raise ConfigError(f"{name} cannot be read: {exc}") from None
-    if not regular:
-        raise ConfigError(f"{name} is not a regular file: give a CSV or TOML file")
-    if len(raw) > MAX_FOOTSTEP_FILE_BYTES:
-        raise ConfigError(
-            f"{name} is larger than {MAX_FOOTSTEP_FILE_BYTES} bytes: a list of "
-            f"{MAX_FOOTSTEPS} footsteps is far smaller"
-        )
+    raw = read_regular(path, name, MAX_FOOTSTEP_FILE_BYTES, "a CSV or TOML footstep list")
     try:
         return raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
