@@ -63,7 +63,6 @@ simulator's state. Its internal signals are logged for the figures
 from __future__ import annotations
 
 import dataclasses
-import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -84,6 +83,7 @@ from ezr.control.records import Reference, SensorRecord
 from ezr.control.step_kernel import T_FOOT, T_SIZE, T_SUPPORT, StepGains
 from ezr.control.tick_kernel import adjust_and_feedback, damp_feet
 from ezr.params.loop import StabilizerParams
+from ezr.planning.frames import quat_yaw
 from ezr.planning.support_polygon import clamp_to_feet
 
 if TYPE_CHECKING:
@@ -355,8 +355,7 @@ class DcmStabilizer:
         """
         ref = self.ref
         est = self.estimator.update(record, self._com_offset_acc[k])
-        w, x, y, z = record.imu_quat
-        self._pelvis_yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+        self._pelvis_yaw = float(quat_yaw(*record.imu_quat))
         support = int(ref.support[k])
         desired, com, soles, torque = self._desired, self._com, self._soles, self._torque
         plan_dcm, plan_zmp = self.plan_dcm, self.plan_zmp

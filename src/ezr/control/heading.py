@@ -19,22 +19,16 @@ are listed there.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numpy.typing import NDArray
 
 from ezr.control.phases import phases
 from ezr.control.records import Reference
+from ezr.planning.frames import near
 
 __all__ = ["HeadingKeeper"]
 
 _FloatArray = NDArray[np.float64]
-
-
-def _near(angle: float, reference: float) -> float:
-    """``angle`` plus the whole turns that bring it within π of ``reference`` [rad]."""
-    return reference + (angle - reference + math.pi) % (2.0 * math.pi) - math.pi
 
 
 class HeadingKeeper:
@@ -70,7 +64,7 @@ class HeadingKeeper:
         if support == 0:
             return out
         if k == first:  # lift-off: the pelvis's heading error, held through the swing
-            error = _near(pelvis_yaw, plan[0]) - plan[0]
+            error = near(pelvis_yaw, plan[0]) - plan[0]
             self._correction = 0.0 if recovering else min(max(error, -self.max_rad), self.max_rad)
         s = (k - first) / max(past - 1 - first, 1)
         turned = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)  # the plan's smoothstep

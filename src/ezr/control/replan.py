@@ -34,6 +34,7 @@ from ezr.config_file import read_toml
 from ezr.errors import ConfigError, EzrError
 from ezr.params import Config
 from ezr.pattern import SUPPORT_DOUBLE, Pattern
+from ezr.planning.frames import near, quat_yaw, wrap_angle
 
 if TYPE_CHECKING:
     import mujoco
@@ -127,10 +128,6 @@ def read_commands(path: str | Path) -> Commands:
     from ezr.planning.footstep_velocity import _checked
 
     return Commands(tuple(_checked(segments)), data.get("horizon_steps", 3))
-
-
-def _near(angle: float, reference: float) -> float:
-    return reference + (angle - reference + math.pi) % (2.0 * math.pi) - math.pi
 
 
 @dataclass
@@ -269,7 +266,7 @@ class Replanner:
 
         def foot(i: int) -> Footstep:
             name: Foot = "left" if i == 0 else "right"
-            heading = math.degrees(_near(float(yaw[i]), float(planned[1 + i])))
+            heading = math.degrees(near(float(yaw[i]), float(planned[1 + i])))
             return Footstep(name, float(sole[i, 0]), float(sole[i, 1]), heading)
 
         return foot(0), foot(1)
@@ -329,9 +326,8 @@ def command_tracking(commands: Commands, result: Any) -> dict[str, Any]:
         marks.append(0.5 * (row[7:9] + other))
     marks.append(0.5 * (feet[0, -1] + feet[1, -1]))
     travelled = float(np.sum(np.linalg.norm(np.diff(np.array(marks), axis=0), axis=1)))
-    w, x, y, z = (float(v) for v in result.qpos[-1, 3:7])
-    heading = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-    error = (heading - turn + math.pi) % (2.0 * math.pi) - math.pi
+    heading = float(quat_yaw(*result.qpos[-1, 3:7]))
+    error = float(wrap_angle(heading - turn))
     return {
         "commanded_path_m": length,
         "travelled_path_m": travelled,

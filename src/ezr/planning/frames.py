@@ -9,18 +9,31 @@ walk is computed exactly as before headings existed.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["rotation", "to_support", "to_world", "wrap_angle"]
+__all__ = ["near", "quat_yaw", "rotation", "to_support", "to_world", "wrap_angle"]
 
 _FloatArray = NDArray[np.float64]
 
 
-def wrap_angle(angle: float) -> float:
-    """``angle`` wrapped to [−π, π) [rad]."""
-    return float((angle + math.pi) % (2.0 * math.pi) - math.pi)
+def wrap_angle(angle: ArrayLike) -> Any:
+    """Angles [rad] wrapped to [−π, π] (unchanged, bit for bit, where already inside)."""
+    a = np.asarray(angle, dtype=float)
+    return a - (2.0 * math.pi) * np.round(a / (2.0 * math.pi))
+
+
+def near(angle: float, reference: float) -> float:
+    """``angle`` plus the whole turns that bring it within π of ``reference`` [rad]."""
+    return float(reference + wrap_angle(angle - reference))
+
+
+def quat_yaw(w: ArrayLike, x: ArrayLike, y: ArrayLike, z: ArrayLike) -> Any:
+    """The heading (yaw about the vertical, Z-Y-X) of quaternions (w, x, y, z) [rad]."""
+    w, x, y, z = (np.asarray(v, dtype=float) for v in (w, x, y, z))
+    return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
 def rotation(yaw: float) -> _FloatArray:

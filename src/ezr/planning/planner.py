@@ -336,8 +336,7 @@ class _Samples:
         if not self.turned:
             return None
         left, right = self.yaw["left"], self.yaw["right"]
-        gap = np.mod(right - left + np.pi, 2.0 * np.pi) - np.pi
-        return np.column_stack([left + 0.5 * gap, left, right])
+        return np.column_stack([left + 0.5 * wrap_angle(right - left), left, right])
 
     def pattern(self, config: Config) -> Pattern:
         """The sampled pattern, with its meta."""

@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ezr.pattern import SUPPORT_DOUBLE
+from ezr.planning.frames import quat_yaw
 from ezr.report.plots import save_figure, sole_outline
 
 if TYPE_CHECKING:
@@ -28,8 +29,7 @@ _COLORS = {1: "tab:blue", 2: "tab:red"}
 
 
 def _pelvis_heading(qpos: NDArray[Any]) -> NDArray[Any]:
-    w, x, y, z = (qpos[:, 3 + i] for i in range(4))
-    return np.unwrap(np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)))
+    return np.unwrap(quat_yaw(*qpos[:, 3:7].T))
 
 
 def _draw_soles(ax: Axes, result: SimulationResult, length: float, width: float) -> None:

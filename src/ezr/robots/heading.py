@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ezr.errors import KinematicsError
+from ezr.planning.frames import wrap_angle
 from ezr.robots.ik_protocol import level_quats, yaw_quats
 
 __all__ = [
@@ -64,12 +65,6 @@ def _rotate_z(v: _FloatArray, cos: _FloatArray, sin: _FloatArray) -> _FloatArray
     out[:, 0] = cos * v[:, 0] - sin * v[:, 1]
     out[:, 1] = sin * v[:, 0] + cos * v[:, 1]
     return out
-
-
-def wrap_angle(angle: ArrayLike) -> _FloatArray:
-    """Angles [rad] wrapped to [-π, π] (unchanged, bit for bit, where already inside)."""
-    a = np.asarray(angle, dtype=float)
-    return a - (2.0 * np.pi) * np.round(a / (2.0 * np.pi))
 
 
 def checked_yaw(yaw: ArrayLike | None, n: int) -> _FloatArray | None:

@@ -21,6 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ezr.pattern import SUPPORT_DOUBLE, SUPPORT_LEFT
+from ezr.planning.frames import quat_yaw, wrap_angle
 
 __all__ = [
     "LANDING_COLUMNS",
@@ -37,10 +38,6 @@ LANDING_COLUMNS = (
     "t_touchdown_s", "foot", "planned_x_m", "planned_y_m", "planned_yaw_rad",
     "offset_x_m", "offset_y_m", "landed_x_m", "landed_y_m", "landed_yaw_rad",
 )  # fmt: skip
-
-
-def _wrap(angle: NDArray[np.float64]) -> NDArray[np.float64]:
-    return np.mod(angle + np.pi, 2.0 * np.pi) - np.pi
 
 
 def landings(
@@ -98,7 +95,7 @@ def footstep_metrics(table: _FloatArray) -> dict[str, Any]:
     planned, offset, landed = table[:, 2:4], table[:, 5:7], table[:, 7:9]
     err = np.linalg.norm(landed - planned, axis=1)
     adjusted = np.linalg.norm(landed - planned - offset, axis=1)
-    yaw = np.abs(_wrap(table[:, 9] - table[:, 4]))
+    yaw = np.abs(wrap_angle(table[:, 9] - table[:, 4]))
     return {
         "footstep_error_rms_m": float(np.sqrt(np.mean(err**2))),
         "footstep_error_max_m": float(err.max()),
@@ -113,9 +110,8 @@ def heading_error(qpos: _FloatArray, planned: float) -> float:
 
     Wrapped to [−180°, 180°).
     """
-    w, x, y, z = (float(qpos[3 + i]) for i in range(4))
-    heading = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-    return math.degrees((heading - planned + math.pi) % (2.0 * math.pi) - math.pi)
+    heading = float(quat_yaw(*qpos[3:7]))
+    return math.degrees(float(wrap_angle(heading - planned)))
 
 
 def estimator_errors(
