@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 from ezr.errors import ConfigError
 from ezr.params import Config
 
-__all__ = ["StepDesign", "design_steps"]
+__all__ = ["StepDesign", "design_steps", "hip_to_sole"]
 
 
 @dataclass(frozen=True)
@@ -165,27 +165,46 @@ def _check_reach(config: Config, designs: list[StepDesign]) -> None:
     """
     robot, g = config.robot, config.gait
     limit = 0.98 * robot.leg_length_m
-    hip_z = robot.com_height_m - robot.com_above_hip_m
+    across = np.array([0.0, robot.hip_width_m / 2])
     for d in designs:
-        side = _side(d.support)
         boundaries = (
-            (d.com_start_support, d.swing_from_world),
-            (d.com_end_support, d.swing_to_world),
+            (d.sole_world[:2] + d.com_start_support, d.swing_from_world, across),
+            (d.sole_world[:2] + d.com_end_support, d.swing_to_world, across),
         )
-        for com_support, other_foot in boundaries:
-            com = d.sole_world[:2] + com_support
-            for foot, foot_side in ((d.sole_world, side), (other_foot, -side)):
-                hip = np.array([com[0], com[1] + foot_side * robot.hip_width_m / 2, hip_z])
-                reach = float(np.linalg.norm(hip - foot))
-                if reach > limit:
-                    raise ConfigError(
-                        f"stride_m={g.stride_m} is out of reach: step {d.index} needs "
-                        f"{reach:.3f} m from hip to sole but the leg reaches at most "
-                        f"{limit:.3f} m (98 % of leg_length_m={robot.leg_length_m:.3f}); the "
-                        f"reach is set by stride_m, step_width_m={g.step_width_m}, zmp_x_m="
-                        f"{g.zmp_x_m}, zmp_y_m={g.zmp_y_m}, single_support_s="
-                        f"{g.single_support_s}, double_support_s={g.double_support_s}, "
-                        f"hip_width_m={robot.hip_width_m:.4g}, com_height_m="
-                        f"{robot.com_height_m:.4f} and com_above_hip_m="
-                        f"{robot.com_above_hip_m:.4g}"
-                    )
+        reach = max(hip_to_sole(config, d, boundaries))
+        if reach > limit:
+            raise ConfigError(
+                f"stride_m={g.stride_m} is out of reach: step {d.index} needs "
+                f"{reach:.3f} m from hip to sole but the leg reaches at most "
+                f"{limit:.3f} m (98 % of leg_length_m={robot.leg_length_m:.3f}); the "
+                f"reach is set by stride_m, step_width_m={g.step_width_m}, zmp_x_m="
+                f"{g.zmp_x_m}, zmp_y_m={g.zmp_y_m}, single_support_s="
+                f"{g.single_support_s}, double_support_s={g.double_support_s}, "
+                f"hip_width_m={robot.hip_width_m:.4g}, com_height_m="
+                f"{robot.com_height_m:.4f} and com_above_hip_m="
+                f"{robot.com_above_hip_m:.4g}"
+            )
+
+
+def hip_to_sole(
+    config: Config,
+    design: StepDesign,
+    boundaries: tuple[tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]], ...],
+) -> list[float]:
+    """Each leg's hip-to-sole distance at a single support's boundaries [m].
+
+    Args:
+        config: the robot's figures (CoM height, ``com_above_hip_m``).
+        design: the single support (its support sole).
+        boundaries: per boundary, the CoM (x, y) in the world (2,), the other sole's
+            center (3,), and the half hip width across the pelvis (2,), world [m].
+    """
+    robot = config.robot
+    hip_z = robot.com_height_m - robot.com_above_hip_m
+    side = _side(design.support)
+    out = []
+    for com, other_foot, across in boundaries:
+        for foot, foot_side in ((design.sole_world, side), (other_foot, -side)):
+            hip = np.r_[com + foot_side * across, hip_z]
+            out.append(float(np.linalg.norm(hip - foot)))
+    return out

@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 from ezr.errors import ConfigError
 from ezr.params import Config
 from ezr.planning.footstep_list import Footstep
-from ezr.planning.footsteps import StepDesign, design_steps
+from ezr.planning.footsteps import StepDesign, design_steps, hip_to_sole
 from ezr.planning.frames import rotation, to_world, wrap_angle
 from ezr.planning.lipm_boundaries import lipm_boundaries, lipm_com
 
@@ -246,24 +246,22 @@ def check_reach(config: Config, layout: Layout) -> None:
     """
     robot = config.robot
     limit = 0.98 * robot.leg_length_m
-    hip_z = robot.com_height_m - robot.com_above_hip_m
+    half = np.array([0.0, robot.hip_width_m / 2])
     for d in layout.designs:
-        side = 1.0 if d.support == "left" else -1.0
-        for com_local, other, other_yaw in (
-            (d.com_start_support, d.swing_from_world, d.swing_from_yaw),
-            (d.com_end_support, d.swing_to_world, d.swing_to_yaw),
-        ):
-            com = d.sole_world[:2] + to_world(d.yaw, com_local)
-            heading = d.yaw + 0.5 * wrap_angle(other_yaw - d.yaw)
-            across = rotation(heading) @ np.array([0.0, robot.hip_width_m / 2])
-            for foot, foot_side in ((d.sole_world, side), (other, -side)):
-                hip = np.r_[com + foot_side * across, hip_z]
-                reach = float(np.linalg.norm(hip - foot))
-                if reach > limit:
-                    raise ConfigError(
-                        f"step {d.index + 1} (on the {d.support} foot) is out of reach: it "
-                        f"needs {reach:.3f} m from hip to sole but the leg reaches at most "
-                        f"{limit:.3f} m (98 % of leg_length_m={robot.leg_length_m:.3f} at "
-                        f"com_height_m={robot.com_height_m:.4f}); "
-                        "shorten the step or lengthen its single support"
-                    )
+        boundaries = tuple(
+            (d.sole_world[:2] + to_world(d.yaw, com_local), other,
+             rotation(d.yaw + 0.5 * wrap_angle(other_yaw - d.yaw)) @ half)
+            for com_local, other, other_yaw in (
+                (d.com_start_support, d.swing_from_world, d.swing_from_yaw),
+                (d.com_end_support, d.swing_to_world, d.swing_to_yaw),
+            )
+        )  # fmt: skip
+        reach = max(hip_to_sole(config, d, boundaries))
+        if reach > limit:
+            raise ConfigError(
+                f"step {d.index + 1} (on the {d.support} foot) is out of reach: it "
+                f"needs {reach:.3f} m from hip to sole but the leg reaches at most "
+                f"{limit:.3f} m (98 % of leg_length_m={robot.leg_length_m:.3f} at "
+                f"com_height_m={robot.com_height_m:.4f}); "
+                "shorten the step or lengthen its single support"
+            )
