@@ -6,6 +6,7 @@ import argparse
 import dataclasses
 
 from ezr.config_file import load_config
+from ezr.errors import ConfigError
 from ezr.params import IAMR_MODES, Config
 from ezr.robots import get_robot, robot_names
 
@@ -48,13 +49,17 @@ def cmd_plan(args: argparse.Namespace) -> None:
     """Ezr plan: the pattern with joints, its multibody check, its files and figures."""
     from ezr.pipeline import plan_and_check
     from ezr.report.outputs import multibody_table, pattern_summary, write_pattern_outputs
+    from ezr.sim.feasibility import feasibility
 
     config = _config(args)
     pattern, multibody = plan_and_check(config, IAMR_MODES if args.all_modes else ())
-    metrics = {"iamr_mode": config.planner.iamr_mode, "multibody_zmp": multibody}
+    report = feasibility(pattern)
+    metrics = {"iamr_mode": config.planner.iamr_mode, "multibody_zmp": multibody,
+               "feasibility": report.to_dict()}  # fmt: skip
     paths = write_pattern_outputs(pattern, args.out, metrics)
     print(pattern_summary(pattern))
     print(multibody_table(multibody))
+    print(report.summary())
     print(f"  wrote {len(paths)} files to {args.out}: {', '.join(p.name for p in paths)}")
 
 
@@ -132,7 +137,19 @@ def cmd_sweep(args: argparse.Namespace) -> None:
 
 
 def cmd_robots(args: argparse.Namespace) -> None:
-    """Ezr robots: the packaged robots and their planner figures."""
+    """Ezr robots: the packaged robots and their planner figures, or a robot's check."""
+    if args.check:
+        if args.name is None:
+            raise ConfigError("ezr robots check needs a robot: " + ", ".join(robot_names()))
+        from ezr.pipeline import plan_pattern
+        from ezr.sim.feasibility import feasibility
+
+        config = get_robot(args.name).config().replace(planner={"iamr_mode": "multibody"})
+        report = feasibility(plan_pattern(config))
+        print(report.summary())
+        if report.problems:
+            raise SystemExit(1)
+        return
     for name in robot_names():
         robot = get_robot(name)
         figures = robot.params()

@@ -239,11 +239,17 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser(
         "robots",
-        help="list the packaged robots and their planner figures",
+        help="list the packaged robots and their planner figures; check one's default walk",
         description=(
             "List the packaged robots (--robot NAME, [robot] name in a config) with the "
-            "planner's figures at their standing posture, as stored beside each model."
+            "planner's figures at their standing posture, as stored beside each model. "
+            "`ezr robots check NAME` plans the robot's default walk (multibody) and prints "
+            "its feasibility report: joint ranges, speeds, the torques the motion needs "
+            "against the actuators' limits and the ankles' ZMP room, before any simulation; "
+            "it exits with status 1 when the plan is past a limit."
         ),
     )
+    p.add_argument("check", nargs="?", choices=["check"], help="check a robot's default walk")
+    p.add_argument("name", nargs="?", choices=robot_names(), help="the robot to check")
     p.set_defaults(func=cmd_robots)
     return parser

@@ -128,6 +128,46 @@ def _planned_support(
     return com_ref_support, zmp_ref_support
 
 
+#: An actuator is saturated at this share of its force limit or more.
+SATURATED_SHARE = 0.99
+
+
+def _saturation(loop: _ClosedLoop, force: _FloatArray, walking: NDArray[np.bool_]) -> _FloatArray:
+    """(nu,) each actuator's share of the walk (to the end or the fall) at its force limit."""
+    m = loop.model
+    limit = np.where(m.actuator_forcelimited.astype(bool),
+                     np.max(np.abs(m.actuator_forcerange), axis=1), np.inf)  # fmt: skip
+    joints = m.actuator_trnid[:, 0]
+    joint_limit = np.where(m.jnt_actfrclimited[joints].astype(bool),
+                           np.max(np.abs(m.jnt_actfrcrange[joints]), axis=1), np.inf)  # fmt: skip
+    limit = np.minimum(limit, joint_limit)
+    if not walking.any():
+        return np.zeros(m.nu)
+    at_limit = np.abs(force[walking]) >= SATURATED_SHARE * limit
+    result: _FloatArray = at_limit.mean(axis=0)
+    return result
+
+
+def _walk_records(
+    loop: _ClosedLoop, raw: dict[str, _FloatArray], sl: slice, walked: float,
+    meta: dict[str, Any],
+) -> tuple[_FloatArray, dict[str, Any]]:  # fmt: skip
+    """The touch-downs against the plan, and the meta with the actuators and final heading."""
+    yaw_ref = None if loop.yaw_ref is None else loop.yaw_ref[sl]
+    offset = raw.get("foot_offset")
+    touchdowns = landings(
+        loop.t[sl], loop.support[sl], raw["sole_pos"][sl], raw["sole_mat"][sl],
+        (loop.foot_left_ref[sl], loop.foot_right_ref[sl]), yaw_ref,
+        None if offset is None else offset[sl], walked,
+    )  # fmt: skip
+    meta = {
+        **meta,
+        "actuators": [str(loop.model.actuator(a).name) for a in range(loop.model.nu)],
+        "planned_heading_final_rad": 0.0 if yaw_ref is None else float(yaw_ref[-1, 0]),
+    }
+    return touchdowns, meta
+
+
 def measurements(
     loop: _ClosedLoop,
     n: int,
@@ -165,12 +205,8 @@ def measurements(
     polygon, margin, bounds = _support_polygon_measures(loop, raw, sl, zmp, frame_pos, frame_mat)
     slip_left, slip_right, foot_tilt = _feet_measures(support, sole_pos, sole_mat)
     walked = float(fall_time) if fell and fall_time is not None else loop.t_walk_end
-    feet_ref = (loop.foot_left_ref[sl], loop.foot_right_ref[sl])
-    yaw_ref = None if loop.yaw_ref is None else loop.yaw_ref[sl]
-    offset = raw.get("foot_offset")
-    touchdowns = landings(t, support, sole_pos, sole_mat, feet_ref, yaw_ref,
-                          None if offset is None else offset[sl], walked)  # fmt: skip
-    meta = {**meta, "planned_heading_final_rad": 0.0 if yaw_ref is None else float(yaw_ref[-1, 0])}
+    touchdowns, meta = _walk_records(loop, raw, sl, walked, meta)
+    saturation = _saturation(loop, raw["actuator_force"][sl], t <= walked)
 
     return SimulationResult(
         t=t.copy(),
@@ -199,8 +235,9 @@ def measurements(
         slip_left=slip_left,
         slip_right=slip_right,
         foot_tilt=foot_tilt,
-        heading_ref=np.zeros(n) if yaw_ref is None else yaw_ref[:, 0].copy(),
+        heading_ref=np.zeros(n) if loop.yaw_ref is None else loop.yaw_ref[sl, 0].copy(),
         landings=touchdowns,
+        torque_saturation=saturation,
         qpos=raw["qpos"][sl].copy(),
         fell=fell,
         fall_time=fall_time,

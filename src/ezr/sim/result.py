@@ -34,7 +34,8 @@ METRIC_KEYS: tuple[str, ...] = (
     "com_rms_error_m", "slip_max_m", "foot_tilt_max_deg", "airborne_s",
     "normal_force_peak_ratio", "footstep_error_rms_m", "footstep_error_max_m",
     "footstep_adjusted_error_rms_m", "footstep_adjusted_error_max_m",
-    "footstep_yaw_error_max_deg", "heading_error_final_deg", "iamr_mode", "steps",
+    "footstep_yaw_error_max_deg", "heading_error_final_deg", "torque_saturated_ratio",
+    "torque_saturated_joint", "iamr_mode", "steps",
     "stabilizer", "profile", "estimator_com_rms_m", "estimator_dcm_rms_m", "reach_limited_s",
     "parameters",
 )  # fmt: skip
@@ -84,6 +85,8 @@ class SimulationResult:
         landings: (S, 10) one row per touch-down before the end or the fall, columns
             :data:`ezr.sim.footprints.LANDING_COLUMNS` (time, foot, planned pose, the
             stabilizer's footstep offset, landed pose) [s, -, m, rad].
+        torque_saturation: (nu,) each actuator's share of the walk (to its end or the
+            fall) at 99 % of its force limit or more, actuators in ``meta["actuators"]``.
         qpos: (M, nq) the model's generalized positions (pelvis position, quaternion,
             joint angles in model order) [m, -, rad].
         fell: whether the fall detector stopped the run.
@@ -124,6 +127,7 @@ class SimulationResult:
     foot_tilt: NDArray[np.float64]
     heading_ref: NDArray[np.float64]
     landings: NDArray[np.float64]
+    torque_saturation: NDArray[np.float64]
     qpos: NDArray[np.float64]
     fell: bool
     fall_time: float | None
@@ -254,6 +258,8 @@ class SimulationResult:
             ``footstep_yaw_error_max_deg`` (landed sole heading against the plan's),
             ``heading_error_final_deg`` (the pelvis heading at the end of the run
             against the plan's final heading, wrapped to ±180°),
+            ``torque_saturated_ratio`` and ``torque_saturated_joint`` (the actuator
+            longest at its force limit, and its share of the walk),
             ``iamr_mode``, ``steps``, ``stabilizer``, ``profile``,
             ``estimator_com_rms_m`` and ``estimator_dcm_rms_m`` (horizontal RMS of the
             stabilizer's estimates against the simulator's CoM and DCM ``c + ċ/ω``, the
@@ -275,6 +281,7 @@ class SimulationResult:
             **self._feet_metrics(walking, dt),
             **footstep_metrics(self.landings),
             "heading_error_final_deg": heading_error(self.qpos[-1], planned_heading),
+            **self._saturation(),
             "iamr_mode": self.iamr_mode,
             "steps": self.meta.get("steps"),
             "stabilizer": self.meta.get("stabilizer"),
@@ -291,6 +298,16 @@ class SimulationResult:
             "reach_limited_s": self._reach_limited(walking, dt),
             "parameters": self.meta.get("parameters"),
         }
+
+    def _saturation(self) -> dict[str, Any]:
+        """The actuator longest at its force limit, and its share of the walk."""
+        share = np.asarray(self.torque_saturation)
+        if share.size == 0:
+            return {"torque_saturated_ratio": 0.0, "torque_saturated_joint": None}
+        worst = int(np.argmax(share))
+        names = self.meta.get("actuators") or []
+        return {"torque_saturated_ratio": float(share[worst]),
+                "torque_saturated_joint": names[worst] if worst < len(names) else None}  # fmt: skip
 
     def _time_walked(self) -> float:
         """The walk's duration, or the time of the fall [s]."""

@@ -111,6 +111,7 @@ def _raw_records(loop: _ClosedLoop) -> dict[str, NDArray[np.float64]]:
         "geom_pos": np.zeros((n_total, 2, 3)),
         "geom_mat": np.zeros((n_total, 2, 9)),
         "qpos": np.zeros((n_total, loop.model.nq)),
+        "actuator_force": np.zeros((n_total, loop.model.nu)),
     }
 
 
@@ -129,6 +130,7 @@ def _record(
     raw["sole_mat"][k] = d.site_xmat[sites]
     raw["geom_pos"][k] = d.geom_xpos[geoms]
     raw["geom_mat"][k] = d.geom_xmat[geoms]
+    raw["actuator_force"][k] = d.actuator_force
 
 
 def _fall_reason(loop: _ClosedLoop, raw: dict[str, NDArray[np.float64]], k: int) -> str | None:
