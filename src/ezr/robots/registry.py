@@ -210,7 +210,9 @@ ROBOTS: dict[str, Robot] = {
         # with levelling), without both it walks, though not cleanly (its foot rides an
         # edge in 31 % of single support, as open loop; examples/robots.toml). And
         # MARI-3's earlier footstep and foot-height limits (12 cm, 1 cm): with 18 cm and
-        # 2 cm it falls at 3.8 s, its foot rolling over an edge.
+        # 2 cm it falls at 3.8 s, its foot rolling over an edge. (Measured on the earlier
+        # model with stiff servos; at the real PD gains the G1 falls in 20 steps with
+        # feed-forward at 2.9 s and without at 1.2 s: benchmarks/g1_targets.py.)
         stabilizer=(
             ("feedforward", False),
             ("swing_level_gain_per_s", 0.0),

@@ -5,8 +5,11 @@ what the walk needs, with :class:`mujoco.MjSpec`, under the names every packaged
 uses (the porting conventions of the docs' robots page): a free joint ``root`` on the
 ``pelvis`` body, a floor and a light, ``left_sole``/``right_sole`` sites at the sole
 centers (z up, x forward), ``left_foot_collision``/``right_foot_collision`` boxes as the
-feet's only contact geoms, a ``torso`` site, position servos on every hinge whose
-torque limits are the URDF's effort limits, no contacts between the robot's own bodies,
+soles' outlines (the feet's only contact geoms, or, where the robot's contact spheres
+are given, as the G1's, the outline the support polygon is taken from while the spheres
+touch the floor), a ``torso`` site, position servos on every hinge (per-joint gains,
+rotor inertia and friction from :class:`ezr.robots.drives.Drive`) whose torque limits are the URDF's
+effort limits, no contacts between the robot's own bodies,
 and a ``stand`` keyframe solved by the generic leg IK (:mod:`ezr.robots.leg_ik`).
 
 The G1 and Talos adapters are registered as ``g1`` and ``talos`` (:mod:`ezr.robots`);
@@ -15,6 +18,7 @@ each model's README gives its choices.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
@@ -24,6 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ezr.errors import ConfigError
+from ezr.robots.drives import G1_CONTACT_POINTS, Drive, g1_drive, per_nm_drive
 from ezr.robots.sensors import add_sensors
 
 if TYPE_CHECKING:
@@ -40,9 +45,10 @@ G1_LEGS = {
     )
     for side in ("right", "left")
 }
-#: The G1 sole: the rectangle of its four contact spheres in the ankle-roll link [m].
+#: The G1 sole: the rectangle spanning its URDF's four contact spheres' floor points,
+#: center (its bottom) in the ankle-roll link and half sizes [m].
 _G1_SOLE_CENTER = (0.035, 0.0, -0.035)
-_G1_SOLE_HALF = (0.09, 0.03)
+_G1_SOLE_HALF = (0.085, 0.03)
 #: Talos's leg joints, registry order (its URDF's own: yaw, roll, pitch, knee, ankle).
 TALOS_LEGS = {
     side: tuple(f"leg_{side}_{i}_joint" for i in range(1, 7)) for side in ("right", "left")
@@ -50,9 +56,6 @@ TALOS_LEGS = {
 #: The Talos sole (its URDF's sole frame): center in the ankle-roll link, half sizes [m].
 _TALOS_SOLE_CENTER = (-0.0057, 0.0, -0.1074)
 _TALOS_SOLE_HALF = (0.11, 0.067)
-#: Servo stiffness per newton-metre of effort limit [1/rad] (the damping kv and the
-#: reflected rotor inertia given to every hinge are per robot, in its builder).
-_KP_PER_NM = 300.0
 
 
 def example_robot_data() -> Path:
@@ -97,11 +100,14 @@ class _Feet:
         body: per side, the body the sole is on.
         center: the sole center in that body [m].
         half: half length and width of the sole rectangle [m].
+        points: contact spheres (x, y, z, radius) in that body [m]; when given they are
+            the foot's contacts and the sole box only its outline (no contact).
     """
 
     body: dict[str, str]
     center: tuple[float, float, float]
     half: tuple[float, float]
+    points: tuple[tuple[float, float, float, float], ...] = ()
 
 
 def _assemble(
@@ -112,10 +118,15 @@ def _assemble(
     feet: _Feet,
     torso: str,
     legs: dict[str, tuple[str, ...]],
-    armature: float,
-    kv_per_kp: float,
+    drive: Callable[[str, float], Drive],
+    hold: bool = False,
 ) -> mujoco.MjModel:
-    """Add the porting conventions' parts to a URDF robot and solve its ``stand`` key."""
+    """Add the porting conventions' parts to a URDF robot and solve its ``stand`` key.
+
+    ``drive(joint, effort)`` gives each hinge's servo and joint figures from its name and
+    its URDF effort limit [N·m]. With ``hold`` the ``stand`` key's servo targets carry
+    the standing torques (:func:`_holding_ctrl`), for servos soft enough to sag.
+    """
     import mujoco
 
     spec.option.timestep = 0.001
@@ -132,23 +143,33 @@ def _assemble(
                 spec.delete(geom)
         x, y, z = feet.center
         foot.add_site(name=f"{side}_sole", pos=[x, y, z])
+        box = 0 if feet.points else 1  # with contact points the box is the outline only
         foot.add_geom(
             name=f"{side}_foot_collision", type=mujoco.mjtGeom.mjGEOM_BOX,
-            size=[*feet.half, 0.005], pos=[x, y, z + 0.005], contype=1, conaffinity=0,
+            size=[*feet.half, 0.005], pos=[x, y, z + 0.005], contype=box, conaffinity=0,
             rgba=[0.3, 0.3, 0.35, 1.0],
         )  # fmt: skip
+        for i, (px, py, pz, radius) in enumerate(feet.points):
+            foot.add_geom(
+                name=f"{side}_foot_point{i}", type=mujoco.mjtGeom.mjGEOM_SPHERE,
+                size=[radius, 0, 0], pos=[px, py, pz], contype=1, conaffinity=0,
+            )  # fmt: skip
     spec.body(torso).add_site(name="torso")
     for joint in spec.joints:
         if joint.type != mujoco.mjtJoint.mjJNT_HINGE:
             continue
+        effort = float(joint.actfrcrange[1]) if joint.actfrcrange[1] > 0 else 50.0
+        d = drive(joint.name, effort)
         # The URDF has no rotor inertia; a geared motor's reflected inertia keeps a stiff
         # servo on a light link (a wrist) stable at the 1 ms step.
-        joint.armature = armature
-        effort = float(joint.actfrcrange[1]) if joint.actfrcrange[1] > 0 else 50.0
+        joint.armature = d.armature
+        if d.damping:
+            joint.damping = d.damping
+        if d.frictionloss:
+            joint.frictionloss = d.frictionloss
         act = spec.add_actuator(name=joint.name, target=joint.name)
         act.trntype = mujoco.mjtTrn.mjTRN_JOINT
-        kp = _KP_PER_NM * effort
-        act.set_to_position(kp=kp, kv=kv_per_kp * kp)
+        act.set_to_position(kp=d.kp, kv=d.kv)
         act.forcelimited = True
         act.forcerange = [-effort, effort]
     if scene:
@@ -158,9 +179,35 @@ def _assemble(
         )  # fmt: skip
         spec.worldbody.add_light(pos=[0, 0, 3], dir=[0, 0, -1])
     add_sensors(spec, feet.body)
-    qpos = _stand(spec.compile(), legs)
-    spec.add_key(name="stand", qpos=qpos.tolist(), ctrl=qpos[7:].tolist())
+    standing = spec.compile()
+    qpos = _stand(standing, legs)
+    ctrl = _holding_ctrl(standing, qpos) if hold else qpos[7:]
+    spec.add_key(name="stand", qpos=qpos.tolist(), ctrl=ctrl.tolist())
     return spec.compile()
+
+
+def _holding_ctrl(model: mujoco.MjModel, qpos: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(nu,) servo targets that hold ``qpos`` against gravity [rad].
+
+    Each target leads its joint by ``τ / kp``, ``τ`` the joint's static torque when the
+    soles carry the weight (their wrenches the least-norm split that balances the
+    pelvis's six rows of the gravity forces): a soft servo at its joint angle would sag.
+    """
+    import mujoco
+
+    data = mujoco.MjData(model)
+    data.qpos[:] = qpos
+    mujoco.mj_forward(model, data)
+    gravity = data.qfrc_bias.copy()  # at rest: the generalized gravity forces
+    jac = np.zeros((12, model.nv))
+    for i, side in enumerate(("left", "right")):
+        site = model.site(f"{side}_sole").id
+        mujoco.mj_jacSite(model, data, jac[6 * i : 6 * i + 3], jac[6 * i + 3 : 6 * i + 6], site)
+    wrench = np.linalg.lstsq(jac[:, :6].T, gravity[:6], rcond=None)[0]
+    torque = gravity - jac.T @ wrench
+    dofs = model.jnt_dofadr[model.actuator_trnid[:, 0]]
+    joints = model.jnt_qposadr[model.actuator_trnid[:, 0]]
+    return qpos[joints] + torque[dofs] / model.actuator_gainprm[:, 0]
 
 
 def build_g1(scene: bool = True) -> mujoco.MjModel:
@@ -178,10 +225,11 @@ def build_g1(scene: bool = True) -> mujoco.MjModel:
         body={side: f"{side}_ankle_roll_link" for side in ("left", "right")},
         center=_G1_SOLE_CENTER,
         half=_G1_SOLE_HALF,
+        points=G1_CONTACT_POINTS,
     )
     return _assemble(
         spec, scene=scene, base="pelvis", feet=feet, torso="torso_link", legs=G1_LEGS,
-        armature=0.03, kv_per_kp=0.02,
+        drive=g1_drive, hold=True,
     )  # fmt: skip
 
 
@@ -209,7 +257,7 @@ def build_talos(scene: bool = True) -> mujoco.MjModel:
     # Talos's harmonic-drive joints: a larger reflected inertia (0.1 kg m²), less damping.
     return _assemble(
         spec, scene=scene, base="base_link", feet=feet, torso="torso_2_link",
-        legs=TALOS_LEGS, armature=0.1, kv_per_kp=0.01,
+        legs=TALOS_LEGS, drive=per_nm_drive(armature=0.1, kv_per_kp=0.01),
     )  # fmt: skip
 
 

@@ -315,6 +315,7 @@ class _ClosedLoop:
                 m.geom("left_foot_collision").id,
                 m.geom("right_foot_collision").id,
             )
+            self.foot_bodies = tuple(int(m.geom_bodyid[g]) for g in self.foot_geoms)
             self.sole_sites = (m.site("left_sole").id, m.site("right_sole").id)
             self.torso_site = m.site("torso").id
             self.pelvis = m.body("pelvis").id
@@ -364,7 +365,7 @@ class _ClosedLoop:
         import mujoco
 
         d = self.data
-        left, right = self.foot_geoms
+        left, right = self.foot_bodies  # a foot's contacts are those of its sole's body
         fl = xl = yl = fr = xr = yr = fa = xa = ya = 0.0
         force = self._force
         for i in range(d.ncon):
@@ -378,7 +379,7 @@ class _ClosedLoop:
             fa += fn
             xa += fn * px
             ya += fn * py
-            other = g2 if g1 == self.floor else g1
+            other = int(self.model.geom_bodyid[g2 if g1 == self.floor else g1])
             if other == left:
                 fl += fn
                 xl += fn * px

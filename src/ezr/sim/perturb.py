@@ -43,7 +43,7 @@ import numpy as np
 from ezr.errors import ConfigError
 from ezr.limits import _check_range
 from ezr.sim.loop import Push
-from ezr.sim.profile import scale_servos
+from ezr.sim.profile import foot_contact_geoms, scale_servos
 
 if TYPE_CHECKING:
     import mujoco
@@ -171,7 +171,7 @@ class Perturbation:
 
         try:
             floor = model.geom("floor").id
-            feet = [model.geom(f"{side}_foot_collision").id for side in ("left", "right")]
+            feet = [g for side in ("left", "right") for g in foot_contact_geoms(model, side)]
         except KeyError as exc:
             raise ConfigError(f"the scene has no geom {exc}: cannot perturb it") from None
         contact = [floor, *feet]

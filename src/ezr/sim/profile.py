@@ -42,7 +42,15 @@ from ezr.params.loop import PROFILES
 if TYPE_CHECKING:
     import mujoco
 
-__all__ = ["HARDWARE", "IDEAL", "Profile", "get_profile", "scale_servos", "simulated_model"]
+__all__ = [
+    "HARDWARE",
+    "IDEAL",
+    "Profile",
+    "foot_contact_geoms",
+    "get_profile",
+    "scale_servos",
+    "simulated_model",
+]
 
 
 @dataclass(frozen=True)
@@ -175,7 +183,24 @@ def simulated_model(
             m.body_ipos[b] += shift[b] * size[b]
     if profile.contact_timeconst_s > 0.0:
         for side in ("left", "right"):
-            g = m.geom(f"{side}_foot_collision").id
-            m.geom_solref[g] = (profile.contact_timeconst_s, profile.contact_dampratio)
+            for g in foot_contact_geoms(m, side):
+                m.geom_solref[g] = (profile.contact_timeconst_s, profile.contact_dampratio)
     mujoco.mj_setConst(m, mujoco.MjData(m))
     return m
+
+
+def foot_contact_geoms(model: mujoco.MjModel, side: str) -> list[int]:
+    """The ids of the geoms by which the ``side`` foot touches the floor.
+
+    Its sole box ``<side>_foot_collision``, or, where the box is only the sole's outline
+    (``contype`` 0, as the G1's), the contact geoms on the box's body (its contact
+    spheres).
+
+    Raises:
+        KeyError: the model has no ``<side>_foot_collision`` geom.
+    """
+    box = model.geom(f"{side}_foot_collision")
+    if model.geom_contype[box.id]:
+        return [int(box.id)]
+    body = model.geom_bodyid[box.id]
+    return [g for g in range(model.ngeom) if model.geom_bodyid[g] == body and model.geom_contype[g]]
