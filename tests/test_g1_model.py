@@ -78,3 +78,14 @@ def test_feet_touch_the_floor_at_the_urdf_spheres_inside_the_sole_outline(g1):
         np.testing.assert_allclose([lo[1], hi[1]], [points[:, 1].min(), points[:, 1].max()])
         assert box.pos[2] - box.size[2] == pytest.approx(-0.035)
         assert g1.site(f"{side}_sole").pos[2] == pytest.approx(-0.035)
+
+
+def test_hardware_profile_keeps_the_g1s_real_drives_and_softens_the_others(g1):
+    from ezr.sim.profile import HARDWARE, simulated_model
+
+    hardware = simulated_model(g1, HARDWARE, np.random.default_rng(0))
+    np.testing.assert_array_equal(hardware.actuator_gainprm, g1.actuator_gainprm)
+    np.testing.assert_array_equal(hardware.dof_frictionloss, g1.dof_frictionloss)
+    talos = load_model(robot="talos")
+    softened = simulated_model(talos, HARDWARE, np.random.default_rng(0))
+    np.testing.assert_allclose(softened.actuator_gainprm[:, 0], 0.25 * talos.actuator_gainprm[:, 0])

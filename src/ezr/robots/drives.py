@@ -12,7 +12,18 @@ from dataclasses import dataclass
 
 from ezr.errors import ConfigError
 
-__all__ = ["G1_CONTACT_POINTS", "G1_DRIVES", "Drive", "g1_drive", "per_nm_drive"]
+__all__ = [
+    "G1_CONTACT_POINTS",
+    "G1_DRIVES",
+    "MEASURED_DRIVES",
+    "Drive",
+    "g1_drive",
+    "per_nm_drive",
+]
+
+#: The name of the model numeric that marks its servos, armature and joint friction as
+#: the real robot's published figures (the G1's): the hardware profile keeps them.
+MEASURED_DRIVES = "ezr_measured_drives"
 
 #: The G1's contact spheres (its URDF's ``ankle_roll_link`` collisions, as Menagerie's
 #: ``g1.xml`` places its foot spheres): center in the ankle-roll link and radius [m].

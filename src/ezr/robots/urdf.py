@@ -28,7 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ezr.errors import ConfigError
-from ezr.robots.drives import G1_CONTACT_POINTS, Drive, g1_drive, per_nm_drive
+from ezr.robots.drives import G1_CONTACT_POINTS, MEASURED_DRIVES, Drive, g1_drive, per_nm_drive
 from ezr.robots.sensors import add_sensors
 
 if TYPE_CHECKING:
@@ -179,6 +179,8 @@ def _assemble(
         )  # fmt: skip
         spec.worldbody.add_light(pos=[0, 0, 3], dir=[0, 0, -1])
     add_sensors(spec, feet.body)
+    if hold:  # the drives are the real robot's: the hardware profile keeps them
+        spec.add_numeric(name=MEASURED_DRIVES, data=[1.0])
     standing = spec.compile()
     qpos = _stand(standing, legs)
     ctrl = _holding_ctrl(standing, qpos) if hold else qpos[7:]

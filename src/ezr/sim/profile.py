@@ -9,6 +9,9 @@ servo stiffness             a quarter of the model's (``kp`` and the servo's dam
                             rather than an ideal position source
 joint damping               +0.5 N·m·s/rad on every hinge (viscous gear losses)
 joint friction              0.5 N·m dry friction on every hinge (``frictionloss``)
+                            (these three not where the model's drives are the real
+                            robot's published figures, the G1's:
+                            :data:`ezr.robots.drives.MEASURED_DRIVES`)
 sensor delay                1 ms (one control tick) on every sensor, on top of the
                             physics step's own
 encoder noise               0.0002 rad (≈ a 15-bit absolute encoder on the joint side)
@@ -38,6 +41,7 @@ import numpy as np
 
 from ezr.errors import ConfigError
 from ezr.params.loop import PROFILES
+from ezr.robots.drives import MEASURED_DRIVES
 
 if TYPE_CHECKING:
     import mujoco
@@ -48,6 +52,7 @@ __all__ = [
     "Profile",
     "foot_contact_geoms",
     "get_profile",
+    "measured_drives",
     "scale_servos",
     "simulated_model",
 ]
@@ -148,6 +153,13 @@ def scale_servos(model: mujoco.MjModel, factor: float) -> None:
     model.actuator_biasprm[:, 2] *= factor
 
 
+def measured_drives(model: mujoco.MjModel) -> bool:
+    """Whether the model's drives are the real robot's (``MEASURED_DRIVES``, ezr.robots.drives)."""
+    import mujoco
+
+    return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, MEASURED_DRIVES) >= 0
+
+
 def simulated_model(
     model: mujoco.MjModel, profile: Profile, rng: np.random.Generator
 ) -> mujoco.MjModel:
@@ -165,9 +177,10 @@ def simulated_model(
     m = copy.copy(model)
     hinge = m.jnt_type == mujoco.mjtJoint.mjJNT_HINGE
     dofs = m.jnt_dofadr[hinge]
-    m.dof_damping[dofs] += profile.joint_damping
-    m.dof_frictionloss[dofs] += profile.joint_friction
-    scale_servos(m, profile.servo_scale)
+    if not measured_drives(m):  # else they are the real robot's already
+        m.dof_damping[dofs] += profile.joint_damping
+        m.dof_frictionloss[dofs] += profile.joint_friction
+        scale_servos(m, profile.servo_scale)
     n = m.nbody
     scale = 1.0 + rng.uniform(-profile.mass_error, profile.mass_error, n)
     shift = rng.uniform(-profile.com_error, profile.com_error, (n, 3))
