@@ -2,6 +2,8 @@
 
 Run: ``.venv/bin/python benchmarks/g1_targets.py [--steps 20] [--seeds 5] [--rows ...]``.
 Rows (``--rows`` picks some): ``ideal`` (``multibody`` + ``dcm``, ideal profile),
+``feedforward`` (the same with the stabilizer's feed-forward torques, off in the G1's
+defaults),
 ``hardware`` (the same on the hardware profile, one row per seed), ``open`` (open loop,
 ideal profile, ``multibody``, ``euler`` and ``zero``) and ``others`` (MARI-3 and Talos,
 10 steps ``multibody`` + ``dcm``, ideal profile, to show that they are unchanged).
@@ -32,7 +34,7 @@ KEYS = (
     ("com_rms_error_m", "CoM RMS mm", 1000.0, ".1f"),
     ("estimator_com_rms_m", "est. CoM mm", 1000.0, ".1f"),
 )
-ROWS = ("ideal", "hardware", "open", "others")
+ROWS = ("ideal", "feedforward", "hardware", "open", "others")
 
 
 def _row(label: str, metrics: dict[str, Any]) -> str:
@@ -73,6 +75,9 @@ def main() -> None:
     n = args.steps
     if "ideal" in args.rows:
         _walk(_g1(n, "multibody", "dcm"), f"g1, {n} steps, ideal, multibody + dcm")
+    if "feedforward" in args.rows:
+        config = _g1(n, "multibody", "dcm").replace(stabilizer={"feedforward": True})
+        _walk(config, f"g1, {n} steps, ideal, multibody + dcm with feed-forward")
     if "hardware" in args.rows:
         for seed in range(args.seeds):
             config = _g1(n, "multibody", "dcm", profile="hardware", seed=seed)
