@@ -1,6 +1,7 @@
 """The G1's walk targets (issue 25): its default gait, closed and open loop, and the others'.
 
-Run: ``.venv/bin/python benchmarks/g1_targets.py [--steps 20] [--seeds 5] [--rows ...]``.
+Run: ``.venv/bin/python benchmarks/g1_targets.py [--robot g1|g1_vendor] [--steps 20]
+[--seeds 5] [--rows ...]``.
 Rows (``--rows`` picks some): ``ideal`` (``multibody`` + ``dcm``, ideal profile),
 ``feedforward`` (the same with the stabilizer's feed-forward torques, off in the G1's
 defaults),
@@ -54,8 +55,12 @@ def _walk(config: Config, label: str) -> None:
     print(_row(label, walk.run(config).metrics), flush=True)
 
 
+#: The G1 measured: ``g1`` (stiff servos) or ``g1_vendor`` (the vendor's drives), --robot.
+ROBOT = "g1"
+
+
 def _g1(steps: int, mode: str, stabilizer: str, **simulation: Any) -> Config:
-    return robots.config("g1").replace(
+    return robots.config(ROBOT).replace(
         gait={"steps": steps},
         planner={"iamr_mode": mode},
         stabilizer={"type": stabilizer},
@@ -65,26 +70,29 @@ def _g1(steps: int, mode: str, stabilizer: str, **simulation: Any) -> Config:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--robot", choices=["g1", "g1_vendor"], default="g1")
     parser.add_argument("--steps", type=int, default=20)
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--rows", nargs="+", choices=ROWS, default=list(ROWS))
     args = parser.parse_args()
+    global ROBOT
+    ROBOT = args.robot
     print_provenance()
     print("| run | " + " | ".join(name for _, name, _, _ in KEYS) + " |")
     print("|---|" + "---|" * len(KEYS))
     n = args.steps
     if "ideal" in args.rows:
-        _walk(_g1(n, "multibody", "dcm"), f"g1, {n} steps, ideal, multibody + dcm")
+        _walk(_g1(n, "multibody", "dcm"), f"{ROBOT}, {n} steps, ideal, multibody + dcm")
     if "feedforward" in args.rows:
         config = _g1(n, "multibody", "dcm").replace(stabilizer={"feedforward": True})
-        _walk(config, f"g1, {n} steps, ideal, multibody + dcm with feed-forward")
+        _walk(config, f"{ROBOT}, {n} steps, ideal, multibody + dcm with feed-forward")
     if "hardware" in args.rows:
         for seed in range(args.seeds):
             config = _g1(n, "multibody", "dcm", profile="hardware", seed=seed)
-            _walk(config, f"g1, {n} steps, hardware seed {seed}, multibody + dcm")
+            _walk(config, f"{ROBOT}, {n} steps, hardware seed {seed}, multibody + dcm")
     if "open" in args.rows:
         for mode in ("multibody", "euler", "zero"):
-            _walk(_g1(n, mode, "none"), f"g1, {n} steps, ideal, {mode}, open loop")
+            _walk(_g1(n, mode, "none"), f"{ROBOT}, {n} steps, ideal, {mode}, open loop")
     if "others" in args.rows:
         for name in ("mari3", "talos"):
             config = robots.config(name).replace(

@@ -132,11 +132,12 @@ def test_fk_of_ik_on_a_planned_walk(name):
             assert np.max(np.abs(sole - feet[k])) < 1e-6, (k, side)
 
 
-#: Robots that walk open loop. The G1 at its real PD gains does not yet (its soft servos
-#: sag and its swing foot stays on the floor; issue 25, item 2): strict, so that the
-#: test says when it does.
+#: Robots that walk open loop. The G1 at its vendor's PD gains does not yet (its soft
+#: servos sag and its swing foot stays on the floor): strict, so that the test says when
+#: it does.
 WALKING = (
-    pytest.param("g1", marks=pytest.mark.xfail(strict=True, reason="G1 at real gains falls")),
+    "g1",
+    pytest.param("g1_vendor", marks=pytest.mark.xfail(strict=True, reason="falls at real gains")),
     "mari3",
     "talos",
 )

@@ -210,11 +210,32 @@ ROBOTS: dict[str, Robot] = {
         # with levelling), without both it walks, though not cleanly (its foot rides an
         # edge in 31 % of single support, as open loop; examples/robots.toml). And
         # MARI-3's earlier footstep and foot-height limits (12 cm, 1 cm): with 18 cm and
-        # 2 cm it falls at 3.8 s, its foot rolling over an edge. (Measured on the earlier
-        # model with stiff servos; at the real PD gains the G1 falls in 20 steps with
-        # feed-forward at 2.9 s and without at 1.2 s: benchmarks/g1_targets.py.)
+        # 2 cm it falls at 3.8 s, its foot rolling over an edge.
         stabilizer=(
             ("feedforward", False),
+            ("swing_level_gain_per_s", 0.0),
+            ("step_max_m", 0.12),
+            ("max_height_offset_m", 0.01),
+        ),
+    ),
+    "g1_vendor": Robot(
+        name="g1_vendor",
+        title="Unitree G1 at its vendor's PD gains, armature and contact spheres (falls)",
+        model_dir="robots/models/g1_vendor",
+        robot_file="",
+        scene_file="",
+        joint_names=_G1_JOINTS,
+        leg_joints=_G1_LEGS,
+        sole_sites={"right": "right_sole", "left": "left_sole"},
+        stand_key="stand",
+        ik="legs6",
+        source="src/ezr/robots/models/g1_vendor/README.md",
+        builder="ezr.robots.urdf:build_g1_vendor",
+        extra="robots",
+        # Feed-forward on: at the real gains the servos sag without it (knee 7.7°, ankle
+        # pitch 7.2° RMS behind the plan) and the robot falls at 1.2 s, with it at 2.9 s
+        # (benchmarks/g1_targets.py); the stabilizer does not hold it yet (issue 25).
+        stabilizer=(
             ("swing_level_gain_per_s", 0.0),
             ("step_max_m", 0.12),
             ("max_height_offset_m", 0.01),

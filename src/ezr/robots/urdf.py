@@ -34,7 +34,14 @@ from ezr.robots.sensors import add_sensors
 if TYPE_CHECKING:
     import mujoco
 
-__all__ = ["G1_LEGS", "TALOS_LEGS", "build_g1", "build_talos", "example_robot_data"]
+__all__ = [
+    "G1_LEGS",
+    "TALOS_LEGS",
+    "build_g1",
+    "build_g1_vendor",
+    "build_talos",
+    "example_robot_data",
+]
 
 #: The G1's leg joints in the registry's order: hip yaw, roll, pitch, knee, ankle pitch,
 #: ankle roll.
@@ -49,6 +56,8 @@ G1_LEGS = {
 #: center (its bottom) in the ankle-roll link and half sizes [m].
 _G1_SOLE_CENTER = (0.035, 0.0, -0.035)
 _G1_SOLE_HALF = (0.085, 0.03)
+#: The stiff G1's sole box, its only contact (the rectangle of its spheres, rounded up).
+_G1_STIFF_SOLE_HALF = (0.09, 0.03)
 #: Talos's leg joints, registry order (its URDF's own: yaw, roll, pitch, knee, ankle).
 TALOS_LEGS = {
     side: tuple(f"leg_{side}_{i}_joint" for i in range(1, 7)) for side in ("right", "left")
@@ -212,8 +221,18 @@ def _holding_ctrl(model: mujoco.MjModel, qpos: NDArray[np.float64]) -> NDArray[n
     return qpos[joints] + torque[dofs] / model.actuator_gainprm[:, 0]
 
 
+def _g1_spec() -> mujoco.MjSpec:
+    spec = _urdf_spec("robots/g1_description/urdf/g1_29dof_rev_1_0.urdf")
+    spec.body("pelvis").add_freejoint(name="root")
+    return spec
+
+
 def build_g1(scene: bool = True) -> mujoco.MjModel:
     """The Unitree G1 (29 DOF, ``g1_29dof_rev_1_0.urdf``), assembled for the walk.
+
+    Stiff position servos (300 N·m/rad per N·m of effort limit, armature 0.03 kg·m²)
+    and one box per sole as its contact: the G1 ezr's stabilizer walks today.
+    :func:`build_g1_vendor` is the G1 at the real robot's published drive figures.
 
     Args:
         scene: with the floor and the light (else the bare robot, still free-floating).
@@ -221,8 +240,31 @@ def build_g1(scene: bool = True) -> mujoco.MjModel:
     Returns:
         The compiled model, with its ``stand`` keyframe.
     """
-    spec = _urdf_spec("robots/g1_description/urdf/g1_29dof_rev_1_0.urdf")
-    spec.body("pelvis").add_freejoint(name="root")
+    feet = _Feet(
+        body={side: f"{side}_ankle_roll_link" for side in ("left", "right")},
+        center=_G1_SOLE_CENTER,
+        half=_G1_STIFF_SOLE_HALF,
+    )
+    return _assemble(
+        _g1_spec(), scene=scene, base="pelvis", feet=feet, torso="torso_link", legs=G1_LEGS,
+        drive=per_nm_drive(armature=0.03, kv_per_kp=0.02),
+    )  # fmt: skip
+
+
+def build_g1_vendor(scene: bool = True) -> mujoco.MjModel:
+    """The Unitree G1 at its vendor's drive figures and its URDF's four contact spheres.
+
+    Unitree's real-robot PD gains, Menagerie's armature and dry friction, the URDF's
+    effort limits (:func:`ezr.robots.drives.g1_drive`), the four contact spheres per
+    foot with the sole box as their outline, and a ``stand`` key whose servo targets
+    carry the standing torques; the model's README cites every figure.
+
+    Args:
+        scene: with the floor and the light.
+
+    Returns:
+        The compiled model, with its ``stand`` keyframe.
+    """
     feet = _Feet(
         body={side: f"{side}_ankle_roll_link" for side in ("left", "right")},
         center=_G1_SOLE_CENTER,
@@ -230,7 +272,7 @@ def build_g1(scene: bool = True) -> mujoco.MjModel:
         points=G1_CONTACT_POINTS,
     )
     return _assemble(
-        spec, scene=scene, base="pelvis", feet=feet, torso="torso_link", legs=G1_LEGS,
+        _g1_spec(), scene=scene, base="pelvis", feet=feet, torso="torso_link", legs=G1_LEGS,
         drive=g1_drive, hold=True,
     )  # fmt: skip
 
