@@ -82,3 +82,11 @@ def test_the_simulation_reports_the_joint_longest_at_its_torque_limit(planned):
     assert m["torque_saturated_joint"] in ("left_ankle_pitch", "right_ankle_pitch")
     plain = simulate(pattern, model=models.scene).metrics()
     assert plain["torque_saturated_ratio"] < m["torque_saturated_ratio"]
+
+
+def test_a_urdf_robots_speeds_are_read_against_its_urdf_velocity_limits():
+    from ezr.robots.urdf import velocity_limits
+
+    limits = velocity_limits("talos")
+    assert limits["leg_right_4_joint"] == pytest.approx(7.0)
+    assert velocity_limits("mari3") == {}  # an MJCF model: MuJoCo keeps no speed limit

@@ -41,6 +41,7 @@ __all__ = [
     "build_g1_vendor",
     "build_talos",
     "example_robot_data",
+    "velocity_limits",
 ]
 
 #: The G1's leg joints in the registry's order: hip yaw, roll, pitch, knee, ankle pitch,
@@ -65,6 +66,33 @@ TALOS_LEGS = {
 #: The Talos sole (its URDF's sole frame): center in the ankle-roll link, half sizes [m].
 _TALOS_SOLE_CENTER = (-0.0057, 0.0, -0.1074)
 _TALOS_SOLE_HALF = (0.11, 0.067)
+
+
+#: Each URDF robot's file in example-robot-data, by registry name.
+URDF_FILES = {
+    "g1": "robots/g1_description/urdf/g1_29dof_rev_1_0.urdf",
+    "g1_vendor": "robots/g1_description/urdf/g1_29dof_rev_1_0.urdf",
+    "talos": "robots/talos_data/robots/talos_reduced.urdf",
+}
+
+
+def velocity_limits(robot: str) -> dict[str, float]:
+    """The URDF's joint velocity limits of a URDF robot by joint name [rad/s] (else none).
+
+    MuJoCo keeps no velocity limit on a joint; the feasibility report reads them here.
+    """
+    import xml.etree.ElementTree as ET
+
+    relative = URDF_FILES.get(robot)
+    if relative is None:
+        return {}
+    root = ET.fromstring((example_robot_data() / relative).read_text(encoding="utf-8"))
+    out = {}
+    for joint in root.iter("joint"):
+        limit = joint.find("limit")
+        if limit is not None and float(limit.get("velocity", 0.0)) > 0.0:
+            out[str(joint.get("name"))] = float(limit.get("velocity", 0.0))
+    return out
 
 
 def example_robot_data() -> Path:
@@ -222,7 +250,7 @@ def _holding_ctrl(model: mujoco.MjModel, qpos: NDArray[np.float64]) -> NDArray[n
 
 
 def _g1_spec() -> mujoco.MjSpec:
-    spec = _urdf_spec("robots/g1_description/urdf/g1_29dof_rev_1_0.urdf")
+    spec = _urdf_spec(URDF_FILES["g1"])
     spec.body("pelvis").add_freejoint(name="root")
     return spec
 

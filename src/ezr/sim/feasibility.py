@@ -5,9 +5,9 @@ robot's model before anything is simulated:
 
 * **joint ranges**: each limited joint the walk moves, its closest approach to its
   range [rad];
-* **joint speeds**: each joint's fastest planned speed, against a velocity limit where
-  the model has one (an actuator's ``ctrlrange`` on a velocity servo; the packaged
-  position servos have none, and the report says so);
+* **joint speeds**: each joint's fastest planned speed, against its URDF's velocity
+  limit for a robot built from one (MuJoCo keeps none; an MJCF model such as MARI-3's has
+  none, and the report says so);
 * **joint torques**: the torques the planned motion needs, by the inverse dynamics of
   the plan (:func:`ezr.control.feedforward.inverse_dynamics`: the floor's wrench shared
   between the soles where the planned ZMP lies), against each actuator's force limit;
@@ -100,7 +100,7 @@ class Report:
             return None
 
         def share(f: Finding) -> float:
-            if f.kind == "range" or not f.limit:
+            if f.kind == "range" or not f.limit:  # a range: its margin in rad
                 return f.margin or 0.0
             return (f.margin or 0.0) / abs(f.limit)
 
@@ -112,11 +112,11 @@ class Report:
         if self.problems:
             lines = [f"  {f.line()}" for f in sorted(self.problems, key=lambda f: f.margin or 0)]
             return head + f"{len(self.problems)} problems\n" + "\n".join(lines)
-        tight = [t for k in ("range", "torque", "zmp_room") if (t := self.tightest(k))]
+        tight = [t for k in ("range", "speed", "torque", "zmp_room") if (t := self.tightest(k))]
         speeds = [f for f in self.findings if f.kind == "speed"]
         fastest = max(speeds, key=lambda f: abs(f.value), default=None)
         lines = [f"  tightest {f.line()}" for f in tight]
-        if fastest is not None:
+        if fastest is not None and fastest.limit is None:
             lines.append(f"  fastest {fastest.line()}")
         return head + "within every limit\n" + "\n".join(lines)
 
@@ -157,6 +157,16 @@ def _limit(model: mujoco.MjModel, actuator: int, joint: int) -> float | None:
     return min(limits) if limits else None
 
 
+def _velocity_limits(robot: str) -> dict[str, float]:
+    """The robot's joint velocity limits [rad/s]: its URDF's, none for an MJCF model."""
+    from ezr.robots.urdf import velocity_limits
+
+    try:
+        return velocity_limits(robot)
+    except (OSError, ValueError):  # the URDF's package is missing or unreadable
+        return {}
+
+
 def _reference(pattern: Pattern) -> Any:
     """The plan as the controller's inverse dynamics reads it (a reference at its samples)."""
     from ezr.control.records import Reference
@@ -179,13 +189,16 @@ def _torques_and_speeds(pattern: Pattern, model: mujoco.MjModel) -> list[Finding
 
     dynamics = inverse_dynamics(model, _reference(pattern), get_robot(pattern.robot).sole_sites)
     names = [str(n) for n in np.asarray(pattern.joint_names)]
+    speeds = _velocity_limits(pattern.robot)
     driving = {int(model.actuator_trnid[a, 0]): a for a in range(model.nu)}
     out = []
     for i, name in enumerate(names):
         joint = model.joint(name).id
         speed = dynamics.qvel[:, i]
         k = int(np.argmax(np.abs(speed)))
-        out.append(Finding("speed", name, float(pattern.t[k]), float(speed[k]), None, None))
+        top = speeds.get(name)
+        out.append(Finding("speed", name, float(pattern.t[k]), float(speed[k]), top,
+                           None if top is None else top - abs(float(speed[k]))))  # fmt: skip
         actuator = driving.get(joint)
         if actuator is None:
             continue
