@@ -355,7 +355,8 @@ class DcmStabilizer:
         """
         ref = self.ref
         est = self.estimator.update(record, self._com_offset_acc[k])
-        self._pelvis_yaw = float(quat_yaw(*record.imu_quat))
+        if self._heading is not None:  # the IMU's heading, for heading keeping only
+            self._pelvis_yaw = float(quat_yaw(*record.imu_quat))
         support = int(ref.support[k])
         desired, com, soles, torque = self._desired, self._com, self._soles, self._torque
         plan_dcm, plan_zmp = self.plan_dcm, self.plan_zmp

@@ -218,29 +218,6 @@ ROBOTS: dict[str, Robot] = {
             ("max_height_offset_m", 0.01),
         ),
     ),
-    "g1_vendor": Robot(
-        name="g1_vendor",
-        title="Unitree G1 at its vendor's PD gains, armature and contact spheres (falls)",
-        model_dir="robots/models/g1_vendor",
-        robot_file="",
-        scene_file="",
-        joint_names=_G1_JOINTS,
-        leg_joints=_G1_LEGS,
-        sole_sites={"right": "right_sole", "left": "left_sole"},
-        stand_key="stand",
-        ik="legs6",
-        source="src/ezr/robots/models/g1_vendor/README.md",
-        builder="ezr.robots.urdf:build_g1_vendor",
-        extra="robots",
-        # Feed-forward on: at the real gains the servos sag without it (knee 7.7°, ankle
-        # pitch 7.2° RMS behind the plan) and the robot falls at 1.2 s, with it at 2.9 s
-        # (benchmarks/g1_targets.py); the stabilizer does not hold it yet (issue 25).
-        stabilizer=(
-            ("swing_level_gain_per_s", 0.0),
-            ("step_max_m", 0.12),
-            ("max_height_offset_m", 0.01),
-        ),
-    ),
     "talos": Robot(
         name="talos",
         title="PAL Robotics Talos, 32 joints, 90 kg, 1.75 m (example-robot-data URDF)",
@@ -260,6 +237,21 @@ ROBOTS: dict[str, Robot] = {
         stabilizer=(("ankle_damping_nms_per_rad", 1200.0),),
     ),
 }
+
+# The G1 at its vendor's drive figures: the same robot, another model and its own gains.
+# Feed-forward on: at the real gains the servos sag without it (knee 7.7°, ankle pitch
+# 7.2° RMS behind the plan) and the robot falls at 1.2 s, with it at 2.9 s
+# (benchmarks/g1_targets.py); the stabilizer does not hold it yet.
+ROBOTS["g1_vendor"] = dataclasses.replace(
+    ROBOTS["g1"],
+    name="g1_vendor",
+    title="Unitree G1 at its vendor's PD gains, armature and contact spheres (falls)",
+    model_dir="robots/models/g1_vendor",
+    source="src/ezr/robots/models/g1_vendor/README.md",
+    builder="ezr.robots.urdf:build_g1_vendor",
+    stabilizer=(("swing_level_gain_per_s", 0.0), ("step_max_m", 0.12),
+                ("max_height_offset_m", 0.01)),
+)  # fmt: skip
 
 
 def robot_names() -> tuple[str, ...]:
