@@ -26,7 +26,7 @@ from ezr.pattern import SUPPORT_DOUBLE, SUPPORT_LEFT, SUPPORT_RIGHT, Pattern
 from ezr.planning.double_support import DoubleSupport, fit_double_support, plan_double_support
 from ezr.planning.footsteps import StepDesign
 from ezr.planning.frames import to_support, to_world, wrap_angle
-from ezr.planning.layout import Layout, footstep_layout, straight_layout
+from ezr.planning.layout import Layout, Timeline, footstep_layout, straight_layout
 from ezr.planning.lipm_boundaries import lipm_boundaries
 from ezr.planning.single_support import SingleSupport, solve_single_support
 from ezr.planning.swing import smoothstep, swing_trajectory
@@ -57,10 +57,7 @@ def _point_mass_zmp(state: NDArray[np.float64], z: float, g: float) -> NDArray[n
 def sample_count(config: Config) -> int:
     """Number of samples of the planned walk, both ends included."""
     if config.footsteps.walk == "straight":
-        g, dt = config.gait, config.planner.dt_s
-        durations = [g.start_s, g.stop_s, *[g.single_support_s] * g.steps]
-        durations += [g.double_support_s] * (g.steps - 1)
-        return sum(round(d / dt) for d in durations) + 1
+        return Timeline.of_gait(config).samples()
     return walk_layout(config).timeline.samples()
 
 
