@@ -1,7 +1,7 @@
 """Where the feet go: :class:`FootstepsParams` (``[footsteps]``) and the :class:`StepLimits`.
 
 ``[footsteps] walk`` chooses the footstep plan (:func:`ezr.planning.footstep_plan.footstep_plan`):
-today's straight walk of ``[gait]``, a generated walk (an arc, a turn in place, a side
+the straight walk of ``[gait]``, a generated walk (an arc, a turn in place, a side
 step, a backward walk, a velocity command) or a footstep list read from a file. The
 step limits are the robot's: every plan is checked against them before it is walked.
 """

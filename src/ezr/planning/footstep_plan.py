@@ -73,7 +73,7 @@ def footstep_plan(config: Config) -> FootstepPlan:
     """The footstep plan of a configuration, checked: what the planner walks.
 
     ``[footsteps] walk``: ``straight`` is ``[gait]``'s straight walk (:func:`straight`,
-    today's, checked as before by :class:`~ezr.params.Config` and the planner's reach
+    the designer's, checked as before by :class:`~ezr.params.Config` and the planner's reach
     check); ``file`` reads ``[footsteps] file`` (:func:`read_footsteps`); the others are
     generated from ``[footsteps]``' figures. Every plan but ``straight`` is checked
     against the robot's soles and ``[footsteps]``' step limits (:func:`check_plan`) and

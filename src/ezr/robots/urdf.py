@@ -259,7 +259,7 @@ def build_g1(scene: bool = True) -> mujoco.MjModel:
     """The Unitree G1 (29 DOF, ``g1_29dof_rev_1_0.urdf``), assembled for the walk.
 
     Stiff position servos (300 N·m/rad per N·m of effort limit, armature 0.03 kg·m²)
-    and one box per sole as its contact: the G1 ezr's stabilizer walks today.
+    and one box per sole as its contact: the G1 ezr's stabilizer walks.
     :func:`build_g1_vendor` is the G1 at the real robot's published drive figures.
 
     Args:
