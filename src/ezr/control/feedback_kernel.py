@@ -269,13 +269,23 @@ def foot_damping(
     rotation (``sole_tilt``): when the support foot rolls onto an edge the whole robot
     turns with it, and the swing foot would land on its own edge. Any other foot (with
     a levelling gain of 0, one in the air too) lets its offset decay, ``δθ̇ = -δθ / T``.
-    In double support each foot's share of the ZMP correction is kept inside its sole,
-    turned by its heading (``sole_yaw``). ``gains_group`` is the gains
+    In double support each foot's CoP is driven to its sole center plus the corrected
+    ZMP's offset from the point between the sole centers that the feet's loads weigh
+    (then the CoPs, weighted by the loads, sum to the corrected ZMP), kept inside its
+    sole, turned by its heading (``sole_yaw``). ``gains_group`` is the gains
     (:meth:`DampingGains.group`).
     """
     gains = gains_group[0]
     damping, t_rec, max_a, dt = gains.damping, gains.recovery_s, gains.max_offset_rad, gains.dt
     ds_scale, k_level = gains.double_support_scale, gains.level_gain
+    # In double support the feet share the corrected ZMP's offset from the point between
+    # the sole centers that their loads weigh: their CoPs, so offset, sum to it.
+    shift_x, shift_y = desired[0] - zmp_ref[k, 0], desired[1] - zmp_ref[k, 1]
+    load = normal_force[0] + normal_force[1]
+    if support == 0 and load > 0.0:
+        left = normal_force[0] / load
+        shift_x = desired[0] - (left * sole_est[0, 0] + (1.0 - left) * sole_est[1, 0])
+        shift_y = desired[1] - (left * sole_est[0, 1] + (1.0 - left) * sole_est[1, 1])
     for i in range(2):
         r0 = 0.0
         r1 = 0.0
@@ -289,8 +299,7 @@ def foot_damping(
         elif contact[i] and supports:
             cx, cy = sole_est[i, 0], sole_est[i, 1]
             if support == 0:  # each foot takes the correction's shift
-                tx, ty = in_sole(cx, cy, desired[0] - zmp_ref[k, 0], desired[1] - zmp_ref[k, 1],
-                                 sole_yaw[i], shrunk[0], shrunk[1])  # fmt: skip
+                tx, ty = in_sole(cx, cy, shift_x, shift_y, sole_yaw[i], shrunk[0], shrunk[1])
             else:
                 tx, ty = desired[0], desired[1]
             fz = normal_force[i]
