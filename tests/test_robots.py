@@ -132,15 +132,11 @@ def test_fk_of_ik_on_a_planned_walk(name):
             assert np.max(np.abs(sole - feet[k])) < 1e-6, (k, side)
 
 
-#: Robots that walk open loop. The G1 at its vendor's PD gains does not yet (its soft
-#: servos sag and its swing foot stays on the floor): strict, so that the test says when
-#: it does.
-WALKING = (
-    "g1",
-    pytest.param("g1_vendor", marks=pytest.mark.xfail(strict=True, reason="falls at real gains")),
-    "mari3",
-    "talos",
-)
+#: Robots that walk open loop. Not the G1 at its vendor's PD gains: its ankle servos
+#: (40 N·m/rad) are a fifth of the gravity stiffness about the ankles (m g l ≈ 200
+#: N·m/rad), so no plan stands it without feedback (tests/test_soft_servos.py walks it
+#: with the stabilizer).
+WALKING = ("g1", "mari3", "talos")
 
 
 @pytest.mark.slow

@@ -55,6 +55,10 @@ Every 1 ms control tick, from a :class:`~ezr.control.records.SensorRecord` only:
    push rolls the support foot onto an edge the robot turns with it, and the swing foot
    would come down on its own edge.
 
+8. **Soft servos** (:mod:`ezr.control.soft_servos`, off unless a robot's entry turns
+   them on): the pelvis held upright through the support legs' hips, and the double
+   support's load split realized by joint torques.
+
 The controller holds its own (nominal) model of the robot; it never reads the
 simulator's state. Its internal signals are logged for the figures
 (:meth:`DcmStabilizer.log`).
@@ -80,6 +84,7 @@ from ezr.control.phases import CLEARANCE_FULL_DS_S, landing_clearance, phase_tim
 from ezr.control.plan_arrays import PlanArrays
 from ezr.control.reach import solve_within_reach
 from ezr.control.records import Reference, SensorRecord
+from ezr.control.soft_servos import LoadSplit, PelvisInclination
 from ezr.control.step_kernel import T_FOOT, T_SIZE, T_SUPPORT, StepGains
 from ezr.control.tick_kernel import adjust_and_feedback, damp_feet
 from ezr.params.loop import StabilizerParams
@@ -199,6 +204,14 @@ class DcmStabilizer:
 
             dynamics = inverse_dynamics(self.model, ref, self.robot.sole_sites)
             self._feedforward = servo_offsets(dynamics, ref)
+        p = self.params
+        self._pelvis = (PelvisInclination(self.model, ref, self.robot.leg_joints,
+                                          p.pelvis_gain_per_s, p.max_pelvis_offset_rad)
+                        if p.pelvis_gain_per_s > 0.0 else None)  # fmt: skip
+        self._load_split = (LoadSplit(self.model, ref, self.robot.sole_sites,
+                                      p.load_split_gain, p.load_feedback_gain)
+                            if p.load_split_gain > 0.0 or p.load_feedback_gain > 0.0
+                            else None)  # fmt: skip
         self.q_last = np.asarray(ref.q[0], dtype=float).copy()
         self.base_last: _FloatArray | None = None
         # One row per tick, the LOG_KEYS signals flattened side by side: a tick's logging
@@ -314,6 +327,8 @@ class DcmStabilizer:
             part = _rows(ref, slice(first, last))
             dynamics = inverse_dynamics(self.model, part, self.robot.sole_sites)
             self._feedforward[k0:stop] = servo_offsets(dynamics, part)[k0 - first : stop - first]
+        if self._load_split is not None:
+            self._load_split.refresh(ref, rows)
 
     def log(self, n: int | None = None) -> dict[str, _FloatArray]:
         """The internal signals of the first ``n`` ticks (all when omitted), by name."""
@@ -371,6 +386,10 @@ class DcmStabilizer:
                   self.ankle, self.ankle_col, ctrl, torque)  # fmt: skip
         if self._feedforward is not None:
             ctrl += self._feedforward[k]
+        if self._pelvis is not None:
+            self._pelvis(support, record.imu_quat, ctrl)
+        if self._load_split is not None:
+            self._load_split(k, ref, desired, plan_zmp[k], est.sole, est.normal_force, ctrl)
 
         heights = self._heights  # the log row, in LOG_KEYS order:
         heights[0] = soles[0, 2] - ref.foot_left[k, 2]

@@ -84,6 +84,16 @@ class StabilizerParams:
         feedforward: add the plan's inverse-dynamics joint torques to the servo targets
             as offsets ``τ / kp`` (:mod:`ezr.control.feedforward`); on by default (off in
             the G1's registry entry, which falls with it).
+        pelvis_gain_per_s: pelvis inclination control for soft servos
+            (:mod:`ezr.control.soft_servos`): the pelvis's measured roll and pitch are
+            integrated at this rate into the support legs' hip roll and pitch targets
+            [1/s]; 0 (the default) turns it off.
+        max_pelvis_offset_rad: the largest hip offset of pelvis inclination control [rad].
+        load_split_gain: double support's load split by joint torques for soft servos
+            (:mod:`ezr.control.soft_servos`): the share of the difference between the
+            corrected ZMP's split of the weight between the feet and the plan's that the
+            servos are given as torque offsets; 0 (the default) turns it off.
+        load_feedback_gain: the same on the measured error of the left foot's load.
         heading_max_rad: heading keeping (:mod:`ezr.control.heading`): the swing foot is
             turned back by the pelvis's heading error at lift-off, at most this much [rad];
             0 (the default) turns heading keeping off: the IK takes the plan's
@@ -117,6 +127,10 @@ class StabilizerParams:
     step_freeze_s: float = 0.1
     step_filter_s: float = 0.005
     feedforward: bool = True
+    pelvis_gain_per_s: float = 0.0
+    max_pelvis_offset_rad: float = 0.2
+    load_split_gain: float = 0.0
+    load_feedback_gain: float = 0.0
     heading_max_rad: float = 0.0
 
     #: Valid range ``[low, high]`` of each field, checked in field order.
@@ -145,6 +159,10 @@ class StabilizerParams:
         "step_ankle_share": (0.0, 1.0),
         "step_freeze_s": (0.0, 1.0),
         "step_filter_s": (1e-3, 1.0),
+        "pelvis_gain_per_s": (0.0, 200.0),
+        "max_pelvis_offset_rad": (0.0, 0.5),
+        "load_split_gain": (0.0, 3.0),
+        "load_feedback_gain": (0.0, 3.0),
         "heading_max_rad": (0.0, 1.0),
     }
     _CHOICES: ClassVar[dict[str, tuple[Any, ...]]] = {"type": STABILIZERS}

@@ -256,7 +256,9 @@ ROBOTS["g1_vendor"] = dataclasses.replace(
     builder="ezr.robots.urdf:build_g1_vendor",
     stabilizer=(("swing_level_gain_per_s", 0.0), ("step_max_m", 0.12),
                 ("max_height_offset_m", 0.01), ("ankle_damping_nms_per_rad", 2.0),
-                ("max_ankle_offset_rad", 0.4)),
+                ("max_ankle_offset_rad", 0.4), ("zmp_margin_m", 0.008),
+                ("pelvis_gain_per_s", 15.0), ("load_split_gain", 1.0),
+                ("load_feedback_gain", 0.5)),
 )  # fmt: skip
 
 

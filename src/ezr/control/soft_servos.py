@@ -1,0 +1,192 @@
+"""Corrections for soft joint servos: the pelvis held upright, the weight shared by torque.
+
+With stiff position servos the joints are where the targets put them, and so are the
+pelvis and the load split between the feet. At a real robot's PD gains (the G1's: 100
+N·m/rad at the hips, 40 at the ankles) neither holds:
+
+1. **Pelvis inclination** (:class:`PelvisInclination`). A small error in the hips' load
+   tilts the pelvis (on the G1 2-3° within four steps), and the swing foot, placed from
+   an upright pelvis, lands off (19 mm short and 17 mm out). The pelvis's roll and pitch
+   as the IMU measures them, in its heading's frame, are integrated into the support
+   legs' hip roll and pitch targets, ``δ̇ = k θ`` (``pelvis_gain_per_s``), at most
+   ``max_pelvis_offset_rad``.
+2. **Load split** (:class:`LoadSplit`). In double support a stiff robot's legs move the
+   ZMP between the feet through their lengths (foot force difference control); soft legs
+   are springs and the weight goes over as their torques say. The planned feed-forward
+   torques share the weight as the plan's ZMP does; the corrected ZMP asks for another
+   share ``s_d`` (where it lies between the feet). The vertical force ``Δf`` moved from
+   the right foot to the left, ``Δf = g_t (s_d - s_plan) F + g_f (s_d F - f_left)``
+   (``load_split_gain``, ``load_feedback_gain``; ``F`` the measured total), becomes
+   joint torques ``Δτ = -(J_L,z - J_R,z)ᵀ Δf`` (the soles' vertical Jacobian rows at the
+   planned posture) and servo offsets ``Δτ / kp``.
+
+Both are off (gain 0) unless a robot's entry turns them on.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ezr.control.records import Reference
+from ezr.errors import ConfigError
+
+if TYPE_CHECKING:
+    import mujoco
+
+__all__ = ["LoadSplit", "PelvisInclination", "roll_pitch"]
+
+_FloatArray = NDArray[np.float64]
+
+
+def roll_pitch(w: float, x: float, y: float, z: float) -> tuple[float, float]:
+    """The roll and pitch of a unit quaternion (w, x, y, z) in its heading's frame [rad].
+
+    The Z-Y-X Euler angles' last two: the tilt about the body's own heading.
+    """
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
+    return roll, pitch
+
+
+def _axis_sign(model: mujoco.MjModel, joint: str, axis: int) -> float:
+    """+1 or -1: the joint turns about + or - its body's ``axis`` (0: x, 1: y).
+
+    Raises:
+        ConfigError: the joint's axis is not along that axis of its body.
+    """
+    direction = model.jnt_axis[model.joint(joint).id]
+    if abs(direction[axis]) < 0.9:
+        raise ConfigError(
+            f"pelvis inclination control needs joint {joint!r} about its body's "
+            f"{'xy'[axis]} axis; its axis is {np.round(direction, 3).tolist()}"
+        )
+    return float(np.sign(direction[axis]))
+
+
+class PelvisInclination:
+    """The pelvis held upright through the support legs' hips (module docstring, 1).
+
+    Args:
+        model: the controller's model of the robot.
+        ref: the plan at the control ticks.
+        leg_joints: each leg's joints by side, from the hip down: yaw, roll, pitch, ….
+        gain_per_s: ``k`` [1/s].
+        max_offset_rad: the largest hip offset [rad].
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        ref: Reference,
+        leg_joints: dict[str, tuple[str, ...]],
+        gain_per_s: float,
+        max_offset_rad: float,
+    ) -> None:
+        names = list(ref.joint_names)
+        self.columns = np.array(
+            [[names.index(leg_joints[s][1]), names.index(leg_joints[s][2])]
+             for s in ("left", "right")], dtype=np.int64)  # fmt: skip
+        self.signs = np.array(
+            [[_axis_sign(model, leg_joints[s][1], 0), _axis_sign(model, leg_joints[s][2], 1)]
+             for s in ("left", "right")])  # fmt: skip
+        self.rate = gain_per_s * float(ref.t[1] - ref.t[0])
+        self.limit = max_offset_rad
+        self.offset = np.zeros(2)  # roll, pitch [rad]
+
+    def __call__(self, support: int, imu_quat: _FloatArray, ctrl: _FloatArray) -> None:
+        """Integrate the pelvis's tilt and add the offsets to the support legs' hips."""
+        roll, pitch = roll_pitch(*map(float, imu_quat))
+        limit = self.limit
+        self.offset[0] = min(max(self.offset[0] + self.rate * roll, -limit), limit)
+        self.offset[1] = min(max(self.offset[1] + self.rate * pitch, -limit), limit)
+        for i, code in ((0, 1), (1, 2)):
+            if support == 0 or support == code:
+                ctrl[self.columns[i]] += self.signs[i] * self.offset
+
+
+def _share(p: _FloatArray, left: _FloatArray, right: _FloatArray) -> float:
+    """Where ``p`` lies from the right foot (0) to the left (1), clipped."""
+    axis = left - right
+    share = float(np.dot(p - right, axis) / max(float(np.dot(axis, axis)), 1e-12))
+    return min(max(share, 0.0), 1.0)
+
+
+class LoadSplit:
+    """The double support's load split by joint torques (module docstring, 2).
+
+    Args:
+        model: the controller's model of the robot (a free-floating pelvis).
+        ref: the plan at the control ticks, with the pelvis pose and the servo gains.
+        sole_sites: the sole site of each foot, by side.
+        gain: ``g_t``, the share of the planned-to-corrected split realized.
+        feedback_gain: ``g_f``, on the left foot's measured load error.
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        ref: Reference,
+        sole_sites: dict[str, str],
+        gain: float,
+        feedback_gain: float,
+    ) -> None:
+        self.model = model
+        self.sole_sites = sole_sites
+        self.gain = gain
+        self.feedback_gain = feedback_gain
+        kp = np.asarray(ref.servo_kp, dtype=float)
+        self.inv_kp = np.where(kp > 0.0, 1.0 / np.where(kp > 0.0, kp, 1.0), 0.0)
+        self.rows = np.zeros((ref.t.shape[0], len(ref.joint_names)))
+        self.refresh(ref, slice(0, ref.t.shape[0]))
+
+    def refresh(self, ref: Reference, ticks: slice) -> None:
+        """The vertical Jacobian rows ``(J_L,z - J_R,z)`` at the planned double supports."""
+        import mujoco
+
+        m = self.model
+        ids = [m.joint(name).id for name in ref.joint_names]
+        qadr, vadr = m.jnt_qposadr[ids], m.jnt_dofadr[ids]
+        sites = [m.site(self.sole_sites[side]).id for side in ("left", "right")]
+        data = mujoco.MjData(m)
+        jac = np.zeros((2, 3, m.nv))
+        for k in range(*ticks.indices(ref.t.shape[0])):
+            if ref.support[k] != 0:
+                self.rows[k] = 0.0
+                continue
+            data.qpos[:] = m.qpos0
+            data.qpos[0:3] = ref.base_pos[k]
+            data.qpos[3:7] = ref.base_quat[k]
+            data.qpos[qadr] = ref.q[k]
+            mujoco.mj_kinematics(m, data)
+            mujoco.mj_comPos(m, data)
+            for f, site in enumerate(sites):
+                mujoco.mj_jacSite(m, data, jac[f], None, site)
+            self.rows[k] = (jac[0, 2] - jac[1, 2])[vadr]
+
+    def __call__(
+        self,
+        k: int,
+        ref: Reference,
+        desired: _FloatArray,
+        plan_zmp: _FloatArray,
+        soles: _FloatArray,
+        normal_force: _FloatArray,
+        ctrl: _FloatArray,
+    ) -> None:
+        """Add tick ``k``'s offsets (a planned double support only) to ``ctrl``.
+
+        ``desired``: the corrected ZMP; ``plan_zmp``: the (shifted) plan's at ``k``;
+        ``soles``: (2, 3) the estimated sole centers; ``normal_force``: (2,) measured.
+        """
+        if ref.support[k] != 0:
+            return
+        total = float(normal_force[0] + normal_force[1])
+        wanted = _share(desired, soles[0, :2], soles[1, :2])
+        planned = _share(plan_zmp, ref.foot_left[k, :2], ref.foot_right[k, :2])
+        moved = self.gain * (wanted - planned) * total
+        moved += self.feedback_gain * (wanted * total - float(normal_force[0]))
+        ctrl -= moved * self.rows[k] * self.inv_kp
