@@ -398,7 +398,7 @@ def test_hardware_forward_push_survived_once_the_landed_foot_is_let_down_slowly(
     # hops and falls; at most 0.1 m/s (landing_speed_mps), it walks on.
     from ezr.sim.perturb import Perturbation
 
-    push = Perturbation(push_force_n=180.0, push_direction_deg=0.0).push(walk6)
+    push = Perturbation(push_force_n=220.0, push_direction_deg=0.0).push(walk6)
     runs = {speed: simulate(walk6, push=push, profile="hardware", stabilizer=DcmStabilizer(
                 StabilizerParams(type="dcm", landing_speed_mps=speed)))
             for speed in (0.1, 100.0)}  # fmt: skip
@@ -415,7 +415,7 @@ def test_hardware_forward_push_survived_once_the_landed_foot_is_let_down_slowly(
     assert 0.0 < hops["airborne_s"] < 0.05
     assert 2.0 < hops["normal_force_peak_ratio"] < 3.5
     # 240 N forward, twice what open loop survives (120 N), is survived too.
-    harder = Perturbation(push_force_n=180.0, push_direction_deg=0.0).push(walk6)
+    harder = Perturbation(push_force_n=240.0, push_direction_deg=0.0).push(walk6)
     gains = StabilizerParams(type="dcm")
     stab = DcmStabilizer(gains)
     assert not simulate(walk6, push=harder, profile="hardware", stabilizer=stab).fell
@@ -674,11 +674,15 @@ def _pushed_step(
     support: np.ndarray,  # type: ignore[type-arg]
     ds_cap: float,
     shifted: bool = True,
+    follow: float = 0.0,
+    landed_left: tuple[float, float] | None = None,
 ) -> tuple[np.ndarray, list]:  # type: ignore[type-arg]
     """The step adjustment on a synthetic walk: the DCM 30 mm to the left of the
     (shifted, or with ``shifted`` false the unshifted) plan from mid single support on
     the right foot (ticks 400-600) to touch-down, on it elsewhere. Returns the feet's
-    offsets per tick and the shifted plan (DCM, ZMP, CoM, left and right feet)."""
+    offsets per tick and the shifted plan (DCM, ZMP, CoM, left and right feet).
+    ``landed_left``: where the left sole is estimated from touch-down on (x, y) [m],
+    with ``follow`` the share of its landing error the plan follows."""
     from ezr.control.dcm import phase_timing
     from ezr.control.step_kernel import T_FOOT, T_SIZE, T_SUPPORT, step_adjust
 
@@ -689,7 +693,8 @@ def _pushed_step(
     left = np.tile([0.0, 0.08, 0.0], (n, 1))
     right = np.tile([0.0, -0.08, 0.0], (n, 1))
     soles = np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]])
-    gains = StepGains(omega, dt, 0.08, 0.02, 0.02, 0.5, 0.1, 0.005, float(ds_cap)).group()
+    gains = StepGains(omega, dt, 0.08, 0.02, 0.02, 0.5, 0.1, 0.005, float(ds_cap),
+                      follow).group()  # fmt: skip
     state = np.zeros(T_SIZE)
     state[T_SUPPORT] = -1.0
     plan = PlanArrays(zeros2, zeros2, zeros3, left, right).table()
@@ -698,6 +703,8 @@ def _pushed_step(
     for k in range(n):
         dcm = table["dcm"][k - 1].copy() if k and shifted else np.zeros(2)
         dcm[1] += 0.03 if 400 <= k < 600 else 0.0
+        if landed_left is not None and k >= 600:
+            soles[0, :2] = landed_left
         step_adjust(k, int(support[k]), dcm, soles, plan, timing, np.array([0.095, 0.045]),
                     gains, state, table)  # fmt: skip
         feet[k] = state[T_FOOT : T_FOOT + 4].reshape(2, 2)
@@ -725,6 +732,24 @@ def test_step_adjustment_moves_the_foot_smoothly_and_keeps_the_plan_consistent()
                                (omega * (xi - p))[frozen][1:-1], atol=2e-3)  # fmt: skip
     np.testing.assert_allclose(np.gradient(c, dt)[frozen], (omega * (xi - c))[frozen], atol=2e-3)
     assert p[1100] == pytest.approx(landed)  # the ZMP plan moved with the foot
+
+
+def test_a_landed_foot_s_error_shifts_the_plan_by_the_share_it_follows() -> None:
+    # The pushed step lands 1 cm ahead of and 5 mm inside its adjusted spot (as a soft
+    # swing leg lands). Following it (1), the plan is shifted as if the step had been
+    # adjusted there: the landed foot's offset is its landing error, and the ZMP goes
+    # over to where it is. Following half, half of it; not following, the plan stays.
+    support = np.array([0] * 200 + [2] * 400 + [0] * 200 + [1] * 400 + [0] * 300)
+    adjusted = _pushed_step(support, 0.2)[0][600, 0]
+    landed = (0.01, 0.08 + adjusted[1] - 0.005)
+    error = np.array([0.01, adjusted[1] - 0.005])
+    for follow in (0.0, 0.5, 1.0):
+        feet, out = _pushed_step(support, 0.2, follow=follow, landed_left=landed)
+        expected = adjusted + follow * (error - adjusted)
+        np.testing.assert_allclose(feet[600, 0], expected, atol=1e-12)
+        np.testing.assert_allclose(out[1][800], expected, atol=1e-12)  # the ZMP is on it
+    unfollowed = _pushed_step(support, 0.2, follow=0.0, landed_left=landed)[0]
+    np.testing.assert_array_equal(unfollowed, _pushed_step(support, 0.2)[0])
 
 
 def test_the_last_step_counts_its_share_over_a_walking_double_support() -> None:

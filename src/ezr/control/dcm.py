@@ -55,9 +55,7 @@ Every 1 ms control tick, from a :class:`~ezr.control.records.SensorRecord` only:
    push rolls the support foot onto an edge the robot turns with it, and the swing foot
    would come down on its own edge.
 
-8. **Soft servos** (:mod:`ezr.control.soft_servos`, off unless a robot's entry turns
-   them on): the pelvis held upright through the support legs' hips, and the double
-   support's load split realized by joint torques.
+8. **Soft servos** (:mod:`ezr.control.soft_servos`, off unless a robot turns them on).
 
 The controller holds its own (nominal) model of the robot; it never reads the
 simulator's state. Its internal signals are logged for the figures
@@ -84,7 +82,7 @@ from ezr.control.phases import CLEARANCE_FULL_DS_S, landing_clearance, phase_tim
 from ezr.control.plan_arrays import PlanArrays
 from ezr.control.reach import solve_within_reach
 from ezr.control.records import Reference, SensorRecord
-from ezr.control.soft_servos import LoadSplit, PelvisInclination
+from ezr.control.soft_servos import soft_servo_corrections
 from ezr.control.step_kernel import T_FOOT, T_SIZE, T_SUPPORT, StepGains
 from ezr.control.tick_kernel import adjust_and_feedback, damp_feet
 from ezr.params.loop import StabilizerParams
@@ -130,14 +128,6 @@ for _key, _shape in LOG_KEYS.items():
     _start = max((b for _, b in _LOG_COLUMNS.values()), default=0)
     _LOG_COLUMNS[_key] = (_start, _start + int(np.prod(_shape, dtype=int)))
 _LOG_WIDTH = max(b for _, b in _LOG_COLUMNS.values())
-
-
-def _rows(ref: Reference, rows: slice) -> Reference:
-    """The reference at some ticks only (every per-tick array sliced)."""
-    per_tick = {f.name: getattr(ref, f.name)[rows] for f in dataclasses.fields(ref)
-                if isinstance(getattr(ref, f.name), np.ndarray)
-                and getattr(ref, f.name).shape[:1] == ref.t.shape}  # fmt: skip
-    return dataclasses.replace(ref, **per_tick)
 
 
 class DcmStabilizer:
@@ -204,14 +194,8 @@ class DcmStabilizer:
 
             dynamics = inverse_dynamics(self.model, ref, self.robot.sole_sites)
             self._feedforward = servo_offsets(dynamics, ref)
-        p = self.params
-        self._pelvis = (PelvisInclination(self.model, ref, self.robot.leg_joints,
-                                          p.pelvis_gain_per_s, p.max_pelvis_offset_rad)
-                        if p.pelvis_gain_per_s > 0.0 else None)  # fmt: skip
-        self._load_split = (LoadSplit(self.model, ref, self.robot.sole_sites,
-                                      p.load_split_gain, p.load_feedback_gain)
-                            if p.load_split_gain > 0.0 or p.load_feedback_gain > 0.0
-                            else None)  # fmt: skip
+        self._pelvis, self._load_split = soft_servo_corrections(self.model, ref, self.robot,
+                                                                self.params)  # fmt: skip
         self.q_last = np.asarray(ref.q[0], dtype=float).copy()
         self.base_last: _FloatArray | None = None
         # One row per tick, the LOG_KEYS signals flattened side by side: a tick's logging
@@ -281,6 +265,7 @@ class DcmStabilizer:
         self._step_gains = StepGains(*map(float, (
             self.omega, self.dt, p.step_max_m, p.step_inward_limit_m,
             p.step_deadband_m, p.step_ankle_share, p.step_freeze_s, p.step_filter_s, ds_cap,
+            p.landing_follow,
         ))).group()  # fmt: skip
         self.step_state = np.zeros(T_SIZE)  # step_kernel.T_*
         self.step_state[T_SUPPORT] = -1.0
@@ -324,7 +309,7 @@ class DcmStabilizer:
         if self._feedforward is not None and last - first > 2:
             from ezr.control.feedforward import inverse_dynamics, servo_offsets
 
-            part = _rows(ref, slice(first, last))
+            part = ref.rows(slice(first, last))
             dynamics = inverse_dynamics(self.model, part, self.robot.sole_sites)
             self._feedforward[k0:stop] = servo_offsets(dynamics, part)[k0 - first : stop - first]
         if self._load_split is not None:

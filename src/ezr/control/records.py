@@ -8,6 +8,7 @@ checks both).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -83,3 +84,10 @@ class Reference:
     servo_kp: _FloatArray
     servo_kv: _FloatArray
     yaw: _FloatArray | None = None
+
+    def rows(self, ticks: slice) -> Reference:
+        """The reference at some ticks only (every per-tick array sliced)."""
+        per_tick = {f.name: getattr(self, f.name)[ticks] for f in dataclasses.fields(self)
+                    if isinstance(getattr(self, f.name), np.ndarray)
+                    and getattr(self, f.name).shape[:1] == self.t.shape}  # fmt: skip
+        return dataclasses.replace(self, **per_tick)

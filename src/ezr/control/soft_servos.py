@@ -37,7 +37,10 @@ from ezr.errors import ConfigError
 if TYPE_CHECKING:
     import mujoco
 
-__all__ = ["LoadSplit", "PelvisInclination", "roll_pitch"]
+    from ezr.params.loop import StabilizerParams
+    from ezr.robots.registry import Robot
+
+__all__ = ["LoadSplit", "PelvisInclination", "roll_pitch", "soft_servo_corrections"]
 
 _FloatArray = NDArray[np.float64]
 
@@ -190,3 +193,18 @@ class LoadSplit:
         moved = self.gain * (wanted - planned) * total
         moved += self.feedback_gain * (wanted * total - float(normal_force[0]))
         ctrl -= moved * self.rows[k] * self.inv_kp
+
+
+def soft_servo_corrections(
+    model: mujoco.MjModel, ref: Reference, robot: Robot, params: StabilizerParams
+) -> tuple[PelvisInclination | None, LoadSplit | None]:
+    """The corrections ``params`` turns on for ``robot`` (None for one that is off)."""
+    pelvis = None
+    if params.pelvis_gain_per_s > 0.0:
+        pelvis = PelvisInclination(model, ref, robot.leg_joints, params.pelvis_gain_per_s,
+                                   params.max_pelvis_offset_rad)  # fmt: skip
+    split = None
+    if params.load_split_gain > 0.0 or params.load_feedback_gain > 0.0:
+        split = LoadSplit(model, ref, robot.sole_sites, params.load_split_gain,
+                          params.load_feedback_gain)  # fmt: skip
+    return pelvis, split

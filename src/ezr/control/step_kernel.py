@@ -49,6 +49,9 @@ class StepGains(NamedTuple):
         freeze_s: the time before touch-down after which the landing spot is fixed [s].
         filter_s: the adjustment's filter time constant [s].
         ds_cap_s: the longest double support the step's share ``β`` is counted over [s].
+        landing_follow: the share of a landed foot's position error (its estimated sole
+            center at touch-down against the plan's, adjustments included) the plan is
+            shifted by, as if the step had been adjusted there (0 to 1).
     """
 
     omega: float
@@ -60,6 +63,7 @@ class StepGains(NamedTuple):
     freeze_s: float
     filter_s: float
     ds_cap_s: float
+    landing_follow: float = 0.0
 
     def group(self) -> NDArray[np.void]:
         """The gains as the kernels take them: a one-element record array."""
@@ -86,11 +90,19 @@ def dcm_share(omega: float, length: float, elapsed: float) -> float:  # pragma: 
 
 
 @numba.njit(cache=True)
-def _begin_phase(support: int, state: _FloatArray) -> None:  # pragma: no cover - compiled
+def _begin_phase(
+    k: int,
+    support: int,
+    sole_est: _FloatArray,
+    plan: PlanArrays,
+    follow: float,
+    state: _FloatArray,
+) -> None:  # pragma: no cover - compiled
     """A phase begins: set up the step adjustment's state for it.
 
     A single support starts from the stance foot's offset; after a step, the double
-    support puts the swing foot's offset where it went.
+    support puts the swing foot's offset where it went: the adjustment's target moved
+    ``follow`` of the way to where the foot is estimated to have landed.
     """
     if support != 0:  # single support: the plan so far is the stance foot's offset
         stance = 0 if support == 1 else 1
@@ -102,7 +114,10 @@ def _begin_phase(support: int, state: _FloatArray) -> None:  # pragma: no cover 
             state[T_NEED + a] = 0.0
     elif state[T_SUPPORT] > 0.0:  # double support after a step: the foot is down
         swing = 1 if int(state[T_SUPPORT]) == 1 else 0
+        planned = plan.foot_left if swing == 0 else plan.foot_right
         for a in range(2):
+            landed = sole_est[swing, a] - planned[k, a]
+            state[T_TO + a] += follow * (landed - state[T_TO + a])
             state[T_FOOT + 2 * swing + a] = state[T_TO + a]
     state[T_SUPPORT] = support
 
@@ -225,7 +240,7 @@ def step_adjust(
     gains = gains_group[0]
     elapsed, length = timing[k, P_ELAPSED], timing[k, P_LENGTH]
     if support != int(state[T_SUPPORT]):  # a phase begins
-        _begin_phase(support, state)
+        _begin_phase(k, support, sole_est, plan, gains.landing_follow, state)
     if support != 0:
         stance = 0 if support == 1 else 1
         swing = 1 - stance

@@ -79,6 +79,10 @@ class StabilizerParams:
         step_ankle_share: the share of the sole (from the planned ZMP to the edge less
             ``zmp_margin_m``) counted on for the ankles before stepping.
         step_freeze_s: the landing spot is fixed this long before touch-down [s].
+        landing_follow: the share of a landed foot's position error (its estimated sole
+            center at touch-down against the plan's, adjustments included) that the plan
+            is shifted by, as a footstep adjustment there would have shifted it; 0 (the
+            default): the plan stays where it was planned.
         step_filter_s: time constant of the low-pass filter on the adjustment (the DCM
             estimate's noise, multiplied by up to ``e^{ω t}``, would shake the foot) [s].
         feedforward: add the plan's inverse-dynamics joint torques to the servo targets
@@ -126,6 +130,7 @@ class StabilizerParams:
     step_ankle_share: float = 0.5
     step_freeze_s: float = 0.1
     step_filter_s: float = 0.005
+    landing_follow: float = 0.0
     feedforward: bool = True
     pelvis_gain_per_s: float = 0.0
     max_pelvis_offset_rad: float = 0.2
@@ -159,6 +164,7 @@ class StabilizerParams:
         "step_ankle_share": (0.0, 1.0),
         "step_freeze_s": (0.0, 1.0),
         "step_filter_s": (1e-3, 1.0),
+        "landing_follow": (0.0, 1.0),
         "pelvis_gain_per_s": (0.0, 200.0),
         "max_pelvis_offset_rad": (0.0, 0.5),
         "load_split_gain": (0.0, 3.0),

@@ -238,15 +238,20 @@ ROBOTS: dict[str, Robot] = {
     ),
 }
 
-# The G1 at its vendor's drive figures: the same robot, another model and its own gains.
-# Feed-forward on: at the real gains the servos sag without it (knee 7.7°, ankle pitch
-# 7.2° RMS behind the plan) and the robot falls at 1.2 s. Foot damping from the ankle
-# servo's gain: through a servo of stiffness kp an ankle offset reaches the floor's
-# torque at the rate kp / D, so D = 40 N·m/rad × 0.05 s = 2 N·m·s/rad (the default 150
-# is a 3.8 s time constant); the CoP at the sole's toe under the G1's weight takes
-# 324 N × 0.085 m / 40 N·m/rad = 0.69 rad, so the offset may reach 0.4 rad (the default
-# 0.1 rad is 1.2 cm of CoP). With both the 6-step walk falls at 4.2 s instead of 3.2 s:
-# the stabilizer does not hold it yet (benchmarks/g1_targets.py).
+# The G1 at its vendor's drive figures: the same robot, another model and its own gains,
+# each derived from the soft servos (its README, "Why it falls", has the measurements):
+# - feed-forward on: without it the servos sag (knee 7.7°, ankle pitch 7.2° RMS behind
+#   the plan) and the robot falls at 1.2 s;
+# - foot damping from the ankle servo: an offset reaches the floor's torque at the rate
+#   kp / D, so D = 40 N·m/rad × 0.05 s = 2 N·m·s/rad (the default 150 is a 3.8 s time
+#   constant), and the CoP at the toe under its weight takes 324 N × 0.085 m / 40 N·m/rad
+#   = 0.69 rad, so the offset may reach 0.4 rad (the default 0.1 rad is 1.2 cm of CoP);
+# - a ZMP margin of 8 mm on its 6 cm sole (the default 15 mm leaves ±15 mm, and the
+#   plan's ZMP sits 10 mm inside the sole's center);
+# - pelvis inclination control (15 /s), the double support's load split by torque (1,
+#   feedback 0.5), the plan following where a foot lands (1) and swing-foot levelling at
+#   the default 15 /s: the soft legs tilt the pelvis 2-3° and land 1-2 cm off.
+# The 20-step walk falls at 10.1 s all the same (benchmarks/g1_targets.py).
 ROBOTS["g1_vendor"] = dataclasses.replace(
     ROBOTS["g1"],
     name="g1_vendor",
@@ -254,11 +259,11 @@ ROBOTS["g1_vendor"] = dataclasses.replace(
     model_dir="robots/models/g1_vendor",
     source="src/ezr/robots/models/g1_vendor/README.md",
     builder="ezr.robots.urdf:build_g1_vendor",
-    stabilizer=(("swing_level_gain_per_s", 0.0), ("step_max_m", 0.12),
-                ("max_height_offset_m", 0.01), ("ankle_damping_nms_per_rad", 2.0),
-                ("max_ankle_offset_rad", 0.4), ("zmp_margin_m", 0.008),
-                ("pelvis_gain_per_s", 15.0), ("load_split_gain", 1.0),
-                ("load_feedback_gain", 0.5)),
+    stabilizer=(("step_max_m", 0.12), ("max_height_offset_m", 0.01),
+                ("ankle_damping_nms_per_rad", 2.0), ("max_ankle_offset_rad", 0.4),
+                ("zmp_margin_m", 0.008), ("pelvis_gain_per_s", 15.0),
+                ("load_split_gain", 1.0), ("load_feedback_gain", 0.5),
+                ("landing_follow", 1.0)),
 )  # fmt: skip
 
 
