@@ -312,21 +312,9 @@ class CoMIK:
     ) -> tuple[_FloatArray, _FloatArray]:
         """One sample solved from a guess, for online use (no argument checks).
 
-        Args:
-            com: (3,) CoM target, world [m].
-            foot_left: (3,) left sole center [m].
-            foot_right: (3,) right sole center [m].
-            q_guess: (13,) joint angles to start from [rad].
-            base_guess: unused (the pelvis follows from the right sole).
-            yaw: (3,) pelvis, left sole and right sole yaw, world [rad] (float64); all
-                facing +x when omitted.
-
-        Returns:
-            The joint angles (13,) [rad] and the pelvis position (3,) [m]; the pelvis
-            orientation is the yaw ``yaw[0]``.
-
-        Raises:
-            KinematicsError: the target is unreachable or singular.
+        As :meth:`ezr.robots.ik_protocol.InverseKinematics.solve_sample`, with ``q_guess``
+        the (13,) joints; ``base_guess`` is unused (the pelvis follows from the right
+        sole) and the pelvis orientation is the yaw ``yaw[0]``.
         """
         q, base, status, err = _solve_sample(
             com, foot_left, foot_right, q_guess, self._no_yaw if yaw is None else yaw,
