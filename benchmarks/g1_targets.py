@@ -7,7 +7,9 @@ Rows (``--rows`` picks some): ``ideal`` (``multibody`` + ``dcm``, ideal profile)
 defaults),
 ``hardware`` (the same on the hardware profile, one row per seed), ``open`` (open loop,
 ideal profile, ``multibody``, ``euler`` and ``zero``) and ``others`` (MARI-3 and Talos,
-10 steps ``multibody`` + ``dcm``, ideal profile, to show that they are unchanged).
+10 steps ``multibody`` + ``dcm``, ideal profile, to show that they are unchanged) and
+``talos`` (Talos's own: 20 steps ``multibody`` + ``dcm``, ideal and hardware, one row per
+seed, against the same targets).
 Targets (ideal ``dcm``): no fall, ZMP inside ≥ 99.5 %, on edge ≤ 1 %, foot tilt ≤ 1°,
 no flight phase, floor force peak ≤ 2× weight, swing foot on the floor ≤ 1 %, CoM RMS
 ≤ 10 mm; hardware: no fall on 5 seeds, inside ≥ 98 %, edge ≤ 3 %; open loop
@@ -35,7 +37,7 @@ KEYS = (
     ("com_rms_error_m", "CoM RMS mm", 1000.0, ".1f"),
     ("estimator_com_rms_m", "est. CoM mm", 1000.0, ".1f"),
 )
-ROWS = ("ideal", "feedforward", "hardware", "open", "others")
+ROWS = ("ideal", "feedforward", "hardware", "open", "others", "talos")
 
 
 def _row(label: str, metrics: dict[str, Any]) -> str:
@@ -99,6 +101,14 @@ def main() -> None:
                 gait={"steps": 10}, planner={"iamr_mode": "multibody"}, stabilizer={"type": "dcm"}
             )
             _walk(config, f"{name}, 10 steps, ideal, multibody + dcm")
+    if "talos" in args.rows:
+        talos = robots.config("talos").replace(
+            gait={"steps": n}, planner={"iamr_mode": "multibody"}, stabilizer={"type": "dcm"}
+        )
+        _walk(talos, f"talos, {n} steps, ideal, multibody + dcm")
+        for seed in range(args.seeds):
+            config = talos.replace(simulation={"profile": "hardware", "seed": seed})
+            _walk(config, f"talos, {n} steps, hardware seed {seed}, multibody + dcm")
 
 
 if __name__ == "__main__":

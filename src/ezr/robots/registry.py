@@ -62,6 +62,8 @@ class Robot:
         stabilizer: ``[stabilizer]`` gains of its own, where the defaults (MARI-3's) do
             not suit it, as ``(name, value)`` pairs; each measured (docs: robots, and
             the stabilizer).
+        gait: ``[gait]`` values of its own over the scaled default gait
+            (:func:`ezr.params.scaled_gait`), as ``(name, value)`` pairs; each measured.
     """
 
     name: str
@@ -78,6 +80,7 @@ class Robot:
     builder: str | None = None
     extra: str | None = None
     stabilizer: tuple[tuple[str, Any], ...] = ()
+    gait: tuple[tuple[str, Any], ...] = ()
 
     def figures(self) -> dict[str, Any]:
         """The planner's figures at standing, as stored in ``figures.json``.
@@ -102,16 +105,15 @@ class Robot:
         """The built-in defaults for this robot: a :class:`~ezr.params.Config`.
 
         Its figures, the default gait and step limits scaled to it
-        (:func:`ezr.params.scaled_gait`, :func:`ezr.params.scaled_limits`) and its own
-        stabilizer gains, if any (:attr:`stabilizer`); ``mari3`` gets the built-in
-        defaults unchanged.
+        (:func:`ezr.params.scaled_gait`, :func:`ezr.params.scaled_limits`) with its own
+        gait values and stabilizer gains, if any (:attr:`gait`, :attr:`stabilizer`);
+        ``mari3`` gets the built-in defaults unchanged.
         """
         robot = self.params()
         stabilizer = dataclasses.replace(StabilizerParams(), **dict(self.stabilizer))
+        gait = dataclasses.replace(scaled_gait(robot), **dict(self.gait))
         footsteps = FootstepsParams().with_limits(scaled_limits(robot))
-        return Config(
-            robot=robot, gait=scaled_gait(robot), stabilizer=stabilizer, footsteps=footsteps
-        )
+        return Config(robot=robot, gait=gait, stabilizer=stabilizer, footsteps=footsteps)
 
 
 @functools.cache
@@ -235,6 +237,12 @@ ROBOTS: dict[str, Robot] = {
         # Foot damping for 90 kg (with feed-forward torques): 75 N·m·s/rad tilts 1.3°,
         # 150 0.9°, 300-1200 0.7° (examples/robots.toml, study foot_damping).
         stabilizer=(("ankle_damping_nms_per_rad", 1200.0),),
+        # The swing foot's rise over 0.16 s of its 0.47 s single support, not the 0.12 s
+        # that Froude scaling gives: the 20-step `dcm` walk (ideal) rides an edge 0.0 %
+        # of the time instead of 3.5 %, its CoM 8.3 mm RMS from the plan instead of 11.5;
+        # on the hardware profile, seeds 0-4, edge 0-1.5 % against 0-1.1 %, no fall
+        # either way (benchmarks/g1_targets.py --rows others).
+        gait=(("swing_rise_s", 0.16),),
     ),
 }
 
