@@ -9,7 +9,7 @@ defaults),
 ideal profile, ``multibody``, ``euler`` and ``zero``) and ``others`` (MARI-3 and Talos,
 10 steps ``multibody`` + ``dcm``, ideal profile, to show that they are unchanged) and
 ``talos`` (Talos's own: 20 steps ``multibody`` + ``dcm``, ideal and hardware, one row per
-seed, against the same targets).
+seed, and open loop in the three modes, against the same targets).
 Targets (ideal ``dcm``): no fall, ZMP inside ≥ 99.5 %, on edge ≤ 1 %, foot tilt ≤ 1°,
 no flight phase, floor force peak ≤ 2× weight, swing foot on the floor ≤ 1 %, CoM RMS
 ≤ 10 mm; hardware: no fall on 5 seeds, inside ≥ 98 %, edge ≤ 3 %; open loop
@@ -109,6 +109,9 @@ def main() -> None:
         for seed in range(args.seeds):
             config = talos.replace(simulation={"profile": "hardware", "seed": seed})
             _walk(config, f"talos, {n} steps, hardware seed {seed}, multibody + dcm")
+        for mode in ("multibody", "euler", "zero"):
+            config = talos.replace(planner={"iamr_mode": mode}, stabilizer={"type": "none"})
+            _walk(config, f"talos, {n} steps, ideal, {mode}, open loop")
 
 
 if __name__ == "__main__":
