@@ -187,3 +187,43 @@ def test_robots_own_stabilizer_gains_reach_their_configs() -> None:
     assert robots.config("g1").stabilizer.swing_level_gain_per_s == 0.0
     assert robots.config("mari3").stabilizer.feedforward
     assert robots.config("mari3").stabilizer == Config().stabilizer
+
+
+#: (robot, profile, edge share at most): the stabilized 4-step walk of each robot on each
+#: profile, so that a change to shared control code is seen on all of them. The stiff G1
+#: rides an edge (26 % ideal, 22 % hardware) and the soft one falls on the hardware
+#: profile (at 3.8 s: its IMU noise through the estimate; its model's README): strict,
+#: so that the test says when it walks.
+CLOSED_LOOP = [
+    ("mari3", "ideal", 0.01),
+    ("mari3", "hardware", 0.01),
+    ("talos", "ideal", 0.01),
+    ("talos", "hardware", 0.01),
+    ("g1", "ideal", 0.35),
+    ("g1", "hardware", 0.35),
+    ("g1_vendor", "ideal", 0.01),
+    pytest.param(
+        "g1_vendor",
+        "hardware",
+        0.03,
+        marks=pytest.mark.xfail(strict=True, reason="falls on the hardware profile (its README)"),
+    ),
+]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("name", "profile", "edge"), CLOSED_LOOP)
+def test_four_stabilized_steps_per_robot_and_profile(name: str, profile: str, edge: float) -> None:
+    from ezr import walk
+
+    config = robots.config(name).replace(
+        gait={"steps": 4},
+        planner={"iamr_mode": "multibody"},
+        stabilizer={"type": "dcm"},
+        simulation={"profile": profile},
+    )
+    metrics = walk.run(config).metrics
+    assert not metrics["fell"]
+    assert metrics["zmp_on_edge_ratio"] <= edge
+    if edge <= 0.01:
+        assert metrics["zmp_inside_support_ratio"] >= 0.99
