@@ -272,17 +272,13 @@ def check_joint_limits(pattern: Pattern, model: mujoco.MjModel | None = None) ->
             that set the posture.
     """
     from ezr.errors import KinematicsError
-    from ezr.robots.model import load_model
+    from ezr.robots.model import joint_ranges, load_model
 
     if pattern.q is None or pattern.joint_names is None or pattern.base_pos is None:
         raise ValueError("the pattern has no joint motion: call add_joints first")
     model = load_model(scene=False, robot=pattern.robot) if model is None else model
     config = pattern.config
-    for i, name in enumerate(pattern.joint_names):
-        joint = model.joint(str(name))
-        if not model.jnt_limited[joint.id]:
-            continue
-        low, high = (float(v) for v in model.jnt_range[joint.id])
+    for i, name, low, high in joint_ranges(model, pattern.joint_names):
         q = pattern.q[:, i]
         excess = np.maximum(low - q, q - high)
         k = int(np.argmax(excess))

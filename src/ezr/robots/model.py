@@ -10,6 +10,7 @@ import copy
 import dataclasses
 import functools
 import json
+from collections.abc import Iterable, Iterator
 from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -29,6 +30,7 @@ __all__ = [
     "JOINT_NAMES",
     "centroidal_inertia",
     "figures_path",
+    "joint_ranges",
     "load_model",
     "standing_robot_params",
     "write_figures",
@@ -54,6 +56,17 @@ JOINT_NAMES: tuple[str, ...] = (
 
 #: Pelvis (hip joint) height above the floor in the ``stand`` keyframe [m].
 HIP_HEIGHT_STAND_M = 0.525
+
+
+def joint_ranges(
+    model: mujoco.MjModel, names: Iterable[str]
+) -> Iterator[tuple[int, str, float, float]]:
+    """The limited joints among ``names``: (column, name, low, high) [rad], in order."""
+    for i, name in enumerate(names):
+        joint = model.joint(str(name))
+        if model.jnt_limited[joint.id]:
+            low, high = (float(v) for v in model.jnt_range[joint.id])
+            yield i, str(name), low, high
 
 
 def load_model(scene: bool = True, robot: str = "mari3") -> mujoco.MjModel:

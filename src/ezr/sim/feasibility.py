@@ -130,13 +130,11 @@ class Report:
 
 
 def _ranges(pattern: Pattern, model: mujoco.MjModel) -> list[Finding]:
+    from ezr.robots.model import joint_ranges
+
     out = []
     assert pattern.q is not None and pattern.joint_names is not None
-    for i, name in enumerate(pattern.joint_names):
-        joint = model.joint(str(name))
-        if not model.jnt_limited[joint.id]:
-            continue
-        low, high = (float(v) for v in model.jnt_range[joint.id])
+    for i, name, low, high in joint_ranges(model, pattern.joint_names):
         q = pattern.q[:, i]
         if np.ptp(q) == 0.0:  # held where the standing posture puts it (an arm)
             continue
