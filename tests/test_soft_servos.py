@@ -99,14 +99,14 @@ def test_load_split_moves_weight_only_when_the_corrected_split_differs(g1_vendor
                   / np.sum((soles[0, :2] - soles[1, :2]) ** 2))  # fmt: skip
     force = np.array([share, 1.0 - share]) * 320.0
     ctrl = np.zeros(len(ref.joint_names))
-    split(k, ref, zmp, zmp, soles, force, ctrl)  # the plan's split, carried as planned
+    split(k, ref, zmp, soles, force, ctrl)  # the plan's split, carried as planned
     np.testing.assert_allclose(ctrl, 0.0, atol=1e-12)
     toward_left = zmp + 0.3 * (soles[0, :2] - zmp)
-    split(k, ref, toward_left, zmp, soles, force, ctrl)
+    split(k, ref, toward_left, soles, force, ctrl)
     moved = 1.5 * 0.3 * (1.0 - share) * 320.0  # g_t (s_d - s_p) F + g_f (s_d F - f_L)
     np.testing.assert_allclose(ctrl, -moved * split.rows[k] * split.inv_kp, rtol=1e-9)
     ctrl[:] = 0.0
-    split(int(np.flatnonzero(ref.support == 1)[0]), ref, toward_left, zmp, soles, force, ctrl)
+    split(int(np.flatnonzero(ref.support == 1)[0]), ref, toward_left, soles, force, ctrl)
     assert np.all(ctrl == 0.0)  # single support: nothing
 
 

@@ -374,7 +374,7 @@ class DcmStabilizer:
         if self._pelvis is not None:
             self._pelvis(support, record.imu_quat, ctrl)
         if self._load_split is not None:
-            self._load_split(k, ref, desired, plan_zmp[k], est.sole, est.normal_force, ctrl)
+            self._load_split(k, ref, desired, est.sole, est.normal_force, ctrl)
 
         heights = self._heights  # the log row, in LOG_KEYS order:
         heights[0] = soles[0, 2] - ref.foot_left[k, 2]

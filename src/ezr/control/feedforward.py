@@ -32,7 +32,7 @@ from ezr.errors import ConfigError
 if TYPE_CHECKING:
     import mujoco
 
-__all__ = ["InverseDynamics", "inverse_dynamics", "servo_offsets"]
+__all__ = ["InverseDynamics", "inverse_dynamics", "left_share", "servo_offsets"]
 
 _FloatArray = NDArray[np.float64]
 
@@ -62,7 +62,7 @@ def _quat_rates(quat: _FloatArray, dt: float) -> _FloatArray:
     return 2.0 * (w * dv - dw * v - np.cross(v, dv))
 
 
-def _left_share(ref: Reference) -> _FloatArray:
+def left_share(ref: Reference) -> _FloatArray:
     """(K,) the left foot's share of the load: where the planned ZMP lies between the feet."""
     left, right = ref.foot_left[:, :2], ref.foot_right[:, :2]
     axis = left - right
@@ -124,7 +124,7 @@ def inverse_dynamics(
             mujoco.mj_jacSite(model, data, jac[k, f, :3], jac[k, f, 3:], site)
 
     # Weighted least norm: w = W Aᵀ (A W Aᵀ)⁻¹ f_b with A = [J_L,bᵀ  J_R,bᵀ] (6 × 12).
-    share = _left_share(ref)
+    share = left_share(ref)
     weights = np.repeat(np.stack([share, 1.0 - share], axis=1), 6, axis=1)  # (K, 12)
     a = np.concatenate([jac[:, 0, :, :6], jac[:, 1, :, :6]], axis=1).transpose(0, 2, 1)
     awa = np.einsum("kij,kj,klj->kil", a, weights, a)

@@ -144,12 +144,20 @@ class LoadSplit:
         kp = np.asarray(ref.servo_kp, dtype=float)
         self.inv_kp = np.where(kp > 0.0, 1.0 / np.where(kp > 0.0, kp, 1.0), 0.0)
         self.rows = np.zeros((ref.t.shape[0], len(ref.joint_names)))
+        self.planned = np.zeros(ref.t.shape[0])
         self.refresh(ref, slice(0, ref.t.shape[0]))
 
     def refresh(self, ref: Reference, ticks: slice) -> None:
-        """The vertical Jacobian rows ``(J_L,z - J_R,z)`` at the planned double supports."""
+        """The soles' vertical Jacobian rows and the planned load share of ``ticks``.
+
+        The rows ``(J_L,z - J_R,z)`` at the planned double supports' postures; the share is
+        the left foot's of the load the feed-forward torques carry.
+        """
         import mujoco
 
+        from ezr.control.feedforward import left_share
+
+        self.planned[ticks] = left_share(ref.rows(ticks))
         m = self.model
         ids = [m.joint(name).id for name in ref.joint_names]
         qadr, vadr = m.jnt_qposadr[ids], m.jnt_dofadr[ids]
@@ -175,22 +183,21 @@ class LoadSplit:
         k: int,
         ref: Reference,
         desired: _FloatArray,
-        plan_zmp: _FloatArray,
         soles: _FloatArray,
         normal_force: _FloatArray,
         ctrl: _FloatArray,
     ) -> None:
         """Add tick ``k``'s offsets (a planned double support only) to ``ctrl``.
 
-        ``desired``: the corrected ZMP; ``plan_zmp``: the (shifted) plan's at ``k``;
-        ``soles``: (2, 3) the estimated sole centers; ``normal_force``: (2,) measured.
+        ``desired``: the corrected ZMP; ``soles``: (2, 3) the estimated sole centers;
+        ``normal_force``: (2,) measured. The planned share is the one the feed-forward
+        torques carry (:func:`ezr.control.feedforward.left_share`).
         """
         if ref.support[k] != 0:
             return
         total = float(normal_force[0] + normal_force[1])
         wanted = _share(desired, soles[0, :2], soles[1, :2])
-        planned = _share(plan_zmp, ref.foot_left[k, :2], ref.foot_right[k, :2])
-        moved = self.gain * (wanted - planned) * total
+        moved = self.gain * (wanted - self.planned[k]) * total
         moved += self.feedback_gain * (wanted * total - float(normal_force[0]))
         ctrl -= moved * self.rows[k] * self.inv_kp
 
