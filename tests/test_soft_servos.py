@@ -122,8 +122,8 @@ def test_soft_servo_settings_are_checked() -> None:
 def test_the_g1_at_its_vendors_gains_walks_four_steps_with_the_stabilizer() -> None:
     # At Unitree's PD gains the G1 cannot stand open loop (ankle 40 N·m/rad against m g l
     # ≈ 200 N·m/rad); its entry's soft-servo corrections walk it with `dcm`. Without the
-    # pelvis and load-split corrections the same walk is 2.5 times further off its CoM
-    # (12 mm RMS against 4.8).
+    # pelvis and load-split corrections the same walk is 3.6 times further off its CoM
+    # (12 mm RMS against 3.4).
     base = robots.config("g1_vendor").replace(
         gait={"steps": 4}, planner={"iamr_mode": "multibody"}, stabilizer={"type": "dcm"}
     )

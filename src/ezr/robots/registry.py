@@ -259,7 +259,7 @@ ROBOTS: dict[str, Robot] = {
 # - pelvis inclination control (15 /s), the double support's load split by torque (1,
 #   feedback 0.5), the plan following where a foot lands (1) and swing-foot levelling at
 #   the default 15 /s: the soft legs tilt the pelvis 2-3° and land 1-2 cm off.
-# The 20-step walk falls at 10.1 s all the same (benchmarks/g1_targets.py).
+# The 20-step walk falls at 9.2 s all the same (benchmarks/g1_targets.py).
 ROBOTS["g1_vendor"] = dataclasses.replace(
     ROBOTS["g1"],
     name="g1_vendor",
