@@ -102,7 +102,7 @@ class StabilizerParams:
             turned back by the pelvis's heading error at lift-off, at most this much [rad];
             0 (the default) turns heading keeping off: the IK takes the plan's
             headings (measured after pushes, docs: stabilizer, keeping did not bring the
-            heading closer and made 2 of 5 pushes of 240 N fall).
+            heading closer; benchmarks/results/walks.md).
     """
 
     type: StabilizerName = "none"
