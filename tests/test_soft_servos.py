@@ -9,9 +9,10 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from ezr import robots, walk
-from ezr.control.soft_servos import LoadSplit, PelvisInclination, roll_pitch
+from ezr.control.soft_servos import LoadSplit, PelvisInclination
 from ezr.errors import ConfigError
 from ezr.params.loop import StabilizerParams
+from ezr.planning.frames import quat_roll_pitch
 
 
 @pytest.mark.parametrize(
@@ -21,7 +22,7 @@ def test_roll_pitch_are_the_tilt_in_the_heading_frame(
     yaw: float, pitch: float, roll: float
 ) -> None:
     x, y, z, w = Rotation.from_euler("ZYX", [yaw, pitch, roll]).as_quat()
-    assert roll_pitch(w, x, y, z) == pytest.approx((roll, pitch), abs=1e-12)
+    assert quat_roll_pitch(w, x, y, z) == pytest.approx((roll, pitch), abs=1e-12)
 
 
 @pytest.fixture(scope="module")

@@ -25,7 +25,6 @@ Both are off (gain 0) unless a robot's entry turns them on.
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -33,6 +32,7 @@ from numpy.typing import NDArray
 
 from ezr.control.records import Reference
 from ezr.errors import ConfigError
+from ezr.planning.frames import quat_roll_pitch
 
 if TYPE_CHECKING:
     import mujoco
@@ -40,19 +40,9 @@ if TYPE_CHECKING:
     from ezr.params.loop import StabilizerParams
     from ezr.robots.registry import Robot
 
-__all__ = ["LoadSplit", "PelvisInclination", "roll_pitch", "soft_servo_corrections"]
+__all__ = ["LoadSplit", "PelvisInclination", "soft_servo_corrections"]
 
 _FloatArray = NDArray[np.float64]
-
-
-def roll_pitch(w: float, x: float, y: float, z: float) -> tuple[float, float]:
-    """The roll and pitch of a unit quaternion (w, x, y, z) in its heading's frame [rad].
-
-    The Z-Y-X Euler angles' last two: the tilt about the body's own heading.
-    """
-    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
-    return roll, pitch
 
 
 def _axis_sign(model: mujoco.MjModel, joint: str, axis: int) -> float:
@@ -102,7 +92,7 @@ class PelvisInclination:
 
     def __call__(self, support: int, imu_quat: _FloatArray, ctrl: _FloatArray) -> None:
         """Integrate the pelvis's tilt and add the offsets to the support legs' hips."""
-        roll, pitch = roll_pitch(*map(float, imu_quat))
+        roll, pitch = quat_roll_pitch(*map(float, imu_quat))
         limit = self.limit
         self.offset[0] = min(max(self.offset[0] + self.rate * roll, -limit), limit)
         self.offset[1] = min(max(self.offset[1] + self.rate * pitch, -limit), limit)

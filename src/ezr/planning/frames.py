@@ -14,7 +14,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["near", "quat_yaw", "rotation", "to_support", "to_world", "wrap_angle"]
+__all__ = [
+    "near",
+    "quat_roll_pitch",
+    "quat_yaw",
+    "rotation",
+    "to_support",
+    "to_world",
+    "wrap_angle",
+]
 
 _FloatArray = NDArray[np.float64]
 
@@ -34,6 +42,16 @@ def quat_yaw(w: ArrayLike, x: ArrayLike, y: ArrayLike, z: ArrayLike) -> Any:
     """The heading (yaw about the vertical, Z-Y-X) of quaternions (w, x, y, z) [rad]."""
     w, x, y, z = (np.asarray(v, dtype=float) for v in (w, x, y, z))
     return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def quat_roll_pitch(w: float, x: float, y: float, z: float) -> tuple[float, float]:
+    """The roll and pitch (Z-Y-X) of one unit quaternion (w, x, y, z) [rad].
+
+    Its tilt in its heading's frame; scalars, for a control tick.
+    """
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
+    return roll, pitch
 
 
 def rotation(yaw: float) -> _FloatArray:
