@@ -38,6 +38,12 @@ def g1_vendor_walk():  # type: ignore[no-untyped-def]
     return models.planning, loop.reference
 
 
+def _dynamics(model, ref):  # type: ignore[no-untyped-def]
+    from ezr.control.feedforward import inverse_dynamics
+
+    return inverse_dynamics(model, ref, robots.get_robot("g1_vendor").sole_sites)
+
+
 def test_pelvis_inclination_turns_the_support_legs_hips_against_the_tilt(g1_vendor_walk) -> None:  # type: ignore[no-untyped-def]
     model, ref = g1_vendor_walk
     legs = robots.get_robot("g1_vendor").leg_joints
@@ -68,7 +74,7 @@ def test_load_split_rows_are_the_soles_vertical_jacobians(g1_vendor_walk) -> Non
     import mujoco
 
     model, ref = g1_vendor_walk
-    split = LoadSplit(model, ref, robots.get_robot("g1_vendor").sole_sites, 1.0, 0.0)
+    split = LoadSplit(ref, _dynamics(model, ref), 1.0, 0.0)
     k = int(np.flatnonzero(ref.support == 0)[400])
     names = list(ref.joint_names)
     ids = [model.joint(n).id for n in names]
@@ -92,7 +98,7 @@ def test_load_split_rows_are_the_soles_vertical_jacobians(g1_vendor_walk) -> Non
 
 def test_load_split_moves_weight_only_when_the_corrected_split_differs(g1_vendor_walk) -> None:  # type: ignore[no-untyped-def]
     model, ref = g1_vendor_walk
-    split = LoadSplit(model, ref, robots.get_robot("g1_vendor").sole_sites, 1.0, 0.5)
+    split = LoadSplit(ref, _dynamics(model, ref), 1.0, 0.5)
     k = int(np.flatnonzero(ref.support == 0)[400])
     soles = np.stack([ref.foot_left[k], ref.foot_right[k]])
     zmp = np.asarray(ref.zmp[k], dtype=float)

@@ -82,7 +82,7 @@ from ezr.control.phases import CLEARANCE_FULL_DS_S, landing_clearance, phase_tim
 from ezr.control.plan_arrays import PlanArrays
 from ezr.control.reach import solve_within_reach
 from ezr.control.records import Reference, SensorRecord
-from ezr.control.soft_servos import soft_servo_corrections
+from ezr.control.soft_servos import load_split_on, soft_servo_corrections
 from ezr.control.step_kernel import T_FOOT, T_SIZE, T_SUPPORT, StepGains
 from ezr.control.tick_kernel import adjust_and_feedback, damp_feet
 from ezr.params.loop import StabilizerParams
@@ -189,13 +189,14 @@ class DcmStabilizer:
         self._heading = (HeadingKeeper(ref, self.params.heading_max_rad)
                          if self.params.heading_max_rad > 0.0 else None)  # fmt: skip
         self._feedforward: _FloatArray | None = None
-        if self.params.feedforward:
+        dynamics = None
+        if self.params.feedforward or load_split_on(self.params):
             from ezr.control.feedforward import inverse_dynamics, servo_offsets
 
             dynamics = inverse_dynamics(self.model, ref, self.robot.sole_sites)
-            self._feedforward = servo_offsets(dynamics, ref)
-        self._pelvis, self._load_split = soft_servo_corrections(self.model, ref, self.robot,
-                                                                self.params)  # fmt: skip
+            self._feedforward = servo_offsets(dynamics, ref) if self.params.feedforward else None
+        self._pelvis, self._load_split = soft_servo_corrections(ref, self.robot, self.params,
+                                                                self.model, dynamics)  # fmt: skip
         self.q_last = np.asarray(ref.q[0], dtype=float).copy()
         self.base_last: _FloatArray | None = None
         # One row per tick, the LOG_KEYS signals flattened side by side: a tick's logging
@@ -306,14 +307,15 @@ class DcmStabilizer:
             rate = np.gradient(offset[first:last], self.dt, axis=0)
             acc = np.gradient(rate, self.dt, axis=0)
             self._com_offset_acc[k0:stop] = acc[k0 - first : stop - first]
-        if self._feedforward is not None and last - first > 2:
+        if (self._feedforward is not None or self._load_split is not None) and last - first > 2:
             from ezr.control.feedforward import inverse_dynamics, servo_offsets
 
             part = ref.rows(slice(first, last))
             dynamics = inverse_dynamics(self.model, part, self.robot.sole_sites)
-            self._feedforward[k0:stop] = servo_offsets(dynamics, part)[k0 - first : stop - first]
-        if self._load_split is not None:
-            self._load_split.refresh(ref, rows)
+            if self._feedforward is not None:
+                self._feedforward[k0:stop] = servo_offsets(dynamics, part)[: stop - k0]
+            if self._load_split is not None:
+                self._load_split.refresh(k0, stop, part, dynamics)
 
     def log(self, n: int | None = None) -> dict[str, _FloatArray]:
         """The internal signals of the first ``n`` ticks (all when omitted), by name."""

@@ -46,11 +46,17 @@ class InverseDynamics:
         wrench: (K, 2, 6) floor wrench on each sole (left, right) at its sole site,
             world axes: force, then moment [N, N·m].
         qvel: (K, nj) planned joint velocities [rad/s].
+        sole_z: (K, 2, nj) each sole's (left, right) vertical Jacobian row over the
+            joints, the reference's column order [m/rad].
+        left_share: (K,) the left foot's share of the load the wrenches split
+            (:func:`left_share`).
     """
 
     torque: _FloatArray
     wrench: _FloatArray
     qvel: _FloatArray
+    sole_z: _FloatArray
+    left_share: _FloatArray
 
 
 def _quat_rates(quat: _FloatArray, dt: float) -> _FloatArray:
@@ -132,7 +138,8 @@ def inverse_dynamics(
     wrench = (weights * np.einsum("kij,ki->kj", a, y)).reshape(n, 2, 6)
     generalized = np.einsum("kfin,kfi->kn", jac, wrench)  # Σ Jᵀ w
     torque = (force - generalized)[:, vadr]
-    return InverseDynamics(torque=torque, wrench=wrench, qvel=qvel[:, vadr])
+    return InverseDynamics(torque=torque, wrench=wrench, qvel=qvel[:, vadr],
+                           sole_z=jac[:, :, 2][:, :, vadr], left_share=share)  # fmt: skip
 
 
 def servo_offsets(dynamics: InverseDynamics, ref: Reference) -> _FloatArray:

@@ -37,10 +37,11 @@ from ezr.planning.frames import quat_roll_pitch
 if TYPE_CHECKING:
     import mujoco
 
+    from ezr.control.feedforward import InverseDynamics
     from ezr.params.loop import StabilizerParams
     from ezr.robots.registry import Robot
 
-__all__ = ["LoadSplit", "PelvisInclination", "soft_servo_corrections"]
+__all__ = ["LoadSplit", "PelvisInclination", "load_split_on", "soft_servo_corrections"]
 
 _FloatArray = NDArray[np.float64]
 
@@ -112,61 +113,34 @@ class LoadSplit:
     """The double support's load split by joint torques (module docstring, 2).
 
     Args:
-        model: the controller's model of the robot (a free-floating pelvis).
-        ref: the plan at the control ticks, with the pelvis pose and the servo gains.
-        sole_sites: the sole site of each foot, by side.
+        ref: the plan at the control ticks, with the servo gains.
+        dynamics: the plan's inverse dynamics (:func:`ezr.control.feedforward.inverse_dynamics`):
+            its soles' vertical Jacobian rows and the load share its wrenches carry.
         gain: ``g_t``, the share of the planned-to-corrected split realized.
         feedback_gain: ``g_f``, on the left foot's measured load error.
     """
 
     def __init__(
-        self,
-        model: mujoco.MjModel,
-        ref: Reference,
-        sole_sites: dict[str, str],
-        gain: float,
-        feedback_gain: float,
+        self, ref: Reference, dynamics: InverseDynamics, gain: float, feedback_gain: float
     ) -> None:
-        self.model = model
-        self.sole_sites = sole_sites
         self.gain = gain
         self.feedback_gain = feedback_gain
         kp = np.asarray(ref.servo_kp, dtype=float)
         self.inv_kp = np.where(kp > 0.0, 1.0 / np.where(kp > 0.0, kp, 1.0), 0.0)
         self.rows = np.zeros((ref.t.shape[0], len(ref.joint_names)))
         self.planned = np.zeros(ref.t.shape[0])
-        self.refresh(ref, slice(0, ref.t.shape[0]))
+        self.refresh(0, ref.t.shape[0], ref, dynamics)
 
-    def refresh(self, ref: Reference, ticks: slice) -> None:
-        """The soles' vertical Jacobian rows and the planned load share of ``ticks``.
+    def refresh(self, k0: int, stop: int, part: Reference, dynamics: InverseDynamics) -> None:
+        """Ticks ``k0`` to ``stop`` from a plan ``part`` (and its dynamics) that starts at ``k0``.
 
-        The rows ``(J_L,z - J_R,z)`` at the planned double supports' postures; the share is
-        the left foot's of the load the feed-forward torques carry.
+        The rows ``(J_L,z - J_R,z)`` at the planned double supports' postures (0 in single
+        support); the share is the left foot's of the load the feed-forward torques carry.
         """
-        import mujoco
-
-        from ezr.control.feedforward import left_share
-
-        self.planned[ticks] = left_share(ref.rows(ticks))
-        m = self.model
-        ids = [m.joint(name).id for name in ref.joint_names]
-        qadr, vadr = m.jnt_qposadr[ids], m.jnt_dofadr[ids]
-        sites = [m.site(self.sole_sites[side]).id for side in ("left", "right")]
-        data = mujoco.MjData(m)
-        jac = np.zeros((2, 3, m.nv))
-        for k in range(*ticks.indices(ref.t.shape[0])):
-            if ref.support[k] != 0:
-                self.rows[k] = 0.0
-                continue
-            data.qpos[:] = m.qpos0
-            data.qpos[0:3] = ref.base_pos[k]
-            data.qpos[3:7] = ref.base_quat[k]
-            data.qpos[qadr] = ref.q[k]
-            mujoco.mj_kinematics(m, data)
-            mujoco.mj_comPos(m, data)
-            for f, site in enumerate(sites):
-                mujoco.mj_jacSite(m, data, jac[f], None, site)
-            self.rows[k] = (jac[0, 2] - jac[1, 2])[vadr]
+        n = stop - k0
+        double = (np.asarray(part.support[:n]) == 0)[:, None]
+        self.rows[k0:stop] = np.where(double, dynamics.sole_z[:n, 0] - dynamics.sole_z[:n, 1], 0.0)
+        self.planned[k0:stop] = dynamics.left_share[:n]
 
     def __call__(
         self,
@@ -193,15 +167,27 @@ class LoadSplit:
 
 
 def soft_servo_corrections(
-    model: mujoco.MjModel, ref: Reference, robot: Robot, params: StabilizerParams
+    ref: Reference,
+    robot: Robot,
+    params: StabilizerParams,
+    model: mujoco.MjModel,
+    dynamics: InverseDynamics | None,
 ) -> tuple[PelvisInclination | None, LoadSplit | None]:
-    """The corrections ``params`` turns on for ``robot`` (None for one that is off)."""
+    """The corrections ``params`` turns on for ``robot`` (None for one that is off).
+
+    ``dynamics``: the plan's inverse dynamics, needed where the load split is on.
+    """
     pelvis = None
     if params.pelvis_gain_per_s > 0.0:
         pelvis = PelvisInclination(model, ref, robot.leg_joints, params.pelvis_gain_per_s,
                                    params.max_pelvis_offset_rad)  # fmt: skip
     split = None
-    if params.load_split_gain > 0.0 or params.load_feedback_gain > 0.0:
-        split = LoadSplit(model, ref, robot.sole_sites, params.load_split_gain,
-                          params.load_feedback_gain)  # fmt: skip
+    if load_split_on(params):
+        assert dynamics is not None
+        split = LoadSplit(ref, dynamics, params.load_split_gain, params.load_feedback_gain)
     return pelvis, split
+
+
+def load_split_on(params: StabilizerParams) -> bool:
+    """Whether ``params`` turns the double support's load split by torque on."""
+    return params.load_split_gain > 0.0 or params.load_feedback_gain > 0.0
