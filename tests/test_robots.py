@@ -155,7 +155,7 @@ def test_a_missing_robots_extra_says_how_to_install_it(monkeypatch):
     from importlib import metadata
 
     import ezr.robots.model as model_module
-    import ezr.robots.urdf as urdf
+    import ezr.robots.urdf_reader as urdf
 
     def missing(name):
         raise metadata.PackageNotFoundError(name)

@@ -19,6 +19,7 @@ __all__ = [
     "quat_roll_pitch",
     "quat_yaw",
     "rotation",
+    "rotation_vector",
     "to_support",
     "to_world",
     "wrap_angle",
@@ -72,3 +73,14 @@ def to_world(yaw: float, local: ArrayLike) -> _FloatArray:
     if yaw == 0.0:
         return np.array(local, dtype=float)
     return np.asarray(local, dtype=float) @ rotation(yaw).T
+
+
+def rotation_vector(rot: _FloatArray) -> _FloatArray:
+    """Rotation vector (3,) of a rotation matrix close to the identity (world axes)."""
+    skew = 0.5 * (rot - rot.T)
+    vec = np.array([skew[2, 1], skew[0, 2], skew[1, 0]])
+    s = np.linalg.norm(vec)
+    if s < 1e-12:
+        return vec
+    c = 0.5 * (np.trace(rot) - 1.0)
+    return vec * (np.arctan2(s, c) / s)

@@ -6,6 +6,14 @@ inverse dynamics (:mod:`~ezr.robots.multibody`) and the compiled centroidal dyna
 (:mod:`~ezr.robots.centroidal`) are imported where they are used.
 """
 
-from ezr.robots.registry import ROBOTS, Robot, config, get_robot, robot_names
+from ezr.robots.registry import (
+    ROBOTS,
+    Robot,
+    Sole,
+    UrdfPort,
+    config,
+    get_robot,
+    robot_names,
+)
 
-__all__ = ["ROBOTS", "Robot", "config", "get_robot", "robot_names"]
+__all__ = ["ROBOTS", "Robot", "Sole", "UrdfPort", "config", "get_robot", "robot_names"]

@@ -92,11 +92,13 @@ def g1_drive(joint: str, effort: float) -> Drive:
         raise ConfigError(f"the G1 joint {joint!r} has no drive figures (G1_DRIVES)") from None
 
 
-def per_nm_drive(armature: float, kv_per_kp: float) -> Callable[[str, float], Drive]:
-    """Servos at :data:`_KP_PER_NM` per N·m of effort limit, ``kv = kv_per_kp · kp``."""
+def per_nm_drive(
+    armature: float, kv_per_kp: float, kp_per_nm: float = _KP_PER_NM
+) -> Callable[[str, float], Drive]:
+    """Servos at ``kp_per_nm`` per N·m of effort limit, ``kv = kv_per_kp · kp``."""
 
     def drive(joint: str, effort: float) -> Drive:
-        kp = _KP_PER_NM * effort
+        kp = kp_per_nm * effort
         return Drive(kp=kp, kv=kv_per_kp * kp, armature=armature)
 
     return drive

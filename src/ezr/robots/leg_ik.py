@@ -34,6 +34,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ezr.errors import KinematicsError
+from ezr.planning.frames import rotation_vector
 from ezr.robots.heading import Heading, checked_yaw, pelvis_quats
 from ezr.robots.ik import CoMIK
 from ezr.robots.ik_protocol import IKResult, InverseKinematics
@@ -48,17 +49,6 @@ if TYPE_CHECKING:
 __all__ = ["LegIK", "make_ik"]
 
 _FloatArray = NDArray[np.float64]
-
-
-def _rotation_error(rot: _FloatArray) -> _FloatArray:
-    """Rotation vector (3,) of a rotation matrix close to the identity (world axes)."""
-    skew = 0.5 * (rot - rot.T)
-    vec = np.array([skew[2, 1], skew[0, 2], skew[1, 0]])
-    s = np.linalg.norm(vec)
-    if s < 1e-12:
-        return vec
-    c = 0.5 * (np.trace(rot) - 1.0)
-    return vec * (np.arctan2(s, c) / s)
 
 
 def _rotation_matrix(vec: _FloatArray) -> _FloatArray:
@@ -144,7 +134,7 @@ class LegIK:
             row = 3 + 6 * k
             rot_t = _rotation_matrix(target[row + 3 : row + 6])  # the sole's target
             res[row : row + 3] = d.site_xpos[site] - target[row : row + 3]
-            res[row + 3 : row + 6] = _rotation_error(rot_t.T @ d.site_xmat[site].reshape(3, 3))
+            res[row + 3 : row + 6] = rotation_vector(rot_t.T @ d.site_xmat[site].reshape(3, 3))
             if want_jac:
                 mujoco.mj_jacSite(m, d, self._jp, self._jr, site)
                 jac[row : row + 3] = self._jp[:, self.dofs]

@@ -10,17 +10,18 @@ import copy
 import dataclasses
 import functools
 import json
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Mapping
 from importlib import resources
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ezr.errors import EzrError, SimulationError
+from ezr.errors import ConfigError, EzrError, SimulationError
 from ezr.params import RobotParams
 from ezr.robots import get_robot
+from ezr.robots.registry import ROBOTS, Robot, UrdfPort
 
 if TYPE_CHECKING:
     import mujoco
@@ -32,7 +33,9 @@ __all__ = [
     "figures_path",
     "joint_ranges",
     "load_model",
+    "register",
     "standing_robot_params",
+    "stored_figures",
     "write_figures",
 ]
 
@@ -86,7 +89,7 @@ def load_model(scene: bool = True, robot: str = "mari3") -> mujoco.MjModel:
         SimulationError: the model file is missing or does not compile.
     """
     entry = get_robot(robot)
-    if entry.builder is not None:
+    if entry.builder is not None or entry.port is not None:
         return copy.copy(_built(robot, scene))
     return copy.copy(_compiled(robot, scene))
 
@@ -116,10 +119,15 @@ def _built(robot: str, scene: bool) -> mujoco.MjModel:
     import importlib
 
     entry = get_robot(robot)
-    assert entry.builder is not None
-    module, function = entry.builder.split(":")
     try:
-        model: mujoco.MjModel = getattr(importlib.import_module(module), function)(scene)
+        if entry.port is not None:
+            from ezr.robots.port import build_port
+
+            model: mujoco.MjModel = build_port(entry.port, scene)
+        else:
+            assert entry.builder is not None
+            module, function = entry.builder.split(":")
+            model = getattr(importlib.import_module(module), function)(scene)
     except EzrError:
         raise
     except (ValueError, FileNotFoundError) as exc:
@@ -164,13 +172,18 @@ def centroidal_inertia(model: mujoco.MjModel, data: mujoco.MjData) -> NDArray[np
     return inertia
 
 
-def standing_robot_params(model: mujoco.MjModel | None = None, robot: str = "mari3") -> RobotParams:
+def standing_robot_params(
+    model: mujoco.MjModel | None = None,
+    robot: str = "mari3",
+    legs: Mapping[str, tuple[str, ...]] | None = None,
+) -> RobotParams:
     """The planner's robot figures, computed by MuJoCo at the ``stand`` keyframe.
 
     Args:
         model: the robot's model (``load_model(robot=robot)`` when omitted), with the
             porting conventions' names (sole sites, foot collision boxes).
         robot: its registry name (for its hip pitch joints).
+        legs: its leg joints (:attr:`Robot.leg_joints`), for a robot not yet registered.
 
     Returns:
         Total mass, CoM height above the sole plane, centroidal inertia (world axes),
@@ -181,8 +194,8 @@ def standing_robot_params(model: mujoco.MjModel | None = None, robot: str = "mar
 
     if model is None:
         model = load_model(robot=robot)
-    entry = get_robot(robot)
-    hip = {side: entry.leg_joints[side][2] for side in ("right", "left")}
+    legs = get_robot(robot).leg_joints if legs is None else legs
+    hip = {side: legs[side][2] for side in ("right", "left")}
     data = _stand_data(model)
     com = np.asarray(data.subtree_com[0]).copy()
     right = np.asarray(data.site("right_sole").xpos)
@@ -212,6 +225,62 @@ def standing_robot_params(model: mujoco.MjModel | None = None, robot: str = "mar
     )
 
 
+def stored_figures(
+    model: mujoco.MjModel, robot: str, legs: Mapping[str, tuple[str, ...]]
+) -> dict[str, Any]:
+    """A robot's planner figures and its hinges in model order, as ``figures.json`` has them.
+
+    The figures are :func:`standing_robot_params`'s; ``joint_names`` the hinges.
+    """
+    params = standing_robot_params(model, robot, legs=legs)
+    data: dict[str, Any] = {k: v for k, v in dataclasses.asdict(params).items() if k != "name"}
+    data["inertia_kgm2"] = [list(row) for row in params.inertia_kgm2]
+    data["joint_names"] = [model.joint(i).name for i in range(model.njnt) if model.jnt_type[i] != 0]
+    return data
+
+
+def register(
+    name: str,
+    port: UrdfPort,
+    *,
+    title: str | None = None,
+    stabilizer: Mapping[str, Any] | None = None,
+    gait: Mapping[str, Any] | None = None,
+) -> Robot:
+    """Make ``port`` a robot of the registry under ``name``, for this process.
+
+    Builds its model and computes its planner figures
+    (:func:`stored_figures`); from then on
+    ``ezr.robots.config(name)``, ``Config.for_robot(name)``, ``[robot] name`` and the
+    walk take it as a packaged robot. ``stabilizer`` and ``gait`` are its own
+    ``[stabilizer]`` and ``[gait]`` values (:attr:`Robot.stabilizer`, :attr:`Robot.gait`).
+
+    Raises:
+        ConfigError: the name is taken or the port is invalid.
+    """
+    if not isinstance(name, str) or not name.isidentifier():
+        raise ConfigError(f"robot name={name!r} must be an identifier (letters, digits, _)")
+    if name in ROBOTS:
+        raise ConfigError(f"robot name={name!r} is taken (ezr robots lists them)")
+    from ezr.robots.port import build_port
+
+    legs = {side: tuple(port.legs.get(side, ())) for side in ("left", "right")}
+    model = build_port(port, scene=True)
+    robot = Robot(
+        name=name, title=title or f"{name} (ported from {Path(port.urdf).name})",
+        model_dir="", robot_file="", scene_file="", joints=(), leg_joints=legs,
+        sole_sites={side: f"{side}_sole" for side in legs}, stand_key="stand", ik="legs6",
+        source=port.urdf, port=port, stored=stored_figures(model, name, legs),
+        stabilizer=tuple((stabilizer or {}).items()), gait=tuple((gait or {}).items()),
+    )  # fmt: skip
+    try:
+        robot.config()
+    except TypeError as exc:  # a [stabilizer] or [gait] key that does not exist
+        raise ConfigError(f"robot {name!r}: {exc}") from None
+    ROBOTS[name] = robot
+    return robot
+
+
 def figures_path(robot: str = "mari3") -> Path:
     """Where a packaged robot's stored planner figures are (``figures.json``)."""
     entry = get_robot(robot)
@@ -226,9 +295,7 @@ def write_figures(robot: str = "mari3") -> Path:
     """
     from ezr.io import write_atomic
 
-    params = standing_robot_params(load_model(robot=robot), robot)
-    data = {k: v for k, v in dataclasses.asdict(params).items() if k != "name"}
-    data["inertia_kgm2"] = [list(row) for row in params.inertia_kgm2]
+    data = stored_figures(load_model(robot=robot), robot, get_robot(robot).leg_joints)
     text = json.dumps(data, indent=2) + "\n"
     path = figures_path(robot)
     return write_atomic(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))

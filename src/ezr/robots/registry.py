@@ -20,7 +20,8 @@ from __future__ import annotations
 import dataclasses
 import functools
 import json
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from importlib import resources
 from typing import Any
 
@@ -34,7 +35,61 @@ from ezr.params import (
     scaled_limits,
 )
 
-__all__ = ["ROBOTS", "Robot", "config", "get_robot", "robot_names"]
+__all__ = ["ROBOTS", "Robot", "Sole", "UrdfPort", "config", "get_robot", "robot_names"]
+
+SIDES = ("left", "right")
+
+
+@dataclass(frozen=True)
+class Sole:
+    """One sole's rectangle in its foot body: where it is and how large.
+
+    Attributes:
+        center: the sole's center, on its underside, in the foot body [m].
+        half: half its length (along the foot's x) and half its width [m].
+    """
+
+    center: tuple[float, float, float]
+    half: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class UrdfPort:
+    """A biped described by its URDF and the few facts a URDF does not state.
+
+    Everything else is read from the URDF (:func:`ezr.robots.port.build_port`): the
+    joints and their order, ranges, effort and speed limits, masses and inertias, the
+    base (its root link), the soles (measured from the feet's collision geometry) and a
+    standing height chosen from the joint ranges and the default gait's reach.
+
+    Attributes:
+        urdf: the URDF file: a path, or ``example-robot-data:<path>`` for a file of the
+            ``example-robot-data`` package.
+        legs: per side (``"left"``, ``"right"``), the six leg joints from the hip down:
+            hip yaw, roll, pitch, knee, ankle pitch, roll.
+        torso: the link whose frame is the torso (where its IMU would be).
+        packages: ``package://NAME/`` folders the URDF's mesh paths use, by name
+            (``example-robot-data`` is known).
+        soles: per side, the sole rectangle, over the one measured from the foot.
+        efforts: per joint, the torque limit [N·m] over the URDF's; the one figure that
+            limits both the joint and its servo.
+        hip_ratio: the standing hips' height as a share of the straight leg's, over the
+            one chosen (:func:`ezr.robots.port.choose_hip_ratio`).
+        armature: every hinge's reflected rotor inertia [kg·m²] (a URDF has none).
+        kp_per_nm: servo stiffness per N·m of effort limit [1/rad].
+        kv_per_kp: servo damping as a share of its stiffness [s].
+    """
+
+    urdf: str
+    legs: Mapping[str, tuple[str, ...]]
+    torso: str
+    packages: Mapping[str, str] = field(default_factory=dict)
+    soles: Mapping[str, Sole] | None = None
+    efforts: Mapping[str, float] = field(default_factory=dict)
+    hip_ratio: float | None = None
+    armature: float = 0.03
+    kp_per_nm: float = 300.0
+    kv_per_kp: float = 0.02
 
 
 @dataclass(frozen=True)
@@ -47,7 +102,9 @@ class Robot:
         model_dir: the model folder inside the package (``robots/models/<name>``).
         robot_file: the bare robot's MJCF file in ``model_dir``.
         scene_file: the robot with floor and light.
-        joint_names: the actuated hinges in the pattern's ``q`` order.
+        joints: the actuated hinges in the pattern's ``q`` order, where the registry
+            states it (MARI-3: the paper's q1..q12 and the waist); else read from the
+            model (its ``figures.json``): see :attr:`joint_names`.
         leg_joints: per side (``"right"``, ``"left"``), the six leg joints from the hip
             down: hip yaw, roll, pitch, knee, ankle pitch, roll.
         sole_sites: per side, the site at the sole's center, z up, x forward.
@@ -58,6 +115,10 @@ class Robot:
         source: where the model and its figures come from.
         builder: ``"module:function"`` that assembles the model (``function(scene)``
             returns an ``MjModel``) when it is not an MJCF file in ``model_dir``.
+        port: the URDF port that builds the model (:class:`UrdfPort`), when neither an
+            MJCF file nor a builder does.
+        stored: the planner's figures held in memory (a robot registered at run time,
+            :func:`ezr.robots.model.register`), instead of ``model_dir/figures.json``.
         extra: the pip extra its model needs (``pip install 'ezr[extra]'``), if any.
         stabilizer: ``[stabilizer]`` gains of its own, where the defaults (MARI-3's) do
             not suit it, as ``(name, value)`` pairs; each measured (docs: robots, and
@@ -71,16 +132,31 @@ class Robot:
     model_dir: str
     robot_file: str
     scene_file: str
-    joint_names: tuple[str, ...]
+    joints: tuple[str, ...]
     leg_joints: dict[str, tuple[str, ...]]
     sole_sites: dict[str, str]
     stand_key: str
     ik: str
     source: str
     builder: str | None = None
+    port: UrdfPort | None = None
+    stored: Mapping[str, Any] | None = None
     extra: str | None = None
     stabilizer: tuple[tuple[str, Any], ...] = ()
     gait: tuple[tuple[str, Any], ...] = ()
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """The actuated hinges in the pattern's ``q`` order.
+
+        :attr:`joints` where the registry states them, else the model's hinges in its
+        order, as its figures store them.
+        """
+        if self.joints:
+            return self.joints
+        if self.stored is not None:
+            return _joints_of(self.name, self.stored)
+        return _stored_joints(self.name)
 
     def figures(self) -> dict[str, Any]:
         """The planner's figures at standing, as stored in ``figures.json``.
@@ -88,6 +164,8 @@ class Robot:
         Raises:
             ConfigError: the stored file is missing or unreadable.
         """
+        if self.stored is not None:
+            return dict(self.stored)
         path = resources.files("ezr").joinpath(self.model_dir, "figures.json")
         try:
             data = json.loads(path.read_text(encoding="utf-8"))
@@ -99,6 +177,8 @@ class Robot:
 
     def params(self) -> RobotParams:
         """The planner's figures at standing (:meth:`figures`) as :class:`RobotParams`."""
+        if self.stored is not None:
+            return _params_of(self.name, self.stored)
         return _stored_params(self.name)
 
     def config(self) -> Config:
@@ -117,8 +197,23 @@ class Robot:
 
 
 @functools.cache
+def _stored_joints(name: str) -> tuple[str, ...]:
+    return _joints_of(name, ROBOTS[name].figures())
+
+
+def _joints_of(name: str, figures: Mapping[str, Any]) -> tuple[str, ...]:
+    names = figures.get("joint_names")
+    if not isinstance(names, list) or not names:
+        raise ConfigError(f"robot {name!r}: its figures list no joint_names")
+    return tuple(str(n) for n in names)
+
+
+@functools.cache
 def _stored_params(name: str) -> RobotParams:
-    figures = ROBOTS[name].figures()
+    return _params_of(name, ROBOTS[name].figures())
+
+
+def _params_of(name: str, figures: Mapping[str, Any]) -> RobotParams:
     fields = {f.name for f in dataclasses.fields(RobotParams)} - {"name"}
     values = {k: figures[k] for k in fields if k in figures}
     if "inertia_kgm2" in values:
@@ -143,41 +238,9 @@ _G1_LEGS = {
     )
     for side in ("right", "left")
 }
-#: The G1's hinges in its URDF's (and so the model's) order.
-_G1_JOINTS = (
-    *(
-        f"{side}_{j}_joint"
-        for side in ("left", "right")
-        for j in ("hip_pitch", "hip_roll", "hip_yaw", "knee", "ankle_pitch", "ankle_roll")
-    ),
-    "waist_yaw_joint",
-    "waist_roll_joint",
-    "waist_pitch_joint",
-    *(
-        f"{side}_{j}_joint"
-        for side in ("left", "right")
-        for j in ("shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow", "wrist_roll",
-                  "wrist_pitch", "wrist_yaw")
-    ),
-)  # fmt: skip
-
 _TALOS_LEGS = {
     side: tuple(f"leg_{side}_{i}_joint" for i in range(1, 7)) for side in ("right", "left")
 }
-#: Talos's hinges in its URDF's (and so the model's) order.
-_TALOS_JOINTS = (
-    "torso_1_joint",
-    "torso_2_joint",
-    "head_1_joint",
-    "head_2_joint",
-    *(f"arm_left_{i}_joint" for i in range(1, 8)),
-    "gripper_left_joint",
-    *(f"arm_right_{i}_joint" for i in range(1, 8)),
-    "gripper_right_joint",
-    *_TALOS_LEGS["left"],
-    *_TALOS_LEGS["right"],
-)
-
 #: The packaged robots by name.
 ROBOTS: dict[str, Robot] = {
     "mari3": Robot(
@@ -186,7 +249,7 @@ ROBOTS: dict[str, Robot] = {
         model_dir="robots/models/mari3",
         robot_file="mari3.xml",
         scene_file="scene.xml",
-        joint_names=(*_MARI3_LEGS["right"], *_MARI3_LEGS["left"], "waist_yaw"),
+        joints=(*_MARI3_LEGS["right"], *_MARI3_LEGS["left"], "waist_yaw"),
         leg_joints=_MARI3_LEGS,
         sole_sites={"right": "right_sole", "left": "left_sole"},
         stand_key="stand",
@@ -199,7 +262,7 @@ ROBOTS: dict[str, Robot] = {
         model_dir="robots/models/g1",
         robot_file="",
         scene_file="",
-        joint_names=_G1_JOINTS,
+        joints=(),  # the model's order (figures.json)
         leg_joints=_G1_LEGS,
         sole_sites={"right": "right_sole", "left": "left_sole"},
         stand_key="stand",
@@ -226,7 +289,7 @@ ROBOTS: dict[str, Robot] = {
         model_dir="robots/models/talos",
         robot_file="",
         scene_file="",
-        joint_names=_TALOS_JOINTS,
+        joints=(),
         leg_joints=_TALOS_LEGS,
         sole_sites={"right": "right_sole", "left": "left_sole"},
         stand_key="stand",
@@ -245,6 +308,40 @@ ROBOTS: dict[str, Robot] = {
         gait=(("swing_rise_s", 0.16),),
     ),
 }
+
+_ROMEO_LEGS = {
+    side: tuple(
+        f"{side[0].upper()}{j}"
+        for j in ("HipYaw", "HipRoll", "HipPitch", "KneePitch", "AnklePitch", "AnkleRoll")
+    )
+    for side in ("right", "left")
+}
+# Aldebaran's Romeo, ported from its URDF alone (docs: porting): joints, limits, masses
+# and soles read or measured from it, the standing height chosen from its joint ranges.
+ROBOTS["romeo"] = Robot(
+    name="romeo",
+    title="Aldebaran Romeo, 55 joints, 41 kg, 1.4 m (example-robot-data URDF, ported)",
+    model_dir="robots/models/romeo",
+    robot_file="",
+    scene_file="",
+    joints=(),
+    leg_joints=_ROMEO_LEGS,
+    sole_sites={"right": "right_sole", "left": "left_sole"},
+    stand_key="stand",
+    ik="legs6",
+    source="src/ezr/robots/models/romeo/README.md",
+    port=UrdfPort(
+        urdf="example-robot-data:robots/romeo_description/urdf/romeo.urdf",
+        legs=_ROMEO_LEGS,
+        torso="torso",
+    ),
+    extra="robots",
+    # A gait its ankles can do, found by the feasibility report (docs: porting): the
+    # scaled default's 4.6 cm foot height drives the swing ankle's pitch to -38° against
+    # its -30° limit (2 cm: within), the 11 ms swing rise its hip yaw past its 9.2 N·m
+    # (0.16 s: within) and the 4 cm ZMP offset its ankle pitch past 25.8 N·m (3 cm).
+    gait=(("foot_height_m", 0.02), ("swing_rise_s", 0.16), ("zmp_x_m", 0.03)),
+)
 
 # The G1 at its vendor's drive figures: the same robot, another model and its own gains,
 # each derived from the soft servos (its README, "Why it falls", has the measurements):

@@ -1,16 +1,9 @@
 """Real humanoids from URDF (the ``example-robot-data`` package), assembled for MuJoCo.
 
-MuJoCo's URDF import gives a fixed-base tree of collision geoms. :func:`build_g1` adds
-what the walk needs, with :class:`mujoco.MjSpec`, under the names every packaged robot
-uses (the porting conventions of the docs' robots page): a free joint ``root`` on the
-``pelvis`` body, a floor and a light, ``left_sole``/``right_sole`` sites at the sole
-centers (z up, x forward), ``left_foot_collision``/``right_foot_collision`` boxes as the
-soles' outlines (the feet's only contact geoms, or, where the robot's contact spheres
-are given, as the G1's, the outline the support polygon is taken from while the spheres
-touch the floor), a ``torso`` site, position servos on every hinge (per-joint gains,
-rotor inertia and friction from :class:`ezr.robots.drives.Drive`) whose torque limits are the URDF's
-effort limits, no contacts between the robot's own bodies,
-and a ``stand`` keyframe solved by the generic leg IK (:mod:`ezr.robots.leg_ik`).
+Each adapter gives what the URDF does not say (its leg joints, sole outline, drives) and
+leaves the rest to :mod:`ezr.robots.assembly` (the porting conventions' parts);
+:mod:`ezr.robots.port` builds any other biped from a declarative
+:class:`~ezr.robots.registry.UrdfPort` instead.
 
 The G1 and Talos adapters are registered as ``g1`` and ``talos`` (:mod:`ezr.robots`);
 each model's README gives its choices.
@@ -18,18 +11,11 @@ each model's README gives its choices.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
-from importlib import metadata
-from pathlib import Path
 from typing import TYPE_CHECKING
 
-import numpy as np
-from numpy.typing import NDArray
-
-from ezr.errors import ConfigError
-from ezr.robots.drives import G1_CONTACT_POINTS, MEASURED_DRIVES, Drive, g1_drive, per_nm_drive
-from ezr.robots.sensors import add_sensors
+from ezr.robots.assembly import Feet, assemble
+from ezr.robots.drives import G1_CONTACT_POINTS, g1_drive, per_nm_drive
+from ezr.robots.urdf_reader import example_robot_data, urdf_spec
 
 if TYPE_CHECKING:
     import mujoco
@@ -83,176 +69,30 @@ def velocity_limits(robot: str) -> dict[str, float]:
     """
     import xml.etree.ElementTree as ET
 
-    relative = URDF_FILES.get(robot)
-    if relative is None:
+    from ezr.robots import get_robot
+
+    entry = get_robot(robot)
+    if entry.port is not None:
+        from ezr.robots.port import urdf_file
+
+        path = urdf_file(entry.port)
+    elif robot in URDF_FILES:
+        path = example_robot_data() / URDF_FILES[robot]
+    else:
         return {}
-    root = ET.fromstring((example_robot_data() / relative).read_text(encoding="utf-8"))
+    root = ET.fromstring(path.read_text(encoding="utf-8"))
     out = {}
-    for joint in root.iter("joint"):
+    for joint in root.findall("joint"):
         limit = joint.find("limit")
         if limit is not None and float(limit.get("velocity", 0.0)) > 0.0:
             out[str(joint.get("name"))] = float(limit.get("velocity", 0.0))
     return out
 
 
-def example_robot_data() -> Path:
-    """The folder of the ``example-robot-data`` package's robots.
-
-    Raises:
-        ConfigError: the package is not installed; the message says how to install it.
-    """
-    try:
-        dist = metadata.distribution("example-robot-data")
-    except metadata.PackageNotFoundError:
-        raise ConfigError(
-            "the real robots need the example-robot-data package: pip install 'ezr[robots]' "
-            "(make test installs it)"
-        ) from None
-    root = Path(str(dist.locate_file("cmeel.prefix/share/example-robot-data")))
-    if not (root / "robots").is_dir():
-        raise ConfigError(f"example-robot-data is installed but {root}/robots is missing")
-    return root
-
-
-def _urdf_spec(relative: str, prepend: str = "") -> mujoco.MjSpec:
-    """The URDF as an ``MjSpec``, mesh paths resolved, ``prepend`` put inside <robot>."""
-    import re
-
-    import mujoco
-
+def _spec(robot: str) -> tuple[mujoco.MjSpec, str]:
+    """A packaged URDF robot's spec and its base body (:func:`ezr.robots.urdf_reader.urdf_spec`)."""
     root = example_robot_data()
-    text = (root / relative).read_text(encoding="utf-8")
-    text = text.replace("package://example-robot-data/", f"{root}/")
-    # Keep the visual meshes (drawn in videos and snapshots; they never collide).
-    prepend = '<mujoco><compiler discardvisual="false"/></mujoco>' + prepend
-    text = re.sub(r"(<robot[^>]*>)", lambda m: m.group(1) + prepend, text, count=1)
-    return mujoco.MjSpec.from_string(text)
-
-
-@dataclass(frozen=True)
-class _Feet:
-    """Where a URDF robot's soles are.
-
-    Attributes:
-        body: per side, the body the sole is on.
-        center: the sole center in that body [m].
-        half: half length and width of the sole rectangle [m].
-        points: contact spheres (x, y, z, radius) in that body [m]; when given they are
-            the foot's contacts and the sole box only its outline (no contact).
-    """
-
-    body: dict[str, str]
-    center: tuple[float, float, float]
-    half: tuple[float, float]
-    points: tuple[tuple[float, float, float, float], ...] = ()
-
-
-def _assemble(
-    spec: mujoco.MjSpec,
-    *,
-    scene: bool,
-    base: str,
-    feet: _Feet,
-    torso: str,
-    legs: dict[str, tuple[str, ...]],
-    drive: Callable[[str, float], Drive],
-    hold: bool = False,
-) -> mujoco.MjModel:
-    """Add the porting conventions' parts to a URDF robot and solve its ``stand`` key.
-
-    ``drive(joint, effort)`` gives each hinge's servo and joint figures from its name and
-    its URDF effort limit [N·m]. With ``hold`` the ``stand`` key's servo targets carry
-    the standing torques (:func:`_holding_ctrl`), for servos soft enough to sag.
-    """
-    import mujoco
-
-    spec.option.timestep = 0.001
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    if spec.body(base).name != "pelvis":
-        spec.body(base).name = "pelvis"
-    for geom in spec.geoms:  # the robot touches the floor only, never itself
-        if geom.contype or geom.conaffinity:  # a collision geom (visual ones have 0, 0)
-            geom.contype, geom.conaffinity = 1, 0
-    for side in ("left", "right"):
-        foot = spec.body(feet.body[side])
-        for geom in list(foot.geoms):  # the sole box is the foot's only contact
-            if geom.contype or geom.conaffinity:
-                spec.delete(geom)
-        x, y, z = feet.center
-        foot.add_site(name=f"{side}_sole", pos=[x, y, z])
-        box = 0 if feet.points else 1  # with contact points the box is the outline only
-        foot.add_geom(
-            name=f"{side}_foot_collision", type=mujoco.mjtGeom.mjGEOM_BOX,
-            size=[*feet.half, 0.005], pos=[x, y, z + 0.005], contype=box, conaffinity=0,
-            rgba=[0.3, 0.3, 0.35, 1.0],
-        )  # fmt: skip
-        for i, (px, py, pz, radius) in enumerate(feet.points):
-            foot.add_geom(
-                name=f"{side}_foot_point{i}", type=mujoco.mjtGeom.mjGEOM_SPHERE,
-                size=[radius, 0, 0], pos=[px, py, pz], contype=1, conaffinity=0,
-            )  # fmt: skip
-    spec.body(torso).add_site(name="torso")
-    for joint in spec.joints:
-        if joint.type != mujoco.mjtJoint.mjJNT_HINGE:
-            continue
-        effort = float(joint.actfrcrange[1]) if joint.actfrcrange[1] > 0 else 50.0
-        d = drive(joint.name, effort)
-        # The URDF has no rotor inertia; a geared motor's reflected inertia keeps a stiff
-        # servo on a light link (a wrist) stable at the 1 ms step.
-        joint.armature = d.armature
-        if d.damping:
-            joint.damping = d.damping
-        if d.frictionloss:
-            joint.frictionloss = d.frictionloss
-        act = spec.add_actuator(name=joint.name, target=joint.name)
-        act.trntype = mujoco.mjtTrn.mjTRN_JOINT
-        act.set_to_position(kp=d.kp, kv=d.kv)
-        act.forcelimited = True
-        act.forcerange = [-effort, effort]
-    if scene:
-        spec.worldbody.add_geom(
-            name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05],
-            contype=0, conaffinity=1, rgba=[0.35, 0.4, 0.45, 1.0],
-        )  # fmt: skip
-        spec.worldbody.add_light(pos=[0, 0, 3], dir=[0, 0, -1])
-    add_sensors(spec, feet.body)
-    if hold:  # the drives are the real robot's: the hardware profile keeps them
-        spec.add_numeric(name=MEASURED_DRIVES, data=[1.0])
-    standing = spec.compile()
-    qpos = _stand(standing, legs)
-    ctrl = _holding_ctrl(standing, qpos) if hold else qpos[7:]
-    spec.add_key(name="stand", qpos=qpos.tolist(), ctrl=ctrl.tolist())
-    return spec.compile()
-
-
-def _holding_ctrl(model: mujoco.MjModel, qpos: NDArray[np.float64]) -> NDArray[np.float64]:
-    """(nu,) servo targets that hold ``qpos`` against gravity [rad].
-
-    Each target leads its joint by ``τ / kp``, ``τ`` the joint's static torque when the
-    soles carry the weight (their wrenches the least-norm split that balances the
-    pelvis's six rows of the gravity forces): a soft servo at its joint angle would sag.
-    """
-    import mujoco
-
-    data = mujoco.MjData(model)
-    data.qpos[:] = qpos
-    mujoco.mj_forward(model, data)
-    gravity = data.qfrc_bias.copy()  # at rest: the generalized gravity forces
-    jac = np.zeros((12, model.nv))
-    for i, side in enumerate(("left", "right")):
-        site = model.site(f"{side}_sole").id
-        mujoco.mj_jacSite(model, data, jac[6 * i : 6 * i + 3], jac[6 * i + 3 : 6 * i + 6], site)
-    wrench = np.linalg.lstsq(jac[:, :6].T, gravity[:6], rcond=None)[0]
-    torque = gravity - jac.T @ wrench
-    dofs = model.jnt_dofadr[model.actuator_trnid[:, 0]]
-    joints = model.jnt_qposadr[model.actuator_trnid[:, 0]]
-    return qpos[joints] + torque[dofs] / model.actuator_gainprm[:, 0]
-
-
-def _g1_spec() -> mujoco.MjSpec:
-    spec = _urdf_spec(URDF_FILES["g1"])
-    spec.body("pelvis").add_freejoint(name="root")
-    return spec
+    return urdf_spec(root / URDF_FILES[robot], {"example-robot-data": root})
 
 
 def build_g1(scene: bool = True) -> mujoco.MjModel:
@@ -268,13 +108,14 @@ def build_g1(scene: bool = True) -> mujoco.MjModel:
     Returns:
         The compiled model, with its ``stand`` keyframe.
     """
-    feet = _Feet(
+    feet = Feet.mirrored(
         body={side: f"{side}_ankle_roll_link" for side in ("left", "right")},
         center=_G1_SOLE_CENTER,
         half=_G1_STIFF_SOLE_HALF,
     )
-    return _assemble(
-        _g1_spec(), scene=scene, base="pelvis", feet=feet, torso="torso_link", legs=G1_LEGS,
+    spec, base = _spec("g1")
+    return assemble(
+        spec, scene=scene, base=base, feet=feet, torso="torso_link", legs=G1_LEGS,
         drive=per_nm_drive(armature=0.03, kv_per_kp=0.02),
     )  # fmt: skip
 
@@ -293,14 +134,15 @@ def build_g1_vendor(scene: bool = True) -> mujoco.MjModel:
     Returns:
         The compiled model, with its ``stand`` keyframe.
     """
-    feet = _Feet(
+    feet = Feet.mirrored(
         body={side: f"{side}_ankle_roll_link" for side in ("left", "right")},
         center=_G1_SOLE_CENTER,
         half=_G1_SOLE_HALF,
         points=G1_CONTACT_POINTS,
     )
-    return _assemble(
-        _g1_spec(), scene=scene, base="pelvis", feet=feet, torso="torso_link", legs=G1_LEGS,
+    spec, base = _spec("g1_vendor")
+    return assemble(
+        spec, scene=scene, base=base, feet=feet, torso="torso_link", legs=G1_LEGS,
         drive=g1_drive, hold=True,
     )  # fmt: skip
 
@@ -314,82 +156,14 @@ def build_talos(scene: bool = True) -> mujoco.MjModel:
     Returns:
         The compiled model, with its ``stand`` keyframe.
     """
-    # The URDF's root link has no joint and would be merged into the world: a floating
-    # joint from a new root makes it the free-floating pelvis.
-    spec = _urdf_spec(
-        "robots/talos_data/robots/talos_reduced.urdf",
-        prepend='<link name="ezr_world"/><joint name="root" type="floating">'
-        '<parent link="ezr_world"/><child link="base_link"/></joint>',
-    )
-    feet = _Feet(
+    spec, base = _spec("talos")
+    feet = Feet.mirrored(
         body={side: f"leg_{side}_6_link" for side in ("left", "right")},
         center=_TALOS_SOLE_CENTER,
         half=_TALOS_SOLE_HALF,
     )
     # Talos's harmonic-drive joints: a larger reflected inertia (0.1 kg m²), less damping.
-    return _assemble(
-        spec, scene=scene, base="base_link", feet=feet, torso="torso_2_link",
+    return assemble(
+        spec, scene=scene, base=base, feet=feet, torso="torso_2_link",
         legs=TALOS_LEGS, drive=per_nm_drive(armature=0.1, kv_per_kp=0.01),
     )  # fmt: skip
-
-
-def _stand(
-    model: mujoco.MjModel, legs: dict[str, tuple[str, ...]], hip_ratio: float = 0.9
-) -> NDArray[np.float64]:
-    """A standing posture: soles flat on the floor, knees bent, CoM over their middle.
-
-    Solved with the generic leg IK from a bent-knee guess, for a CoM height at which the
-    hips are ``hip_ratio`` of the straight-leg height above the floor.
-    """
-    import mujoco
-
-    from ezr.robots.leg_ik import _rotation_error
-
-    data = mujoco.MjData(model)
-    guess = np.zeros(model.nq)
-    guess[3] = 1.0
-    bend = {2: -0.35, 3: 0.7, 4: -0.35}  # hip pitch, knee, ankle pitch
-    for side in ("left", "right"):
-        for index, angle in bend.items():
-            guess[model.jnt_qposadr[model.joint(legs[side][index]).id]] = angle
-    mujoco.mj_kinematics(model, data)
-    straight = -min(data.site(f"{s}_sole").xpos[2] for s in ("left", "right"))
-    data.qpos[:] = guess
-    mujoco.mj_kinematics(model, data)
-    mujoco.mj_comPos(model, data)
-    # Place the soles on the floor under the hips, the CoM over their midpoint.
-    feet = np.array([data.site(f"{s}_sole").xpos for s in ("left", "right")])
-    guess[0:3] -= [feet[:, 0].mean(), feet[:, 1].mean(), feet[:, 2].mean()]
-    height = hip_ratio * straight
-    guess[2] = height
-    names = [*legs["right"], *legs["left"]]
-    adr = np.array([model.jnt_qposadr[model.joint(n).id] for n in names])
-    dofs = np.array([0, 1, 2, *[model.jnt_dofadr[model.joint(n).id] for n in names]])
-    width = abs(feet[0, 1] - feet[1, 1])
-    targets = {"left": np.array([0.0, width / 2, 0.0]), "right": np.array([0.0, -width / 2, 0.0])}
-    jp, jr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
-    q = guess.copy()
-    for _ in range(50):
-        data.qpos[:] = q
-        mujoco.mj_kinematics(model, data)
-        mujoco.mj_comPos(model, data)
-        res = [data.subtree_com[0][:2], [data.qpos[2] - height]]
-        rows = []
-        mujoco.mj_jacSubtreeCom(model, data, jp, 0)
-        rows.append(jp[:2, dofs])
-        row = np.zeros((1, len(dofs)))
-        row[0, 2] = 1.0
-        rows.append(row)
-        for side in ("right", "left"):
-            site = model.site(f"{side}_sole").id
-            mujoco.mj_jacSite(model, data, jp, jr, site)
-            rot = data.site_xmat[site].reshape(3, 3)
-            res += [data.site_xpos[site] - targets[side], _rotation_error(rot)]
-            rows += [jp[:, dofs], jr[:, dofs]]
-        r = np.concatenate([np.ravel(x) for x in res])
-        if np.max(np.abs(r)) < 1e-12:
-            break
-        dx = np.linalg.lstsq(np.vstack(rows), r, rcond=None)[0]
-        q[0:3] -= dx[0:3]
-        q[adr] -= dx[3:]
-    return q
