@@ -136,7 +136,7 @@ def test_fk_of_ik_on_a_planned_walk(name):
 #: (40 N·m/rad) are a fifth of the gravity stiffness about the ankles (m g l ≈ 200
 #: N·m/rad), so no plan stands it without feedback (tests/test_soft_servos.py walks it
 #: with the stabilizer).
-WALKING = ("g1", "mari3", "talos")
+WALKING = ("g1", "mari3", "romeo", "talos")
 
 
 @pytest.mark.slow
@@ -202,6 +202,8 @@ CLOSED_LOOP = [
     ("g1", "ideal", 0.35),
     ("g1", "hardware", 0.35),
     ("g1_vendor", "ideal", 0.01),
+    ("romeo", "ideal", 0.01),
+    ("romeo", "hardware", 0.01),
     pytest.param(
         "g1_vendor",
         "hardware",

@@ -162,6 +162,7 @@ def test_shipped_specs_expand():
         "stabilizer_push_seeds",
         "stabilizer_gains",
         "robots",
+        "romeo",
     ):
         assert load_spec(EXAMPLES / f"{name}.toml").walks()
     # A bool axis (feed-forward off and on) gives distinct walks with their own settings.

@@ -53,6 +53,11 @@ def test_the_sweep_row_is_the_same_walk(done, config):
     for key in ("torso_roll_pp_deg", "com_rms_error_m", "zmp_inside_support_ratio"):
         assert row[key] == done.metrics[key]
     assert row["plan_zmp_rms_x_m"] == done.check["rms_x_m"]
+    from ezr.sim.feasibility import feasibility
+
+    problems = feasibility(done.pattern).problems
+    assert row["plan_problems"] == len(problems)
+    assert row["plan_problem_lines"] == ("; ".join(p.line() for p in problems) or None)
 
 
 def test_a_push_reaches_the_walk(config):

@@ -44,7 +44,8 @@ PLAN_KEYS: tuple[tuple[str, str, int | None], ...] = (
 #: Every outcome column of a row, in order: the error, the metrics (the Froude number
 #: ``v² / (g · leg length)`` of the steady speed among them), the push's start and the
 #: pendulum's bound on a push of its direction and timing, the plan's multibody check,
-#: the walk's own wall time.
+#: its feasibility report's problems (:func:`ezr.sim.feasibility.feasibility`: how many,
+#: and each one's line), the walk's own wall time.
 OUTCOME_KEYS: tuple[str, ...] = (
     "error",
     "message",
@@ -53,6 +54,8 @@ OUTCOME_KEYS: tuple[str, ...] = (
     "push_start_s",
     "push_bound_n",
     *(c for c, _, _ in PLAN_KEYS),
+    "plan_problems",
+    "plan_problem_lines",
     "walk_wall_s",
 )
 
@@ -77,6 +80,7 @@ def _deadline(start: float, limit_s: float) -> Callable[[float, float], None]:
 
 def _measure(payload: Mapping[str, Any], start: float) -> dict[str, Any]:
     from ezr.config_file import config_from_dict
+    from ezr.sim.feasibility import feasibility
     from ezr.sim.perturb import Perturbation
     from ezr.walk import run as run_one
 
@@ -92,6 +96,9 @@ def _measure(payload: Mapping[str, Any], start: float) -> dict[str, Any]:
     for column, key, axis in PLAN_KEYS:
         value = run.check.get(key)
         row[column] = value[axis] if axis is not None and value is not None else value
+    problems = feasibility(run.pattern).problems
+    row["plan_problems"] = len(problems)
+    row["plan_problem_lines"] = "; ".join(p.line() for p in problems) or None
     return row
 
 
