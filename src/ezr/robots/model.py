@@ -232,10 +232,13 @@ def stored_figures(
 
     The figures are :func:`standing_robot_params`'s; ``joint_names`` the hinges.
     """
+    import mujoco
+
     params = standing_robot_params(model, robot, legs=legs)
     data: dict[str, Any] = {k: v for k, v in dataclasses.asdict(params).items() if k != "name"}
     data["inertia_kgm2"] = [list(row) for row in params.inertia_kgm2]
-    data["joint_names"] = [model.joint(i).name for i in range(model.njnt) if model.jnt_type[i] != 0]
+    hinges = np.flatnonzero(model.jnt_type == mujoco.mjtJoint.mjJNT_HINGE)
+    data["joint_names"] = [model.joint(int(i)).name for i in hinges]
     return data
 
 

@@ -64,7 +64,10 @@ def _packages(port: UrdfPort) -> dict[str, Path]:
 
 
 def _check_legs(model: mujoco.MjModel, port: UrdfPort) -> None:
-    hinges = {model.joint(i).name for i in range(model.njnt) if model.jnt_type[i] == 3}
+    import mujoco
+
+    hinge = mujoco.mjtJoint.mjJNT_HINGE
+    hinges = {model.joint(i).name for i in range(model.njnt) if model.jnt_type[i] == hinge}
     for side in SIDES:
         legs = tuple(port.legs.get(side, ()))
         if len(legs) != 6:
@@ -198,7 +201,10 @@ def build_port(port: UrdfPort, scene: bool = True) -> mujoco.MjModel:
             sole to measure; the message names the parameter.
     """
     spec, base = urdf_spec(urdf_file(port), _packages(port))
-    bare = spec.compile()
+    try:
+        bare = spec.compile()
+    except ValueError as exc:  # MuJoCo's compiler names the element
+        raise ConfigError(f"urdf={port.urdf!r}: MuJoCo cannot compile it: {exc}") from None
     _check_legs(bare, port)
     bodies = {side: _foot_body(bare, tuple(port.legs[side])) for side in SIDES}
     soles = dict(port.soles) if port.soles is not None else measure_soles(bare, bodies)

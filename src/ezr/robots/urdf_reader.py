@@ -180,4 +180,8 @@ def urdf_spec(urdf: Path, packages: Mapping[str, Path]) -> tuple[mujoco.MjSpec, 
     extension = ET.Element("mujoco")  # MuJoCo's own element in a URDF: compiler flags
     ET.SubElement(extension, "compiler", discardvisual="false", balanceinertia="true")
     root.insert(0, extension)
-    return mujoco.MjSpec.from_string(ET.tostring(root, encoding="unicode")), base
+    try:
+        spec = mujoco.MjSpec.from_string(ET.tostring(root, encoding="unicode"))
+    except ValueError as exc:  # MuJoCo's URDF parser names the element
+        raise ConfigError(f"urdf {urdf}: MuJoCo cannot read it: {exc}") from None
+    return spec, base
