@@ -21,6 +21,8 @@ import numpy as np
 from numpy.polynomial import Polynomial
 from numpy.typing import ArrayLike, NDArray
 
+from ezr.planning.sampling import poly_samples
+
 __all__ = ["DoubleSupport", "fit_double_support", "plan_double_support"]
 
 
@@ -38,13 +40,10 @@ class DoubleSupport:
 
     def evaluate(self, tau: ArrayLike) -> NDArray[np.float64]:
         """(len(τ), 3, 2) position, velocity and acceleration of (x, y) at local times τ."""
-        tau = np.asarray(tau, dtype=float)
-        out = np.empty((tau.size, 3, 2))
+        times = np.ascontiguousarray(tau, dtype=float).ravel()
+        out = np.empty((times.size, 3, 2))
         for axis, poly in enumerate(self.polys):
-            c = poly.coef
-            for order in range(3):
-                out[:, order, axis] = np.polynomial.polynomial.polyval(tau, c)
-                c = np.polynomial.polynomial.polyder(c)
+            out[:, :, axis] = poly_samples(np.ascontiguousarray(poly.coef, dtype=float), times)
         return out
 
 

@@ -158,6 +158,33 @@ def _midpoint(u: NDArray[np.float64], i: int, axis: int) -> float:
 
 
 @_jit
+def _rk4_step(
+    th: float, ph: float, dth: float, dph: float, ddth: float, ddph: float,
+    p: NDArray[np.float64], u: NDArray[np.float64], i: int, dt: float,
+) -> tuple[float, float, float, float]:  # fmt: skip
+    """One RK4 step from sample ``i`` (its accelerations ``ddth``, ``ddph`` given)."""
+    k1 = (dth, dph, ddth, ddph)
+    p[_IN_X] = _midpoint(u, i, 0)
+    p[_IN_Y] = _midpoint(u, i, 1)
+    a2 = _accel(th + 0.5 * dt * k1[0], ph + 0.5 * dt * k1[1],
+                dth + 0.5 * dt * k1[2], dph + 0.5 * dt * k1[3], p)  # fmt: skip
+    k2 = (dth + 0.5 * dt * k1[2], dph + 0.5 * dt * k1[3], a2[0], a2[1])
+    a3 = _accel(th + 0.5 * dt * k2[0], ph + 0.5 * dt * k2[1],
+                dth + 0.5 * dt * k2[2], dph + 0.5 * dt * k2[3], p)  # fmt: skip
+    k3 = (dth + 0.5 * dt * k2[2], dph + 0.5 * dt * k2[3], a3[0], a3[1])
+    p[_IN_X] = u[i + 1, 0]
+    p[_IN_Y] = u[i + 1, 1]
+    a4 = _accel(th + dt * k3[0], ph + dt * k3[1], dth + dt * k3[2], dph + dt * k3[3], p)
+    k4 = (dth + dt * k3[2], dph + dt * k3[3], a4[0], a4[1])
+    return (
+        th + dt / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
+        ph + dt / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
+        dth + dt / 6.0 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
+        dph + dt / 6.0 * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]),
+    )
+
+
+@_jit
 def _rk4(
     state0: NDArray[np.float64],
     params: NDArray[np.float64],
@@ -180,37 +207,28 @@ def _rk4(
         out[i, 5] = ddph
         if i == n:
             break
-        k1 = (dth, dph, ddth, ddph)
-        p[_IN_X] = _midpoint(u, i, 0)
-        p[_IN_Y] = _midpoint(u, i, 1)
-        a2 = _accel(th + 0.5 * dt * k1[0], ph + 0.5 * dt * k1[1],
-                    dth + 0.5 * dt * k1[2], dph + 0.5 * dt * k1[3], p)  # fmt: skip
-        k2 = (dth + 0.5 * dt * k1[2], dph + 0.5 * dt * k1[3], a2[0], a2[1])
-        a3 = _accel(th + 0.5 * dt * k2[0], ph + 0.5 * dt * k2[1],
-                    dth + 0.5 * dt * k2[2], dph + 0.5 * dt * k2[3], p)  # fmt: skip
-        k3 = (dth + 0.5 * dt * k2[2], dph + 0.5 * dt * k2[3], a3[0], a3[1])
-        p[_IN_X] = u[i + 1, 0]
-        p[_IN_Y] = u[i + 1, 1]
-        a4 = _accel(th + dt * k3[0], ph + dt * k3[1], dth + dt * k3[2], dph + dt * k3[3], p)
-        k4 = (dth + dt * k3[2], dph + dt * k3[3], a4[0], a4[1])
-        th += dt / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
-        ph += dt / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
-        dth += dt / 6.0 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])
-        dph += dt / 6.0 * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3])
+        th, ph, dth, dph = _rk4_step(th, ph, dth, dph, ddth, ddph, p, u, i, dt)
     return out
 
 
 @_jit
 def _rk4_end(
     state0: NDArray[np.float64],
-    p: NDArray[np.float64],
+    params: NDArray[np.float64],
     u: NDArray[np.float64],
     dt: float,
     n: int,
 ) -> tuple[float, float]:
-    # The end position (x, y) only: what the shooting solver needs, without the samples.
-    traj = _rk4(state0, p, u, dt, n)
-    x, y, _, _, _, _ = _ss_kinematics(traj[n, 0], traj[n, 1], 0.0, 0.0, 0.0, 0.0, p[0])
+    # The end position (x, y) only: what the shooting solver needs, without the samples
+    # (the same steps as _rk4's, so the same end).
+    p = params.copy()
+    th, ph, dth, dph = state0[0], state0[1], state0[2], state0[3]
+    for i in range(n):
+        p[_IN_X] = u[i, 0]
+        p[_IN_Y] = u[i, 1]
+        ddth, ddph = _accel(th, ph, dth, dph, p)
+        th, ph, dth, dph = _rk4_step(th, ph, dth, dph, ddth, ddph, p, u, i, dt)
+    x, y, _, _, _, _ = _ss_kinematics(th, ph, 0.0, 0.0, 0.0, 0.0, p[0])
     return x, y
 
 

@@ -16,6 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 from ezr.errors import ConvergenceError
 from ezr.params import Config
 from ezr.planning import dynamics
+from ezr.planning.shooting import NOT_CONVERGED, SINGULAR, shoot
 
 __all__ = ["SingleSupport", "integrate_single_support", "solve_single_support"]
 
@@ -142,6 +143,9 @@ def solve_single_support(
 ) -> SingleSupport:
     """Solve the two-point boundary-value problem of one single support by shooting.
 
+    Newton-Raphson on the initial rates (:func:`ezr.planning.shooting.shoot`), from the
+    rates of ``velocity_guess``.
+
     Args:
         config: robot, gait and planner settings.
         com_start: (2,) CoM (x, y) at the start, support-foot frame [m].
@@ -164,48 +168,26 @@ def solve_single_support(
     dt, n = config.planner.dt_s, _n_samples(config, duration_s)
     u = dynamics.input_series(iamr_input, n)
     guess = _rates_of(th0, ph0, z, velocity_guess)
-
-    def residual(rates: NDArray[np.float64]) -> NDArray[np.float64]:
-        x, y = dynamics.end_position([th0, ph0, rates[0], rates[1]], params, dt, n, u)
-        return np.array([x - end[0], y - end[1]])
-
-    # Newton-Raphson on (θ̇0, φ̇0) with a forward-difference Jacobian (absolute step) and
-    # step halving. Two unknowns and a smooth, well-conditioned map: MINPACK's hybrid
-    # method adds nothing here, and its relative steps degenerate for a start from rest.
-    rates = guess
-    res = residual(rates)
-    evaluations = 1
-    for _ in range(config.planner.shooting_max_iter):
-        if np.max(np.abs(res)) <= config.planner.shooting_tol_m:
-            break
-        cols = [(residual(rates + h) - res) / _FD_STEP for h in np.eye(2) * _FD_STEP]
-        evaluations += 2
-        jac = np.column_stack(cols)
-        if not np.all(np.isfinite(jac)) or np.linalg.cond(jac) > 1e12:
-            raise ConvergenceError(
-                f"single-support shooting is singular (end position insensitive to the "
-                f"initial velocity) after {evaluations} evaluations: single_support_s="
-                f"{n * dt:g} with com_height_m="
-                f"{config.robot.com_height_m:.4g} is too long or the gait too extreme"
-            )
-        step = np.linalg.solve(jac, -res)
-        for _halving in range(20):
-            trial = rates + step
-            trial_res = residual(trial)
-            evaluations += 1
-            if np.all(np.isfinite(trial_res)) and np.max(np.abs(trial_res)) < np.max(np.abs(res)):
-                break
-            step = step / 2
-        rates, res = trial, trial_res
-    err = float(np.max(np.abs(res)))
-    if not np.all(np.isfinite(res)) or err > config.planner.shooting_tol_m:
+    planner = config.planner
+    r0, r1, err, evaluations, outcome = shoot(
+        th0, ph0, guess, end, params, u, dt, n, planner.shooting_tol_m,
+        planner.shooting_max_iter, _FD_STEP,
+    )  # fmt: skip
+    if outcome == SINGULAR:
+        raise ConvergenceError(
+            f"single-support shooting is singular (end position insensitive to the "
+            f"initial velocity) after {evaluations} evaluations: single_support_s="
+            f"{n * dt:g} with com_height_m="
+            f"{config.robot.com_height_m:.4g} is too long or the gait too extreme"
+        )
+    if outcome == NOT_CONVERGED:
         raise ConvergenceError(
             f"single-support shooting did not converge: end-position residual {err:.3g} m "
-            f"> shooting_tol_m={config.planner.shooting_tol_m} after {evaluations} "
+            f"> shooting_tol_m={planner.shooting_tol_m} after {evaluations} "
             f"evaluations (start {start.tolist()}, end {end.tolist()}, "
             f"zmp {np.asarray(zmp_support).tolist()}); raise shooting_max_iter="
-            f"{config.planner.shooting_max_iter} or shooting_tol_m, or shorten "
+            f"{planner.shooting_max_iter} or shooting_tol_m, or shorten "
             f"single_support_s={n * dt:g}"
         )
-    state0 = np.array([th0, ph0, rates[0], rates[1]])
+    state0 = np.array([th0, ph0, r0, r1])
     return _finish(config, state0, params, evaluations, u, n)

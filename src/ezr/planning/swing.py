@@ -16,19 +16,19 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ezr.planning.sampling import smoothstep_samples, swing_samples
+
 __all__ = ["smoothstep", "swing_trajectory"]
 
 
-def smoothstep(u: NDArray[np.float64]) -> NDArray[np.float64]:
-    """(3, N) value, first and second derivative of ``10u³ − 15u⁴ + 6u⁵`` on [0, 1]."""
-    u = np.clip(u, 0.0, 1.0)
-    return np.stack(
-        [
-            10 * u**3 - 15 * u**4 + 6 * u**5,
-            30 * u**2 - 60 * u**3 + 30 * u**4,
-            60 * u - 180 * u**2 + 120 * u**3,
-        ]
-    )
+def smoothstep(u: ArrayLike) -> NDArray[np.float64]:
+    """(3, ...) value, first and second derivative of ``10u³ − 15u⁴ + 6u⁵`` on [0, 1].
+
+    ``u`` is clipped to [0, 1]; the kernel is :func:`ezr.planning.sampling.smoothstep_samples`.
+    """
+    u = np.asarray(u, dtype=float)
+    out: NDArray[np.float64] = smoothstep_samples(np.ascontiguousarray(u.ravel()))
+    return out.reshape((3, *u.shape))
 
 
 def swing_trajectory(
@@ -58,21 +58,7 @@ def swing_trajectory(
         raise ValueError(f"rise={rise} must be in (0, 0.5]")
     p0 = np.asarray(start, dtype=float).reshape(3)
     p1 = np.asarray(end, dtype=float).reshape(3)
-    s = np.clip(np.asarray(tau, dtype=float) / duration, 0.0, 1.0)
-    blend = smoothstep(s) / np.array([1.0, duration, duration**2])[:, None]
-    up = smoothstep(s / rise) / np.array([1.0, rise * duration, (rise * duration) ** 2])[:, None]
-    down = smoothstep((1.0 - s) / rise)
-    down = down * np.array([1.0, -1.0 / (rise * duration), 1.0 / (rise * duration) ** 2])[:, None]
-    # Rise, plateau, descent: the product of a rising and a falling step (they overlap
-    # only for rise = 0.5, where the product is the single bump).
-    lift = height * np.stack(
-        [
-            up[0] * down[0],
-            up[1] * down[0] + up[0] * down[1],
-            up[2] * down[0] + 2 * up[1] * down[1] + up[0] * down[2],
-        ]
-    )
-    out = blend.T[:, :, None] * (p1 - p0)[None, None, :]
-    out[:, 0, :] += p0
-    out[:, :, 2] += lift.T
+    times = np.ascontiguousarray(tau, dtype=float).ravel()
+    out: NDArray[np.float64] = swing_samples(p0, p1, float(height), float(duration), times,
+                                             float(rise))  # fmt: skip
     return out

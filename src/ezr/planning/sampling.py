@@ -1,0 +1,104 @@
+"""The planner's per-sample work, compiled: polynomials, smoothsteps and swing feet.
+
+Each kernel fills a whole phase's samples in one call, so that sampling a walk costs a
+few calls per phase rather than a few dozen numpy operations: a polynomial's value and
+first two derivatives by Horner's rule (:func:`poly_samples`, the derivative
+coefficients formed as :func:`numpy.polynomial.polynomial.polyder` forms them), the
+quintic smoothstep and its derivatives (:func:`smoothstep_samples`), and the swing
+foot's position, velocity and acceleration (:func:`swing_samples`, the formulas of
+:mod:`ezr.planning.swing`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ezr.planning.dynamics import _jit
+
+__all__ = ["poly_samples", "smoothstep_samples", "swing_samples"]
+
+
+@_jit
+def _horner(c: NDArray[np.float64], x: float) -> float:
+    value = c[c.size - 1]
+    for i in range(c.size - 2, -1, -1):
+        value = c[i] + value * x
+    return value
+
+
+@_jit
+def poly_samples(coef: NDArray[np.float64], tau: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(len(τ), 3) value, first and second derivative of a polynomial at ``tau``.
+
+    Args:
+        coef: (k,) coefficients, lowest power first (``numpy.polynomial`` order).
+        tau: (N,) points.
+    """
+    k = coef.size
+    d1 = np.zeros(max(k - 1, 1))
+    d2 = np.zeros(max(k - 2, 1))
+    for i in range(1, k):
+        d1[i - 1] = coef[i] * i
+    for i in range(1, k - 1):
+        d2[i - 1] = d1[i] * i
+    out = np.empty((tau.size, 3))
+    for j in range(tau.size):
+        out[j, 0] = _horner(coef, tau[j])
+        out[j, 1] = _horner(d1, tau[j])
+        out[j, 2] = _horner(d2, tau[j])
+    return out
+
+
+@_jit
+def _smoothstep(u: float) -> tuple[float, float, float]:
+    u = min(max(u, 0.0), 1.0)
+    u2 = u * u
+    u3 = u2 * u
+    return (
+        10.0 * u3 - 15.0 * u3 * u + 6.0 * u3 * u2,
+        30.0 * u2 - 60.0 * u3 + 30.0 * u2 * u2,
+        60.0 * u - 180.0 * u2 + 120.0 * u3,
+    )
+
+
+@_jit
+def smoothstep_samples(u: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(3, N) value, first and second derivative of ``10u³ − 15u⁴ + 6u⁵`` on [0, 1]."""
+    out = np.empty((3, u.size))
+    for j in range(u.size):
+        out[0, j], out[1, j], out[2, j] = _smoothstep(u[j])
+    return out
+
+
+@_jit
+def swing_samples(
+    p0: NDArray[np.float64], p1: NDArray[np.float64], height: float, duration: float,
+    tau: NDArray[np.float64], rise: float,
+) -> NDArray[np.float64]:  # fmt: skip
+    """(N, 3, 3) the swing sole's position, velocity and acceleration at ``tau``.
+
+    :func:`ezr.planning.swing.swing_trajectory`'s formulas: the smoothstep blend of the
+    two footholds and a lift that rises over ``rise`` of the swing and falls over its
+    last ``rise``.
+    """
+    out = np.empty((tau.size, 3, 3))
+    rt = rise * duration
+    for j in range(tau.size):
+        s = min(max(tau[j] / duration, 0.0), 1.0)
+        b0, b1, b2 = _smoothstep(s)
+        b1, b2 = b1 / duration, b2 / (duration * duration)
+        u0, u1, u2 = _smoothstep(s / rise)
+        u1, u2 = u1 / rt, u2 / (rt * rt)
+        d0, d1, d2 = _smoothstep((1.0 - s) / rise)
+        d1, d2 = -d1 / rt, d2 / (rt * rt)
+        lift = (height * (u0 * d0), height * (u1 * d0 + u0 * d1),
+                height * (u2 * d0 + 2.0 * u1 * d1 + u0 * d2))  # fmt: skip
+        for axis in range(3):
+            delta = p1[axis] - p0[axis]
+            out[j, 0, axis] = b0 * delta + p0[axis]
+            out[j, 1, axis] = b1 * delta
+            out[j, 2, axis] = b2 * delta
+        for order in range(3):
+            out[j, order, 2] += lift[order]
+    return out
