@@ -30,7 +30,7 @@ def _snapshots(pattern: Pattern, path: Path) -> None:
     times = [*sorted(times)[: SNAPSHOTS - 2], singles[-1]["t_end"], float(pattern.t[-1])]
     idx = np.searchsorted(pattern.t, np.array(times) - 1e-9).clip(0, len(pattern) - 1)
     qpos = np.hstack([pattern.base_pos, pattern.base_quat, pattern.q])[idx]
-    images = render_poses(load_model(robot=pattern.robot), qpos)
+    images = render_poses(load_model(robot=pattern.robot), qpos, shadows=False)
     title = f"Planned walk (kinematic replay), IAMR mode '{pattern.meta['iamr_mode']}'"
     save_snapshot_strip(images, pattern.t[idx].tolist(), path, title)
 

@@ -36,6 +36,7 @@ def render_poses(
     *,
     width: int = 320,
     height: int = 400,
+    shadows: bool = True,
 ) -> list[NDArray[np.uint8]]:
     """Render the model at each row of ``qpos`` (kinematics only, no physics).
 
@@ -44,6 +45,9 @@ def render_poses(
         qpos: (K, nq) poses.
         width: image width [px].
         height: image height [px].
+        shadows: with shadows and the floor's reflection; without, a frame renders
+            about five times faster on a CPU rasterizer (0.024 against 0.116 s at
+            320 × 400 px).
 
     Returns:
         K RGB images of shape (height, width, 3).
@@ -71,6 +75,9 @@ def render_poses(
             # height of 0.5 m and the distance of 2.2 m.
             lookat = [com[0], com[1], 0.9 * com[2]]
             renderer.update_scene(data, camera=side_camera(lookat, distance=4.0 * com[2]))
+            if not shadows:
+                renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+                renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
             images.append(renderer.render().copy())
     finally:
         renderer.close()
@@ -80,13 +87,23 @@ def render_poses(
 def save_snapshot_strip(
     images: Sequence[NDArray[np.uint8]], times: Sequence[float], path: str | Path, title: str
 ) -> Path:
-    """Lay rendered frames side by side with their times and save them as one PNG."""
+    """Lay rendered frames side by side with their times and save them as one PNG.
+
+    The frames are joined into one image (a white gap between them) drawn on one axes:
+    one image to draw rather than one axes per frame.
+    """
     from ezr.report.plots import _figure, save_figure
 
-    fig, axes = _figure(1, len(images), figsize=(1.6 * len(images), 2.6))
-    for ax, img, t in zip(np.atleast_1d(axes), images, times, strict=True):
-        ax.imshow(img)
-        ax.set_title(f"t = {t:.2f} s", fontsize=8)
-        ax.axis("off")
+    height, width = images[0].shape[:2]
+    gap = max(width // 20, 2)
+    strip = np.full((height, len(images) * (width + gap) - gap, 3), 255, dtype=np.uint8)
+    for k, img in enumerate(images):
+        strip[:, k * (width + gap) : k * (width + gap) + width] = img
+    fig, ax = _figure(figsize=(1.6 * len(images), 2.6))
+    ax.imshow(strip)
+    for k, t in enumerate(times):
+        ax.text(k * (width + gap) + width / 2, -0.02 * height, f"t = {t:.2f} s",
+                ha="center", va="bottom", fontsize=8)  # fmt: skip
+    ax.axis("off")
     fig.suptitle(title, fontsize=10)
     return save_figure(fig, path)
