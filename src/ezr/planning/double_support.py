@@ -15,6 +15,7 @@ supports or fast gaits the swing leg's momentum and the boundary accelerations p
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -79,19 +80,30 @@ def plan_double_support(
     """
     s = np.asarray(start, dtype=float).reshape(3, 2)
     e = np.asarray(end, dtype=float).reshape(3, 2)
-    order = 5 if mid_zmp is None else 6
-    rows = [_boundary_rows(0.0, order), _boundary_rows(duration, order)]
+    rhs = np.vstack([s, e])
     if mid_zmp is not None:
+        rhs = np.vstack([rhs, np.asarray(mid_zmp, dtype=float).reshape(1, 2)])
+    ratio = None if mid_zmp is None else com_height / gravity
+    coef = _conditions_inverse(float(duration), ratio) @ rhs
+    polys = (Polynomial(coef[:, 0]), Polynomial(coef[:, 1]))
+    return DoubleSupport(polys=polys, duration=float(duration))
+
+
+@functools.lru_cache(maxsize=64)
+def _conditions_inverse(duration: float, zmp_ratio: float | None) -> NDArray[np.float64]:
+    """The inverse of a double support's conditions' matrix: a walk's are all alike.
+
+    The conditions: both ends' p, ṗ, p̈, and with ``zmp_ratio`` = z/g the point-mass ZMP
+    at mid-phase.
+    """
+    order = 5 if zmp_ratio is None else 6
+    rows = [_boundary_rows(0.0, order), _boundary_rows(duration, order)]
+    if zmp_ratio is not None:
         mid = _boundary_rows(duration / 2, order)
-        rows.append((mid[0] - com_height / gravity * mid[2])[None, :])
-    a = np.vstack(rows)
-    polys = []
-    for axis in range(2):
-        rhs = [*s[:, axis], *e[:, axis]]
-        if mid_zmp is not None:
-            rhs.append(float(np.asarray(mid_zmp, dtype=float)[axis]))
-        polys.append(Polynomial(np.linalg.solve(a, np.array(rhs))))
-    return DoubleSupport(polys=(polys[0], polys[1]), duration=float(duration))
+        rows.append((mid[0] - zmp_ratio * mid[2])[None, :])
+    inverse: NDArray[np.float64] = np.linalg.inv(np.vstack(rows))
+    inverse.flags.writeable = False
+    return inverse
 
 
 def fit_double_support(

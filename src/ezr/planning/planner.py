@@ -134,19 +134,21 @@ def _solve_singles(
     m_ss: list[int],
     u: NDArray[np.float64],
 ) -> list[SingleSupport]:
-    """Every single support's boundary-value problem, in its sole's turned frame."""
-    return [
-        solve_single_support(
-            config,
-            d.com_start_support,
-            d.com_end_support,
-            d.zmp_support,
-            d.lipm_velocity_start,
-            to_support(d.yaw, u[i0 : i0 + m + 1]),
+    """Every single support's boundary-value problem, in its sole's turned frame.
+
+    Each starts from the LIPM's initial velocity corrected as the same side's step before
+    needed (in a steady walk the two are alike): fewer integrations to the same solution.
+    """
+    singles: list[SingleSupport] = []
+    for k, (d, i0, m) in enumerate(zip(designs, starts, m_ss, strict=True)):
+        before = singles[k - 2] if k >= 2 and designs[k - 2].support == d.support else None
+        singles.append(solve_single_support(
+            config, d.com_start_support, d.com_end_support, d.zmp_support,
+            d.lipm_velocity_start, to_support(d.yaw, u[i0 : i0 + m + 1]),
             duration_s=d.single_support_s,
-        )
-        for d, i0, m in zip(designs, starts, m_ss, strict=True)
-    ]
+            correction=None if before is None else before.correction,
+        ))  # fmt: skip
+    return singles
 
 
 def _iamr_input(config: Config, iamr_input: ArrayLike | None, n: int) -> NDArray[np.float64]:

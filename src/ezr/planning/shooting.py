@@ -23,6 +23,10 @@ __all__ = ["CONVERGED", "NOT_CONVERGED", "SINGULAR", "shoot"]
 CONVERGED, SINGULAR, NOT_CONVERGED = 0, 1, 2
 #: The Jacobian's condition number past which the shooting is singular.
 _MAX_CONDITION = 1e12
+#: The share of the tolerance the iteration aims for: a solution as close to the exact one
+#: as the Newton-Raphson with differenced Jacobians reached (whose last step met the
+#: tolerance by orders of magnitude), so that the plan does not depend on the method.
+_INNER = 1e-3
 #: Step halvings per Newton step before the step is taken anyway.
 _HALVINGS = 20
 
@@ -49,12 +53,29 @@ def _condition(a: float, b: float, c: float, d: float) -> float:
 
 
 @_jit
+def _fd_jacobian(
+    th0: float, ph0: float, r0: float, r1: float, e0: float, e1: float,
+    end: NDArray[np.float64], p: NDArray[np.float64], u: NDArray[np.float64], dt: float,
+    n: int, fd_step: float,
+) -> tuple[float, float, float, float]:  # fmt: skip
+    a0, a1 = _residual(th0, ph0, r0 + fd_step, r1, end, p, u, dt, n)
+    b0, b1 = _residual(th0, ph0, r0, r1 + fd_step, end, p, u, dt, n)
+    return (a0 - e0) / fd_step, (b0 - e0) / fd_step, (a1 - e1) / fd_step, (b1 - e1) / fd_step
+
+
+@_jit
 def shoot(
     th0: float, ph0: float, guess: NDArray[np.float64], end: NDArray[np.float64],
     p: NDArray[np.float64], u: NDArray[np.float64], dt: float, n: int, tol: float,
-    max_iter: int, fd_step: float,
+    max_iter: int, fd_step: float, jac0: NDArray[np.float64],
 ) -> tuple[float, float, float, int, int]:  # fmt: skip
     """Initial rates (θ̇0, φ̇0) from (θ0, φ0) whose trajectory ends at ``end``.
+
+    Newton-Raphson steps with step halving. The Jacobian starts as ``jac0`` (the linear
+    inverted pendulum's, exact where the IAMR is zero) and is updated by Broyden's rank-one
+    rule from each step's residual change; where a step cannot reduce the residual it is
+    formed by forward differences (two integrations) and the step retried. A ``jac0`` of
+    NaN starts from forward differences.
 
     Returns:
         The rates, the end-position residual's largest component [m], the residual
@@ -64,14 +85,14 @@ def shoot(
     r0, r1 = guess[0], guess[1]
     e0, e1 = _residual(th0, ph0, r0, r1, end, p, u, dt, n)
     evaluations = 1
-    for _ in range(max_iter):
-        if max(abs(e0), abs(e1)) <= tol:
-            break
-        a0, a1 = _residual(th0, ph0, r0 + fd_step, r1, end, p, u, dt, n)
-        b0, b1 = _residual(th0, ph0, r0, r1 + fd_step, end, p, u, dt, n)
+    j00, j01, j10, j11 = jac0[0, 0], jac0[0, 1], jac0[1, 0], jac0[1, 1]
+    differenced = not math.isfinite(j00 + j01 + j10 + j11)
+    if differenced:
+        j00, j01, j10, j11 = _fd_jacobian(th0, ph0, r0, r1, e0, e1, end, p, u, dt, n, fd_step)
         evaluations += 2
-        j00, j10 = (a0 - e0) / fd_step, (a1 - e1) / fd_step
-        j01, j11 = (b0 - e0) / fd_step, (b1 - e1) / fd_step
+    for _ in range(max_iter):
+        if max(abs(e0), abs(e1)) <= _INNER * tol:
+            break
         finite = math.isfinite(j00 + j01 + j10 + j11)
         if not finite or _condition(j00, j01, j10, j11) > _MAX_CONDITION:
             return r0, r1, max(abs(e0), abs(e1)), evaluations, SINGULAR
@@ -79,13 +100,31 @@ def shoot(
         s0 = (-e0 * j11 + e1 * j01) / det
         s1 = (-e1 * j00 + e0 * j10) / det
         t0, t1, f0, f1 = r0, r1, e0, e1
+        reduced = False
         for _halving in range(_HALVINGS):
             t0, t1 = r0 + s0, r1 + s1
             f0, f1 = _residual(th0, ph0, t0, t1, end, p, u, dt, n)
             evaluations += 1
             if math.isfinite(f0 + f1) and max(abs(f0), abs(f1)) < max(abs(e0), abs(e1)):
+                reduced = True
                 break
             s0, s1 = 0.5 * s0, 0.5 * s1
+        if not reduced and max(abs(e0), abs(e1)) <= tol:
+            break  # as close as the integration resolves, and within the tolerance
+        if not reduced and not differenced:  # the updated Jacobian misleads: difference it
+            j00, j01, j10, j11 = _fd_jacobian(th0, ph0, r0, r1, e0, e1, end, p, u, dt, n,
+                                              fd_step)  # fmt: skip
+            evaluations += 2
+            differenced = True
+            continue
+        # Broyden: J += (Δf − J s) sᵀ / (sᵀ s), s the step taken.
+        d0, d1 = t0 - r0, t1 - r1
+        norm = d0 * d0 + d1 * d1
+        if norm > 0.0:
+            y0 = (f0 - e0) - (j00 * d0 + j01 * d1)
+            y1 = (f1 - e1) - (j10 * d0 + j11 * d1)
+            j00, j01 = j00 + y0 * d0 / norm, j01 + y0 * d1 / norm
+            j10, j11 = j10 + y1 * d0 / norm, j11 + y1 * d1 / norm
         r0, r1, e0, e1 = t0, t1, f0, f1
     err = max(abs(e0), abs(e1))
     ok = math.isfinite(e0 + e1) and err <= tol

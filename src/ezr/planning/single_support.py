@@ -8,7 +8,7 @@ starting from the linear-inverted-pendulum velocities.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -36,6 +36,8 @@ class SingleSupport:
         com_init_support: (3,) (x0, y0, z0) of the inertia update [m].
         zmp_support: (2,) the constant ZMP reference in the support-foot frame [m].
         iterations: shooting iterations (function evaluations); 0 for explicit initial values.
+        correction: (2,) the solved initial rates less the guess's [rad/s]: a warm start
+            for a like phase (:func:`solve_single_support`'s ``correction``).
     """
 
     spherical: NDArray[np.float64]
@@ -44,6 +46,7 @@ class SingleSupport:
     com_init_support: NDArray[np.float64]
     zmp_support: NDArray[np.float64]
     iterations: int
+    correction: NDArray[np.float64] = field(default_factory=lambda: np.zeros(2))
 
 
 def _params(config: Config, com_init: ArrayLike, zmp: ArrayLike) -> NDArray[np.float64]:
@@ -122,14 +125,19 @@ def integrate_single_support(
     return _finish(config, state0, params, 0, dynamics.input_series(iamr_input, n), n)
 
 
-def _rates_of(th0: float, ph0: float, z: float, velocity: ArrayLike) -> NDArray[np.float64]:
-    """The spherical rates (θ̇, φ̇) of a CoM velocity (ẋ, ẏ) at (θ0, φ0) (the initial guess)."""
+def _rates_of(
+    th0: float, ph0: float, z: float, velocity: ArrayLike
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The spherical rates (θ̇, φ̇) of a CoM velocity (ẋ, ẏ) at (θ0, φ0), and d(ẋ, ẏ)/d(θ̇, φ̇).
+
+    The rates are the shooting's initial guess, the derivative its LIPM Jacobian's.
+    """
     jac = dynamics.com_kinematics(np.array([[th0, ph0, 1.0, 0.0, 0, 0], [th0, ph0, 0, 1, 0, 0]]), z)
     d_xy = np.column_stack([jac[0, 2:4], jac[1, 2:4]])  # d(x, y)/d(θ̇, φ̇)
     result: NDArray[np.float64] = np.linalg.solve(
         d_xy, np.asarray(velocity, dtype=float).reshape(2)
     )
-    return result
+    return result, d_xy
 
 
 def solve_single_support(
@@ -140,6 +148,7 @@ def solve_single_support(
     velocity_guess: ArrayLike,
     iamr_input: ArrayLike | None = None,
     duration_s: float | None = None,
+    correction: ArrayLike | None = None,
 ) -> SingleSupport:
     """Solve the two-point boundary-value problem of one single support by shooting.
 
@@ -155,6 +164,9 @@ def solve_single_support(
         iamr_input: (n+1, 2) IAMR input (L̇x, L̇y) about the CoM at the phase's samples,
             added to the mode's own IAMR [N·m]; the ``multibody`` mode's whole-robot L̇.
         duration_s: the phase's duration [s] (default: ``single_support_s``).
+        correction: (2,) added to the guess's initial rates [rad/s]: a like phase's
+            :attr:`SingleSupport.correction` (the walk's same-side step before), which
+            starts the search near its end.
 
     Raises:
         ConvergenceError: no initial velocity reaches ``com_end`` within
@@ -167,11 +179,15 @@ def solve_single_support(
     params = _params(config, [start[0], start[1], z], zmp_support)
     dt, n = config.planner.dt_s, _n_samples(config, duration_s)
     u = dynamics.input_series(iamr_input, n)
-    guess = _rates_of(th0, ph0, z, velocity_guess)
+    lipm_guess, d_xy = _rates_of(th0, ph0, z, velocity_guess)
+    guess = lipm_guess if correction is None else lipm_guess + np.asarray(correction, float)
     planner = config.planner
+    # The LIPM's end position moves by sinh(ωT)/ω per unit of initial CoM velocity.
+    omega = np.sqrt(planner.gravity_mps2 / z)
+    lipm_jacobian = np.sinh(omega * n * dt) / omega * d_xy
     r0, r1, err, evaluations, outcome = shoot(
         th0, ph0, guess, end, params, u, dt, n, planner.shooting_tol_m,
-        planner.shooting_max_iter, _FD_STEP,
+        planner.shooting_max_iter, _FD_STEP, lipm_jacobian,
     )  # fmt: skip
     if outcome == SINGULAR:
         raise ConvergenceError(
@@ -190,4 +206,5 @@ def solve_single_support(
             f"single_support_s={n * dt:g}"
         )
     state0 = np.array([th0, ph0, r0, r1])
-    return _finish(config, state0, params, evaluations, u, n)
+    ss = _finish(config, state0, params, evaluations, u, n)
+    return replace(ss, correction=np.array([r0, r1]) - lipm_guess)
