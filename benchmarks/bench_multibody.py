@@ -3,8 +3,9 @@
 Run: ``.venv/bin/python benchmarks/bench_multibody.py``. Prints the best of several
 repeats (after a warm-up call that loads numba's cache) of the whole iteration (plan,
 CoM-based IK and compiled centroidal dynamics per pass), its pass count and the time per
-1 ms sample; then the parts of one pass, and the compiled centroidal dynamics against
-MuJoCo's inverse dynamics (:mod:`ezr.robots.multibody`) on the same motion.
+1 ms sample; then the parts of one pass, the compiled centroidal dynamics against
+MuJoCo's inverse dynamics (:mod:`ezr.robots.multibody`) on the same motion, and each
+packaged robot's 10-step plan.
 """
 
 from __future__ import annotations
@@ -14,11 +15,13 @@ from collections.abc import Callable
 
 import numpy as np
 
+from ezr import robots
 from ezr.consistency import plan_multibody
 from ezr.params import Config
 from ezr.pipeline import multibody_check
 from ezr.planning.planner import plan
 from ezr.provenance import print_provenance
+from ezr.robots import robot_names
 from ezr.robots.centroidal import Centroidal
 from ezr.robots.ik import CoMIK
 from ezr.robots.model import load_model
@@ -74,6 +77,12 @@ def main() -> None:
         f"  MuJoCo inverse dynamics check {mujoco_check * 1e3:7.1f} ms "
         f"({mujoco_check / centroidal:.0f}x the compiled L̇)"
     )
+    print("10-step multibody plan of each robot's default gait (model loaded, best of 3):")
+    for name in robot_names():
+        robot_model = load_model(robot=name)
+        walk_config = robots.config(name).replace(planner={"iamr_mode": "multibody"})
+        seconds = best(lambda c=walk_config, m=robot_model: plan_multibody(c, m), repeats=3)
+        print(f"  {name:10s} {seconds:6.3f} s")
 
 
 if __name__ == "__main__":
