@@ -252,9 +252,8 @@ def register(
 ) -> Robot:
     """Make ``port`` a robot of the registry under ``name``, for this process.
 
-    Builds its model and computes its planner figures
-    (:func:`stored_figures`); from then on
-    ``ezr.robots.config(name)``, ``Config.for_robot(name)``, ``[robot] name`` and the
+    Builds its model and computes its planner figures (:func:`stored_figures`); from
+    then on ``ezr.robots.config(name)``, ``Config.for_robot(name)``, ``[robot] name`` and the
     walk take it as a packaged robot. ``stabilizer`` and ``gait`` are its own
     ``[stabilizer]`` and ``[gait]`` values (:attr:`Robot.stabilizer`, :attr:`Robot.gait`).
 
@@ -271,9 +270,8 @@ def register(
     model = build_port(port, scene=True)
     robot = Robot(
         name=name, title=title or f"{name} (ported from {Path(port.urdf).name})",
-        model_dir="", robot_file="", scene_file="", joints=(), leg_joints=legs,
-        sole_sites={side: f"{side}_sole" for side in legs}, stand_key="stand", ik="legs6",
-        source=port.urdf, port=port, stored=stored_figures(model, name, legs),
+        model_dir="", leg_joints=legs, source=port.urdf, port=port,
+        stored=stored_figures(model, name, legs),
         stabilizer=tuple((stabilizer or {}).items()), gait=tuple((gait or {}).items()),
     )  # fmt: skip
     try:

@@ -100,14 +100,15 @@ class Robot:
         name: registry key, as in ``[robot] name``.
         title: one line for listings.
         model_dir: the model folder inside the package (``robots/models/<name>``).
-        robot_file: the bare robot's MJCF file in ``model_dir``.
+        robot_file: the bare robot's MJCF file in ``model_dir`` (none for a built one).
         scene_file: the robot with floor and light.
         joints: the actuated hinges in the pattern's ``q`` order, where the registry
             states it (MARI-3: the paper's q1..q12 and the waist); else read from the
             model (its ``figures.json``): see :attr:`joint_names`.
         leg_joints: per side (``"right"``, ``"left"``), the six leg joints from the hip
             down: hip yaw, roll, pitch, knee, ankle pitch, roll.
-        sole_sites: per side, the site at the sole's center, z up, x forward.
+        sole_sites: per side, the site at the sole's center, z up, x forward (the
+            porting conventions' ``right_sole`` and ``left_sole`` by default).
         stand_key: the standing keyframe's name.
         ik: the inverse kinematics it uses: ``"heuristic17"`` (the paper's (17)-(19),
             :class:`ezr.robots.ik.CoMIK`) or ``"legs6"`` (any two 6-DOF legs,
@@ -130,14 +131,16 @@ class Robot:
     name: str
     title: str
     model_dir: str
-    robot_file: str
-    scene_file: str
-    joints: tuple[str, ...]
     leg_joints: dict[str, tuple[str, ...]]
-    sole_sites: dict[str, str]
-    stand_key: str
-    ik: str
     source: str
+    robot_file: str = ""
+    scene_file: str = ""
+    joints: tuple[str, ...] = ()
+    sole_sites: dict[str, str] = field(
+        default_factory=lambda: {"right": "right_sole", "left": "left_sole"}
+    )
+    stand_key: str = "stand"
+    ik: str = "legs6"
     builder: str | None = None
     port: UrdfPort | None = None
     stored: Mapping[str, Any] | None = None
@@ -251,8 +254,6 @@ ROBOTS: dict[str, Robot] = {
         scene_file="scene.xml",
         joints=(*_MARI3_LEGS["right"], *_MARI3_LEGS["left"], "waist_yaw"),
         leg_joints=_MARI3_LEGS,
-        sole_sites={"right": "right_sole", "left": "left_sole"},
-        stand_key="stand",
         ik="heuristic17",
         source="src/ezr/robots/models/mari3/README.md",
     ),
@@ -260,13 +261,7 @@ ROBOTS: dict[str, Robot] = {
         name="g1",
         title="Unitree G1, 29 joints, 33 kg, 1.3 m (example-robot-data URDF)",
         model_dir="robots/models/g1",
-        robot_file="",
-        scene_file="",
-        joints=(),  # the model's order (figures.json)
         leg_joints=_G1_LEGS,
-        sole_sites={"right": "right_sole", "left": "left_sole"},
-        stand_key="stand",
-        ik="legs6",
         source="src/ezr/robots/models/g1/README.md",
         builder="ezr.robots.urdf:build_g1",
         extra="robots",
@@ -287,13 +282,7 @@ ROBOTS: dict[str, Robot] = {
         name="talos",
         title="PAL Robotics Talos, 32 joints, 90 kg, 1.75 m (example-robot-data URDF)",
         model_dir="robots/models/talos",
-        robot_file="",
-        scene_file="",
-        joints=(),
         leg_joints=_TALOS_LEGS,
-        sole_sites={"right": "right_sole", "left": "left_sole"},
-        stand_key="stand",
-        ik="legs6",
         source="src/ezr/robots/models/talos/README.md",
         builder="ezr.robots.urdf:build_talos",
         extra="robots",
@@ -322,13 +311,7 @@ ROBOTS["romeo"] = Robot(
     name="romeo",
     title="Aldebaran Romeo, 55 joints, 41 kg, 1.4 m (example-robot-data URDF, ported)",
     model_dir="robots/models/romeo",
-    robot_file="",
-    scene_file="",
-    joints=(),
     leg_joints=_ROMEO_LEGS,
-    sole_sites={"right": "right_sole", "left": "left_sole"},
-    stand_key="stand",
-    ik="legs6",
     source="src/ezr/robots/models/romeo/README.md",
     port=UrdfPort(
         urdf="example-robot-data:robots/romeo_description/urdf/romeo.urdf",

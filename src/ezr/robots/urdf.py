@@ -15,14 +15,13 @@ from typing import TYPE_CHECKING
 
 from ezr.robots.assembly import Feet, assemble
 from ezr.robots.drives import G1_CONTACT_POINTS, g1_drive, per_nm_drive
+from ezr.robots.registry import get_robot
 from ezr.robots.urdf_reader import example_robot_data, urdf_spec
 
 if TYPE_CHECKING:
     import mujoco
 
 __all__ = [
-    "G1_LEGS",
-    "TALOS_LEGS",
     "build_g1",
     "build_g1_vendor",
     "build_talos",
@@ -30,25 +29,12 @@ __all__ = [
     "velocity_limits",
 ]
 
-#: The G1's leg joints in the registry's order: hip yaw, roll, pitch, knee, ankle pitch,
-#: ankle roll.
-G1_LEGS = {
-    side: tuple(
-        f"{side}_{j}_joint"
-        for j in ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
-    )
-    for side in ("right", "left")
-}
 #: The G1 sole: the rectangle spanning its URDF's four contact spheres' floor points,
 #: center (its bottom) in the ankle-roll link and half sizes [m].
 _G1_SOLE_CENTER = (0.035, 0.0, -0.035)
 _G1_SOLE_HALF = (0.085, 0.03)
 #: The stiff G1's sole box, its only contact (the rectangle of its spheres, rounded up).
 _G1_STIFF_SOLE_HALF = (0.09, 0.03)
-#: Talos's leg joints, registry order (its URDF's own: yaw, roll, pitch, knee, ankle).
-TALOS_LEGS = {
-    side: tuple(f"leg_{side}_{i}_joint" for i in range(1, 7)) for side in ("right", "left")
-}
 #: The Talos sole (its URDF's sole frame): center in the ankle-roll link, half sizes [m].
 _TALOS_SOLE_CENTER = (-0.0057, 0.0, -0.1074)
 _TALOS_SOLE_HALF = (0.11, 0.067)
@@ -115,8 +101,8 @@ def build_g1(scene: bool = True) -> mujoco.MjModel:
     )
     spec, base = _spec("g1")
     return assemble(
-        spec, scene=scene, base=base, feet=feet, torso="torso_link", legs=G1_LEGS,
-        drive=per_nm_drive(armature=0.03, kv_per_kp=0.02),
+        spec, scene=scene, base=base, feet=feet, torso="torso_link",
+        legs=get_robot("g1").leg_joints, drive=per_nm_drive(armature=0.03, kv_per_kp=0.02),
     )  # fmt: skip
 
 
@@ -142,8 +128,8 @@ def build_g1_vendor(scene: bool = True) -> mujoco.MjModel:
     )
     spec, base = _spec("g1_vendor")
     return assemble(
-        spec, scene=scene, base=base, feet=feet, torso="torso_link", legs=G1_LEGS,
-        drive=g1_drive, hold=True,
+        spec, scene=scene, base=base, feet=feet, torso="torso_link",
+        legs=get_robot("g1").leg_joints, drive=g1_drive, hold=True,
     )  # fmt: skip
 
 
@@ -165,5 +151,5 @@ def build_talos(scene: bool = True) -> mujoco.MjModel:
     # Talos's harmonic-drive joints: a larger reflected inertia (0.1 kg m²), less damping.
     return assemble(
         spec, scene=scene, base=base, feet=feet, torso="torso_2_link",
-        legs=TALOS_LEGS, drive=per_nm_drive(armature=0.1, kv_per_kp=0.01),
+        legs=get_robot("talos").leg_joints, drive=per_nm_drive(armature=0.1, kv_per_kp=0.01),
     )  # fmt: skip

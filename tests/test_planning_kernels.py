@@ -1,0 +1,93 @@
+"""The planner's compiled kernels: sampling against numpy and finite differences, shooting
+against its tolerance, and a warm start that changes the work, not the answer."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from ezr.errors import ConvergenceError
+from ezr.params import Config
+from ezr.planning.planner import plan
+from ezr.planning.sampling import poly_samples, smoothstep_samples, swing_samples
+from ezr.planning.single_support import solve_single_support
+
+coefficients = st.lists(st.floats(-10, 10), min_size=1, max_size=10)
+
+
+@settings(max_examples=50, deadline=None)
+@given(coefficients)
+def test_polynomial_samples_are_numpys_value_and_derivatives(coef):
+    c = np.array(coef)
+    tau = np.linspace(0.0, 0.7, 31)
+    got = poly_samples(c, tau)
+    P = np.polynomial.polynomial
+    for order in range(3):
+        want = P.polyval(tau, P.polyder(c, order)) if c.size > order else np.zeros_like(tau)
+        np.testing.assert_allclose(got[:, order], want, rtol=1e-12, atol=1e-12)
+
+
+def _fd(values, h):
+    """Central differences of samples spaced ``h`` apart (interior points)."""
+    return (values[2:] - values[:-2]) / (2 * h)
+
+
+def test_smoothstep_derivatives_are_its_finite_differences():
+    h = 1e-5
+    u = np.arange(0.0, 1.0 + h / 2, h)
+    s = smoothstep_samples(u)
+    np.testing.assert_allclose(_fd(s[0], h), s[1, 1:-1], atol=1e-8)
+    np.testing.assert_allclose(_fd(s[1], h), s[2, 1:-1], atol=1e-6)
+    np.testing.assert_allclose(s[:, [0, -1]], [[0, 1], [0, 0], [0, 0]], atol=1e-15)
+
+
+@pytest.mark.parametrize("rise", [0.2, 0.5])
+def test_swing_samples_derivatives_are_finite_differences_and_land_on_the_footholds(rise):
+    start, end = np.array([0.0, 0.1, 0.0]), np.array([0.16, 0.08, 0.01])
+    h, duration = 1e-5, 0.4
+    tau = np.arange(0.0, duration + h / 2, h)
+    out = swing_samples(start, end, 0.04, duration, tau, rise)
+    np.testing.assert_allclose(_fd(out[:, 0], h), out[1:-1, 1], atol=1e-6)
+    # The smoothstep's jerk is not zero at its ends: where the lift's rise ends and its
+    # descent begins the acceleration has a kink, which differences average across.
+    s = tau[1:-1] / duration
+    smooth = np.min(np.abs(s[:, None] - [rise, 1.0 - rise]), axis=1) > 2 * h / duration
+    np.testing.assert_allclose(_fd(out[:, 1], h)[smooth], out[1:-1, 2][smooth], atol=1e-4)
+    np.testing.assert_allclose(out[0], [start, np.zeros(3), np.zeros(3)], atol=1e-15)
+    np.testing.assert_allclose(out[-1], [end, np.zeros(3), np.zeros(3)], atol=1e-15)
+    mid = out[len(tau) // 2, 0]
+    assert mid[2] == pytest.approx(0.5 * (start[2] + end[2]) + 0.04, abs=1e-12)
+
+
+def _solve(config, correction=None):
+    return solve_single_support(
+        config, [-0.04, 0.07], [0.05, 0.06], [0.0, 0.0], [0.3, -0.1], correction=correction
+    )
+
+
+@pytest.mark.parametrize("mode", ["euler", "euler_inertia_rate", "zero"])
+def test_shooting_meets_its_tolerance_and_a_warm_start_changes_only_the_work(mode):
+    config = Config().replace(planner={"iamr_mode": mode})
+    cold = _solve(config)
+    end = cold.com_support[-1, 0, :2]
+    np.testing.assert_allclose(end, [0.05, 0.06], atol=config.planner.shooting_tol_m)
+    warm = _solve(config, correction=cold.correction)
+    assert warm.iterations == 1  # started at the solution
+    np.testing.assert_allclose(warm.com_support, cold.com_support, atol=1e-9)
+    off = _solve(config, correction=cold.correction + np.array([0.05, -0.05]))  # poor start
+    np.testing.assert_allclose(off.com_support, cold.com_support, atol=1e-9)
+
+
+def test_a_steady_walk_solves_its_steady_steps_in_one_integration():
+    pattern = plan(Config().replace(gait={"steps": 12}))
+    evaluations = [p["shooting_evaluations"] for p in pattern.phases if p["kind"] == "single"]
+    assert all(e == 1 for e in evaluations[3:-1]), evaluations
+    assert max(evaluations) <= 8
+
+
+def test_an_unreachable_end_is_a_convergence_error_naming_the_residual():
+    config = Config().replace(planner={"shooting_max_iter": 1})
+    with pytest.raises(ConvergenceError, match="did not converge: end-position residual"):
+        solve_single_support(config, [-0.04, 0.07], [0.9, 0.06], [0.0, 0.0], [0.3, -0.1])
