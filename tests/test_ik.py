@@ -200,3 +200,17 @@ def test_compiled_leg_jacobian_equals_mujoco(name: str) -> None:
     res, jac = residual_jacobian(*args, leg_ik._tree)
     np.testing.assert_allclose(res, res_mj, atol=1e-12)
     np.testing.assert_allclose(jac, jac_mj, atol=1e-12)
+
+
+def test_the_small_solver_is_lapacks_solution_and_refuses_a_singular_matrix():
+    from ezr.robots.small_linalg import solve_into
+
+    rng = np.random.default_rng(7)
+    for n in (2, 6, 15):
+        a = rng.normal(size=(n, n)) + n * np.eye(n)
+        b = rng.normal(size=n)
+        x = np.empty(n)
+        assert solve_into(a, b, np.empty((n, n)), x)
+        np.testing.assert_allclose(x, np.linalg.solve(a, b), rtol=1e-12, atol=1e-12)
+    singular = np.ones((15, 15))
+    assert not solve_into(singular, np.ones(15), np.empty((15, 15)), np.empty(15))

@@ -15,6 +15,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from ezr.robots.small_linalg import solve_into
 from ezr.robots.tree import KinematicTree, _forward_into, tree_views
 
 _FloatArray = NDArray[np.float64]
@@ -78,6 +79,19 @@ def _rotation_into(v0: float, v1: float, v2: float, r: _FloatArray) -> None:
 
 
 @numba.njit(cache=True)
+def _workspace(nb: int, nj: int, legs: NDArray[np.int64]) -> tuple:
+    """Scratch for :func:`_residual_jacobian_into` on a tree of ``nb`` bodies, ``nj`` hinges."""
+    column = np.full(nj, -1, dtype=np.int64)  # hinge -> Jacobian column (legs only)
+    for k in range(legs.shape[0]):
+        column[legs[k]] = 3 + k
+    return (
+        np.zeros((nb, 3)), np.zeros((nb, 3, 3)), np.zeros((nb, 3)), np.zeros((nb, 3)),
+        np.zeros(nb), np.zeros((nb, 3)), np.empty((3, 3)), np.empty((3, 3)), column,
+        np.empty(15), np.zeros((15, 15)), np.empty((2, 3, 3)),
+    )  # fmt: skip
+
+
+@numba.njit(cache=True)
 def residual_jacobian(
     p: _FloatArray,
     q: _FloatArray,
@@ -92,30 +106,35 @@ def residual_jacobian(
     pelvis's axes (zero: level, facing the pelvis's +x); ``legs`` (12,) the hinge indices
     of the right then the left leg; sites are (right, left).
     """
+    ws = _workspace(tree[0].shape[0], q.shape[0], legs)
+    _residual_jacobian_into(p, q, target, tree, ws)
+    return ws[9], ws[10]
+
+
+@numba.njit(cache=True)
+def _residual_jacobian_into(
+    p: _FloatArray,
+    q: _FloatArray,
+    target: _FloatArray,
+    tree: KinematicTree,
+    ws: tuple,
+) -> None:
+    """:func:`residual_jacobian` into the workspace's residual and Jacobian (``ws[9:11]``)."""
     parent, body_pos, body_rot, body_jnt, jnt_axis, jnt_pos, mass, ipos, site_body, site_pos = tree
-    nb = parent.shape[0]
-    nj = q.shape[0]
-    xpos = np.zeros((nb, 3))
-    xmat = np.zeros((nb, 3, 3))
-    anchor = np.zeros((nb, 3))
-    axis = np.zeros((nb, 3))
-    sub_m = np.zeros(nb)
-    sub_mc = np.zeros((nb, 3))
+    xpos, xmat, anchor, axis, sub_m, sub_mc, rot_a, rot_b, column, res, jac, rot = ws
+    anchor[:] = 0.0
+    axis[:] = 0.0
+    sub_m[:] = 0.0
+    sub_mc[:] = 0.0
+    jac[:] = 0.0
     _forward_into(
         q, parent, body_pos, body_rot, body_jnt, jnt_axis, jnt_pos, mass, ipos,
-        xpos, xmat, anchor, axis, np.empty((3, 3)), np.empty((3, 3)), sub_m, sub_mc,
+        xpos, xmat, anchor, axis, rot_a, rot_b, sub_m, sub_mc,
     )  # fmt: skip
-    column = np.full(nj, -1, dtype=np.int64)  # hinge -> Jacobian column (legs only)
-    for k in range(legs.shape[0]):
-        column[legs[k]] = 3 + k
-    res = np.empty(15)
-    jac = np.zeros((15, 15))
-    rot = np.empty((2, 3, 3))  # scratch: a turned sole's target and error rotations
     _com_rows(p, target, body_jnt, column, axis, anchor, sub_m, sub_mc, res, jac)
     for side in range(2):
         _sole_rows(side, p, target, parent, body_jnt, site_body, site_pos, column, xpos, xmat,
                    anchor, axis, rot, res, jac)  # fmt: skip
-    return res, jac
 
 
 @numba.njit(cache=True)
@@ -233,14 +252,50 @@ def _newton(
 ) -> float:
     """One Newton step in place on ``p``, ``q``; returns the residual before it."""
     res, jac = residual_jacobian(p, q, target, legs, tree)
-    dx = np.linalg.solve(jac, res)
+    _apply_step(p, q, res, jac, legs, max_step)
+    return np.max(np.abs(res))
+
+
+@numba.njit(cache=True)
+def _newton_ws(
+    p: _FloatArray,
+    q: _FloatArray,
+    target: _FloatArray,
+    legs: NDArray[np.int64],
+    max_step: float,
+    tree: KinematicTree,
+    ws: tuple,
+) -> float:
+    """:func:`_newton` with its scratch given (a series' samples share one)."""
+    _residual_jacobian_into(p, q, target, tree, ws)
+    res, jac = ws[9], ws[10]
+    _apply_step(p, q, res, jac, legs, max_step)
+    return np.max(np.abs(res))
+
+
+@numba.njit(cache=True)
+def _apply_step(
+    p: _FloatArray,
+    q: _FloatArray,
+    res: _FloatArray,
+    jac: _FloatArray,
+    legs: NDArray[np.int64],
+    max_step: float,
+) -> None:
+    """The Newton step of residual ``res`` and Jacobian ``jac``, in place on ``p``, ``q``.
+
+    Raises:
+        LinAlgError: the Jacobian is singular.
+    """
+    dx = np.empty(15)
+    if not solve_into(jac, res, np.empty((15, 15)), dx):
+        raise np.linalg.LinAlgError("the leg Jacobian is singular")
     step = np.max(np.abs(dx))
     scale = max_step / step if step > max_step else 1.0
     for i in range(3):
         p[i] -= scale * dx[i]
     for k in range(legs.shape[0]):
         q[legs[k]] -= scale * dx[3 + k]
-    return np.max(np.abs(res))
 
 
 @numba.njit(cache=True)
@@ -273,20 +328,22 @@ def solve_series(
     p = p_start.copy()
     q = q_start.copy()
     per_sample = guesses_q.shape[0] == n
+    ws = _workspace(tree[0].shape[0], q.shape[0], legs)
     for s in range(n):
         if per_sample:
             p[:] = guesses_p[s]
             q[:] = guesses_q[s]
         err = np.inf
         for it in range(max_iter + 1):
-            res, _ = residual_jacobian(p, q, targets[s], legs, tree)
+            _residual_jacobian_into(p, q, targets[s], tree, ws)
+            res, jac = ws[9], ws[10]
             err = np.max(np.abs(res))
             if err < tol:
                 iters[s] = it
                 break
             if it == max_iter or not np.isfinite(err):
                 return p_out, q_out, iters, s, err
-            _newton(p, q, targets[s], legs, max_step, tree)
+            _apply_step(p, q, res, jac, legs, max_step)  # its residual and Jacobian, once
         p_out[s] = p
         q_out[s] = q
     return p_out, q_out, iters, -1, 0.0
@@ -306,6 +363,7 @@ def step_series(
     p_out = guesses_p.copy()
     q_out = guesses_q.copy()
     residual = np.empty(n)
+    ws = _workspace(tree[0].shape[0], q_out.shape[1], legs)
     for s in range(n):
-        residual[s] = _newton(p_out[s], q_out[s], targets[s], legs, max_step, tree)
+        residual[s] = _newton_ws(p_out[s], q_out[s], targets[s], legs, max_step, tree, ws)
     return p_out, q_out, residual
