@@ -321,7 +321,7 @@ ROBOTS["romeo"] = Robot(
     extra="robots",
     # A gait its ankles can do, found by the feasibility report (docs: porting): the
     # scaled default's 4.6 cm foot height drives the swing ankle's pitch to -38° against
-    # its -30° limit (2 cm: within), the 11 ms swing rise its hip yaw past its 9.2 N·m
+    # its -30° limit (2 cm: within), the 0.11 s swing rise its hip yaw past its 9.2 N·m
     # (0.16 s: within) and the 4 cm ZMP offset its ankle pitch past 25.8 N·m (3 cm).
     gait=(("foot_height_m", 0.02), ("swing_rise_s", 0.16), ("zmp_x_m", 0.03)),
 )
