@@ -192,8 +192,11 @@ def test_compiled_leg_jacobian_equals_mujoco(name: str) -> None:
     leg_ik = LegIK(model, get_robot(name))
     rng = np.random.default_rng(1)
     qpos = leg_ik.q_stand.copy()
-    qpos[7:] += rng.normal(0.0, 0.05, model.nq - 7)
+    # The IK moves the leg hinges only; the rest of the body is lumped on the pelvis at
+    # the standing posture (its tree keeps the pelvis and the legs' bodies).
+    qpos[leg_ik.leg_qadr] += rng.normal(0.0, 0.05, len(leg_ik.leg_qadr))
     qpos[0:3] += [0.01, -0.02, 0.03]
+    assert leg_ik._tree.parent.shape[0] == 14  # world, pelvis, 2 x 6 leg bodies
     target = rng.normal(0.0, 0.1, 15)
     res_mj, jac_mj = leg_ik._residual(qpos, target, True)
     args = (qpos[0:3].copy(), qpos[7:].copy(), target, leg_ik._legs)
