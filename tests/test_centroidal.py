@@ -148,3 +148,28 @@ def test_centroidal_dynamics_of_a_yawed_turning_pelvis_equal_mujocos_momentum(na
     for route in (ours, mj):
         assert np.abs(route.angmom_rate - ldot_ref)[inner].max() < 2e-5 * scale
         np.testing.assert_allclose(route.zmp[inner], zmp_ref[inner], rtol=0, atol=1e-6)
+
+
+@pytest.mark.parametrize("name", ["g1", "talos"])
+def test_the_lumped_upper_body_gives_the_whole_trees_dynamics(name):
+    from ezr import robots
+    from ezr.robots.leg_ik import make_ik
+
+    model = load_model(robot=name)
+    pattern = plan_pattern(robots.config(name).replace(
+        gait={"steps": 2}, planner={"iamr_mode": "multibody"}))  # fmt: skip
+    qpos = np.hstack([pattern.base_pos, pattern.base_quat, pattern.q])
+    frozen = make_ik(model, name).q_stand[7:]
+    lumped = Centroidal(model, frozen=frozen)
+    assert lumped._lumped is not None and len(lumped._lumped[0][0]) == 14
+    whole = Centroidal(model).evaluate(pattern.t, qpos)
+    fast = lumped.evaluate(pattern.t, qpos)
+    np.testing.assert_allclose(fast.angmom_rate, whole.angmom_rate, atol=1e-9)
+    np.testing.assert_allclose(fast.com, whole.com, atol=1e-12)
+    np.testing.assert_allclose(fast.force, whole.force, atol=1e-9)
+    # A hinge off the legs that moves (an arm's last) is not the lumped body's motion:
+    # the whole tree evaluates it.
+    waving = qpos.copy()
+    waving[:, lumped._lumped[1][-1]] += 0.3 * np.sin(2.0 * pattern.t)
+    moved = lumped.evaluate(pattern.t, waving).angmom_rate
+    np.testing.assert_array_equal(moved, Centroidal(model).evaluate(pattern.t, waving).angmom_rate)

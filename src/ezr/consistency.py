@@ -137,7 +137,7 @@ def plan_multibody(
     """
     from ezr.planning.planner import plan, walk_layout
     from ezr.robots.centroidal import Centroidal
-    from ezr.robots.leg_ik import make_ik
+    from ezr.robots.leg_ik import LegIK, make_ik
     from ezr.robots.model import load_model
     from ezr.robots.registry import get_robot
 
@@ -145,7 +145,8 @@ def plan_multibody(
     planner = config.planner
     model = load_model(robot=config.robot.name) if model is None else model
     ik = make_ik(model, config.robot.name)
-    dynamics = Centroidal(model)
+    # The generic leg IK keeps every other hinge at its standing posture.
+    dynamics = Centroidal(model, frozen=ik.q_stand[7:] if isinstance(ik, LegIK) else None)
     weight = config.robot.mass_kg * planner.gravity_mps2
     update = _Anderson(planner.multibody_anderson_depth)
     layout = walk_layout(config) if layout is None else layout

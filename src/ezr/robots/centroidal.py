@@ -29,6 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ezr.errors import SimulationError
 from ezr.robots.centroidal_kernel import centroidal
+from ezr.robots.lumped import legs_only
 
 if TYPE_CHECKING:
     import mujoco
@@ -131,9 +132,16 @@ class Centroidal:
         model: a floating-base model whose body 1 carries the free joint and every other
             body at most one hinge, with sites ``right_sole`` and ``left_sole`` (the
             packaged MARI-3 model when omitted).
+        frozen: hinge values (nq − 7) at which the hinges off the legs stay in the
+            motions to evaluate (the generic leg IK's standing posture): a motion that
+            keeps them there is evaluated with those bodies lumped into the pelvis
+            (:func:`ezr.robots.lumped.legs_only`), exactly and faster; any other on the
+            whole tree.
     """
 
-    def __init__(self, model: mujoco.MjModel | None = None) -> None:
+    def __init__(
+        self, model: mujoco.MjModel | None = None, frozen: ArrayLike | None = None
+    ) -> None:
         import mujoco
 
         from ezr.robots.ik import kinematic_tree
@@ -150,6 +158,15 @@ class Centroidal:
         self.nq = int(model.nq)
         self.gravity = float(-model.opt.gravity[2])
         self._tree = (*tree[:8], inertia)
+        # With the hinges off the legs frozen, their bodies ride rigidly on the pelvis:
+        # motions that keep them there are evaluated on the lumped tree.
+        self._lumped: tuple[tuple, NDArray[np.int64], _FloatArray] | None = None
+        if frozen is not None:
+            q = np.asarray(frozen, dtype=float).reshape(model.nq - 7)
+            reduced, reduced_inertia = legs_only(tree, q, inertia)
+            moving = {int(j) for j in reduced.body_jnt if j >= 0}
+            still = np.array([j for j in range(q.size) if j not in moving], dtype=np.int64)
+            self._lumped = ((*reduced[:8], reduced_inertia), 7 + still, q[still])
 
     def evaluate(self, t: ArrayLike, qpos: ArrayLike) -> CentroidalMotion:
         """The centroidal figures of a motion sampled at times ``t``.
@@ -175,7 +192,10 @@ class Centroidal:
         if not np.all(np.diff(t) > 0.0):
             raise SimulationError("t must be strictly increasing")
         qvel, qacc = differentiate(t, qpos)
-        com, com_acc, force, ldot = centroidal(qpos, qvel, qacc, self.gravity, *self._tree)
+        tree = self._tree
+        if self._lumped is not None and np.all(qpos[:, self._lumped[1]] == self._lumped[2]):
+            tree = self._lumped[0]
+        com, com_acc, force, ldot = centroidal(qpos, qvel, qacc, self.gravity, *tree)
         fz = force[:, 2]
         with np.errstate(divide="ignore", invalid="ignore"):
             zmp = np.column_stack(

@@ -39,7 +39,8 @@ from ezr.robots.heading import Heading, checked_yaw, pelvis_quats
 from ezr.robots.ik import CoMIK
 from ezr.robots.ik_protocol import IKResult, InverseKinematics
 from ezr.robots.leg_ik_kernel import solve_series, step_series, turn_z, turned_sample
-from ezr.robots.tree import KinematicTree, _forward_into, kinematic_tree
+from ezr.robots.lumped import legs_only
+from ezr.robots.tree import kinematic_tree
 
 if TYPE_CHECKING:
     import mujoco
@@ -103,7 +104,7 @@ class LegIK:
         self._joint_col = np.array([hinges.index(n) for n in names])
         self._legs = np.array([hinges.index(n) for n in legs], dtype=np.int64)
         # Only the legs move: the rest of the body rides on the pelvis, one lumped mass.
-        self._tree = _legs_only(kinematic_tree(model), self.q_stand[7:])
+        self._tree = legs_only(kinematic_tree(model), self.q_stand[7:])[0]
         self._tree_group = self._tree.group()
         site_quat = model.site_quat[self.sites]
         if not np.allclose(site_quat, [1.0, 0.0, 0.0, 0.0]):
@@ -321,47 +322,3 @@ def make_ik(model: mujoco.MjModel, robot: str) -> InverseKinematics:
     if entry.ik == "heuristic17":
         return CoMIK(model)
     return LegIK(model, entry)
-
-
-def _legs_only(tree: KinematicTree, q: _FloatArray) -> KinematicTree:
-    """The tree of the pelvis and the sole sites' chains, the other bodies lumped.
-
-    The IK moves the leg hinges only, the others stay at ``q`` (the standing posture's):
-    the bodies off the legs are rigid on the pelvis, and their mass and mass-weighted CoM
-    (at ``q``, in the pelvis's frame) join the pelvis's. The whole-body CoM and the legs'
-    kinematics are those of the full tree; the forward kinematics visits the legs' bodies
-    only (13 of the G1's 31). The hinge indices stay the full tree's (``q`` keeps its size).
-    """
-    keep = {0, 1}
-    for body in tree.site_body:
-        b = int(body)
-        while b > 1:
-            keep.add(b)
-            b = int(tree.parent[b])
-    order = sorted(keep)  # MuJoCo's bodies come parents first
-    nb = tree.parent.shape[0]
-    xpos, xmat = np.zeros((nb, 3)), np.zeros((nb, 3, 3))
-    sub_m, sub_mc = np.zeros(nb), np.zeros((nb, 3))
-    _forward_into(
-        np.ascontiguousarray(q, dtype=float), *tree[:8], xpos, xmat, np.zeros((nb, 3)),
-        np.zeros((nb, 3)), np.empty((3, 3)), np.empty((3, 3)), sub_m, sub_mc,
-    )  # fmt: skip
-    mass, moment = 0.0, np.zeros(3)
-    for b in range(1, nb):
-        if b == 1 or b not in keep:
-            mass += tree.mass[b]
-            moment += tree.mass[b] * (xpos[b] + xmat[b] @ tree.ipos[b])
-    index = {old: new for new, old in enumerate(order)}
-    fields = tree._asdict()
-    reduced = {
-        name: np.ascontiguousarray(value[order])
-        for name, value in fields.items()
-        if name not in ("site_body", "site_pos")
-    }
-    reduced["parent"] = np.array([index.get(int(tree.parent[b]), 0) for b in order],
-                                 dtype=np.int64)  # fmt: skip
-    reduced["mass"][1] = mass
-    reduced["ipos"][1] = moment / mass  # the pelvis is at the origin, level
-    reduced["site_body"] = np.array([index[int(b)] for b in tree.site_body], dtype=np.int64)
-    reduced["site_pos"] = tree.site_pos.copy()
-    return KinematicTree(**reduced)
