@@ -145,7 +145,6 @@ def plan_multibody(
     planner = config.planner
     model = load_model(robot=config.robot.name) if model is None else model
     ik = make_ik(model, config.robot.name)
-    # The generic leg IK keeps every other hinge at its standing posture.
     dynamics = Centroidal(model, frozen=ik.q_stand[7:] if isinstance(ik, LegIK) else None)
     weight = config.robot.mass_kg * planner.gravity_mps2
     update = _Anderson(planner.multibody_anderson_depth)
