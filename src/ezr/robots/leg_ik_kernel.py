@@ -249,24 +249,12 @@ def _newton(
     legs: NDArray[np.int64],
     max_step: float,
     tree: KinematicTree,
-) -> float:
-    """One Newton step in place on ``p``, ``q``; returns the residual before it."""
-    res, jac = residual_jacobian(p, q, target, legs, tree)
-    _apply_step(p, q, res, jac, legs, max_step)
-    return np.max(np.abs(res))
-
-
-@numba.njit(cache=True)
-def _newton_ws(
-    p: _FloatArray,
-    q: _FloatArray,
-    target: _FloatArray,
-    legs: NDArray[np.int64],
-    max_step: float,
-    tree: KinematicTree,
     ws: tuple,
 ) -> float:
-    """:func:`_newton` with its scratch given (a series' samples share one)."""
+    """One Newton step in place on ``p``, ``q``; returns the residual before it.
+
+    ``ws`` is :func:`_workspace`'s scratch (a series' samples share one).
+    """
     _residual_jacobian_into(p, q, target, tree, ws)
     res, jac = ws[9], ws[10]
     _apply_step(p, q, res, jac, legs, max_step)
@@ -365,5 +353,5 @@ def step_series(
     residual = np.empty(n)
     ws = _workspace(tree[0].shape[0], q_out.shape[1], legs)
     for s in range(n):
-        residual[s] = _newton_ws(p_out[s], q_out[s], targets[s], legs, max_step, tree, ws)
+        residual[s] = _newton(p_out[s], q_out[s], targets[s], legs, max_step, tree, ws)
     return p_out, q_out, residual
