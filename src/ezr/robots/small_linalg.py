@@ -23,6 +23,21 @@ def inverse(a: _FloatArray) -> tuple[_FloatArray, bool]:
     return inv, ok
 
 
+@numba.njit(cache=True, inline="always")
+def _pivot(m: _FloatArray, col: int) -> int:
+    """The row at or below ``col`` of the largest ``|m[row, col]|`` (the partial pivot).
+
+    -1 where that is zero or not finite: the matrix is singular.
+    """
+    piv = col
+    big = abs(m[col, col])
+    for r in range(col + 1, m.shape[0]):
+        if abs(m[r, col]) > big:
+            big = abs(m[r, col])
+            piv = r
+    return piv if big != 0.0 and np.isfinite(big) else -1
+
+
 @numba.njit(cache=True)
 def inverse_into(a: _FloatArray, m: _FloatArray, inv: _FloatArray) -> bool:
     """Invert ``a`` into ``inv`` by Gauss-Jordan elimination with partial pivoting.
@@ -37,13 +52,8 @@ def inverse_into(a: _FloatArray, m: _FloatArray, inv: _FloatArray) -> bool:
             m[r, c] = a[r, c]
             inv[r, c] = 1.0 if r == c else 0.0
     for col in range(n):
-        piv = col
-        big = abs(m[col, col])
-        for r in range(col + 1, n):
-            if abs(m[r, col]) > big:
-                big = abs(m[r, col])
-                piv = r
-        if big == 0.0 or not np.isfinite(big):
+        piv = _pivot(m, col)
+        if piv < 0:
             return False
         if piv != col:
             for c in range(n):
@@ -76,13 +86,8 @@ def solve_into(a: _FloatArray, b: _FloatArray, m: _FloatArray, x: _FloatArray) -
         for c in range(n):
             m[r, c] = a[r, c]
     for col in range(n):
-        piv = col
-        big = abs(m[col, col])
-        for r in range(col + 1, n):
-            if abs(m[r, col]) > big:
-                big = abs(m[r, col])
-                piv = r
-        if big == 0.0 or not np.isfinite(big):
+        piv = _pivot(m, col)
+        if piv < 0:
             return False
         if piv != col:
             for c in range(col, n):
