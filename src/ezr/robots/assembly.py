@@ -25,14 +25,13 @@ from numpy.typing import NDArray
 from ezr.errors import ConfigError
 from ezr.planning.frames import rotation_vector
 from ezr.robots.drives import MEASURED_DRIVES, Drive
+from ezr.robots.registry import SIDES
 from ezr.robots.sensors import add_sensors
 
 if TYPE_CHECKING:
     import mujoco
 
 __all__ = ["Feet", "assemble", "holding_ctrl", "stand_posture"]
-
-SIDES = ("left", "right")
 
 
 @dataclass(frozen=True)

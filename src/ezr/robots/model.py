@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 from ezr.errors import ConfigError, EzrError, SimulationError
 from ezr.params import RobotParams
 from ezr.robots import get_robot
-from ezr.robots.registry import ROBOTS, Robot, UrdfPort
+from ezr.robots.registry import ROBOTS, SIDES, Robot, UrdfPort
 
 if TYPE_CHECKING:
     import mujoco
@@ -266,7 +266,7 @@ def register(
         raise ConfigError(f"robot name={name!r} is taken (ezr robots lists them)")
     from ezr.robots.port import build_port
 
-    legs = {side: tuple(port.legs.get(side, ())) for side in ("left", "right")}
+    legs = {side: tuple(port.legs.get(side, ())) for side in SIDES}
     model = build_port(port, scene=True)
     robot = Robot(
         name=name, title=title or f"{name} (ported from {Path(port.urdf).name})",

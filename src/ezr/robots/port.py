@@ -20,9 +20,9 @@ import numpy as np
 
 from ezr.errors import ConfigError
 from ezr.params import GaitParams, RobotParams
-from ezr.robots.assembly import SIDES, Feet, assemble, stand_posture
+from ezr.robots.assembly import Feet, assemble, stand_posture
 from ezr.robots.drives import per_nm_drive
-from ezr.robots.registry import Sole, UrdfPort
+from ezr.robots.registry import SIDES, Sole, UrdfPort
 from ezr.robots.urdf_reader import example_robot_data, urdf_spec
 
 if TYPE_CHECKING:

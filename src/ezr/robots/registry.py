@@ -37,6 +37,7 @@ from ezr.params import (
 
 __all__ = ["ROBOTS", "Robot", "Sole", "UrdfPort", "config", "get_robot", "robot_names"]
 
+#: The two sides, in the order the porting code visits them.
 SIDES = ("left", "right")
 
 
