@@ -38,7 +38,6 @@ __all__ = [
     "accelerations",
     "cartesian_to_spherical",
     "com_kinematics",
-    "end_position",
     "iamr",
     "input_series",
     "integrate",
@@ -310,21 +309,6 @@ def integrate(
     """
     s0 = np.asarray(state0, dtype=float).reshape(4)
     return _rk4(s0, params, input_series(iamr_input, int(n)), float(dt), int(n))
-
-
-def end_position(
-    state0: ArrayLike,
-    params: NDArray[np.float64],
-    dt: float,
-    n: int,
-    iamr_input: ArrayLike | None = None,
-) -> tuple[float, float]:
-    """CoM (x, y) [m] in the support-foot frame after ``n`` RK4 steps from ``state0``.
-
-    ``iamr_input`` is as in :func:`integrate`.
-    """
-    s0 = np.asarray(state0, dtype=float).reshape(4)
-    return _rk4_end(s0, params, input_series(iamr_input, int(n)), float(dt), int(n))
 
 
 def com_kinematics(traj: NDArray[np.float64], com_height: float) -> NDArray[np.float64]:
