@@ -20,8 +20,7 @@ from ezr.errors import ConfigError, EzrError
 from ezr.io import staged_directory, write_json
 from ezr.params import IAMR_MODES, Config
 from ezr.pattern import Pattern
-from ezr.provenance import source_line
-from ezr.report.tables import format_table
+from ezr.report.tables import comparison_md, format_table
 from ezr.robots.registry import get_robot
 
 __all__ = ["COMPARE_MODES", "compare", "demo", "simulate_pattern_file"]
@@ -34,12 +33,26 @@ COMPARE_MODES: tuple[str, ...] = ("euler", "zero", "multibody")
 JobProgress = Callable[[float, str], None]
 
 
-def _write_run(result: Any, folder: Path, extra: Mapping[str, Any] | None = None) -> dict[str, Any]:
-    """``sim.npz``, ``metrics.json`` (with ``extra`` entries) and the figures into ``folder``."""
+def _write_run(
+    result: Any,
+    folder: Path,
+    extra: Mapping[str, Any] | None = None,
+    replay: Pattern | bool = False,
+) -> dict[str, Any]:
+    """``sim.npz``, ``metrics.json`` (with ``extra`` entries) and the figures into ``folder``.
+
+    With ``replay`` (True, or the walk's plan to draw as its ghost) also the browser
+    replay, ``replay.html`` (:mod:`ezr.report.replay`).
+    """
     from ezr.report.sim_plots import plot_simulation
 
     folder.mkdir(parents=True, exist_ok=True)
     result.save(folder / "sim.npz")
+    if replay is not False:
+        from ezr.report.replay import REPLAY_NAME, write_replay
+
+        write_replay(result, folder / REPLAY_NAME,
+                     pattern=replay if isinstance(replay, Pattern) else None)  # fmt: skip
     metrics: dict[str, Any] = dict(extra or {})
     metrics.update(result.metrics())
     metrics["video"] = (
@@ -72,12 +85,14 @@ def simulate_commands(
     config: Config,
     *,
     video: bool = True,
+    replay: bool = True,
 ) -> dict[str, Any]:
     """Walk a velocity command schedule, replanned online, and write its measurements.
 
-    Writes into ``out_dir`` what :func:`simulate_pattern_file` writes, the first plan
-    as ``pattern.npz``, and in ``metrics.json`` the ``commands`` tracking, the replans'
-    wall times (``replan_ms``: count, mean, max) and the failed replans.
+    Writes into ``out_dir`` what :func:`simulate_pattern_file` writes (the replay's ghost
+    is the first plan), the first plan as ``pattern.npz``, and in ``metrics.json`` the
+    ``commands`` tracking, the replans' wall times (``replan_ms``: count, mean, max)
+    and the failed replans.
 
     Raises:
         ConfigError: the commands file or the configuration is invalid.
@@ -100,7 +115,7 @@ def simulate_commands(
             },
             "replan_failures": done.result.meta["replan_failures"],
         }
-        metrics = _write_run(done.result, stage, extra)
+        metrics = _write_run(done.result, stage, extra, done.pattern if replay else False)
     return metrics
 
 
@@ -109,6 +124,7 @@ def simulate_pattern_file(
     out_dir: str | Path,
     *,
     video: bool = True,
+    replay: bool = True,
     viewer: bool = False,
     config: Config | None = None,
     overrides: Mapping[str, Mapping[str, Any]] | None = None,
@@ -116,8 +132,9 @@ def simulate_pattern_file(
     """Simulate a saved pattern and write its measurements.
 
     Writes into ``out_dir``: ``sim.npz``, ``metrics.json``, ``grf.png``, ``torso.png``,
-    ``com.png``, ``zmp.png`` (``stabilizer.png`` with a stabilizer) and, with ``video``,
-    ``walk.mp4`` (``walk.gif`` if MP4 writing fails). With ``viewer`` the walk is then
+    ``com.png``, ``zmp.png`` (``stabilizer.png`` with a stabilizer), with ``replay`` the
+    browser replay ``replay.html`` and, with ``video``, ``walk.mp4`` (``walk.gif`` if MP4
+    writing fails). With ``viewer`` the walk is then
     replayed in the interactive viewer. ``config`` gives the ``[stabilizer]`` and
     ``[simulation]`` sections (the pattern's own by default), ``overrides`` values that
     replace some of them (``{"stabilizer": {"type": "dcm"}}``).
@@ -145,7 +162,7 @@ def simulate_pattern_file(
     with staged_directory(out_dir) as stage:
         video_path = stage / "walk.mp4" if video else None
         result, _ = walk.simulate(pattern, loop, video_path=video_path)
-        metrics = _write_run(result, stage, planned)
+        metrics = _write_run(result, stage, planned, pattern if replay else False)
     if viewer:
         view(pattern)
     return metrics
@@ -178,6 +195,7 @@ def compare(
     video: bool | Collection[str] = False,
     progress: JobProgress | None = None,
     stabilized: Sequence[str] = (),
+    replay: bool = True,
 ) -> dict[str, dict[str, Any]]:
     """Plan and simulate the same walk in each IAMR mode, everything else equal.
 
@@ -186,7 +204,8 @@ def compare(
     ``<mode>+dcm``, which holds that run's simulation outputs; its plan is the mode's).
 
     Writes ``out_dir/<mode>/`` (``pattern.npz``, ``sim.npz``, ``metrics.json``, the
-    figures, ``walk.mp4`` for the modes in ``video``), ``out_dir/torso_compare.png``,
+    figures, ``replay.html`` with ``replay``, ``walk.mp4`` for the modes in ``video``),
+    ``out_dir/torso_compare.png``,
     ``out_dir/iamr_compare.png`` (each planner's IAMR against the robot's centroidal L̇),
     ``out_dir/steps.png`` (torso roll and lateral CoP over the steady steps),
     ``out_dir/comparison.md`` and ``out_dir/metrics.json`` (one entry per mode).
@@ -198,6 +217,7 @@ def compare(
         video: True for a video of every mode, False for none, or the modes to film.
         progress: called as ``progress(fraction_done, what)``.
         stabilized: modes to run once more with the DCM stabilizer.
+        replay: write each run's browser replay (:mod:`ezr.report.replay`).
 
     Returns:
         ``{mode: metrics}`` (and ``{mode+dcm: metrics}``).
@@ -214,7 +234,7 @@ def compare(
     runs = [(mode, mode, config) for mode in modes]
     dcm = config.replace(stabilizer={"type": "dcm"})
     runs += [(f"{mode}+dcm", mode, dcm) for mode in stabilized]
-    job = _Compare(config, _video_modes(video, modes), progress, len(runs))
+    job = _Compare(config, _video_modes(video, modes), progress, len(runs), replay)
     with staged_directory(out_dir) as stage:
         for i, (label, mode, run_config) in enumerate(runs):
             job.run(i, label, mode, run_config, stage / label)
@@ -223,7 +243,7 @@ def compare(
                           stage / "iamr_compare.png")  # fmt: skip
         plot_step_traces(job.results, stage / "steps.png")
         write_json(stage / "metrics.json", job.metrics)
-        (stage / "comparison.md").write_text(_comparison_md(job.metrics, config), encoding="utf-8")
+        (stage / "comparison.md").write_text(comparison_md(job.metrics, config), encoding="utf-8")
         job.report(len(runs), 0.0, "done")
     return job.metrics
 
@@ -232,9 +252,15 @@ class _Compare:
     """The walks of one :func:`compare`: each mode planned once, every run simulated."""
 
     def __init__(
-        self, config: Config, filmed: set[str], progress: JobProgress | None, runs: int
+        self,
+        config: Config,
+        filmed: set[str],
+        progress: JobProgress | None,
+        runs: int,
+        replay: bool,
     ) -> None:
         self.robot = walk.models(config.robot.name)
+        self.replay = replay
         self.config = config
         self.filmed = filmed
         self.progress = progress
@@ -269,50 +295,9 @@ class _Compare:
             progress=sim_progress,
         )
         self.report(i, 0.8, f"{label}: writing")
-        self.metrics[label] = _write_run(result, folder, {"multibody_zmp": planned.check})
+        self.metrics[label] = _write_run(result, folder, {"multibody_zmp": planned.check},
+                                         planned.pattern if self.replay else False)  # fmt: skip
         self.results[label] = result
-
-
-def _comparison_md(metrics: Mapping[str, Mapping[str, Any]], config: Config) -> str:
-    gait = config.gait
-    fell = [m for m, v in metrics.items() if v.get("fell")]
-    lines = [
-        "# Closed-loop comparison of IAMR modes",
-        "",
-        f"Measured by {source_line()}.",
-        "",
-        f"Straight walk of {gait.steps} steps, stride {gait.stride_m} m, single support "
-        f"{gait.single_support_s} s, double support {gait.double_support_s} s, ZMP reference "
-        f"({gait.zmp_x_m}, ±{gait.zmp_y_m}) m from the sole center; MuJoCo, 1 ms physics and "
-        "control, position servos tracking the pattern's joint angles, simulation profile "
-        f"'{config.simulation.profile}' (seed {config.simulation.seed}). The modes run with "
-        f"stabilizer '{config.stabilizer.type}'; a '+dcm' column is the same plan with the "
-        "DCM stabilizer (gains in its metrics.json). Everything but the IAMR mode and the "
-        "stabilizer is equal.",
-        "",
-        format_table(metrics, markdown=True),
-        "",
-        "Peak-to-peak torso angles are taken from the start of the 2nd single support to "
-        "the end of the second-to-last (or over what was walked before a fall). The ZMP "
-        "ratios count single-support samples; 'on edge' means within 1 mm of the support "
-        "polygon's edge, where the foot rotates about that edge.",
-        "",
-    ]
-    if fell:
-        lines += [f"**The robot fell in mode(s): {', '.join(fell)}.**", ""]
-    lines += [
-        "The `plan:` rows are the planned motion's own multibody ZMP (MuJoCo inverse "
-        "dynamics of the joint pattern) against its reference in single support, the "
-        "smallest margin of that ZMP inside both feet in double support, and how well the "
-        "planner's IAMR correlates with the robot's true centroidal L̇ (n/a: the planner "
-        "has none).",
-        "",
-        "Figures: `torso_compare.png`, `iamr_compare.png` (planner IAMR against the "
-        "robot's L̇), `steps.png` (torso roll and lateral CoP over the steady steps), and "
-        "per mode `<mode>/grf.png`, `torso.png`, `com.png`, `zmp.png`.",
-        "",
-    ]
-    return "\n".join(lines)
 
 
 def demo(
@@ -324,11 +309,13 @@ def demo(
     profile: str = "ideal",
     seed: int = 0,
     footsteps: str | Path | None = None,
+    replay: bool = True,
 ) -> dict[str, Any]:
     """The paper's walk in the IAMR modes of :data:`COMPARE_MODES`, with a video of ``euler``.
 
-    Writes everything :func:`compare` writes into ``out_dir``, with ``walk.mp4`` for
-    mode ``euler``, and the ``multibody`` plan once more with the DCM stabilizer (column
+    Writes everything :func:`compare` writes into ``out_dir`` (each run's ``replay.html``
+    with ``replay``), with ``walk.mp4`` for mode ``euler``, and the ``multibody`` plan
+    once more with the DCM stabilizer (column
     ``multibody+dcm``, unless ``stabilizer`` is already ``dcm``); shows a progress bar on
     stderr while it works. ``robot`` is the packaged robot (:mod:`ezr.robots`);
     ``stabilizer``, ``profile`` and ``seed`` as ``[stabilizer] type`` and
@@ -376,7 +363,7 @@ def demo(
 
     try:
         metrics = compare(config, out_dir, modes=COMPARE_MODES, video={"euler"},
-                          progress=callback,
+                          progress=callback, replay=replay,
                           stabilized=() if stabilizer == "dcm" else ("multibody",))  # fmt: skip
     finally:
         if bar is not None:

@@ -72,7 +72,8 @@ def cmd_simulate(args: argparse.Namespace) -> None:
         config = _config(args).replace(**loop_overrides(args))
         if args.stabilizer is None and config.stabilizer.type == "none":
             config = config.replace(stabilizer={"type": "dcm"})
-        metrics = simulate_commands(args.commands, args.out, config, video=not args.no_video)
+        metrics = simulate_commands(args.commands, args.out, config, video=not args.no_video,
+                                    replay=not args.no_replay)  # fmt: skip
         print(format_table({metrics["iamr_mode"]: metrics}))
         tracking, cost = metrics["commands"], metrics["replan_ms"]
         print(
@@ -84,7 +85,8 @@ def cmd_simulate(args: argparse.Namespace) -> None:
         print(f"  wrote {args.out}")
         return
     metrics = simulate_pattern_file(
-        args.pattern, args.out, video=not args.no_video, viewer=args.viewer,
+        args.pattern, args.out, video=not args.no_video, replay=not args.no_replay,
+        viewer=args.viewer,
         config=None if args.config is None else load_config(args.config),
         overrides=loop_overrides(args),
     )  # fmt: skip
@@ -98,7 +100,8 @@ def cmd_compare(args: argparse.Namespace) -> None:
     from ezr.workflows import compare
 
     config = _config(args).replace(**loop_overrides(args))
-    metrics = compare(config, args.out, modes=args.modes, video=args.video)
+    metrics = compare(config, args.out, modes=args.modes, video=args.video,
+                      replay=not args.no_replay)  # fmt: skip
     print(format_table(metrics))
     print(f"  wrote {args.out} (comparison.md, metrics.json, torso_compare.png, per-mode folders)")
 
@@ -111,12 +114,20 @@ def cmd_demo(args: argparse.Namespace) -> None:
                   robot=args.robot or "mari3", stabilizer=args.stabilizer or "none",
                   profile=args.profile or "ideal",
                   seed=0 if args.seed is None else args.seed,
-                  footsteps=args.footsteps)  # fmt: skip
+                  footsteps=args.footsteps, replay=not args.no_replay)  # fmt: skip
     print(result["table"])
     print(
         f"  wrote {result['out_dir']} in {result['wall_time_s']:.1f} s (comparison.md, "
         "metrics.json, torso_compare.png, euler/walk.mp4, per-mode figures, multibody+dcm)"
     )
+
+
+def cmd_view(args: argparse.Namespace) -> None:
+    """Ezr view: a walk's browser replay, one HTML file."""
+    from ezr.report.replay import replay_run
+
+    path = replay_run(args.run_dir, args.out, fps=args.fps)
+    print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB): open it in a browser")
 
 
 def cmd_sweep(args: argparse.Namespace) -> None:

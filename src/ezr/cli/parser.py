@@ -3,11 +3,20 @@
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 from typing import NoReturn
 
 from ezr._version import __version__
-from ezr.cli.commands import cmd_compare, cmd_demo, cmd_plan, cmd_robots, cmd_simulate, cmd_sweep
+from ezr.cli.commands import (
+    cmd_compare,
+    cmd_demo,
+    cmd_plan,
+    cmd_robots,
+    cmd_simulate,
+    cmd_sweep,
+    cmd_view,
+)
 from ezr.params import IAMR_MODES
 from ezr.params.loop import PROFILES, STABILIZERS
 from ezr.robots import robot_names
@@ -91,6 +100,24 @@ def _add_loop_args(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _add_replay_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--no-replay",
+        action="store_true",
+        help="skip the browser replay, replay.html (ezr view writes it later)",
+    )
+
+
+def _positive_float(value: str) -> float:
+    try:
+        number = float(value)
+    except ValueError:
+        number = math.nan
+    if not (math.isfinite(number) and number > 0):
+        raise argparse.ArgumentTypeError(f"{value!r} is not a positive number")
+    return number
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``ezr`` argument parser (one sub-parser per command)."""
     parser = _Parser(
@@ -157,6 +184,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "stabilizer's estimate (docs: footsteps)")  # fmt: skip
     p.add_argument("--out", type=_out_dir, required=True, metavar="DIR", help="output folder")
     p.add_argument("--no-video", action="store_true", help="skip the MP4 video")
+    _add_replay_arg(p)
     p.add_argument("--config", type=Path, metavar="FILE.toml",
                    help="[stabilizer] and [simulation] from this file (default: the "
                    "pattern's own); with --commands, every parameter")  # fmt: skip
@@ -185,6 +213,7 @@ def build_parser() -> argparse.ArgumentParser:
                    metavar="MODE",
                    help=f"IAMR modes to compare (default: {' '.join(COMPARE_MODES)})")  # fmt: skip
     p.add_argument("--video", action="store_true", help="also write a video of every mode")
+    _add_replay_arg(p)
     _add_loop_args(p)
     p.add_argument("--out", type=_out_dir, required=True, metavar="DIR", help="output folder")
     p.set_defaults(func=cmd_compare)
@@ -205,10 +234,32 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=_out_dir, default=Path("out/demo"), metavar="DIR",
                    help="output folder (default: out/demo)")  # fmt: skip
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _add_replay_arg(p)
     _add_robot_arg(p, "mari3")
     _add_footsteps_arg(p)
     _add_loop_args(p)
     p.set_defaults(func=cmd_demo)
+
+    p = sub.add_parser(
+        "view",
+        help="write a walk's replay: one HTML file that opens in a browser from disk",
+        description=(
+            "Write the browser replay of a simulated walk: one self-contained HTML file "
+            "(no server, no network) with the robot in 3-D as simulated and its plan as a "
+            "ghost, the support polygon, planned and measured ZMP, CoM, DCM, footsteps and "
+            "contact forces, play/pause, speed and a time slider linked to plots of the "
+            "torso angles, ZMP and forces. RUN_DIR is a folder written by ezr simulate or "
+            "one mode's folder of ezr compare / ezr demo (they write replay.html "
+            "themselves unless --no-replay)."
+        ),
+    )
+    p.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="the walk's folder (sim.npz)")
+    p.add_argument("--out", type=Path, metavar="FILE.html",
+                   help="the file to write (default: RUN_DIR/replay.html)")  # fmt: skip
+    p.add_argument("--fps", type=_positive_float, default=50.0, metavar="N",
+                   help="frames per second of walk (default: 50; every tip and the fall "
+                   "are kept besides)")  # fmt: skip
+    p.set_defaults(func=cmd_view)
 
     p = sub.add_parser(
         "sweep",

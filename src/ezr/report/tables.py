@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-__all__ = ["PLAN_ROWS", "SUMMARY_ROWS", "format_table"]
+if TYPE_CHECKING:
+    from ezr.params import Config
+
+__all__ = ["PLAN_ROWS", "SUMMARY_ROWS", "comparison_md", "format_table"]
 
 #: The figures of merit shown by :func:`format_table`: key, label, unit, scale, format.
 SUMMARY_ROWS: tuple[tuple[str, str, str, float, str], ...] = (
@@ -106,4 +109,49 @@ def format_table(
     )
     lines = [fmt_row.format(*header), "  ".join("-" * w for w in widths)]
     lines += [fmt_row.format(*r) for r in rows]
+    return "\n".join(lines)
+
+
+def comparison_md(metrics: Mapping[str, Mapping[str, Any]], config: Config) -> str:
+    """``ezr compare``'s ``comparison.md``: the walk, the table and how to read it."""
+    from ezr.provenance import source_line
+
+    gait = config.gait
+    fell = [m for m, v in metrics.items() if v.get("fell")]
+    lines = [
+        "# Closed-loop comparison of IAMR modes",
+        "",
+        f"Measured by {source_line()}.",
+        "",
+        f"Straight walk of {gait.steps} steps, stride {gait.stride_m} m, single support "
+        f"{gait.single_support_s} s, double support {gait.double_support_s} s, ZMP reference "
+        f"({gait.zmp_x_m}, ±{gait.zmp_y_m}) m from the sole center; MuJoCo, 1 ms physics and "
+        "control, position servos tracking the pattern's joint angles, simulation profile "
+        f"'{config.simulation.profile}' (seed {config.simulation.seed}). The modes run with "
+        f"stabilizer '{config.stabilizer.type}'; a '+dcm' column is the same plan with the "
+        "DCM stabilizer (gains in its metrics.json). Everything but the IAMR mode and the "
+        "stabilizer is equal.",
+        "",
+        format_table(metrics, markdown=True),
+        "",
+        "Peak-to-peak torso angles are taken from the start of the 2nd single support to "
+        "the end of the second-to-last (or over what was walked before a fall). The ZMP "
+        "ratios count single-support samples; 'on edge' means within 1 mm of the support "
+        "polygon's edge, where the foot rotates about that edge.",
+        "",
+    ]
+    if fell:
+        lines += [f"**The robot fell in mode(s): {', '.join(fell)}.**", ""]
+    lines += [
+        "The `plan:` rows are the planned motion's own multibody ZMP (MuJoCo inverse "
+        "dynamics of the joint pattern) against its reference in single support, the "
+        "smallest margin of that ZMP inside both feet in double support, and how well the "
+        "planner's IAMR correlates with the robot's true centroidal L̇ (n/a: the planner "
+        "has none).",
+        "",
+        "Figures: `torso_compare.png`, `iamr_compare.png` (planner IAMR against the "
+        "robot's L̇), `steps.png` (torso roll and lateral CoP over the steady steps), and "
+        "per mode `<mode>/grf.png`, `torso.png`, `com.png`, `zmp.png`.",
+        "",
+    ]
     return "\n".join(lines)
