@@ -83,6 +83,21 @@ def test_sweep_on_two_workers_equals_direct_runs_and_resumes(tmp_path, direct):
     summary = (tmp_path / "summary.md").read_text()
     assert "| mari3 | none | ideal | euler | 2 of 3 | gait.stride_m = 0.08 |" in summary
     assert (tmp_path / "tiny_lines.png").stat().st_size > 10_000
+    assert "## Replays" not in summary
+
+    # Replays: the walks that walked run again to write theirs; their rows are the same.
+    before = pq.read_table(tmp_path / "results.parquet").to_pylist()
+    outcome = run_sweep(spec_from_dict(grown), tmp_path, workers=2, progress=False, replays=True)
+    assert (outcome.ran, outcome.skipped) == (4, 2)
+    walked = [r for r in before if not r["error"]]
+    for row in walked:
+        assert (tmp_path / "replays" / f"{row['id']}.html").stat().st_size > 1_000_000
+    after = pq.read_table(tmp_path / "results.parquet").to_pylist()
+    assert all(_same(a, b) for a, b in zip(after, before, strict=True))
+    summary = (tmp_path / "summary.md").read_text()
+    assert summary.count("](replays/") == 4 and "## Replays" in summary
+    assert run_sweep(spec_from_dict(grown), tmp_path, workers=2, progress=False,
+                     replays=True).ran == 0  # fmt: skip
 
 
 @pytest.mark.slow

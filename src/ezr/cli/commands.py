@@ -137,7 +137,7 @@ def cmd_sweep(args: argparse.Namespace) -> None:
 
     spec = load_spec(args.spec)
     outcome = run_sweep(spec, args.out, workers=args.workers, scheduler=args.scheduler,
-                        progress=not args.no_progress)  # fmt: skip
+                        progress=not args.no_progress, replays=args.replays)  # fmt: skip
     where = f" on {outcome.workers} workers" if outcome.ran else ""
     print(
         f"ezr sweep {spec.name}: {outcome.walks} walks, {outcome.skipped} already in "

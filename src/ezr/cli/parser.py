@@ -286,6 +286,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="a running Dask scheduler, e.g. tcp://host:8786, whose workers "
                        "have ezr installed")  # fmt: skip
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--replays", action="store_true",
+                   help="also write each walk's browser replay, DIR/replays/<id>.html, linked "
+                   "from summary.md (a finished walk without one runs again)")  # fmt: skip
     p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser(

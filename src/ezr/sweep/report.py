@@ -24,6 +24,7 @@ from ezr.provenance import source_line
 from ezr.sim.perturb import MAGNITUDES, Perturbation
 from ezr.sim.verdict import CLEAN_AIRBORNE_S, CLEAN_DISTANCE_TOL, CLEAN_SLIP_M
 from ezr.sweep.spec import Axis, Spec, Study, check_name
+from ezr.sweep.store import REPLAYS
 
 __all__ = ["write_report"]
 
@@ -298,6 +299,35 @@ def _figure_path(out: Path, name: str, kind: str) -> Path:
     return path
 
 
+def _replays_md(spec: Spec, rows: Sequence[Mapping[str, Any]], out: Path) -> list[str]:
+    """A table linking each walk's replay in ``out/replays`` (none without such files)."""
+    folder = out / REPLAYS
+    shown = [r for r in rows if (folder / f"{r['id']}.html").is_file()]
+    if not shown:
+        return []
+    lines = [
+        "## Replays",
+        "",
+        "Each walk's browser replay (open from disk; `ezr sweep --replays`):",
+        "",
+        "| study | robot | stabilizer | profile | mode | values | fell | clean | replay |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    axes = {s.name: [k for a in s.axes for k in a.keys] for s in spec.studies}
+    for r in shown:
+        values = ", ".join(
+            f"{k} = {r[k]:g}" if isinstance(r[k], float) else f"{k} = {r[k]}"
+            for k in axes.get(r["study"], [])
+        )
+        group = " | ".join(str(r[k]) for k in _GROUP)
+        lines.append(
+            f"| {r['study']} | {group} | {r['mode']} | {values or '-'} | "
+            f"{'yes' if r['fell'] else 'no'} | {'yes' if r['clean'] else 'no'} | "
+            f"[{r['id']}]({REPLAYS}/{r['id']}.html) |"
+        )
+    return [*lines, ""]
+
+
 def write_report(spec: Spec, rows: Sequence[Mapping[str, Any]], out: Path) -> list[Path]:
     """``summary.md`` and a figure per study into ``out``; the paths written."""
     written = []
@@ -335,6 +365,7 @@ def write_report(spec: Spec, rows: Sequence[Mapping[str, Any]], out: Path) -> li
         if path is not None:
             written.append(path)
             lines += [f"Figure: `{path.name}`.", ""]
+    lines += _replays_md(spec, rows, out)
     summary = out / "summary.md"
     write_atomic(summary, lambda p: p.write_text("\n".join(lines), encoding="utf-8"))
     return [summary, *written]

@@ -20,7 +20,7 @@ from ezr.errors import ConfigError
 from ezr.io import check_out_dir
 from ezr.sweep.cluster import MAX_WORKERS_PER_CPU, _client, _sigint, check_scheduler, max_workers
 from ezr.sweep.spec import Spec
-from ezr.sweep.store import JOURNAL, WalkStore, folder_lock, result_rows, write_tables
+from ezr.sweep.store import JOURNAL, REPLAYS, WalkStore, folder_lock, result_rows, write_tables
 from ezr.sweep.walk import run_walk
 
 __all__ = ["MAX_WORKERS_PER_CPU", "SweepOutcome", "check_scheduler", "max_workers", "run_sweep"]
@@ -63,6 +63,7 @@ def run_sweep(
     scheduler: str | None = None,
     progress: bool = True,
     on_row: Callable[[Mapping[str, Any]], None] | None = None,
+    replays: bool = False,
 ) -> SweepOutcome:
     """Run the spec's walks not yet in ``out_dir`` and write the results and figures.
 
@@ -82,6 +83,10 @@ def run_sweep(
             instead; its workers must have ezr installed.
         progress: show a progress bar on stderr (walks done, falls, errors, ETA).
         on_row: called with each walk's outcome as it arrives.
+        replays: each walk also writes its browser replay, ``out_dir/replays/<id>.html``
+            (:mod:`ezr.report.replay`; a finished walk without one runs again), and
+            ``summary.md`` links them. With ``scheduler``, the workers must see
+            ``out_dir`` (a shared file system).
 
     Raises:
         ConfigError: ``workers`` is not an integer from 1 to
@@ -110,7 +115,8 @@ def run_sweep(
     out.mkdir(parents=True, exist_ok=True)
     try:
         with folder_lock(out):
-            return _sweep(spec, out, start, workers, scheduler, progress, on_row)
+            replay_dir = out / REPLAYS if replays else None
+            return _sweep(spec, out, start, workers, scheduler, progress, on_row, replay_dir)
     finally:
         if not (out / JOURNAL).exists():  # no walk finished, ever: nothing to keep
             for folder in created:  # deepest first
@@ -128,6 +134,7 @@ def _sweep(
     scheduler: str | None,
     progress: bool,
     on_row: Callable[[Mapping[str, Any]], None] | None,
+    replay_dir: Path | None,
 ) -> SweepOutcome:
     """:func:`run_sweep` on its locked folder.
 
@@ -139,7 +146,19 @@ def _sweep(
     store = WalkStore(out)
     store.repair()
     done_before = set(store.rows)
-    todo = list({w.id: w for w in walks if w.id not in store}.values())
+
+    def wanted(w: Any) -> bool:
+        if w.id not in store:
+            return True
+        return (replay_dir is not None and not store.rows[w.id].get("error")
+                and not (replay_dir / f"{w.id}.html").is_file())  # fmt: skip
+
+    todo = list({w.id: w for w in walks if wanted(w)}.values())
+    payloads = [w.payload() for w in todo]
+    if replay_dir is not None:
+        replay_dir.mkdir(exist_ok=True)
+        for p in payloads:
+            p["replay"] = str((replay_dir / f"{p['id']}.html").resolve())
     n_workers = 0
     rows: list[dict[str, Any]] = []
 
@@ -151,14 +170,15 @@ def _sweep(
 
     try:
         if todo:
-            n_workers = _run(todo, store, workers, scheduler, progress, on_row, tables)
+            n_workers = _run(todo, payloads, store, workers, scheduler, progress, on_row, tables)
     finally:
         rows = tables()
     if rows:
         write_report(spec, rows, out)
+    rerun = {w.id for w in todo}
     return SweepOutcome(
         walks=len(walks),
-        skipped=sum(1 for w in walks if w.id in done_before),
+        skipped=sum(1 for w in walks if w.id in done_before and w.id not in rerun),
         ran=len(todo),
         errors=sum(1 for r in rows if r["error"]),
         fell=sum(1 for r in rows if r["fell"]),
@@ -170,6 +190,7 @@ def _sweep(
 
 def _run(
     todo: list[Any],
+    payloads: list[dict[str, Any]],
     store: WalkStore,
     workers: int | None,
     scheduler: str | None,
@@ -189,7 +210,7 @@ def _run(
     try:
         with _client(workers, scheduler) as client, _sigint() as interrupted:
             n_workers = len(client.scheduler_info(n_workers=-1)["workers"])
-            futures = client.map(run_walk, [w.payload() for w in todo], key=list(by_key))
+            futures = client.map(run_walk, payloads, key=list(by_key))
             for future in as_completed(futures):
                 walk = by_key[future.key]
                 try:

@@ -27,10 +27,12 @@ from ezr.sim.verdict import not_clean
 from ezr.sweep.spec import Spec, Walk
 from ezr.sweep.walk import OUTCOME_KEYS
 
-__all__ = ["JOURNAL", "LOCK", "TABLES", "WalkStore", "folder_lock", "result_rows",
+__all__ = ["JOURNAL", "LOCK", "REPLAYS", "TABLES", "WalkStore", "folder_lock", "result_rows",
            "write_tables"]  # fmt: skip
 
 JOURNAL = "walks.jsonl"
+#: The folder of a sweep's replays (``--replays``), one ``<walk id>.html`` per walk.
+REPLAYS = "replays"
 #: The lock file a running sweep holds in its folder (removed when it ends).
 LOCK = ".ezr-sweep.lock"
 #: The spec's tables, rewritten whole.

@@ -99,6 +99,10 @@ def _measure(payload: Mapping[str, Any], start: float) -> dict[str, Any]:
     problems = feasibility(run.pattern).problems
     row["plan_problems"] = len(problems)
     row["plan_problem_lines"] = "; ".join(p.line() for p in problems) or None
+    if payload.get("replay"):
+        from ezr.report.replay import write_replay
+
+        write_replay(run.result, payload["replay"], pattern=run.pattern)
     return row
 
 
@@ -131,7 +135,8 @@ def run_walk(payload: Mapping[str, Any]) -> dict[str, Any]:
 
     Args:
         payload: :meth:`ezr.sweep.spec.Walk.payload`: ``id``, ``config`` (configuration
-            sections for :func:`ezr.config_file.config_from_dict`) and ``perturb``.
+            sections for :func:`ezr.config_file.config_from_dict`) and ``perturb``; with
+            ``replay``, the path of the walk's browser replay to write.
 
     Returns:
         ``id`` and the :data:`OUTCOME_KEYS`: ``error`` is "" for a walk that ran (the
