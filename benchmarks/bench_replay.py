@@ -31,8 +31,14 @@ def main() -> None:
     print_provenance()
     print(f"{'robot':<8}{'walk s':>8}{'frames':>8}{'first write s':>15}{'write s':>9}{'MB':>7}")
     for name in ROBOTS:
-        config = get_robot(name).config().replace(
-            gait={"steps": STEPS}, planner={"iamr_mode": "multibody"}, stabilizer={"type": "dcm"}
+        config = (
+            get_robot(name)
+            .config()
+            .replace(
+                gait={"steps": STEPS},
+                planner={"iamr_mode": "multibody"},
+                stabilizer={"type": "dcm"},
+            )
         )
         done = walk.run(config)
         times = []
