@@ -214,7 +214,7 @@ def test_replay_draws_the_robot_and_follows_the_slider(
     end = view.pixels()
     moved = np.abs(end - start).max(axis=-1) > 30
     assert moved.mean() > 0.005, "the picture did not change with the slider"
-    last = page.evaluate("ezrReplay.frames - 1")
+    last = page.evaluate("ezrReplay.frames() - 1")
     pelvis_end = page.evaluate(f"ezrReplay.bodyPosition({last}, 0)")
     assert view.robot_pixels_near(end, pelvis_end) > 150
     cursor = page.evaluate("document.getElementById('plots').layout.shapes[0].x0")
@@ -239,3 +239,55 @@ def test_replay_shows_the_tip_and_the_fall(browser: Any, pushed: walk.Walk, tmp_
     assert page.locator("#status").inner_text().startswith("FELL")
     assert view.errors == [] and view.requests == []
     view.context.close()
+
+
+@pytest.mark.slow
+def test_live_view_streams_the_running_walk(browser: Any, tmp_path: Path) -> None:
+    import threading
+
+    from ezr.report.live import LiveView
+
+    planned = walk.plan(Config().replace(gait={"steps": 2}))
+    live = LiveView(port=0, fps=25.0, realtime=True)
+    try:
+        live.begin(planned.pattern)
+        context = browser.new_context(viewport={"width": 1000, "height": 600})
+        errors: list[str] = []
+        page = context.new_page()
+        page.on("pageerror", lambda e: errors.append(str(e)))
+        page.goto(live.url)
+        page.wait_for_function("window.ezrReplay && window.ezrReplay.ready", timeout=60_000)
+        done: dict[str, Any] = {}
+
+        def run() -> None:
+            done["result"], _ = walk.simulate(planned.pattern, watch=live)
+            live.end(done["result"])
+
+        worker = threading.Thread(target=run)
+        worker.start()
+        # Frames arrive while the walk runs, and the view keeps to the newest.
+        page.wait_for_function("ezrReplay.frames() > 10", timeout=60_000)
+        assert worker.is_alive(), "the walk ended before the page saw its frames"
+        first = page.evaluate("ezrReplay.time()")
+        page.wait_for_function(f"ezrReplay.time() > {first + 0.5}", timeout=60_000)
+        worker.join()
+        page.wait_for_selector("#status a", timeout=30_000)
+        page.click("#status a")
+        page.wait_for_function("window.ezrReplay && window.ezrReplay.samples > 0", timeout=60_000)
+        assert page.evaluate("ezrReplay.samples") == len(done["result"].t)
+        assert errors == []
+        context.close()
+    finally:
+        live.close()
+
+
+def test_live_view_refuses_a_port_in_use() -> None:
+    from ezr.report.live import LiveView
+
+    first = LiveView(port=0)
+    port = int(first.url.rsplit(":", 1)[1].strip("/"))
+    try:
+        with pytest.raises(EzrError, match=f"--port {port}: cannot serve"):
+            LiveView(port=port)
+    finally:
+        first.close()

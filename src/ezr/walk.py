@@ -33,6 +33,7 @@ if TYPE_CHECKING:
     from ezr.sim.loop import Push
     from ezr.sim.perturb import Perturbation
     from ezr.sim.result import SimulationResult
+    from ezr.sim.simulate import FrameWatch
 
 __all__ = [
     "Models",
@@ -159,6 +160,7 @@ def simulate(
     perturb: Perturbation | None = None,
     video_path: str | Path | None = None,
     progress: SimProgress | None = None,
+    watch: FrameWatch | None = None,
 ) -> tuple[SimulationResult, Push | None]:
     """Play ``pattern`` in MuJoCo with ``config``'s stabilizer and simulation profile.
 
@@ -169,6 +171,7 @@ def simulate(
         perturb: changes to the simulated world and a push (none when None).
         video_path: write a video of the walk here.
         progress: called as ``progress(t_done_s, t_total_s)``.
+        watch: called as ``watch(data, t)`` before every control step (a live view).
 
     Returns:
         The measurements and the push applied (None without one).
@@ -192,6 +195,7 @@ def simulate(
         push=push,
         video_path=video_path,
         progress=progress,
+        watch=watch,
     )
     return result, push
 

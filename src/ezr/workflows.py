@@ -128,6 +128,7 @@ def simulate_pattern_file(
     viewer: bool = False,
     config: Config | None = None,
     overrides: Mapping[str, Mapping[str, Any]] | None = None,
+    live: Any = None,
 ) -> dict[str, Any]:
     """Simulate a saved pattern and write its measurements.
 
@@ -137,7 +138,8 @@ def simulate_pattern_file(
     writing fails). With ``viewer`` the walk is then
     replayed in the interactive viewer. ``config`` gives the ``[stabilizer]`` and
     ``[simulation]`` sections (the pattern's own by default), ``overrides`` values that
-    replace some of them (``{"stabilizer": {"type": "dcm"}}``).
+    replace some of them (``{"stabilizer": {"type": "dcm"}}``). ``live``, a
+    :class:`ezr.report.live.LiveView`, shows the walk in a browser as it is simulated.
 
     Returns:
         The metrics (:meth:`ezr.sim.result.SimulationResult.metrics`).
@@ -161,7 +163,11 @@ def simulate_pattern_file(
     ).replace(**(overrides or {}))
     with staged_directory(out_dir) as stage:
         video_path = stage / "walk.mp4" if video else None
-        result, _ = walk.simulate(pattern, loop, video_path=video_path)
+        if live is not None:
+            live.begin(pattern)
+        result, _ = walk.simulate(pattern, loop, video_path=video_path, watch=live)
+        if live is not None:
+            live.end(result)
         metrics = _write_run(result, stage, planned, pattern if replay else False)
     if viewer:
         view(pattern)

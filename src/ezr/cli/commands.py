@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import sys
 
 from ezr.config_file import load_config
 from ezr.errors import ConfigError
@@ -69,6 +70,11 @@ def cmd_simulate(args: argparse.Namespace) -> None:
     from ezr.workflows import simulate_commands, simulate_pattern_file
 
     if args.commands is not None:
+        if args.viewer is not None:
+            raise ConfigError(
+                f"--viewer {args.viewer} works with --pattern only: a walk of velocity "
+                "commands writes its replay (replay.html) instead"
+            )
         config = _config(args).replace(**loop_overrides(args))
         if args.stabilizer is None and config.stabilizer.type == "none":
             config = config.replace(stabilizer={"type": "dcm"})
@@ -84,14 +90,30 @@ def cmd_simulate(args: argparse.Namespace) -> None:
         )
         print(f"  wrote {args.out}")
         return
-    metrics = simulate_pattern_file(
-        args.pattern, args.out, video=not args.no_video, replay=not args.no_replay,
-        viewer=args.viewer,
-        config=None if args.config is None else load_config(args.config),
-        overrides=loop_overrides(args),
-    )  # fmt: skip
-    print(format_table({metrics["iamr_mode"]: metrics}))
-    print(f"  wrote {args.out}")
+    live = None
+    if args.viewer == "web":
+        from ezr.report.live import LiveView
+
+        live = LiveView(args.host, args.port)
+        print(f"ezr simulate: watch the walk at {live.url}", file=sys.stderr, flush=True)
+    try:
+        metrics = simulate_pattern_file(
+            args.pattern, args.out, video=not args.no_video, replay=not args.no_replay,
+            viewer=args.viewer == "mujoco", live=live,
+            config=None if args.config is None else load_config(args.config),
+            overrides=loop_overrides(args),
+        )  # fmt: skip
+        print(format_table({metrics["iamr_mode"]: metrics}))
+        print(f"  wrote {args.out}")
+        if live is not None:
+            print(f"  its replay is at {live.url}replay; serving until Ctrl-C", flush=True)
+            try:
+                live.wait()
+            except KeyboardInterrupt:
+                pass
+    finally:
+        if live is not None:
+            live.close()
 
 
 def cmd_compare(args: argparse.Namespace) -> None:

@@ -108,6 +108,16 @@ def _add_replay_arg(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _port(value: str) -> int:
+    try:
+        number = int(value)
+    except ValueError:
+        number = -1
+    if not 0 <= number <= 65535:
+        raise argparse.ArgumentTypeError(f"{value!r} is not a port number (0 to 65535)")
+    return number
+
+
 def _positive_float(value: str) -> float:
     try:
         number = float(value)
@@ -192,9 +202,18 @@ def build_parser() -> argparse.ArgumentParser:
     _add_loop_args(p)
     p.add_argument(
         "--viewer",
-        action="store_true",
-        help="then replay the walk in MuJoCo's interactive viewer (needs a display)",
+        nargs="?",
+        const="mujoco",
+        choices=("mujoco", "web"),
+        help="mujoco (alone: --viewer): then replay the walk in MuJoCo's interactive viewer "
+        "(needs a display); web: show the walk in a browser while it is simulated, at "
+        "http://HOST:PORT/ (a remote machine: forward the port), in real time",
     )
+    p.add_argument("--host", default="127.0.0.1",
+                   help="--viewer web: the interface to serve on (default: 127.0.0.1; "
+                   "0.0.0.0 for every one)")  # fmt: skip
+    p.add_argument("--port", type=_port, default=8765,
+                   help="--viewer web: the port to serve on (default: 8765)")  # fmt: skip
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser(

@@ -30,7 +30,16 @@ if TYPE_CHECKING:
     from ezr.pattern import Pattern
     from ezr.sim.result import SimulationResult
 
-__all__ = ["DEFAULT_FPS", "frame_indices", "scene"]
+__all__ = [
+    "DEFAULT_FPS",
+    "b64",
+    "frame_indices",
+    "live_scene",
+    "planned_qpos",
+    "poses",
+    "scene",
+    "shape_bodies",
+]
 
 #: Frames of motion per second of walk: above the ~30 fps the eye needs for motion.
 DEFAULT_FPS = 50.0
@@ -41,7 +50,8 @@ ROBOT_COLOR = "#e07a2e"
 _GEOM_TYPES = {2: "sphere", 3: "capsule", 4: "ellipsoid", 5: "cylinder", 6: "box", 7: "mesh"}
 
 
-def _b64(values: NDArray[Any], dtype: str = "<f4") -> str:
+def b64(values: NDArray[Any], dtype: str = "<f4") -> str:
+    """``values`` as base64 of little-endian ``dtype`` (the page decodes it)."""
     return base64.b64encode(np.ascontiguousarray(values, dtype=dtype).tobytes()).decode("ascii")
 
 
@@ -82,10 +92,15 @@ def _visual_geoms(model: mujoco.MjModel) -> NDArray[np.int64]:
     return chosen if len(chosen) else np.flatnonzero(robot & shaped)
 
 
+def shape_bodies(model: mujoco.MjModel) -> list[int]:
+    """The bodies that carry the shapes a viewer draws, in the order of their poses."""
+    return sorted({int(model.geom_bodyid[g]) for g in _visual_geoms(model)})
+
+
 def _shapes(model: mujoco.MjModel) -> tuple[list[int], list[dict[str, Any]], list[dict[str, Any]]]:
     """The bodies that carry shapes, the shapes (on those bodies) and the meshes."""
     geoms = _visual_geoms(model)
-    bodies = sorted({int(model.geom_bodyid[g]) for g in geoms})
+    bodies = shape_bodies(model)
     slot = {b: i for i, b in enumerate(bodies)}
     meshes: dict[int, int] = {}
     mesh_data: list[dict[str, Any]] = []
@@ -115,13 +130,13 @@ def _mesh(model: mujoco.MjModel, mesh: int) -> dict[str, Any]:
     faces = model.mesh_face[f0 : f0 + nf]
     wide = nv > np.iinfo(np.uint16).max
     return {
-        "vertices": _b64(model.mesh_vert[v0 : v0 + nv]),
-        "faces": _b64(faces, "<u4" if wide else "<u2"),
+        "vertices": b64(model.mesh_vert[v0 : v0 + nv]),
+        "faces": b64(faces, "<u4" if wide else "<u2"),
         "index": "uint32" if wide else "uint16",
     }
 
 
-def _poses(model: mujoco.MjModel, qpos: NDArray[np.float64], bodies: list[int]) -> dict[str, str]:
+def poses(model: mujoco.MjModel, qpos: NDArray[np.float64], bodies: list[int]) -> dict[str, str]:
     """Each body's world position and quaternion (w, x, y, z) at each ``qpos`` row."""
     import mujoco
 
@@ -133,10 +148,10 @@ def _poses(model: mujoco.MjModel, qpos: NDArray[np.float64], bodies: list[int]) 
         mujoco.mj_kinematics(model, data)
         pos[i] = data.xpos[bodies]
         quat[i] = data.xquat[bodies]
-    return {"pos": _b64(pos), "quat": _b64(quat)}
+    return {"pos": b64(pos), "quat": b64(quat)}
 
 
-def _planned_qpos(pattern: Pattern, times: NDArray[np.float64]) -> NDArray[np.float64] | None:
+def planned_qpos(pattern: Pattern, times: NDArray[np.float64]) -> NDArray[np.float64] | None:
     """The plan's whole-body pose at ``times`` (held at its last sample), or None."""
     if pattern.q is None or pattern.base_pos is None or pattern.base_quat is None:
         return None
@@ -156,34 +171,46 @@ def _overlays(result: SimulationResult, idx: NDArray[np.int64]) -> dict[str, str
     """The overlays' values at the frames (NaN where there is none)."""
     cop = np.stack([result.zmp_left, result.zmp_right], axis=1)
     return {
-        "polygon": _b64(result.polygon[idx]),
-        "zmp": _b64(result.zmp[idx]),
-        "zmp_ref": _b64(result.zmp_ref[idx]),
-        "com": _b64(result.com[idx]),
-        "com_ref": _b64(result.com_ref[idx]),
-        "dcm": _b64(_dcm(result)[idx]),
-        "force": _b64(np.stack([result.grf_left, result.grf_right], axis=1)[idx]),
-        "cop": _b64(cop[idx]),
-        "margin": _b64(result.zmp_margin[idx]),
-        "support": _b64(result.support[idx], "<i4"),
+        "polygon": b64(result.polygon[idx]),
+        "zmp": b64(result.zmp[idx]),
+        "zmp_ref": b64(result.zmp_ref[idx]),
+        "com": b64(result.com[idx]),
+        "com_ref": b64(result.com_ref[idx]),
+        "dcm": b64(_dcm(result)[idx]),
+        "force": b64(np.stack([result.grf_left, result.grf_right], axis=1)[idx]),
+        "cop": b64(cop[idx]),
+        "margin": b64(result.zmp_margin[idx]),
+        "support": b64(result.support[idx], "<i4"),
     }
 
 
-def _footsteps(result: SimulationResult) -> dict[str, Any]:
-    """Planned support soles (x, y, yaw, side: 0 left, 1 right) and landed touch-downs."""
+def _footsteps(
+    phases: list[dict[str, Any]],
+    soles: tuple[NDArray[np.float64], NDArray[np.float64]],
+    landings: NDArray[np.float64],
+    robot: dict[str, Any],
+) -> dict[str, Any]:
+    """Planned support soles (x, y, yaw, side: 0 left, 1 right) and landed touch-downs.
+
+    Args:
+        phases: the plan's phases (its single supports' ``sole_center`` and ``sole_yaw``).
+        soles: (M, 3) the left and right sole positions: both stand at the first and the
+            last sample.
+        landings: (S, 10) the touch-downs (:data:`ezr.sim.footprints.LANDING_COLUMNS`).
+        robot: the ``[robot]`` parameters (the sole's length and width).
+    """
     sides = {"left": 0, "right": 1}
     planned = [
         [*ph["sole_center"][:2], float(ph.get("sole_yaw", 0.0)), sides[ph["support"]]]
-        for ph in result.meta.get("phases", [])
+        for ph in phases
         if ph.get("kind") == "single" and ph.get("sole_center") is not None
     ]
-    for side, sole in ((0, result.sole_left), (1, result.sole_right)):  # standing, both ends
+    for side, sole in enumerate(soles):  # standing, at both ends
         planned += [[*sole[0, :2].tolist(), 0.0, side], [*sole[-1, :2].tolist(), 0.0, side]]
     landed = [
         [float(row[0]), float(row[7]), float(row[8]), float(row[9]), int(row[1])]
-        for row in result.landings
+        for row in landings
     ]
-    robot = result.meta["parameters"]["robot"]
     return {
         "planned": planned,
         "landed": landed,
@@ -207,9 +234,9 @@ def _series(result: SimulationResult) -> dict[str, Any]:
         ("normal force right", 4, result.grf_right),
     ]
     return {
-        "t": _b64(result.t),
+        "t": b64(result.t),
         "rows": ["torso [deg]", "ZMP x [m]", "ZMP y [m]", "ZMP margin [mm]", "force [N]"],
-        "traces": [{"name": n, "row": r, "y": _b64(y)} for n, r, y in traces],
+        "traces": [{"name": n, "row": r, "y": b64(y)} for n, r, y in traces],
         "samples": len(result.t),
     }
 
@@ -238,33 +265,84 @@ def scene(
         )
     idx = frame_indices(result.t, result.zmp_margin, fps, result.fall_time)
     times = result.t[idx]
-    bodies, shapes, meshes = _shapes(model)
-    planned = None if pattern is None else _planned_qpos(pattern, times)
+    bodies = shape_bodies(model)
+    planned = None if pattern is None else planned_qpos(pattern, times)
     params = result.meta["parameters"]
-    push = result.meta.get("push")
     return {
+        **_common(model, params, float(result.meta.get("mass", params["robot"]["mass_kg"]))),
         "title": _title(result),
-        "robot": params["robot"]["name"],
-        "color": ROBOT_COLOR,
-        "mass": float(result.meta.get("mass", params["robot"]["mass_kg"])),
-        "gravity": float(result.meta.get("gravity", 9.81)),
-        "com_height": float(params["robot"]["com_height_m"]),
         "fall_time": result.fall_time,
         "fall_reason": result.meta.get("fall_reason"),
-        "push": push,
+        "push": result.meta.get("push"),
+        "has_ghost": planned is not None,
+        "frames": {
+            "count": len(idx),
+            "t": b64(times),
+            "body": poses(model, result.qpos[idx], bodies),
+            "ghost": None if planned is None else poses(model, planned, bodies),
+            **_overlays(result, idx),
+        },
+        "paths": {"zmp_ref": b64(result.zmp_ref[idx]), "com_ref": b64(result.com_ref[idx])},
+        "footsteps": _footsteps(
+            result.meta.get("phases", []),
+            (result.sole_left, result.sole_right),
+            result.landings,
+            params["robot"],
+        ),
+        "series": _series(result),
+        "live": False,
+    }
+
+
+def live_scene(model: mujoco.MjModel, pattern: Pattern, fps: float = DEFAULT_FPS) -> dict[str, Any]:
+    """What a live view draws before the first frame: the robot, its plan, no frames yet.
+
+    The frames come later, as :func:`poses` blocks with ``t`` and ``com``; there are no
+    time series (the replay written at the end has them).
+    """
+    params = pattern.config.to_dict()
+    step = max(1, round(1.0 / (fps * float(pattern.meta["dt"]))))
+    return {
+        **_common(model, params, float(pattern.meta["mass"])),
+        "title": f"{pattern.robot}: {pattern.meta['steps']} steps, IAMR mode "
+        f"'{pattern.meta['iamr_mode']}', live",
+        "fall_time": None,
+        "fall_reason": None,
+        "push": None,
+        "has_ghost": _has_joints(pattern),
+        "frames": {"t": b64(np.zeros(0)), "count": 0, "body": None, "ghost": None},
+        "paths": {
+            "zmp_ref": b64(pattern.zmp_ref[::step]),
+            "com_ref": b64(pattern.com_pos[::step]),
+        },
+        "footsteps": _footsteps(
+            pattern.phases,
+            (pattern.foot_left, pattern.foot_right),
+            np.zeros((0, 10)),
+            params["robot"],
+        ),
+        "series": None,
+        "live": True,
+    }
+
+
+def _has_joints(pattern: Pattern) -> bool:
+    return pattern.q is not None and pattern.base_pos is not None
+
+
+def _common(model: mujoco.MjModel, params: dict[str, Any], mass: float) -> dict[str, Any]:
+    """The entries a replay and a live view share: the robot's shapes and figures."""
+    bodies, shapes, meshes = _shapes(model)
+    return {
+        "robot": params["robot"]["name"],
+        "color": ROBOT_COLOR,
+        "mass": mass,
+        "gravity": float(params["planner"]["gravity_mps2"]),
+        "com_height": float(params["robot"]["com_height_m"]),
         "edge_band_m": ZMP_EDGE_BAND_M,
         "bodies": [model.body(b).name for b in bodies],
         "shapes": shapes,
         "meshes": meshes,
-        "frames": {
-            "count": len(idx),
-            "t": _b64(times),
-            "body": _poses(model, result.qpos[idx], bodies),
-            "ghost": None if planned is None else _poses(model, planned, bodies),
-            **_overlays(result, idx),
-        },
-        "footsteps": _footsteps(result),
-        "series": _series(result),
     }
 
 

@@ -53,7 +53,12 @@ from ezr.sim.result import METRIC_KEYS, ZMP_EDGE_BAND_M, ZMP_EDGE_TOL_M, Simulat
 from ezr.sim.video import _Video, view
 
 if TYPE_CHECKING:
+    from collections.abc import Callable
+
     import mujoco
+
+    #: What sees the simulation as it runs: ``watch(data, t)`` before each control step.
+    FrameWatch = Callable[[mujoco.MjData, float], None]
 
 __all__ = [
     "CONTROL_DT_S",
@@ -148,6 +153,7 @@ def _run(
     video: _Video | None,
     progress: ProgressCallback | None,
     stop_on_fall: bool,
+    watch: FrameWatch | None = None,
 ) -> tuple[int, float | None, str | None]:
     """Step the loop to its end (or a fall), recording; the steps recorded, fall time, reason.
 
@@ -166,6 +172,8 @@ def _run(
     for k in range(n_total):
         if video is not None:
             video.maybe_frame(d, float(loop.t[k]))
+        if watch is not None:
+            watch(d, float(loop.t[k]))
         qpos_before = d.qpos.copy()
         loop.step()
         # Derived quantities now describe the state at t[k] (see _ClosedLoop.step).
@@ -200,6 +208,7 @@ def simulate(
     progress: ProgressCallback | None = None,
     stop_on_fall: bool = True,
     replanner: Replanning | None = None,
+    watch: FrameWatch | None = None,
 ) -> SimulationResult:
     """Run the pattern in closed loop on the MuJoCo model and measure the walk.
 
@@ -224,6 +233,8 @@ def simulate(
             fall is recorded and the run goes on to the end (for benchmarks).
         replanner: replans the walk online from the stabilizer's estimate
             (:class:`ezr.control.replan.Replanner`; needs ``stabilizer``).
+        watch: called as ``watch(data, t)`` before every control step (a live view,
+            :class:`ezr.report.live.LiveView`); it must not change ``data``.
 
     Returns:
         The measurements. A fall (torso tilt above 30° or CoM below 60 % of the
@@ -245,7 +256,7 @@ def simulate(
     raw = _raw_records(loop)
     ok = False
     try:
-        n, fall_time, fall_reason = _run(loop, raw, video, progress, stop_on_fall)
+        n, fall_time, fall_reason = _run(loop, raw, video, progress, stop_on_fall, watch)
         ok = True
     finally:
         video_file = video.close(keep=ok) if video is not None else None

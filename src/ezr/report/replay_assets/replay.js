@@ -31,10 +31,39 @@
   grid.rotateX(Math.PI / 2);
   world.add(grid);
 
-  const frames = D.frames;
-  const F = frames.count;
-  const T = f32(frames.t);
+  // The frames' arrays, by name: "t", "body.pos", "body.quat", "ghost.pos", ... and the
+  // overlays'. A live view appends blocks of frames as the simulation makes them; an
+  // array a block lacks stays empty (its overlay hidden).
   const B = D.bodies.length;
+  const OVERLAYS = ["polygon", "zmp", "zmp_ref", "com", "com_ref", "dcm", "force", "cop",
+                    "margin"];
+  const store = {};
+  let F = 0, T = new Float32Array(0);
+  function grow(key, add) {
+    const old = store[key];
+    if (!old || old.length === 0) { store[key] = add; return; }
+    const both = new add.constructor(old.length + add.length);
+    both.set(old);
+    both.set(add, old.length);
+    store[key] = both;
+  }
+  function load(block) {
+    const add = { "t": f32(block.t) };
+    for (const who of ["body", "ghost"]) {
+      if (block[who]) {
+        add[who + ".pos"] = f32(block[who].pos);
+        add[who + ".quat"] = f32(block[who].quat);
+      }
+    }
+    for (const key of OVERLAYS) if (block[key]) add[key] = f32(block[key]);
+    if (block.support) add.support = new Int32Array(buffer(block.support));
+    for (const key of Object.keys(add)) grow(key, add[key]);
+    T = store.t;
+    F = T.length;
+  }
+  const empty = new Float32Array(0);
+  const arr = new Proxy({}, { get: (_, key) => store[key] || empty });
+  load(D.frames);
 
   function shapeGeometry(s, meshCache) {
     const z = s.size;
@@ -101,10 +130,11 @@
     return { root, links };
   }
 
-  function poser(poses) {
-    const pos = f32(poses.pos), quat = f32(poses.quat);
+  function poser(who) {
     const p = new THREE.Vector3(), q = new THREE.Quaternion(), one = new THREE.Vector3(1, 1, 1);
     return function (robot, k) {
+      const pos = store[who + ".pos"], quat = store[who + ".quat"];
+      if (!pos || 3 * (k * B + B) > pos.length) return;
       for (let b = 0; b < B; b++) {
         const i = k * B + b;
         p.set(pos[3 * i], pos[3 * i + 1], pos[3 * i + 2]);
@@ -116,19 +146,15 @@
   }
 
   const robot = makeRobot(new THREE.MeshLambertMaterial({ color: D.color }));
-  const poseRobot = poser(frames.body);
-  const ghost = frames.ghost ? makeRobot(new THREE.MeshLambertMaterial({
+  const poseRobot = poser("body");
+  const ghost = D.has_ghost ? makeRobot(new THREE.MeshLambertMaterial({
     color: COLORS.ghost, transparent: true, opacity: 0.22, depthWrite: false })) : null;
-  const poseGhost = frames.ghost ? poser(frames.ghost) : null;
-  const bodyPos = f32(frames.body.pos);
+  const poseGhost = poser("ghost");
+  const bodyPos = () => store["body.pos"] || empty;
 
   // --- overlays -----------------------------------------------------------------------
   const overlay = new THREE.Group();
   world.add(overlay);
-  const arr = {};
-  for (const key of ["polygon", "zmp", "zmp_ref", "com", "com_ref", "dcm", "force", "cop",
-                     "margin"]) arr[key] = f32(frames[key]);
-  const support = new Int32Array(buffer(frames.support));
 
   // Overlays are drawn over the robot (no depth test): the CoM is inside the body, the
   // forces start under the feet.
@@ -176,10 +202,11 @@
   const forceScale = 0.5 * D.com_height / weight;  // the robot's weight: half its CoM height
 
   // The planned ZMP path and the planned CoM path, over the whole walk.
+  const planZmp = f32(D.paths.zmp_ref), planCom = f32(D.paths.com_ref);
   const zPath = [], cPath = [];
-  for (let k = 0; k < F; k++) {
-    zPath.push(arr.zmp_ref[2 * k], arr.zmp_ref[2 * k + 1], 0.002);
-    cPath.push(arr.com_ref[3 * k], arr.com_ref[3 * k + 1], arr.com_ref[3 * k + 2]);
+  for (let k = 0; k < planZmp.length / 2; k++) {
+    zPath.push(planZmp[2 * k], planZmp[2 * k + 1], 0.002);
+    cPath.push(planCom[3 * k], planCom[3 * k + 1], planCom[3 * k + 2]);
   }
   line(zPath, COLORS.zmpRef, 0.45);
   line(cPath, COLORS.com, 0.25);
@@ -248,7 +275,8 @@
     if (pushArrow) {
       const t = T[k], p = D.push, i = 3 * (k * B + pushBody);
       pushArrow.visible = t >= p.start_s - 1e-6 && t <= p.start_s + p.duration_s + 1e-6;
-      pushArrow.position.set(bodyPos[i], bodyPos[i + 1], bodyPos[i + 2]);
+      const pos = bodyPos();
+      pushArrow.position.set(pos[i], pos[i + 1], pos[i + 2]);
     }
   }
   function place(m, x, y, z) {
@@ -262,9 +290,9 @@
   const toCamera = (x, y, z) => new THREE.Vector3(x, z, -y);
   function frameCamera() {
     let lo = [Infinity, Infinity], hi = [-Infinity, -Infinity];
-    for (let k = 0; k < F; k++) {
+    for (let k = 0; k < planCom.length / 3; k++) {
       for (let j = 0; j < 2; j++) {
-        const v = arr.com[3 * k + j];
+        const v = planCom[3 * k + j];
         if (Number.isFinite(v)) { lo[j] = Math.min(lo[j], v); hi[j] = Math.max(hi[j], v); }
       }
     }
@@ -282,37 +310,49 @@
 
   // --- plots --------------------------------------------------------------------------
   const plots = document.getElementById("plots");
-  const S = D.series, ST = f32(S.t), rows = S.rows.length;
-  const traceColors = ["#1f77b4", "#9467bd", "#22b14c", "#d62728", "#22b14c", "#d62728",
-                       "#555555", "#1f77b4", "#17becf"];
-  const axis = (r) => (r === rows - 1 ? "" : String(rows - r));  // the bottom row has 'y'
-  const traces = S.traces.map((tr, i) => ({
-    x: ST, y: f32(tr.y), name: tr.name, type: "scatter", mode: "lines",
-    xaxis: "x", yaxis: "y" + axis(tr.row),
-    line: { width: 1.2, color: traceColors[i % traceColors.length],
-            dash: tr.name.endsWith("planned") ? "dash" : "solid" },
-    hovertemplate: "%{y:.4g}<extra>" + tr.name + "</extra>",
-  }));
-  const layout = {
-    margin: { l: 62, r: 12, t: 64, b: 36 }, showlegend: true,
-    legend: { orientation: "h", x: 0, y: 1.0, yanchor: "bottom", font: { size: 10 } },
-    xaxis: { title: { text: "time [s]" }, range: [ST[0], ST[ST.length - 1]] },
-    shapes: [{ type: "line", xref: "x", yref: "paper", x0: 0, x1: 0, y0: 0, y1: 1,
-               line: { color: D.color, width: 2 } }],
-    hovermode: "x",
-  };
-  const gap = 0.035, h = (1 - gap * (rows - 1)) / rows;
-  for (let r = 0; r < rows; r++) {
-    const lo = (rows - 1 - r) * (h + gap);
-    layout["yaxis" + axis(r)] = { domain: [lo, lo + h], title: { text: S.rows[r], font: { size: 11 } },
-                                  zeroline: false };
+  const S = D.series;
+
+  // The plots of the time series, linked to the time cursor (none in a live view).
+  function makePlots() {
+    if (!S) {
+      document.body.classList.add("live");
+      return () => {};
+    }
+    const ST = f32(S.t), rows = S.rows.length;
+    const colors = ["#1f77b4", "#9467bd", "#22b14c", "#d62728", "#22b14c", "#d62728",
+                    "#555555", "#1f77b4", "#17becf"];
+    const axis = (r) => (r === rows - 1 ? "" : String(rows - r));  // the bottom row has 'y'
+    const traces = S.traces.map((tr, i) => ({
+      x: ST, y: f32(tr.y), name: tr.name, type: "scatter", mode: "lines",
+      xaxis: "x", yaxis: "y" + axis(tr.row),
+      line: { width: 1.2, color: colors[i % colors.length],
+              dash: tr.name.endsWith("planned") ? "dash" : "solid" },
+      hovertemplate: "%{y:.4g}<extra>" + tr.name + "</extra>",
+    }));
+    const layout = {
+      margin: { l: 62, r: 12, t: 64, b: 36 }, showlegend: true,
+      legend: { orientation: "h", x: 0, y: 1.0, yanchor: "bottom", font: { size: 10 } },
+      xaxis: { title: { text: "time [s]" }, range: [ST[0], ST[ST.length - 1]] },
+      shapes: [{ type: "line", xref: "x", yref: "paper", x0: 0, x1: 0, y0: 0, y1: 1,
+                 line: { color: D.color, width: 2 } }],
+      hovermode: "x",
+    };
+    const gap = 0.035, h = (1 - gap * (rows - 1)) / rows;
+    for (let r = 0; r < rows; r++) {
+      const lo = (rows - 1 - r) * (h + gap);
+      layout["yaxis" + axis(r)] = { domain: [lo, lo + h], zeroline: false,
+                                    title: { text: S.rows[r], font: { size: 11 } } };
+    }
+    if (D.fall_time !== null) {
+      layout.shapes.push({ type: "line", xref: "x", yref: "paper", x0: D.fall_time,
+                           x1: D.fall_time, y0: 0, y1: 1,
+                           line: { color: "#b00020", dash: "dot" } });
+    }
+    Plotly.newPlot(plots, traces, layout, { responsive: true, displaylogo: false });
+    plots.on("plotly_click", (ev) => { if (ev.points.length) setTime(ev.points[0].x); });
+    return (t) => Plotly.relayout(plots, { "shapes[0].x0": t, "shapes[0].x1": t });
   }
-  if (D.fall_time !== null) {
-    layout.shapes.push({ type: "line", xref: "x", yref: "paper", x0: D.fall_time,
-                         x1: D.fall_time, y0: 0, y1: 1, line: { color: "#b00020", dash: "dot" } });
-  }
-  Plotly.newPlot(plots, traces, layout, { responsive: true, displaylogo: false });
-  plots.on("plotly_click", (ev) => { if (ev.points.length) setTime(ev.points[0].x); });
+  const moveCursor = makePlots();
 
   // --- legend, controls, time ---------------------------------------------------------
   const legend = [["robot", parseInt(D.color.slice(1), 16)], ["plan (ghost)", COLORS.ghost],
@@ -327,12 +367,17 @@
   const status = document.getElementById("status");
   const playButton = document.getElementById("play");
   const speed = document.getElementById("speed");
-  const t0 = T[0], t1 = T[F - 1];
-  slider.min = t0;
-  slider.max = t1;
+  const follow = document.getElementById("follow");
+  let t0 = 0, t1 = 0;
+  function span() {
+    t0 = F ? T[0] : 0;
+    t1 = F ? T[F - 1] : 0;
+    slider.min = t0;
+    slider.max = t1;
+  }
+  span();
 
   let now = t0, frame = -1, playing = false, lastCursor = 0, lastWall = 0;
-  const follow = document.getElementById("follow");
 
   function frameAt(t) {
     let lo = 0, hi = F - 1;
@@ -344,9 +389,10 @@
   }
 
   function showFrame(k) {
+    const pos = bodyPos();
     if (follow.checked && frame >= 0) {
       const a = 3 * (frame * B), b = 3 * (k * B);
-      const shift = toCamera(bodyPos[b] - bodyPos[a], bodyPos[b + 1] - bodyPos[a + 1], 0);
+      const shift = toCamera(pos[b] - pos[a], pos[b + 1] - pos[a + 1], 0);
       viewer.controls.target.add(shift);
       viewer.camera.position.add(shift);
     }
@@ -354,16 +400,18 @@
     poseRobot(robot, k);
     if (ghost) poseGhost(ghost, k);
     drawOverlays(k);
-    const phase = ["double support", "left support", "right support"][support[k]] || "";
+    const support = store.support;
+    const phase = support ? ["double support", "left support", "right support"][support[k]] : "";
     const fell = D.fall_time !== null && T[k] >= D.fall_time - 1e-6;
     const edge = arr.margin[k] <= D.edge_band_m;
     status.className = fell ? "fell" : edge ? "edge" : "";
     status.textContent = fell ? "FELL" + (D.fall_reason ? ": " + D.fall_reason : "")
-      : phase + (edge ? ", ZMP on the polygon's edge" : "");
+      : D.live ? "live" : phase + (edge ? ", ZMP on the polygon's edge" : "");
     viewer.set_dirty();
   }
 
   function setTime(t, fromSlider) {
+    if (!F) return;
     now = Math.min(Math.max(t, t0), t1);
     const k = frameAt(now);
     if (k !== frame) showFrame(k);
@@ -372,14 +420,14 @@
     const wall = performance.now();
     if (!playing || wall - lastCursor > 66) {
       lastCursor = wall;
-      Plotly.relayout(plots, { "shapes[0].x0": now, "shapes[0].x1": now });
+      moveCursor(now);
     }
   }
 
   function play(on) {
     playing = on;
     playButton.innerHTML = on ? "&#10074;&#10074;" : "&#9654;";
-    if (on && now >= t1) setTime(t0);
+    if (on && now >= t1 && !D.live) setTime(t0);
     lastWall = performance.now();
     if (!on) setTime(now);
   }
@@ -388,7 +436,7 @@
       const t = now + (wall - lastWall) / 1000 * parseFloat(speed.value);
       lastWall = wall;
       setTime(t);
-      if (t >= t1) play(false);
+      if (t >= t1 && !D.live) play(false);
     }
     requestAnimationFrame(tick);
   }
@@ -410,12 +458,34 @@
     if (e.code === "ArrowLeft") setTime(T[Math.max(frame - 1, 0)]);
   });
 
-  setTime(t0);
+  // A live view: the frames so far, polled from the server that runs the simulation; the
+  // view keeps to the newest frame while "play" is on, and links the whole replay at the end.
+  function poll() {
+    fetch("frames?from=" + F).then((r) => r.json()).then((block) => {
+      if (block.t) {
+        const atEdge = frame === F - 1;
+        load(block);
+        span();
+        if (atEdge || frame < 0) setTime(t1);
+      }
+      if (block.done) {
+        status.innerHTML = 'walk done: <a href="replay">its replay</a>';
+        return;
+      }
+      setTimeout(poll, 200);
+    }).catch(() => setTimeout(poll, 1000));
+  }
+  if (D.live) {
+    play(true);
+    poll();
+  } else {
+    setTime(t0);
+  }
   requestAnimationFrame(tick);
 
   // For tests and scripts: the replay's state and the screen position of a world point.
   window.ezrReplay = {
-    frames: F, samples: S.samples, duration: t1 - t0, color: D.color,
+    frames: () => F, samples: S ? S.samples : 0, duration: () => t1 - t0, color: D.color,
     time: () => now, frame: () => frame, setTime: (t) => setTime(t), play,
     frameTimes: () => Array.from(T),
     project: (p) => {
@@ -427,7 +497,7 @@
     },
     overlayState: () => ({ polygon: polygonEdge.geometry.drawRange.count >= 3,
                            zmp: zmpDot.visible }),
-    bodyPosition: (k, b) => Array.from(bodyPos.slice(3 * (k * B + b), 3 * (k * B + b) + 3)),
+    bodyPosition: (k, b) => Array.from(bodyPos().slice(3 * (k * B + b), 3 * (k * B + b) + 3)),
     ready: true,
   };
 })();
