@@ -100,6 +100,9 @@ def test_demo_two_steps_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture
         assert Pattern.load(out / mode / "pattern.npz").meta["iamr_mode"] == mode
         assert SimulationResult.load(out / mode / "sim.npz").iamr_mode == mode
     assert (out / "euler" / "walk.mp4").stat().st_size > 10_000  # video of the paper's mode
+    for run in ("euler", "zero", "multibody", "multibody+dcm"):  # each run's browser replay
+        text = (out / run / "replay.html").read_text(encoding="utf-8")
+        assert '"has_ghost":true' in text and "window.ezrReplay" in text
     assert not (out / "zero" / "walk.mp4").exists()
     _check_png(out / "torso_compare.png")
     _check_png(out / "iamr_compare.png")

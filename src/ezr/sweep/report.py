@@ -302,7 +302,9 @@ def _figure_path(out: Path, name: str, kind: str) -> Path:
 def _replays_md(spec: Spec, rows: Sequence[Mapping[str, Any]], out: Path) -> list[str]:
     """A table linking each walk's replay in ``out/replays`` (none without such files)."""
     folder = out / REPLAYS
-    shown = [r for r in rows if (folder / f"{r['id']}.html").is_file()]
+    if not folder.is_dir():
+        return []
+    shown = [r for r in rows if r.get("id") and (folder / f"{r['id']}.html").is_file()]
     if not shown:
         return []
     lines = [
