@@ -19,6 +19,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from ezr.planning.dynamics import _jit
+
 __all__ = ["mean_distance", "yaw_friction_margin"]
 
 _FloatArray = NDArray[np.float64]
@@ -30,16 +32,29 @@ _GRID = 24
 def mean_distance(point: _FloatArray, half: _FloatArray) -> _FloatArray:
     """(N,) mean distance of a sole rectangle's area from points in its frame [m].
 
+    The midpoint rule on a :data:`_GRID` × :data:`_GRID` grid over the rectangle.
+
     Args:
         point: (N, 2) points in the sole frame (origin at its center, x forward) [m].
         half: (2,) half length and half width [m].
     """
     u = (np.arange(_GRID) + 0.5) / _GRID * 2.0 - 1.0
-    gx, gy = np.meshgrid(u * half[0], u * half[1], indexing="ij")
-    grid = np.column_stack([gx.ravel(), gy.ravel()])
-    d = np.linalg.norm(point[:, None, :] - grid[None, :, :], axis=2)
-    result: _FloatArray = d.mean(axis=1)
-    return result
+    return _grid_mean_distance(np.ascontiguousarray(point, dtype=np.float64),
+                               u * float(half[0]), u * float(half[1]))  # fmt: skip
+
+
+@_jit
+def _grid_mean_distance(point: _FloatArray, gx: _FloatArray, gy: _FloatArray) -> _FloatArray:
+    out = np.empty(point.shape[0])
+    for k in range(point.shape[0]):
+        total = 0.0
+        for i in range(gx.size):
+            dx = point[k, 0] - gx[i]
+            for j in range(gy.size):
+                dy = point[k, 1] - gy[j]
+                total += np.sqrt(dx * dx + dy * dy)
+        out[k] = total / (gx.size * gy.size)
+    return out
 
 
 def yaw_friction_margin(

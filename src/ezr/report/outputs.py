@@ -9,6 +9,7 @@ import numpy as np
 
 from ezr.io import staged_directory, write_json
 from ezr.pattern import SUPPORT_DOUBLE, Pattern
+from ezr.report.side_by_side import Job, write_side_by_side
 
 __all__ = ["multibody_table", "pattern_summary", "write_pattern_outputs"]
 
@@ -58,13 +59,15 @@ def write_pattern_outputs(
 
         pattern.save(put("pattern.npz"))
         pattern.save_csv(put("pattern.csv"))
-        plots.plot_pattern_xy(pattern, put("pattern_xy.png"))
-        plots.plot_pattern_timeseries(pattern, put("pattern_time.png"))
+        # The snapshots (MuJoCo) and two figures here, the others in a worker beside.
+        here: list[Job] = [(plots.plot_pattern_xy, (pattern, put("pattern_xy.png")))]
+        beside: list[Job] = [(plots.plot_pattern_timeseries, (pattern, put("pattern_time.png")))]
         if pattern.q is not None:
-            plots.plot_joints(pattern, put("joints.png"))
-            _snapshots(pattern, put("snapshots.png"))
+            here += [(_snapshots, (pattern, put("snapshots.png"))),
+                     (plots.plot_joints, (pattern, put("joints.png")))]  # fmt: skip
         if "multibody_zmp" in pattern.extra:
-            plots.plot_multibody_zmp(pattern, put("multibody_zmp.png"))
+            beside.append((plots.plot_multibody_zmp, (pattern, put("multibody_zmp.png"))))
+        write_side_by_side(here, beside)
         if metrics is not None:
             write_json(put("metrics.json"), metrics)
     return [out / n for n in written]

@@ -362,15 +362,18 @@ def plot_simulation(result: SimulationResult, out_dir: str | Path) -> list[Path]
     :data:`FIGURE_NAMES`, and ``stabilizer.png`` when a stabilizer ran.
     """
     from ezr.report.footstep_plots import plot_footsteps
+    from ezr.report.side_by_side import Job, write_side_by_side
 
     out = Path(out_dir)
-    paths = [
-        plot_grf(result, out / "grf.png"),
-        plot_torso(result, out / "torso.png"),
-        plot_com(result, out / "com.png"),
-        plot_zmp(result, out / "zmp.png"),
-        plot_footsteps(result, out / "footsteps.png"),
+    here: list[Job] = [
+        (plot_grf, (result, out / "grf.png")),
+        (plot_torso, (result, out / "torso.png")),
+        (plot_com, (result, out / "com.png")),
+    ]
+    beside: list[Job] = [
+        (plot_zmp, (result, out / "zmp.png")),
+        (plot_footsteps, (result, out / "footsteps.png")),
     ]
     if result.control:
-        paths.append(plot_stabilizer(result, out / "stabilizer.png"))
-    return paths
+        beside.append((plot_stabilizer, (result, out / "stabilizer.png")))
+    return write_side_by_side(here, beside)
