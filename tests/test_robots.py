@@ -191,9 +191,8 @@ def test_robots_own_stabilizer_gains_reach_their_configs() -> None:
 
 #: (robot, profile, edge share at most): the stabilized 4-step walk of each robot on each
 #: profile, so that a change to shared control code is seen on all of them. The stiff G1
-#: rides an edge (26 % ideal, 22 % hardware) and the soft one falls on the hardware
-#: profile (at 3.8 s: its IMU noise through the estimate; its model's README): strict,
-#: so that the test says when it walks.
+#: rides an edge (26 % ideal, 22 % hardware); the soft one walks 4 steps on the hardware
+#: profile and falls later (at 5.9-8.1 s over 20 steps: its model's README).
 CLOSED_LOOP = [
     ("mari3", "ideal", 0.01),
     ("mari3", "hardware", 0.01),
@@ -202,14 +201,9 @@ CLOSED_LOOP = [
     ("g1", "ideal", 0.35),
     ("g1", "hardware", 0.35),
     ("g1_vendor", "ideal", 0.01),
+    ("g1_vendor", "hardware", 0.03),
     ("romeo", "ideal", 0.01),
     ("romeo", "hardware", 0.01),
-    pytest.param(
-        "g1_vendor",
-        "hardware",
-        0.03,
-        marks=pytest.mark.xfail(strict=True, reason="falls on the hardware profile (its README)"),
-    ),
 ]
 
 
@@ -229,3 +223,19 @@ def test_four_stabilized_steps_per_robot_and_profile(name: str, profile: str, ed
     assert metrics["zmp_on_edge_ratio"] <= edge
     if edge <= 0.01:
         assert metrics["zmp_inside_support_ratio"] >= 0.99
+
+
+@pytest.mark.slow
+def test_the_soft_g1_walks_twenty_steps_on_the_ideal_profile() -> None:
+    """Issue 25's ideal-profile targets, on the G1 at its vendor's drives."""
+    from ezr import walk
+
+    config = robots.config("g1_vendor").replace(
+        gait={"steps": 20}, planner={"iamr_mode": "multibody"}, stabilizer={"type": "dcm"}
+    )
+    m = walk.run(config).metrics
+    assert not m["fell"]
+    assert m["zmp_inside_support_ratio"] >= 0.995 and m["zmp_on_edge_ratio"] <= 0.01
+    assert m["foot_tilt_max_deg"] <= 1.0 and m["airborne_s"] == 0.0
+    assert m["normal_force_peak_ratio"] <= 2.0 and m["swing_contact_ratio"] <= 0.01
+    assert m["com_rms_error_m"] <= 0.010

@@ -337,22 +337,26 @@ ROBOTS["romeo"] = Robot(
 #   = 0.69 rad, so the offset may reach 0.4 rad (the default 0.1 rad is 1.2 cm of CoP);
 # - a ZMP margin of 8 mm on its 6 cm sole (the default 15 mm leaves ±15 mm, and the
 #   plan's ZMP sits 10 mm inside the sole's center);
-# - pelvis inclination control (15 /s), the double support's load split by torque (1,
-#   feedback 0.5), the plan following where a foot lands (1) and swing-foot levelling at
-#   the default 15 /s: the soft legs tilt the pelvis 2-3° and land 1-2 cm off.
-# The 20-step walk falls at 9.2 s all the same (benchmarks/g1_targets.py).
+# - no CoM offset (max_com_offset_m 0): realized through soft hips, the IK's CoM
+#   correction makes the torso's pitch swing grow step after step until the robot falls
+#   (at 6.8 s with 1 cm; benchmarks/g1_vendor_study.toml): the ZMP is the ankles' and the
+#   footstep adjustment's;
+# - pelvis inclination control (5 /s), the double support's load split by torque (1,
+#   feedback 0.5), the plan following half-way where a foot lands (0.5) and swing-foot
+#   levelling at the default 15 /s: the soft legs tilt the pelvis and land 1-2 cm off.
+# The 20-step walk meets every ideal-profile target; it falls on the hardware profile.
 ROBOTS["g1_vendor"] = dataclasses.replace(
     ROBOTS["g1"],
     name="g1_vendor",
-    title="Unitree G1 at its vendor's PD gains, armature and contact spheres (falls)",
+    title="Unitree G1 at its vendor's PD gains, armature and contact spheres",
     model_dir="robots/models/g1_vendor",
     source="src/ezr/robots/models/g1_vendor/README.md",
     builder="ezr.robots.urdf:build_g1_vendor",
     stabilizer=(("step_max_m", 0.12), ("max_height_offset_m", 0.01),
                 ("ankle_damping_nms_per_rad", 2.0), ("max_ankle_offset_rad", 0.4),
-                ("zmp_margin_m", 0.008), ("pelvis_gain_per_s", 15.0),
+                ("zmp_margin_m", 0.008), ("pelvis_gain_per_s", 5.0),
                 ("load_split_gain", 1.0), ("load_feedback_gain", 0.5),
-                ("landing_follow", 1.0)),
+                ("landing_follow", 0.5), ("max_com_offset_m", 0.0)),
 )  # fmt: skip
 
 
