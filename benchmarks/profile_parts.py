@@ -1,0 +1,89 @@
+"""Which of the hardware profile's differences a robot's stabilized walk survives, each alone.
+
+Run: ``.venv/bin/python benchmarks/profile_parts.py [--robot g1_vendor] [--steps 20]
+[--seed 0]``. The robot's default gait, ``multibody`` + ``dcm``, is walked on the ideal
+profile with one of the hardware profile's differences at a time (sensor delay, each
+sensor's noise, the mass and CoM errors, the softer contact), then on the whole hardware
+profile; the servo changes are left out (a model with measured drives keeps its own: the
+hardware profile does not change them either). Two walks at a time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from concurrent.futures import ProcessPoolExecutor
+
+from ezr.provenance import print_provenance
+
+#: The differences tried alone (the contact's time constant with its damping ratio).
+PARTS = (
+    "delay_ticks",
+    "encoder_noise_rad",
+    "quat_noise",
+    "gyro_noise_rps",
+    "accel_noise_mps2",
+    "force_noise_n",
+    "torque_noise_nm",
+    "mass_error",
+    "com_error",
+    "contact_timeconst_s",
+)
+
+
+def _walk(job: tuple[str, str, int, int]) -> str:
+    import ezr.walk as walk
+    from ezr.robots import get_robot
+    from ezr.sim.profile import HARDWARE, IDEAL
+    from ezr.sim.simulate import simulate
+
+    part, robot, steps, seed = job
+    config = (
+        get_robot(robot)
+        .config()
+        .replace(
+            gait={"steps": steps}, planner={"iamr_mode": "multibody"}, stabilizer={"type": "dcm"}
+        )
+    )
+    models = walk.models(robot)
+    planned = walk.plan(config, models)
+    if part == "hardware":
+        profile = HARDWARE
+    else:
+        changes = {part: getattr(HARDWARE, part)}
+        if part == "contact_timeconst_s":
+            changes["contact_dampratio"] = HARDWARE.contact_dampratio
+        profile = dataclasses.replace(IDEAL, name="hardware", **changes)
+    result = simulate(
+        planned.pattern,
+        model=models.scene,
+        stabilizer=walk.make_stabilizer(config, models),
+        profile=profile,
+        seed=seed,
+    )
+    m = result.metrics()
+    fell = f"yes ({result.fall_time:.2f} s)" if result.fell else "no"
+    return (
+        f"| {part} | {getattr(HARDWARE, part, '-')} | {fell} | "
+        f"{100 * m['zmp_inside_support_ratio']:.1f} | {1000 * m['com_rms_error_m']:.1f} |"
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--robot", default="g1_vendor")
+    parser.add_argument("--steps", type=int, default=20)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    print_provenance()
+    print(f"{args.robot}, {args.steps} steps, multibody + dcm, seed {args.seed}\n")
+    print("| difference alone | value | fell | inside % | CoM RMS mm |")
+    print("|---|---|---|---|---|")
+    jobs = [(p, args.robot, args.steps, args.seed) for p in (*PARTS, "hardware")]
+    with ProcessPoolExecutor(max_workers=2) as pool:
+        for line in pool.map(_walk, jobs):
+            print(line, flush=True)
+
+
+if __name__ == "__main__":
+    main()
