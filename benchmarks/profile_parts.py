@@ -1,11 +1,13 @@
 """Which of the hardware profile's differences a robot's stabilized walk survives, each alone.
 
 Run: ``.venv/bin/python benchmarks/profile_parts.py [--robot g1_vendor] [--steps 20]
-[--seed 0]``. The robot's default gait, ``multibody`` + ``dcm``, is walked on the ideal
-profile with one of the hardware profile's differences at a time (sensor delay, each
-sensor's noise, the mass and CoM errors, the softer contact), then on the whole hardware
-profile; the servo changes are left out (a model with measured drives keeps its own: the
-hardware profile does not change them either). Two walks at a time.
+[--seed 0] [--set section.key=value ...]`` (``--set`` changes the robot's configuration,
+e.g. ``--set stabilizer.dcm_integral_gain_per_s=1``). The robot's default gait,
+``multibody`` + ``dcm``, is walked on the ideal profile with one of the hardware
+profile's differences at a time (sensor delay, each sensor's noise, the mass and CoM
+errors, the softer contact), then on the whole hardware profile; the servo changes are
+left out (a model with measured drives keeps its own: the hardware profile does not
+change them either). Two walks at a time.
 """
 
 from __future__ import annotations
@@ -31,29 +33,26 @@ PARTS = (
 )
 
 
-def _walk(job: tuple[str, str, int, int]) -> str:
+def _walk(job: tuple[str, str, int, int, dict[str, dict[str, float]]]) -> str:
     import ezr.walk as walk
     from ezr.robots import get_robot
     from ezr.sim.profile import HARDWARE, IDEAL
     from ezr.sim.simulate import simulate
 
-    part, robot, steps, seed = job
-    config = (
-        get_robot(robot)
-        .config()
-        .replace(
-            gait={"steps": steps}, planner={"iamr_mode": "multibody"}, stabilizer={"type": "dcm"}
-        )
-    )
+    part, robot, steps, seed, changes = job
+    base = get_robot(robot).config()
+    config = base.replace(
+        gait={"steps": steps}, planner={"iamr_mode": "multibody"}, stabilizer={"type": "dcm"}
+    ).replace(**changes)
     models = walk.models(robot)
     planned = walk.plan(config, models)
     if part == "hardware":
         profile = HARDWARE
     else:
-        changes = {part: getattr(HARDWARE, part)}
+        alone = {part: getattr(HARDWARE, part)}
         if part == "contact_timeconst_s":
-            changes["contact_dampratio"] = HARDWARE.contact_dampratio
-        profile = dataclasses.replace(IDEAL, name="hardware", **changes)
+            alone["contact_dampratio"] = HARDWARE.contact_dampratio
+        profile = dataclasses.replace(IDEAL, name="hardware", **alone)
     result = simulate(
         planned.pattern,
         model=models.scene,
@@ -74,12 +73,18 @@ def main() -> None:
     parser.add_argument("--robot", default="g1_vendor")
     parser.add_argument("--steps", type=int, default=20)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--set", nargs="*", default=[], metavar="SECTION.KEY=VALUE")
     args = parser.parse_args()
+    changes: dict[str, dict[str, float]] = {}
+    for item in args.set:
+        key, value = item.split("=", 1)
+        section, name = key.split(".", 1)
+        changes.setdefault(section, {})[name] = float(value)
     print_provenance()
-    print(f"{args.robot}, {args.steps} steps, multibody + dcm, seed {args.seed}\n")
+    print(f"{args.robot}, {args.steps} steps, multibody + dcm, seed {args.seed}, {changes}\n")
     print("| difference alone | value | fell | inside % | CoM RMS mm |")
     print("|---|---|---|---|---|")
-    jobs = [(p, args.robot, args.steps, args.seed) for p in (*PARTS, "hardware")]
+    jobs = [(p, args.robot, args.steps, args.seed, changes) for p in (*PARTS, "hardware")]
     with ProcessPoolExecutor(max_workers=2) as pool:
         for line in pool.map(_walk, jobs):
             print(line, flush=True)
