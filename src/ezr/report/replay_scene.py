@@ -156,7 +156,7 @@ def planned_qpos(pattern: Pattern, times: NDArray[np.float64]) -> NDArray[np.flo
     if pattern.q is None or pattern.base_pos is None or pattern.base_quat is None:
         return None
     idx = np.searchsorted(pattern.t, times - 1e-9).clip(0, len(pattern) - 1)
-    return np.hstack([pattern.base_pos, pattern.base_quat, pattern.q])[idx]
+    return np.hstack([pattern.base_pos[idx], pattern.base_quat[idx], pattern.q[idx]])
 
 
 def _dcm(result: SimulationResult) -> NDArray[np.float64]:
