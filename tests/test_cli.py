@@ -129,8 +129,31 @@ def test_plan_then_simulate_from_the_command_line(tmp_path, capsys):
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["fell"] is False
     assert "multibody_zmp" in metrics  # kept from `ezr plan`
-    for name in ("sim.npz", "grf.png", "torso.png", "com.png", "zmp.png"):
+    for name in ("sim.npz", "grf.png", "torso.png", "com.png", "zmp.png", "replay.html"):
         assert (out / name).stat().st_size > 0
+    # The replay again, from the folder, at another frame rate.
+    capsys.readouterr()
+    assert main(["view", str(out), "--out", str(tmp_path / "walk.html"), "--fps", "30"]) == 0
+    assert "wrote" in capsys.readouterr().out
+    assert '"has_ghost":true' in (tmp_path / "walk.html").read_text(encoding="utf-8")
+
+
+def test_view_and_viewer_errors_are_one_line(tmp_path, capsys):
+    assert main(["view", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("ezr view: error: run folder") and "has no sim.npz" in err
+    assert len(err.strip().splitlines()) == 1
+    with pytest.raises(SystemExit) as exc:  # argparse's own errors leave by SystemExit
+        main(["view", str(tmp_path), "--fps", "0"])
+    assert exc.value.code == 2
+    assert "--fps: '0' is not a positive number" in capsys.readouterr().err
+    commands = tmp_path / "c.toml"
+    commands.write_text("[[segment]]\nvx_mps = 0.1\nduration_s = 2.0\n")
+    assert main(["simulate", "--commands", str(commands), "--viewer", "web",
+                 "--out", str(tmp_path / "o")]) == 2  # fmt: skip
+    err = capsys.readouterr().err
+    assert "--viewer web works with --pattern only" in err
+    assert len(err.strip().splitlines()) == 1 and not (tmp_path / "o").exists()
 
 
 def test_simulate_errors_are_one_line(tmp_path, capsys):
