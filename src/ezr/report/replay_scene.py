@@ -153,8 +153,10 @@ def poses(model: mujoco.MjModel, qpos: NDArray[np.float64], bodies: list[int]) -
 
 def planned_qpos(pattern: Pattern, times: NDArray[np.float64]) -> NDArray[np.float64] | None:
     """The plan's whole-body pose at ``times`` (held at its last sample), or None."""
-    if pattern.q is None or pattern.base_pos is None or pattern.base_quat is None:
+    if not _has_joints(pattern):
         return None
+    assert pattern.q is not None and pattern.base_pos is not None
+    assert pattern.base_quat is not None
     idx = np.searchsorted(pattern.t, times - 1e-9).clip(0, len(pattern) - 1)
     return np.hstack([pattern.base_pos[idx], pattern.base_quat[idx], pattern.q[idx]])
 
@@ -175,7 +177,6 @@ def _overlays(result: SimulationResult, idx: NDArray[np.int64]) -> dict[str, str
         "zmp": b64(result.zmp[idx]),
         "zmp_ref": b64(result.zmp_ref[idx]),
         "com": b64(result.com[idx]),
-        "com_ref": b64(result.com_ref[idx]),
         "dcm": b64(_dcm(result)[idx]),
         "force": b64(np.stack([result.grf_left, result.grf_right], axis=1)[idx]),
         "cop": b64(cop[idx]),
@@ -265,11 +266,12 @@ def scene(
         )
     idx = frame_indices(result.t, result.zmp_margin, fps, result.fall_time)
     times = result.t[idx]
-    bodies = shape_bodies(model)
     planned = None if pattern is None else planned_qpos(pattern, times)
     params = result.meta["parameters"]
+    common = _common(model, params, float(result.meta.get("mass", params["robot"]["mass_kg"])))
+    bodies = [model.body(name).id for name in common["bodies"]]
     return {
-        **_common(model, params, float(result.meta.get("mass", params["robot"]["mass_kg"]))),
+        **common,
         "title": _title(result),
         "fall_time": result.fall_time,
         "fall_reason": result.meta.get("fall_reason"),
@@ -327,7 +329,8 @@ def live_scene(model: mujoco.MjModel, pattern: Pattern, fps: float = DEFAULT_FPS
 
 
 def _has_joints(pattern: Pattern) -> bool:
-    return pattern.q is not None and pattern.base_pos is not None
+    """Whether the plan has its whole-body motion (joints and base pose): a ghost."""
+    return pattern.q is not None and pattern.base_pos is not None and pattern.base_quat is not None
 
 
 def _common(model: mujoco.MjModel, params: dict[str, Any], mass: float) -> dict[str, Any]:

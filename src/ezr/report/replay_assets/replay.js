@@ -35,7 +35,7 @@
   // overlays'. A live view appends blocks of frames as the simulation makes them; an
   // array a block lacks stays empty (its overlay hidden).
   const B = D.bodies.length;
-  const OVERLAYS = ["polygon", "zmp", "zmp_ref", "com", "com_ref", "dcm", "force", "cop",
+  const OVERLAYS = ["polygon", "zmp", "zmp_ref", "com", "dcm", "force", "cop",
                     "margin"];
   const store = {};
   let F = 0, T = new Float32Array(0);
