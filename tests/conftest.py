@@ -37,3 +37,16 @@ def patterns(default_config):
         mode: plan(default_config.replace(gait={"steps": 4}, planner={"iamr_mode": mode}))
         for mode in IAMR_MODES
     }
+
+
+@pytest.fixture(scope="session")
+def rising_patterns(default_config):
+    """The same plans with the CoM rising 3 cm over each support foot (``stance_rise``)."""
+    from ezr import plan
+    from ezr.params import IAMR_MODES
+
+    gait = {"steps": 4, "com_height_profile": "stance_rise", "com_rise_m": 0.03}
+    return {
+        mode: plan(default_config.replace(gait=gait, planner={"iamr_mode": mode}))
+        for mode in IAMR_MODES
+    }

@@ -16,9 +16,10 @@ def _join_indices(pattern):
     return [round(ph["t_start"] / pattern.dt) for ph in pattern.phases[1:]]
 
 
+@pytest.mark.parametrize("height", ["constant", "stance_rise"])
 @pytest.mark.parametrize("mode", IAMR_MODES)
-def test_c2_continuity_at_every_join(patterns, mode):
-    p = patterns[mode]
+def test_c2_continuity_at_every_join(patterns, rising_patterns, mode, height):
+    p = patterns[mode] if height == "constant" else rising_patterns[mode]
     dt = p.dt
     joins = _join_indices(p)
     assert len(joins) == 2 * p.meta["steps"]

@@ -35,18 +35,18 @@ def _independent_zmp(pattern, idx, phase):
     """ZMP of the paper's (1)-(2) with (3)-(5), (7)-(8), (12) and Euler's equations, in
     plain numpy, from the saved CoM positions only (derivatives by finite differences)."""
     meta = pattern.meta
-    m, g, z, dt = meta["mass"], meta["gravity"], meta["com_height"], meta["dt"]
+    m, g, dt = meta["mass"], meta["gravity"], meta["dt"]
     j0 = np.array(meta["inertia_init"])
     x0, y0, z0 = phase["com_init_support"]
     sole = np.array(phase["sole_center"])
     pos = pattern.com_pos[idx] - sole
-    x, y = pos[:, 0], pos[:, 1]
+    x, y, z = pos[:, 0], pos[:, 1], pos[:, 2]  # the height as planned, constant or not
     phi = np.arctan2(y, z)
     theta = np.arctan2(x * np.cos(phi), z)
     d1 = lambda a: np.gradient(a, dt, edge_order=2)  # noqa: E731
     dth, dph = d1(theta), d1(phi)
     ddth, ddph = d1(dth), d1(dph)
-    ddx, ddy = d1(d1(x)), d1(d1(y))
+    ddx, ddy, ddz = d1(d1(x)), d1(d1(y)), d1(d1(z))
     # (7), (8)
     w = np.stack([-dph, dth * np.cos(phi), -dth * np.sin(phi)], axis=1)
     dw = np.stack(
@@ -75,14 +75,20 @@ def _independent_zmp(pattern, idx, phase):
     if meta["iamr_mode"] == "euler_inertia_rate":
         djj = np.gradient(jj, dt, axis=0, edge_order=2)
         ldot += np.einsum("nij,nj->ni", djj, w)
-    zmp_x = x - z * ddx / g - ldot[:, 1] / (m * g)
-    zmp_y = y - z * ddy / g + ldot[:, 0] / (m * g)
+    load = m * (g + ddz)  # (13) with z̈: the feet carry m (g + z̈)
+    zmp_x = x - m * z * ddx / load - ldot[:, 1] / load
+    zmp_y = y - m * z * ddy / load + ldot[:, 0] / load
     return np.stack([zmp_x, zmp_y], axis=1), ldot
 
 
+@pytest.mark.parametrize("height", ["constant", "stance_rise"])
 @pytest.mark.parametrize("mode", ["euler", "euler_inertia_rate"])
-def test_eulerian_zmp_recomputed_independently_equals_reference(patterns, mode):
-    p = patterns[mode]
+def test_eulerian_zmp_recomputed_independently_equals_reference(
+    patterns, rising_patterns, mode, height
+):
+    p = patterns[mode] if height == "constant" else rising_patterns[mode]
+    if height == "stance_rise":
+        assert np.ptp(p.com_pos[:, 2]) == pytest.approx(0.03, abs=1e-9)
     checked = 0
     for idx, phase in _single_support_blocks(p):
         zmp, ldot = _independent_zmp(p, idx, phase)

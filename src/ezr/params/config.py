@@ -142,6 +142,7 @@ class Config:
                 f"constants sqrt(com_height_m/gravity_mps2) at com_height_m="
                 f"{r.com_height_m:.4g}); its boundary-value problem is too ill-conditioned"
             )
+        self._check_height_profile()
         if self.footsteps.walk == "straight":
             # Another walk's steps are its plan's: ezr.planning.footstep_plan counts them.
             self._check_straight_samples()
@@ -207,6 +208,19 @@ class Config:
                 )
             changes[section] = _replace_checked(section, current, values)
         return _replace_checked("config", self, changes)
+
+    def _check_height_profile(self) -> None:
+        """The stance rise within what gravity and the legs allow (``[gait]``)."""
+        g, r = self.gait, self.robot
+        g.check_rise(g.single_support_s, self.planner.gravity_mps2)
+        hip = g.peak_com_height(r.com_height_m) - r.com_above_hip_m
+        if hip >= r.leg_length_m:
+            raise ConfigError(
+                f"com_rise_m={g.com_rise_m} lifts the hips to {hip:.3f} m at mid single "
+                f"support, past leg_length_m={r.leg_length_m} (valid: com_rise_m < "
+                f"{r.leg_length_m + r.com_above_hip_m - r.com_height_m:.3f} at com_height_m="
+                f"{r.com_height_m:.4f})"
+            )
 
     def reach_hint(self) -> str:
         """The gait and robot parameters that set the legs' reach, for an IK failure."""

@@ -8,7 +8,19 @@ from typing import Any, ClassVar, Literal
 from ezr.errors import ConfigError
 from ezr.limits import MAX_DOUBLE_SUPPORT_S, _check_table
 
-__all__ = ["GaitParams"]
+__all__ = ["MIN_LOAD_SHARE", "GaitParams", "rise_limit"]
+
+#: The least share of the weight the feet carry anywhere in a single support with a
+#: ``stance_rise``: g + z̈ ≥ this × g (:mod:`ezr.planning.height`).
+MIN_LOAD_SHARE = 0.5
+#: The height bump's second derivative: its least (at mid-phase) and its greatest (s ≈ 0.113).
+_BUMP_DDB_MIN, _BUMP_DDB_MAX = -24.0, 19.2
+
+
+def rise_limit(duration_s: float, gravity: float) -> tuple[float, float]:
+    """The (lowest, highest) ``com_rise_m`` a single support of ``duration_s`` allows [m]."""
+    room = (1.0 - MIN_LOAD_SHARE) * gravity * duration_s**2
+    return -room / _BUMP_DDB_MAX, room / -_BUMP_DDB_MIN
 
 
 @dataclass(frozen=True)
@@ -34,6 +46,13 @@ class GaitParams:
         double_support_order: 5 (position, velocity and acceleration at both ends) or 6
             (also the point-mass ZMP at mid-phase on the midpoint of the two adjacent ZMP
             references).
+        com_height_profile: the CoM height along a single support: ``constant``
+            (``com_height_m`` throughout, the paper's) or ``stance_rise`` (rising by
+            ``com_rise_m`` over the support foot and back, at ``com_height_m`` in every
+            double support; :mod:`ezr.planning.height`).
+        com_rise_m: the CoM's rise at mid single support above ``com_height_m`` with the
+            ``stance_rise`` profile [m]; negative lowers it. At most ``g T² / 48`` for single
+            supports of ``T`` (the feet keep half the weight).
     """
 
     steps: int = 10
@@ -49,6 +68,8 @@ class GaitParams:
     swing_rise_s: float = 0.1
     first_support: Literal["right", "left"] = "right"
     double_support_order: int = 5
+    com_height_profile: Literal["constant", "stance_rise"] = "constant"
+    com_rise_m: float = 0.0
 
     #: Valid range ``[low, high]`` of each field, checked in field order.
     _RANGES: ClassVar[dict[str, tuple[float, float]]] = {
@@ -62,6 +83,7 @@ class GaitParams:
         "zmp_x_m": (-1.0, 1.0),
         "zmp_y_m": (-1.0, 1.0),
         "foot_height_m": (0.0, 0.5),
+        "com_rise_m": (-0.5, 0.5),
     }
     #: Fields that must be > 0 (checked before their range).
     _POSITIVE: ClassVar[frozenset[str]] = frozenset(
@@ -78,6 +100,7 @@ class GaitParams:
     _CHOICES: ClassVar[dict[str, tuple[Any, ...]]] = {
         "first_support": ("right", "left"),
         "double_support_order": (5, 6),
+        "com_height_profile": ("constant", "stance_rise"),
     }
 
     def __post_init__(self) -> None:
@@ -98,3 +121,33 @@ class GaitParams:
             raise ConfigError(
                 f"double_support_order={self.double_support_order!r} is not valid: use 5 or 6"
             )
+        if self.com_height_profile not in self._CHOICES["com_height_profile"]:
+            raise ConfigError(
+                f"com_height_profile={self.com_height_profile!r} is not valid: use "
+                "'constant' or 'stance_rise'"
+            )
+
+    def check_rise(self, duration_s: float, gravity: float) -> None:
+        """Refuse a rise over a single support of ``duration_s`` that unloads the feet.
+
+        Raises:
+            ConfigError: the feet would carry less than :data:`MIN_LOAD_SHARE` of the weight.
+        """
+        rise = self.com_rise_m
+        if self.com_height_profile == "constant" or rise == 0.0:
+            return
+        low, high = rise_limit(duration_s, gravity)
+        if not low <= rise <= high:
+            ddz = rise * (_BUMP_DDB_MIN if rise > 0 else _BUMP_DDB_MAX) / duration_s**2
+            raise ConfigError(
+                f"com_rise_m={rise} over a single support of {duration_s:g} s asks a vertical "
+                f"CoM acceleration of {ddz:.3g} m/s²: the feet would carry less than "
+                f"{MIN_LOAD_SHARE:g} of the weight; valid is {low:.4g} to {high:.4g} m at "
+                "this timing"
+            )
+
+    def peak_com_height(self, com_height: float) -> float:
+        """The highest CoM height of the single supports, at ``com_height`` between [m]."""
+        if self.com_height_profile == "constant":
+            return com_height
+        return com_height + max(self.com_rise_m, 0.0)

@@ -32,7 +32,14 @@ from pathlib import Path
 import sympy as sp
 from sympy.printing.pycode import PythonCodePrinter
 
-__all__ = ["Derivation", "derive", "generate_source", "write_generated"]
+__all__ = [
+    "HEIGHT_NAMES",
+    "PARAMETER_NAMES",
+    "Derivation",
+    "derive",
+    "generate_source",
+    "write_generated",
+]
 
 GENERATED_PATH = Path(__file__).with_name("_generated.py")
 
@@ -57,6 +64,8 @@ PARAMETER_NAMES = (
     "ldx_in",
     "ldy_in",
 )
+#: The height's rates, after the parameters, in the variable-height functions.
+HEIGHT_NAMES = ("dz", "ddz")
 
 
 @dataclass(frozen=True)
@@ -77,6 +86,7 @@ class Derivation:
         residual: the two ZMP equations (13) written as ``F = 0``.
         matrix: A with ``A [θ̈, φ̈]ᵀ = b``.
         rhs: b.
+        height_rates: the symbols (ż, z̈) of a variable height; empty at a constant one.
     """
 
     state: tuple[sp.Symbol, ...]
@@ -92,31 +102,38 @@ class Derivation:
     residual: sp.Matrix
     matrix: sp.Matrix
     rhs: sp.Matrix
+    height_rates: tuple[sp.Symbol, ...] = ()
 
 
-def derive() -> Derivation:
-    """Derive the single-support ZMP equations from the paper's (3)-(8), (11), (13)."""
+def derive(variable_height: bool = False) -> Derivation:
+    """Derive the single-support ZMP equations from the paper's (3)-(8), (11), (13).
+
+    With ``variable_height`` the CoM height is a given function of time ``z(t)``, its rates
+    the symbols ``dz``, ``ddz`` (:data:`HEIGHT_NAMES`, after the parameters), and (13) carries
+    ``z̈``: ``m (g + z̈) X = m (g + z̈) x − m z ẍ − L̇y`` and likewise for ``Y``.
+    """
     t = sp.Symbol("t")
     th_f, ph_f = sp.Function("theta")(t), sp.Function("phi")(t)
     th, ph, dth, dph, ddth, ddph = sp.symbols("theta phi dtheta dphi ddtheta ddphi")
     params = sp.symbols(" ".join(PARAMETER_NAMES))
     (z, x0, y0, z0, m, g, jxx, jyy, jzz, jxy, jxz, jyz, zmp_x, zmp_y, w_euler, w_rate,
      ldx_in, ldy_in) = params  # fmt: skip
+    dz, ddz = sp.symbols(" ".join(HEIGHT_NAMES))
 
-    to_symbols = {
-        th_f.diff(t, 2): ddth,
-        ph_f.diff(t, 2): ddph,
-        th_f.diff(t): dth,
-        ph_f.diff(t): dph,
-        th_f: th,
-        ph_f: ph,
-    }
+    # The time functions and their symbols (value, rate, acceleration); a constant height
+    # has none.
+    height: sp.Expr = sp.Function("zc")(t) if variable_height else z
+    functions = [(th_f, th, dth, ddth), (ph_f, ph, dph, ddph), (height, z, dz, ddz)]
+    to_symbols: dict[sp.Expr, sp.Symbol] = {}
+    for f, value, rate, acceleration in functions:
+        if f.has(t):
+            to_symbols |= {f.diff(t, 2): acceleration, f.diff(t): rate, f: value}
 
     def sym(expr: sp.Expr) -> sp.Expr:
         return expr.subs(to_symbols)
 
-    # (3)-(5) with r = z secθ secφ: the CoM height z is a constant.
-    r = z / (sp.cos(th_f) * sp.cos(ph_f))
+    # (3)-(5) with r = z secθ secφ: the CoM height z, a constant or z(t).
+    r = height / (sp.cos(th_f) * sp.cos(ph_f))
     p = sp.Matrix(
         [r * sp.sin(th_f), r * sp.cos(th_f) * sp.sin(ph_f), r * sp.cos(th_f) * sp.cos(ph_f)]
     )
@@ -138,12 +155,13 @@ def derive() -> Derivation:
     iamr_input = sp.Matrix([ldx_in, ldy_in, 0])
     iamr = w_euler * iamr_euler + w_rate * iamr_rate + iamr_input
 
-    # (13) with z̈ = 0, written as F = 0.
+    # (13), written as F = 0; z̈ = 0 at a constant height.
     x, y = p[0], p[1]
+    load = g + ddp[2] if variable_height else g
     residual = sp.Matrix(
         [
-            m * x * g - m * z * ddp[0] - iamr[1] - m * g * zmp_x,
-            m * y * g - m * z * ddp[1] + iamr[0] - m * g * zmp_y,
+            m * x * load - m * height * ddp[0] - iamr[1] - m * load * zmp_x,
+            m * y * load - m * height * ddp[1] + iamr[0] - m * load * zmp_y,
         ]
     )
     residual = residual.applyfunc(sym)
@@ -164,6 +182,7 @@ def derive() -> Derivation:
         residual=residual,
         matrix=matrix,
         rhs=rhs,
+        height_rates=(dz, ddz) if variable_height else (),
     )
 
 
@@ -182,15 +201,46 @@ def _function_source(
     return "\n".join(lines) + "\n"
 
 
-def generate_source(derivation: Derivation | None = None) -> str:
-    """Return the text of ``_generated.py`` from the derivation."""
-    d = derive() if derivation is None else derivation
-    params = list(d.params)
+def _module_functions(d: Derivation, suffix: str) -> list[str]:
+    """The system, IAMR and kinematics functions of one derivation, named with ``suffix``."""
+    params = list(d.params) + list(d.height_rates)
     state = list(d.state)
     accel = list(d.accel)
     w_euler, w_rate, ldx_in, ldy_in = d.params[-4:]
     iamr = [w_euler * d.iamr_euler[i] + w_rate * d.iamr_rate[i] for i in range(3)]
     iamr = [iamr[0] + ldx_in, iamr[1] + ldy_in, iamr[2]]
+    height = "" if not d.height_rates else " The CoM height z(t) with rates dz, ddz."
+    system = _function_source(
+        f"ss_system{suffix}",
+        state + params,
+        [d.matrix[0, 0], d.matrix[0, 1], d.matrix[1, 0], d.matrix[1, 1], d.rhs[0], d.rhs[1]],
+        f"Coefficients of A [ddtheta, ddphi] = b: returns (a11, a12, a21, a22, b1, b2).{height}",
+        ["a11", "a12", "a21", "a22", "b1", "b2"],
+    )
+    iamr_fn = _function_source(
+        f"ss_iamr{suffix}",
+        state + accel + params,
+        iamr,
+        "IAMR about the CoM, w_euler (J dω + ω × Jω) + w_rate (dJ ω) + (ldx_in, ldy_in, 0): "
+        f"(ldx, ldy, ldz) [N m].{height}",
+        ["ldx", "ldy", "ldz"],
+    )
+    kinematics = _function_source(
+        f"ss_kinematics{suffix}",
+        state + accel + [d.params[0], *d.height_rates],
+        [*d.position[:2], *d.velocity[:2], *d.acceleration[:2]],
+        f"CoM (x, y, dx, dy, ddx, ddy) in the support-foot frame [m, m/s, m/s^2].{height}",
+        ["x", "y", "dx", "dy", "ddx", "ddy"],
+    )
+    return [system, iamr_fn, kinematics]
+
+
+def generate_source() -> str:
+    """Return the text of ``_generated.py``.
+
+    The constant-height functions and, suffixed ``_vh``, the variable-height ones
+    (:func:`derive` with ``variable_height``).
+    """
     header = (
         '"""Single-support dynamics generated by ``python -m ezr.planning.derivation``.\n\n'
         f"Do not edit. Generated with sympy {sp.__version__} from ``ezr/planning/derivation.py``.\n"
@@ -199,30 +249,8 @@ def generate_source(derivation: Derivation | None = None) -> str:
         "# mypy: ignore-errors\n"
         "import math\n\n\n"
     )
-    system = _function_source(
-        "ss_system",
-        state + params,
-        [d.matrix[0, 0], d.matrix[0, 1], d.matrix[1, 0], d.matrix[1, 1], d.rhs[0], d.rhs[1]],
-        "Coefficients of A [ddtheta, ddphi] = b: returns (a11, a12, a21, a22, b1, b2).",
-        ["a11", "a12", "a21", "a22", "b1", "b2"],
-    )
-    iamr_fn = _function_source(
-        "ss_iamr",
-        state + accel + params,
-        iamr,
-        "IAMR about the CoM, w_euler (J dω + ω × Jω) + w_rate (dJ ω) + (ldx_in, ldy_in, 0): "
-        "(ldx, ldy, ldz) [N m].",
-        ["ldx", "ldy", "ldz"],
-    )
-    z = d.params[0]
-    kinematics = _function_source(
-        "ss_kinematics",
-        state + accel + [z],
-        [*d.position[:2], *d.velocity[:2], *d.acceleration[:2]],
-        "CoM (x, y, dx, dy, ddx, ddy) in the support-foot frame [m, m/s, m/s^2].",
-        ["x", "y", "dx", "dy", "ddx", "ddy"],
-    )
-    return header + system + "\n\n" + iamr_fn + "\n\n" + kinematics
+    functions = _module_functions(derive(), "") + _module_functions(derive(True), "_vh")
+    return header + "\n\n".join(functions)
 
 
 def write_generated(path: Path = GENERATED_PATH) -> Path:

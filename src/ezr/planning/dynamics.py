@@ -1,12 +1,14 @@
 """Single-support dynamics of Eulerian ZMP Resolution, compiled for speed.
 
 The CoM is described in spherical coordinates (θ, φ) about the support foot's sole
-center at a constant height ``z`` (paper (3)-(5)). Given a constant ZMP reference, the
+center at a constant height ``z`` (paper (3)-(5)), or at a height ``z(t)`` given with its
+rates (:mod:`ezr.planning.height`). Given a constant ZMP reference, the
 ZMP equations (13) with the IAMR from Euler's equations are linear in θ̈ and φ̈; the
 coefficients come from the sympy derivation in :mod:`ezr.planning.derivation`, generated into
-``_generated.py``. This module compiles those functions with numba (when it is
-installed; otherwise they run as plain Python) and integrates them with a fixed-step
-4th-order Runge-Kutta scheme whose every stage uses the inertia at that stage's state.
+``_generated.py``. Its kernels (:mod:`ezr.planning.dynamics_kernel`) compile those
+functions with numba (when it is installed; otherwise they run as plain Python) and
+integrate them with a fixed-step 4th-order Runge-Kutta scheme whose every stage uses the
+inertia at that stage's state.
 
 Why numba: the per-sample work is about a hundred scalar operations, so the cost is all
 interpreter overhead; compiling the generated scalar code keeps it readable, leaves the
@@ -18,20 +20,33 @@ State vectors are ``(θ, φ, θ̇, φ̇)`` [rad, rad, rad/s, rad/s]. The paramet
 :data:`ezr.planning.derivation.PARAMETER_NAMES`. An IAMR *input* (L̇x, L̇y), a time series given
 from outside (the whole robot's centroidal angular momentum rate in the ``multibody``
 mode), is added to the mode's own IAMR; the RK4 stages between samples use its cubic
-interpolation.
+interpolation. A variable height is given at every half step, so each RK4 stage has its
+exact ``(z, ż, z̈)``; it switches to the generated ``_vh`` functions, while a constant
+height runs the constant-height ones (the paper's walk bit for bit).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from typing import Any, TypeVar, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ezr.params import IamrMode
-from ezr.planning import _generated
+from ezr.planning.dynamics_kernel import (
+    _DDZ,
+    _DZ,
+    _H,
+    _H_MID,
+    _IN_X,
+    _IN_Y,
+    _INPUT_COLUMNS,
+    _VARIABLE,
+    _accel,
+    _iamr_many,
+    _kinematics_many,
+    _rk4,
+)
 
 __all__ = [
     "IAMR_WEIGHTS",
@@ -44,20 +59,6 @@ __all__ = [
     "pack_params",
 ]
 
-F = TypeVar("F", bound=Callable[..., Any])
-
-try:
-    import numba
-
-    def _jit(fn: F) -> F:
-        return cast(F, numba.njit(cache=True, fastmath=False)(fn))
-
-except ImportError:  # pragma: no cover - numba is a declared dependency
-
-    def _jit(fn: F) -> F:
-        return fn
-
-
 #: Weights (w_euler, w_rate) of the one-body IAMR terms for each mode; ``multibody``
 #: has none of its own: its IAMR is the input, the whole robot's centroidal L̇.
 IAMR_WEIGHTS: dict[str, tuple[float, float]] = {
@@ -66,13 +67,6 @@ IAMR_WEIGHTS: dict[str, tuple[float, float]] = {
     "zero": (0.0, 0.0),
     "multibody": (0.0, 0.0),
 }
-
-#: Indices of the IAMR input (L̇x_in, L̇y_in) in the packed parameter vector.
-_IN_X, _IN_Y = 16, 17
-
-_ss_system = _jit(_generated.ss_system)
-_ss_iamr = _jit(_generated.ss_iamr)
-_ss_kinematics = _jit(_generated.ss_kinematics)
 
 
 def pack_params(
@@ -84,11 +78,13 @@ def pack_params(
     inertia_init: ArrayLike,
     zmp: ArrayLike,
     iamr_mode: IamrMode,
+    variable_height: bool = False,
 ) -> NDArray[np.float64]:
     """Pack the single-support parameters into the vector the compiled code takes.
 
     Args:
-        com_height: constant CoM height z above the sole [m].
+        com_height: CoM height z above the sole [m]; with a variable height, the one at
+            the start (each stage's comes with the input, :func:`input_series`).
         com_init: (3,) CoM position (x0, y0, z0) at the start of the phase, support-foot
             frame [m]; the inertia update (11) is measured from it.
         mass: total mass m [kg].
@@ -96,10 +92,13 @@ def pack_params(
         inertia_init: (3, 3) inertia tensor about the CoM at the standing posture [kg·m²].
         zmp: (2,) constant ZMP reference in the support-foot frame [m].
         iamr_mode: one of ``euler``, ``euler_inertia_rate``, ``zero``, ``multibody``.
+        variable_height: the height comes with the input series (:func:`input_series`)
+            rather than being ``com_height`` throughout.
 
     Returns:
-        (18,) parameter vector; the last two entries, the IAMR input, are 0 here and
-        set per RK4 stage by :func:`integrate`.
+        (21,) parameter vector; the IAMR input and the height's rates (entries 16-19)
+        are 0 here and set per RK4 stage from the input series; the last entry is the
+        variable-height switch.
     """
     p0 = np.asarray(com_init, dtype=float).reshape(3)
     inertia = np.asarray(inertia_init, dtype=float).reshape(3, 3)
@@ -125,152 +124,57 @@ def pack_params(
             w_rate,
             0.0,
             0.0,
+            0.0,
+            0.0,
+            1.0 if variable_height else 0.0,
         ]
     )
 
 
-@_jit
-def _accel(
-    th: float, ph: float, dth: float, dph: float, p: NDArray[np.float64]
-) -> tuple[float, float]:
-    a11, a12, a21, a22, b1, b2 = _ss_system(
-        th, ph, dth, dph, p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9],
-        p[10], p[11], p[12], p[13], p[14], p[15], p[16], p[17],
-    )  # fmt: skip
-    det = a11 * a22 - a12 * a21
-    return (a22 * b1 - a12 * b2) / det, (a11 * b2 - a21 * b1) / det
-
-
-@_jit
-def _midpoint(u: NDArray[np.float64], i: int, axis: int) -> float:
-    # Cubic Lagrange interpolation of the input at t_i + dt/2: centred on samples
-    # i-1 … i+2, one-sided in the first and last intervals; linear for fewer than 4 samples.
-    n = u.shape[0] - 1
-    if n < 3:
-        return 0.5 * (u[i, axis] + u[i + 1, axis])
-    if i == 0:
-        return (5.0 * u[0, axis] + 15.0 * u[1, axis] - 5.0 * u[2, axis] + u[3, axis]) / 16.0
-    if i == n - 1:
-        return (u[n - 3, axis] - 5.0 * u[n - 2, axis] + 15.0 * u[n - 1, axis]
-                + 5.0 * u[n, axis]) / 16.0  # fmt: skip
-    return (-u[i - 1, axis] + 9.0 * u[i, axis] + 9.0 * u[i + 1, axis] - u[i + 2, axis]) / 16.0
-
-
-@_jit
-def _rk4_step(
-    th: float, ph: float, dth: float, dph: float, ddth: float, ddph: float,
-    p: NDArray[np.float64], u: NDArray[np.float64], i: int, dt: float,
-) -> tuple[float, float, float, float]:  # fmt: skip
-    """One RK4 step from sample ``i`` (its accelerations ``ddth``, ``ddph`` given)."""
-    k1 = (dth, dph, ddth, ddph)
-    p[_IN_X] = _midpoint(u, i, 0)
-    p[_IN_Y] = _midpoint(u, i, 1)
-    a2 = _accel(th + 0.5 * dt * k1[0], ph + 0.5 * dt * k1[1],
-                dth + 0.5 * dt * k1[2], dph + 0.5 * dt * k1[3], p)  # fmt: skip
-    k2 = (dth + 0.5 * dt * k1[2], dph + 0.5 * dt * k1[3], a2[0], a2[1])
-    a3 = _accel(th + 0.5 * dt * k2[0], ph + 0.5 * dt * k2[1],
-                dth + 0.5 * dt * k2[2], dph + 0.5 * dt * k2[3], p)  # fmt: skip
-    k3 = (dth + 0.5 * dt * k2[2], dph + 0.5 * dt * k2[3], a3[0], a3[1])
-    p[_IN_X] = u[i + 1, 0]
-    p[_IN_Y] = u[i + 1, 1]
-    a4 = _accel(th + dt * k3[0], ph + dt * k3[1], dth + dt * k3[2], dph + dt * k3[3], p)
-    k4 = (dth + dt * k3[2], dph + dt * k3[3], a4[0], a4[1])
-    return (
-        th + dt / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
-        ph + dt / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
-        dth + dt / 6.0 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
-        dph + dt / 6.0 * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]),
-    )
-
-
-@_jit
-def _rk4(
-    state0: NDArray[np.float64],
-    params: NDArray[np.float64],
-    u: NDArray[np.float64],
-    dt: float,
-    n: int,
+def input_series(
+    iamr_input: ArrayLike | None, n: int, height: ArrayLike | None = None
 ) -> NDArray[np.float64]:
-    out = np.empty((n + 1, 6))
-    p = params.copy()
-    th, ph, dth, dph = state0[0], state0[1], state0[2], state0[3]
-    for i in range(n + 1):
-        p[_IN_X] = u[i, 0]
-        p[_IN_Y] = u[i, 1]
-        ddth, ddph = _accel(th, ph, dth, dph, p)
-        out[i, 0] = th
-        out[i, 1] = ph
-        out[i, 2] = dth
-        out[i, 3] = dph
-        out[i, 4] = ddth
-        out[i, 5] = ddph
-        if i == n:
-            break
-        th, ph, dth, dph = _rk4_step(th, ph, dth, dph, ddth, ddph, p, u, i, dt)
-    return out
+    """The inputs of ``n`` RK4 steps, (n + 1, 8).
 
+    Each row: the IAMR input (L̇x, L̇y) (zeros when omitted) and a variable height's
+    (z, ż, z̈) at the sample and at the half step after it (zeros at a constant height).
 
-@_jit
-def _rk4_end(
-    state0: NDArray[np.float64],
-    params: NDArray[np.float64],
-    u: NDArray[np.float64],
-    dt: float,
-    n: int,
-) -> tuple[float, float]:
-    # The end position (x, y) only: what the shooting solver needs, without the samples
-    # (the same steps as _rk4's, so the same end).
-    p = params.copy()
-    th, ph, dth, dph = state0[0], state0[1], state0[2], state0[3]
-    for i in range(n):
-        p[_IN_X] = u[i, 0]
-        p[_IN_Y] = u[i, 1]
-        ddth, ddph = _accel(th, ph, dth, dph, p)
-        th, ph, dth, dph = _rk4_step(th, ph, dth, dph, ddth, ddph, p, u, i, dt)
-    x, y, _, _, _, _ = _ss_kinematics(th, ph, 0.0, 0.0, 0.0, 0.0, p[0])
-    return x, y
-
-
-@_jit
-def _kinematics_many(traj: NDArray[np.float64], z: float) -> NDArray[np.float64]:
-    out = np.empty((traj.shape[0], 6))
-    for i in range(traj.shape[0]):
-        out[i] = _ss_kinematics(
-            traj[i, 0], traj[i, 1], traj[i, 2], traj[i, 3], traj[i, 4], traj[i, 5], z
-        )
-    return out
-
-
-@_jit
-def _iamr_many(
-    traj: NDArray[np.float64], p: NDArray[np.float64], u: NDArray[np.float64]
-) -> NDArray[np.float64]:
-    out = np.empty((traj.shape[0], 3))
-    for i in range(traj.shape[0]):
-        out[i] = _ss_iamr(
-            traj[i, 0], traj[i, 1], traj[i, 2], traj[i, 3], traj[i, 4], traj[i, 5],
-            p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9],
-            p[10], p[11], p[12], p[13], p[14], p[15], u[i, 0], u[i, 1],
-        )  # fmt: skip
-    return out
-
-
-def input_series(iamr_input: ArrayLike | None, n: int) -> NDArray[np.float64]:
-    """The IAMR input of ``n`` RK4 steps as a (n + 1, 2) array (zeros when omitted).
+    Args:
+        iamr_input: (n + 1, 2) IAMR input at the samples [N·m], or None.
+        n: the steps.
+        height: (2n + 1, 3) (z, ż, z̈) at every half step [m, m/s, m/s²]
+            (:func:`ezr.planning.height.stance_height`), or None for a constant height.
 
     Raises:
-        ValueError: the input is not finite or not of shape (n + 1, 2).
+        ValueError: an input is not finite or not of its shape.
     """
-    if iamr_input is None:
-        return np.zeros((n + 1, 2))
-    u = np.ascontiguousarray(iamr_input, dtype=float)
-    if u.shape != (n + 1, 2) or not np.all(np.isfinite(u)):
-        raise ValueError(f"iamr_input must be finite of shape ({n + 1}, 2): got {u.shape}")
+    u = np.zeros((n + 1, _INPUT_COLUMNS))
+    if iamr_input is not None:
+        given = np.asarray(iamr_input, dtype=float)
+        if given.shape != (n + 1, 2) or not np.all(np.isfinite(given)):
+            raise ValueError(f"iamr_input must be finite of shape ({n + 1}, 2): got {given.shape}")
+        u[:, :2] = given
+    if height is not None:
+        h = np.asarray(height, dtype=float)
+        if h.shape != (2 * n + 1, 3) or not np.all(np.isfinite(h)):
+            raise ValueError(f"height must be finite of shape ({2 * n + 1}, 3): got {h.shape}")
+        u[:, _H : _H + 3] = h[0::2]
+        u[:n, _H_MID : _H_MID + 3] = h[1::2]
     return u
 
 
+def _variable(params: NDArray[np.float64], height: ArrayLike | None) -> NDArray[np.float64]:
+    """``params`` with the variable-height switch set as ``height`` is given or not."""
+    p = params.copy()
+    p[_VARIABLE] = 0.0 if height is None else 1.0
+    return p
+
+
 def accelerations(
-    state: ArrayLike, params: NDArray[np.float64], iamr_input: ArrayLike = (0.0, 0.0)
+    state: ArrayLike,
+    params: NDArray[np.float64],
+    iamr_input: ArrayLike = (0.0, 0.0),
+    height: ArrayLike | None = None,
 ) -> tuple[float, float]:
     """Solve the 2×2 ZMP system for (θ̈, φ̈) [rad/s²] at one state (θ, φ, θ̇, φ̇).
 
@@ -278,10 +182,14 @@ def accelerations(
         state: (4,) (θ, φ, θ̇, φ̇) [rad, rad/s].
         params: packed parameters (:func:`pack_params`).
         iamr_input: (2,) IAMR input (L̇x, L̇y) about the CoM added to the mode's own [N·m].
+        height: (3,) a variable height's (z, ż, z̈) here [m, m/s, m/s²]; None: the
+            parameters' constant height.
     """
     th, ph, dth, dph = np.asarray(state, dtype=float).reshape(4)
-    p = params.copy()
+    p = _variable(params, height)
     p[_IN_X], p[_IN_Y] = np.asarray(iamr_input, dtype=float).reshape(2)
+    if height is not None:
+        p[0], p[_DZ], p[_DDZ] = np.asarray(height, dtype=float).reshape(3)
     return _accel(th, ph, dth, dph, p)
 
 
@@ -291,6 +199,7 @@ def integrate(
     dt: float,
     n: int,
     iamr_input: ArrayLike | None = None,
+    height: ArrayLike | None = None,
 ) -> NDArray[np.float64]:
     """Integrate single support with RK4 for ``n`` steps of ``dt`` [s].
 
@@ -303,28 +212,48 @@ def integrate(
             the mode's own IAMR [N·m] (zero when omitted). The RK4 stages at mid-step use
             its cubic Lagrange interpolation (samples i−1 … i+2; one-sided in the first and
             last steps), so an input sampled from a smooth IAMR is followed to O(dt⁴).
+        height: (2n + 1, 3) a variable CoM height's (z, ż, z̈) at every half step
+            (:func:`input_series`); None holds the parameters' constant height.
 
     Returns:
         (n + 1, 6) samples of (θ, φ, θ̇, φ̇, θ̈, φ̈), the first being ``state0``.
     """
     s0 = np.asarray(state0, dtype=float).reshape(4)
-    return _rk4(s0, params, input_series(iamr_input, int(n)), float(dt), int(n))
+    u = input_series(iamr_input, int(n), height)
+    return _rk4(s0, _variable(params, height), u, float(dt), int(n))
 
 
-def com_kinematics(traj: NDArray[np.float64], com_height: float) -> NDArray[np.float64]:
-    """CoM (x, y, ẋ, ẏ, ẍ, ÿ) in the support-foot frame for (θ, φ, θ̇, φ̇, θ̈, φ̈) samples."""
-    return _kinematics_many(np.ascontiguousarray(traj, dtype=float), float(com_height))
+def com_kinematics(
+    traj: NDArray[np.float64], com_height: float, height: ArrayLike | None = None
+) -> NDArray[np.float64]:
+    """CoM (x, y, ẋ, ẏ, ẍ, ÿ) in the support-foot frame for (θ, φ, θ̇, φ̇, θ̈, φ̈) samples.
+
+    At the constant ``com_height`` [m], or at ``height``: (len(traj), 3) (z, ż, z̈) at the
+    samples.
+    """
+    traj = np.ascontiguousarray(traj, dtype=float)
+    if height is None:
+        heights = np.array([[float(com_height), 0.0, 0.0]])
+    else:
+        heights = np.ascontiguousarray(height, dtype=float).reshape(traj.shape[0], 3)
+    return _kinematics_many(traj, heights)
 
 
 def iamr(
-    traj: NDArray[np.float64], params: NDArray[np.float64], iamr_input: ArrayLike | None = None
+    traj: NDArray[np.float64],
+    params: NDArray[np.float64],
+    iamr_input: ArrayLike | None = None,
+    height: ArrayLike | None = None,
 ) -> NDArray[np.float64]:
     """IAMR (L̇x, L̇y, L̇z) about the CoM [N·m] at (θ, φ, θ̇, φ̇, θ̈, φ̈) samples.
 
-    The mode's own IAMR plus ``iamr_input`` ((len(traj), 2), zero when omitted).
+    The mode's own IAMR plus ``iamr_input`` ((len(traj), 2), zero when omitted), at the
+    variable ``height`` ((2 len(traj) − 1, 3), as :func:`integrate`'s) or the parameters'
+    constant one.
     """
     traj = np.ascontiguousarray(traj, dtype=float)
-    return _iamr_many(traj, params, input_series(iamr_input, traj.shape[0] - 1))
+    u = input_series(iamr_input, traj.shape[0] - 1, height)
+    return _iamr_many(traj, _variable(params, height), u)
 
 
 def cartesian_to_spherical(x: float, y: float, com_height: float) -> tuple[float, float]:

@@ -301,6 +301,7 @@ class _Samples:
         self.com_pos[sl, :2] = to_world(d.yaw, ss.com_support[:m, 0, :2]) + d.sole_world[:2]
         self.com_vel[sl, :2] = to_world(d.yaw, ss.com_support[:m, 1, :2])
         self.com_acc[sl, :2] = to_world(d.yaw, ss.com_support[:m, 2, :2])
+        self.com_pos[sl, 2], self.com_vel[sl, 2], self.com_acc[sl, 2] = ss.com_support[:m, :, 2].T
         self.zmp_ref[sl] = to_world(d.yaw, d.zmp_support) + d.sole_world[:2]
         self.iamr[sl] = to_world(d.yaw, ss.iamr[:m, :2])
         self.support[sl] = SUPPORT_LEFT if d.support == "left" else SUPPORT_RIGHT

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ezr.planning.dynamics import _jit
+from ezr.planning.dynamics_kernel import _jit
 
 __all__ = ["poly_samples", "smoothstep_samples", "swing_samples"]
 

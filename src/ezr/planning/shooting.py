@@ -15,7 +15,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from ezr.planning.dynamics import _jit, _rk4_end
+from ezr.planning.dynamics_kernel import _jit, _rk4_end
 
 __all__ = ["CONVERGED", "NOT_CONVERGED", "SINGULAR", "shoot"]
 

@@ -16,6 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 from ezr.errors import ConvergenceError
 from ezr.params import Config
 from ezr.planning import dynamics
+from ezr.planning.height import stance_height
 from ezr.planning.shooting import NOT_CONVERGED, SINGULAR, shoot
 
 __all__ = ["SingleSupport", "integrate_single_support", "solve_single_support"]
@@ -31,7 +32,7 @@ class SingleSupport:
     Attributes:
         spherical: (n+1, 6) samples of (θ, φ, θ̇, φ̇, θ̈, φ̈) [rad, rad/s, rad/s²].
         com_support: (n+1, 3, 3) CoM position, velocity and acceleration (axis 1) in the
-            support-foot frame [m, m/s, m/s²] (z is constant).
+            support-foot frame [m, m/s, m/s²], the height's column included.
         iamr: (n+1, 3) IAMR (L̇x, L̇y, L̇z) about the CoM used by the ZMP equations [N·m].
         com_init_support: (3,) (x0, y0, z0) of the inertia update [m].
         zmp_support: (2,) the constant ZMP reference in the support-foot frame [m].
@@ -49,7 +50,9 @@ class SingleSupport:
     correction: NDArray[np.float64] = field(default_factory=lambda: np.zeros(2))
 
 
-def _params(config: Config, com_init: ArrayLike, zmp: ArrayLike) -> NDArray[np.float64]:
+def _params(
+    config: Config, com_init: ArrayLike, zmp: ArrayLike, variable_height: bool = False
+) -> NDArray[np.float64]:
     return dynamics.pack_params(
         com_height=config.robot.com_height_m,
         com_init=com_init,
@@ -58,7 +61,15 @@ def _params(config: Config, com_init: ArrayLike, zmp: ArrayLike) -> NDArray[np.f
         inertia_init=config.robot.inertia,
         zmp=zmp,
         iamr_mode=config.planner.iamr_mode,
+        variable_height=variable_height,
     )
+
+
+def _height(config: Config, n: int) -> NDArray[np.float64] | None:
+    """The phase's CoM height at every half step, None if constant (:mod:`ezr.planning.height`)."""
+    dt = config.planner.dt_s
+    config.gait.check_rise(n * dt, config.planner.gravity_mps2)
+    return stance_height(config.gait, config.robot.com_height_m, n * dt, dt, n)
 
 
 def _n_samples(config: Config, duration_s: float | None = None) -> int:
@@ -71,27 +82,34 @@ def _finish(
     state0: NDArray[np.float64],
     params: NDArray[np.float64],
     iterations: int,
-    u: NDArray[np.float64],
+    iamr_input: NDArray[np.float64],
+    height: NDArray[np.float64] | None,
     n: int,
 ) -> SingleSupport:
-    traj = dynamics.integrate(state0, params, config.planner.dt_s, n, u)
-    kin = dynamics.com_kinematics(traj, config.robot.com_height_m)
+    traj = dynamics.integrate(state0, params, config.planner.dt_s, n, iamr_input, height)
+    z = config.robot.com_height_m
+    heights = None if height is None else height[0::2]
+    kin = dynamics.com_kinematics(traj, z, heights)
     n = traj.shape[0]
     com = np.zeros((n, 3, 3))
-    com[:, 0, 0], com[:, 0, 1], com[:, 0, 2] = kin[:, 0], kin[:, 1], config.robot.com_height_m
+    com[:, 0, 0], com[:, 0, 1] = kin[:, 0], kin[:, 1]
     com[:, 1, 0], com[:, 1, 1] = kin[:, 2], kin[:, 3]
     com[:, 2, 0], com[:, 2, 1] = kin[:, 4], kin[:, 5]
+    if heights is None:
+        com[:, 0, 2] = z
+    else:
+        com[:, :, 2] = heights
     if not np.all(np.isfinite(traj)):
         raise ConvergenceError(
             "single support diverged: the 2x2 ZMP system became singular or the state "
             f"non-finite (initial state {state0.tolist()}); the gait is too extreme for "
-            f"single_support_s={n * config.planner.dt_s:g} and com_height_m="
+            f"single_support_s={(n - 1) * config.planner.dt_s:g} and com_height_m="
             f"{config.robot.com_height_m:.4g}"
         )
     return SingleSupport(
         spherical=traj,
         com_support=com,
-        iamr=dynamics.iamr(traj, params, u),
+        iamr=dynamics.iamr(traj, params, iamr_input, height),
         com_init_support=params[1:4].copy(),
         zmp_support=params[12:14].copy(),
         iterations=iterations,
@@ -120,9 +138,11 @@ def integrate_single_support(
     if com_init_support is None:
         kin = dynamics.com_kinematics(np.r_[state0, 0.0, 0.0][None, :], config.robot.com_height_m)
         com_init_support = [kin[0, 0], kin[0, 1], config.robot.com_height_m]
-    params = _params(config, com_init_support, zmp_support)
     n = _n_samples(config)
-    return _finish(config, state0, params, 0, dynamics.input_series(iamr_input, n), n)
+    height = _height(config, n)
+    params = _params(config, com_init_support, zmp_support, height is not None)
+    u = dynamics.input_series(iamr_input, n)
+    return _finish(config, state0, params, 0, u[:, :2], height, n)
 
 
 def _rates_of(
@@ -176,9 +196,10 @@ def solve_single_support(
     start = np.asarray(com_start, dtype=float).reshape(2)
     end = np.asarray(com_end, dtype=float).reshape(2)
     th0, ph0 = dynamics.cartesian_to_spherical(start[0], start[1], z)
-    params = _params(config, [start[0], start[1], z], zmp_support)
     dt, n = config.planner.dt_s, _n_samples(config, duration_s)
-    u = dynamics.input_series(iamr_input, n)
+    height = _height(config, n)
+    params = _params(config, [start[0], start[1], z], zmp_support, height is not None)
+    u = dynamics.input_series(iamr_input, n, height)
     lipm_guess, d_xy = _rates_of(th0, ph0, z, velocity_guess)
     guess = lipm_guess if correction is None else lipm_guess + np.asarray(correction, float)
     planner = config.planner
@@ -206,5 +227,5 @@ def solve_single_support(
             f"single_support_s={n * dt:g}"
         )
     state0 = np.array([th0, ph0, r0, r1])
-    ss = _finish(config, state0, params, evaluations, u, n)
+    ss = _finish(config, state0, params, evaluations, u[:, :2], height, n)
     return replace(ss, correction=np.array([r0, r1]) - lipm_guess)

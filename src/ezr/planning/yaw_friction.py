@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ezr.planning.dynamics import _jit
+from ezr.planning.dynamics_kernel import _jit
 
 __all__ = ["mean_distance", "yaw_friction_margin"]
 
