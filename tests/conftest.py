@@ -50,3 +50,16 @@ def rising_patterns(default_config):
         mode: plan(default_config.replace(gait=gait, planner={"iamr_mode": mode}))
         for mode in IAMR_MODES
     }
+
+
+@pytest.fixture(scope="session")
+def heel_to_toe_patterns(default_config):
+    """The same plans with the ZMP moving 8 cm heel to toe through each single support."""
+    from ezr import plan
+    from ezr.params import IAMR_MODES
+
+    gait = {"steps": 4, "zmp_x_m": 0.02, "zmp_travel_m": 0.08}
+    return {
+        mode: plan(default_config.replace(gait=gait, planner={"iamr_mode": mode}))
+        for mode in IAMR_MODES
+    }

@@ -16,10 +16,11 @@ def _join_indices(pattern):
     return [round(ph["t_start"] / pattern.dt) for ph in pattern.phases[1:]]
 
 
-@pytest.mark.parametrize("height", ["constant", "stance_rise"])
+@pytest.mark.parametrize("walk", ["paper", "stance_rise", "heel_to_toe"])
 @pytest.mark.parametrize("mode", IAMR_MODES)
-def test_c2_continuity_at_every_join(patterns, rising_patterns, mode, height):
-    p = patterns[mode] if height == "constant" else rising_patterns[mode]
+def test_c2_continuity_at_every_join(patterns, rising_patterns, heel_to_toe_patterns, mode, walk):
+    p = {"paper": patterns, "stance_rise": rising_patterns,
+         "heel_to_toe": heel_to_toe_patterns}[walk][mode]  # fmt: skip
     dt = p.dt
     joins = _join_indices(p)
     assert len(joins) == 2 * p.meta["steps"]

@@ -81,20 +81,21 @@ def _independent_zmp(pattern, idx, phase):
     return np.stack([zmp_x, zmp_y], axis=1), ldot
 
 
-@pytest.mark.parametrize("height", ["constant", "stance_rise"])
+@pytest.mark.parametrize("walk", ["paper", "stance_rise", "heel_to_toe"])
 @pytest.mark.parametrize("mode", ["euler", "euler_inertia_rate"])
 def test_eulerian_zmp_recomputed_independently_equals_reference(
-    patterns, rising_patterns, mode, height
+    patterns, rising_patterns, heel_to_toe_patterns, mode, walk
 ):
-    p = patterns[mode] if height == "constant" else rising_patterns[mode]
-    if height == "stance_rise":
+    p = {"paper": patterns, "stance_rise": rising_patterns,
+         "heel_to_toe": heel_to_toe_patterns}[walk][mode]  # fmt: skip
+    if walk == "stance_rise":
         assert np.ptp(p.com_pos[:, 2]) == pytest.approx(0.03, abs=1e-9)
     checked = 0
     for idx, phase in _single_support_blocks(p):
         zmp, ldot = _independent_zmp(p, idx, phase)
-        ref = np.asarray(phase["zmp_support"])
+        ref = p.zmp_ref[idx] - np.asarray(phase["sole_center"])[:2]  # moving or not
         inner = slice(2, -2)  # one-sided differences at the very ends are less accurate
-        assert np.max(np.abs(zmp[inner] - ref)) < EULER_MODE_TOL_M
+        assert np.max(np.abs(zmp[inner] - ref[inner])) < EULER_MODE_TOL_M
         assert np.max(np.abs(ldot[inner, :2] - p.iamr[idx][inner])) < 1e-2
         checked += 1
     assert checked == p.meta["steps"]

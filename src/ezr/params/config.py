@@ -151,6 +151,13 @@ class Config:
                 f"zmp_x_m={g.zmp_x_m} is outside the foot: valid is |zmp_x_m| < "
                 f"{r.foot_length_m / 2} (half of foot_length_m={r.foot_length_m})"
             )
+        reach = abs(g.zmp_x_m) + g.zmp_travel_m / 2
+        if reach >= r.foot_length_m / 2:
+            raise ConfigError(
+                f"zmp_travel_m={g.zmp_travel_m} takes the ZMP outside the foot: valid is "
+                f"|zmp_x_m| + zmp_travel_m/2 < {r.foot_length_m / 2} (half of foot_length_m="
+                f"{r.foot_length_m}; zmp_x_m={g.zmp_x_m})"
+            )
         if abs(g.zmp_y_m) >= r.foot_width_m / 2:
             raise ConfigError(
                 f"zmp_y_m={g.zmp_y_m} is outside the foot: valid is |zmp_y_m| < "

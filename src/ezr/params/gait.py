@@ -38,6 +38,9 @@ class GaitParams:
         zmp_x_m: ZMP reference ahead of the sole center in single support [m].
         zmp_y_m: ZMP reference offset from the sole center towards the other foot
             (inward) in single support [m]; negative values point outward.
+        zmp_travel_m: how far the ZMP reference moves forward through each single support,
+            heel to toe at a constant rate, from ``zmp_x_m − zmp_travel_m/2`` to
+            ``zmp_x_m + zmp_travel_m/2`` [m]; 0 holds it at ``zmp_x_m`` (the paper's).
         foot_height_m: peak height of the swing foot's sole above the floor [m].
         swing_rise_s: time the swing foot takes to rise to ``foot_height_m`` after
             lift-off (and to come down before touch-down) [s]; at most half of
@@ -64,6 +67,7 @@ class GaitParams:
     stop_s: float = 1.0
     zmp_x_m: float = 0.045
     zmp_y_m: float = 0.02
+    zmp_travel_m: float = 0.0
     foot_height_m: float = 0.04
     swing_rise_s: float = 0.1
     first_support: Literal["right", "left"] = "right"
@@ -82,6 +86,7 @@ class GaitParams:
         "stop_s": (0.0, MAX_DOUBLE_SUPPORT_S),
         "zmp_x_m": (-1.0, 1.0),
         "zmp_y_m": (-1.0, 1.0),
+        "zmp_travel_m": (0.0, 2.0),
         "foot_height_m": (0.0, 0.5),
         "com_rise_m": (-0.5, 0.5),
     }

@@ -41,7 +41,10 @@ from ezr.planning.dynamics_kernel import (
     _IN_X,
     _IN_Y,
     _INPUT_COLUMNS,
+    _MOVING,
     _VARIABLE,
+    _ZMP,
+    _ZMP_MID,
     _accel,
     _iamr_many,
     _kinematics_many,
@@ -57,6 +60,7 @@ __all__ = [
     "input_series",
     "integrate",
     "pack_params",
+    "switched",
 ]
 
 #: Weights (w_euler, w_rate) of the one-body IAMR terms for each mode; ``multibody``
@@ -78,27 +82,25 @@ def pack_params(
     inertia_init: ArrayLike,
     zmp: ArrayLike,
     iamr_mode: IamrMode,
-    variable_height: bool = False,
 ) -> NDArray[np.float64]:
     """Pack the single-support parameters into the vector the compiled code takes.
 
     Args:
         com_height: CoM height z above the sole [m]; with a variable height, the one at
-            the start (each stage's comes with the input, :func:`input_series`).
+            the start (each stage's comes with the input series, :func:`input_series`).
         com_init: (3,) CoM position (x0, y0, z0) at the start of the phase, support-foot
             frame [m]; the inertia update (11) is measured from it.
         mass: total mass m [kg].
         gravity: g [m/s²].
         inertia_init: (3, 3) inertia tensor about the CoM at the standing posture [kg·m²].
-        zmp: (2,) constant ZMP reference in the support-foot frame [m].
+        zmp: (2,) ZMP reference in the support-foot frame [m]; with a moving ZMP, the
+            one at the start.
         iamr_mode: one of ``euler``, ``euler_inertia_rate``, ``zero``, ``multibody``.
-        variable_height: the height comes with the input series (:func:`input_series`)
-            rather than being ``com_height`` throughout.
 
     Returns:
-        (21,) parameter vector; the IAMR input and the height's rates (entries 16-19)
-        are 0 here and set per RK4 stage from the input series; the last entry is the
-        variable-height switch.
+        (22,) parameter vector; the IAMR input and the height's rates (entries 16-19)
+        are 0 here and set per RK4 stage from the input series; the last two entries
+        switch on a variable height and a moving ZMP (:func:`switched`).
     """
     p0 = np.asarray(com_init, dtype=float).reshape(3)
     inertia = np.asarray(inertia_init, dtype=float).reshape(3, 3)
@@ -126,24 +128,31 @@ def pack_params(
             0.0,
             0.0,
             0.0,
-            1.0 if variable_height else 0.0,
+            0.0,
+            0.0,
         ]
     )
 
 
 def input_series(
-    iamr_input: ArrayLike | None, n: int, height: ArrayLike | None = None
+    iamr_input: ArrayLike | None,
+    n: int,
+    height: ArrayLike | None = None,
+    zmp: ArrayLike | None = None,
 ) -> NDArray[np.float64]:
-    """The inputs of ``n`` RK4 steps, (n + 1, 8).
+    """The inputs of ``n`` RK4 steps, (n + 1, 12).
 
-    Each row: the IAMR input (L̇x, L̇y) (zeros when omitted) and a variable height's
-    (z, ż, z̈) at the sample and at the half step after it (zeros at a constant height).
+    Each row: the IAMR input (L̇x, L̇y) (zeros when omitted), a variable height's
+    (z, ż, z̈) and a moving ZMP's (X, Y) at the sample and at the half step after it
+    (zeros where not given).
 
     Args:
         iamr_input: (n + 1, 2) IAMR input at the samples [N·m], or None.
         n: the steps.
         height: (2n + 1, 3) (z, ż, z̈) at every half step [m, m/s, m/s²]
             (:func:`ezr.planning.height.stance_height`), or None for a constant height.
+        zmp: (2n + 1, 2) the ZMP reference (X, Y) at every half step, support-foot frame
+            [m], or None for the parameters' constant one.
 
     Raises:
         ValueError: an input is not finite or not of its shape.
@@ -154,19 +163,30 @@ def input_series(
         if given.shape != (n + 1, 2) or not np.all(np.isfinite(given)):
             raise ValueError(f"iamr_input must be finite of shape ({n + 1}, 2): got {given.shape}")
         u[:, :2] = given
-    if height is not None:
-        h = np.asarray(height, dtype=float)
-        if h.shape != (2 * n + 1, 3) or not np.all(np.isfinite(h)):
-            raise ValueError(f"height must be finite of shape ({2 * n + 1}, 3): got {h.shape}")
-        u[:, _H : _H + 3] = h[0::2]
-        u[:n, _H_MID : _H_MID + 3] = h[1::2]
+    for series, columns, mid, name in (
+        (height, _H, _H_MID, "height"),
+        (zmp, _ZMP, _ZMP_MID, "zmp"),
+    ):
+        if series is None:
+            continue
+        s = np.asarray(series, dtype=float)
+        width = mid - columns
+        if s.shape != (2 * n + 1, width) or not np.all(np.isfinite(s)):
+            raise ValueError(
+                f"{name} must be finite of shape ({2 * n + 1}, {width}): got {s.shape}"
+            )
+        u[:, columns:mid] = s[0::2]
+        u[:n, mid : mid + width] = s[1::2]
     return u
 
 
-def _variable(params: NDArray[np.float64], height: ArrayLike | None) -> NDArray[np.float64]:
-    """``params`` with the variable-height switch set as ``height`` is given or not."""
+def switched(
+    params: NDArray[np.float64], height: ArrayLike | None = None, zmp: ArrayLike | None = None
+) -> NDArray[np.float64]:
+    """``params`` with the variable-height and moving-ZMP switches set as those are given."""
     p = params.copy()
     p[_VARIABLE] = 0.0 if height is None else 1.0
+    p[_MOVING] = 0.0 if zmp is None else 1.0
     return p
 
 
@@ -180,13 +200,13 @@ def accelerations(
 
     Args:
         state: (4,) (θ, φ, θ̇, φ̇) [rad, rad/s].
-        params: packed parameters (:func:`pack_params`).
+        params: packed parameters (:func:`pack_params`), the ZMP reference included.
         iamr_input: (2,) IAMR input (L̇x, L̇y) about the CoM added to the mode's own [N·m].
         height: (3,) a variable height's (z, ż, z̈) here [m, m/s, m/s²]; None: the
             parameters' constant height.
     """
     th, ph, dth, dph = np.asarray(state, dtype=float).reshape(4)
-    p = _variable(params, height)
+    p = switched(params, height)
     p[_IN_X], p[_IN_Y] = np.asarray(iamr_input, dtype=float).reshape(2)
     if height is not None:
         p[0], p[_DZ], p[_DDZ] = np.asarray(height, dtype=float).reshape(3)
@@ -200,6 +220,7 @@ def integrate(
     n: int,
     iamr_input: ArrayLike | None = None,
     height: ArrayLike | None = None,
+    zmp: ArrayLike | None = None,
 ) -> NDArray[np.float64]:
     """Integrate single support with RK4 for ``n`` steps of ``dt`` [s].
 
@@ -214,13 +235,15 @@ def integrate(
             last steps), so an input sampled from a smooth IAMR is followed to O(dt⁴).
         height: (2n + 1, 3) a variable CoM height's (z, ż, z̈) at every half step
             (:func:`input_series`); None holds the parameters' constant height.
+        zmp: (2n + 1, 2) a moving ZMP reference at every half step (:func:`input_series`);
+            None holds the parameters' constant one.
 
     Returns:
         (n + 1, 6) samples of (θ, φ, θ̇, φ̇, θ̈, φ̈), the first being ``state0``.
     """
     s0 = np.asarray(state0, dtype=float).reshape(4)
-    u = input_series(iamr_input, int(n), height)
-    return _rk4(s0, _variable(params, height), u, float(dt), int(n))
+    u = input_series(iamr_input, int(n), height, zmp)
+    return _rk4(s0, switched(params, height, zmp), u, float(dt), int(n))
 
 
 def com_kinematics(
@@ -253,7 +276,7 @@ def iamr(
     """
     traj = np.ascontiguousarray(traj, dtype=float)
     u = input_series(iamr_input, traj.shape[0] - 1, height)
-    return _iamr_many(traj, _variable(params, height), u)
+    return _iamr_many(traj, switched(params, height), u)
 
 
 def cartesian_to_spherical(x: float, y: float, com_height: float) -> tuple[float, float]:

@@ -28,12 +28,14 @@ except ImportError:  # pragma: no cover - numba is a declared dependency
         return fn
 
 
-#: Indices of the IAMR input (L̇x_in, L̇y_in), the height's rates (ż, z̈) and the
-#: variable-height switch in the packed parameter vector (the height z is entry 0).
-_IN_X, _IN_Y, _DZ, _DDZ, _VARIABLE = 16, 17, 18, 19, 20
-#: Columns of the input series: the IAMR input (0, 1), (z, ż, z̈) at the sample (2-4) and
-#: at the half step after it (5-7).
-_H, _H_MID, _INPUT_COLUMNS = 2, 5, 8
+#: Indices in the packed parameter vector: the ZMP reference (X, Y), the IAMR input
+#: (L̇x_in, L̇y_in), the height's rates (ż, z̈), and the switches of a variable height and
+#: of a moving ZMP (the height z is entry 0).
+_ZX, _ZY, _IN_X, _IN_Y, _DZ, _DDZ, _VARIABLE, _MOVING = 12, 13, 16, 17, 18, 19, 20, 21
+#: Columns of the input series: the IAMR input (0, 1); a variable height's (z, ż, z̈) at the
+#: sample (2-4) and at the half step after it (5-7); a moving ZMP's (X, Y) at the sample
+#: (8, 9) and the half step after it (10, 11).
+_H, _H_MID, _ZMP, _ZMP_MID, _INPUT_COLUMNS = 2, 5, 8, 10, 12
 
 _ss_system = _jit(_generated.ss_system)
 _ss_iamr = _jit(_generated.ss_iamr)
@@ -77,10 +79,18 @@ def _midpoint(u: NDArray[np.float64], i: int, axis: int) -> float:
 
 
 @_jit
-def _set_height(p: NDArray[np.float64], u: NDArray[np.float64], i: int, column: int) -> None:
-    """A variable height's (z, ż, z̈) from row ``i`` of the input into the parameters."""
+def _set_stage(p: NDArray[np.float64], u: NDArray[np.float64], i: int, mid: bool) -> None:
+    """A variable height's (z, ż, z̈) and a moving ZMP into the parameters.
+
+    From row ``i`` of the input series: the sample's values, or with ``mid`` the half
+    step's after it.
+    """
     if p[_VARIABLE] != 0.0:
-        p[0], p[_DZ], p[_DDZ] = u[i, column], u[i, column + 1], u[i, column + 2]
+        c = _H_MID if mid else _H
+        p[0], p[_DZ], p[_DDZ] = u[i, c], u[i, c + 1], u[i, c + 2]
+    if p[_MOVING] != 0.0:
+        c = _ZMP_MID if mid else _ZMP
+        p[_ZX], p[_ZY] = u[i, c], u[i, c + 1]
 
 
 @_jit
@@ -92,7 +102,7 @@ def _rk4_step(
     k1 = (dth, dph, ddth, ddph)
     p[_IN_X] = _midpoint(u, i, 0)
     p[_IN_Y] = _midpoint(u, i, 1)
-    _set_height(p, u, i, _H_MID)
+    _set_stage(p, u, i, True)
     a2 = _accel(th + 0.5 * dt * k1[0], ph + 0.5 * dt * k1[1],
                 dth + 0.5 * dt * k1[2], dph + 0.5 * dt * k1[3], p)  # fmt: skip
     k2 = (dth + 0.5 * dt * k1[2], dph + 0.5 * dt * k1[3], a2[0], a2[1])
@@ -101,7 +111,7 @@ def _rk4_step(
     k3 = (dth + 0.5 * dt * k2[2], dph + 0.5 * dt * k2[3], a3[0], a3[1])
     p[_IN_X] = u[i + 1, 0]
     p[_IN_Y] = u[i + 1, 1]
-    _set_height(p, u, i + 1, _H)
+    _set_stage(p, u, i + 1, False)
     a4 = _accel(th + dt * k3[0], ph + dt * k3[1], dth + dt * k3[2], dph + dt * k3[3], p)
     k4 = (dth + dt * k3[2], dph + dt * k3[3], a4[0], a4[1])
     return (
@@ -126,7 +136,7 @@ def _rk4(
     for i in range(n + 1):
         p[_IN_X] = u[i, 0]
         p[_IN_Y] = u[i, 1]
-        _set_height(p, u, i, _H)
+        _set_stage(p, u, i, False)
         ddth, ddph = _accel(th, ph, dth, dph, p)
         out[i, 0] = th
         out[i, 1] = ph
@@ -155,7 +165,7 @@ def _rk4_end(
     for i in range(n):
         p[_IN_X] = u[i, 0]
         p[_IN_Y] = u[i, 1]
-        _set_height(p, u, i, _H)
+        _set_stage(p, u, i, False)
         ddth, ddph = _accel(th, ph, dth, dph, p)
         th, ph, dth, dph = _rk4_step(th, ph, dth, dph, ddth, ddph, p, u, i, dt)
     x, y, _, _, _, _ = _ss_kinematics(th, ph, 0.0, 0.0, 0.0, 0.0, p[0])
@@ -189,7 +199,7 @@ def _iamr_many(
     out = np.empty((traj.shape[0], 3))
     p = params.copy()
     for i in range(traj.shape[0]):
-        _set_height(p, u, i, _H)
+        _set_stage(p, u, i, False)
         if p[_VARIABLE] == 0.0:
             out[i] = _ss_iamr(
                 traj[i, 0], traj[i, 1], traj[i, 2], traj[i, 3], traj[i, 4], traj[i, 5],

@@ -15,24 +15,62 @@ from numpy.typing import NDArray
 
 from ezr.params import Config
 from ezr.planning.footsteps import StepDesign
-from ezr.planning.frames import to_support
+from ezr.planning.frames import to_support, to_world
 from ezr.planning.swing import smoothstep
 
-__all__ = ["lipm_boundaries", "lipm_com"]
+__all__ = ["lipm_boundaries", "lipm_com", "zmp_ends", "zmp_travels"]
+
+
+def zmp_travels(config: Config, designs: list[StepDesign]) -> list[NDArray[np.float64]] | None:
+    """Each single support's heel-to-toe ZMP travel in the world, None if the ZMP holds still.
+
+    ``zmp_travel_m`` along the support sole's heading.
+    """
+    travel = config.gait.zmp_travel_m
+    if travel == 0.0:
+        return None
+    return [to_world(d.yaw, np.array([travel, 0.0])) for d in designs]
+
+
+def zmp_ends(
+    refs: list[NDArray[np.float64]], travels: list[NDArray[np.float64]] | None
+) -> tuple[list[NDArray[np.float64]], list[NDArray[np.float64]]]:
+    """Where the ZMP arrives at each reference and where it leaves it.
+
+    The references are the standing start, each single support's (the middle of a moving
+    ZMP) and the standing end; a single support's ZMP arrives half its travel behind its
+    reference and leaves half its travel ahead.
+    """
+    arrive, leave = list(refs), list(refs)
+    for k, travel in enumerate(travels or []):
+        arrive[k + 1], leave[k + 1] = refs[k + 1] - 0.5 * travel, refs[k + 1] + 0.5 * travel
+    return arrive, leave
 
 
 def _zmp_path(
-    n: int, starts: list[int], m_ss: list[int], refs: list[NDArray[np.float64]]
+    n: int,
+    starts: list[int],
+    m_ss: list[int],
+    refs: list[NDArray[np.float64]],
+    travels: list[NDArray[np.float64]] | None = None,
 ) -> NDArray[np.float64]:
-    """(n, 2) continuous ZMP reference: constant in single support, smoothstep between."""
+    """(n, 2) continuous ZMP reference: smoothstep between the feet.
+
+    In single support it is constant, or moves at a constant rate heel to toe.
+    """
     path = np.empty((n, 2))
     ends = [0, *[i + m for i, m in zip(starts, m_ss, strict=True)]]
     begins = [*starts, n - 1]
+    arrive, leave = zmp_ends(refs, travels)
     for k, (a, b) in enumerate(zip(ends, begins, strict=True)):
         blend = smoothstep((np.arange(a, b + 1) - a) / max(b - a, 1))[0][:, None]
-        path[a : b + 1] = (1.0 - blend) * refs[k] + blend * refs[k + 1]
+        path[a : b + 1] = (1.0 - blend) * leave[k] + blend * arrive[k + 1]
         if k < len(starts):
-            path[b : b + m_ss[k] + 1] = refs[k + 1]
+            if travels is None:
+                path[b : b + m_ss[k] + 1] = refs[k + 1]
+            else:
+                s = (np.arange(m_ss[k] + 1) / m_ss[k])[:, None]
+                path[b : b + m_ss[k] + 1] = arrive[k + 1] + s * travels[k]
     return path
 
 
@@ -43,6 +81,7 @@ def lipm_com(
     refs: list[NDArray[np.float64]],
     shift: NDArray[np.float64],
     com_start: NDArray[np.float64] | None = None,
+    travels: list[NDArray[np.float64]] | None = None,
 ) -> NDArray[np.float64]:
     """(N, 2) the whole walk's LIPM CoM for the ZMP path of ``refs`` plus ``shift``.
 
@@ -58,12 +97,14 @@ def lipm_com(
         shift: (N, 2) ZMP shift of the IAMR input, ``(L̇x, L̇y) / (m g)`` [m].
         com_start: (2,) the CoM at the first sample, for a walk that starts moving
             (default: standing, over the first reference).
+        travels: each single support's heel-to-toe ZMP travel (:func:`zmp_travels`);
+            None holds the ZMP at its reference.
     """
     from scipy.linalg import solve_banded
 
     z, g, dt = config.robot.com_height_m, config.planner.gravity_mps2, config.planner.dt_s
     n = shift.shape[0]
-    target = _zmp_path(n, starts, m_ss, refs)
+    target = _zmp_path(n, starts, m_ss, refs, travels)
     target[:, 0] += shift[:, 1]
     target[:, 1] -= shift[:, 0]
     c = z / (g * dt * dt)
@@ -113,7 +154,7 @@ def lipm_boundaries(
         ``lipm_velocity_start`` (in each support sole's turned frame).
     """
     dt = config.planner.dt_s
-    com = lipm_com(config, starts, m_ss, refs, shift, com_start)
+    com = lipm_com(config, starts, m_ss, refs, shift, com_start, zmp_travels(config, designs))
     out = []
     for d, i0, m in zip(designs, starts, m_ss, strict=True):
         sole = d.sole_world[:2]

@@ -27,7 +27,7 @@ from ezr.planning.double_support import DoubleSupport, fit_double_support, plan_
 from ezr.planning.footsteps import StepDesign
 from ezr.planning.frames import to_support, to_world, wrap_angle
 from ezr.planning.layout import Layout, Timeline, footstep_layout, straight_layout
-from ezr.planning.lipm_boundaries import lipm_boundaries
+from ezr.planning.lipm_boundaries import lipm_boundaries, zmp_ends, zmp_travels
 from ezr.planning.single_support import SingleSupport, solve_single_support
 from ezr.planning.swing import smoothstep, swing_trajectory
 
@@ -109,7 +109,7 @@ def plan(
                                   layout.com_start)  # fmt: skip
         singles = _solve_singles(config, designs, starts, m_ss, u)
     fit = config.planner.iamr_mode == "multibody" or layout.fit_double_supports
-    joins = _Joins(config, layout.refs, u, weight, fit)
+    joins = _Joins(config, zmp_ends(layout.refs, zmp_travels(config, designs)), u, weight, fit)
     phases = _phase_list(layout, designs, singles, joins)
     samples = _Samples(config, layout)
     i0 = 0
@@ -140,6 +140,7 @@ def _solve_singles(
     needed (in a steady walk the two are alike): fewer integrations to the same solution.
     """
     singles: list[SingleSupport] = []
+    travel = np.array([config.gait.zmp_travel_m, 0.0])  # along the support sole
     for k, (d, i0, m) in enumerate(zip(designs, starts, m_ss, strict=True)):
         before = singles[k - 2] if k >= 2 and designs[k - 2].support == d.support else None
         singles.append(solve_single_support(
@@ -147,6 +148,7 @@ def _solve_singles(
             d.lipm_velocity_start, to_support(d.yaw, u[i0 : i0 + m + 1]),
             duration_s=d.single_support_s,
             correction=None if before is None else before.correction,
+            zmp_travel=travel,
         ))  # fmt: skip
     return singles
 
@@ -173,27 +175,29 @@ class _Joins:
     """The double supports that join the walk's states (the IAMR mode's kind)."""
 
     def __init__(
-        self, config: Config, refs: list[NDArray[np.float64]], u: NDArray[np.float64],
-        weight: float, fit: bool,
+        self, config: Config,
+        ends: tuple[list[NDArray[np.float64]], list[NDArray[np.float64]]],
+        u: NDArray[np.float64], weight: float, fit: bool,
     ) -> None:  # fmt: skip
-        self.config, self.refs, self.u, self.weight, self.fit = config, refs, u, weight, fit
+        self.config, self.u, self.weight, self.fit = config, u, weight, fit
+        self.arrive, self.leave = ends
 
     def __call__(
         self, start: NDArray[np.float64], end: NDArray[np.float64], T: float, i0: int, k: int
     ) -> DoubleSupport:
         """The double support of ``T`` from ``start`` to ``end`` (CoM states).
 
-        It begins at sample ``i0``, between the ZMP references ``k`` and ``k + 1``.
+        It begins at sample ``i0``, between the ZMP references ``k`` and ``k + 1``: from
+        where the ZMP leaves the one to where it arrives at the other.
         """
         gait, planner = self.config.gait, self.config.planner
         z, g, dt = self.config.robot.com_height_m, planner.gravity_mps2, planner.dt_s
-        refs = self.refs
         if self.fit:
             # Fit the ZMP, with the robot's L̇, to a smooth path between the references.
             m = round(T / dt)
             tau = np.arange(m + 1) * dt
             blend = smoothstep(np.arange(m + 1, dtype=float) / m)[0][:, None]
-            path = (1.0 - blend) * refs[k] + blend * refs[k + 1]
+            path = (1.0 - blend) * self.leave[k] + blend * self.arrive[k + 1]
             ldot = self.u[i0 : i0 + m + 1]
             target = path + np.column_stack([ldot[:, 1], -ldot[:, 0]]) / self.weight
             return fit_double_support(
@@ -302,7 +306,8 @@ class _Samples:
         self.com_vel[sl, :2] = to_world(d.yaw, ss.com_support[:m, 1, :2])
         self.com_acc[sl, :2] = to_world(d.yaw, ss.com_support[:m, 2, :2])
         self.com_pos[sl, 2], self.com_vel[sl, 2], self.com_acc[sl, 2] = ss.com_support[:m, :, 2].T
-        self.zmp_ref[sl] = to_world(d.yaw, d.zmp_support) + d.sole_world[:2]
+        travel = np.outer(np.arange(m) / m - 0.5, ss.zmp_travel_support)  # heel to toe
+        self.zmp_ref[sl] = to_world(d.yaw, d.zmp_support + travel) + d.sole_world[:2]
         self.iamr[sl] = to_world(d.yaw, ss.iamr[:m, :2])
         self.support[sl] = SUPPORT_LEFT if d.support == "left" else SUPPORT_RIGHT
         swing_side = "right" if d.support == "left" else "left"

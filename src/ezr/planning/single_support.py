@@ -35,10 +35,13 @@ class SingleSupport:
             support-foot frame [m, m/s, m/s²], the height's column included.
         iamr: (n+1, 3) IAMR (L̇x, L̇y, L̇z) about the CoM used by the ZMP equations [N·m].
         com_init_support: (3,) (x0, y0, z0) of the inertia update [m].
-        zmp_support: (2,) the constant ZMP reference in the support-foot frame [m].
+        zmp_support: (2,) the ZMP reference in the support-foot frame [m]: constant, or the
+            middle of a moving one.
         iterations: shooting iterations (function evaluations); 0 for explicit initial values.
         correction: (2,) the solved initial rates less the guess's [rad/s]: a warm start
             for a like phase (:func:`solve_single_support`'s ``correction``).
+        zmp_travel_support: (2,) the ZMP's travel through the phase, heel to toe [m]
+            (zero: constant).
     """
 
     spherical: NDArray[np.float64]
@@ -48,11 +51,10 @@ class SingleSupport:
     zmp_support: NDArray[np.float64]
     iterations: int
     correction: NDArray[np.float64] = field(default_factory=lambda: np.zeros(2))
+    zmp_travel_support: NDArray[np.float64] = field(default_factory=lambda: np.zeros(2))
 
 
-def _params(
-    config: Config, com_init: ArrayLike, zmp: ArrayLike, variable_height: bool = False
-) -> NDArray[np.float64]:
+def _params(config: Config, com_init: ArrayLike, zmp: ArrayLike) -> NDArray[np.float64]:
     return dynamics.pack_params(
         com_height=config.robot.com_height_m,
         com_init=com_init,
@@ -61,7 +63,6 @@ def _params(
         inertia_init=config.robot.inertia,
         zmp=zmp,
         iamr_mode=config.planner.iamr_mode,
-        variable_height=variable_height,
     )
 
 
@@ -70,6 +71,22 @@ def _height(config: Config, n: int) -> NDArray[np.float64] | None:
     dt = config.planner.dt_s
     config.gait.check_rise(n * dt, config.planner.gravity_mps2)
     return stance_height(config.gait, config.robot.com_height_m, n * dt, dt, n)
+
+
+def _zmp_series(
+    zmp_support: ArrayLike, travel: ArrayLike | None, n: int
+) -> NDArray[np.float64] | None:
+    """A ZMP moving by ``travel`` through the phase, centred on ``zmp_support``.
+
+    At every half step, (2n + 1, 2); None if it does not move.
+    """
+    if travel is None or not np.any(np.asarray(travel, dtype=float)):
+        return None
+    s = np.arange(2 * n + 1) / (2.0 * n) - 0.5
+    series: NDArray[np.float64] = np.asarray(zmp_support, float) + s[:, None] * np.asarray(
+        travel, float
+    )
+    return series
 
 
 def _n_samples(config: Config, duration_s: float | None = None) -> int:
@@ -84,9 +101,10 @@ def _finish(
     iterations: int,
     iamr_input: NDArray[np.float64],
     height: NDArray[np.float64] | None,
+    zmp: NDArray[np.float64] | None,
     n: int,
 ) -> SingleSupport:
-    traj = dynamics.integrate(state0, params, config.planner.dt_s, n, iamr_input, height)
+    traj = dynamics.integrate(state0, params, config.planner.dt_s, n, iamr_input, height, zmp)
     z = config.robot.com_height_m
     heights = None if height is None else height[0::2]
     kin = dynamics.com_kinematics(traj, z, heights)
@@ -113,6 +131,7 @@ def _finish(
         com_init_support=params[1:4].copy(),
         zmp_support=params[12:14].copy(),
         iterations=iterations,
+        zmp_travel_support=np.zeros(2) if zmp is None else zmp[-1] - zmp[0],
     )
 
 
@@ -122,6 +141,7 @@ def integrate_single_support(
     zmp_support: ArrayLike,
     com_init_support: ArrayLike | None = None,
     iamr_input: ArrayLike | None = None,
+    zmp_travel: ArrayLike | None = None,
 ) -> SingleSupport:
     """Integrate one single support from explicit initial values, as in the paper.
 
@@ -133,6 +153,9 @@ def integrate_single_support(
             position at θ0, φ0.
         iamr_input: (n+1, 2) IAMR input (L̇x, L̇y) about the CoM at the phase's samples,
             added to the mode's own IAMR [N·m] (see :func:`ezr.planning.dynamics.integrate`).
+        zmp_travel: (2,) the ZMP's travel through the phase [m]: it moves at a constant
+            rate from ``zmp_support − travel/2`` to ``zmp_support + travel/2`` (heel to
+            toe); None or zero holds it at ``zmp_support``.
     """
     state0 = np.asarray(initial, dtype=float).reshape(4)
     if com_init_support is None:
@@ -140,9 +163,10 @@ def integrate_single_support(
         com_init_support = [kin[0, 0], kin[0, 1], config.robot.com_height_m]
     n = _n_samples(config)
     height = _height(config, n)
-    params = _params(config, com_init_support, zmp_support, height is not None)
+    params = _params(config, com_init_support, zmp_support)
     u = dynamics.input_series(iamr_input, n)
-    return _finish(config, state0, params, 0, u[:, :2], height, n)
+    zmp = _zmp_series(zmp_support, zmp_travel, n)
+    return _finish(config, state0, params, 0, u[:, :2], height, zmp, n)
 
 
 def _rates_of(
@@ -169,6 +193,7 @@ def solve_single_support(
     iamr_input: ArrayLike | None = None,
     duration_s: float | None = None,
     correction: ArrayLike | None = None,
+    zmp_travel: ArrayLike | None = None,
 ) -> SingleSupport:
     """Solve the two-point boundary-value problem of one single support by shooting.
 
@@ -187,6 +212,8 @@ def solve_single_support(
         correction: (2,) added to the guess's initial rates [rad/s]: a like phase's
             :attr:`SingleSupport.correction` (the walk's same-side step before), which
             starts the search near its end.
+        zmp_travel: (2,) the ZMP's travel through the phase, as in
+            :func:`integrate_single_support` [m].
 
     Raises:
         ConvergenceError: no initial velocity reaches ``com_end`` within
@@ -198,8 +225,9 @@ def solve_single_support(
     th0, ph0 = dynamics.cartesian_to_spherical(start[0], start[1], z)
     dt, n = config.planner.dt_s, _n_samples(config, duration_s)
     height = _height(config, n)
-    params = _params(config, [start[0], start[1], z], zmp_support, height is not None)
-    u = dynamics.input_series(iamr_input, n, height)
+    zmp = _zmp_series(zmp_support, zmp_travel, n)
+    params = dynamics.switched(_params(config, [start[0], start[1], z], zmp_support), height, zmp)
+    u = dynamics.input_series(iamr_input, n, height, zmp)
     lipm_guess, d_xy = _rates_of(th0, ph0, z, velocity_guess)
     guess = lipm_guess if correction is None else lipm_guess + np.asarray(correction, float)
     planner = config.planner
@@ -227,5 +255,5 @@ def solve_single_support(
             f"single_support_s={n * dt:g}"
         )
     state0 = np.array([th0, ph0, r0, r1])
-    ss = _finish(config, state0, params, evaluations, u[:, :2], height, n)
+    ss = _finish(config, state0, params, evaluations, u[:, :2], height, zmp, n)
     return replace(ss, correction=np.array([r0, r1]) - lipm_guess)
