@@ -215,13 +215,14 @@ def _solve_pass(
         :data:`_VERIFIED_M`).
     """
     targets = (pattern.t, pattern.com_pos, pattern.foot_left, pattern.foot_right)
+    orient = {"yaw": pattern.yaw, "pitch": pattern.pitch}
     if motion is None:
-        motion, exact = ik.solve_pattern(*targets, yaw=pattern.yaw), True
+        motion, exact = ik.solve_pattern(*targets, yaw=pattern.yaw, pitch=pattern.pitch), True
     else:
         # Newton steps from the last pass's joint motion until the targets have moved
         # less than _ONE_STEP_M from it; then the motion is within ~10 µm.
         for _ in range(_MAX_STEPS):
-            motion, residual = ik.newton_step(*targets, motion.q, motion.base_pos, yaw=pattern.yaw)
+            motion, residual = ik.newton_step(*targets, motion.q, motion.base_pos, **orient)
             if residual.max() <= _ONE_STEP_M:
                 break
         exact = bool(residual.max() <= _VERIFIED_M)
@@ -233,7 +234,7 @@ def _solve_pass(
             break
         # Within tolerance but stepped from too far: one more step, whose guess is now
         # within _VERIFIED_M, and measure the change again on that motion.
-        motion, residual = ik.newton_step(*targets, motion.q, motion.base_pos, yaw=pattern.yaw)
+        motion, residual = ik.newton_step(*targets, motion.q, motion.base_pos, **orient)
         exact = bool(residual.max() <= _VERIFIED_M)
     return motion, centroidal, change, exact
 

@@ -38,8 +38,9 @@ _REQUIRED = (
     "iamr",
 )
 _JOINTS = ("q", "joint_names", "base_pos", "base_quat")
-#: Arrays a pattern may carry beside the required ones (a straight walk has no ``yaw``).
-_OPTIONAL = ("yaw",)
+#: Arrays a pattern may carry beside the required ones (a straight walk has no ``yaw``,
+#: a walk on flat feet no ``pitch``).
+_OPTIONAL = ("yaw", "pitch")
 #: Second dimension of each required array (0: one-dimensional), ``support`` aside.
 _SHAPES = {
     "com_pos": 3,
@@ -116,6 +117,9 @@ class Pattern:
         yaw: (N, 3) headings of the pelvis, the left and the right sole about the vertical,
             world frame, unwrapped [rad]; None on a straight walk (every heading 0; see
             :attr:`headings`).
+        pitch: (N, 2) pitch of the left and the right sole about its lateral axis, toe down
+            positive (a heel lifted for toe-off; negative: toe up for a heel strike) [rad];
+            None on flat feet (see :attr:`pitches`).
         extra: further named arrays saved alongside (e.g. multibody figures).
     """
 
@@ -135,6 +139,7 @@ class Pattern:
     base_pos: NDArray[np.float64] | None = None
     base_quat: NDArray[np.float64] | None = None
     yaw: NDArray[np.float64] | None = None
+    pitch: NDArray[np.float64] | None = None
     extra: dict[str, NDArray[Any]] = field(default_factory=dict)
 
     def __len__(self) -> int:
@@ -149,6 +154,11 @@ class Pattern:
     def headings(self) -> NDArray[np.float64]:
         """(N, 3) pelvis, left and right sole headings [rad] (zeros on a straight walk)."""
         return np.zeros((len(self), 3)) if self.yaw is None else np.asarray(self.yaw)
+
+    @property
+    def pitches(self) -> NDArray[np.float64]:
+        """(N, 2) left and right sole pitches [rad] (zeros on flat feet)."""
+        return np.zeros((len(self), 2)) if self.pitch is None else np.asarray(self.pitch)
 
     @property
     def robot(self) -> str:
@@ -208,6 +218,8 @@ class Pattern:
             columns += [
                 (f"yaw_{c}", self.yaw[:, i]) for i, c in enumerate(("pelvis", "left", "right"))
             ]
+        if self.pitch is not None:
+            columns += [(f"pitch_{c}", self.pitch[:, i]) for i, c in enumerate(("left", "right"))]
         columns.append(("support", self.support))
         columns += [("iamr_x", self.iamr[:, 0]), ("iamr_y", self.iamr[:, 1])]
         if self.q is not None and self.joint_names is not None:
@@ -269,6 +281,10 @@ class Pattern:
         self._check_joints(n)
         if self.yaw is not None:
             _check_array("yaw", self.yaw, (n, 3))
+        if self.pitch is not None:
+            _check_array("pitch", self.pitch, (n, 2))
+            if np.abs(np.asarray(self.pitch)).max() >= np.pi / 2:
+                raise PatternError("pitch must stay within ±90° (a sole facing the floor)")
         for name, value in self.extra.items():
             if np.asarray(value).dtype.kind in "fc":
                 _check_array(name, value, None)

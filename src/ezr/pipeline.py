@@ -50,7 +50,12 @@ def add_joints(pattern: Pattern, model: mujoco.MjModel | None = None) -> Pattern
     model = load_model(robot=pattern.robot) if model is None else model
     try:
         result = make_ik(model, pattern.robot).solve_pattern(
-            pattern.t, pattern.com_pos, pattern.foot_left, pattern.foot_right, yaw=pattern.yaw
+            pattern.t,
+            pattern.com_pos,
+            pattern.foot_left,
+            pattern.foot_right,
+            yaw=pattern.yaw,
+            pitch=pattern.pitch,
         )
     except KinematicsError as exc:
         raise KinematicsError(f"{pattern.config.reach_hint()}: {exc}") from exc
@@ -176,7 +181,9 @@ def support_margin(pattern: Pattern, zmp: NDArray[np.float64]) -> NDArray[np.flo
 
     The polygon is the support foot's sole rectangle (``foot_length_m`` ×
     ``foot_width_m`` of the pattern's robot, level, turned by the sole's planned heading)
-    in single support and the convex hull of both soles in double support.
+    in single support and the convex hull of both soles in double support; a sole
+    pitched onto its toe or heel supports on that edge only
+    (:func:`ezr.planning.foot_roll.contact_corners`).
 
     Args:
         pattern: the pattern whose feet and support phases define the polygons.
@@ -195,6 +202,12 @@ def support_margin(pattern: Pattern, zmp: NDArray[np.float64]) -> NDArray[np.flo
                       np.ascontiguousarray(yaw[:, 1]), half)  # fmt: skip
     right = sole_boxes(np.ascontiguousarray(pattern.foot_right[:, :2]),
                        np.ascontiguousarray(yaw[:, 2]), half)  # fmt: skip
+    if pattern.pitch is not None:
+        from ezr.planning.foot_roll import contact_corners
+
+        pitch = pattern.pitches
+        left = contact_corners(left, pitch[:, 0], robot.foot_length_m)
+        right = contact_corners(right, pitch[:, 1], robot.foot_length_m)
     return signed_distance_to_polygon(zmp, support_polygons(pattern.support, left, right))
 
 

@@ -40,14 +40,16 @@ def solve_within_reach(
     share ``s`` of the corrections, ``moved plan + s (target - moved plan)``, that
     solves is found by bisection (:data:`IK_TRIES` halvings) and written to
     ``scale[0]``: the walk goes on, to a fall if it must, as on a robot, instead of
-    ending in an exception. ``q0``, ``b0``: the last tick's joints and pelvis.
+    ending in an exception. ``q0``, ``b0``: the last tick's joints and pelvis. The soles
+    keep their planned pitches.
 
     Raises:
         SimulationError: not even the moved plan solves from the last tick's posture.
     """
     scale[0] = 1.0
+    pitch = None if ref.pitch is None else ref.pitch[k]
     try:
-        return ik.solve_sample(com, soles[0], soles[1], q0, b0, yaw=yaw)
+        return ik.solve_sample(com, soles[0], soles[1], q0, b0, yaw=yaw, pitch=pitch)
     except KinematicsError as exc:
         error = exc
     support = int(ref.support[k])
@@ -65,13 +67,13 @@ def solve_within_reach(
         share = 0.5 * (low + high)
         try:
             c, left, right = (p + share * (t - p) for p, t in zip(plan, target, strict=True))
-            best = ik.solve_sample(c, left, right, q0, b0, yaw=yaw)
+            best = ik.solve_sample(c, left, right, q0, b0, yaw=yaw, pitch=pitch)
             low = share
         except KinematicsError:
             high = share
     if best is None:
         try:
-            best = ik.solve_sample(plan[0], plan[1], plan[2], q0, b0, yaw=yaw)
+            best = ik.solve_sample(plan[0], plan[1], plan[2], q0, b0, yaw=yaw, pitch=pitch)
         except KinematicsError:
             raise SimulationError(f"DCM stabilizer at t={ref.t[k]:.3f} s: {error}") from None
     scale[0] = low

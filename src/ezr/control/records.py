@@ -67,6 +67,8 @@ class Reference:
         servo_kv: (nj,) the servos' damping [N·m·s/rad].
         yaw: (K, 3) planned headings of the pelvis, the left and the right sole, world,
             unwrapped [rad]; None on a straight walk (all 0).
+        pitch: (K, 2) planned pitch of the left and the right sole, toe down positive
+            [rad]; None on flat feet.
     """
 
     t: _FloatArray
@@ -84,6 +86,7 @@ class Reference:
     servo_kp: _FloatArray
     servo_kv: _FloatArray
     yaw: _FloatArray | None = None
+    pitch: _FloatArray | None = None
 
     def rows(self, ticks: slice) -> Reference:
         """The reference at some ticks only (every per-tick array sliced)."""

@@ -176,7 +176,8 @@ class Replanner:
             return plan_multibody(config, self.model, layout).pattern
         pattern = plan(config, layout=layout)
         motion = self.ik.solve_pattern(pattern.t, pattern.com_pos, pattern.foot_left,
-                                       pattern.foot_right, yaw=pattern.headings)  # fmt: skip
+                                       pattern.foot_right, yaw=pattern.headings,
+                                       pitch=pattern.pitch)  # fmt: skip
         from ezr.robots.registry import get_robot
 
         names = get_robot(config.robot.name).joint_names
@@ -292,7 +293,7 @@ class Replanner:
             (ref.zmp, pattern.zmp_ref), (ref.foot_left, pattern.foot_left),
             (ref.foot_right, pattern.foot_right), (ref.base_pos, pattern.base_pos),
             (ref.base_quat, quat / np.linalg.norm(quat, axis=1, keepdims=True)),
-            (ref.yaw, pattern.headings),
+            (ref.yaw, pattern.headings), (ref.pitch, pattern.pitches),
         )  # fmt: skip
         for target, values in arrays:
             if target is None:

@@ -42,6 +42,13 @@ class GaitParams:
             heel to toe at a constant rate, from ``zmp_x_m − zmp_travel_m/2`` to
             ``zmp_x_m + zmp_travel_m/2`` [m]; 0 holds it at ``zmp_x_m`` (the paper's).
         foot_height_m: peak height of the swing foot's sole above the floor [m].
+        toe_off_deg: how far the trailing sole pitches onto its toe before lift-off [deg]:
+            its heel rises through the double support before the step, the toe edge
+            staying on the floor, and the swing starts from there; 0 keeps the feet flat
+            (the paper's).
+        heel_strike_deg: how far the landing sole is pitched toe up at touch-down [deg]:
+            it lands on its heel edge and rolls flat through the double support after;
+            0 lands flat.
         swing_rise_s: time the swing foot takes to rise to ``foot_height_m`` after
             lift-off (and to come down before touch-down) [s]; at most half of
             ``single_support_s``.
@@ -69,6 +76,8 @@ class GaitParams:
     zmp_y_m: float = 0.02
     zmp_travel_m: float = 0.0
     foot_height_m: float = 0.04
+    toe_off_deg: float = 0.0
+    heel_strike_deg: float = 0.0
     swing_rise_s: float = 0.1
     first_support: Literal["right", "left"] = "right"
     double_support_order: int = 5
@@ -88,6 +97,8 @@ class GaitParams:
         "zmp_y_m": (-1.0, 1.0),
         "zmp_travel_m": (0.0, 2.0),
         "foot_height_m": (0.0, 0.5),
+        "toe_off_deg": (0.0, 60.0),
+        "heel_strike_deg": (0.0, 60.0),
         "com_rise_m": (-0.5, 0.5),
     }
     #: Fields that must be > 0 (checked before their range).

@@ -24,6 +24,7 @@ from ezr.errors import ConfigError
 from ezr.params import Config
 from ezr.pattern import SUPPORT_DOUBLE, SUPPORT_LEFT, SUPPORT_RIGHT, Pattern
 from ezr.planning.double_support import DoubleSupport, fit_double_support, plan_double_support
+from ezr.planning.foot_roll import SoleRoll
 from ezr.planning.footsteps import StepDesign
 from ezr.planning.frames import to_support, to_world, wrap_angle
 from ezr.planning.layout import Layout, Timeline, footstep_layout, straight_layout
@@ -262,6 +263,10 @@ class _Samples:
         }
         self.current_yaw = {"left": float(layout.yaw_start[0]), "right": float(layout.yaw_start[1])}
         self.meta_phases: list[dict[str, Any]] = []
+        ends = zmp_ends(layout.refs, zmp_travels(config, layout.designs))
+        tl = layout.timeline
+        doubles = [round(s / dt) for s in (tl.start_s, *tl.double_s, tl.stop_s)]
+        self.roll = SoleRoll(config, n, ends, doubles)
 
     def double(self, i0: int, ds: DoubleSupport, final: bool, u: NDArray[np.float64]) -> int:
         """Sample a double support from ``i0`` (its last sample too if ``final``); its length."""
@@ -285,6 +290,7 @@ class _Samples:
         for side in ("left", "right"):
             self.feet[side][sl] = self.current[side]
             self.yaw[side][sl] = self.current_yaw[side]
+        self.roll.flatten(self.feet, i0, count)
         self.meta_phases.append(
             {
                 "kind": "double",
@@ -313,15 +319,12 @@ class _Samples:
         swing_side = "right" if d.support == "left" else "left"
         self.feet[d.support][sl] = d.sole_world
         tau = np.arange(m) * dt
+        start, end = self.roll.swing_ends(d)
         swing = swing_trajectory(
-            d.swing_from_world,
-            d.swing_to_world,
-            gait.foot_height_m,
-            duration,
-            tau,
-            rise=gait.swing_rise_s / duration,
+            start, end, gait.foot_height_m, duration, tau, rise=gait.swing_rise_s / duration
         )
         self.feet[swing_side][sl] = swing[:, 0]
+        self.roll.swing(self.feet, swing_side, d, i0, m)
         # The swing sole turns with the same smoothstep as it travels: zero end rates.
         turn = wrap_angle(d.swing_to_yaw - d.swing_from_yaw)
         start_yaw = self.current_yaw[swing_side]
@@ -370,6 +373,7 @@ class _Samples:
             meta=meta,
             config=config,
             yaw=self.headings(),
+            pitch=self.roll.pitches(),
         )
 
 

@@ -18,6 +18,7 @@ from ezr.robots.ik_protocol import level_quats, yaw_quats
 
 __all__ = [
     "Heading",
+    "checked_pitch",
     "checked_targets",
     "checked_yaw",
     "heuristic_targets",
@@ -89,6 +90,27 @@ def checked_yaw(yaw: ArrayLike | None, n: int) -> _FloatArray | None:
     return a
 
 
+def checked_pitch(pitch: ArrayLike | None, n: int) -> _FloatArray | None:
+    """The ``pitch`` argument of the IK methods as a (n, 2) array, or None without one.
+
+    Args:
+        pitch: (n, 2) left and right soles' pitch about their lateral axes, toe down
+            positive [rad], or None (level soles).
+        n: the number of samples.
+
+    Raises:
+        KinematicsError: a wrong shape or a non-finite value.
+    """
+    if pitch is None:
+        return None
+    a = np.asarray(pitch, dtype=float)
+    if a.shape != (n, 2):
+        raise KinematicsError(f"pitch has shape {a.shape}: expected ({n}, 2) (left, right) [rad]")
+    if not np.all(np.isfinite(a)):
+        raise KinematicsError("pitch contains non-finite values")
+    return a
+
+
 def checked_targets(n: int, **targets: ArrayLike) -> list[_FloatArray]:
     """The target arrays, in order, each checked to be finite and of shape (n, 3) [m].
 
@@ -107,23 +129,31 @@ def checked_targets(n: int, **targets: ArrayLike) -> list[_FloatArray]:
 
 
 def heuristic_targets(
-    com: _FloatArray, left: _FloatArray, right: _FloatArray, yaw: _FloatArray | None
+    com: _FloatArray,
+    left: _FloatArray,
+    right: _FloatArray,
+    yaw: _FloatArray | None,
+    pitch: _FloatArray | None = None,
 ) -> tuple[_FloatArray, Heading | None]:
-    """The heuristic IK's targets (N, 8) and the pelvis heading (None without ``yaw``).
+    """The heuristic IK's targets (N, 10) and the pelvis heading (None without ``yaw``).
 
     Args:
         com: (N, 3) CoM targets, world [m].
         left: (N, 3) left sole targets [m].
         right: (N, 3) right sole targets [m].
         yaw: (N, 3) pelvis, left sole and right sole yaw, world [rad], or None.
+        pitch: (N, 2) left and right soles' pitch, toe down positive [rad], or None (level).
 
     Returns:
-        The targets ``P = [P_CR, P_LR]`` in the pelvis's axes [m], then the right and
-        left hip yaws [rad] (each sole's yaw relative to the pelvis's), and the heading.
+        The targets ``P = [P_CR, P_LR]`` in the pelvis's axes [m], the right and left hip
+        yaws [rad] (each sole's yaw relative to the pelvis's), the right and left soles'
+        pitches [rad], and the heading.
     """
-    targets = np.zeros((com.shape[0], 8))
+    targets = np.zeros((com.shape[0], 10))
     targets[:, 0:3] = com - right
     targets[:, 3:6] = left - right
+    if pitch is not None:
+        targets[:, 8], targets[:, 9] = pitch[:, 1], pitch[:, 0]
     if yaw is None:
         return targets, None
     heading = Heading(yaw[:, 0])

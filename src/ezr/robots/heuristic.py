@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ezr.errors import KinematicsError
-from ezr.robots.ik_kernel import _FREE, _expand
+from ezr.robots.ik_kernel import _FREE, _expand_rows
 
 __all__ = ["HEURISTIC_MAP", "expand_heuristic", "reduce_heuristic"]
 
@@ -58,7 +58,9 @@ def expand_heuristic(q6: ArrayLike, hip_yaw: ArrayLike = (0.0, 0.0)) -> _FloatAr
     yaw = np.asarray(hip_yaw, dtype=float)
     if yaw.shape != (2,):
         raise KinematicsError(f"hip_yaw has shape {yaw.shape}: expected (2,) (right, left)")
-    return _expand(q6, yaw[0], yaw[1])
+    target = np.zeros(10)
+    target[6:8] = yaw
+    return _expand_rows(q6[None, :], target[None, :])[0]
 
 
 def reduce_heuristic(q13: ArrayLike) -> _FloatArray:

@@ -28,13 +28,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ezr.errors import KinematicsError
-from ezr.robots.heading import checked_targets, checked_yaw, heuristic_targets, pelvis_pose
+from ezr.robots import heading as _heading
+from ezr.robots.heading import checked_pitch, checked_targets, checked_yaw, pelvis_pose
 from ezr.robots.heuristic import HEURISTIC_MAP, expand_heuristic, reduce_heuristic
 from ezr.robots.ik_kernel import (
     _FREE,
     _STATUS_OK,
     _STATUS_TEXT,
-    _expand,
     _expand_rows,
     _newton_series,
     _residual_jacobian,
@@ -110,6 +110,7 @@ class CoMIK:
         self._sample_target = self._sample["target"][0]
         self._tree_group = self._tree.group()
         self._no_yaw = np.zeros(3)
+        self._level = np.zeros(2)
 
     # ---------------------------------------------------------------- kinematics
     def _com_sites(self, q13: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
@@ -158,7 +159,7 @@ class CoMIK:
         q6 = np.asarray(q6, dtype=float)
         if q6.shape != (6,):
             raise KinematicsError(f"q6 has shape {q6.shape}: expected (6,)")
-        target = np.zeros(8)
+        target = np.zeros(10)
         target[6:8] = hip_yaw
         _, jac, _, _ = _residual_jacobian(q6, target, self._hmap, self._tree)
         return jac
@@ -219,10 +220,10 @@ class CoMIK:
         Raises:
             KinematicsError: the target is unreachable or the solution singular.
         """
-        target = np.zeros((1, 8))
+        target = np.zeros((1, 10))
         target[0, :3], target[0, 3:6] = _vec3("p_cr", p_cr), _vec3("p_lr", p_lr)
         q6, iters, _ = self._run(target, self._start(q0), None, False)
-        return _expand(q6[0], 0.0, 0.0), int(iters[0])
+        return _expand_rows(q6, target)[0], int(iters[0])
 
     def solve_left(
         self, p_cl: ArrayLike, p_rl: ArrayLike, q0: ArrayLike | None = None
@@ -254,6 +255,7 @@ class CoMIK:
         q_guess: ArrayLike | None = None,
         *,
         yaw: ArrayLike | None = None,
+        pitch: ArrayLike | None = None,
     ) -> IKResult:
         """Joint motion of a whole pattern, warm-started sample to sample.
 
@@ -272,6 +274,8 @@ class CoMIK:
                 coordinates ``Q`` are used.
             yaw: (N, 3) pelvis, left sole and right sole yaw in the world frame [rad];
                 all facing +x when omitted (the straight walk's solution, exactly).
+            pitch: (N, 2) left and right soles' pitch, toe down positive [rad]; level
+                when omitted (hip pitch + knee + ankle pitch is the sole's pitch).
 
         Returns:
             The joint angles and the pelvis pose of every sample: MuJoCo's forward
@@ -288,7 +292,9 @@ class CoMIK:
         n = t.shape[0]
         com, left, right = checked_targets(n, com_pos=com_pos, foot_left=foot_left,
                                            foot_right=foot_right)  # fmt: skip
-        targets, heading = heuristic_targets(com, left, right, checked_yaw(yaw, n))
+        targets, heading = _heading.heuristic_targets(
+            com, left, right, checked_yaw(yaw, n), checked_pitch(pitch, n)
+        )
         guesses = None
         if q_guess is not None:
             qg = np.asarray(q_guess, dtype=float)
@@ -309,16 +315,18 @@ class CoMIK:
         base_guess: _FloatArray | None = None,
         *,
         yaw: _FloatArray | None = None,
+        pitch: _FloatArray | None = None,
     ) -> tuple[_FloatArray, _FloatArray]:
         """One sample solved from a guess, for online use (no argument checks).
 
         As :meth:`ezr.robots.ik_protocol.InverseKinematics.solve_sample`, with ``q_guess``
         the (13,) joints; ``base_guess`` is unused (the pelvis follows from the right
-        sole) and the pelvis orientation is the yaw ``yaw[0]``.
+        sole) and the pelvis orientation is the yaw ``yaw[0]``; ``pitch`` (2,) the left and
+        right soles' pitch.
         """
         q, base, status, err = _solve_sample(
             com, foot_left, foot_right, q_guess, self._no_yaw if yaw is None else yaw,
-            self._sample, self._tree_group,
+            self._level if pitch is None else pitch, self._sample, self._tree_group,
         )  # fmt: skip
         if status != _STATUS_OK:
             raise self._failure("the single solve", self._sample_target[0], status, err)
@@ -334,6 +342,7 @@ class CoMIK:
         base_guess: ArrayLike | None = None,
         *,
         yaw: ArrayLike | None = None,
+        pitch: ArrayLike | None = None,
     ) -> tuple[IKResult, _FloatArray]:
         """One Newton-Raphson step per sample from a nearby joint motion.
 
@@ -354,6 +363,7 @@ class CoMIK:
                 the right sole), accepted for the interface of the generic leg IK.
             yaw: (N, 3) pelvis, left sole and right sole yaw, world [rad]; all facing +x
                 when omitted.
+            pitch: (N, 2) left and right soles' pitch [rad]; level when omitted.
 
         Returns:
             The joint motion after the step (its ``base_pos`` puts the right sole on
@@ -367,7 +377,9 @@ class CoMIK:
         com, left, right = (np.asarray(a, dtype=float) for a in (com_pos, foot_left, foot_right))
         qg = np.asarray(q_guess, dtype=float)
         n = t.shape[0]
-        targets, heading = heuristic_targets(com, left, right, checked_yaw(yaw, n))
+        targets, heading = _heading.heuristic_targets(
+            com, left, right, checked_yaw(yaw, n), checked_pitch(pitch, n)
+        )
         q6, sole, residual, fail, status = _newton_series(
             targets, np.ascontiguousarray(qg[:, list(_FREE)]), self.max_step_rad,
             self.min_knee_rad, self.max_cond, self._hmap, self._tree,

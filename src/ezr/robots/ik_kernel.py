@@ -25,12 +25,13 @@ _FREE = (_R_HIP_ROLL, _R_HIP_PITCH, _R_ANKLE_PITCH, _L_HIP_ROLL, _L_HIP_PITCH, _
 #: the residual tolerance [m]; ``max_iter`` the most Newton-Raphson iterations;
 #: ``max_step`` the largest step of any joint [rad]; ``min_knee`` the least knee bend
 #: [rad]; ``max_cond`` the largest condition number of the Jacobian; ``hmap`` (13, 6) the
-#: heuristic map from ``Q`` to the 13 joints; ``target`` (1, 8) scratch for the target
-#: (``P = [P_CR, P_LR]`` [m] and the two hip yaws [rad], :func:`_solve_series`).
+#: heuristic map from ``Q`` to the 13 joints; ``target`` (1, 10) scratch for the target
+#: (``P = [P_CR, P_LR]`` [m], the two hip yaws and the two soles' pitches [rad],
+#: :func:`_solve_series`).
 SAMPLE_DTYPE = np.dtype(
     [("tol", np.float64), ("max_iter", np.int64), ("max_step", np.float64),
      ("min_knee", np.float64), ("max_cond", np.float64), ("hmap", np.float64, (13, 6)),
-     ("target", np.float64, (1, 8))],
+     ("target", np.float64, (1, 10))],
     align=True,
 )  # fmt: skip
 
@@ -64,32 +65,35 @@ _STATUS_TEXT = {
 
 
 @numba.njit(cache=True)
-def _expand_into(q6: _FloatArray, yaw_right: float, yaw_left: float, q13: _FloatArray) -> None:
-    """The 13 joint angles of the heuristic (17) from ``Q`` and the hip yaws, into ``q13``."""
-    for base, k, yaw in ((0, 0, yaw_right), (6, 3, yaw_left)):
+def _expand_into(q6: _FloatArray, target: _FloatArray, q13: _FloatArray) -> None:
+    """The 13 joint angles of the heuristic (17) from ``Q`` into ``q13``.
+
+    The hip yaws and the soles' pitches come from ``target`` (10,) (entries 6-9): hip pitch
+    + knee + ankle pitch is the sole's pitch (0: the sole parallel to the pelvis).
+    """
+    for base, k, yaw, pitch in ((0, 0, target[6], target[8]), (6, 3, target[7], target[9])):
         q13[base] = yaw
         q13[base + 1] = q6[k]
         q13[base + 5] = -q6[k]
         q13[base + 2] = q6[k + 1]
         q13[base + 4] = q6[k + 2]
-        q13[base + 3] = -(q6[k + 1] + q6[k + 2])
+        q13[base + 3] = pitch - (q6[k + 1] + q6[k + 2])
     q13[12] = 0.0
 
 
 @numba.njit(cache=True)
-def _expand(q6: _FloatArray, yaw_right: float, yaw_left: float) -> _FloatArray:
-    q = np.empty(13)
-    _expand_into(q6, yaw_right, yaw_left, q)
-    return q
-
-
-@numba.njit(cache=True)
 def _expand_rows(q6: _FloatArray, targets: _FloatArray) -> _FloatArray:
-    """(N, 13) joint angles of (N, 6) rows of ``Q``, the hip yaws from ``targets`` (N, 8)."""
+    """(N, 13) joint angles of (N, 6) rows of ``Q``, yaws and pitches from ``targets`` (N, 10)."""
     q = np.empty((q6.shape[0], 13))
     for i in range(q6.shape[0]):
-        _expand_into(q6[i], targets[i, 6], targets[i, 7], q[i])
+        _expand_into(q6[i], targets[i], q[i])
     return q
+
+
+@numba.njit(cache=True, inline="always")
+def _knees_straight(q6: _FloatArray, target: _FloatArray, min_knee: float) -> bool:
+    """Whether a knee of ``Q`` with ``target``'s sole pitches bends less than ``min_knee``."""
+    return (target[8] - (q6[1] + q6[2]) < min_knee) or (target[9] - (q6[4] + q6[5]) < min_knee)
 
 
 @numba.njit(cache=True)
@@ -103,12 +107,13 @@ def _residual_jacobian_into(
 ) -> None:
     """Residual ``P(Q) - target`` (6,), Jacobian dP/dQ (6, 6), right sole in pelvis frame.
 
-    ``target`` (8,) is ``P`` (6,) then the right and left hip yaws [rad] (joints it sets).
+    ``target`` (10,) is ``P`` (6,), the right and left hip yaws, then the right and left
+    soles' pitches [rad] (joints it sets).
     Writes into ``out = (q13, res, jac, right_sole, jac_sole)``, ``jac_sole`` (3, 6) being
     the Jacobian of the right sole (pelvis frame) with respect to Q.
     """
     q13, res, jac, sole, jac_sole = out
-    _expand_into(q6, target[6], target[7], q13)
+    _expand_into(q6, target, q13)
     _kinematics_into(
         ws, q13, tree.parent, tree.body_pos, tree.body_rot, tree.body_jnt, tree.jnt_axis,
         tree.jnt_pos, tree.mass, tree.ipos, tree.site_body, tree.site_pos, True,
@@ -168,7 +173,7 @@ def _solve_series(
     hmap: _FloatArray,
     tree: KinematicTree,
 ) -> tuple[_FloatArray, NDArray[np.int64], _FloatArray, int, int, float]:
-    """Warm-started Newton-Raphson over a series of targets (N, 8): ``P`` and hip yaws.
+    """Warm-started Newton-Raphson over a series of targets (N, 10): ``P``, hip yaws, pitches.
 
     ``P`` is in the pelvis's axes (the world's when the pelvis faces +x).
 
@@ -204,7 +209,7 @@ def _solve_series(
         if status == _STATUS_OK:
             iters[s] = it
             sole[s] = rs
-            status = _check_solution(q, jac, scratch, inv, min_knee, max_cond)
+            status = _check_solution(q, targets[s], jac, scratch, inv, min_knee, max_cond)
         if status != _STATUS_OK:
             q_out[s] = q
             return q_out, iters, sole, s, status, err
@@ -259,12 +264,12 @@ def _newton(
 
 @numba.njit(cache=True, inline="always")
 def _check_solution(
-    q: _FloatArray, jac: _FloatArray, scratch: _FloatArray, inv: _FloatArray, min_knee: float,
-    max_cond: float,
+    q: _FloatArray, target: _FloatArray, jac: _FloatArray, scratch: _FloatArray,
+    inv: _FloatArray, min_knee: float, max_cond: float,
 ) -> int:  # fmt: skip
     """The status of a converged ``Q``: a knee (nearly) straight, the Jacobian singular."""
     ok = inverse_into(jac, scratch, inv)
-    if -(q[1] + q[2]) < min_knee or -(q[4] + q[5]) < min_knee:
+    if _knees_straight(q, target, min_knee):
         return _STATUS_KNEE_STRAIGHT
     if not ok or norm1(jac) * norm1(inv) > max_cond:
         return _STATUS_ILL_CONDITIONED
@@ -278,12 +283,14 @@ def _solve_sample(
     foot_right: _FloatArray,
     q_guess: _FloatArray,
     yaw: _FloatArray,
+    pitch: _FloatArray,
     settings_group: NDArray[np.void],
     tree_group: NDArray[np.void],
 ) -> tuple[_FloatArray, _FloatArray, int, float]:
     """One sample of :func:`_solve_series` from world targets and 13 joint angles.
 
-    ``yaw`` (3,) is the pelvis, left sole and right sole yaw (world) [rad];
+    ``yaw`` (3,) is the pelvis, left sole and right sole yaw (world) [rad], ``pitch`` (2,)
+    the left and right soles' pitch [rad];
     ``settings_group`` (1,) the settings and scratch (:data:`SAMPLE_DTYPE`; its
     ``target`` gets ``P`` in the pelvis's axes and the hip yaws), ``tree_group`` the tree
     (:meth:`KinematicTree.group`). Returns the 13 joint angles, the pelvis position
@@ -302,6 +309,7 @@ def _solve_sample(
         target[0, k + 1] = cos * y - sin * x
     target[0, 6] = _wrap(yaw[2] - yaw[0])
     target[0, 7] = _wrap(yaw[1] - yaw[0])
+    target[0, 8], target[0, 9] = pitch[1], pitch[0]
     q6 = np.empty(6)
     for i in range(6):
         q6[i] = q_guess[_FREE[i]]
@@ -310,7 +318,7 @@ def _solve_sample(
         False, s.hmap, tree,
     )  # fmt: skip
     q13 = np.empty(13)
-    _expand_into(q_out[0], target[0, 6], target[0, 7], q13)
+    _expand_into(q_out[0], target[0], q13)
     base = np.empty(3)
     x, y = sole[0, 0], sole[0, 1]
     base[0] = foot_right[0] - (cos * x - sin * y)
@@ -360,7 +368,7 @@ def _newton_series(
         )  # fmt: skip
         residual[s] = np.max(np.abs(res))
         ok = inverse_into(jac, scratch, inv)
-        if -(g[1] + g[2]) < min_knee or -(g[4] + g[5]) < min_knee:
+        if _knees_straight(g, targets[s], min_knee):
             status[s] = _STATUS_KNEE_STRAIGHT
             continue
         if not ok or norm1(jac) * norm1(inv) > max_cond:

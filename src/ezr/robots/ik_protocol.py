@@ -54,8 +54,8 @@ class InverseKinematics(Protocol):
     """A CoM-based IK: joint angles and pelvis position that put the CoM and soles on targets.
 
     Targets are world frame [m]; the soles are level and face +x, or the yaws of
-    ``yaw`` (module docstring); joint angles are in the robot's joint order
-    (``Robot.joint_names``) [rad].
+    ``yaw`` (module docstring) and the pitches of ``pitch``; joint angles are in the
+    robot's joint order (``Robot.joint_names``) [rad].
     """
 
     def solve_pattern(
@@ -67,6 +67,7 @@ class InverseKinematics(Protocol):
         *,
         q_guess: ArrayLike | None = None,
         yaw: ArrayLike | None = None,
+        pitch: ArrayLike | None = None,
     ) -> IKResult:
         """Joint motion of a whole pattern, warm-started sample to sample.
 
@@ -78,6 +79,8 @@ class InverseKinematics(Protocol):
             q_guess: (N, nj) a nearby joint motion to start every sample from [rad].
             yaw: (N, 3) pelvis, left sole and right sole yaw, world frame [rad]; facing +x
                 when omitted.
+            pitch: (N, 2) left and right soles' pitch about their lateral axes, toe down
+                positive [rad]; level when omitted.
 
         Raises:
             KinematicsError: a sample is unreachable or singular.
@@ -93,6 +96,7 @@ class InverseKinematics(Protocol):
         base_guess: _FloatArray | None = None,
         *,
         yaw: _FloatArray | None = None,
+        pitch: _FloatArray | None = None,
     ) -> tuple[_FloatArray, _FloatArray]:
         """One sample from a guess, for online use: joint angles (nj,), pelvis (3,).
 
@@ -103,6 +107,7 @@ class InverseKinematics(Protocol):
             q_guess: (nj,) joint angles to start from [rad].
             base_guess: (3,) pelvis position to start from [m], where the IK uses one.
             yaw: (3,) pelvis, left sole and right sole yaw [rad]; facing +x when omitted.
+            pitch: (2,) left and right soles' pitch [rad]; level when omitted.
 
         Raises:
             KinematicsError: the target is unreachable or singular.
@@ -119,6 +124,7 @@ class InverseKinematics(Protocol):
         base_guess: ArrayLike | None = None,
         *,
         yaw: ArrayLike | None = None,
+        pitch: ArrayLike | None = None,
     ) -> tuple[IKResult, _FloatArray]:
         """One Newton step per sample from a nearby motion, and each guess's residual (N,) [m].
 
@@ -130,6 +136,7 @@ class InverseKinematics(Protocol):
             q_guess: (N, nj) the motion to step from [rad].
             base_guess: (N, 3) its pelvis positions [m], where the IK uses them.
             yaw: (N, 3) pelvis, left sole and right sole yaw [rad]; facing +x when omitted.
+            pitch: (N, 2) left and right soles' pitch [rad]; level when omitted.
 
         Raises:
             KinematicsError: a guess is singular.

@@ -32,10 +32,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.spatial.transform import Rotation
 
 from ezr.errors import KinematicsError
 from ezr.planning.frames import rotation_vector
-from ezr.robots.heading import Heading, checked_yaw, pelvis_quats
+from ezr.robots.heading import Heading, checked_pitch, checked_yaw, pelvis_quats
 from ezr.robots.ik import CoMIK
 from ezr.robots.ik_protocol import IKResult, InverseKinematics
 from ezr.robots.leg_ik_kernel import solve_series, step_series, turn_z, turned_sample
@@ -149,23 +150,31 @@ class LegIK:
         foot_left: ArrayLike,
         foot_right: ArrayLike,
         yaw: _FloatArray | None = None,
+        pitch: _FloatArray | None = None,
     ) -> tuple[_FloatArray, Heading | None]:
         """The kernel's targets (N, 15) in the pelvis heading frame, and that heading.
 
-        From world targets (N, 3) each [m] and ``yaw`` (N, 3) (pelvis, left, right) [rad].
+        From world targets (N, 3) each [m], ``yaw`` (N, 3) (pelvis, left, right) and
+        ``pitch`` (N, 2) (left, right) [rad]: each sole's orientation is
+        ``R_z(sole yaw − ψ) R_y(pitch)``, as a rotation vector.
         """
         com, left, right = (np.asarray(a, dtype=float) for a in (com_pos, foot_left, foot_right))
-        targets = np.zeros((com.shape[0], 15))
+        n = com.shape[0]
+        targets = np.zeros((n, 15))
         targets[:, 0:3] = com
         targets[:, 3:6] = right
         targets[:, 9:12] = left
-        if yaw is None:
-            return targets, None
-        heading = Heading(yaw[:, 0])
-        for col in (0, 3, 9):
-            targets[:, col : col + 3] = heading.to_local(targets[:, col : col + 3])
-        targets[:, 8] = heading.relative(yaw[:, 2])  # rotation vectors (0, 0, sole yaw - ψ)
-        targets[:, 14] = heading.relative(yaw[:, 1])
+        heading = None if yaw is None else Heading(yaw[:, 0])
+        if heading is not None:
+            for col in (0, 3, 9):
+                targets[:, col : col + 3] = heading.to_local(targets[:, col : col + 3])
+        for col, side in ((6, 2), (12, 1)):
+            turn = np.zeros(n) if heading is None or yaw is None else heading.relative(yaw[:, side])
+            if pitch is None:
+                targets[:, col + 2] = turn  # rotation vectors (0, 0, sole yaw - ψ)
+            else:
+                euler = np.column_stack([turn, pitch[:, side - 1]])
+                targets[:, col : col + 3] = Rotation.from_euler("ZY", euler).as_rotvec()
         return targets, heading
 
     def solve_pattern(
@@ -177,6 +186,7 @@ class LegIK:
         q_guess: ArrayLike | None = None,
         *,
         yaw: ArrayLike | None = None,
+        pitch: ArrayLike | None = None,
     ) -> IKResult:
         """Joint motion of a whole pattern, each sample from the previous (or its guess).
 
@@ -187,7 +197,9 @@ class LegIK:
         """
         t = np.asarray(t, dtype=float)
         n = t.shape[0]
-        targets, heading = self._targets(com_pos, foot_left, foot_right, checked_yaw(yaw, n))
+        targets, heading = self._targets(
+            com_pos, foot_left, foot_right, checked_yaw(yaw, n), checked_pitch(pitch, n)
+        )
         p0 = self._pelvis_under(targets[0, 0:3])
         q0 = self.q_stand[7:].copy()
         if q_guess is None:
@@ -238,18 +250,25 @@ class LegIK:
         base_guess: _FloatArray | None = None,
         *,
         yaw: _FloatArray | None = None,
+        pitch: _FloatArray | None = None,
     ) -> tuple[_FloatArray, _FloatArray]:
         """One sample solved from a guess, for online use (as CoMIK's).
 
         ``q_guess`` is in the robot's joint order; ``base_guess`` the pelvis position to
         start from (world; the standing one under the CoM when omitted); ``yaw`` (3,) the
-        pelvis, left sole and right sole yaw [rad]. Returns the joint angles and the
+        pelvis, left sole and right sole yaw [rad]; ``pitch`` (2,) the left and right soles'
+        pitch [rad]. Returns the joint angles and the
         pelvis position (world).
 
         Raises:
             KinematicsError: the target is unreachable or singular.
         """
-        if yaw is None:
+        if pitch is not None:  # a pitched sole: the general targets of one sample
+            turned = None if yaw is None else yaw[None, :]
+            targets, _ = self._targets(com[None, :], foot_left[None, :], foot_right[None, :],
+                                       turned, pitch[None, :])  # fmt: skip
+            cos, sin = (1.0, 0.0) if yaw is None else (math.cos(yaw[0]), math.sin(yaw[0]))
+        elif yaw is None:
             targets, _ = self._targets(com[None, :], foot_left[None, :], foot_right[None, :])
             cos, sin = 1.0, 0.0
         else:
@@ -275,6 +294,7 @@ class LegIK:
         base_guess: ArrayLike | None = None,
         *,
         yaw: ArrayLike | None = None,
+        pitch: ArrayLike | None = None,
     ) -> tuple[IKResult, _FloatArray]:
         """One Newton step per sample from a nearby joint motion (as CoMIK's).
 
@@ -284,7 +304,9 @@ class LegIK:
         """
         t = np.asarray(t, dtype=float)
         n = t.shape[0]
-        targets, heading = self._targets(com_pos, foot_left, foot_right, checked_yaw(yaw, n))
+        targets, heading = self._targets(
+            com_pos, foot_left, foot_right, checked_yaw(yaw, n), checked_pitch(pitch, n)
+        )
         gq = np.tile(self.q_stand[7:], (n, 1))
         gq[:, self._joint_col] = np.asarray(q_guess, dtype=float)
         if base_guess is None:

@@ -178,6 +178,7 @@ def _reference(pattern: Pattern) -> Any:
         gravity=pattern.config.planner.gravity_mps2, base_pos=pattern.base_pos,
         base_quat=pattern.base_quat, servo_kp=np.zeros(nj), servo_kv=np.zeros(nj),
         yaw=pattern.yaw,
+        pitch=pattern.pitch,
     )  # fmt: skip
 
 

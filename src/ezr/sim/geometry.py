@@ -37,11 +37,37 @@ def _to_frame(
 
 
 def _foot_corners(
-    geom_xpos: NDArray[np.float64], geom_xmat: NDArray[np.float64], half: NDArray[np.float64]
+    geom_xpos: NDArray[np.float64],
+    geom_xmat: NDArray[np.float64],
+    half: NDArray[np.float64],
+    edges: bool = False,
 ) -> NDArray[np.float64]:
-    """(M, 4, 2) floor projection of a box's bottom face, counter-clockwise seen from above."""
+    """(M, 4, 2) floor projection of a box's bottom face, counter-clockwise seen from above.
+
+    With ``edges`` (a walk that rolls its soles), a box on an edge (its bottom face's other
+    end more than
+    :data:`ezr.planning.foot_roll.EDGE_LIFT_M` above its lowest corner, as a sole rolled onto
+    its toe or heel) is its part within that height of the lowest corner: each higher
+    corner moved along its side of the face to that height.
+    """
+    from ezr.planning.foot_roll import EDGE_LIFT_M
+
     signs = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
     local = np.column_stack([signs * half[:2], np.full(4, -half[2])])  # (4, 3)
     rot = geom_xmat.reshape(-1, 3, 3)
     world = geom_xpos[:, None, :] + np.einsum("mij,kj->mki", rot, local)
+    low = world[..., 2].min(axis=1, keepdims=True)
+    height = world[..., 2] - low  # (M, 4) above the lowest corner
+    if edges and np.any(height > EDGE_LIFT_M):
+        # Corners 0-1 and 3-2 are the face's long sides (front and back along x).
+        for a, b in ((0, 1), (1, 0), (3, 2), (2, 3)):
+            ha, hb = height[:, a], height[:, b]
+            cut = (ha > EDGE_LIFT_M) & (hb < ha)
+            share = np.where(cut, (ha - EDGE_LIFT_M) / np.where(cut, ha - hb, 1.0), 0.0)
+            share = np.clip(share, 0.0, 1.0)[:, None]
+            world[:, a, :2] = np.where(
+                cut[:, None],
+                world[:, a, :2] + share * (world[:, b, :2] - world[:, a, :2]),
+                world[:, a, :2],
+            )
     return world[..., :2]

@@ -254,6 +254,7 @@ class _ClosedLoop:
         self._base_quat_ref = _resample(tc, t_pat, pattern.base_quat)
         self._base_pos_ref = _resample(tc, t_pat, pattern.base_pos)
         self.yaw_ref = None if pattern.yaw is None else _resample(tc, t_pat, pattern.yaw)
+        self.pitch_ref = None if pattern.pitch is None else _resample(tc, t_pat, pattern.pitch)
         idx = np.clip(np.searchsorted(t_pat, self.t - 1e-9), 0, len(t_pat) - 1)
         support = np.asarray(pattern.support, dtype=np.int64)[idx]
         support[self.t > self.t_walk_end + 1e-9] = SUPPORT_DOUBLE
@@ -304,6 +305,7 @@ class _ClosedLoop:
             servo_kp=servo_kp,
             servo_kv=servo_kv,
             yaw=self.yaw_ref,
+            pitch=self.pitch_ref,
         )
 
     def _scene_ids(self) -> None:

@@ -77,8 +77,9 @@ def _support_polygon_measures(
     right_half = m.geom_size[loop.foot_geoms[1]]
     gpos = raw["geom_pos"][sl]
     gmat = raw["geom_mat"][sl]
-    left_rect = _foot_corners(gpos[:, 0], gmat[:, 0], left_half)
-    right_rect = _foot_corners(gpos[:, 1], gmat[:, 1], right_half)
+    rolls = loop.pitch_ref is not None  # the soles stand on their edges in places
+    left_rect = _foot_corners(gpos[:, 0], gmat[:, 0], left_half, rolls)
+    right_rect = _foot_corners(gpos[:, 1], gmat[:, 1], right_half, rolls)
     polygon = support_polygons(loop.support[sl], left_rect, right_rect)
     margin = signed_distance_to_polygon(zmp, polygon)
     poly3 = np.concatenate([polygon, np.zeros((*polygon.shape[:2], 1))], axis=-1)
@@ -97,16 +98,33 @@ def _support_polygon_measures(
 
 
 def _feet_measures(
-    support: NDArray[np.int64], sole_pos: _FloatArray, sole_mat: _FloatArray
+    support: NDArray[np.int64],
+    sole_pos: _FloatArray,
+    sole_mat: _FloatArray,
+    rolled: tuple[_FloatArray, _FloatArray, _FloatArray] | None = None,
 ) -> tuple[_FloatArray, _FloatArray, _FloatArray]:
-    """The planned support feet's slips (left, right) and largest tilt, (M,) each [m, rad]."""
+    """The planned support feet's slips (left, right) and largest tilt, (M,) each [m, rad].
+
+    On a walk that rolls its soles, ``rolled`` is their planned centers (M, 2, 3), pitches
+    (M, 2) and headings (M, 2) (left, right): a slip is then the sole's departure from its
+    planned motion, a tilt its angle from its planned orientation.
+    """
     # A foot is a planned support foot while the pattern has it on the ground.
     left_ground = support != SUPPORT_RIGHT
     right_ground = support != SUPPORT_LEFT
-    slip_left = _slip(sole_pos[:, 0], left_ground)
-    slip_right = _slip(sole_pos[:, 1], right_ground)
-    # Tilt of a sole: the angle between its z axis (row-major entry 8) and the vertical.
-    tilt = np.arccos(np.clip(sole_mat[:, :, 8], -1.0, 1.0))  # (M, 2): left, right
+    if rolled is None:
+        slip_left = _slip(sole_pos[:, 0], left_ground)
+        slip_right = _slip(sole_pos[:, 1], right_ground)
+        # Tilt of a sole: the angle between its z axis (row-major entry 8) and the vertical.
+        tilt = np.arccos(np.clip(sole_mat[:, :, 8], -1.0, 1.0))  # (M, 2): left, right
+    else:
+        planned, pitch, yaw = rolled
+        slip_left = _slip(sole_pos[:, 0] - planned[:, 0], left_ground)
+        slip_right = _slip(sole_pos[:, 1] - planned[:, 1], right_ground)
+        axis = np.stack([np.sin(pitch) * np.cos(yaw), np.sin(pitch) * np.sin(yaw),
+                         np.cos(pitch)], axis=-1)  # fmt: skip
+        measured = sole_mat[:, :, [2, 5, 8]]  # the soles' z axes
+        tilt = np.arccos(np.clip(np.sum(measured * axis, axis=-1), -1.0, 1.0))
     foot_tilt = np.maximum(np.where(left_ground, tilt[:, 0], 0.0),
                            np.where(right_ground, tilt[:, 1], 0.0))  # fmt: skip
     return slip_left, slip_right, foot_tilt
@@ -203,7 +221,12 @@ def measurements(
     com_ref_support, zmp_ref_support = _planned_support(loop, sl, frame_ref, is_left[:, 0],
                                                         com_ref, zmp_ref)  # fmt: skip
     polygon, margin, bounds = _support_polygon_measures(loop, raw, sl, zmp, frame_pos, frame_mat)
-    slip_left, slip_right, foot_tilt = _feet_measures(support, sole_pos, sole_mat)
+    rolled = None
+    if loop.pitch_ref is not None:
+        planned = np.stack([loop.foot_left_ref[sl], loop.foot_right_ref[sl]], axis=1)
+        yaw = np.zeros((n, 2)) if loop.yaw_ref is None else loop.yaw_ref[sl, 1:3]
+        rolled = (planned, loop.pitch_ref[sl], yaw)
+    slip_left, slip_right, foot_tilt = _feet_measures(support, sole_pos, sole_mat, rolled)
     walked = float(fall_time) if fell and fall_time is not None else loop.t_walk_end
     touchdowns, meta = _walk_records(loop, raw, sl, walked, meta)
     saturation = _saturation(loop, raw["actuator_force"][sl], t <= walked)
