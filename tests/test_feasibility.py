@@ -22,7 +22,7 @@ def test_the_default_plan_is_within_every_limit_and_every_check_is_made(planned)
     pattern, models = planned
     report = feasibility(pattern, models.planning)
     kinds = {f.kind for f in report.findings}
-    assert kinds == {"range", "speed", "torque", "zmp_room"}
+    assert kinds == {"range", "speed", "torque", "zmp_room", "knee"}
     assert not report.problems
     assert "within every limit" in report.summary()
     torques = [f for f in report.findings if f.kind == "torque"]
@@ -30,6 +30,26 @@ def test_the_default_plan_is_within_every_limit_and_every_check_is_made(planned)
     # The standing robot's knees carry its weight: a torque well above zero.
     knee = next(f for f in torques if f.name == "right_knee")
     assert 5.0 < abs(knee.value) < knee.limit
+
+
+def test_the_knees_margin_to_the_straight_leg_is_reported_and_shrinks_with_the_stride(planned):
+    # The report gives each knee's straightest bend against the IK's least (0.05 rad);
+    # a long stride straightens the trailing knee in double support, toward that limit.
+    pattern, models = planned
+    knees = {f.name: f for f in feasibility(pattern, models.planning).findings if f.kind == "knee"}
+    assert set(knees) == {"left_knee", "right_knee"}
+    for f in knees.values():
+        column = [str(n) for n in pattern.joint_names].index(f.name)
+        assert f.value == pytest.approx(pattern.q[:, column].min())
+        assert f.margin == pytest.approx(f.value - 0.05)
+    long = plan_pattern(
+        Config().replace(gait={"steps": 4, "stride_m": 0.22, "single_support_s": 0.25,
+                               "double_support_s": 0.1}),
+        model=models.planning,
+    )  # fmt: skip
+    tight = feasibility(long, models.planning).tightest("knee")
+    assert 0.0 < tight.margin < min(f.margin for f in knees.values()) - 0.2
+    assert "tightest knee" in feasibility(pattern, models.planning).summary()
 
 
 def test_a_torque_past_an_actuators_limit_is_named_with_its_joint_and_time(planned):

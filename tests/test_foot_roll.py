@@ -175,3 +175,14 @@ def test_a_fast_rolling_walk_walks_in_the_simulator():
     assert not metrics["fell"]
     assert metrics["zmp_inside_support_ratio"] > 0.97
     assert metrics["airborne_s"] < 0.02
+
+
+def test_the_fast_example_is_a_rolling_walk_that_plans():
+    from pathlib import Path
+
+    from ezr.config_file import load_config
+
+    cfg = load_config(Path(__file__).resolve().parents[1] / "examples" / "fast.toml")
+    assert cfg.gait.toe_off_deg > 0 and cfg.gait.heel_strike_deg > 0
+    p = plan(cfg.replace(gait={"steps": 4}, planner={"iamr_mode": "euler"}))
+    assert p.pitch is not None and p.pitches.max() == pytest.approx(np.radians(5.0))

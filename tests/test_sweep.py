@@ -178,8 +178,11 @@ def test_shipped_specs_expand():
         "stabilizer_gains",
         "robots",
         "romeo",
+        "g1_speed",
+        "fast_envelope",
     ):
         assert load_spec(EXAMPLES / f"{name}.toml").walks()
+    assert len(load_spec(EXAMPLES / "fast_envelope.toml").walks()) == 120
     # A bool axis (feed-forward off and on) gives distinct walks with their own settings.
     robots = [w for w in load_spec(EXAMPLES / "robots.toml").walks()
               if w.study == "feedforward"]  # fmt: skip

@@ -42,7 +42,7 @@ from ezr.robots.ik_kernel import (
     _solve_series,
     sample_settings,
 )
-from ezr.robots.ik_protocol import IKResult, level_quats
+from ezr.robots.ik_protocol import MIN_KNEE_RAD, IKResult, level_quats
 from ezr.robots.tree import KinematicTree, _kinematics, kinematic_tree
 
 if TYPE_CHECKING:
@@ -77,7 +77,7 @@ class CoMIK:
         tol_m: float = 1e-9,
         max_iter: int = 50,
         max_step_rad: float = 0.3,
-        min_knee_rad: float = 0.05,
+        min_knee_rad: float = MIN_KNEE_RAD,
         max_cond: float = 1e4,
     ) -> None:
         import mujoco

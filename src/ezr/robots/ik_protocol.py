@@ -20,9 +20,13 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["IKResult", "InverseKinematics", "level_quats", "yaw_quats"]
+__all__ = ["MIN_KNEE_RAD", "IKResult", "InverseKinematics", "level_quats", "yaw_quats"]
 
 _FloatArray = NDArray[np.float64]
+
+#: The least knee bend the CoM-based IK accepts [rad]: a straight knee is the leg's
+#: singular posture, where its Jacobian loses the rank that moves the hip along the leg.
+MIN_KNEE_RAD = 0.05
 
 
 @dataclass(frozen=True)

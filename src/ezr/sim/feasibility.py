@@ -13,7 +13,10 @@ robot's model before anything is simulated:
   between the soles where the planned ZMP lies), against each actuator's force limit;
 * **the ankles' ZMP room**: in single support the support ankle's pitch and roll torque
   limits hold the centre of pressure at most ``τ_max / F_z`` from the ankle; the plan's
-  ZMP reference must lie within that and within the sole.
+  ZMP reference must lie within that and within the sole;
+* **the knees' bend**: each knee's straightest planned flexion against
+  :data:`ezr.robots.ik_protocol.MIN_KNEE_RAD`, the least bend the CoM-based IK accepts (a straight
+  knee is the leg's singular posture): how far a walk is from its legs' reach.
 
 Every finding names the joint, the time and the margin; :attr:`Report.problems` are the
 ones past a limit. The sim's own counterpart is the ``torque_saturated_ratio`` metric.
@@ -43,7 +46,7 @@ class Finding:
     """One check of one joint (or foot).
 
     Attributes:
-        kind: ``range``, ``speed``, ``torque`` or ``zmp_room``.
+        kind: ``range``, ``speed``, ``torque``, ``zmp_room`` or ``knee``.
         name: the joint (or ``left``/``right`` sole for the ZMP room).
         t: when the margin is smallest [s].
         value: the planned value there [rad, rad/s, N·m, m].
@@ -65,7 +68,8 @@ class Finding:
 
     def line(self) -> str:
         """A one-line description, with units."""
-        unit = {"range": "rad", "speed": "rad/s", "torque": "N·m", "zmp_room": "m"}[self.kind]
+        unit = {"range": "rad", "speed": "rad/s", "torque": "N·m", "zmp_room": "m",
+                "knee": "rad"}[self.kind]  # fmt: skip
         limit = "no limit in the model" if self.limit is None else f"limit {self.limit:.4g}"
         margin = "" if self.margin is None else f", margin {self.margin:+.4g} {unit}"
         return (f"{self.kind} {self.name}: {self.value:+.4g} {unit} at t={self.t:.3f} s, "
@@ -100,7 +104,7 @@ class Report:
             return None
 
         def share(f: Finding) -> float:
-            if f.kind == "range" or not f.limit:  # a range: its margin in rad
+            if f.kind in ("range", "knee") or not f.limit:  # a range: its margin in rad
                 return f.margin or 0.0
             return (f.margin or 0.0) / abs(f.limit)
 
@@ -112,7 +116,8 @@ class Report:
         if self.problems:
             lines = [f"  {f.line()}" for f in sorted(self.problems, key=lambda f: f.margin or 0)]
             return head + f"{len(self.problems)} problems\n" + "\n".join(lines)
-        tight = [t for k in ("range", "speed", "torque", "zmp_room") if (t := self.tightest(k))]
+        kinds = ("range", "speed", "torque", "zmp_room", "knee")
+        tight = [t for k in kinds if (t := self.tightest(k))]
         speeds = [f for f in self.findings if f.kind == "speed"]
         fastest = max(speeds, key=lambda f: abs(f.value), default=None)
         lines = [f"  tightest {f.line()}" for f in tight]
@@ -242,6 +247,22 @@ def _zmp_room(pattern: Pattern, model: mujoco.MjModel) -> list[Finding]:
     return out
 
 
+def _knees(pattern: Pattern) -> list[Finding]:
+    """Each knee's straightest planned flexion against the IK's least bend."""
+    from ezr.robots.ik_protocol import MIN_KNEE_RAD
+
+    assert pattern.q is not None and pattern.joint_names is not None
+    out = []
+    for i, name in enumerate(np.asarray(pattern.joint_names)):
+        if "knee" not in str(name):
+            continue
+        k = int(np.argmin(pattern.q[:, i]))
+        bend = float(pattern.q[k, i])
+        out.append(Finding("knee", str(name), float(pattern.t[k]), bend, MIN_KNEE_RAD,
+                           bend - MIN_KNEE_RAD))  # fmt: skip
+    return out
+
+
 def _joint_limit(model: mujoco.MjModel, joint: str) -> float | None:
     jid = model.joint(joint).id
     for a in range(model.nu):
@@ -266,5 +287,5 @@ def feasibility(pattern: Pattern, model: mujoco.MjModel | None = None) -> Report
         raise ValueError("the pattern has no joint motion: call add_joints first")
     model = load_model(scene=False, robot=pattern.robot) if model is None else model
     findings = _ranges(pattern, model) + _torques_and_speeds(pattern, model)
-    findings += _zmp_room(pattern, model)
+    findings += _zmp_room(pattern, model) + _knees(pattern)
     return Report(pattern.robot, findings)
