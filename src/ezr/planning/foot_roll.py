@@ -125,7 +125,6 @@ class SoleRoll:
         self.rise_s, self.dt = gait.swing_rise_s, dt
         self.arrive, self.leave = ends
         self.pitch = {"left": np.zeros(n), "right": np.zeros(n)}
-        self.double = (0, 0)  # the last double support's first sample and length
         self.landed: tuple[str, float] | None = None  # the foot that landed, its yaw
         self.lift = 0  # the heel lift's samples before the current step
         self.doubles = doubles  # every double support's samples, the start's first
@@ -183,9 +182,8 @@ class SoleRoll:
             )
         self.landed = (side, d.swing_to_yaw) if self.down else None
 
-    def flatten(self, feet: dict[str, NDArray[np.float64]], i0: int, count: int) -> None:
+    def flatten(self, feet: dict[str, NDArray[np.float64]], i0: int) -> None:
         """The double support from ``i0``: the landed foot rolls flat about its heel."""
-        self.double = (i0, count)
         if not self.on or self.landed is None:
             return
         side, yaw = self.landed

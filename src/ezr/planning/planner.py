@@ -290,7 +290,7 @@ class _Samples:
         for side in ("left", "right"):
             self.feet[side][sl] = self.current[side]
             self.yaw[side][sl] = self.current_yaw[side]
-        self.roll.flatten(self.feet, i0, count)
+        self.roll.flatten(self.feet, i0)
         self.meta_phases.append(
             {
                 "kind": "double",

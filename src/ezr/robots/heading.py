@@ -78,16 +78,7 @@ def checked_yaw(yaw: ArrayLike | None, n: int) -> _FloatArray | None:
     Raises:
         KinematicsError: a wrong shape or a non-finite value.
     """
-    if yaw is None:
-        return None
-    a = np.asarray(yaw, dtype=float)
-    if a.shape != (n, 3):
-        raise KinematicsError(
-            f"yaw has shape {a.shape}: expected ({n}, 3) (pelvis, left sole, right sole) [rad]"
-        )
-    if not np.all(np.isfinite(a)):
-        raise KinematicsError("yaw contains non-finite values")
-    return a
+    return _checked_angles("yaw", yaw, n, "pelvis, left sole, right sole")
 
 
 def checked_pitch(pitch: ArrayLike | None, n: int) -> _FloatArray | None:
@@ -101,13 +92,21 @@ def checked_pitch(pitch: ArrayLike | None, n: int) -> _FloatArray | None:
     Raises:
         KinematicsError: a wrong shape or a non-finite value.
     """
-    if pitch is None:
+    return _checked_angles("pitch", pitch, n, "left, right")
+
+
+def _checked_angles(name: str, value: ArrayLike | None, n: int, columns: str) -> _FloatArray | None:
+    """``value`` as an (n, len(columns)) array of finite angles [rad], or None."""
+    if value is None:
         return None
-    a = np.asarray(pitch, dtype=float)
-    if a.shape != (n, 2):
-        raise KinematicsError(f"pitch has shape {a.shape}: expected ({n}, 2) (left, right) [rad]")
+    a = np.asarray(value, dtype=float)
+    width = columns.count(",") + 1
+    if a.shape != (n, width):
+        raise KinematicsError(
+            f"{name} has shape {a.shape}: expected ({n}, {width}) ({columns}) [rad]"
+        )
     if not np.all(np.isfinite(a)):
-        raise KinematicsError("pitch contains non-finite values")
+        raise KinematicsError(f"{name} contains non-finite values")
     return a
 
 
