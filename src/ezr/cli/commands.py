@@ -166,7 +166,8 @@ def cmd_sweep(args: argparse.Namespace) -> None:
         f"{args.out}, {outcome.ran} run{where} in {outcome.wall_s:.1f} s; {outcome.fell} fell, "
         f"{outcome.errors} could not be planned or simulated"
     )
-    print(f"  wrote {args.out}: results.parquet, results.csv, summary.md, figures")
+    names = ", ".join(["results.parquet", "results.csv", *(p.name for p in outcome.report)])
+    print(f"  wrote {args.out}: {names}")
 
 
 def cmd_robots(args: argparse.Namespace) -> None:

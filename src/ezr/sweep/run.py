@@ -43,6 +43,7 @@ class SweepOutcome:
         wall_s: this run's wall time [s], cluster start included.
         workers: worker processes the run had (0 if it ran nothing).
         out_dir: the folder.
+        report: the report files written (``summary.md`` and the studies' figures).
     """
 
     walks: int
@@ -53,6 +54,7 @@ class SweepOutcome:
     wall_s: float
     workers: int
     out_dir: Path
+    report: tuple[Path, ...] = ()
 
 
 def run_sweep(
@@ -173,8 +175,7 @@ def _sweep(
             n_workers = _run(todo, payloads, store, workers, scheduler, progress, on_row, tables)
     finally:
         rows = tables()
-    if rows:
-        write_report(spec, rows, out)
+    report = write_report(spec, rows, out) if rows else []
     rerun = {w.id for w in todo}
     return SweepOutcome(
         walks=len(walks),
@@ -185,6 +186,7 @@ def _sweep(
         wall_s=time.perf_counter() - start,
         workers=n_workers,
         out_dir=out,
+        report=tuple(report),
     )
 
 
