@@ -34,6 +34,9 @@ from ezr.planning.swing import smoothstep, swing_trajectory
 
 __all__ = ["plan", "sample_count", "walk_layout"]
 
+#: Where the ZMP arrives at each reference and where it leaves it (:func:`zmp_ends`).
+_Ends = tuple[list[NDArray[np.float64]], list[NDArray[np.float64]]]
+
 
 def _world_state(design: StepDesign, ss: SingleSupport, index: int) -> NDArray[np.float64]:
     """(3, 2) world position, velocity, acceleration of the CoM's (x, y) at a sample."""
@@ -110,9 +113,10 @@ def plan(
                                   layout.com_start)  # fmt: skip
         singles = _solve_singles(config, designs, starts, m_ss, u)
     fit = config.planner.iamr_mode == "multibody" or layout.fit_double_supports
-    joins = _Joins(config, zmp_ends(layout.refs, zmp_travels(config, designs)), u, weight, fit)
+    ends = zmp_ends(layout.refs, zmp_travels(config, designs))
+    joins = _Joins(config, ends, u, weight, fit)
     phases = _phase_list(layout, designs, singles, joins)
-    samples = _Samples(config, layout)
+    samples = _Samples(config, layout, ends)
     i0 = 0
     for idx, (kind, item) in enumerate(phases):
         if kind == "double":
@@ -176,10 +180,8 @@ class _Joins:
     """The double supports that join the walk's states (the IAMR mode's kind)."""
 
     def __init__(
-        self, config: Config,
-        ends: tuple[list[NDArray[np.float64]], list[NDArray[np.float64]]],
-        u: NDArray[np.float64], weight: float, fit: bool,
-    ) -> None:  # fmt: skip
+        self, config: Config, ends: _Ends, u: NDArray[np.float64], weight: float, fit: bool
+    ) -> None:
         self.config, self.u, self.weight, self.fit = config, u, weight, fit
         self.arrive, self.leave = ends
 
@@ -240,7 +242,7 @@ def _phase_list(
 class _Samples:
     """The pattern's arrays, filled phase by phase."""
 
-    def __init__(self, config: Config, layout: Layout) -> None:
+    def __init__(self, config: Config, layout: Layout, ends: _Ends) -> None:
         dt, n = config.planner.dt_s, layout.timeline.samples()
         self.config, self.turned = config, layout.turned
         self.t = np.arange(n, dtype=float) * dt
@@ -263,7 +265,6 @@ class _Samples:
         }
         self.current_yaw = {"left": float(layout.yaw_start[0]), "right": float(layout.yaw_start[1])}
         self.meta_phases: list[dict[str, Any]] = []
-        ends = zmp_ends(layout.refs, zmp_travels(config, layout.designs))
         tl = layout.timeline
         doubles = [round(s / dt) for s in (tl.start_s, *tl.double_s, tl.stop_s)]
         self.roll = SoleRoll(config, n, ends, doubles)
