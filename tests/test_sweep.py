@@ -63,7 +63,7 @@ def test_sweep_on_two_workers_equals_direct_runs_and_resumes(tmp_path, direct):
     outcome = run_sweep(spec, tmp_path, workers=2, progress=False)
     assert outcome.ran == 4 - len(table) and outcome.skipped == len(table)
     assert outcome.walks == 4 and outcome.errors == 2
-    assert [p.name for p in outcome.report][0] == "summary.md"
+    assert outcome.report[0].name == "summary.md"
     assert all(p.exists() for p in outcome.report)
     rows = pq.read_table(tmp_path / "results.parquet").to_pylist()
     assert [r["id"] for r in rows] == [w.id for w in walks]
