@@ -5,14 +5,16 @@ The derivation follows the paper's equations, read as the notes in
 
 * (3)-(5): the CoM in spherical coordinates about the support foot's sole center,
   ``x = r sinθ``, ``y = r cosθ sinφ``, ``z = r cosθ cosφ`` with ``r = z secθ secφ`` so that
-  the CoM height ``z`` is constant and ``z̈ = 0`` exactly.
+  the CoM height ``z`` is constant and ``z̈ = 0`` exactly; or, with ``variable_height``, a
+  given ``z(t)`` whose rates ``ż``, ``z̈`` enter as symbols (the ``_vh`` functions).
 * (7), (8): the angular velocity ``ω = (−φ̇, θ̇ cosφ, −θ̇ sinφ)`` of ``R = Rx(−φ)·Ry(θ)``.
 * (11): the inertia about the CoM updated along the CoM path,
   ``J = J_init + m[(R·R)E₃ − R⊗R]`` with ``R`` the CoM displacement from ``(x0, y0, z0)``.
 * Euler's equations in tensor form, ``L̇ = J ω̇ + ω × (J ω)`` (the printed (6) and (12)
   disagree on the sign of the products of inertia), and, for footnote 1's reading of the
   IAMR as ``d/dt{J ω}``, the extra term ``J̇ ω``.
-* (13): ``m X g = m x g − m z ẍ − L̇y`` and ``m Y g = m y g − m z ÿ + L̇x`` with ``z̈ = 0``.
+* (13): ``m X g = m x g − m z ẍ − L̇y`` and ``m Y g = m y g − m z ÿ + L̇x`` with ``z̈ = 0``
+  (with a variable height, ``g + z̈`` in place of ``g``).
 
 Both ZMP equations are linear in ``θ̈`` and ``φ̈``, so each evaluation solves a 2×2 system
 ``A [θ̈, φ̈]ᵀ = b``. The IAMR is ``w_euler (J ω̇ + ω × (J ω)) + w_rate J̇ ω + (L̇x_in, L̇y_in,

@@ -2,8 +2,8 @@
 
 The CoM is described in spherical coordinates (θ, φ) about the support foot's sole
 center at a constant height ``z`` (paper (3)-(5)), or at a height ``z(t)`` given with its
-rates (:mod:`ezr.planning.height`). Given a constant ZMP reference, the
-ZMP equations (13) with the IAMR from Euler's equations are linear in θ̈ and φ̈; the
+rates (:mod:`ezr.planning.height`). Given the ZMP reference (constant, or moving through
+the phase), the ZMP equations (13) with the IAMR from Euler's equations are linear in θ̈ and φ̈; the
 coefficients come from the sympy derivation in :mod:`ezr.planning.derivation`, generated into
 ``_generated.py``. Its kernels (:mod:`ezr.planning.dynamics_kernel`) compile those
 functions with numba (when it is installed; otherwise they run as plain Python) and

@@ -74,6 +74,10 @@ class Timeline:
         """Samples of each single support."""
         return [self._n(d) for d in self.single_s]
 
+    def double_samples(self) -> list[int]:
+        """Samples of each double support: the start's, those between steps, the stop's."""
+        return [self._n(d) for d in (self.start_s, *self.double_s, self.stop_s)]
+
     def starts(self) -> list[int]:
         """First sample of each single support."""
         out, i = [], self._n(self.start_s)

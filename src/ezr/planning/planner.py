@@ -265,9 +265,7 @@ class _Samples:
         }
         self.current_yaw = {"left": float(layout.yaw_start[0]), "right": float(layout.yaw_start[1])}
         self.meta_phases: list[dict[str, Any]] = []
-        tl = layout.timeline
-        doubles = [round(s / dt) for s in (tl.start_s, *tl.double_s, tl.stop_s)]
-        self.roll = SoleRoll(config, n, ends, doubles)
+        self.roll = SoleRoll(config, n, ends, layout.timeline.double_samples())
 
     def double(self, i0: int, ds: DoubleSupport, final: bool, u: NDArray[np.float64]) -> int:
         """Sample a double support from ``i0`` (its last sample too if ``final``); its length."""
