@@ -9,6 +9,7 @@ why the next one does not.
 
 from __future__ import annotations
 
+import re
 import sys
 
 import numpy as np
@@ -33,10 +34,18 @@ def longest(model, height: float, mode: str) -> tuple[float | None, str]:
         try:
             plan_pattern(config, model=model)
         except EzrError as exc:
-            why = f"{type(exc).__name__} at {stride:.2f} m"
+            why = f"{_reason(str(exc))} at {stride:.2f} m"
             break
         best = float(stride)
     return best, why
+
+
+def _reason(message: str) -> str:
+    """What stopped a stride, in two words: the leg's reach or the joint past its range."""
+    if "out of the legs' reach" in message:
+        return "knee straight"
+    joint = re.match(r"joint (\S+) reaches", message)
+    return f"{joint.group(1)} range" if joint else message[:40]
 
 
 def main() -> None:
@@ -44,14 +53,14 @@ def main() -> None:
     model = load_model()
     default = Config().robot.com_height_m
     heights = [float(h) for h in sys.argv[1:]] or [0.5747, default, 0.54, 0.52]
-    print(f"{'CoM height [m]':>15}" + "".join(f"{m:>26}" for m in MODES))
+    print(f"{'CoM height [m]':>15}" + "".join(f"{m:>40}" for m in MODES))
     for h in heights:
         cells = []
         for mode in MODES:
             best, why = longest(model, h, mode)
             cells.append(f"{best if best is not None else '-':>6} ({why})")
         tag = " (default)" if abs(h - default) < 1e-9 else ""
-        print(f"{h:>15.4f}" + "".join(f"{c:>26}" for c in cells) + tag)
+        print(f"{h:>15.4f}" + "".join(f"{c:>40}" for c in cells) + tag)
 
 
 if __name__ == "__main__":

@@ -8,6 +8,7 @@ import pytest
 
 from ezr import Config, walk
 from ezr.pipeline import plan_pattern
+from ezr.robots.ik_protocol import MIN_KNEE_RAD
 from ezr.sim.feasibility import feasibility
 
 
@@ -33,15 +34,16 @@ def test_the_default_plan_is_within_every_limit_and_every_check_is_made(planned)
 
 
 def test_the_knees_margin_to_the_straight_leg_is_reported_and_shrinks_with_the_stride(planned):
-    # The report gives each knee's straightest bend against the IK's least (0.05 rad);
-    # a long stride straightens the trailing knee in double support, toward that limit.
+    # The report gives each knee's straightest bend against the straight knee (0 rad, the
+    # least the IK accepts); a long stride straightens the trailing knee in double
+    # support, toward it.
     pattern, models = planned
     knees = {f.name: f for f in feasibility(pattern, models.planning).findings if f.kind == "knee"}
     assert set(knees) == {"left_knee", "right_knee"}
     for f in knees.values():
         column = [str(n) for n in pattern.joint_names].index(f.name)
         assert f.value == pytest.approx(pattern.q[:, column].min())
-        assert f.margin == pytest.approx(f.value - 0.05)
+        assert f.limit == MIN_KNEE_RAD == 0.0 and f.margin == pytest.approx(f.value)
     long = plan_pattern(
         Config().replace(gait={"steps": 4, "stride_m": 0.22, "single_support_s": 0.25,
                                "double_support_s": 0.1}),

@@ -22,7 +22,10 @@ LONG_MODULES = {"ezr.planning._generated": "generated from the derivation (sympy
 #: Longest function or method [lines, decorators excluded], and the declarative tables
 #: it does not apply to.
 MAX_FUNCTION_LINES = 80
-LONG_FUNCTIONS = {"ezr.cli.parser.build_parser": "argparse set-up: one declarative table"}
+LONG_FUNCTIONS = {
+    "ezr.cli.parser.build_parser": "argparse set-up: one declarative table",
+    "ezr.planning._generated_cartesian.cartesian_iamr": "generated from the derivation (sympy)",
+}
 
 #: STYLE.md's floors, lowest first: a module's floor is that of its longest prefix here.
 FLOORS: dict[str, int] = {

@@ -34,15 +34,13 @@ from ezr.robots.heuristic import HEURISTIC_MAP, expand_heuristic, reduce_heurist
 from ezr.robots.ik_kernel import (
     _FREE,
     _STATUS_OK,
-    _STATUS_TEXT,
     _expand_rows,
-    _newton_series,
     _residual_jacobian,
-    _solve_sample,
     _solve_series,
     sample_settings,
 )
 from ezr.robots.ik_protocol import MIN_KNEE_RAD, IKResult, level_quats
+from ezr.robots.ik_steps import _newton_series, _solve_sample, failure
 from ezr.robots.tree import KinematicTree, _kinematics, kinematic_tree
 
 if TYPE_CHECKING:
@@ -63,11 +61,18 @@ class CoMIK:
             :data:`ezr.robots.model.JOINT_NAMES`, and sites ``right_sole`` and ``left_sole``.
         tol_m: convergence threshold on the largest residual component [m].
         max_iter: Newton-Raphson iterations allowed per sample.
+        damped_iter: Levenberg-Marquardt iterations of the planning solves' fallback for a
+            sample Newton-Raphson does not solve (a straight knee or a target out of
+            reach; the online :meth:`solve_sample` has none: a tick's time is bounded).
         max_step_rad: largest joint change of one Newton step [rad] (step clipping).
-        min_knee_rad: smallest knee flexion accepted; straighter knees are singular [rad].
-        max_cond: largest accepted condition number of the (6, 6) Jacobian, in the
-            1-norm ``‖J‖₁ ‖J⁻¹‖₁`` (within a factor of 6 of the 2-norm one, and cheap).
-            These five are fixed at construction (the per-tick solve keeps a copy).
+        min_knee_rad: smallest knee flexion accepted [rad]; the straight knee (0, the
+            default) is the leg's singular posture, which the damped steps solve.
+        max_cond: the condition number of the (6, 6) Jacobian, in the 1-norm
+            ``‖J‖₁ ‖J⁻¹‖₁`` (within a factor of 6 of the 2-norm one, and cheap), past which
+            :meth:`newton_step` takes the damped step. A converged solution is accepted
+            at any condition (it reproduces its target; near the straight knee the
+            condition grows as the bend's inverse). These are fixed at construction (the
+            per-tick solve keeps a copy).
     """
 
     def __init__(
@@ -76,6 +81,7 @@ class CoMIK:
         *,
         tol_m: float = 1e-9,
         max_iter: int = 50,
+        damped_iter: int = 200,
         max_step_rad: float = 0.3,
         min_knee_rad: float = MIN_KNEE_RAD,
         max_cond: float = 1e4,
@@ -89,9 +95,11 @@ class CoMIK:
         self.model = model
         self.tol_m = float(tol_m)
         self.max_iter = int(max_iter)
+        self.damped_iter = int(damped_iter)
         self.max_step_rad = float(max_step_rad)
         self.min_knee_rad = float(min_knee_rad)
         self.max_cond = float(max_cond)
+        self._limits = (self.max_iter, self.damped_iter, self.min_knee_rad)
 
         names = tuple(model.joint(i).name for i in range(1, model.njnt))
         if model.jnt_type[0] != mujoco.mjtJoint.mjJNT_FREE or names != JOINT_NAMES:
@@ -106,7 +114,7 @@ class CoMIK:
         else:
             self.q_stand = expand_heuristic([0.0, -0.4, -0.4, 0.0, -0.4, -0.4])
         self._sample = sample_settings(self.tol_m, self.max_iter, self.max_step_rad,
-                                       self.min_knee_rad, self.max_cond, self._hmap)  # fmt: skip
+                                       self.min_knee_rad, self._hmap)  # fmt: skip
         self._sample_target = self._sample["target"][0]
         self._tree_group = self._tree.group()
         self._no_yaw = np.zeros(3)
@@ -175,26 +183,14 @@ class CoMIK:
     ) -> tuple[_FloatArray, NDArray[np.int64], _FloatArray]:
         guesses = np.zeros((0, 6)) if guesses is None else guesses
         q6, iters, sole, fail, status, err = _solve_series(
-            targets, q6_start, guesses, self.tol_m, self.max_iter, self.max_step_rad,
-            self.min_knee_rad, self.max_cond, predict, self._hmap, self._tree,
+            targets, q6_start, guesses, self.tol_m, self.max_iter, self.damped_iter,
+            self.max_step_rad, self.min_knee_rad, predict, self._hmap, self._tree,
         )  # fmt: skip
         if fail >= 0:
             when = f"t={t[fail]:.4f} s (sample {fail})" if t is not None else "the single solve"
-            raise self._failure(when, targets[fail], status, err)
+            damped = q6[fail] if self.damped_iter > 0 else None
+            raise failure(self._limits, when, targets[fail], status, err, damped)
         return q6, iters, sole
-
-    def _failure(
-        self, when: str, p: _FloatArray, status: int, err: float | None = None
-    ) -> KinematicsError:
-        """The error of a failed sample, target ``p`` (8,), after ``err`` when solved."""
-        done = f"after {self.max_iter} iterations at most; "
-        tried = "" if err is None else f"residual {err:.3g} m {done}"
-        return KinematicsError(
-            f"IK failed at {when}: target P_CR={np.round(p[:3], 6).tolist()} m, "
-            f"P_LR={np.round(p[3:6], 6).tolist()} m is unreachable or singular: "
-            f"{_STATUS_TEXT[status]} ({tried}need knee >= {self.min_knee_rad} rad and "
-            f"Jacobian condition <= {self.max_cond:g})"
-        )
 
     def _start(self, q0: ArrayLike | None) -> _FloatArray:
         q0 = self.q_stand if q0 is None else np.asarray(q0, dtype=float)
@@ -329,7 +325,7 @@ class CoMIK:
             self._level if pitch is None else pitch, self._sample, self._tree_group,
         )  # fmt: skip
         if status != _STATUS_OK:
-            raise self._failure("the single solve", self._sample_target[0], status, err)
+            raise failure(self._limits, "the single solve", self._sample_target[0], status, err)
         return q, base
 
     def newton_step(
@@ -349,8 +345,9 @@ class CoMIK:
         For iterations in which the targets move a little from pass to pass (the
         ``multibody`` planning iteration): the error after the step is of second order in
         the guess's residual, which is returned, so a step from a guess whose residual is
-        ``r`` leaves an error of about ``r² / 0.1 m``. The guesses are checked like
-        :meth:`solve_pattern`'s solutions (knee flexion, Jacobian condition).
+        ``r`` leaves an error of about ``r² / 0.1 m``. A guess with a knee
+        past straight is refused; one whose Jacobian's condition passes ``max_cond`` (a
+        knee near straight) takes the damped step instead.
 
         Args:
             t: (N,) sample times [s] (for the error message).
@@ -385,7 +382,7 @@ class CoMIK:
             self.min_knee_rad, self.max_cond, self._hmap, self._tree,
         )  # fmt: skip
         if fail >= 0:
-            raise self._failure(f"t={t[fail]:.4f} s (sample {fail})", targets[fail], status)
+            raise failure(self._limits, f"t={t[fail]:.4f} s (sample {fail})", targets[fail], status)
         base_pos, base_quat = pelvis_pose(right, sole, heading)
         result = IKResult(t=t, q=_expand_rows(q6, targets), base_pos=base_pos,
                           base_quat=base_quat, iterations=np.ones(n, dtype=np.int64))  # fmt: skip

@@ -9,8 +9,8 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from ezr.robots.small_linalg import inverse_into, norm1
-from ezr.robots.tree import KinematicTree, _kinematics_into, _workspace, tree_views
+from ezr.robots.small_linalg import damped_step, inverse_into
+from ezr.robots.tree import KinematicTree, _kinematics_into, _workspace
 
 _FloatArray = NDArray[np.float64]
 
@@ -24,13 +24,13 @@ _FREE = (_R_HIP_ROLL, _R_HIP_PITCH, _R_ANKLE_PITCH, _L_HIP_ROLL, _L_HIP_PITCH, _
 #: The online solve's settings and scratch (:func:`_solve_sample`), one record: ``tol``
 #: the residual tolerance [m]; ``max_iter`` the most Newton-Raphson iterations;
 #: ``max_step`` the largest step of any joint [rad]; ``min_knee`` the least knee bend
-#: [rad]; ``max_cond`` the largest condition number of the Jacobian; ``hmap`` (13, 6) the
+#: [rad]; ``hmap`` (13, 6) the
 #: heuristic map from ``Q`` to the 13 joints; ``target`` (1, 10) scratch for the target
 #: (``P = [P_CR, P_LR]`` [m], the two hip yaws and the two soles' pitches [rad],
 #: :func:`_solve_series`).
 SAMPLE_DTYPE = np.dtype(
     [("tol", np.float64), ("max_iter", np.int64), ("max_step", np.float64),
-     ("min_knee", np.float64), ("max_cond", np.float64), ("hmap", np.float64, (13, 6)),
+     ("min_knee", np.float64), ("hmap", np.float64, (13, 6)),
      ("target", np.float64, (1, 10))],
     align=True,
 )  # fmt: skip
@@ -41,14 +41,12 @@ def sample_settings(
     max_iter: int,
     max_step: float,
     min_knee: float,
-    max_cond: float,
     hmap: _FloatArray,
 ) -> NDArray[np.void]:
     """(1,) the online solve's settings, a record of :data:`SAMPLE_DTYPE` (its fields)."""
     group = np.zeros(1, SAMPLE_DTYPE)
     for name, value in (("tol", tol), ("max_iter", max_iter), ("max_step", max_step),
-                        ("min_knee", min_knee), ("max_cond", max_cond),
-                        ("hmap", hmap)):  # fmt: skip
+                        ("min_knee", min_knee), ("hmap", hmap)):  # fmt: skip
         group[name] = value
     return group
 
@@ -94,6 +92,22 @@ def _expand_rows(q6: _FloatArray, targets: _FloatArray) -> _FloatArray:
 def _knees_straight(q6: _FloatArray, target: _FloatArray, min_knee: float) -> bool:
     """Whether a knee of ``Q`` with ``target``'s sole pitches bends less than ``min_knee``."""
     return (target[8] - (q6[1] + q6[2]) < min_knee) or (target[9] - (q6[4] + q6[5]) < min_knee)
+
+
+@numba.njit(cache=True, inline="always")
+def _unbend(q6: _FloatArray, target: _FloatArray) -> None:
+    """A hyperextended knee of ``Q`` folded back to its bent mirror, in place.
+
+    Knee ``= pitch - (hip pitch + ankle pitch)``; a negative one is made positive by
+    moving the hip and ankle pitch by it each. The leg's length is even in the knee, so
+    the iterate keeps its distance from the target's reach while staying on the side of
+    the straight knee that a leg can take.
+    """
+    for k, pitch in ((1, target[8]), (4, target[9])):
+        knee = pitch - (q6[k] + q6[k + 1])
+        if knee < 0.0:
+            q6[k] += knee
+            q6[k + 1] += knee
 
 
 @numba.njit(cache=True)
@@ -166,9 +180,9 @@ def _solve_series(
     guesses: _FloatArray,
     tol: float,
     max_iter: int,
+    damped_iter: int,
     max_step: float,
     min_knee: float,
-    max_cond: float,
     predict: bool,
     hmap: _FloatArray,
     tree: KinematicTree,
@@ -179,7 +193,11 @@ def _solve_series(
 
     Each sample starts from ``guesses[s]`` when ``guesses`` has a row per sample (e.g. the
     solution of a nearby motion), otherwise from the previous solutions (linearly
-    extrapolated with ``predict``), the first from ``q6_start``.
+    extrapolated with ``predict``), the first from ``q6_start``. A sample that Newton-Raphson
+    does not solve in ``max_iter`` iterations (a straight knee, where the Jacobian loses
+    rank, or a target out of reach) is solved again from the same start by
+    Levenberg-Marquardt (:func:`_damped`, ``damped_iter`` iterations; 0: none); out of
+    reach, its residual is then the distance to the closest posture the legs reach.
 
     Returns ``Q (N, 6)``, ``iterations (N,)``, ``right sole in the pelvis frame (N, 3)``,
     the index of the first failed sample (-1 if none), its status code and its residual.
@@ -192,10 +210,11 @@ def _solve_series(
     per_sample = guesses.shape[0] == n
     ws = _workspace(tree.parent.shape[0])
     out = _outputs()
-    jac, rs = out[2], out[3]
+    rs = out[3]
     scratch = np.empty((6, 6))
     inv = np.empty((6, 6))
     dq = np.empty(6)
+    start = np.empty(6)
     for s in range(n):
         if per_sample:
             q[:] = guesses[s]
@@ -203,13 +222,19 @@ def _solve_series(
             q[:] = 2.0 * q_out[s - 1] - q_out[s - 2]
         elif s >= 1:
             q[:] = q_out[s - 1]
+        start[:] = q
         status, it, err = _newton(
             ws, out, q, targets[s], tol, max_iter, max_step, scratch, inv, dq, hmap, tree,
         )  # fmt: skip
+        if status != _STATUS_OK and damped_iter > 0:
+            q[:] = start
+            status, it, err = _damped(ws, out, q, targets[s], tol, damped_iter, max_step,
+                                      hmap, tree)  # fmt: skip
         if status == _STATUS_OK:
             iters[s] = it
             sole[s] = rs
-            status = _check_solution(q, targets[s], jac, scratch, inv, min_knee, max_cond)
+            if _knees_straight(q, targets[s], min_knee):  # hyperextended (min_knee 0)
+                status = _STATUS_KNEE_STRAIGHT
         if status != _STATUS_OK:
             q_out[s] = q
             return q_out, iters, sole, s, status, err
@@ -259,137 +284,59 @@ def _newton(
         scale = max_step / step if step > max_step else 1.0
         for i in range(6):
             q[i] -= scale * dq[i]
+        _unbend(q, target)
     return _STATUS_NO_CONVERGENCE, max_iter, err
 
 
-@numba.njit(cache=True, inline="always")
-def _check_solution(
-    q: _FloatArray, target: _FloatArray, jac: _FloatArray, scratch: _FloatArray,
-    inv: _FloatArray, min_knee: float, max_cond: float,
-) -> int:  # fmt: skip
-    """The status of a converged ``Q``: a knee (nearly) straight, the Jacobian singular."""
-    ok = inverse_into(jac, scratch, inv)
-    if _knees_straight(q, target, min_knee):
-        return _STATUS_KNEE_STRAIGHT
-    if not ok or norm1(jac) * norm1(inv) > max_cond:
-        return _STATUS_ILL_CONDITIONED
-    return _STATUS_OK
-
-
 @numba.njit(cache=True)
-def _solve_sample(
-    com: _FloatArray,
-    foot_left: _FloatArray,
-    foot_right: _FloatArray,
-    q_guess: _FloatArray,
-    yaw: _FloatArray,
-    pitch: _FloatArray,
-    settings_group: NDArray[np.void],
-    tree_group: NDArray[np.void],
-) -> tuple[_FloatArray, _FloatArray, int, float]:
-    """One sample of :func:`_solve_series` from world targets and 13 joint angles.
-
-    ``yaw`` (3,) is the pelvis, left sole and right sole yaw (world) [rad], ``pitch`` (2,)
-    the left and right soles' pitch [rad];
-    ``settings_group`` (1,) the settings and scratch (:data:`SAMPLE_DTYPE`; its
-    ``target`` gets ``P`` in the pelvis's axes and the hip yaws), ``tree_group`` the tree
-    (:meth:`KinematicTree.group`). Returns the 13 joint angles, the pelvis position
-    (world), the status code and the residual.
-    """
-    s = settings_group[0]
-    target = s.target
-    tree = tree_views(tree_group)
-    cos, sin = np.cos(yaw[0]), np.sin(yaw[0])
-    for i in range(3):
-        target[0, i] = com[i] - foot_right[i]
-        target[0, 3 + i] = foot_left[i] - foot_right[i]
-    for k in (0, 3):  # into the pelvis's axes, R_z(ψ)ᵀ P
-        x, y = target[0, k], target[0, k + 1]
-        target[0, k] = cos * x + sin * y
-        target[0, k + 1] = cos * y - sin * x
-    target[0, 6] = _wrap(yaw[2] - yaw[0])
-    target[0, 7] = _wrap(yaw[1] - yaw[0])
-    target[0, 8], target[0, 9] = pitch[1], pitch[0]
-    q6 = np.empty(6)
-    for i in range(6):
-        q6[i] = q_guess[_FREE[i]]
-    q_out, _, sole, _, status, err = _solve_series(
-        target, q6, np.zeros((0, 6)), s.tol, s.max_iter, s.max_step, s.min_knee, s.max_cond,
-        False, s.hmap, tree,
-    )  # fmt: skip
-    q13 = np.empty(13)
-    _expand_into(q_out[0], target[0], q13)
-    base = np.empty(3)
-    x, y = sole[0, 0], sole[0, 1]
-    base[0] = foot_right[0] - (cos * x - sin * y)
-    base[1] = foot_right[1] - (sin * x + cos * y)
-    base[2] = foot_right[2] - sole[0, 2]
-    return q13, base, status, err
-
-
-@numba.njit(cache=True, inline="always")
-def _wrap(angle: float) -> float:
-    """``angle`` [rad] wrapped to [-π, π] (as :func:`ezr.robots.ik_protocol.wrap_angle`)."""
-    return angle - (2.0 * np.pi) * np.round(angle / (2.0 * np.pi))
-
-
-@numba.njit(cache=True)
-def _newton_series(
-    targets: _FloatArray,
-    guesses: _FloatArray,
+def _damped(
+    ws: tuple[_FloatArray, ...],
+    out: tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray, _FloatArray],
+    q: _FloatArray,
+    target: _FloatArray,
+    tol: float,
+    max_iter: int,
     max_step: float,
-    min_knee: float,
-    max_cond: float,
     hmap: _FloatArray,
     tree: KinematicTree,
-) -> tuple[_FloatArray, _FloatArray, _FloatArray, int, int]:
-    """One Newton-Raphson step per sample from ``guesses`` towards ``targets``.
+) -> tuple[int, int, float]:
+    """Levenberg-Marquardt from ``q`` (updated) to ``target``, as :func:`_newton` returns.
 
-    Returns ``Q (N, 6)`` after the step, the right sole in the pelvis frame after it (to
-    first order) ``(N, 3)``, the residual of every guess (before its step) ``(N,)`` [m],
-    and the first sample whose guess is singular (straight knee, ill-conditioned or
-    singular Jacobian; -1 if none) with its status code.
+    Steps of ``(JᵀJ + μ I) dx = Jᵀ r`` [rad], kept when they lower ``‖r‖²``; the damping
+    ``μ`` [m²] is divided by 3 after a kept step and multiplied by 4 after a refused one
+    (from 1e-3). A reachable target converges as under Newton-Raphson, straight knee
+    included; for one out of reach the iterates settle on the least-squares posture, the
+    leg straight, and stop when their step falls below 1e-14 rad or ``μ`` passes 1e6.
+    ``out`` is left at ``q``.
     """
-    n = targets.shape[0]
-    q_out = np.empty((n, 6))
-    sole = np.empty((n, 3))
-    residual = np.empty(n)
-    status = np.zeros(n, dtype=np.int64)
-    ws = _workspace(tree.parent.shape[0])
-    out = _outputs()
-    res, jac, rs, jac_sole = out[1], out[2], out[3], out[4]
-    scratch = np.empty((6, 6))
-    inv = np.empty((6, 6))
-    dq = np.empty(6)
-    for s in range(n):
-        g = guesses[s]
-        _residual_jacobian_into(
-            ws, out, g, targets[s], hmap, tree,
-        )  # fmt: skip
-        residual[s] = np.max(np.abs(res))
-        ok = inverse_into(jac, scratch, inv)
-        if _knees_straight(g, targets[s], min_knee):
-            status[s] = _STATUS_KNEE_STRAIGHT
-            continue
-        if not ok or norm1(jac) * norm1(inv) > max_cond:
-            status[s] = _STATUS_ILL_CONDITIONED
-            continue
-        scale = 1.0
+    res, jac = out[1], out[2]
+    trial = np.empty(6)
+    mu = 1e-3
+    _unbend(q, target)  # an extrapolated start may be hyperextended
+    _residual_jacobian_into(ws, out, q, target, hmap, tree)
+    cost = np.sum(res * res)
+    for it in range(max_iter + 1):
+        err = np.max(np.abs(res))
+        if err < tol:
+            _residual_jacobian_into(ws, out, q, target, hmap, tree)
+            return _STATUS_OK, it, err
+        if it == max_iter or not np.isfinite(err):
+            break
+        dx, ok = damped_step(jac, res, mu)
+        step = np.max(np.abs(dx))
+        if not ok or step < 1e-14 or mu > 1e6:
+            break
+        scale = max_step / step if step > max_step else 1.0
         for i in range(6):
-            dq[i] = 0.0
-            for c in range(6):
-                dq[i] += inv[i, c] * res[c]
-        step = np.max(np.abs(dq))
-        if step > max_step:
-            scale = max_step / step
-        for i in range(6):
-            q_out[s, i] = g[i] - scale * dq[i]
-        for i in range(3):
-            acc = rs[i]
-            for c in range(6):
-                acc -= jac_sole[i, c] * scale * dq[c]  # to first order, like the step
-            sole[s, i] = acc
-    for s in range(n):
-        if status[s] != _STATUS_OK:
-            return q_out, sole, residual, s, status[s]
-    return q_out, sole, residual, -1, _STATUS_OK
+            trial[i] = q[i] - scale * dx[i]
+        _unbend(trial, target)
+        _residual_jacobian_into(ws, out, trial, target, hmap, tree)
+        if np.sum(res * res) < cost:
+            q[:] = trial
+            cost = np.sum(res * res)
+            mu = max(mu / 3.0, 1e-12)
+        else:
+            _residual_jacobian_into(ws, out, q, target, hmap, tree)
+            mu *= 4.0
+    _residual_jacobian_into(ws, out, q, target, hmap, tree)
+    return _STATUS_NO_CONVERGENCE, max_iter, np.max(np.abs(res))

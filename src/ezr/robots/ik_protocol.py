@@ -24,9 +24,11 @@ __all__ = ["MIN_KNEE_RAD", "IKResult", "InverseKinematics", "level_quats", "yaw_
 
 _FloatArray = NDArray[np.float64]
 
-#: The least knee bend the CoM-based IK accepts [rad]: a straight knee is the leg's
-#: singular posture, where its Jacobian loses the rank that moves the hip along the leg.
-MIN_KNEE_RAD = 0.05
+#: The least knee bend the CoM-based IK accepts [rad]: the straight knee. It is the leg's
+#: singular posture, where the Jacobian loses the rank that moves the hip along the leg;
+#: the solves reach it (Newton-Raphson, damped by Levenberg-Marquardt where its step
+#: fails) and refuse a hyperextended knee.
+MIN_KNEE_RAD = 0.0
 
 
 @dataclass(frozen=True)

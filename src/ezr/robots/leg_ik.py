@@ -39,7 +39,8 @@ from ezr.planning.frames import rotation_vector
 from ezr.robots.heading import Heading, checked_pitch, checked_yaw, pelvis_quats
 from ezr.robots.ik import CoMIK
 from ezr.robots.ik_protocol import IKResult, InverseKinematics
-from ezr.robots.leg_ik_kernel import solve_series, step_series, turn_z, turned_sample
+from ezr.robots.leg_ik_kernel import turn_z, turned_sample
+from ezr.robots.leg_ik_solve import solve_series, step_series
 from ezr.robots.lumped import legs_only
 from ezr.robots.tree import kinematic_tree
 
@@ -71,6 +72,9 @@ class LegIK:
         robot: its registry entry (leg joints, sole sites, standing keyframe).
         tol_m: convergence threshold on the largest residual component [m, rad].
         max_iter: Newton-Raphson iterations allowed per sample.
+        damped_iter: Levenberg-Marquardt iterations of the planning solves' fallback for a
+            sample Newton-Raphson does not solve (a straight knee, where the Jacobian loses
+            rank, or a target out of reach; the online :meth:`solve_sample` has none).
         max_step: largest change of one Newton step [m or rad].
     """
 
@@ -81,6 +85,7 @@ class LegIK:
         *,
         tol_m: float = 1e-10,
         max_iter: int = 30,
+        damped_iter: int = 200,
         max_step: float = 0.2,
     ) -> None:
         import mujoco
@@ -89,6 +94,7 @@ class LegIK:
         self.data = mujoco.MjData(model)
         self.robot = robot
         self.tol_m, self.max_iter, self.max_step = float(tol_m), int(max_iter), float(max_step)
+        self.damped_iter = int(damped_iter)
         key = model.key(robot.stand_key).id
         self.q_stand = model.key_qpos[key].copy()
         names = list(robot.joint_names)
@@ -225,19 +231,23 @@ class LegIK:
         gq: _FloatArray,
         t: _FloatArray | None,
     ) -> tuple[_FloatArray, _FloatArray, NDArray[np.int64]]:
-        """The compiled series solve, its failures as :class:`KinematicsError`."""
-        try:
-            p, q, iters, fail, err = solve_series(
-                targets, p0, q0, gp, gq, self._legs, self.tol_m, self.max_iter,
-                self.max_step, self._tree_group,
-            )  # fmt: skip
-        except np.linalg.LinAlgError:
-            raise KinematicsError("the leg Jacobian is singular (a knee straight?)") from None
+        """The compiled series solve, its failures as :class:`KinematicsError`.
+
+        Planning solves (``t`` given) fall back on Levenberg-Marquardt; the online one not.
+        """
+        damped = 0 if t is None else self.damped_iter
+        p, q, iters, fail, err = solve_series(
+            targets, p0, q0, gp, gq, self._legs, self.tol_m, self.max_iter, damped,
+            self.max_step, self._tree_group,
+        )  # fmt: skip
         if fail >= 0:
             when = f"t={t[fail]:.4f} s (sample {fail})" if t is not None else "the single solve"
+            tried = f"Newton-Raphson ({self.max_iter} iterations)"
+            if damped:
+                tried += f" and Levenberg-Marquardt ({damped})"
             raise KinematicsError(
-                f"IK failed at {when}: residual {err:.3g} after {self.max_iter} iterations "
-                "(target out of the legs' reach?)"
+                f"IK failed at {when}: {tried} leave a residual of {err:.3g} [m, rad] "
+                "(the target is out of the legs' reach)"
             )
         return p, q, iters
 
@@ -317,7 +327,7 @@ class LegIK:
         try:
             p, q, residual = step_series(targets, gp, gq, self._legs, self.max_step, self._tree)
         except np.linalg.LinAlgError:
-            raise KinematicsError("the leg Jacobian is singular (a knee straight?)") from None
+            raise KinematicsError("the leg Jacobian is singular, even damped") from None
         return self._assemble(t, p, q, np.ones(n, dtype=np.int64), heading), residual
 
     def _assemble(

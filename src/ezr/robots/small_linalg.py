@@ -1,4 +1,4 @@
-"""Small dense matrices, compiled: inverse by Gauss-Jordan elimination and the 1-norm.
+"""Small dense matrices, compiled: inverse, solve, the damped least-squares step, 1-norm.
 
 For the IK kernels' 6×6 Jacobians, where LAPACK's call overhead and the allocations
 are most of the cost.
@@ -10,7 +10,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["inverse", "inverse_into", "norm1", "solve_into"]
+__all__ = ["damped_step", "inverse", "inverse_into", "norm1", "solve_into"]
 
 _FloatArray = NDArray[np.float64]
 
@@ -117,3 +117,31 @@ def norm1(a: _FloatArray) -> float:
             s += abs(a[r, c])
         best = max(best, s)
     return best
+
+
+@numba.njit(cache=True)
+def damped_step(jac: _FloatArray, res: _FloatArray, lam2: float) -> tuple[_FloatArray, bool]:
+    """The Levenberg-Marquardt step ``dx`` of ``(JᵀJ + λ² I) dx = Jᵀ r``.
+
+    ``jac`` (m, n), ``res`` (m,), ``lam2`` = λ² > 0. Where ``J`` loses rank (a straight
+    knee) the step stays bounded: along a singular direction of ``J`` it vanishes with the
+    singular value instead of growing as its inverse. Returns ``dx`` (n,) and whether the
+    damped matrix was invertible.
+    """
+    m, n = jac.shape
+    a = np.empty((n, n))
+    g = np.empty(n)
+    for i in range(n):
+        acc = 0.0
+        for r in range(m):
+            acc += jac[r, i] * res[r]
+        g[i] = acc
+        for j in range(n):
+            acc = 0.0
+            for r in range(m):
+                acc += jac[r, i] * jac[r, j]
+            a[i, j] = acc
+        a[i, i] += lam2
+    dx = np.empty(n)
+    ok = solve_into(a, g, np.empty((n, n)), dx)
+    return dx, ok

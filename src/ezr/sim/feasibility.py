@@ -15,8 +15,9 @@ robot's model before anything is simulated:
   limits hold the centre of pressure at most ``τ_max / F_z`` from the ankle; the plan's
   ZMP reference must lie within that and within the sole;
 * **the knees' bend**: each knee's straightest planned flexion against
-  :data:`ezr.robots.ik_protocol.MIN_KNEE_RAD`, the least bend the CoM-based IK accepts (a straight
-  knee is the leg's singular posture): how far a walk is from its legs' reach.
+  :data:`ezr.robots.ik_protocol.MIN_KNEE_RAD`, the least bend the CoM-based IK accepts: the
+  straight knee, the leg's singular posture. The margin is how far a walk is from its legs'
+  reach (a negative one: a hyperextended knee).
 
 Every finding names the joint, the time and the margin; :attr:`Report.problems` are the
 ones past a limit. The sim's own counterpart is the ``torque_saturated_ratio`` metric.
@@ -248,7 +249,7 @@ def _zmp_room(pattern: Pattern, model: mujoco.MjModel) -> list[Finding]:
 
 
 def _knees(pattern: Pattern) -> list[Finding]:
-    """Each knee's straightest planned flexion against the IK's least bend."""
+    """Each knee's straightest planned flexion against the IK's least bend (straight)."""
     from ezr.robots.ik_protocol import MIN_KNEE_RAD
 
     assert pattern.q is not None and pattern.joint_names is not None

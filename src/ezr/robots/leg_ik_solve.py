@@ -1,0 +1,216 @@
+"""Newton-Raphson and its damped fallback on the generic leg IK's residuals.
+
+The residual and Jacobian are :mod:`ezr.robots.leg_ik_kernel`'s; :func:`solve_series`
+solves a series of samples (:class:`ezr.robots.leg_ik.LegIK`'s planning and online
+solves), :func:`step_series` takes one step per sample (the ``multibody`` iteration's).
+Where Newton's step fails (the Jacobian singular at a straight knee, or a target out of
+reach) Levenberg-Marquardt (:func:`_damped`) takes over.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+from ezr.robots.leg_ik_kernel import _residual_jacobian_into, _workspace
+from ezr.robots.small_linalg import damped_step, solve_into
+from ezr.robots.tree import KinematicTree, tree_views
+
+__all__ = ["solve_series", "step_series"]
+
+_FloatArray = NDArray[np.float64]
+
+
+@numba.njit(cache=True)
+def _newton(
+    p: _FloatArray,
+    q: _FloatArray,
+    target: _FloatArray,
+    legs: NDArray[np.int64],
+    tol: float,
+    max_iter: int,
+    max_step: float,
+    tree: KinematicTree,
+    ws: tuple,
+) -> tuple[bool, int, float]:
+    """Newton-Raphson in place on ``p``, ``q``: converged, iterations, residual.
+
+    ``ws`` is :func:`_workspace`'s scratch (a series' samples share one).
+    """
+    res, jac = ws[9], ws[10]
+    err = np.inf
+    for it in range(max_iter + 1):
+        _residual_jacobian_into(p, q, target, tree, ws)
+        err = np.max(np.abs(res))
+        if err < tol:
+            return True, it, err
+        if it == max_iter or not np.isfinite(err):
+            break
+        if not _apply_step(p, q, res, jac, legs, max_step):  # its residual and Jacobian, once
+            break
+    return False, max_iter, err
+
+
+@numba.njit(cache=True)
+def _apply_step(
+    p: _FloatArray,
+    q: _FloatArray,
+    res: _FloatArray,
+    jac: _FloatArray,
+    legs: NDArray[np.int64],
+    max_step: float,
+) -> bool:
+    """The Newton step of residual ``res`` and Jacobian ``jac``, in place on ``p``, ``q``.
+
+    Returns False (and steps nowhere) where the Jacobian is singular.
+    """
+    dx = np.empty(15)
+    if not solve_into(jac, res, np.empty((15, 15)), dx):
+        return False
+    _move(p, q, dx, legs, max_step)
+    return True
+
+
+@numba.njit(cache=True, inline="always")
+def _move(
+    p: _FloatArray, q: _FloatArray, dx: _FloatArray, legs: NDArray[np.int64], max_step: float
+) -> None:
+    """``p``, ``q`` moved by ``-dx`` (15,), clipped to ``max_step``, in place."""
+    step = np.max(np.abs(dx))
+    scale = max_step / step if step > max_step else 1.0
+    for i in range(3):
+        p[i] -= scale * dx[i]
+    for k in range(legs.shape[0]):
+        q[legs[k]] -= scale * dx[3 + k]
+
+
+@numba.njit(cache=True)
+def _damped(
+    p: _FloatArray,
+    q: _FloatArray,
+    target: _FloatArray,
+    legs: NDArray[np.int64],
+    tol: float,
+    max_iter: int,
+    max_step: float,
+    tree: KinematicTree,
+    ws: tuple,
+) -> tuple[bool, int, float]:
+    """Levenberg-Marquardt in place on ``p``, ``q``: converged, iterations, residual.
+
+    As :func:`ezr.robots.ik_kernel._damped` (the same damping schedule on the 15
+    unknowns): where Newton's step fails, at a straight knee or out of reach.
+    """
+    res, jac = ws[9], ws[10]
+    p0, q0 = p.copy(), q.copy()
+    mu = 1e-3
+    _residual_jacobian_into(p, q, target, tree, ws)
+    cost = np.sum(res * res)
+    for it in range(max_iter + 1):
+        err = np.max(np.abs(res))
+        if err < tol:
+            return True, it, err
+        if it == max_iter or not np.isfinite(err):
+            break
+        dx, ok = damped_step(jac, res, mu)
+        if not ok or np.max(np.abs(dx)) < 1e-14 or mu > 1e6:
+            break
+        p0[:], q0[:] = p, q
+        _move(p, q, dx, legs, max_step)
+        _residual_jacobian_into(p, q, target, tree, ws)
+        if np.sum(res * res) < cost:
+            cost = np.sum(res * res)
+            mu = max(mu / 3.0, 1e-12)
+        else:
+            p[:], q[:] = p0, q0
+            _residual_jacobian_into(p, q, target, tree, ws)
+            mu *= 4.0
+    return False, max_iter, np.max(np.abs(res))
+
+
+@numba.njit(cache=True)
+def solve_series(
+    targets: _FloatArray,
+    p_start: _FloatArray,
+    q_start: _FloatArray,
+    guesses_p: _FloatArray,
+    guesses_q: _FloatArray,
+    legs: NDArray[np.int64],
+    tol: float,
+    max_iter: int,
+    damped_iter: int,
+    max_step: float,
+    tree_group: NDArray[np.void],
+) -> tuple[_FloatArray, _FloatArray, NDArray[np.int64], int, float]:
+    """Newton-Raphson over a series of targets.
+
+    Each sample starts from the previous solution, or from its row of the guesses when
+    they have one per sample. A sample Newton-Raphson does not solve (its Jacobian
+    singular at a straight knee, or out of reach) is solved again from the same start by
+    :func:`_damped` (``damped_iter`` iterations; 0: none). ``tree_group`` is the tree as one record
+    (:meth:`~ezr.robots.tree.KinematicTree.group`: called on every tick online).
+
+    Returns pelvis positions (N, 3), hinges (N, nj), iterations (N,), the first sample
+    that did not converge (-1 if none) and its residual.
+    """
+    tree = tree_views(tree_group)
+    n = targets.shape[0]
+    p_out = np.empty((n, 3))
+    q_out = np.empty((n, q_start.shape[0]))
+    iters = np.zeros(n, dtype=np.int64)
+    p = p_start.copy()
+    q = q_start.copy()
+    p_start, q_start = p.copy(), q.copy()  # each sample's start, for the damped retry
+    per_sample = guesses_q.shape[0] == n
+    ws = _workspace(tree[0].shape[0], q.shape[0], legs)
+    for s in range(n):
+        if per_sample:
+            p[:] = guesses_p[s]
+            q[:] = guesses_q[s]
+        p_start[:], q_start[:] = p, q
+        done, iters[s], err = _newton(p, q, targets[s], legs, tol, max_iter, max_step, tree, ws)
+        if not done and damped_iter > 0:
+            p[:], q[:] = p_start, q_start
+            done, iters[s], err = _damped(p, q, targets[s], legs, tol, damped_iter, max_step,
+                                          tree, ws)  # fmt: skip
+        if not done:
+            return p_out, q_out, iters, s, err
+        p_out[s] = p
+        q_out[s] = q
+    return p_out, q_out, iters, -1, 0.0
+
+
+@numba.njit(cache=True)
+def step_series(
+    targets: _FloatArray,
+    guesses_p: _FloatArray,
+    guesses_q: _FloatArray,
+    legs: NDArray[np.int64],
+    max_step: float,
+    tree: KinematicTree,
+) -> tuple[_FloatArray, _FloatArray, _FloatArray]:
+    """One Newton step per sample from the guesses; the residuals before the steps.
+
+    A guess whose Jacobian is singular (a straight knee) takes the damped step of
+    :func:`_damped` (damping ``‖r‖²``) instead.
+
+    Raises:
+        LinAlgError: even the damped matrix is singular.
+    """
+    n = targets.shape[0]
+    p_out = guesses_p.copy()
+    q_out = guesses_q.copy()
+    residual = np.empty(n)
+    ws = _workspace(tree[0].shape[0], q_out.shape[1], legs)
+    res, jac = ws[9], ws[10]
+    for s in range(n):
+        p, q = p_out[s], q_out[s]
+        _residual_jacobian_into(p, q, targets[s], tree, ws)
+        residual[s] = np.max(np.abs(res))
+        if not _apply_step(p, q, res, jac, legs, max_step):
+            dx, ok = damped_step(jac, res, np.sum(res * res))
+            if not ok:
+                raise np.linalg.LinAlgError("the leg Jacobian is singular")
+            _move(p, q, dx, legs, max_step)
+    return p_out, q_out, residual
