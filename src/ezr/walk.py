@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from ezr.errors import ConfigError
 from ezr.params import Config, as_config
 from ezr.pattern import Pattern
 
@@ -180,10 +181,18 @@ def simulate(
         ConfigError: a perturbation does not fit the walk or the model.
         SimulationError: the simulation or the video failed.
     """
+    from ezr.sim.profile import get_profile
     from ezr.sim.simulate import simulate as simulate_pattern
 
     config = pattern.config if config is None else config
     robot = models(pattern.robot) if robot is None else robot
+    profile = get_profile(config.simulation.profile)
+    if perturb is not None and perturb.sole_timeconst_s and profile.contact_timeconst_s:
+        raise ConfigError(
+            f"perturb.sole_timeconst_s={perturb.sole_timeconst_s} with [simulation] "
+            f"profile={profile.name!r}: the profile sets the soles' contact itself "
+            f"({profile.contact_timeconst_s} s); vary it on the ideal profile"
+        )
     scene = robot.scene if perturb is None else perturb.apply(robot.scene)
     push = None if perturb is None else perturb.push(pattern, scene)
     result = simulate_pattern(

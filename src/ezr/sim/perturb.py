@@ -12,6 +12,12 @@ copy that MuJoCo simulates (before the simulation profile's own changes), and
 ``friction``                sliding friction of the floor and both soles (MuJoCo takes
                             the larger of two geoms'); every packaged scene's is 1.0
 ``servo_scale``             every position servo's stiffness and damping ×s
+``sole_timeconst_s``        the soles' contact with the floor softened (or stiffened):
+                            its time constant (MuJoCo ``solref``, damping ratio 1) on
+                            both soles and the floor [s]; 0 keeps the scene's (0.02 s
+                            on every packaged robot). A rubber sole is softer (the
+                            ``hardware`` profile's 0.03 s, which then takes its place:
+                            the two are refused together)
 ``push_force_n``            a push of this magnitude [N] (0: none) on ``push_body`` ...
 ``push_direction_deg``      ... horizontal, at this heading: 0 forward (+x), 90 to the
                             left (+y), 180 backward, 270 to the right
@@ -59,6 +65,7 @@ MAGNITUDES: tuple[str, ...] = (
     "inertia_scale",
     "friction",
     "servo_scale",
+    "sole_timeconst_s",
     "push_force_n",
     "push_duration_s",
     "floor_tilt_deg",
@@ -74,6 +81,8 @@ class Perturbation:
         inertia_scale: factor on every link's rotational inertia [-].
         friction: sliding friction coefficient of the floor and the soles [-].
         servo_scale: factor on every position servo's stiffness and damping [-].
+        sole_timeconst_s: time constant of the soles' contact with the floor [s]; 0
+            keeps the scene's.
         push_force_n: magnitude of a horizontal push [N]; 0 for none.
         push_direction_deg: its heading from +x toward +y [deg].
         push_step: the single support it happens in, from 1; 0 for the middle one.
@@ -90,6 +99,7 @@ class Perturbation:
     inertia_scale: float = 1.0
     friction: float = 1.0
     servo_scale: float = 1.0
+    sole_timeconst_s: float = 0.0
     push_force_n: float = 0.0
     push_direction_deg: float = 0.0
     push_step: int = 0
@@ -104,6 +114,8 @@ class Perturbation:
         _check_range("perturb.inertia_scale", self.inertia_scale, 0.1, 10.0)
         _check_range("perturb.friction", self.friction, 1e-3, 10.0)
         _check_range("perturb.servo_scale", self.servo_scale, 0.01, 100.0)
+        if self.sole_timeconst_s != 0.0:
+            _check_range("perturb.sole_timeconst_s", self.sole_timeconst_s, 0.002, 1.0)
         _check_range("perturb.push_force_n", self.push_force_n, 0.0, 1e5)
         _check_range("perturb.push_direction_deg", self.push_direction_deg, -360.0, 360.0)
         if isinstance(self.push_step, bool) or not isinstance(self.push_step, int):
@@ -180,6 +192,7 @@ class Perturbation:
             and self.inertia_scale == 1.0
             and np.all(model.geom_friction[contact, 0] == self.friction)
             and self.servo_scale == 1.0
+            and self.sole_timeconst_s == 0.0
             and self.floor_tilt_deg == 0.0
         ):
             return model
@@ -188,6 +201,8 @@ class Perturbation:
         m.body_inertia[1:] *= self.mass_scale * self.inertia_scale
         scale_servos(m, self.servo_scale)
         m.geom_friction[contact, 0] = self.friction
+        if self.sole_timeconst_s != 0.0:
+            m.geom_solref[contact] = (self.sole_timeconst_s, 1.0)
         if self.floor_tilt_deg != 0.0:
             # Uphill along heading h: rotate the plane about the horizontal axis h + 90°.
             heading = math.radians(self.floor_tilt_direction_deg)

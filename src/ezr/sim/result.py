@@ -17,6 +17,7 @@ from ezr.pattern import SUPPORT_DOUBLE, SUPPORT_LEFT, SUPPORT_RIGHT
 from ezr.sim.footprints import estimator_errors, footstep_metrics, heading_error
 from ezr.sim.speed import STEADY_SKIP_STEPS
 from ezr.sim.speed import steady_speed as _steady_speed
+from ezr.sim.sway import sway_metrics
 
 __all__ = ["METRIC_KEYS", "ZMP_EDGE_BAND_M", "ZMP_EDGE_TOL_M", "SimulationResult"]
 
@@ -31,8 +32,9 @@ METRIC_KEYS: tuple[str, ...] = (
     "mean_speed_mps", "steady_speed_mps", "froude", "zmp_inside_support_ratio",
     "zmp_min_margin_m", "zmp_on_edge_ratio", "swing_contact_ratio", "torso_roll_pp_deg",
     "torso_pitch_pp_deg", "torso_roll_max_deg", "torso_pitch_max_deg", "torso_yaw_max_deg",
-    "com_rms_error_m", "slip_max_m", "foot_tilt_max_deg", "airborne_s",
-    "normal_force_peak_ratio", "footstep_error_rms_m", "footstep_error_max_m",
+    "torso_twist_pp_deg", "cop_sweep_lateral_m", "cop_sweep_sagittal_m", "com_rms_error_m",
+    "slip_max_m", "foot_tilt_max_deg", "airborne_s", "normal_force_peak_ratio",
+    "footstep_error_rms_m", "footstep_error_max_m",
     "footstep_adjusted_error_rms_m", "footstep_adjusted_error_max_m",
     "footstep_yaw_error_max_deg", "heading_error_final_deg", "torque_saturated_ratio",
     "torque_saturated_joint", "iamr_mode", "steps",
@@ -244,7 +246,8 @@ class SimulationResult:
             feet, outside the planned polygon), ``torso_roll_pp_deg``, ``torso_pitch_pp_deg``
             (peak-to-peak over the steady walk), ``torso_roll_max_deg``,
             ``torso_pitch_max_deg`` (max |angle| over the run), ``torso_yaw_max_deg``
-            (largest heading change, unwrapped), ``com_rms_error_m``
+            (largest heading change, unwrapped), ``torso_twist_pp_deg``, ``cop_sweep_*``
+            (:mod:`ezr.sim.sway`), ``com_rms_error_m``
             (horizontal RMS of response minus reference), ``slip_max_m``,
             ``foot_tilt_max_deg`` (largest tilt of a planned support foot's sole from the
             horizontal over the walk, before a fall: the foot rolling over an edge),
@@ -277,6 +280,7 @@ class SimulationResult:
             **self._walk_metrics(walked),
             **self._support_metrics(),
             **self._torso_metrics(steady_from),
+            **sway_metrics(self, self.steady_mask(steady_from)),
             "com_rms_error_m": float(np.sqrt(np.mean(np.sum(err**2, axis=1)))),
             **self._feet_metrics(walking, dt),
             **footstep_metrics(self.landings),
