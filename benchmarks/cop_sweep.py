@@ -1,0 +1,110 @@
+"""What sweeps the CoP across the support sole in single support: the sole rolling on its contact.
+
+Run: ``.venv/bin/python benchmarks/cop_sweep.py``. The default MARI-3 walk, 10 steps,
+ideal profile, open loop and with the DCM stabilizer, in ``zero``, ``euler`` and
+``multibody``. Per run it prints:
+
+* the CoP's sweep across and along the sole (``cop_sweep_*``, :mod:`ezr.sim.sway`);
+* the measured CoP against the ZMP of the *measured* motion (MuJoCo inverse dynamics of
+  the simulated ``qpos``, :func:`ezr.robots.multibody.multibody_zmp`), RMS: whether the
+  sweep is in the motion or in the sensing;
+* the joints' largest departure from the plan (open loop the servos' tracking error;
+  with the stabilizer its corrections too);
+* the support sole's roll on the floor (its range within each steady single support, the
+  median over them) and
+  a least-squares fit of the lateral CoP (support frame) on it: its slope, ``R²`` and the
+  contact's rotational stiffness ``K = −slope · m g`` the slope implies.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+import ezr
+from ezr.control.dcm import DcmStabilizer
+from ezr.params import StabilizerParams
+from ezr.pipeline import plan_pattern
+from ezr.provenance import print_provenance
+from ezr.robots.model import load_model
+from ezr.robots.multibody import multibody_zmp
+from ezr.sim.simulate import simulate
+
+MODES = ("zero", "euler", "multibody")
+
+
+def _support_sole_roll(result, model) -> np.ndarray:  # type: ignore[no-untyped-def]
+    """(M,) the planned support sole's roll on the floor [rad], NaN in double support."""
+    data = mujoco.MjData(model)
+    roll = np.full(len(result.t), np.nan)
+    for i in np.flatnonzero(result.support != 0):
+        data.qpos[:] = result.qpos[i]
+        mujoco.mj_kinematics(model, data)
+        site = "left_sole" if result.support[i] == 1 else "right_sole"
+        r = data.site(site).xmat.reshape(3, 3)
+        roll[i] = np.arctan2(r[2, 1], r[2, 2])
+    return roll
+
+
+def _inner_single_support(result, margin: float = 0.02) -> np.ndarray:  # type: ignore[no-untyped-def]
+    steady = result.steady_mask(2)
+    inner = np.zeros(len(result.t), dtype=bool)
+    for t0, t1, _ in result.single_support_intervals():
+        inner |= (result.t > t0 + margin) & (result.t < t1 - margin)
+    return inner & steady
+
+
+def _per_step_range(result, values: np.ndarray, inner: np.ndarray) -> float:  # type: ignore[no-untyped-def]
+    """The median over the steady single supports of ``values``' range within each."""
+    ranges = []
+    for t0, t1, _ in result.single_support_intervals():
+        mine = inner & (result.t > t0) & (result.t < t1)
+        if mine.any():
+            ranges.append(np.ptp(values[mine]))
+    return float(np.median(ranges))
+
+
+def measure(mode: str, stabilized: bool) -> str:
+    config = ezr.Config().replace(planner={"iamr_mode": mode}, gait={"steps": 10})
+    pattern = plan_pattern(config)
+    stabilizer = DcmStabilizer(StabilizerParams(type="dcm")) if stabilized else None
+    result = simulate(pattern, stabilizer=stabilizer)
+    metrics = result.metrics()
+    scene, bare = load_model(), load_model(scene=False)
+    labels = np.where(result.support == 1, "left", np.where(result.support == 2, "right", "double"))
+    q = result.qpos
+    motion = multibody_zmp(bare, result.t, q[:, 7:], q[:, :3], q[:, 3:7], result.sole_left,
+                           result.sole_right, labels)  # fmt: skip
+    inner = _inner_single_support(result)
+    cop_vs_motion = np.sqrt(np.mean((result.zmp[inner] - motion.zmp[inner]) ** 2, axis=0)) * 1e3
+    step = np.round(result.t / pattern.meta["dt"]).astype(int).clip(0, len(pattern.t) - 1)
+    tracking = np.degrees(np.max(np.abs(q[inner, 7:] - pattern.q[step[inner]])))
+    roll = _support_sole_roll(result, scene)
+    cop = result.zmp_support[:, 1]
+    fit = np.column_stack([roll[inner], np.ones(inner.sum())])
+    coef = np.linalg.lstsq(fit, cop[inner], rcond=None)[0]
+    slope = float(coef[0])
+    residual = cop[inner] - fit @ coef
+    r2 = 1.0 - residual.var() / cop[inner].var()
+    stiffness = -slope * pattern.meta["mass"] * pattern.meta["gravity"]
+    sweep = (metrics["cop_sweep_lateral_m"] * 1e3, metrics["cop_sweep_sagittal_m"] * 1e3)
+    return (f"| {mode} | {'dcm' if stabilized else 'none'} | {sweep[0]:.0f} / {sweep[1]:.0f} | "
+            f"{cop_vs_motion[0]:.2f} / {cop_vs_motion[1]:.2f} | {tracking:.2f} | "
+            f"{np.degrees(_per_step_range(result, roll, inner)):.2f} | "
+            f"{slope:.2f} m/rad, R² {r2:.2f}, K {stiffness:.0f} N·m/rad | "
+            f"{metrics['torso_roll_pp_deg']:.2f} |")  # fmt: skip
+
+
+def main() -> None:
+    print_provenance()
+    print("| mode | stabilizer | CoP sweep across / along the sole [mm] | CoP − ZMP of the "
+          "measured motion, RMS x / y [mm] | joints off the plan, max [deg] | support sole roll "
+          "per step [deg] | lateral CoP on sole roll | torso roll p-p [deg] |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|")
+    for stabilized in (False, True):
+        for mode in MODES:
+            print(measure(mode, stabilized), flush=True)
+
+
+if __name__ == "__main__":
+    main()
