@@ -13,7 +13,15 @@ ideal profile, open loop and with the DCM stabilizer, in ``zero``, ``euler`` and
 * the support sole's roll on the floor (its range within each steady single support, the
   median over them) and
   a least-squares fit of the lateral CoP (support frame) on it: its slope, ``R²`` and the
-  contact's rotational stiffness ``K = −slope · m g`` the slope implies.
+  contact's rotational stiffness ``K = −slope · m g`` the slope implies;
+* the measured motion's lateral ZMP against the planned motion's, term by term
+  (``Y = y − z F_y / F_z + L̇x / F_z``): the CoM's position, its acceleration and the
+  angular momentum rate, RMS; and the CoM's largest departure from its plan in the
+  support sole's frame.
+
+Then the levers tried on the open-loop sweep (:func:`levers`): the contact's damping at
+its stiffness (MuJoCo's direct ``solref = (−k, −b)``), a 4× stiffer contact and stiffer
+servos.
 """
 
 from __future__ import annotations
@@ -54,6 +62,16 @@ def _inner_single_support(result, margin: float = 0.02) -> np.ndarray:  # type: 
     return inner & steady
 
 
+def _lateral_terms(z) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # type: ignore[no-untyped-def]
+    """The lateral ZMP's terms: the CoM's position, its acceleration ``−z F_y / F_z``, L̇x."""
+    fz = z.force[:, 2]
+    return z.com[:, 1], -z.com[:, 2] * z.force[:, 1] / fz, z.angmom_rate[:, 0] / fz
+
+
+def _rms(values: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(values**2)) * 1e3)
+
+
 def _per_step_range(result, values: np.ndarray, inner: np.ndarray) -> float:  # type: ignore[no-untyped-def]
     """The median over the steady single supports of ``values``' range within each."""
     ranges = []
@@ -78,6 +96,13 @@ def measure(mode: str, stabilized: bool) -> str:
     inner = _inner_single_support(result)
     cop_vs_motion = np.sqrt(np.mean((result.zmp[inner] - motion.zmp[inner]) ** 2, axis=0)) * 1e3
     step = np.round(result.t / pattern.meta["dt"]).astype(int).clip(0, len(pattern.t) - 1)
+    planned = multibody_zmp(bare, result.t, pattern.q[step], pattern.base_pos[step],
+                            pattern.base_quat[step], result.sole_left, result.sole_right,
+                            labels)  # fmt: skip
+    terms = [_lateral_terms(z) for z in (motion, planned)]
+    departure = "/".join(f"{_rms(terms[0][k][inner] - terms[1][k][inner]):.0f}"
+                         for k in range(3))  # fmt: skip
+    in_sole = np.max(np.abs(result.com_support[inner, 1] - result.com_ref_support[inner, 1]))
     tracking = np.degrees(np.max(np.abs(q[inner, 7:] - pattern.q[step[inner]])))
     roll = _support_sole_roll(result, scene)
     cop = result.zmp_support[:, 1]
@@ -91,19 +116,53 @@ def measure(mode: str, stabilized: bool) -> str:
     return (f"| {mode} | {'dcm' if stabilized else 'none'} | {sweep[0]:.0f} / {sweep[1]:.0f} | "
             f"{cop_vs_motion[0]:.2f} / {cop_vs_motion[1]:.2f} | {tracking:.2f} | "
             f"{np.degrees(_per_step_range(result, roll, inner)):.2f} | "
-            f"{slope:.2f} m/rad, R² {r2:.2f}, K {stiffness:.0f} N·m/rad | "
+            f"{slope:.2f} m/rad, R² {r2:.2f}, K {stiffness:.0f} N·m/rad | {departure} | "
+            f"{in_sole * 1e3:.1f} | "
             f"{metrics['torso_roll_pp_deg']:.2f} |")  # fmt: skip
+
+
+#: The contact as MuJoCo's default ``solref = (0.02, 1)`` gives it, stiffness and damping
+#: written directly (``k = 1 / (0.95² · 0.02²)``, ``b = 2 / (0.95 · 0.02)``).
+CONTACT_K, CONTACT_B = 2770.0, 105.0
+
+
+def _sweep_with(mode: str, solref: tuple[float, float] | None, servo: float = 1.0) -> float:
+    """The open-loop lateral CoP sweep [mm] with the soles' and floor's ``solref`` changed."""
+    from ezr.sim.profile import scale_servos
+
+    pattern = plan_pattern(ezr.Config().replace(planner={"iamr_mode": mode}, gait={"steps": 10}))
+    scene = load_model()
+    if solref is not None:
+        for name in ("floor", "left_foot_collision", "right_foot_collision"):
+            scene.geom_solref[scene.geom(name).id] = solref
+    scale_servos(scene, servo)
+    return float(simulate(pattern, model=scene).metrics()["cop_sweep_lateral_m"]) * 1e3
+
+
+def levers() -> None:
+    print("\n| lever (open loop) | multibody sweep [mm] | euler sweep [mm] |\n|---|---|---|")
+    cases = [("as is", None, 1.0), ("stiffness and damping given directly",
+              (-CONTACT_K, -CONTACT_B), 1.0)]  # fmt: skip
+    cases += [(f"contact damping ×{f:g}", (-CONTACT_K, -f * CONTACT_B), 1.0) for f in (2, 4, 10)]
+    cases += [("contact 4× stiffer (time constant 0.01 s)", (0.01, 1.0), 1.0)]
+    cases += [(f"servos ×{f:g}", None, f) for f in (2.0, 4.0)]
+    for label, solref, servo in cases:
+        got = [_sweep_with(mode, solref, servo) for mode in ("multibody", "euler")]
+        print(f"| {label} | {got[0]:.0f} | {got[1]:.0f} |", flush=True)
 
 
 def main() -> None:
     print_provenance()
     print("| mode | stabilizer | CoP sweep across / along the sole [mm] | CoP − ZMP of the "
           "measured motion, RMS x / y [mm] | joints off the plan, max [deg] | support sole roll "
-          "per step [deg] | lateral CoP on sole roll | torso roll p-p [deg] |")  # fmt: skip
-    print("|---|---|---|---|---|---|---|---|")
+          "per step [deg] | lateral CoP on sole roll | departure from the plan's lateral ZMP by "
+          "CoM position / acceleration / L̇x, RMS [mm] | CoM off its plan in the sole's "
+          "frame, max [mm] | torso roll p-p [deg] |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for stabilized in (False, True):
         for mode in MODES:
             print(measure(mode, stabilized), flush=True)
+    levers()
 
 
 if __name__ == "__main__":

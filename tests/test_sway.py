@@ -83,3 +83,17 @@ def test_a_soft_sole_rocks_the_robot_and_sweeps_the_cop_further() -> None:
     assert not a["fell"] and not b["fell"]
     assert b["torso_roll_pp_deg"] > 4 * a["torso_roll_pp_deg"]
     assert b["cop_sweep_lateral_m"] > 1.5 * a["cop_sweep_lateral_m"] > 0.05
+
+
+def test_a_sensor_delay_reaches_the_stabilizer_and_nothing_else() -> None:
+    config = Config().replace(gait={"steps": 3})
+    stabilized = config.replace(stabilizer={"type": "dcm"})
+    planned = walk.plan(config)
+    late = Perturbation(sensor_delay_ticks=8)
+    open_loop = [walk.simulate(planned.pattern, config=config, perturb=p)[0] for p in (None, late)]
+    np.testing.assert_array_equal(open_loop[0].qpos, open_loop[1].qpos)
+    closed = [walk.simulate(planned.pattern, config=stabilized, perturb=p)[0] for p in (None, late)]
+    assert not np.array_equal(closed[0].qpos, closed[1].qpos)
+    assert closed[1].meta["profile"] == "ideal"
+    with pytest.raises(ConfigError, match=r"perturb.sensor_delay_ticks=1.5 must be an integer"):
+        Perturbation(sensor_delay_ticks=1.5)  # type: ignore[arg-type]

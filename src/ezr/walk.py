@@ -16,6 +16,7 @@ Example::
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -193,13 +194,16 @@ def simulate(
             f"profile={profile.name!r}: the profile sets the soles' contact itself "
             f"({profile.contact_timeconst_s} s); vary it on the ideal profile"
         )
+    if perturb is not None and perturb.sensor_delay_ticks:
+        delay = profile.delay_ticks + perturb.sensor_delay_ticks
+        profile = dataclasses.replace(profile, delay_ticks=delay)
     scene = robot.scene if perturb is None else perturb.apply(robot.scene)
     push = None if perturb is None else perturb.push(pattern, scene)
     result = simulate_pattern(
         pattern,
         model=scene,
         stabilizer=make_stabilizer(config, robot),
-        profile=config.simulation.profile,
+        profile=profile,
         seed=config.simulation.seed,
         push=push,
         video_path=video_path,

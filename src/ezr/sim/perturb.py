@@ -18,6 +18,8 @@ copy that MuJoCo simulates (before the simulation profile's own changes), and
                             on every packaged robot). A rubber sole is softer (the
                             ``hardware`` profile's 0.03 s, which then takes its place:
                             the two are refused together)
+``sensor_delay_ticks``      every sensor this many control ticks (1 ms each) later, on
+                            top of the profile's own delay (only a stabilizer reads them)
 ``push_force_n``            a push of this magnitude [N] (0: none) on ``push_body`` ...
 ``push_direction_deg``      ... horizontal, at this heading: 0 forward (+x), 90 to the
                             left (+y), 180 backward, 270 to the right
@@ -66,6 +68,7 @@ MAGNITUDES: tuple[str, ...] = (
     "friction",
     "servo_scale",
     "sole_timeconst_s",
+    "sensor_delay_ticks",
     "push_force_n",
     "push_duration_s",
     "floor_tilt_deg",
@@ -83,6 +86,7 @@ class Perturbation:
         servo_scale: factor on every position servo's stiffness and damping [-].
         sole_timeconst_s: time constant of the soles' contact with the floor [s]; 0
             keeps the scene's.
+        sensor_delay_ticks: sensor delay added to the profile's, in control ticks.
         push_force_n: magnitude of a horizontal push [N]; 0 for none.
         push_direction_deg: its heading from +x toward +y [deg].
         push_step: the single support it happens in, from 1; 0 for the middle one.
@@ -100,6 +104,7 @@ class Perturbation:
     friction: float = 1.0
     servo_scale: float = 1.0
     sole_timeconst_s: float = 0.0
+    sensor_delay_ticks: int = 0
     push_force_n: float = 0.0
     push_direction_deg: float = 0.0
     push_step: int = 0
@@ -116,10 +121,13 @@ class Perturbation:
         _check_range("perturb.servo_scale", self.servo_scale, 0.01, 100.0)
         if self.sole_timeconst_s != 0.0:
             _check_range("perturb.sole_timeconst_s", self.sole_timeconst_s, 0.002, 1.0)
+        for name in ("sensor_delay_ticks", "push_step"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ConfigError(f"perturb.{name}={value!r} must be an integer")
+        _check_range("perturb.sensor_delay_ticks", self.sensor_delay_ticks, 0, 100)
         _check_range("perturb.push_force_n", self.push_force_n, 0.0, 1e5)
         _check_range("perturb.push_direction_deg", self.push_direction_deg, -360.0, 360.0)
-        if isinstance(self.push_step, bool) or not isinstance(self.push_step, int):
-            raise ConfigError(f"perturb.push_step={self.push_step!r} must be an integer")
         _check_range("perturb.push_step", self.push_step, 0, 10**6)
         _check_range("perturb.push_phase", self.push_phase, 0.0, 1.0)
         _check_range("perturb.push_duration_s", self.push_duration_s, 1e-3, 10.0)

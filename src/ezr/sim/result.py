@@ -247,10 +247,9 @@ class SimulationResult:
             (peak-to-peak over the steady walk), ``torso_roll_max_deg``,
             ``torso_pitch_max_deg`` (max |angle| over the run), ``torso_yaw_max_deg``
             (largest heading change, unwrapped), ``torso_twist_pp_deg``, ``cop_sweep_*``
-            (:mod:`ezr.sim.sway`), ``com_rms_error_m``
-            (horizontal RMS of response minus reference), ``slip_max_m``,
-            ``foot_tilt_max_deg`` (largest tilt of a planned support foot's sole from the
-            horizontal over the walk, before a fall: the foot rolling over an edge),
+            (:mod:`ezr.sim.sway`), ``com_rms_error_m`` (horizontal RMS of response minus
+            reference), ``slip_max_m``, ``foot_tilt_max_deg`` (largest tilt of a planned
+            support foot's sole from the horizontal over the walk, before a fall),
             ``airborne_s`` (time with neither foot on the floor, from the first contact
             to a fall: the robot hopped), ``normal_force_peak_ratio`` (the largest total
             floor normal force on the feet over the robot's weight, before a fall: how

@@ -16,22 +16,31 @@ over the steady walk (:meth:`ezr.sim.result.SimulationResult.steady_mask`):
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
+from numpy.typing import NDArray
 
-if TYPE_CHECKING:
-    from numpy.typing import NDArray
-
-    from ezr.sim.result import SimulationResult
-
-__all__ = ["JOIN_MARGIN_S", "sway_metrics"]
+__all__ = ["JOIN_MARGIN_S", "Run", "sway_metrics"]
 
 #: How far from each end of a single support the CoP's sweep is read [s].
 JOIN_MARGIN_S = 0.02
 
 
-def sway_metrics(result: SimulationResult, steady: NDArray[np.bool_]) -> dict[str, float | None]:
+class Run(Protocol):
+    """What the measures read of a run (:class:`ezr.sim.result.SimulationResult`'s)."""
+
+    t: NDArray[np.float64]
+    zmp_support: NDArray[np.float64]
+    torso_yaw: NDArray[np.float64]
+    heading_ref: NDArray[np.float64]
+
+    def single_support_intervals(self) -> list[tuple[float, float, int]]:
+        """The planned single supports as (t_start, t_end, foot) [s]."""
+        ...
+
+
+def sway_metrics(result: Run, steady: NDArray[np.bool_]) -> dict[str, float | None]:
     """``cop_sweep_lateral_m``, ``cop_sweep_sagittal_m`` and ``torso_twist_pp_deg``.
 
     ``steady``: (M,) the samples of the steady walk. A sweep is None where no steady
