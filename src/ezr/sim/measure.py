@@ -224,8 +224,8 @@ def measurements(
     rolled = None
     if loop.pitch_ref is not None:
         planned = np.stack([loop.foot_left_ref[sl], loop.foot_right_ref[sl]], axis=1)
-        yaw = np.zeros((n, 2)) if loop.yaw_ref is None else loop.yaw_ref[sl, 1:3]
-        rolled = (planned, loop.pitch_ref[sl], yaw)
+        sole_yaw = np.zeros((n, 2)) if loop.yaw_ref is None else loop.yaw_ref[sl, 1:3]
+        rolled = (planned, loop.pitch_ref[sl], sole_yaw)
     slip_left, slip_right, foot_tilt = _feet_measures(support, sole_pos, sole_mat, rolled)
     walked = float(fall_time) if fell and fall_time is not None else loop.t_walk_end
     touchdowns, meta = _walk_records(loop, raw, sl, walked, meta)

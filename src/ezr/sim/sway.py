@@ -41,7 +41,7 @@ class Run(Protocol):
 
 
 def sway_metrics(result: Run, steady: NDArray[np.bool_]) -> dict[str, float | None]:
-    """``cop_sweep_lateral_m``, ``cop_sweep_sagittal_m`` and ``torso_twist_pp_deg``.
+    """``torso_twist_pp_deg``, ``cop_sweep_lateral_m`` and ``cop_sweep_sagittal_m``.
 
     ``steady``: (M,) the samples of the steady walk. A sweep is None where no steady
     single support has a measured ZMP throughout (a fall, no contact).
@@ -56,7 +56,7 @@ def sway_metrics(result: Run, steady: NDArray[np.bool_]) -> dict[str, float | No
     twist = np.degrees(np.unwrap(result.torso_yaw) - result.heading_ref)
     median = np.median(np.array(sweeps), axis=0) if sweeps else None
     return {
+        "torso_twist_pp_deg": float(np.ptp(twist[steady])) if steady.any() else 0.0,
         "cop_sweep_lateral_m": None if median is None else float(median[1]),
         "cop_sweep_sagittal_m": None if median is None else float(median[0]),
-        "torso_twist_pp_deg": float(np.ptp(twist[steady])) if steady.any() else 0.0,
     }
