@@ -11,8 +11,10 @@ walk [deg] (``F`` where the walk fell), and below each study the modes' CoP swee
 the sole and twist. The verdict columns count, per study, the walks where a plan with the
 IAMR (``euler``, ``euler_inertia_rate``, ``multibody``) fluctuates the torso less than
 the ``zero`` plan of the same conditions (by roll + pitch peak to peak), and where it
-fluctuates more. With ``--figure`` it draws the torso's roll against the soles' contact
-time constant, open loop and stabilized.
+fluctuates more; the last table counts, per stabilizer and mode over every condition,
+where it rolls, pitches and both less and more than ``zero`` (walks that fell left out).
+With ``--figure`` it draws the torso's roll against the soles' contact time constant, open
+loop and stabilized.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from collections import defaultdict
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pyarrow.parquet as pq
 
 MODES = ("zero", "euler", "euler_inertia_rate", "multibody")
@@ -92,6 +95,33 @@ def report(rows: list[dict[str, Any]]) -> None:
         print(f"\nIAMR plans against zero ({study}): {better} fluctuate less, {worse} more.")
 
 
+def verdicts(rows: list[dict[str, Any]]) -> None:
+    """Per stabilizer and IAMR mode: in how many conditions it rolls, pitches less than zero."""
+    conditions: dict[tuple, dict[str, dict[str, Any]]] = defaultdict(dict)
+    for r in rows:
+        varied = tuple((k, repr(v)) for k, v in r.items()
+                       if k.startswith(("perturb.", "gait.", "simulation.")))  # fmt: skip
+        conditions[(r["study"], varied, r["stabilizer"])][r["mode"]] = r
+    print("\n### Against `zero`, over every condition of every study (walks that fell left out)\n")
+    print("| stabilizer | mode | conditions | roll less / more | pitch less / more | "
+          "roll + pitch less / more |\n|---|---|---|---|---|---|")  # fmt: skip
+    for stabilizer in ("none", "dcm"):
+        for mode in IAMR_MODES:
+            counts = np.zeros((3, 2), dtype=int)
+            n = 0
+            for (_, _, stab), by_mode in conditions.items():
+                zero, other = by_mode.get("zero"), by_mode.get(mode)
+                if stab != stabilizer or _fluctuation(zero) is None or _fluctuation(other) is None:
+                    continue
+                n += 1
+                for i, key in enumerate(("torso_roll_pp_deg", "torso_pitch_pp_deg")):
+                    counts[i] += (other[key] < zero[key], other[key] > zero[key])
+                f, z = _fluctuation(other), _fluctuation(zero)
+                counts[2] += (f < z, f > z)
+            cells = " | ".join(f"{a} / {b}" for a, b in counts)
+            print(f"| {stabilizer} | {mode} | {n} | {cells} |")
+
+
 def figure(rows: list[dict[str, Any]], path: Path) -> None:
     import matplotlib
 
@@ -115,7 +145,7 @@ def figure(rows: list[dict[str, Any]], path: Path) -> None:
         ax.set_xlabel("soles' contact time constant [s] (scene 0.02)")
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("torso roll peak to peak [deg]")
-    axes[0].text(0.021, 12.3, "the paper's ±6°", fontsize=8, color="0.4")
+    axes[0].text(0.021, 11.2, "the paper's ±6°", fontsize=8, color="0.4")
     axes[0].legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -128,6 +158,7 @@ def main() -> None:
     args = parser.parse_args()
     rows = _rows(args.results)
     report(rows)
+    verdicts(rows)
     if args.figure is not None:
         figure(rows, args.figure)
         print(f"\nwrote {args.figure}")
