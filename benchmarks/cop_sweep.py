@@ -20,8 +20,9 @@ ideal profile, open loop and with the DCM stabilizer, in ``zero``, ``euler`` and
   support sole's frame.
 
 Then the levers tried on the open-loop sweep (:func:`levers`): the contact's damping at
-its stiffness (MuJoCo's direct ``solref = (−k, −b)``), a 4× stiffer contact and stiffer
-servos.
+its stiffness (MuJoCo's direct ``solref = (−k, −b)``), a 4× stiffer contact, stiffer
+servos, and the gait: a slower weight transfer, the swing foot's height, no stride, a
+wider step.
 """
 
 from __future__ import annotations
@@ -126,11 +127,15 @@ def measure(mode: str, stabilized: bool) -> str:
 CONTACT_K, CONTACT_B = 2770.0, 105.0
 
 
-def _sweep_with(mode: str, solref: tuple[float, float] | None, servo: float = 1.0) -> float:
-    """The open-loop lateral CoP sweep [mm] with the soles' and floor's ``solref`` changed."""
+def _sweep_with(
+    mode: str, solref: tuple[float, float] | None, servo: float = 1.0, gait: dict | None = None
+) -> float:
+    """The open-loop lateral CoP sweep [mm]: the soles' and floor's ``solref``, the servos
+    or the gait changed."""
     from ezr.sim.profile import scale_servos
 
-    pattern = plan_pattern(ezr.Config().replace(planner={"iamr_mode": mode}, gait={"steps": 10}))
+    gait = {"steps": 10, **(gait or {})}
+    pattern = plan_pattern(ezr.Config().replace(planner={"iamr_mode": mode}, gait=gait))
     scene = load_model()
     if solref is not None:
         for name in ("floor", "left_foot_collision", "right_foot_collision"):
@@ -148,6 +153,15 @@ def levers() -> None:
     cases += [(f"servos ×{f:g}", None, f) for f in (2.0, 4.0)]
     for label, solref, servo in cases:
         got = [_sweep_with(mode, solref, servo) for mode in ("multibody", "euler")]
+        print(f"| {label} | {got[0]:.0f} | {got[1]:.0f} |", flush=True)
+    gaits = [("double support 0.4 s", {"double_support_s": 0.4}),
+             ("double support 0.8 s", {"double_support_s": 0.8}),
+             ("foot height 0.02 m", {"foot_height_m": 0.02}),
+             ("foot height 0.08 m", {"foot_height_m": 0.08}),
+             ("stride 0 (stepping in place)", {"stride_m": 0.0}),
+             ("step width 0.20 m", {"step_width_m": 0.20})]  # fmt: skip
+    for label, gait in gaits:
+        got = [_sweep_with(mode, None, 1.0, gait) for mode in ("multibody", "euler")]
         print(f"| {label} | {got[0]:.0f} | {got[1]:.0f} |", flush=True)
 
 
