@@ -97,3 +97,24 @@ def test_a_sensor_delay_reaches_the_stabilizer_and_nothing_else() -> None:
     assert closed[1].meta["profile"] == "ideal"
     with pytest.raises(ConfigError, match=r"perturb.sensor_delay_ticks=1.5 must be an integer"):
         Perturbation(sensor_delay_ticks=1.5)  # type: ignore[arg-type]
+
+
+def test_backlash_lets_the_joints_wander_in_the_gap_and_no_further() -> None:
+    from ezr.sim.profile import backlash_ctrl
+
+    q = np.array([0.0, 0.1, -0.2])
+    target = q + np.array([0.004, -0.001, -0.01])
+    np.testing.assert_allclose(backlash_ctrl(target, q, 0.002), q + np.array([0.002, 0.0, -0.008]))
+    np.testing.assert_array_equal(backlash_ctrl(target, q, 0.0), target)
+    # A walk through 0.5° of backlash in every joint tracks its plan less well, and the
+    # zero-backlash perturbation changes nothing.
+    config = Config().replace(gait={"steps": 3})
+    planned = walk.plan(config)
+    exact, _ = walk.simulate(planned.pattern, config=config)
+    same, _ = walk.simulate(planned.pattern, config=config, perturb=Perturbation(backlash_rad=0.0))
+    loose, _ = walk.simulate(planned.pattern, config=config,
+                             perturb=Perturbation(backlash_rad=np.radians(0.5)))  # fmt: skip
+    np.testing.assert_array_equal(exact.qpos, same.qpos)
+    assert loose.metrics()["com_rms_error_m"] > exact.metrics()["com_rms_error_m"]
+    with pytest.raises(ConfigError, match=r"perturb.backlash_rad=0.5 is out of range"):
+        Perturbation(backlash_rad=0.5)

@@ -194,9 +194,12 @@ def simulate(
             f"profile={profile.name!r}: the profile sets the soles' contact itself "
             f"({profile.contact_timeconst_s} s); vary it on the ideal profile"
         )
-    if perturb is not None and perturb.sensor_delay_ticks:
-        delay = profile.delay_ticks + perturb.sensor_delay_ticks
-        profile = dataclasses.replace(profile, delay_ticks=delay)
+    if perturb is not None and (perturb.sensor_delay_ticks or perturb.backlash_rad):
+        profile = dataclasses.replace(
+            profile,
+            delay_ticks=profile.delay_ticks + perturb.sensor_delay_ticks,
+            backlash_rad=profile.backlash_rad + perturb.backlash_rad,
+        )
     scene = robot.scene if perturb is None else perturb.apply(robot.scene)
     push = None if perturb is None else perturb.push(pattern, scene)
     result = simulate_pattern(

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from ezr.control.records import Reference, SensorRecord
 from ezr.errors import ConfigError, SimulationError
 from ezr.pattern import SUPPORT_DOUBLE, Pattern
-from ezr.sim.profile import IDEAL, Profile, simulated_model
+from ezr.sim.profile import IDEAL, Profile, backlash_ctrl, simulated_model
 from ezr.sim.sensing import SensorReader
 from ezr.sim.stability import check_servo_stability
 
@@ -189,6 +189,7 @@ class _ClosedLoop:
         self.rng = np.random.default_rng(self.seed)
         self.model = simulated_model(model, profile, self.rng)  # the robot as built
         self.substeps = _substeps(float(self.model.opt.timestep))
+        self._act_qadr = self.model.jnt_qposadr[self.model.actuator_trnid[:, 0]]
         self.stabilizer = stabilizer
         self.pattern = pattern
         self._columns(pattern)
@@ -348,6 +349,8 @@ class _ClosedLoop:
             d.ctrl[:] = ctrl[self.act_cols]
         else:
             d.ctrl[:] = self.q_ctrl[k, self.act_cols]
+        if self.profile.backlash_rad:
+            d.ctrl[:] = backlash_ctrl(d.ctrl, d.qpos[self._act_qadr], self.profile.backlash_rad / 2)
         if self.push is not None:
             t = float(self.t[k])
             on = self.push.start_s <= t < self.push.start_s + self.push.duration_s

@@ -18,6 +18,8 @@ copy that MuJoCo simulates (before the simulation profile's own changes), and
                             on every packaged robot). A rubber sole is softer (the
                             ``hardware`` profile's 0.03 s, which then takes its place:
                             the two are refused together)
+``backlash_rad``            every joint's gears with this backlash (the whole gap) [rad],
+                            on top of the profile's (:func:`ezr.sim.profile.backlash_ctrl`)
 ``sensor_delay_ticks``      every sensor this many control ticks (1 ms each) later, on
                             top of the profile's own delay (only a stabilizer reads them)
 ``push_force_n``            a push of this magnitude [N] (0: none) on ``push_body`` ...
@@ -69,6 +71,7 @@ MAGNITUDES: tuple[str, ...] = (
     "servo_scale",
     "sole_timeconst_s",
     "sensor_delay_ticks",
+    "backlash_rad",
     "push_force_n",
     "push_duration_s",
     "floor_tilt_deg",
@@ -87,6 +90,7 @@ class Perturbation:
         sole_timeconst_s: time constant of the soles' contact with the floor [s]; 0
             keeps the scene's.
         sensor_delay_ticks: sensor delay added to the profile's, in control ticks.
+        backlash_rad: the joints' backlash added to the profile's [rad].
         push_force_n: magnitude of a horizontal push [N]; 0 for none.
         push_direction_deg: its heading from +x toward +y [deg].
         push_step: the single support it happens in, from 1; 0 for the middle one.
@@ -105,6 +109,7 @@ class Perturbation:
     servo_scale: float = 1.0
     sole_timeconst_s: float = 0.0
     sensor_delay_ticks: int = 0
+    backlash_rad: float = 0.0
     push_force_n: float = 0.0
     push_direction_deg: float = 0.0
     push_step: int = 0
@@ -126,6 +131,7 @@ class Perturbation:
             if isinstance(value, bool) or not isinstance(value, int):
                 raise ConfigError(f"perturb.{name}={value!r} must be an integer")
         _check_range("perturb.sensor_delay_ticks", self.sensor_delay_ticks, 0, 100)
+        _check_range("perturb.backlash_rad", self.backlash_rad, 0.0, 0.2)
         _check_range("perturb.push_force_n", self.push_force_n, 0.0, 1e5)
         _check_range("perturb.push_direction_deg", self.push_direction_deg, -360.0, 360.0)
         _check_range("perturb.push_step", self.push_step, 0, 10**6)

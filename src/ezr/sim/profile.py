@@ -50,6 +50,7 @@ __all__ = [
     "HARDWARE",
     "IDEAL",
     "Profile",
+    "backlash_ctrl",
     "foot_contact_geoms",
     "get_profile",
     "measured_drives",
@@ -79,6 +80,8 @@ class Profile:
         contact_timeconst_s: the feet's contact time constant (MuJoCo ``solref[0]``)
             [s]; 0 keeps the model's.
         contact_dampratio: its damping ratio (``solref[1]``).
+        backlash_rad: the gears' backlash, the whole gap [rad]: the servo acts on its
+            position error only past ±half of it (:func:`backlash_ctrl`); 0 for none.
     """
 
     name: str
@@ -96,6 +99,7 @@ class Profile:
     com_error: float = 0.0
     contact_timeconst_s: float = 0.0
     contact_dampratio: float = 1.0
+    backlash_rad: float = 0.0
 
     @property
     def noisy(self) -> bool:
@@ -140,6 +144,20 @@ def get_profile(name: str) -> Profile:
         raise ConfigError(
             f"profile={name!r} is not valid: use one of {', '.join(PROFILES)}"
         ) from None
+
+
+def backlash_ctrl(
+    ctrl: np.ndarray, q: np.ndarray, half_gap: float
+) -> np.ndarray:  # fmt: skip
+    """Servo targets that act through a backlash of ±``half_gap`` [rad] about the joints ``q``.
+
+    A position servo pushes with ``kp (target − q)``; through gears with backlash the motor
+    drives the joint only once the gap is closed, so the error it acts on is the target's
+    distance beyond ``±half_gap``: ``q + sign(e) max(|e| − half_gap, 0)``, ``e = target − q``.
+    Applied at every control tick (the servo's damping is kept).
+    """
+    error = ctrl - q
+    return q + np.sign(error) * np.maximum(np.abs(error) - half_gap, 0.0)
 
 
 def scale_servos(model: mujoco.MjModel, factor: float) -> None:
