@@ -34,6 +34,7 @@ from ezr.errors import PatternError
 from ezr.pattern import Pattern
 from ezr.planning._generated_cartesian import cartesian_iamr
 from ezr.planning.dynamics import IAMR_WEIGHTS
+from ezr.planning.frames import to_support
 
 __all__ = ["PARTS", "Coupling", "coupling"]
 
@@ -139,10 +140,13 @@ def _in_support_frame(
 ) -> tuple[_FloatArray, _FloatArray, _FloatArray]:
     """The CoM's position, velocity, acceleration relative to the support sole, in its axes."""
     yaw = float(phase.get("sole_yaw", 0.0))
-    c, s = np.cos(yaw), np.sin(yaw)
-    turn = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])  # R_z(yaw)ᵀ
     rel = pattern.com_pos[rows] - np.asarray(phase["sole_center"], dtype=float)
-    return rel @ turn.T, pattern.com_vel[rows] @ turn.T, pattern.com_acc[rows] @ turn.T
+    out = []
+    for world in (rel, pattern.com_vel[rows], pattern.com_acc[rows]):
+        local = np.array(world, dtype=float)
+        local[:, :2] = to_support(yaw, world[:, :2])
+        out.append(local)
+    return out[0], out[1], out[2]
 
 
 def _split(
