@@ -22,7 +22,8 @@ ideal profile, open loop and with the DCM stabilizer, in ``zero``, ``euler`` and
 Then the levers tried on the open-loop sweep (:func:`levers`): the contact's damping at
 its stiffness (MuJoCo's direct ``solref = (−k, −b)``), a 4× stiffer contact, stiffer
 servos, and the gait: a slower weight transfer, the swing foot's height, no stride, a
-wider step.
+wider step. Last, per mode, how the robot enters each single support: the pelvis's roll
+rate and the CoM's lateral velocity off the plan, 5 ms in (the mean over the steady steps).
 """
 
 from __future__ import annotations
@@ -165,6 +166,35 @@ def levers() -> None:
         print(f"| {label} | {got[0]:.0f} | {got[1]:.0f} |", flush=True)
 
 
+def at_single_support_start() -> None:
+    """Per mode, open loop: how the robot enters each steady single support (5 ms in)."""
+    print("\n| mode (open loop) | pelvis roll rate [°/s] | CoM lateral velocity off the plan "
+          "[mm/s] | CoP sweep [mm] | planned in double support: largest lateral jerk [m/s³], "
+          "ZMP rate [m/s] |\n|---|---|---|---|---|")  # fmt: skip
+    for mode in MODES:
+        pattern = plan_pattern(ezr.Config().replace(planner={"iamr_mode": mode},
+                                                    gait={"steps": 10}))  # fmt: skip
+        result = simulate(pattern)
+        w, x, y, z = result.qpos[:, 3:7].T
+        roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+        dt = float(result.t[1] - result.t[0])
+        rate = np.gradient(roll, dt)
+        velocity = np.gradient(result.com[:, 1] - result.com_ref[:, 1], dt)
+        starts = [np.searchsorted(result.t, t0) + 5 for t0, _, _ in
+                  result.single_support_intervals()[2:-2]]  # fmt: skip
+        sweep = result.metrics()["cop_sweep_lateral_m"] * 1e3
+        step = float(pattern.meta["dt"])
+        double = (pattern.support == 0) & (pattern.t > 2.0) & (pattern.t < pattern.t[-1] - 2.0)
+        jerk = np.max(np.abs(np.gradient(pattern.com_acc[:, 1], step)[double]))
+        zmp_rate = np.max(np.abs(np.gradient(pattern.zmp_ref[:, 1], step)[double]))
+        print(
+            f"| {mode} | {np.degrees(np.mean(np.abs(rate[starts]))):.2f} | "
+            f"{np.mean(np.abs(velocity[starts])) * 1e3:.0f} | {sweep:.0f} | {jerk:.0f}, "
+            f"{zmp_rate:.1f} |",
+            flush=True,
+        )
+
+
 def main() -> None:
     print_provenance()
     print("| mode | stabilizer | CoP sweep across / along the sole [mm] | CoP − ZMP of the "
@@ -177,6 +207,7 @@ def main() -> None:
         for mode in MODES:
             print(measure(mode, stabilized), flush=True)
     levers()
+    at_single_support_start()
 
 
 if __name__ == "__main__":
