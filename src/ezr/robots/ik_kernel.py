@@ -315,10 +315,10 @@ def _damped(
     _unbend(q, target)  # an extrapolated start may be hyperextended
     _residual_jacobian_into(ws, out, q, target, hmap, tree)
     cost = np.sum(res * res)
+    err = np.inf
     for it in range(max_iter + 1):
         err = np.max(np.abs(res))
         if err < tol:
-            _residual_jacobian_into(ws, out, q, target, hmap, tree)
             return _STATUS_OK, it, err
         if it == max_iter or not np.isfinite(err):
             break
@@ -331,12 +331,12 @@ def _damped(
             trial[i] = q[i] - scale * dx[i]
         _unbend(trial, target)
         _residual_jacobian_into(ws, out, trial, target, hmap, tree)
-        if np.sum(res * res) < cost:
+        trial_cost = np.sum(res * res)
+        if trial_cost < cost:
             q[:] = trial
-            cost = np.sum(res * res)
+            cost = trial_cost
             mu = max(mu / 3.0, 1e-12)
-        else:
+        else:  # back to q: ``out`` is always at q here
             _residual_jacobian_into(ws, out, q, target, hmap, tree)
             mu *= 4.0
-    _residual_jacobian_into(ws, out, q, target, hmap, tree)
-    return _STATUS_NO_CONVERGENCE, max_iter, np.max(np.abs(res))
+    return _STATUS_NO_CONVERGENCE, max_iter, err

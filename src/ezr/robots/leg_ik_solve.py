@@ -119,8 +119,9 @@ def _damped(
         p0[:], q0[:] = p, q
         _move(p, q, dx, legs, max_step)
         _residual_jacobian_into(p, q, target, tree, ws)
-        if np.sum(res * res) < cost:
-            cost = np.sum(res * res)
+        trial_cost = np.sum(res * res)
+        if trial_cost < cost:
+            cost = trial_cost
             mu = max(mu / 3.0, 1e-12)
         else:
             p[:], q[:] = p0, q0
@@ -148,8 +149,8 @@ def solve_series(
     Each sample starts from the previous solution, or from its row of the guesses when
     they have one per sample. A sample Newton-Raphson does not solve (its Jacobian
     singular at a straight knee, or out of reach) is solved again from the same start by
-    :func:`_damped` (``damped_iter`` iterations; 0: none). ``tree_group`` is the tree as one record
-    (:meth:`~ezr.robots.tree.KinematicTree.group`: called on every tick online).
+    :func:`_damped` (``damped_iter`` iterations; 0: none). ``tree_group`` is the tree as
+    one record (:meth:`~ezr.robots.tree.KinematicTree.group`: called on every tick online).
 
     Returns pelvis positions (N, 3), hinges (N, nj), iterations (N,), the first sample
     that did not converge (-1 if none) and its residual.
@@ -161,17 +162,17 @@ def solve_series(
     iters = np.zeros(n, dtype=np.int64)
     p = p_start.copy()
     q = q_start.copy()
-    p_start, q_start = p.copy(), q.copy()  # each sample's start, for the damped retry
+    p_retry, q_retry = p.copy(), q.copy()  # each sample's start, for the damped retry
     per_sample = guesses_q.shape[0] == n
     ws = _workspace(tree[0].shape[0], q.shape[0], legs)
     for s in range(n):
         if per_sample:
             p[:] = guesses_p[s]
             q[:] = guesses_q[s]
-        p_start[:], q_start[:] = p, q
+        p_retry[:], q_retry[:] = p, q
         done, iters[s], err = _newton(p, q, targets[s], legs, tol, max_iter, max_step, tree, ws)
         if not done and damped_iter > 0:
-            p[:], q[:] = p_start, q_start
+            p[:], q[:] = p_retry, q_retry
             done, iters[s], err = _damped(p, q, targets[s], legs, tol, damped_iter, max_step,
                                           tree, ws)  # fmt: skip
         if not done:
