@@ -18,6 +18,8 @@ from ezr.pattern import SUPPORT_DOUBLE, SUPPORT_LEFT, SUPPORT_RIGHT, Pattern
 from ezr.planning.planner import plan as plan_one_pass
 
 if TYPE_CHECKING:
+    from collections.abc import Callable
+
     import mujoco
 
     from ezr.robots.multibody import MultibodyZmp
@@ -315,7 +317,9 @@ def check_joint_limits(pattern: Pattern, model: mujoco.MjModel | None = None) ->
 
 
 def plan_and_check(
-    config: Config, modes: tuple[str, ...] = ()
+    config: Config,
+    modes: tuple[str, ...] = (),
+    planned: Callable[[Pattern], None] | None = None,
 ) -> tuple[Pattern, dict[str, dict[str, Any]]]:
     """Plan ``config`` with joints and multibody figures, and check it (and other modes).
 
@@ -324,6 +328,8 @@ def plan_and_check(
         modes: further IAMR modes to plan and check the same walk in (e.g.
             :data:`ezr.params.IAMR_MODES` for the all-modes table); ``config``'s own mode is
             always checked.
+        planned: called with ``config``'s own pattern as soon as it is planned, before
+            its check (e.g. to start drawing it).
 
     Returns:
         The pattern of ``config``'s own IAMR mode (with ``multibody_zmp`` and
@@ -338,6 +344,8 @@ def plan_and_check(
     main: Pattern | None = None
     for mode in dict.fromkeys((own, *modes)):
         pattern = plan_pattern(config.replace(planner={"iamr_mode": mode}), model=model)
+        if mode == own and planned is not None:
+            planned(pattern)
         mb, metrics = multibody_check(pattern, model)
         results[mode] = metrics
         if mode == own:

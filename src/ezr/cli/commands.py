@@ -49,15 +49,21 @@ def _config(args: argparse.Namespace) -> Config:
 def cmd_plan(args: argparse.Namespace) -> None:
     """Ezr plan: the pattern with joints, its multibody check, its files and figures."""
     from ezr.pipeline import plan_and_check
-    from ezr.report.outputs import multibody_table, pattern_summary, write_pattern_outputs
+    from ezr.report.outputs import PatternFiles, multibody_table, pattern_summary
+    from ezr.report.side_by_side import FigureWorker
     from ezr.sim.feasibility import feasibility
 
     config = _config(args)
-    pattern, multibody = plan_and_check(config, IAMR_MODES if args.all_modes else ())
-    report = feasibility(pattern)
-    metrics = {"iamr_mode": config.planner.iamr_mode, "multibody_zmp": multibody,
-               "feasibility": report.to_dict()}  # fmt: skip
-    paths = write_pattern_outputs(pattern, args.out, metrics)
+    # The worker imports matplotlib while this process plans, then draws the plan while
+    # this one checks it.
+    with FigureWorker() as worker, PatternFiles(args.out, worker) as files:
+        modes = IAMR_MODES if args.all_modes else ()
+        pattern, multibody = plan_and_check(config, modes, planned=files.planned)
+        report = feasibility(pattern)
+        metrics = {"iamr_mode": config.planner.iamr_mode, "multibody_zmp": multibody,
+                   "feasibility": report.to_dict()}  # fmt: skip
+        files.checked(pattern, metrics)
+    paths = files.paths
     print(pattern_summary(pattern))
     print(multibody_table(multibody))
     print(report.summary())

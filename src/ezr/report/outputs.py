@@ -2,23 +2,30 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ezr.io import staged_directory, write_json
 from ezr.pattern import SUPPORT_DOUBLE, Pattern
-from ezr.report.side_by_side import Job, write_side_by_side
+from ezr.report.side_by_side import FigureWorker
 
-__all__ = ["multibody_table", "pattern_summary", "write_pattern_outputs"]
+__all__ = ["PatternFiles", "multibody_table", "pattern_summary", "write_pattern_outputs"]
 
 #: Frames in the snapshot strip of a walk.
 SNAPSHOTS = 10
 
 
-def _snapshots(pattern: Pattern, path: Path) -> None:
-    from ezr.report.render import render_poses, save_snapshot_strip
+#: The snapshot frames' size [px], as shown in the strip.
+SNAPSHOT_PX = (160, 200)
+
+
+def _snapshot_frames(pattern: Pattern) -> tuple[list[NDArray[np.uint8]], list[float]]:
+    """The snapshot strip's frames (MuJoCo) and their times [s]."""
+    from ezr.report.render import render_poses
     from ezr.robots.model import load_model
 
     assert pattern.q is not None and pattern.base_pos is not None
@@ -31,46 +38,99 @@ def _snapshots(pattern: Pattern, path: Path) -> None:
     times = [*sorted(times)[: SNAPSHOTS - 2], singles[-1]["t_end"], float(pattern.t[-1])]
     idx = np.searchsorted(pattern.t, np.array(times) - 1e-9).clip(0, len(pattern) - 1)
     qpos = np.hstack([pattern.base_pos, pattern.base_quat, pattern.q])[idx]
-    images = render_poses(load_model(robot=pattern.robot), qpos, shadows=False)
-    title = f"Planned walk (kinematic replay), IAMR mode '{pattern.meta['iamr_mode']}'"
-    save_snapshot_strip(images, pattern.t[idx].tolist(), path, title)
+    width, height = SNAPSHOT_PX
+    images = render_poses(load_model(robot=pattern.robot), qpos, width=width, height=height,
+                          shadows=False)  # fmt: skip
+    return images, pattern.t[idx].tolist()
+
+
+class PatternFiles:
+    """A pattern's output folder, its files written as their inputs are ready.
+
+    The figures of the plan go to ``worker`` as soon as the plan exists
+    (:meth:`planned`), the multibody figure, data files and snapshots once its check is
+    done (:meth:`checked`); the folder appears only when every file is written (a
+    failure leaves it as it was, :func:`ezr.io.staged_directory`).
+    """
+
+    def __init__(self, out_dir: str | Path, worker: FigureWorker) -> None:
+        self._out = Path(out_dir)
+        self._worker = worker
+        self._written: list[str] = []
+        self._staging = staged_directory(self._out)
+        self._stage = Path()
+
+    def __enter__(self) -> PatternFiles:
+        self._stage = self._staging.__enter__()
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        try:
+            if exc[0] is None:
+                self._worker.wait()  # a figure's exception is raised here
+        except BaseException:
+            exc = sys.exc_info()
+            raise
+        finally:
+            if exc[0] is not None:
+                self._worker.close()  # nothing more written into the stage
+            self._staging.__exit__(*exc)
+
+    @property
+    def paths(self) -> list[Path]:
+        """The files written, in the output folder."""
+        return [self._out / name for name in self._written]
+
+    def _put(self, name: str) -> Path:
+        self._written.append(name)
+        return self._stage / name
+
+    def planned(self, pattern: Pattern) -> None:
+        """Queue the figures of the plan itself: time series, plan view and joints."""
+        from ezr.report import plots
+
+        self._worker.submit(plots.plot_pattern_timeseries, pattern, self._put("pattern_time.png"))
+        self._worker.submit(plots.plot_pattern_xy, pattern, self._put("pattern_xy.png"))
+        if pattern.q is not None:
+            self._worker.submit(plots.plot_joints, pattern, self._put("joints.png"))
+
+    def checked(self, pattern: Pattern, metrics: dict[str, Any] | None = None) -> None:
+        """Write the checked pattern's data, multibody figure, snapshots and metrics."""
+        from ezr.report import plots
+        from ezr.report.render import save_snapshot_strip
+
+        if "multibody_zmp" in pattern.extra:
+            path = self._put("multibody_zmp.png")
+            self._worker.submit(plots.plot_multibody_zmp, pattern, path)
+        pattern.save(self._put("pattern.npz"))
+        pattern.save_csv(self._put("pattern.csv"))
+        if pattern.q is not None:
+            images, times = _snapshot_frames(pattern)  # rendered here, MuJoCo
+            title = f"Planned walk (kinematic replay), IAMR mode '{pattern.meta['iamr_mode']}'"
+            self._worker.submit(save_snapshot_strip, images, times, self._put("snapshots.png"),
+                                title)  # fmt: skip
+        if metrics is not None:
+            write_json(self._put("metrics.json"), metrics)
 
 
 def write_pattern_outputs(
-    pattern: Pattern, out_dir: str | Path, metrics: dict[str, Any] | None = None
+    pattern: Pattern,
+    out_dir: str | Path,
+    metrics: dict[str, Any] | None = None,
 ) -> list[Path]:
     """Write ``pattern.npz``, ``pattern.csv``, the figures and ``metrics.json``.
 
     The joint figures and the snapshot strip are written when the pattern has joint
-    angles; the multibody figure when it carries the multibody arrays.
+    angles; the multibody figure when it carries the multibody arrays
+    (:class:`PatternFiles`, the figures in a worker beside this process).
 
     Returns:
         The paths written, in ``out_dir``.
     """
-    from ezr.report import plots
-
-    out = Path(out_dir)
-    written: list[str] = []
-    with staged_directory(out) as stage:
-
-        def put(name: str) -> Path:
-            written.append(name)
-            return stage / name
-
-        pattern.save(put("pattern.npz"))
-        pattern.save_csv(put("pattern.csv"))
-        # The snapshots (MuJoCo) and two figures here, the others in a worker beside.
-        here: list[Job] = [(plots.plot_pattern_xy, (pattern, put("pattern_xy.png")))]
-        beside: list[Job] = [(plots.plot_pattern_timeseries, (pattern, put("pattern_time.png")))]
-        if pattern.q is not None:
-            here += [(_snapshots, (pattern, put("snapshots.png"))),
-                     (plots.plot_joints, (pattern, put("joints.png")))]  # fmt: skip
-        if "multibody_zmp" in pattern.extra:
-            beside.append((plots.plot_multibody_zmp, (pattern, put("multibody_zmp.png"))))
-        write_side_by_side(here, beside)
-        if metrics is not None:
-            write_json(put("metrics.json"), metrics)
-    return [out / n for n in written]
+    with FigureWorker() as worker, PatternFiles(out_dir, worker) as files:
+        files.planned(pattern)
+        files.checked(pattern, metrics)
+    return files.paths
 
 
 def pattern_summary(pattern: Pattern) -> str:

@@ -21,6 +21,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 __all__ = [
+    "MARGINS_IN",
     "plot_pattern_timeseries",
     "plot_pattern_xy",
     "save_figure",
@@ -41,12 +42,27 @@ def _figure(*args: Any, **kwargs: Any) -> tuple[Figure, Any]:
     return plt.subplots(*args, **kwargs)
 
 
-def save_figure(fig: Figure, path: str | Path) -> Path:
-    """Save ``fig`` as a PNG at ``path`` (atomically), close it and return the path."""
+#: Margins of a figure saved with ``tight=False``: left, right, bottom, top [in].
+MARGINS_IN = (0.75, 0.2, 0.5, 0.35)
+
+
+def save_figure(fig: Figure, path: str | Path, tight: bool = True) -> Path:
+    """Save ``fig`` as a PNG at ``path`` (atomically), close it and return the path.
+
+    ``tight`` crops the figure to what is drawn, legends outside the axes included (the
+    figure is drawn twice); without it the axes get fixed margins (:data:`MARGINS_IN`),
+    for figures whose legends are inside their axes.
+    """
     import matplotlib.pyplot as plt
 
+    if not tight:
+        width, height = fig.get_size_inches()
+        left, right, bottom, top = MARGINS_IN
+        fig.subplots_adjust(left=left / width, right=1 - right / width, bottom=bottom / height,
+                            top=1 - top / height, hspace=0.12)  # fmt: skip
+
     def write(tmp: Path) -> None:
-        fig.savefig(tmp, format="png", dpi=130, bbox_inches="tight")
+        fig.savefig(tmp, format="png", dpi=130, bbox_inches="tight" if tight else None)
 
     try:
         return write_atomic(path, write)
@@ -55,22 +71,24 @@ def save_figure(fig: Figure, path: str | Path) -> Path:
 
 
 def shade_phases(ax: Axes, t: np.ndarray, support: np.ndarray, label: bool = True) -> None:
-    """Shade single-support intervals: left support blue, right support red."""
+    """Shade single-support intervals: left support blue, right support red.
+
+    One collection of spans per side (rather than one artist per phase).
+    """
     edges = np.flatnonzero(np.diff(support) != 0) + 1
     starts = np.r_[0, edges]
     ends = np.r_[edges, len(t) - 1]
-    seen: set[int] = set()
-    for s, e in zip(starts, ends, strict=True):
-        kind = int(support[s])
-        if kind == SUPPORT_DOUBLE:
-            continue
-        color = _LEFT_COLOR if kind == SUPPORT_LEFT else _RIGHT_COLOR
-        name = "left support" if kind == SUPPORT_LEFT else "right support"
-        ax.axvspan(
-            t[s], t[e], color=color, alpha=0.08, lw=0,
-            label=name if label and kind not in seen else None,
+    kinds = support[starts]
+    order = [int(k) for k in dict.fromkeys(kinds.tolist()) if k != SUPPORT_DOUBLE]
+    for kind in order:
+        pick = kinds == kind
+        spans = np.column_stack([t[starts[pick]], t[ends[pick]] - t[starts[pick]]])
+        left = kind == SUPPORT_LEFT
+        ax.broken_barh(
+            spans.tolist(), (0.0, 1.0), transform=ax.get_xaxis_transform(),
+            color=_LEFT_COLOR if left else _RIGHT_COLOR, alpha=0.08, lw=0,
+            label=("left support" if left else "right support") if label else None,
         )  # fmt: skip
-        seen.add(kind)
 
 
 def sole_outline(x: float, y: float, yaw: float, length: float, width: float) -> NDArray[Any]:
@@ -115,7 +133,7 @@ def plot_pattern_xy(pattern: Pattern, path: str | Path) -> Path:
     ax.set_title(f"EZR walking pattern, IAMR mode '{pattern.meta['iamr_mode']}'")
     ax.legend(loc="upper left", fontsize=8, ncols=4)
     ax.grid(alpha=0.3)
-    return save_figure(fig, path)
+    return save_figure(fig, path, tight=False)
 
 
 def plot_pattern_timeseries(pattern: Pattern, path: str | Path) -> Path:
@@ -141,7 +159,7 @@ def plot_pattern_timeseries(pattern: Pattern, path: str | Path) -> Path:
     axes[2].legend(loc="upper left", fontsize=8)
     axes[2].grid(alpha=0.3)
     axes[0].set_title(f"CoM, ZMP reference and feet, IAMR mode '{pattern.meta['iamr_mode']}'")
-    return save_figure(fig, path)
+    return save_figure(fig, path, tight=False)
 
 
 def plot_joints(pattern: Pattern, path: str | Path) -> Path:
@@ -161,7 +179,7 @@ def plot_joints(pattern: Pattern, path: str | Path) -> Path:
         ax.grid(alpha=0.3)
     axes[1].set_xlabel("t [s]")
     axes[0].set_title("Joint angles from the CoM-based inverse kinematics (heuristic (17))")
-    return save_figure(fig, path)
+    return save_figure(fig, path, tight=False)
 
 
 def plot_multibody_zmp(pattern: Pattern, path: str | Path) -> Path:
@@ -189,4 +207,4 @@ def plot_multibody_zmp(pattern: Pattern, path: str | Path) -> Path:
     axes[0].set_title(
         f"Planned ZMP against the multibody motion, IAMR mode '{pattern.meta['iamr_mode']}'"
     )
-    return save_figure(fig, path)
+    return save_figure(fig, path, tight=False)

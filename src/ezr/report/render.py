@@ -89,21 +89,24 @@ def save_snapshot_strip(
 ) -> Path:
     """Lay rendered frames side by side with their times and save them as one PNG.
 
-    The frames are joined into one image (a white gap between them) drawn on one axes:
-    one image to draw rather than one axes per frame.
+    The frames are joined into one image (a white gap between them) placed pixel for
+    pixel on the figure (no resampling: render the frames at the size to show).
     """
-    from ezr.report.plots import _figure, save_figure
+    from matplotlib.figure import Figure
+
+    from ezr.io import write_atomic
 
     height, width = images[0].shape[:2]
     gap = max(width // 20, 2)
     strip = np.full((height, len(images) * (width + gap) - gap, 3), 255, dtype=np.uint8)
     for k, img in enumerate(images):
         strip[:, k * (width + gap) : k * (width + gap) + width] = img
-    fig, ax = _figure(figsize=(1.6 * len(images), 2.6))
-    ax.imshow(strip)
+    dpi, title_px, label_px = 100, 36, 22
+    fig = Figure(figsize=(strip.shape[1] / dpi, (height + title_px + label_px) / dpi), dpi=dpi)
+    fig.figimage(strip, xo=0, yo=0, origin="upper")
+    top = height / fig.bbox.height
     for k, t in enumerate(times):
-        ax.text(k * (width + gap) + width / 2, -0.02 * height, f"t = {t:.2f} s",
-                ha="center", va="bottom", fontsize=8)  # fmt: skip
-    ax.axis("off")
-    fig.suptitle(title, fontsize=10)
-    return save_figure(fig, path)
+        fig.text((k * (width + gap) + width / 2) / strip.shape[1], top + 0.02, f"t = {t:.2f} s",
+                 ha="center", va="bottom", fontsize=8)  # fmt: skip
+    fig.suptitle(title, fontsize=10, y=0.98, va="top")
+    return write_atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=dpi))

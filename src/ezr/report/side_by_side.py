@@ -1,10 +1,11 @@
 """Figures written two at a time: matplotlib work in a forked process beside this one.
 
 A walk's figures are independent files, each a few tenths of a second of matplotlib: with
-two CPUs, :func:`write_side_by_side` gives some of them to one forked worker while this
-process writes the rest (MuJoCo rendering stays here). Where there is no ``fork`` or one
-CPU, or the worker cannot run, everything is written here, one after the other. The files
-are the same either way.
+two CPUs, a :class:`FigureWorker` writes some of them in a forked process while this one
+writes the rest (MuJoCo rendering stays here). A worker started before slow work that
+draws nothing (planning a walk) imports matplotlib during that work rather than after it.
+Where there is no ``fork`` or one CPU, or the worker cannot run, everything is written
+here, one after the other. The files are the same either way.
 """
 
 from __future__ import annotations
@@ -12,11 +13,12 @@ from __future__ import annotations
 import multiprocessing
 import os
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
+from types import TracebackType
 from typing import Any
 
-__all__ = ["write_side_by_side"]
+__all__ = ["FigureWorker", "Job", "write_side_by_side"]
 
 #: A figure to write: a module-level function and its arguments (picklable).
 Job = tuple[Callable[..., Any], tuple[Any, ...]]
@@ -33,8 +35,99 @@ def _run(jobs: Sequence[Job]) -> list[Any]:
     return [fn(*args) for fn, args in jobs]
 
 
-def write_side_by_side(here: Sequence[Job], beside: Sequence[Job]) -> list[Any]:
+def _import_pyplot() -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot
+
+
+class FigureWorker:
+    """One forked process, matplotlib imported, that writes figures beside this one.
+
+    The fork happens when the worker is made; use it as a context manager so that it ends
+    with the work. With one CPU or no ``fork``, every job runs here.
+    """
+
+    def __init__(self) -> None:
+        self._pool: ProcessPoolExecutor | None = None
+        self._done: list[Any] = []
+        self._queued: list[tuple[Job, Future[Any]]] = []
+        if _cpus() >= 2 and "fork" in multiprocessing.get_all_start_methods():
+            context = multiprocessing.get_context("fork")
+            self._pool = ProcessPoolExecutor(max_workers=1, mp_context=context)
+            self._pool.submit(_import_pyplot)  # forks now, imports there
+
+    def __enter__(self) -> FigureWorker:
+        return self
+
+    def __exit__(
+        self,
+        kind: type[BaseException] | None,
+        value: BaseException | None,
+        traceback: TracebackType | None,
+    ) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """End the worker: a job still queued is dropped, a running one finishes."""
+        self._queued = []
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
+    def submit(self, fn: Callable[..., Any], *args: Any) -> None:
+        """Queue ``fn(*args)`` in the worker (run here at once without one)."""
+        if self._pool is None:
+            self._done.append(fn(*args))
+        else:
+            self._queued.append(((fn, args), self._pool.submit(fn, *args)))
+
+    def wait(self) -> list[Any]:
+        """Wait for every job submitted so far; their results, in submission order.
+
+        A job the worker could not run (it died) is run here.
+
+        Raises:
+            Exception: whatever a job raised (a worker's exception is raised here).
+        """
+        done, queued = self._done, self._queued
+        self._done, self._queued = [], []
+        for (fn, args), future in queued:
+            try:
+                done.append(future.result())
+            except BrokenProcessPool:  # the worker died (not a job's exception): run here
+                self._pool = None
+                done.append(fn(*args))
+        return done
+
+    def run(self, here: Sequence[Job], beside: Sequence[Job]) -> list[Any]:
+        """Run ``beside`` in the worker while ``here`` runs in this process.
+
+        Returns:
+            The jobs' results, ``here``'s then ``beside``'s.
+
+        Raises:
+            Exception: whatever a job raised (a worker's exception is raised here).
+        """
+        if self._pool is None:
+            return _run([*here, *beside])
+        for fn, args in beside:
+            self.submit(fn, *args)
+        done_here = _run(here)
+        return [*done_here, *self.wait()]
+
+
+def write_side_by_side(
+    here: Sequence[Job], beside: Sequence[Job], worker: FigureWorker | None = None
+) -> list[Any]:
     """Run ``beside`` in a forked worker while ``here`` runs in this process.
+
+    Args:
+        here: the jobs for this process.
+        beside: the jobs for the worker.
+        worker: a worker started earlier; None starts one for these jobs (matplotlib
+            imported before its fork, for both processes).
 
     Returns:
         The jobs' results, ``here``'s then ``beside``'s.
@@ -42,18 +135,8 @@ def write_side_by_side(here: Sequence[Job], beside: Sequence[Job]) -> list[Any]:
     Raises:
         Exception: whatever a job raised (a worker's exception is raised here).
     """
-    if not beside or _cpus() < 2 or "fork" not in multiprocessing.get_all_start_methods():
-        return _run([*here, *beside])
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot  # imported once, before the fork, for both
-
-    with ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("fork")) as pool:
-        future = pool.submit(_run, list(beside))
-        done_here = _run(here)
-        try:
-            done_beside = future.result()
-        except BrokenProcessPool:  # the worker died (not a job's exception): write here
-            done_beside = _run(beside)
-    return [*done_here, *done_beside]
+    if worker is not None or not beside:
+        return _run([*here, *beside]) if worker is None else worker.run(here, beside)
+    _import_pyplot()  # once, before the fork, for both
+    with FigureWorker() as started:
+        return started.run(here, beside)

@@ -1,0 +1,70 @@
+"""A pattern's output folder: the same files with the figure worker or without, and none
+at all when a figure or the planning fails."""
+
+import hashlib
+
+import numpy as np
+import pytest
+
+from ezr.pipeline import multibody_check, plan_pattern, with_multibody
+from ezr.report import plots, side_by_side
+from ezr.report.outputs import PatternFiles, write_pattern_outputs
+from ezr.report.render import save_snapshot_strip
+from ezr.report.side_by_side import FigureWorker
+
+
+@pytest.fixture(scope="module")
+def checked(default_config):
+    pattern = plan_pattern(default_config.replace(gait={"steps": 2}))
+    mb, _ = multibody_check(pattern)
+    return with_multibody(pattern, mb)
+
+
+def _digests(folder):
+    return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in folder.iterdir()}
+
+
+def test_the_worker_writes_the_files_written_here(checked, tmp_path, monkeypatch):
+    beside = write_pattern_outputs(checked, tmp_path / "beside", {"a": 1})
+    monkeypatch.setattr(side_by_side, "_cpus", lambda: 1)  # every figure here, in turn
+    here = write_pattern_outputs(checked, tmp_path / "here", {"a": 1})
+    assert [p.name for p in beside] == [p.name for p in here]
+    assert {p.name for p in beside} == {
+        "pattern_time.png", "pattern_xy.png", "joints.png", "multibody_zmp.png",
+        "pattern.npz", "pattern.csv", "snapshots.png", "metrics.json",
+    }  # fmt: skip
+    assert _digests(tmp_path / "beside") == _digests(tmp_path / "here")
+
+
+def _broken_figure(pattern, path):
+    raise RuntimeError("a figure that fails")
+
+
+def test_a_failing_figure_leaves_no_folder(checked, tmp_path, monkeypatch):
+    monkeypatch.setattr(plots, "plot_pattern_xy", _broken_figure)  # before the fork
+    with pytest.raises(RuntimeError, match="a figure that fails"):
+        write_pattern_outputs(checked, tmp_path / "out")
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_failure_after_the_plan_leaves_no_folder(checked, tmp_path):
+    with pytest.raises(ValueError, match="the check failed"):
+        with FigureWorker() as worker, PatternFiles(tmp_path / "out", worker) as files:
+            files.planned(checked)  # figures queued in the worker
+            raise ValueError("the check failed")
+    assert not (tmp_path / "out").exists()
+
+
+def test_the_snapshot_strip_places_its_frames_pixel_for_pixel(tmp_path):
+    import matplotlib.image
+
+    frames = [np.full((20, 16, 3), 40 * k, dtype=np.uint8) for k in range(3)]
+    save_snapshot_strip(frames, [0.0, 0.5, 1.0], tmp_path / "s.png", "title")
+    image = (matplotlib.image.imread(tmp_path / "s.png")[..., :3] * 255).round()
+    gap = 2  # max(16 // 20, 2)
+    assert image.shape[1] == 3 * 16 + 2 * gap
+    bottom = image[-20:]  # the frames fill the strip's lower edge
+    for k in range(3):
+        x = k * (16 + gap)
+        assert np.all(bottom[:, x : x + 16] == 40 * k)
+    assert np.all(bottom[:, 16 : 16 + gap] == 255)
