@@ -185,3 +185,60 @@ def test_a_footstep_list_walks_open_loop_too(tmp_path):
     done = walk.run(config)
     assert not done.metrics["fell"]
     assert done.pattern.yaw is not None and np.ptp(done.pattern.headings[:, 0]) > 0.5
+
+
+def _replanner_at_touchdown(mode):
+    """A replanner attached to a started stabilizer (MARI-3) and its first touch-down tick."""
+    from ezr.robots.leg_ik import make_ik
+    from ezr.sim.loop import _ClosedLoop
+
+    config = Config().replace(planner={"iamr_mode": mode}, stabilizer={"type": "dcm"})
+    commands = Commands(((0.2, 0.0, 0.3, 4.8),), horizon_steps=3)
+    models = walk.models("mari3")
+    replanner = Replanner(config, commands, make_ik(models.planning, "mari3"), models.planning)
+    pattern = replanner.first_pattern()
+    stabilizer = walk.make_stabilizer(config, models)
+    _ClosedLoop(pattern, models.scene, stabilizer, replanner=replanner)  # starts and attaches
+    support = np.asarray(stabilizer.ref.support)
+    touchdowns = np.flatnonzero((support[:-1] != 0) & (support[1:] == 0)) + 1
+    return replanner, stabilizer, models, touchdowns
+
+
+def _fk_error(models, ref, rows):
+    """The largest distance of the CoM and soles that the joints of ``rows`` put them at
+    (MuJoCo's forward kinematics) from the reference's CoM and soles [m]."""
+    import mujoco
+
+    from ezr.robots.registry import get_robot
+
+    model, data = models.planning, mujoco.MjData(models.planning)
+    sites = [model.site(get_robot("mari3").sole_sites[side]).id for side in ("left", "right")]
+    worst = 0.0
+    for k in range(rows.start, rows.stop, 7):
+        data.qpos[:3], data.qpos[3:7], data.qpos[7:] = ref.base_pos[k], ref.base_quat[k], ref.q[k]
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        got = [data.subtree_com[0], data.site_xpos[sites[0]], data.site_xpos[sites[1]]]
+        want = [ref.com[k], ref.foot_left[k], ref.foot_right[k]]
+        worst = max(worst, *(float(np.linalg.norm(g - w)) for g, w in zip(got, want)))
+    return worst
+
+
+def test_a_replan_that_fails_hands_over_the_rest_of_the_last_plan_with_its_joints():
+    """A one-body replan solves the joints of the rows the stabilizer takes at once; when
+    the next replan fails, the rest of its plan goes in with its joints solved then."""
+    from ezr.errors import KinematicsError
+
+    replanner, stabilizer, models, touchdowns = _replanner_at_touchdown("euler")
+    ref, k0, k1 = stabilizer.ref, int(touchdowns[0]), int(touchdowns[1])
+    stabilizer.estimator.estimate.sole[:, 0] += 0.003  # the new plan 3 mm off the last
+    replanner(k0)
+    assert replanner._pending is not None and replanner._stale is not None
+    first, stop = replanner._pending[1] + replanner._pending[2], replanner._stale[1]
+    assert first < stop  # joints not solved yet for these rows
+    assert _fk_error(models, ref, slice(k0, first)) < 1e-6
+    replanner._pattern = lambda *args: (_ for _ in ()).throw(KinematicsError("injected"))
+    replanner(k1)  # fails: the rest of the plan of k0 is taken
+    assert [text for _, text in replanner.failures] == ["injected"]
+    assert replanner._pending is None and replanner._stale is None
+    assert _fk_error(models, ref, slice(first, stop)) < 1e-6

@@ -51,6 +51,8 @@ _FloatArray = NDArray[np.float64]
 Segment = tuple[float, float, float, float]
 #: The most steps a replan looks ahead.
 MAX_HORIZON_STEPS = 20
+#: A plan's joint motion: joint angles, pelvis position and orientation (w, x, y, z).
+Motion = tuple[_FloatArray, _FloatArray, _FloatArray]
 
 
 @dataclass(frozen=True)
@@ -149,6 +151,9 @@ class Replanner:
     failures: list[tuple[int, str]] = field(default_factory=list)
     _touchdowns: dict[int, int] = field(default_factory=dict)
     _stale: tuple[int, int] | None = None  # rows of the plan the stabilizer has not taken
+    # The last plan's rows not yet written: the plan, its first tick, the rows written,
+    # the rows it replaces and whether it is the last.
+    _pending: tuple[Pattern, int, int, int, bool] | None = None
     _stabilizer: DcmStabilizer | None = None
     _steps: int = 0
 
@@ -165,29 +170,45 @@ class Replanner:
                              start=start, first_support=first_support,
                              robot=self.config.robot, landed=landed)  # fmt: skip
 
-    def _pattern(self, config: Config, rows: Any, start: _FloatArray | None) -> Pattern:
-        """The plan of ``rows`` from ``start`` with its joint motion."""
+    def _pattern(
+        self, config: Config, rows: Any, start: _FloatArray | None, solved: int | None = None
+    ) -> tuple[Pattern, Motion]:
+        """The plan of ``rows`` from ``start`` and its joint motion.
+
+        The joint motion of its first ``solved`` samples (all when None; a ``multibody``
+        plan has all of its joint motion).
+        """
         from ezr.consistency import plan_multibody
         from ezr.planning.layout import footstep_layout
         from ezr.planning.planner import plan
 
         layout = footstep_layout(config, rows, start)
         if config.planner.iamr_mode == "multibody":
-            return plan_multibody(config, self.model, layout).pattern
+            pattern = plan_multibody(config, self.model, layout).pattern
+            assert pattern.q is not None and pattern.base_pos is not None
+            return pattern, (pattern.q, pattern.base_pos, np.asarray(pattern.base_quat))
         pattern = plan(config, layout=layout)
-        motion = self.ik.solve_pattern(pattern.t, pattern.com_pos, pattern.foot_left,
-                                       pattern.foot_right, yaw=pattern.headings,
-                                       pitch=pattern.pitch)  # fmt: skip
-        from ezr.robots.registry import get_robot
+        return pattern, self._motion(pattern, slice(0, solved))
 
-        names = get_robot(config.robot.name).joint_names
-        return pattern.with_joints(motion.q, names, motion.base_pos, motion.base_quat)
+    def _motion(self, pattern: Pattern, rows: slice, guess: Any = None) -> Motion:
+        """The joint motion of ``rows`` of a one-body plan (from ``guess``, (N, nj) joints)."""
+        pitch = None if pattern.pitch is None else pattern.pitch[rows]
+        motion = self.ik.solve_pattern(pattern.t[rows], pattern.com_pos[rows],
+                                       pattern.foot_left[rows], pattern.foot_right[rows],
+                                       q_guess=guess, yaw=pattern.headings[rows],
+                                       pitch=pitch)  # fmt: skip
+        return motion.q, motion.base_pos, motion.base_quat
 
     def first_pattern(self) -> Pattern:
         """The whole schedule's plan from standing, with joints and headings."""
+        from ezr.robots.registry import get_robot
+
         plan = self._footsteps(self.commands.segments, None, None)
         self._steps = plan.steps
-        pattern = self._pattern(self.config, plan.rows, None)
+        pattern, (q, base_pos, base_quat) = self._pattern(self.config, plan.rows, None)
+        if pattern.q is None:
+            names = get_robot(self.config.robot.name).joint_names
+            pattern = pattern.with_joints(q, names, base_pos, base_quat)
         if pattern.yaw is None:
             pattern.yaw = np.zeros((len(pattern), 3))
         return pattern
@@ -214,10 +235,29 @@ class Replanner:
         self.costs_s.append(time.perf_counter() - wall)
 
     def _take_stale(self, k: int) -> None:
-        """The stabilizer takes the last plan's rows from tick ``k`` on, if it has not yet."""
-        if self._stale is not None and self._stabilizer is not None:
-            self._stabilizer.replan(max(k, self._stale[0]), self._stale[1])
-            self._stale = None
+        """The stabilizer takes the last plan's rows from tick ``k`` on, if it has not yet.
+
+        A replan writes only the rows the stabilizer takes at once into the reference; the
+        rest of its plan is written, with its joint motion solved, here. If that motion
+        cannot be solved the reference keeps the plan before (recorded as a failure).
+        """
+        if self._stale is None or self._stabilizer is None:
+            return
+        stale, self._stale = self._stale, None
+        ref = self._stabilizer.ref
+        if self._pending is not None:
+            pattern, k0, solved, window, final = self._pending
+            self._pending = None
+            rows = slice(solved, min(window, len(pattern)))
+            try:
+                motion = self._motion(pattern, rows, ref.q[k0 + rows.start : k0 + rows.stop])
+            except EzrError as exc:
+                self.failures.append((k, f"the rest of the plan of tick {k0}: {exc}"))
+                return
+            self._splice(ref, pattern, k0, rows, final)
+            self._write_motion(ref, motion, k0 + rows.start, rows.stop - rows.start,
+                               final and rows.stop >= len(pattern))  # fmt: skip
+        self._stabilizer.replan(max(k, stale[0]), stale[1])
 
     def _replan(self, k0: int, landed: int) -> None:
         stab = self._stabilizer
@@ -249,13 +289,20 @@ class Replanner:
         final = horizon + 1 >= left_steps
         config = self.config.replace(gait={"start_s": round(ds, 9)})
         window = self._window(ref, k0, horizon + 1, final)
-        pattern = self._pattern(config, plan.rows, start)
-        self._splice(ref, pattern, k0, window, final)
         end = ref.t.shape[0] if final else k0 + window
         # The stabilizer's tables up to the next replan (two ticks of margin); the rest of
-        # the new rows only if that replan fails (:meth:`__call__`).
+        # the new rows, and their joint motion, only if that replan fails (:meth:`__call__`).
         later = [t for t in self._touchdowns if k0 < t < end]
         upto = min(later) + 2 if later else end
+        # The rows the stabilizer takes now, two ticks more (it differences them), are
+        # written with their joint motion; the rest when it takes them.
+        solved = min(upto + 2, end) - k0
+        pattern, motion = self._pattern(config, plan.rows, start, None if final else solved)
+        m = min(window, len(pattern), motion[0].shape[0])
+        self._splice(ref, pattern, k0, slice(0, m), final)
+        self._write_motion(ref, motion, k0, m, final and m >= len(pattern))
+        self._pending = None if m >= min(window, len(pattern)) else (
+            pattern, k0, m, window, final)  # fmt: skip
         stab.replan(k0, upto)
         self._stale = (upto, end) if upto < end else None
 
@@ -283,24 +330,38 @@ class Replanner:
         return int(ends[steps - 1]) + 1 if ends.size >= steps else n - k0
 
     @staticmethod
-    def _splice(ref: Reference, pattern: Pattern, k0: int, window: int, final: bool) -> None:
-        """Write the new plan into the reference's arrays from tick ``k0`` on."""
-        m = min(window, len(pattern))
-        rows = slice(k0, k0 + m)
-        quat = np.asarray(pattern.base_quat)
+    def _splice(ref: Reference, pattern: Pattern, k0: int, rows: slice, final: bool) -> None:
+        """Write ``rows`` of the new plan (all but its joint motion) into the reference.
+
+        The plan's first row is tick ``k0``; with ``final`` and the plan's last row, that
+        row is held through the reference's end (standing after the walk).
+        """
+        into = slice(k0 + rows.start, k0 + rows.stop)
+        hold = final and rows.stop >= len(pattern)
         arrays = (
-            (ref.q, pattern.q), (ref.com, pattern.com_pos), (ref.com_vel, pattern.com_vel),
-            (ref.zmp, pattern.zmp_ref), (ref.foot_left, pattern.foot_left),
-            (ref.foot_right, pattern.foot_right), (ref.base_pos, pattern.base_pos),
-            (ref.base_quat, quat / np.linalg.norm(quat, axis=1, keepdims=True)),
+            (ref.com, pattern.com_pos), (ref.com_vel, pattern.com_vel), (ref.zmp, pattern.zmp_ref),
+            (ref.foot_left, pattern.foot_left), (ref.foot_right, pattern.foot_right),
             (ref.yaw, pattern.headings), (ref.pitch, pattern.pitches),
         )  # fmt: skip
         for target, values in arrays:
             if target is None:
                 continue
-            target[rows] = np.asarray(values)[:m]
-            if final:  # standing after the walk: the last sample held
-                target[k0 + m :] = np.asarray(values)[-1]
+            target[into] = np.asarray(values)[rows]
+            if hold:
+                target[into.stop :] = np.asarray(values)[-1]
+
+    @staticmethod
+    def _write_motion(ref: Reference, motion: Motion, k0: int, m: int, hold: bool) -> None:
+        """Write ``m`` rows of a joint motion into the reference from tick ``k0`` on.
+
+        With ``hold``, its last row is held through the reference's end.
+        """
+        q, base_pos, quat = (np.asarray(a) for a in motion)
+        quat = quat / np.linalg.norm(quat, axis=1, keepdims=True)
+        for target, values in ((ref.q, q), (ref.base_pos, base_pos), (ref.base_quat, quat)):
+            target[k0 : k0 + m] = values[:m]
+            if hold:
+                target[k0 + m :] = values[m - 1]
 
 
 def command_tracking(commands: Commands, result: Any) -> dict[str, Any]:
