@@ -1,13 +1,15 @@
 """Which of the hardware profile's differences a robot's stabilized walk survives, each alone.
 
 Run: ``.venv/bin/python benchmarks/profile_parts.py [--robot g1_vendor] [--steps 20]
-[--seed 0] [--set section.key=value ...]`` (``--set`` changes the robot's configuration,
-e.g. ``--set stabilizer.dcm_integral_gain_per_s=1``). The robot's default gait,
-``multibody`` + ``dcm``, is walked on the ideal profile with one of the hardware
-profile's differences at a time (sensor delay, each sensor's noise, the mass and CoM
-errors, the softer contact), then on the whole hardware profile; the servo changes are
-left out (a model with measured drives keeps its own: the hardware profile does not
-change them either). Two walks at a time.
+[--seed 0] [--set section.key=value ...] [--without PART ... --seeds 0 1 2 3 4]``
+(``--set`` changes the robot's configuration, e.g. ``--set
+stabilizer.dcm_integral_gain_per_s=1``). The robot's default gait, ``multibody`` +
+``dcm``, is walked on the ideal profile with one of the hardware profile's differences at
+a time (sensor delay, each sensor's noise, the mass and CoM errors, the softer contact),
+then on the whole hardware profile; the servo changes are left out (a model with measured
+drives keeps its own: the hardware profile does not change them either). With
+``--without``, the whole hardware profile less those differences instead, on each of
+``--seeds``. Two walks at a time.
 """
 
 from __future__ import annotations
@@ -40,6 +42,7 @@ def _walk(job: tuple[str, str, int, int, dict[str, dict[str, float]]]) -> str:
     from ezr.sim.simulate import simulate
 
     part, robot, steps, seed, changes = job
+    without = part.split("+")[1:] if part.startswith("without") else []
     base = get_robot(robot).config()
     config = base.replace(
         gait={"steps": steps}, planner={"iamr_mode": "multibody"}, stabilizer={"type": "dcm"}
@@ -48,6 +51,8 @@ def _walk(job: tuple[str, str, int, int, dict[str, dict[str, float]]]) -> str:
     planned = walk.plan(config, models)
     if part == "hardware":
         profile = HARDWARE
+    elif without:
+        profile = dataclasses.replace(HARDWARE, **{name: 0 for name in without})
     else:
         alone = {part: getattr(HARDWARE, part)}
         if part == "contact_timeconst_s":
@@ -62,8 +67,9 @@ def _walk(job: tuple[str, str, int, int, dict[str, dict[str, float]]]) -> str:
     )
     m = result.metrics()
     fell = f"yes ({result.fall_time:.2f} s)" if result.fell else "no"
+    label = f"hardware without {', '.join(without)}, seed {seed}" if without else part
     return (
-        f"| {part} | {getattr(HARDWARE, part, '-')} | {fell} | "
+        f"| {label} | {getattr(HARDWARE, part, '-')} | {fell} | "
         f"{100 * m['zmp_inside_support_ratio']:.1f} | {1000 * m['com_rms_error_m']:.1f} |"
     )
 
@@ -74,6 +80,8 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=20)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--set", nargs="*", default=[], metavar="SECTION.KEY=VALUE")
+    parser.add_argument("--without", nargs="*", default=[], choices=PARTS, metavar="PART")
+    parser.add_argument("--seeds", nargs="*", type=int, default=[0, 1, 2, 3, 4])
     args = parser.parse_args()
     changes: dict[str, dict[str, float]] = {}
     for item in args.set:
@@ -85,6 +93,9 @@ def main() -> None:
     print("| difference alone | value | fell | inside % | CoM RMS mm |")
     print("|---|---|---|---|---|")
     jobs = [(p, args.robot, args.steps, args.seed, changes) for p in (*PARTS, "hardware")]
+    if args.without:
+        part = "+".join(["without", *args.without])
+        jobs = [(part, args.robot, args.steps, seed, changes) for seed in args.seeds]
     with ProcessPoolExecutor(max_workers=2) as pool:
         for line in pool.map(_walk, jobs):
             print(line, flush=True)
