@@ -68,3 +68,16 @@ def test_the_snapshot_strip_places_its_frames_pixel_for_pixel(tmp_path):
         x = k * (16 + gap)
         assert np.all(bottom[:, x : x + 16] == 40 * k)
     assert np.all(bottom[:, 16 : 16 + gap] == 255)
+
+
+def test_a_comparison_whose_figure_fails_leaves_no_folder(default_config, tmp_path, monkeypatch):
+    """The comparison's figures are drawn in the worker while it goes on; one that fails
+    fails the whole job, and nothing of it is left."""
+    from ezr.report import sim_plots
+    from ezr.workflows import compare
+
+    monkeypatch.setattr(sim_plots, "plot_torso", _broken_figure)  # before the fork
+    with pytest.raises(RuntimeError, match="a figure that fails"):
+        compare(default_config.replace(gait={"steps": 2}), tmp_path / "out", modes=("zero",),
+                replay=False)  # fmt: skip
+    assert not (tmp_path / "out").exists()

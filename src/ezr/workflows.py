@@ -20,6 +20,7 @@ from ezr.errors import ConfigError, EzrError
 from ezr.io import staged_directory, write_json
 from ezr.params import IAMR_MODES, Config
 from ezr.pattern import Pattern
+from ezr.report.side_by_side import FigureWorker
 from ezr.report.tables import comparison_md, format_table
 from ezr.robots.registry import get_robot
 
@@ -38,11 +39,13 @@ def _write_run(
     folder: Path,
     extra: Mapping[str, Any] | None = None,
     replay: Pattern | bool = False,
+    worker: FigureWorker | None = None,
 ) -> dict[str, Any]:
     """``sim.npz``, ``metrics.json`` (with ``extra`` entries) and the figures into ``folder``.
 
     With ``replay`` (True, or the walk's plan to draw as its ghost) also the browser
-    replay, ``replay.html`` (:mod:`ezr.report.replay`).
+    replay, ``replay.html`` (:mod:`ezr.report.replay`); with ``worker``, the figures are
+    left queued in it.
     """
     from ezr.report.sim_plots import plot_simulation
 
@@ -59,7 +62,7 @@ def _write_run(
         Path(result.meta["video_path"]).name if result.meta.get("video_path") else None
     )
     write_json(folder / "metrics.json", metrics)
-    plot_simulation(result, folder)
+    plot_simulation(result, folder, worker)
     return metrics
 
 
@@ -240,16 +243,20 @@ def compare(
     runs = [(mode, mode, config) for mode in modes]
     dcm = config.replace(stabilizer={"type": "dcm"})
     runs += [(f"{mode}+dcm", mode, dcm) for mode in stabilized]
-    job = _Compare(config, _video_modes(video, modes), progress, len(runs), replay)
-    with staged_directory(out_dir) as stage:
+    # One figure worker for the whole job: each run's figures are drawn while the next
+    # run is planned and simulated; the folder is committed once they are all written.
+    with staged_directory(out_dir) as stage, FigureWorker() as worker:
+        job = _Compare(config, _video_modes(video, modes), progress, len(runs), replay, worker)
         for i, (label, mode, run_config) in enumerate(runs):
             job.run(i, label, mode, run_config, stage / label)
-        plot_torso_compare(job.results, stage / "torso_compare.png")
-        plot_iamr_compare({m: p.pattern for m, p in job.planned.items()},
-                          stage / "iamr_compare.png")  # fmt: skip
-        plot_step_traces(job.results, stage / "steps.png")
+        worker.submit(plot_torso_compare, job.results, stage / "torso_compare.png")
+        worker.submit(plot_iamr_compare, {m: p.pattern for m, p in job.planned.items()},
+                      stage / "iamr_compare.png")  # fmt: skip
+        worker.submit(plot_step_traces, job.results, stage / "steps.png")
         write_json(stage / "metrics.json", job.metrics)
         (stage / "comparison.md").write_text(comparison_md(job.metrics, config), encoding="utf-8")
+        job.report(len(runs) - 1, 0.9, "drawing the figures")
+        worker.wait()
         job.report(len(runs), 0.0, "done")
     return job.metrics
 
@@ -264,8 +271,10 @@ class _Compare:
         progress: JobProgress | None,
         runs: int,
         replay: bool,
+        worker: FigureWorker,
     ) -> None:
         self.robot = walk.models(config.robot.name)
+        self.worker = worker
         self.replay = replay
         self.config = config
         self.filmed = filmed
@@ -287,7 +296,7 @@ class _Compare:
         planned = self.planned.get(mode)
         if planned is None:
             planned = walk.plan(self.config.replace(planner={"iamr_mode": mode}), self.robot)
-            write_pattern_outputs(planned.pattern, folder)
+            write_pattern_outputs(planned.pattern, folder, worker=self.worker)
             self.planned[mode] = planned
 
         def sim_progress(done: float, total: float) -> None:
@@ -302,7 +311,8 @@ class _Compare:
         )
         self.report(i, 0.8, f"{label}: writing")
         self.metrics[label] = _write_run(result, folder, {"multibody_zmp": planned.check},
-                                         planned.pattern if self.replay else False)  # fmt: skip
+                                         planned.pattern if self.replay else False,
+                                         self.worker)  # fmt: skip
         self.results[label] = result
 
 

@@ -50,21 +50,28 @@ class PatternFiles:
     The figures of the plan go to ``worker`` as soon as the plan exists
     (:meth:`planned`), the multibody figure, data files and snapshots once its check is
     done (:meth:`checked`); the folder appears only when every file is written (a
-    failure leaves it as it was, :func:`ezr.io.staged_directory`).
+    failure leaves it as it was, :func:`ezr.io.staged_directory`). With ``staged=False``
+    the files go straight into ``out_dir`` (a folder the caller stages) and the figures
+    are left queued in ``worker`` (the caller waits for them).
     """
 
-    def __init__(self, out_dir: str | Path, worker: FigureWorker) -> None:
+    def __init__(self, out_dir: str | Path, worker: FigureWorker, staged: bool = True) -> None:
         self._out = Path(out_dir)
         self._worker = worker
         self._written: list[str] = []
-        self._staging = staged_directory(self._out)
-        self._stage = Path()
+        self._staging = staged_directory(self._out) if staged else None
+        self._stage = self._out
 
     def __enter__(self) -> PatternFiles:
-        self._stage = self._staging.__enter__()
+        if self._staging is None:
+            self._out.mkdir(parents=True, exist_ok=True)
+        else:
+            self._stage = self._staging.__enter__()
         return self
 
     def __exit__(self, *exc: Any) -> None:
+        if self._staging is None:
+            return
         try:
             if exc[0] is None:
                 self._worker.wait()  # a figure's exception is raised here
@@ -117,17 +124,25 @@ def write_pattern_outputs(
     pattern: Pattern,
     out_dir: str | Path,
     metrics: dict[str, Any] | None = None,
+    worker: FigureWorker | None = None,
 ) -> list[Path]:
     """Write ``pattern.npz``, ``pattern.csv``, the figures and ``metrics.json``.
 
     The joint figures and the snapshot strip are written when the pattern has joint
     angles; the multibody figure when it carries the multibody arrays
-    (:class:`PatternFiles`, the figures in a worker beside this process).
+    (:class:`PatternFiles`, the figures in a worker beside this process). With
+    ``worker``, the files go straight into ``out_dir`` (a folder the caller stages) and
+    the figures are left queued in it: the caller waits for them.
 
     Returns:
         The paths written, in ``out_dir``.
     """
-    with FigureWorker() as worker, PatternFiles(out_dir, worker) as files:
+    if worker is not None:
+        with PatternFiles(out_dir, worker, staged=False) as files:
+            files.planned(pattern)
+            files.checked(pattern, metrics)
+        return files.paths
+    with FigureWorker() as started, PatternFiles(out_dir, started) as files:
         files.planned(pattern)
         files.checked(pattern, metrics)
     return files.paths

@@ -23,6 +23,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
     from ezr.pattern import Pattern
+    from ezr.report.side_by_side import FigureWorker
     from ezr.sim.simulate import SimulationResult
 
 __all__ = [
@@ -356,24 +357,39 @@ def plot_stabilizer(result: SimulationResult, path: str | Path) -> Path:
     return save_figure(fig, path)
 
 
-def plot_simulation(result: SimulationResult, out_dir: str | Path) -> list[Path]:
-    """Write every single-run figure into ``out_dir``.
-
-    :data:`FIGURE_NAMES`, and ``stabilizer.png`` when a stabilizer ran.
-    """
+def _simulation_jobs(result: SimulationResult, out: Path) -> list[tuple[Any, tuple[Any, ...]]]:
     from ezr.report.footstep_plots import plot_footsteps
-    from ezr.report.side_by_side import Job, write_side_by_side
 
-    out = Path(out_dir)
-    here: list[Job] = [
+    jobs: list[tuple[Any, tuple[Any, ...]]] = [
         (plot_grf, (result, out / "grf.png")),
         (plot_torso, (result, out / "torso.png")),
         (plot_com, (result, out / "com.png")),
-    ]
-    beside: list[Job] = [
         (plot_zmp, (result, out / "zmp.png")),
         (plot_footsteps, (result, out / "footsteps.png")),
     ]
     if result.control:
-        beside.append((plot_stabilizer, (result, out / "stabilizer.png")))
-    return write_side_by_side(here, beside)
+        jobs.append((plot_stabilizer, (result, out / "stabilizer.png")))
+    return jobs
+
+
+def _write_all(result: SimulationResult, out: Path) -> list[Path]:
+    return [fn(*args) for fn, args in _simulation_jobs(result, out)]
+
+
+def plot_simulation(
+    result: SimulationResult, out_dir: str | Path, worker: FigureWorker | None = None
+) -> list[Path]:
+    """Write every single-run figure into ``out_dir``.
+
+    :data:`FIGURE_NAMES`, and ``stabilizer.png`` when a stabilizer ran. Half of them in a
+    forked worker beside this process; with ``worker`` (one the caller waits for), all of
+    them there, queued: this call returns before they are written.
+    """
+    from ezr.report.side_by_side import write_side_by_side
+
+    out = Path(out_dir)
+    jobs = _simulation_jobs(result, out)
+    if worker is not None:
+        worker.submit(_write_all, result, out)  # one job: the result crosses once
+        return [args[1] for _, args in jobs]
+    return write_side_by_side(jobs[:3], jobs[3:])
