@@ -220,7 +220,7 @@ def _fk_error(models, ref, rows):
         mujoco.mj_comPos(model, data)
         got = [data.subtree_com[0], data.site_xpos[sites[0]], data.site_xpos[sites[1]]]
         want = [ref.com[k], ref.foot_left[k], ref.foot_right[k]]
-        worst = max(worst, *(float(np.linalg.norm(g - w)) for g, w in zip(got, want)))
+        worst = max(worst, *(float(np.linalg.norm(g - w)) for g, w in zip(got, want, strict=True)))
     return worst
 
 
