@@ -194,11 +194,19 @@ def simulate(
             f"profile={profile.name!r}: the profile sets the soles' contact itself "
             f"({profile.contact_timeconst_s} s); vary it on the ideal profile"
         )
-    if perturb is not None and (perturb.sensor_delay_ticks or perturb.backlash_rad):
+    if perturb is not None and perturb.joint_compliance_rad_per_nm and profile.backlash_rad:
+        raise ConfigError(
+            f"perturb.joint_compliance_rad_per_nm={perturb.joint_compliance_rad_per_nm} with "
+            f"[simulation] profile={profile.name!r}, whose gears have backlash: vary one"
+        )
+    if perturb is not None and (perturb.sensor_delay_ticks or perturb.backlash_rad
+                                or perturb.joint_compliance_rad_per_nm):  # fmt: skip
         profile = dataclasses.replace(
             profile,
             delay_ticks=profile.delay_ticks + perturb.sensor_delay_ticks,
             backlash_rad=profile.backlash_rad + perturb.backlash_rad,
+            joint_compliance_rad_per_nm=perturb.joint_compliance_rad_per_nm
+            or profile.joint_compliance_rad_per_nm,
         )
     scene = robot.scene if perturb is None else perturb.apply(robot.scene)
     push = None if perturb is None else perturb.push(pattern, scene)

@@ -18,7 +18,8 @@ from numpy.typing import NDArray
 from ezr.control.records import Reference, SensorRecord
 from ezr.errors import ConfigError, SimulationError
 from ezr.pattern import SUPPORT_DOUBLE, Pattern
-from ezr.sim.profile import IDEAL, Profile, backlash_ctrl, simulated_model
+from ezr.sim.elastic import GearTrain
+from ezr.sim.profile import IDEAL, Profile, simulated_model
 from ezr.sim.sensing import SensorReader
 from ezr.sim.stability import check_servo_stability
 
@@ -188,8 +189,8 @@ class _ClosedLoop:
         self.seed = int(seed)
         self.rng = np.random.default_rng(self.seed)
         self.model = simulated_model(model, profile, self.rng)  # the robot as built
+        self.gears = GearTrain(self.model, profile, CONTROL_DT_S)  # backlash, elasticity
         self.substeps = _substeps(float(self.model.opt.timestep))
-        self._act_qadr = self.model.jnt_qposadr[self.model.actuator_trnid[:, 0]]
         self.stabilizer = stabilizer
         self.pattern = pattern
         self._columns(pattern)
@@ -278,6 +279,7 @@ class _ClosedLoop:
         self.data.qvel[:] = 0.0
         self.data.time = float(self.t[0])
         self.data.ctrl[:] = self.q_ctrl[0, self.act_cols]
+        self.gears.reset(self.data.ctrl)
         mujoco.mj_forward(m, self.data)
 
     def _reference(self, pattern: Pattern) -> Reference:
@@ -287,7 +289,7 @@ class _ClosedLoop:
         # The servo gains the robot runs, by pattern column (0 for a joint without one).
         servo_kp = np.zeros(n)
         servo_kv = np.zeros(n)
-        servo_kp[self.act_cols] = m.actuator_gainprm[:, 0]
+        servo_kp[self.act_cols] = self.gears.servo_kp(m)
         servo_kv[self.act_cols] = -m.actuator_biasprm[:, 2]
         quat = self._base_quat_ref
         return Reference(
@@ -349,8 +351,7 @@ class _ClosedLoop:
             d.ctrl[:] = ctrl[self.act_cols]
         else:
             d.ctrl[:] = self.q_ctrl[k, self.act_cols]
-        if self.profile.backlash_rad:
-            d.ctrl[:] = backlash_ctrl(d.ctrl, d.qpos[self._act_qadr], self.profile.backlash_rad / 2)
+        d.ctrl[:] = self.gears(d.ctrl, d)
         if self.push is not None:
             t = float(self.t[k])
             on = self.push.start_s <= t < self.push.start_s + self.push.duration_s
@@ -362,6 +363,7 @@ class _ClosedLoop:
         import mujoco
 
         for _ in range(self.substeps - 1):
+            self.data.ctrl[:] = self.gears.substep(self.data)
             mujoco.mj_step(self.model, self.data)
         self.k += 1
 

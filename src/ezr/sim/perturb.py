@@ -20,6 +20,10 @@ copy that MuJoCo simulates (before the simulation profile's own changes), and
                             the two are refused together)
 ``backlash_rad``            every joint's gears with this backlash (the whole gap) [rad],
                             on top of the profile's (:func:`ezr.sim.profile.backlash_ctrl`)
+``joint_compliance_rad_per_nm`` every joint's gears elastic, this compliance (1 /
+                            stiffness) [rad/(N·m)] between the servo's motor and the
+                            joint (:class:`ezr.sim.elastic.ElasticJoints`: a harmonic
+                            drive's flexspline), 2e-5 to 0.1; 0: rigid. Not with backlash
 ``sensor_delay_ticks``      every sensor this many control ticks (1 ms each) later, on
                             top of the profile's own delay (only a stabilizer reads them)
 ``push_force_n``            a push of this magnitude [N] (0: none) on ``push_body`` ...
@@ -72,6 +76,7 @@ MAGNITUDES: tuple[str, ...] = (
     "sole_timeconst_s",
     "sensor_delay_ticks",
     "backlash_rad",
+    "joint_compliance_rad_per_nm",
     "push_force_n",
     "push_duration_s",
     "floor_tilt_deg",
@@ -91,6 +96,7 @@ class Perturbation:
             keeps the scene's.
         sensor_delay_ticks: sensor delay added to the profile's, in control ticks.
         backlash_rad: the joints' backlash added to the profile's [rad].
+        joint_compliance_rad_per_nm: the gears' compliance [rad/(N·m)]; 0 for rigid.
         push_force_n: magnitude of a horizontal push [N]; 0 for none.
         push_direction_deg: its heading from +x toward +y [deg].
         push_step: the single support it happens in, from 1; 0 for the middle one.
@@ -110,6 +116,7 @@ class Perturbation:
     sole_timeconst_s: float = 0.0
     sensor_delay_ticks: int = 0
     backlash_rad: float = 0.0
+    joint_compliance_rad_per_nm: float = 0.0
     push_force_n: float = 0.0
     push_direction_deg: float = 0.0
     push_step: int = 0
@@ -132,6 +139,14 @@ class Perturbation:
                 raise ConfigError(f"perturb.{name}={value!r} must be an integer")
         _check_range("perturb.sensor_delay_ticks", self.sensor_delay_ticks, 0, 100)
         _check_range("perturb.backlash_rad", self.backlash_rad, 0.0, 0.2)
+        if self.joint_compliance_rad_per_nm != 0.0:
+            _check_range("perturb.joint_compliance_rad_per_nm",
+                         self.joint_compliance_rad_per_nm, 2e-5, 0.1)  # fmt: skip
+        if self.joint_compliance_rad_per_nm and self.backlash_rad:
+            raise ConfigError(
+                f"perturb.joint_compliance_rad_per_nm={self.joint_compliance_rad_per_nm} with "
+                f"perturb.backlash_rad={self.backlash_rad}: vary one of the two"
+            )
         _check_range("perturb.push_force_n", self.push_force_n, 0.0, 1e5)
         _check_range("perturb.push_direction_deg", self.push_direction_deg, -360.0, 360.0)
         _check_range("perturb.push_step", self.push_step, 0, 10**6)

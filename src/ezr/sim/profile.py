@@ -82,6 +82,9 @@ class Profile:
         contact_dampratio: its damping ratio (``solref[1]``).
         backlash_rad: the gears' backlash, the whole gap [rad]: the servo acts on its
             position error only past ±half of it (:func:`backlash_ctrl`); 0 for none.
+        joint_compliance_rad_per_nm: the gears' compliance, 1 / stiffness [rad/(N·m)]:
+            each servo drives its motor and the motor the joint through a spring
+            (:class:`ezr.sim.elastic.ElasticJoints`); 0 for rigid gears.
     """
 
     name: str
@@ -100,6 +103,7 @@ class Profile:
     contact_timeconst_s: float = 0.0
     contact_dampratio: float = 1.0
     backlash_rad: float = 0.0
+    joint_compliance_rad_per_nm: float = 0.0
 
     @property
     def noisy(self) -> bool:
