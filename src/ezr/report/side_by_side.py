@@ -104,6 +104,8 @@ class FigureWorker:
     def run(self, here: Sequence[Job], beside: Sequence[Job]) -> list[Any]:
         """Run ``beside`` in the worker while ``here`` runs in this process.
 
+        Call it on a worker with nothing queued: it waits for every job submitted.
+
         Returns:
             The jobs' results, ``here``'s then ``beside``'s.
 
@@ -118,16 +120,11 @@ class FigureWorker:
         return [*done_here, *self.wait()]
 
 
-def write_side_by_side(
-    here: Sequence[Job], beside: Sequence[Job], worker: FigureWorker | None = None
-) -> list[Any]:
+def write_side_by_side(here: Sequence[Job], beside: Sequence[Job]) -> list[Any]:
     """Run ``beside`` in a forked worker while ``here`` runs in this process.
 
-    Args:
-        here: the jobs for this process.
-        beside: the jobs for the worker.
-        worker: a worker started earlier; None starts one for these jobs (matplotlib
-            imported before its fork, for both processes).
+    The worker is started for these jobs, matplotlib imported before its fork (for both
+    processes); with no ``beside`` jobs nothing is forked.
 
     Returns:
         The jobs' results, ``here``'s then ``beside``'s.
@@ -135,8 +132,8 @@ def write_side_by_side(
     Raises:
         Exception: whatever a job raised (a worker's exception is raised here).
     """
-    if worker is not None or not beside:
-        return _run([*here, *beside]) if worker is None else worker.run(here, beside)
+    if not beside:
+        return _run(here)
     _import_pyplot()  # once, before the fork, for both
     with FigureWorker() as started:
         return started.run(here, beside)
