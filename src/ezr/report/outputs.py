@@ -17,9 +17,7 @@ __all__ = ["PatternFiles", "multibody_table", "pattern_summary", "write_pattern_
 
 #: Frames in the snapshot strip of a walk.
 SNAPSHOTS = 10
-
-
-#: The snapshot frames' size [px], as shown in the strip.
+#: The snapshot frames' width and height [px], as shown in the strip.
 SNAPSHOT_PX = (160, 200)
 
 
