@@ -67,7 +67,7 @@ def _solve(config, correction=None):
     )
 
 
-@pytest.mark.parametrize("mode", ["euler", "euler_inertia_rate", "zero"])
+@pytest.mark.parametrize("mode", ["euler", "euler_inertia_rate"])
 def test_shooting_meets_its_tolerance_and_a_warm_start_changes_only_the_work(mode):
     config = Config().replace(planner={"iamr_mode": mode})
     cold = _solve(config)
@@ -78,6 +78,15 @@ def test_shooting_meets_its_tolerance_and_a_warm_start_changes_only_the_work(mod
     np.testing.assert_allclose(warm.com_support, cold.com_support, atol=1e-9)
     off = _solve(config, correction=cold.correction + np.array([0.05, -0.05]))  # poor start
     np.testing.assert_allclose(off.com_support, cold.com_support, atol=1e-9)
+
+
+def test_a_zero_phase_needs_no_shooting_and_no_warm_start():
+    config = Config().replace(planner={"iamr_mode": "zero"})
+    cold = _solve(config)
+    assert cold.iterations == 0  # the pendulum's closed form (ezr.planning.lipm_single)
+    np.testing.assert_allclose(cold.com_support[-1, 0, :2], [0.05, 0.06], atol=1e-14)
+    warm = _solve(config, correction=cold.correction + np.array([0.05, -0.05]))
+    np.testing.assert_array_equal(warm.com_support, cold.com_support)
 
 
 def test_a_steady_walk_solves_its_steady_steps_in_one_integration():

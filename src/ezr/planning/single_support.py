@@ -8,6 +8,7 @@ starting from the linear-inverted-pendulum velocities.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -17,6 +18,7 @@ from ezr.errors import ConvergenceError
 from ezr.params import Config
 from ezr.planning import dynamics
 from ezr.planning.height import stance_height
+from ezr.planning.lipm_single import lipm_phase
 from ezr.planning.shooting import NOT_CONVERGED, SINGULAR, shoot
 
 __all__ = ["SingleSupport", "integrate_single_support", "solve_single_support"]
@@ -184,6 +186,45 @@ def _rates_of(
     return result, d_xy
 
 
+def _pendulum(
+    config: Config,
+    height: NDArray[np.float64] | None,
+    zmp: NDArray[np.float64] | None,
+    u: NDArray[np.float64],
+) -> bool:
+    """Whether the phase is the linear inverted pendulum.
+
+    ``zero`` mode, a constant height and ZMP, no IAMR input.
+    """
+    return (config.planner.iamr_mode == "zero" and height is None and zmp is None
+            and not np.any(u[:, :2]))  # fmt: skip
+
+
+def _lipm(
+    config: Config,
+    start: NDArray[np.float64],
+    end: NDArray[np.float64],
+    zmp_support: ArrayLike,
+    n: int,
+    params: NDArray[np.float64],
+    u: NDArray[np.float64],
+    lipm_guess: NDArray[np.float64],
+) -> SingleSupport:
+    """The pendulum's phase in closed form (:mod:`ezr.planning.lipm_single`)."""
+    z, g = config.robot.com_height_m, config.planner.gravity_mps2
+    p = np.ascontiguousarray(zmp_support, dtype=np.float64).reshape(2)
+    traj, com = lipm_phase(start, end, p, math.sqrt(g / z), config.planner.dt_s, n, z)
+    return SingleSupport(
+        spherical=traj,
+        com_support=com,
+        iamr=dynamics.iamr(traj, params, u[:, :2]),
+        com_init_support=params[1:4].copy(),
+        zmp_support=params[12:14].copy(),
+        iterations=0,
+        correction=traj[0, 2:4] - lipm_guess,
+    )
+
+
 def solve_single_support(
     config: Config,
     com_start: ArrayLike,
@@ -198,7 +239,9 @@ def solve_single_support(
     """Solve the two-point boundary-value problem of one single support by shooting.
 
     Newton-Raphson on the initial rates (:func:`ezr.planning.shooting.shoot`), from the
-    rates of ``velocity_guess``.
+    rates of ``velocity_guess``; a ``zero`` phase at a constant height and ZMP with no
+    IAMR input is the linear inverted pendulum's, solved in closed form instead
+    (:mod:`ezr.planning.lipm_single`, ``iterations`` 0).
 
     Args:
         config: robot, gait and planner settings.
@@ -229,6 +272,8 @@ def solve_single_support(
     params = dynamics.switched(_params(config, [start[0], start[1], z], zmp_support), height, zmp)
     u = dynamics.input_series(iamr_input, n, height, zmp)
     lipm_guess, d_xy = _rates_of(th0, ph0, z, velocity_guess)
+    if _pendulum(config, height, zmp, u):  # the boundary-value problem solved exactly
+        return _lipm(config, start, end, zmp_support, n, params, u, lipm_guess)
     guess = lipm_guess if correction is None else lipm_guess + np.asarray(correction, float)
     planner = config.planner
     # The LIPM's end position moves by sinh(ωT)/ω per unit of initial CoM velocity.
