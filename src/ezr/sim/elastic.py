@@ -62,12 +62,13 @@ class ElasticJoints:
         model: the simulated model (a copy: its actuators become the springs, and its
             timestep is shortened so that the motor and the joint trade the spring's
             force within :data:`COUPLING_STEP` radians of their fastest mode, in place).
-        compliance_rad_per_nm: every gear's compliance, 1 / stiffness [rad/(N·m)] (> 0).
+        compliance_rad_per_nm: every gear's compliance, 1 / stiffness [rad/(N·m)], at least
+            1 / :data:`STIFFEST_NM_PER_RAD`.
         control_dt: the control period, which the physics steps divide [s].
 
     Raises:
-        ConfigError: an actuator is not a position servo on a hinge, or its joint has no
-            rotor inertia (armature) to give the motor.
+        ConfigError: the compliance is below that, an actuator is not a position servo on
+            a hinge, or its joint has no rotor inertia (armature) to give the motor.
     """
 
     def __init__(
@@ -131,7 +132,7 @@ class ElasticJoints:
     def __call__(self, target: _FloatArray, data: mujoco.MjData) -> _FloatArray:
         """Advance the motors one physics step toward the servos' ``target``.
 
-        Returns the actuators' targets (the springs' other ends) for that period.
+        Returns the actuators' targets (the springs' other ends) for that step.
         """
         q, qd = data.qpos[self.qadr], data.qvel[self.dofs]
         u = self._kp * target + self.stiffness * q + self.damping * qd
