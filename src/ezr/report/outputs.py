@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import sys
+import contextlib
 from pathlib import Path
 from typing import Any
 
@@ -70,16 +70,16 @@ class PatternFiles:
     def __exit__(self, *exc: Any) -> None:
         if self._staging is None:
             return
-        try:
-            if exc[0] is None:
+        if exc[0] is None:
+            try:
                 self._worker.wait()  # a figure's exception is raised here
-        except BaseException:
-            exc = sys.exc_info()
-            raise
-        finally:
-            if exc[0] is not None:
-                self._worker.close()  # nothing more written into the stage
-            self._staging.__exit__(*exc)
+            except BaseException as error:
+                self._worker.close()
+                self._staging.__exit__(type(error), error, error.__traceback__)
+                raise
+        else:
+            self._worker.close()  # nothing more written into the stage
+        self._staging.__exit__(*exc)
 
     @property
     def paths(self) -> list[Path]:
@@ -135,12 +135,9 @@ def write_pattern_outputs(
     Returns:
         The paths written, in ``out_dir``.
     """
-    if worker is not None:
-        with PatternFiles(out_dir, worker, staged=False) as files:
-            files.planned(pattern)
-            files.checked(pattern, metrics)
-        return files.paths
-    with FigureWorker() as started, PatternFiles(out_dir, started) as files:
+    own = worker is None
+    beside = FigureWorker() if worker is None else contextlib.nullcontext(worker)
+    with beside as started, PatternFiles(out_dir, started, staged=own) as files:
         files.planned(pattern)
         files.checked(pattern, metrics)
     return files.paths
