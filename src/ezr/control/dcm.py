@@ -210,7 +210,6 @@ class DcmStabilizer:
         n = ref.t.shape[0]
         sole_z = 0.5 * (ref.foot_left[0, 2] + ref.foot_right[0, 2])
         z_c = float(ref.com[0, 2] - sole_z) if self._com_height is None else self._com_height
-        p = self.params
         self.estimator = Estimator(
             self.model,
             sole_sites=self.robot.sole_sites,
@@ -218,10 +217,11 @@ class DcmStabilizer:
             com_height_m=z_c,
             gravity=ref.gravity,
             dt=self.dt,
-            observer_bandwidth_hz=p.observer_bandwidth_hz,
-            contact_ratio=p.contact_ratio,
+            observer_bandwidth_hz=self.params.observer_bandwidth_hz,
+            contact_ratio=self.params.contact_ratio,
             sole_half_m=(float(self.foot_half[0]), float(self.foot_half[1])),
-            external_force_s=p.external_force_s,
+            external_force_s=self.params.external_force_s,
+            attitude_filter_s=self.params.attitude_filter_s,
         )
         self.estimator.reset(ref.foot_left[0], ref.foot_right[0])
         # The plan's horizontal acceleration of the CoM relative to the pelvis: what the
@@ -374,7 +374,7 @@ class DcmStabilizer:
         if self._feedforward is not None:
             ctrl += self._feedforward[k]
         if self._pelvis is not None:
-            self._pelvis(support, record.imu_quat, ctrl)
+            self._pelvis(support, self.estimator.attitude.quat, ctrl)
         if self._load_split is not None:
             self._load_split(k, ref, desired, est.sole, est.normal_force, ctrl)
 

@@ -3,8 +3,9 @@
 Everything comes from a :class:`~ezr.control.records.SensorRecord` and the controller's
 own (nominal, planning) model of the robot:
 
-1. **Posture.** The encoders and the IMU orientation set the controller's copy of the
-   model with the pelvis at the origin; its forward kinematics gives, relative to the
+1. **Posture.** The encoders and the IMU orientation (as it is, or through a
+   complementary filter with the gyro: :class:`AttitudeFilter`) set the controller's
+   copy of the model with the pelvis at the origin; its forward kinematics gives, relative to the
    pelvis, the CoM, the soles and the F/T sensors.
 2. **Contact.** A foot is in contact while the floor's normal force on it, from its
    ankle F/T sensor, exceeds ``contact_ratio`` of the robot's weight.
@@ -61,7 +62,7 @@ from ezr.control.records import SensorRecord
 if TYPE_CHECKING:
     import mujoco
 
-__all__ = ["PIVOT_SHARE", "Estimate", "Estimator"]
+__all__ = ["PIVOT_SHARE", "AttitudeFilter", "Estimate", "Estimator"]
 
 _FloatArray = NDArray[np.float64]
 #: A foot's anchor moves to its center of pressure while it carries more than this share
@@ -113,6 +114,53 @@ class Estimate:
         self.pelvis = views["pelvis"]
 
 
+class AttitudeFilter:
+    """The pelvis's orientation: the IMU's, or its gyro's integral pulled toward it.
+
+    With a time constant ``tau_s`` = τ > 0, a complementary filter: each tick the last
+    orientation is turned by the gyro's body-frame rate over the tick, then moved
+    ``dt/τ`` of the way to the IMU's quaternion (normalized linear interpolation). The
+    quaternion's white noise of σ per component is left at about ``σ·sqrt(dt/2τ)``
+    (a 30th at 1 ms and 0.5 s); the gyro's noise adds its integral over about τ, its bias
+    ``τ`` times the bias. With τ = 0 the IMU's quaternion is used as it is.
+
+    Args:
+        dt: the control period [s].
+        tau_s: the filter's time constant [s]; 0 turns it off.
+
+    Attributes:
+        quat: (4,) the filtered orientation, w x y z, world.
+        started: whether a first quaternion has been taken (the filter starts from it).
+    """
+
+    def __init__(self, dt: float, tau_s: float) -> None:
+        self.share = min(dt / tau_s, 1.0) if tau_s > 0.0 else 1.0
+        self.half_dt = 0.5 * dt
+        self.quat = np.array([1.0, 0.0, 0.0, 0.0])
+        self.started = False
+
+    def update(self, imu_quat: _FloatArray, gyro: _FloatArray) -> _FloatArray:
+        """The orientation after one tick's readings (the :attr:`quat` array, updated)."""
+        q = self.quat
+        if self.share >= 1.0 or not self.started:
+            q[:] = imu_quat
+            self.started = True
+            return q
+        w, x, y, z = (float(v) for v in q)
+        gx, gy, gz = (self.half_dt * float(v) for v in gyro)
+        # q ⊗ (1, ω dt/2): the body-frame rate's first-order turn.
+        w, x, y, z = (w - x * gx - y * gy - z * gz, x + w * gx + y * gz - z * gy,
+                      y + w * gy + z * gx - x * gz, z + w * gz + x * gy - y * gx)  # fmt: skip
+        mw, mx, my, mz = (float(v) for v in imu_quat)
+        if w * mw + x * mx + y * my + z * mz < 0.0:  # the same rotation, the nearer sign
+            mw, mx, my, mz = -mw, -mx, -my, -mz
+        a = self.share
+        w, x, y, z = w + a * (mw - w), x + a * (mx - x), y + a * (my - y), z + a * (mz - z)
+        norm = math.sqrt(w * w + x * x + y * y + z * z)
+        q[0], q[1], q[2], q[3] = w / norm, x / norm, y / norm, z / norm
+        return q
+
+
 class Estimator:
     """CoM, DCM, ZMP and contact state from encoders, the IMU and the ankle F/T sensors.
 
@@ -130,6 +178,8 @@ class Estimator:
             the sole) [m].
         external_force_s: time constant of the external force's estimate [s]; 0: the
             accelerometer alone drives the observer.
+        attitude_filter_s: the pelvis orientation's complementary filter
+            (:class:`AttitudeFilter`) [s]; 0: the IMU's quaternion as it is.
     """
 
     def __init__(
@@ -145,6 +195,7 @@ class Estimator:
         contact_ratio: float,
         sole_half_m: tuple[float, float],
         external_force_s: float,
+        attitude_filter_s: float = 0.0,
     ) -> None:
         import mujoco
 
@@ -177,6 +228,7 @@ class Estimator:
         self.l1 = 2.0 * b
         self.l2 = b * b
         self.estimate = Estimate()
+        self.attitude = AttitudeFilter(dt, attitude_filter_s)
         self._state = new_group(STATE_DTYPE, was=True)
         state = field_views(self._state)
         self.anchor, self.point = state["anchor"], state["point"]
@@ -216,6 +268,7 @@ class Estimator:
         self.anchor[0] = foot_left
         self.anchor[1] = foot_right
         self.point[:] = 0.0
+        self.attitude.started = False
         self.estimate.contact[:] = True
         self._was[:] = True
         self._obs[:] = 0.0  # CoM and velocity; not started
@@ -233,7 +286,7 @@ class Estimator:
         """
         d, m, est = self.data, self.model, self.estimate
         d.qpos[0:3] = 0.0
-        d.qpos[3:7] = record.imu_quat
+        d.qpos[3:7] = self.attitude.update(record.imu_quat, record.imu_gyro)
         d.qpos[self.encoder_qadr] = record.encoders
         self._kinematics(m, d)
         self._com_pos(m, d)

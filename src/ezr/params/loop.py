@@ -69,6 +69,9 @@ class StabilizerParams:
             horizontal force (a push): what the IMU's accelerometer reads beyond the
             floor's forces on the feet (from the F/T sensors), low-pass filtered [s]; 0:
             the accelerometer alone drives the observer.
+        attitude_filter_s: time constant of the complementary filter on the pelvis's
+            orientation (the gyro's integral pulled toward the IMU's quaternion) [s]; 0:
+            the IMU's quaternion as it is.
         contact_ratio: a foot is in contact while its F/T sensor carries more than this
             share of the robot's weight.
         step_max_m: the largest footstep adjustment forward, backward and outward [m];
@@ -123,6 +126,7 @@ class StabilizerParams:
     max_height_offset_m: float = 0.02
     observer_bandwidth_hz: float = 10.0
     external_force_s: float = 0.01
+    attitude_filter_s: float = 0.0
     contact_ratio: float = 0.05
     step_max_m: float = 0.18
     step_inward_m: float = 0.02
@@ -157,6 +161,7 @@ class StabilizerParams:
         "max_height_offset_m": (0.0, 0.1),
         "observer_bandwidth_hz": (0.1, 100.0),
         "external_force_s": (0.0, 1.0),
+        "attitude_filter_s": (0.0, 100.0),
         "contact_ratio": (0.001, 0.5),
         "step_max_m": (0.0, 0.3),
         "step_inward_m": (0.0, 0.3),

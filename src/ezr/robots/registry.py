@@ -356,7 +356,7 @@ ROBOTS["g1_vendor"] = dataclasses.replace(
                 ("ankle_damping_nms_per_rad", 2.0), ("max_ankle_offset_rad", 0.4),
                 ("zmp_margin_m", 0.008), ("pelvis_gain_per_s", 5.0),
                 ("load_split_gain", 1.0), ("load_feedback_gain", 0.5),
-                ("landing_follow", 0.5), ("max_com_offset_m", 0.0)),
+                ("landing_follow", 0.5), ("max_com_offset_m", 0.0), ("attitude_filter_s", 0.5)),
 )  # fmt: skip
 
 
