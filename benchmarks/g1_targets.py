@@ -35,6 +35,7 @@ KEYS = (
     ("normal_force_peak_ratio", "force peak ×", 1.0, ".2f"),
     ("swing_contact_ratio", "swing on floor %", 100.0, ".1f"),
     ("com_rms_error_m", "CoM RMS mm", 1000.0, ".1f"),
+    ("com_adjusted_rms_error_m", "CoM RMS adjusted mm", 1000.0, ".1f"),
     ("estimator_com_rms_m", "est. CoM mm", 1000.0, ".1f"),
 )
 ROWS = ("ideal", "feedforward", "hardware", "open", "others", "talos")

@@ -70,6 +70,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from ezr.control.calibration import RAMP_S, ComCalibration
 from ezr.control.estimator import Estimator
 from ezr.control.feedback_kernel import (
     S_DELTA_C,
@@ -83,6 +84,7 @@ from ezr.control.plan_arrays import PlanArrays
 from ezr.control.reach import solve_within_reach
 from ezr.control.records import Reference, SensorRecord
 from ezr.control.soft_servos import load_split_on, soft_servo_corrections
+from ezr.control.stabilizer_log import LOG_KEYS, LOG_WIDTH, split_log
 from ezr.control.step_kernel import T_FOOT, T_SIZE, T_SUPPORT, StepGains
 from ezr.control.tick_kernel import adjust_and_feedback, damp_feet
 from ezr.params.loop import StabilizerParams
@@ -104,30 +106,6 @@ __all__ = [
 _FloatArray = NDArray[np.float64]
 #: Time constant of the swing-height correction's return to zero after touch-down [s].
 _LANDING_S = 0.02
-
-#: The logged signals (arrays of :meth:`DcmStabilizer.log`), by name: shape per tick, in
-#: the order a tick writes them.
-LOG_KEYS: dict[str, tuple[int, ...]] = {
-    "dcm_ref": (2,),
-    "dcm": (2,),
-    "zmp_desired": (2,),
-    "zmp_estimated": (2,),
-    "com_estimated": (3,),
-    "com_correction": (2,),
-    "foot_height_offset": (2,),
-    "ankle_offset": (2, 2),
-    "ankle_torque": (2, 2),
-    "contact": (2,),
-    "foot_offset": (2, 2),
-    "reach_scale": (1,),
-}
-
-#: Columns of each LOG_KEYS signal in the stabilizer's log rows, by name.
-_LOG_COLUMNS: dict[str, tuple[int, int]] = {}
-for _key, _shape in LOG_KEYS.items():
-    _start = max((b for _, b in _LOG_COLUMNS.values()), default=0)
-    _LOG_COLUMNS[_key] = (_start, _start + int(np.prod(_shape, dtype=int)))
-_LOG_WIDTH = max(b for _, b in _LOG_COLUMNS.values())
 
 
 class DcmStabilizer:
@@ -197,11 +175,15 @@ class DcmStabilizer:
             self._feedforward = servo_offsets(dynamics, ref) if self.params.feedforward else None
         self._pelvis, self._load_split = soft_servo_corrections(ref, self.robot, self.params,
                                                                 self.model, dynamics)  # fmt: skip
+        self._calibration = None
+        if self.params.com_calibration_s > 0.0:
+            z_c = ref.gravity / self.omega**2
+            self._calibration = ComCalibration(ref, self.params.com_calibration_s, z_c)
         self.q_last = np.asarray(ref.q[0], dtype=float).copy()
         self.base_last: _FloatArray | None = None
         # One row per tick, the LOG_KEYS signals flattened side by side: a tick's logging
         # is one copy into it (a dozen row assignments cost ~10 µs, a tenth of the tick).
-        self._log = np.full((n, _LOG_WIDTH), np.nan)
+        self._log = np.full((n, LOG_WIDTH), np.nan)
         self._heights = np.zeros(2)
         self._reach = np.ones(1)  # the share of the corrections the legs reach this tick
 
@@ -307,21 +289,31 @@ class DcmStabilizer:
             rate = np.gradient(offset[first:last], self.dt, axis=0)
             acc = np.gradient(rate, self.dt, axis=0)
             self._com_offset_acc[k0:stop] = acc[k0 - first : stop - first]
-        if (self._feedforward is not None or self._load_split is not None) and last - first > 2:
-            from ezr.control.feedforward import inverse_dynamics, servo_offsets
+        self._refresh_dynamics(k0, stop)
 
-            part = ref.rows(slice(first, last))
-            dynamics = inverse_dynamics(self.model, part, self.robot.sole_sites)
-            if self._feedforward is not None:
-                self._feedforward[k0:stop] = servo_offsets(dynamics, part)[: stop - k0]
-            if self._load_split is not None:
-                self._load_split.refresh(k0, stop, part, dynamics)
+    def _refresh_dynamics(self, k0: int, stop: int, ramp: int = 0) -> None:
+        """The feed-forward torques and the load split's rows of ticks ``k0`` to ``stop``.
+
+        From the plan's inverse dynamics on the controller's model (:attr:`model`); the
+        new torques taken over ``ramp`` ticks from the old.
+        """
+        last = min(stop + 2, self.ref.t.shape[0])
+        if (self._feedforward is None and self._load_split is None) or last - k0 <= 2:
+            return
+        from ezr.control.feedforward import inverse_dynamics, servo_offsets
+
+        part = self.ref.rows(slice(k0, last))
+        dynamics = inverse_dynamics(self.model, part, self.robot.sole_sites)
+        if self._feedforward is not None:
+            new = servo_offsets(dynamics, part)[: stop - k0]
+            share = np.minimum(np.arange(1, stop - k0 + 1) / max(ramp, 1), 1.0)[:, None]
+            self._feedforward[k0:stop] += share * (new - self._feedforward[k0:stop])
+        if self._load_split is not None:
+            self._load_split.refresh(k0, stop, part, dynamics)
 
     def log(self, n: int | None = None) -> dict[str, _FloatArray]:
         """The internal signals of the first ``n`` ticks (all when omitted), by name."""
-        rows = self._log[:n]
-        return {key: rows[:, a:b].reshape(rows.shape[0], *LOG_KEYS[key]).copy()
-                for key, (a, b) in _LOG_COLUMNS.items()}  # fmt: skip
+        return split_log(self._log[:n])
 
     # ------------------------------------------------------------------ the tick
     def _solve(
@@ -357,6 +349,11 @@ class DcmStabilizer:
         """
         ref = self.ref
         est = self.estimator.update(record, self._com_offset_acc[k])
+        if self._calibration is not None and self._calibration(k, est):
+            # The offset is measured: the model moved by it, its torques from the next tick.
+            root = self.estimator.data.xmat[int(self.model.jnt_bodyid[0])]
+            self.model = self._calibration.calibrated(self.model, root)
+            self._refresh_dynamics(k + 1, ref.t.shape[0], round(RAMP_S / self.dt))
         if self._heading is not None:  # the IMU's heading, for heading keeping only
             self._pelvis_yaw = float(quat_yaw(*record.imu_quat))
         support = int(ref.support[k])
@@ -395,6 +392,7 @@ class DcmStabilizer:
                 est.contact,
                 self.step_state[T_FOOT : T_FOOT + 4],
                 self._reach,
+                self.plan_com[k, :2],
             ),
             out=self._log[k],
         )

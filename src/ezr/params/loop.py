@@ -72,6 +72,10 @@ class StabilizerParams:
         attitude_filter_s: time constant of the complementary filter on the pelvis's
             orientation (the gyro's integral pulled toward the IMU's quaternion) [s]; 0:
             the IMU's quaternion as it is.
+        com_calibration_s: how long the robot's CoM offset against the controller's model
+            is measured in the first double support, from 0.1 s on
+            (:mod:`ezr.control.calibration`) [s]; after it the estimate and the
+            feed-forward torques take it. 0: not measured.
         contact_ratio: a foot is in contact while its F/T sensor carries more than this
             share of the robot's weight.
         step_max_m: the largest footstep adjustment forward, backward and outward [m];
@@ -127,6 +131,7 @@ class StabilizerParams:
     observer_bandwidth_hz: float = 10.0
     external_force_s: float = 0.01
     attitude_filter_s: float = 0.0
+    com_calibration_s: float = 0.0
     contact_ratio: float = 0.05
     step_max_m: float = 0.18
     step_inward_m: float = 0.02
@@ -162,6 +167,7 @@ class StabilizerParams:
         "observer_bandwidth_hz": (0.1, 100.0),
         "external_force_s": (0.0, 1.0),
         "attitude_filter_s": (0.0, 100.0),
+        "com_calibration_s": (0.0, 10.0),
         "contact_ratio": (0.001, 0.5),
         "step_max_m": (0.0, 0.3),
         "step_inward_m": (0.0, 0.3),

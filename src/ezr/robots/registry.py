@@ -354,9 +354,10 @@ ROBOTS["g1_vendor"] = dataclasses.replace(
     builder="ezr.robots.urdf:build_g1_vendor",
     stabilizer=(("step_max_m", 0.12), ("max_height_offset_m", 0.01),
                 ("ankle_damping_nms_per_rad", 2.0), ("max_ankle_offset_rad", 0.4),
-                ("zmp_margin_m", 0.008), ("pelvis_gain_per_s", 5.0),
+                ("zmp_margin_m", 0.004), ("pelvis_gain_per_s", 5.0),
                 ("load_split_gain", 1.0), ("load_feedback_gain", 0.5),
-                ("landing_follow", 0.5), ("max_com_offset_m", 0.0), ("attitude_filter_s", 0.5)),
+                ("landing_follow", 1.0), ("max_com_offset_m", 0.0), ("attitude_filter_s", 0.5),
+                ("com_calibration_s", 0.7)),
 )  # fmt: skip
 
 

@@ -126,12 +126,16 @@ def estimator_errors(
     """Horizontal RMS of the stabilizer's CoM and DCM estimates against the truth [m].
 
     ``estimator_com_rms_m`` and ``estimator_dcm_rms_m`` (the truth's DCM ``c + ċ/ω``,
-    ``ω`` of the plan's mean CoM height over the soles); None without a stabilizer.
+    ``ω`` of the plan's mean CoM height over the soles), and ``com_adjusted_rms_error_m``:
+    the CoM against the plan as the stabilizer's footstep adjustment and landing follow
+    moved it (``com_rms_error_m`` is against the plan as planned). None without a
+    stabilizer.
     """
     est = control.get("com_estimated")
     dcm = control.get("dcm")
+    keys = ("estimator_com_rms_m", "estimator_dcm_rms_m", "com_adjusted_rms_error_m")
     if est is None or dcm is None or t.shape[0] < 3:
-        return {"estimator_com_rms_m": None, "estimator_dcm_rms_m": None}
+        return dict.fromkeys(keys)
     dt = float(t[1] - t[0])
     z = float(np.mean(com_ref[:, 2] - 0.5 * (sole_left_z + sole_right_z)))
     omega = np.sqrt(gravity / z)
@@ -139,7 +143,15 @@ def estimator_errors(
     ok = np.isfinite(est[:, 0]) & np.isfinite(dcm[:, 0])
     com_err = est[ok, :2] - com[ok, :2]
     dcm_err = dcm[ok] - truth[ok]
+    adjusted = control.get("com_adjusted")
+    adjusted_rms = None
+    if adjusted is not None:
+        n = min(adjusted.shape[0], com.shape[0])
+        err = com[:n, :2] - adjusted[:n]
+        err = err[np.isfinite(err[:, 0])]
+        adjusted_rms = float(np.sqrt(np.mean(np.sum(err**2, axis=1)))) if err.size else None
     return {
         "estimator_com_rms_m": float(np.sqrt(np.mean(np.sum(com_err**2, axis=1)))),
         "estimator_dcm_rms_m": float(np.sqrt(np.mean(np.sum(dcm_err**2, axis=1)))),
+        "com_adjusted_rms_error_m": adjusted_rms,
     }

@@ -38,7 +38,8 @@ METRIC_KEYS: tuple[str, ...] = (
     "footstep_adjusted_error_rms_m", "footstep_adjusted_error_max_m",
     "footstep_yaw_error_max_deg", "heading_error_final_deg", "torque_saturated_ratio",
     "torque_saturated_joint", "iamr_mode", "steps",
-    "stabilizer", "profile", "estimator_com_rms_m", "estimator_dcm_rms_m", "reach_limited_s",
+    "stabilizer", "profile", "estimator_com_rms_m", "estimator_dcm_rms_m",
+    "com_adjusted_rms_error_m", "reach_limited_s",
     "parameters",
 )  # fmt: skip
 
@@ -248,8 +249,9 @@ class SimulationResult:
             ``torso_pitch_max_deg`` (max |angle| over the run), ``torso_yaw_max_deg``
             (largest heading change, unwrapped), ``torso_twist_pp_deg``, ``cop_sweep_*``
             (:mod:`ezr.sim.sway`), ``com_rms_error_m`` (horizontal RMS of response minus
-            reference), ``slip_max_m``, ``foot_tilt_max_deg`` (largest tilt of a planned
-            support foot's sole from the horizontal over the walk, before a fall),
+            reference; ``com_adjusted_rms_error_m`` minus the stabilizer's moved one),
+            ``slip_max_m``, ``foot_tilt_max_deg`` (largest tilt of a planned support
+            foot's sole from the horizontal over the walk, before a fall),
             ``airborne_s`` (time with neither foot on the floor, from the first contact
             to a fall: the robot hopped), ``normal_force_peak_ratio`` (the largest total
             floor normal force on the feet over the robot's weight, before a fall: how
@@ -275,6 +277,8 @@ class SimulationResult:
         err = self.com[:, :2] - self.com_ref[:, :2]
         g = float(self.meta.get("gravity", 9.81))
         planned_heading = float(self.meta.get("planned_heading_final_rad", 0.0))
+        soles_z = (self.sole_left[0, 2], self.sole_right[0, 2])
+        stabilized = estimator_errors(self.t, self.com, self.com_ref, *soles_z, g, self.control)
         return {
             **self._walk_metrics(walked),
             **self._support_metrics(),
@@ -289,15 +293,7 @@ class SimulationResult:
             "steps": self.meta.get("steps"),
             "stabilizer": self.meta.get("stabilizer"),
             "profile": self.meta.get("profile", "ideal"),
-            **estimator_errors(
-                self.t,
-                self.com,
-                self.com_ref,
-                self.sole_left[0, 2],
-                self.sole_right[0, 2],
-                g,
-                self.control,
-            ),
+            **stabilized,
             "reach_limited_s": self._reach_limited(walking, dt),
             "parameters": self.meta.get("parameters"),
         }
