@@ -306,8 +306,10 @@ class DcmStabilizer:
         dynamics = inverse_dynamics(self.model, part, self.robot.sole_sites)
         if self._feedforward is not None:
             new = servo_offsets(dynamics, part)[: stop - k0]
-            share = np.minimum(np.arange(1, stop - k0 + 1) / max(ramp, 1), 1.0)[:, None]
-            self._feedforward[k0:stop] += share * (new - self._feedforward[k0:stop])
+            if ramp > 0:
+                share = np.minimum(np.arange(1, stop - k0 + 1) / ramp, 1.0)[:, None]
+                new = self._feedforward[k0:stop] + share * (new - self._feedforward[k0:stop])
+            self._feedforward[k0:stop] = new
         if self._load_split is not None:
             self._load_split.refresh(k0, stop, part, dynamics)
 
