@@ -74,8 +74,10 @@ def test_in_a_walk_it_measures_the_links_com_errors(seed: int) -> None:
     # The G1 whose links' masses and CoMs are off (the hardware profile's draws, no noise):
     # the offset measured in its first double support is the true one at its posture.
     models = walk.models("g1_vendor")
-    config = get_robot("g1_vendor").config().replace(
-        gait={"steps": 2}, planner={"iamr_mode": "multibody"}, stabilizer={"type": "dcm"}
+    config = (
+        get_robot("g1_vendor")
+        .config()
+        .replace(gait={"steps": 2}, planner={"iamr_mode": "multibody"}, stabilizer={"type": "dcm"})
     )
     profile = dataclasses.replace(
         IDEAL, name="hardware", com_error=HARDWARE.com_error, mass_error=HARDWARE.mass_error
