@@ -1,7 +1,8 @@
 """Which of the hardware profile's differences a robot's stabilized walk survives, each alone.
 
 Run: ``.venv/bin/python benchmarks/profile_parts.py [--robot g1_vendor] [--steps 20]
-[--seed 0] [--set section.key=value ...] [--without PART ... --seeds 0 1 2 3 4]``
+[--seed 0] [--set section.key=value ...] [--without PART ... | --parts PART ...]
+[--seeds 0 1 2 3 4]``
 (``--set`` changes the robot's configuration, e.g. ``--set
 stabilizer.dcm_integral_gain_per_s=1``). The robot's default gait, ``multibody`` +
 ``dcm``, is walked on the ideal profile with one of the hardware profile's differences at
@@ -9,7 +10,8 @@ a time (sensor delay, each sensor's noise, the mass and CoM errors, the softer c
 then on the whole hardware profile; the servo changes are left out (a model with measured
 drives keeps its own: the hardware profile does not change them either). With
 ``--without``, the whole hardware profile less those differences instead, on each of
-``--seeds``. Two walks at a time.
+``--seeds``; with ``--parts``, those differences alone, each on each of ``--seeds``. Two
+walks at a time.
 """
 
 from __future__ import annotations
@@ -67,7 +69,8 @@ def _walk(job: tuple[str, str, int, int, dict[str, dict[str, float]]]) -> str:
     )
     m = result.metrics()
     fell = f"yes ({result.fall_time:.2f} s)" if result.fell else "no"
-    label = f"hardware without {', '.join(without)}, seed {seed}" if without else part
+    label = f"hardware without {', '.join(without)}" if without else part
+    label = f"{label}, seed {seed}"
     return (
         f"| {label} | {getattr(HARDWARE, part, '-')} | {fell} | "
         f"{100 * m['zmp_inside_support_ratio']:.1f} | {1000 * m['com_rms_error_m']:.1f} |"
@@ -81,6 +84,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--set", nargs="*", default=[], metavar="SECTION.KEY=VALUE")
     parser.add_argument("--without", nargs="*", default=[], choices=PARTS, metavar="PART")
+    parser.add_argument("--parts", nargs="*", default=[], choices=PARTS, metavar="PART")
     parser.add_argument("--seeds", nargs="*", type=int, default=[0, 1, 2, 3, 4])
     args = parser.parse_args()
     changes: dict[str, dict[str, float]] = {}
@@ -96,6 +100,9 @@ def main() -> None:
     if args.without:
         part = "+".join(["without", *args.without])
         jobs = [(part, args.robot, args.steps, seed, changes) for seed in args.seeds]
+    elif args.parts:
+        jobs = [(p, args.robot, args.steps, seed, changes) for p in args.parts
+                for seed in args.seeds]  # fmt: skip
     with ProcessPoolExecutor(max_workers=2) as pool:
         for line in pool.map(_walk, jobs):
             print(line, flush=True)
