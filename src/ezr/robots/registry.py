@@ -328,23 +328,29 @@ ROBOTS["romeo"] = Robot(
 )
 
 # The G1 at its vendor's drive figures: the same robot, another model and its own gains,
-# each derived from the soft servos (its README, "Why it falls", has the measurements):
+# each derived from the soft servos (its README, "What holds it", has the measurements):
 # - feed-forward on: without it the servos sag (knee 7.7°, ankle pitch 7.2° RMS behind
 #   the plan) and the robot falls at 1.2 s;
 # - foot damping from the ankle servo: an offset reaches the floor's torque at the rate
 #   kp / D, so D = 40 N·m/rad × 0.05 s = 2 N·m·s/rad (the default 150 is a 3.8 s time
 #   constant), and the CoP at the toe under its weight takes 324 N × 0.085 m / 40 N·m/rad
 #   = 0.69 rad, so the offset may reach 0.4 rad (the default 0.1 rad is 1.2 cm of CoP);
-# - a ZMP margin of 8 mm on its 6 cm sole (the default 15 mm leaves ±15 mm, and the
-#   plan's ZMP sits 10 mm inside the sole's center);
+# - a ZMP margin of 4 mm on its 6 cm sole (the default 15 mm leaves ±15 mm, and the
+#   plan's ZMP sits 10 mm inside the sole's center; 8 mm: 7 of 10 hardware draws walk);
 # - no CoM offset (max_com_offset_m 0): realized through soft hips, the IK's CoM
 #   correction makes the torso's pitch swing grow step after step until the robot falls
-#   (at 6.8 s with 1 cm; benchmarks/g1_vendor_study.toml): the ZMP is the ankles' and the
+#   (at 9.7 s with 1 cm; benchmarks/g1_vendor_study.toml): the ZMP is the ankles' and the
 #   footstep adjustment's;
 # - pelvis inclination control (5 /s), the double support's load split by torque (1,
-#   feedback 0.5), the plan following half-way where a foot lands (0.5) and swing-foot
-#   levelling at the default 15 /s: the soft legs tilt the pelvis and land 1-2 cm off.
-# The 20-step walk meets every ideal-profile target; it falls on the hardware profile.
+#   feedback 0.5) and swing-foot levelling at the default 15 /s: the soft legs tilt the
+#   pelvis and land 1-2 cm off;
+# - the plan following where each foot lands (1; half-way, 2 of 10 hardware draws walk);
+# - the IMU's attitude through its gyro (0.5 s): its quaternion's noise otherwise ends
+#   walks (unfiltered 4 of 10 hardware draws walk);
+# - the CoM offset measured over 0.7 s of the first double support, into the feed-forward
+#   torques: the links' CoM errors otherwise hold it off balance (8 of 10 walk without).
+# The 20-step walk meets every ideal-profile target but the CoM's distance from the plan
+# as planned (12.5 mm RMS); it walks 9 of 10 draws of the hardware profile.
 ROBOTS["g1_vendor"] = dataclasses.replace(
     ROBOTS["g1"],
     name="g1_vendor",
