@@ -95,3 +95,4 @@ def test_in_a_walk_it_measures_the_links_com_errors(seed: int) -> None:
     delta = com[1] - com[0]
     assert np.linalg.norm(delta) > 1e-3  # there is something to measure
     np.testing.assert_allclose(stabilizer._calibration.offset, delta, atol=5e-4)
+    assert stabilizer.model is models.planning  # the calibrated copy is the torques' only

@@ -175,7 +175,7 @@ class DcmStabilizer:
             self._feedforward = servo_offsets(dynamics, ref) if self.params.feedforward else None
         self._pelvis, self._load_split = soft_servo_corrections(ref, self.robot, self.params,
                                                                 self.model, dynamics)  # fmt: skip
-        self._calibration = None
+        self._calibration, self._torque_model = None, self.model
         if self.params.com_calibration_s > 0.0:
             z_c = ref.gravity / self.omega**2
             self._calibration = ComCalibration(ref, self.params.com_calibration_s, z_c)
@@ -294,8 +294,9 @@ class DcmStabilizer:
     def _refresh_dynamics(self, k0: int, stop: int, ramp: int = 0) -> None:
         """The feed-forward torques and the load split's rows of ticks ``k0`` to ``stop``.
 
-        From the plan's inverse dynamics on the controller's model (:attr:`model`); the
-        new torques taken over ``ramp`` ticks from the old.
+        From the plan's inverse dynamics on the controller's model (:attr:`model`, or
+        its calibrated copy once the CoM calibration has measured its offset); the new
+        torques taken over ``ramp`` ticks from the old.
         """
         last = min(stop + 2, self.ref.t.shape[0])
         if (self._feedforward is None and self._load_split is None) or last - k0 <= 2:
@@ -303,7 +304,7 @@ class DcmStabilizer:
         from ezr.control.feedforward import inverse_dynamics, servo_offsets
 
         part = self.ref.rows(slice(k0, last))
-        dynamics = inverse_dynamics(self.model, part, self.robot.sole_sites)
+        dynamics = inverse_dynamics(self._torque_model, part, self.robot.sole_sites)
         if self._feedforward is not None:
             new = servo_offsets(dynamics, part)[: stop - k0]
             if ramp > 0:
@@ -352,9 +353,8 @@ class DcmStabilizer:
         ref = self.ref
         est = self.estimator.update(record, self._com_offset_acc[k])
         if self._calibration is not None and self._calibration(k, est):
-            # The offset is measured: the model moved by it, its torques from the next tick.
             root = self.estimator.data.xmat[int(self.model.jnt_bodyid[0])]
-            self.model = self._calibration.calibrated(self.model, root)
+            self._torque_model = self._calibration.calibrated(self.model, root)
             self._refresh_dynamics(k + 1, ref.t.shape[0], round(RAMP_S / self.dt))
         if self._heading is not None:  # the IMU's heading, for heading keeping only
             self._pelvis_yaw = float(quat_yaw(*record.imu_quat))
