@@ -73,7 +73,7 @@ class StabilizerParams:
             orientation (the gyro's integral pulled toward the IMU's quaternion) [s]; 0:
             the IMU's quaternion as it is.
         com_calibration_s: how long the robot's CoM offset against the controller's model
-            is measured in the first double support, from 0.1 s on
+            is measured in the first double support, from 0.2 s on
             (:mod:`ezr.control.calibration`) [s]; after it the estimate and the
             feed-forward torques take it. 0: not measured.
         contact_ratio: a foot is in contact while its F/T sensor carries more than this
