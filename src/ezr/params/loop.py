@@ -74,8 +74,8 @@ class StabilizerParams:
             the IMU's quaternion as it is.
         com_calibration_s: how long the robot's CoM offset against the controller's model
             is measured in the first double support, from 0.2 s on
-            (:mod:`ezr.control.calibration`) [s]; after it the estimate and the
-            feed-forward torques take it. 0: not measured.
+            (:mod:`ezr.control.calibration`) [s]; after it the feed-forward torques and
+            the load split are the calibrated model's. 0: not measured.
         contact_ratio: a foot is in contact while its F/T sensor carries more than this
             share of the robot's weight.
         step_max_m: the largest footstep adjustment forward, backward and outward [m];
