@@ -2,7 +2,7 @@
 
 One row per touch-down (:func:`landings`, :func:`footstep_metrics`), the heading at the
 end (:func:`heading_error`), and the stabilizer's estimates against the simulator's
-truth (:func:`estimator_errors`).
+truth and the CoM against the stabilizer's moved plan (:func:`stabilizer_errors`).
 
 A touch-down is the end of a planned single support: the swing foot lands. Its landed
 pose is read at the end of the double support that follows (the foot then carries load
@@ -25,10 +25,10 @@ from ezr.planning.frames import quat_yaw, wrap_angle
 
 __all__ = [
     "LANDING_COLUMNS",
-    "estimator_errors",
     "footstep_metrics",
     "heading_error",
     "landings",
+    "stabilizer_errors",
 ]
 
 _FloatArray = NDArray[np.float64]
@@ -114,7 +114,7 @@ def heading_error(qpos: _FloatArray, planned: float) -> float:
     return math.degrees(float(wrap_angle(heading - planned)))
 
 
-def estimator_errors(
+def stabilizer_errors(
     t: _FloatArray,
     com: _FloatArray,
     com_ref: _FloatArray,
@@ -123,7 +123,7 @@ def estimator_errors(
     gravity: float,
     control: dict[str, _FloatArray],
 ) -> dict[str, float | None]:
-    """Horizontal RMS of the stabilizer's CoM and DCM estimates against the truth [m].
+    """Horizontal RMS of the stabilizer's estimates against the truth, and of its plan [m].
 
     ``estimator_com_rms_m`` and ``estimator_dcm_rms_m`` (the truth's DCM ``c + ċ/ω``,
     ``ω`` of the plan's mean CoM height over the soles), and ``com_adjusted_rms_error_m``:

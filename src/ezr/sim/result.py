@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 from ezr.errors import EzrError
 from ezr.io import load_npz, save_npz
 from ezr.pattern import SUPPORT_DOUBLE, SUPPORT_LEFT, SUPPORT_RIGHT
-from ezr.sim.footprints import estimator_errors, footstep_metrics, heading_error
+from ezr.sim.footprints import footstep_metrics, heading_error, stabilizer_errors
 from ezr.sim.speed import STEADY_SKIP_STEPS
 from ezr.sim.speed import steady_speed as _steady_speed
 from ezr.sim.sway import sway_metrics
@@ -278,7 +278,7 @@ class SimulationResult:
         g = float(self.meta.get("gravity", 9.81))
         planned_heading = float(self.meta.get("planned_heading_final_rad", 0.0))
         soles_z = (self.sole_left[0, 2], self.sole_right[0, 2])
-        stabilized = estimator_errors(self.t, self.com, self.com_ref, *soles_z, g, self.control)
+        stabilized = stabilizer_errors(self.t, self.com, self.com_ref, *soles_z, g, self.control)
         return {
             **self._walk_metrics(walked),
             **self._support_metrics(),
