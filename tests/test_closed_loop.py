@@ -676,13 +676,15 @@ def _pushed_step(
     shifted: bool = True,
     follow: float = 0.0,
     landed_left: tuple[float, float] | None = None,
+    settled_left: tuple[float, float] | None = None,
 ) -> tuple[np.ndarray, list]:  # type: ignore[type-arg]
     """The step adjustment on a synthetic walk: the DCM 30 mm to the left of the
     (shifted, or with ``shifted`` false the unshifted) plan from mid single support on
     the right foot (ticks 400-600) to touch-down, on it elsewhere. Returns the feet's
     offsets per tick and the shifted plan (DCM, ZMP, CoM, left and right feet).
     ``landed_left``: where the left sole is estimated from touch-down on (x, y) [m],
-    with ``follow`` the share of its landing error the plan follows."""
+    with ``follow`` the share of its landing error the plan follows; ``settled_left``:
+    where it is estimated from 0.1 s after touch-down on (it settles)."""
     from ezr.control.dcm import phase_timing
     from ezr.control.step_kernel import T_FOOT, T_SIZE, T_SUPPORT, step_adjust
 
@@ -705,6 +707,8 @@ def _pushed_step(
         dcm[1] += 0.03 if 400 <= k < 600 else 0.0
         if landed_left is not None and k >= 600:
             soles[0, :2] = landed_left
+        if settled_left is not None and k >= 700:
+            soles[0, :2] = settled_left
         step_adjust(k, int(support[k]), dcm, soles, plan, timing, np.array([0.095, 0.045]),
                     gains, state, table)  # fmt: skip
         feet[k] = state[T_FOOT : T_FOOT + 4].reshape(2, 2)
@@ -749,6 +753,29 @@ def test_a_landed_foot_s_error_shifts_the_plan_by_the_share_it_follows() -> None
         np.testing.assert_allclose(feet[600, 0], expected, atol=1e-12)
         np.testing.assert_allclose(out[1][800], expected, atol=1e-12)  # the ZMP is on it
     unfollowed = _pushed_step(support, 0.2, follow=0.0, landed_left=landed)[0]
+    np.testing.assert_array_equal(unfollowed, _pushed_step(support, 0.2)[0])
+
+
+def test_the_plan_follows_a_landed_foot_again_where_it_takes_the_support() -> None:
+    # A soft swing leg's foot touches down short of its spot and settles on over the
+    # double support (the G1 at its vendor's gains: 1.1 mm short, 1.2 mm on within
+    # 0.1 s). The plan follows where it touched down, then where it is when it becomes
+    # the support foot, each the same share of the way from the spot it was aimed at:
+    # the single support's ZMP is on the settled foot.
+    support = np.array([0] * 200 + [2] * 400 + [0] * 200 + [1] * 400 + [0] * 300)
+    adjusted = _pushed_step(support, 0.2)[0][600, 0]
+    landed = (0.01, 0.08 + adjusted[1] - 0.005)
+    settled = (0.012, 0.08 + adjusted[1] - 0.004)
+    for follow in (0.5, 1.0):
+        feet, out = _pushed_step(support, 0.2, follow=follow, landed_left=landed,
+                                 settled_left=settled)  # fmt: skip
+        at_touch_down = adjusted + follow * (np.array([0.01, adjusted[1] - 0.005]) - adjusted)
+        np.testing.assert_allclose(feet[600, 0], at_touch_down, atol=1e-12)
+        error = np.array([0.012, adjusted[1] - 0.004])
+        expected = adjusted + follow * (error - adjusted)
+        np.testing.assert_allclose(feet[800, 0], expected, atol=1e-12)
+        np.testing.assert_allclose(out[1][900], expected, atol=1e-12)  # the ZMP is on it
+    unfollowed = _pushed_step(support, 0.2, landed_left=landed, settled_left=settled)[0]
     np.testing.assert_array_equal(unfollowed, _pushed_step(support, 0.2)[0])
 
 

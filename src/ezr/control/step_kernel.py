@@ -26,10 +26,11 @@ _FloatArray = NDArray[np.float64]
 #: Slots of the step adjustment's state vector: each foot's horizontal offset (left x,
 #: y, right x, y), the swing offset's velocity and acceleration, the plan offset the
 #: phase starts from and the one it goes to, the CoM reference offset, the last support,
-#: the filtered adjustment.
-T_FOOT, T_VEL, T_ACC, T_FROM, T_TO, T_COM, T_SUPPORT, T_NEED = 0, 4, 6, 8, 10, 12, 14, 15
+#: the filtered adjustment, each foot's offset aimed at before the plan followed its landing.
+T_FOOT, T_VEL, T_ACC, T_FROM, T_TO, T_COM, T_SUPPORT, T_NEED, T_AIM = (
+    0, 4, 6, 8, 10, 12, 14, 15, 17)  # fmt: skip
 #: Length of the step adjustment's state vector.
-T_SIZE = 17
+T_SIZE = 21
 #: Columns of the step adjustment's timing table: time into the phase, the phase's
 #: length, the length of the double support after a single support, and the share of
 #: the new foot's offset a double support ends on (1, or 0.5 for the last one).
@@ -50,8 +51,9 @@ class StepGains(NamedTuple):
         filter_s: the adjustment's filter time constant [s].
         ds_cap_s: the longest double support the step's share ``β`` is counted over [s].
         landing_follow: the share of a landed foot's position error (its estimated sole
-            center at touch-down against the plan's, adjustments included) the plan is
-            shifted by, as if the step had been adjusted there (0 to 1).
+            center against the plan's, adjustments included) the plan is shifted by, as
+            if the step had been adjusted there (0 to 1), at touch-down and when the foot
+            takes the support.
     """
 
     omega: float
@@ -102,10 +104,20 @@ def _begin_phase(
 
     A single support starts from the stance foot's offset; after a step, the double
     support puts the swing foot's offset where it went: the adjustment's target moved
-    ``follow`` of the way to where the foot is estimated to have landed.
+    ``follow`` of the way to where the foot is estimated to have landed. The single
+    support after it follows the foot again, where it is when it takes the support: a
+    soft swing leg's foot touches down short of its spot and settles on over the double
+    support (the G1 at its vendor's gains: 1.1 mm short at touch-down, 1.2 mm on within
+    0.1 s), and a plan that followed only the touch-down walked 1.1 mm short a step.
     """
     if support != 0:  # single support: the plan so far is the stance foot's offset
         stance = 0 if support == 1 else 1
+        if follow > 0.0 and state[T_SUPPORT] == 0.0:  # follow it again, settled
+            planned = plan.foot_left if stance == 0 else plan.foot_right
+            for a in range(2):
+                aim = state[T_AIM + 2 * stance + a]
+                settled = sole_est[stance, a] - planned[k, a]
+                state[T_FOOT + 2 * stance + a] = aim + follow * (settled - aim)
         for a in range(2):
             state[T_FROM + a] = state[T_FOOT + 2 * stance + a]
             state[T_TO + a] = state[T_FROM + a]
@@ -117,6 +129,7 @@ def _begin_phase(
         planned = plan.foot_left if swing == 0 else plan.foot_right
         for a in range(2):
             landed = sole_est[swing, a] - planned[k, a]
+            state[T_AIM + 2 * swing + a] = state[T_TO + a]
             state[T_TO + a] += follow * (landed - state[T_TO + a])
             state[T_FOOT + 2 * swing + a] = state[T_TO + a]
     state[T_SUPPORT] = support

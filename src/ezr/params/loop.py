@@ -87,9 +87,10 @@ class StabilizerParams:
             ``zmp_margin_m``) counted on for the ankles before stepping.
         step_freeze_s: the landing spot is fixed this long before touch-down [s].
         landing_follow: the share of a landed foot's position error (its estimated sole
-            center at touch-down against the plan's, adjustments included) that the plan
-            is shifted by, as a footstep adjustment there would have shifted it; 0 (the
-            default): the plan stays where it was planned.
+            center against the plan's, adjustments included) that the plan is shifted by,
+            as a footstep adjustment there would have shifted it, at touch-down and again
+            when the foot takes the support (it settles in between); 0 (the default): the
+            plan stays where it was planned.
         step_filter_s: time constant of the low-pass filter on the adjustment (the DCM
             estimate's noise, multiplied by up to ``e^{ω t}``, would shake the foot) [s].
         feedforward: add the plan's inverse-dynamics joint torques to the servo targets
