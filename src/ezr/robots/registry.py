@@ -336,21 +336,23 @@ ROBOTS["romeo"] = Robot(
 #   constant), and the CoP at the toe under its weight takes 324 N × 0.085 m / 40 N·m/rad
 #   = 0.69 rad, so the offset may reach 0.4 rad (the default 0.1 rad is 1.2 cm of CoP);
 # - a ZMP margin of 4 mm on its 6 cm sole (the default 15 mm leaves ±15 mm, and the
-#   plan's ZMP sits 10 mm inside the sole's center; 8 mm: 7 of 10 hardware draws walk);
+#   plan's ZMP sits 10 mm inside the sole's center; 8 mm: 8 of 10 hardware draws walk);
 # - no CoM offset (max_com_offset_m 0): realized through soft hips, the IK's CoM
 #   correction makes the torso's pitch swing grow step after step until the robot falls
-#   (at 9.7 s with 1 cm; benchmarks/g1_vendor_study.toml): the ZMP is the ankles' and the
+#   (at 7.2 s with 1 cm; benchmarks/g1_vendor_study.toml): the ZMP is the ankles' and the
 #   footstep adjustment's;
 # - pelvis inclination control (5 /s), the double support's load split by torque (1,
 #   feedback 0.5) and swing-foot levelling at the default 15 /s: the soft legs tilt the
 #   pelvis and land 1-2 cm off;
-# - the plan following where each foot lands (1; half-way, 2 of 10 hardware draws walk);
+# - the plan following where each foot lands and settles (1; half-way, 3 of 10 hardware
+#   draws walk);
 # - the IMU's attitude through its gyro (0.5 s): its quaternion's noise otherwise ends
 #   walks (unfiltered 4 of 10 hardware draws walk);
 # - the CoM offset measured over 0.7 s of the first double support, into the feed-forward
-#   torques: the links' CoM errors otherwise hold it off balance (8 of 10 walk without).
-# The 20-step walk meets every ideal-profile target but the CoM's distance from the plan
-# as planned (12.5 mm RMS); it walks 9 of 10 draws of the hardware profile.
+#   torques: the links' CoM errors otherwise hold it off balance (9 of 10 draws walk
+#   either way; with it the ZMP is on an edge 0-0.1 % of single support, 0-0.5 % without).
+# The 20-step walk meets every ideal-profile target (the CoM 4.4 mm RMS from the plan as
+# planned); it walks 9 of 10 draws of the hardware profile.
 ROBOTS["g1_vendor"] = dataclasses.replace(
     ROBOTS["g1"],
     name="g1_vendor",
