@@ -1,4 +1,4 @@
-"""What ends MARI-3's fast walk (``examples/fast.toml``) on the hardware profile, and a fix.
+"""MARI-3's fast walk (``examples/fast.toml``) on the hardware profile, walk by walk and by part.
 
 Run (one walk at a time, each plan computed once per process)::
 

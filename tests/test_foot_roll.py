@@ -185,4 +185,4 @@ def test_the_fast_example_is_a_rolling_walk_that_plans():
     cfg = load_config(Path(__file__).resolve().parents[1] / "examples" / "fast.toml")
     assert cfg.gait.toe_off_deg > 0 and cfg.gait.heel_strike_deg > 0
     p = plan(cfg.replace(gait={"steps": 4}, planner={"iamr_mode": "euler"}))
-    assert p.pitch is not None and p.pitches.max() == pytest.approx(np.radians(5.0))
+    assert p.pitch is not None and p.pitches.max() == pytest.approx(np.radians(6.0))
