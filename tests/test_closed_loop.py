@@ -677,6 +677,7 @@ def _pushed_step(
     follow: float = 0.0,
     landed_left: tuple[float, float] | None = None,
     settled_left: tuple[float, float] | None = None,
+    back: float = 0.0,
 ) -> tuple[np.ndarray, list]:  # type: ignore[type-arg]
     """The step adjustment on a synthetic walk: the DCM 30 mm to the left of the
     (shifted, or with ``shifted`` false the unshifted) plan from mid single support on
@@ -684,7 +685,8 @@ def _pushed_step(
     offsets per tick and the shifted plan (DCM, ZMP, CoM, left and right feet).
     ``landed_left``: where the left sole is estimated from touch-down on (x, y) [m],
     with ``follow`` the share of its landing error the plan follows; ``settled_left``:
-    where it is estimated from 0.1 s after touch-down on (it settles)."""
+    where it is estimated from 0.1 s after touch-down on (it settles); ``back``: the
+    share of the plan's shift each step gives back."""
     from ezr.control.dcm import phase_timing
     from ezr.control.step_kernel import T_FOOT, T_SIZE, T_SUPPORT, step_adjust
 
@@ -696,7 +698,7 @@ def _pushed_step(
     right = np.tile([0.0, -0.08, 0.0], (n, 1))
     soles = np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]])
     gains = StepGains(omega, dt, 0.08, 0.02, 0.02, 0.5, 0.1, 0.005, float(ds_cap),
-                      follow).group()  # fmt: skip
+                      follow, back).group()  # fmt: skip
     state = np.zeros(T_SIZE)
     state[T_SUPPORT] = -1.0
     plan = PlanArrays(zeros2, zeros2, zeros3, left, right).table()
@@ -777,6 +779,25 @@ def test_the_plan_follows_a_landed_foot_again_where_it_takes_the_support() -> No
         np.testing.assert_allclose(out[1][900], expected, atol=1e-12)  # the ZMP is on it
     unfollowed = _pushed_step(support, 0.2, landed_left=landed, settled_left=settled)[0]
     np.testing.assert_array_equal(unfollowed, _pushed_step(support, 0.2)[0])
+
+
+def test_each_step_gives_back_its_share_of_the_plan_s_shift() -> None:
+    # The pushed step lands its adjusted spot; the next step (the right foot's, ticks
+    # 800-1200, no DCM error left) aims ``back`` of that shift closer to its planned
+    # spot, and the plan's ZMP goes over to it.
+    support = np.array([0] * 200 + [2] * 400 + [0] * 200 + [1] * 400 + [0] * 300)
+    shifted = _pushed_step(support, 0.2)[0]
+    assert shifted[600, 0, 1] > 0.02 and np.all(shifted[1200:, 1] == shifted[600, 0])
+    for back in (0.25, 1.0):
+        feet, out = _pushed_step(support, 0.2, back=back)
+        np.testing.assert_array_equal(feet[:800], shifted[:800])  # the pushed step alike
+        aimed = np.broadcast_to((1.0 - back) * feet[600, 0], feet[1200:, 1].shape)
+        np.testing.assert_allclose(feet[1200:, 1], aimed, atol=1e-12)
+        # The last double support ramps the ZMP half-way over to the right foot's offset
+        # (its last tick 299/300 of that).
+        ramp = 0.5 * 299 / 300
+        np.testing.assert_allclose(out[1][-1], (1.0 - ramp * back) * feet[600, 0], atol=1e-12)
+        assert np.max(np.abs(np.diff(feet[:, 1, 1]))) < 0.002  # no jump in the foot command
 
 
 def test_the_last_step_counts_its_share_over_a_walking_double_support() -> None:

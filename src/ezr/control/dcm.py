@@ -248,7 +248,7 @@ class DcmStabilizer:
         self._step_gains = StepGains(*map(float, (
             self.omega, self.dt, p.step_max_m, p.step_inward_limit_m,
             p.step_deadband_m, p.step_ankle_share, p.step_freeze_s, p.step_filter_s, ds_cap,
-            p.landing_follow,
+            p.landing_follow, p.landing_return,
         ))).group()  # fmt: skip
         self.step_state = np.zeros(T_SIZE)  # step_kernel.T_*
         self.step_state[T_SUPPORT] = -1.0

@@ -54,6 +54,8 @@ class StepGains(NamedTuple):
             center against the plan's, adjustments included) the plan is shifted by, as
             if the step had been adjusted there (0 to 1), at touch-down and when the foot
             takes the support.
+        landing_return: the share of the plan's shift each step gives back, aiming the
+            landing foot that much closer to its planned spot (0 to 1).
     """
 
     omega: float
@@ -66,6 +68,7 @@ class StepGains(NamedTuple):
     filter_s: float
     ds_cap_s: float
     landing_follow: float = 0.0
+    landing_return: float = 0.0
 
     def group(self) -> NDArray[np.void]:
         """The gains as the kernels take them: a one-element record array."""
@@ -98,6 +101,7 @@ def _begin_phase(
     sole_est: _FloatArray,
     plan: PlanArrays,
     follow: float,
+    back: float,
     state: _FloatArray,
 ) -> None:  # pragma: no cover - compiled
     """A phase begins: set up the step adjustment's state for it.
@@ -109,6 +113,8 @@ def _begin_phase(
     soft swing leg's foot touches down short of its spot and settles on over the double
     support (the G1 at its vendor's gains: 1.1 mm short at touch-down, 1.2 mm on within
     0.1 s), and a plan that followed only the touch-down walked 1.1 mm short a step.
+    A single support's landing target starts ``back`` of the stance foot's offset closer
+    to the planned spot (:func:`_landing_target` keeps it there).
     """
     if support != 0:  # single support: the plan so far is the stance foot's offset
         stance = 0 if support == 1 else 1
@@ -120,7 +126,7 @@ def _begin_phase(
                 state[T_FOOT + 2 * stance + a] = aim + follow * (settled - aim)
         for a in range(2):
             state[T_FROM + a] = state[T_FOOT + 2 * stance + a]
-            state[T_TO + a] = state[T_FROM + a]
+            state[T_TO + a] = state[T_FROM + a] * (1.0 - back)
             state[T_VEL + a] = 0.0
             state[T_ACC + a] = 0.0
             state[T_NEED + a] = 0.0
@@ -160,7 +166,8 @@ def _landing_target(
     outward = 1.0 if swing == 0 else -1.0
     max_step, max_in = g.max_step_m, g.max_inward_m
     for a in range(2):
-        e = dcm[a] - plan.dcm[k, a] - state[T_FROM + a]
+        # Against the plan as its return alone has shifted it (the DCM's share of it).
+        e = dcm[a] - plan.dcm[k, a] - state[T_FROM + a] * (1.0 - weight * g.landing_return)
         centre = sole_est[stance, a]
         p = plan.zmp[k, a] + state[T_FROM + a]
         room = (centre + shrunk[a] - p) if e > 0.0 else (p - centre + shrunk[a])
@@ -173,7 +180,7 @@ def _landing_target(
         else:
             need = min(max(need, -max_step), max_in)
         state[T_NEED + a] += (need - state[T_NEED + a]) * min(g.dt / g.filter_s, 1.0)
-        state[T_TO + a] = state[T_FROM + a] + state[T_NEED + a]
+        state[T_TO + a] = state[T_FROM + a] * (1.0 - g.landing_return) + state[T_NEED + a]
 
 
 @numba.njit(cache=True)
@@ -253,7 +260,8 @@ def step_adjust(
     gains = gains_group[0]
     elapsed, length = timing[k, P_ELAPSED], timing[k, P_LENGTH]
     if support != int(state[T_SUPPORT]):  # a phase begins
-        _begin_phase(k, support, sole_est, plan, gains.landing_follow, state)
+        _begin_phase(k, support, sole_est, plan, gains.landing_follow, gains.landing_return,
+                     state)  # fmt: skip
     if support != 0:
         stance = 0 if support == 1 else 1
         swing = 1 - stance

@@ -91,6 +91,10 @@ class StabilizerParams:
             as a footstep adjustment there would have shifted it, at touch-down and again
             when the foot takes the support (it settles in between); 0 (the default): the
             plan stays where it was planned.
+        landing_return: the share of the plan's shift (the footstep adjustments and
+            followed landings so far) each step gives back: the landing foot aims that
+            much closer to its planned spot, so the walk steers back onto its planned
+            path; 0 (the default): the shift stays.
         step_filter_s: time constant of the low-pass filter on the adjustment (the DCM
             estimate's noise, multiplied by up to ``e^{ω t}``, would shake the foot) [s].
         feedforward: add the plan's inverse-dynamics joint torques to the servo targets
@@ -141,6 +145,7 @@ class StabilizerParams:
     step_freeze_s: float = 0.1
     step_filter_s: float = 0.005
     landing_follow: float = 0.0
+    landing_return: float = 0.0
     feedforward: bool = True
     pelvis_gain_per_s: float = 0.0
     max_pelvis_offset_rad: float = 0.2
@@ -177,6 +182,7 @@ class StabilizerParams:
         "step_freeze_s": (0.0, 1.0),
         "step_filter_s": (1e-3, 1.0),
         "landing_follow": (0.0, 1.0),
+        "landing_return": (0.0, 1.0),
         "pelvis_gain_per_s": (0.0, 200.0),
         "max_pelvis_offset_rad": (0.0, 0.5),
         "load_split_gain": (0.0, 3.0),

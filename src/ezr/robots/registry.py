@@ -345,7 +345,9 @@ ROBOTS["romeo"] = Robot(
 #   feedback 0.5) and swing-foot levelling at the default 15 /s: the soft legs tilt the
 #   pelvis and land 1-2 cm off;
 # - the plan following where each foot lands and settles (1; half-way, 3 of 10 hardware
-#   draws walk);
+#   draws walk), and each step giving back 35 % of the plan's shift so far (the walk
+#   steers back onto its planned path: the CoM 5-31 mm RMS from the plan on hardware
+#   draws 0-19, against 12-139 mm without; 19 of 20 draws walk, 18 without);
 # - the IMU's attitude through its gyro (0.5 s): its quaternion's noise otherwise ends
 #   walks (unfiltered 4 of 10 hardware draws walk);
 # - the CoM offset measured over 0.7 s of the first double support, into the feed-forward
@@ -364,8 +366,8 @@ ROBOTS["g1_vendor"] = dataclasses.replace(
                 ("ankle_damping_nms_per_rad", 2.0), ("max_ankle_offset_rad", 0.4),
                 ("zmp_margin_m", 0.004), ("pelvis_gain_per_s", 5.0),
                 ("load_split_gain", 1.0), ("load_feedback_gain", 0.5),
-                ("landing_follow", 1.0), ("max_com_offset_m", 0.0), ("attitude_filter_s", 0.5),
-                ("com_calibration_s", 0.7)),
+                ("landing_follow", 1.0), ("landing_return", 0.35), ("max_com_offset_m", 0.0),
+                ("attitude_filter_s", 0.5), ("com_calibration_s", 0.7)),
 )  # fmt: skip
 
 
