@@ -237,15 +237,16 @@ def test_the_soft_g1_walks_twenty_steps_on_the_ideal_profile() -> None:
     assert m["zmp_inside_support_ratio"] >= 0.995 and m["zmp_on_edge_ratio"] <= 0.01
     assert m["foot_tilt_max_deg"] <= 1.0 and m["airborne_s"] == 0.0
     assert m["normal_force_peak_ratio"] <= 2.0 and m["swing_contact_ratio"] <= 0.01
-    # The plan follows each landed foot where it takes the support: the CoM tracks the
-    # plan it follows (1.4 mm RMS) and stays 4.4 mm RMS from the plan as planned.
+    # The plan follows each landed foot where it takes the support and steers back to its
+    # planned path: the CoM tracks the plan it follows (1.7 mm RMS) and stays 2.4 mm RMS
+    # from the plan as planned.
     assert m["com_adjusted_rms_error_m"] <= 0.003
     assert m["com_rms_error_m"] <= 0.01
 
 
 @pytest.mark.slow
 def test_the_soft_g1_walks_twenty_steps_on_a_hardware_draw() -> None:
-    """Issue 25's hardware-profile targets on one of the draws it walks (9 of 10 do)."""
+    """Issue 25's hardware-profile targets on one of the draws it walks (all of seeds 0-9 do)."""
     from ezr import walk
 
     config = robots.config("g1_vendor").replace(

@@ -344,17 +344,17 @@ ROBOTS["romeo"] = Robot(
 # - pelvis inclination control (5 /s), the double support's load split by torque (1,
 #   feedback 0.5) and swing-foot levelling at the default 15 /s: the soft legs tilt the
 #   pelvis and land 1-2 cm off;
-# - the plan following where each foot lands and settles (1; half-way, 3 of 10 hardware
-#   draws walk), and each step giving back 35 % of the plan's shift so far (the walk
-#   steers back onto its planned path: the CoM 5-31 mm RMS from the plan on hardware
-#   draws 0-19, against 12-139 mm without; 19 of 20 draws walk, 18 without);
+# - the plan following where each foot lands and settles (1; half-way, no hardware draw
+#   walks), and each step giving back 35 % of the plan's shift so far (the walk steers
+#   back onto its planned path: all ten hardware draws walk, the CoM 7-50 mm RMS from the
+#   plan but seed 3's 138, against 9 draws and 17-139 mm without);
 # - the IMU's attitude through its gyro (0.5 s): its quaternion's noise otherwise ends
-#   walks (unfiltered 4 of 10 hardware draws walk);
+#   walks (unfiltered 2 of 10 hardware draws walk);
 # - the CoM offset measured over 0.7 s of the first double support, into the feed-forward
-#   torques: the links' CoM errors otherwise hold it off balance (9 of 10 draws walk
-#   either way; with it the ZMP is on an edge 0-0.1 % of single support, 0-0.5 % without).
+#   torques: the links' CoM errors otherwise hold it off balance (8 of 10 draws walk
+#   without it).
 # The 20-step walk meets every ideal-profile target (the CoM 4.4 mm RMS from the plan as
-# planned); it walks 9 of 10 draws of the hardware profile.
+# planned); it walks all ten draws of the hardware profile.
 ROBOTS["g1_vendor"] = dataclasses.replace(
     ROBOTS["g1"],
     name="g1_vendor",
