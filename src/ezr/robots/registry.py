@@ -353,7 +353,7 @@ ROBOTS["romeo"] = Robot(
 # - the CoM offset measured over 0.7 s of the first double support, into the feed-forward
 #   torques: the links' CoM errors otherwise hold it off balance (8 of 10 draws walk
 #   without it).
-# The 20-step walk meets every ideal-profile target (the CoM 4.4 mm RMS from the plan as
+# The 20-step walk meets every ideal-profile target (the CoM 2.4 mm RMS from the plan as
 # planned); it walks all ten draws of the hardware profile.
 ROBOTS["g1_vendor"] = dataclasses.replace(
     ROBOTS["g1"],
