@@ -1,7 +1,7 @@
 """Which part of the controller's model error fells the soft G1 on the hardware profile.
 
 Run: ``.venv/bin/python benchmarks/g1_model_error.py [--seeds 3 5] [--steps 20]``
-(about 2 minutes). ``g1_vendor``'s default gait, ``multibody`` + ``dcm``, on the hardware
+(about 2 minutes). ``g1``'s default gait, ``multibody`` + ``dcm``, on the hardware
 profile's draws ``--seeds``; the simulated robot has the draw's link mass and CoM errors
 (:func:`ezr.sim.loop.simulated_model`), the controller the nominal model, except where a
 row gives it the draw's true robot (its model, rebuilt from the same draw):
@@ -41,7 +41,7 @@ from ezr.sim.loop import simulated_model
 from ezr.sim.profile import HARDWARE
 from ezr.sim.simulate import simulate
 
-ROBOT = "g1_vendor"
+ROBOT = "g1"
 
 
 def _com(model: mujoco.MjModel, qpos: np.ndarray) -> np.ndarray:

@@ -1,10 +1,10 @@
 """The G1's walk targets (issue 25): its default gait, closed and open loop, and the others'.
 
-Run: ``.venv/bin/python benchmarks/g1_targets.py [--robot g1|g1_vendor] [--steps 20]
+Run: ``.venv/bin/python benchmarks/g1_targets.py [--robot g1|g1_stiff] [--steps 20]
 [--seeds 5] [--rows ...]``.
 Rows (``--rows`` picks some): ``ideal`` (``multibody`` + ``dcm``, ideal profile),
-``feedforward`` (the same with the stabilizer's feed-forward torques, off in the G1's
-defaults),
+``feedforward`` (the same with the stabilizer's feed-forward torques, off in the stiff
+G1's defaults),
 ``hardware`` (the same on the hardware profile, one row per seed), ``open`` (open loop,
 ideal profile, ``multibody``, ``euler`` and ``zero``) and ``others`` (MARI-3 and Talos,
 10 steps ``multibody`` + ``dcm``, ideal profile, to show that they are unchanged) and
@@ -58,7 +58,7 @@ def _walk(config: Config, label: str) -> None:
     print(_row(label, walk.run(config).metrics), flush=True)
 
 
-#: The G1 measured: ``g1`` (stiff servos) or ``g1_vendor`` (the vendor's drives), --robot.
+#: The G1 measured: ``g1`` (the vendor's drives) or ``g1_stiff`` (stiff servos), --robot.
 ROBOT = "g1"
 
 
@@ -73,7 +73,7 @@ def _g1(steps: int, mode: str, stabilizer: str, **simulation: Any) -> Config:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--robot", choices=["g1", "g1_vendor"], default="g1")
+    parser.add_argument("--robot", choices=["g1", "g1_stiff"], default="g1")
     parser.add_argument("--steps", type=int, default=20)
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--rows", nargs="+", choices=ROWS, default=list(ROWS))

@@ -1,6 +1,6 @@
 """Which of the hardware profile's differences a robot's stabilized walk survives, each alone.
 
-Run: ``.venv/bin/python benchmarks/profile_parts.py [--robot g1_vendor] [--steps 20]
+Run: ``.venv/bin/python benchmarks/profile_parts.py [--robot g1] [--steps 20]
 [--seed 0] [--set section.key=value ...] [--without PART ... | --parts PART ...]
 [--seeds 0 1 2 3 4]``
 (``--set`` changes the robot's configuration, e.g. ``--set
@@ -79,7 +79,7 @@ def _walk(job: tuple[str, str, int, int, dict[str, dict[str, float]]]) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--robot", default="g1_vendor")
+    parser.add_argument("--robot", default="g1")
     parser.add_argument("--steps", type=int, default=20)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--set", nargs="*", default=[], metavar="SECTION.KEY=VALUE")

@@ -1,6 +1,7 @@
 """Each packaged robot's default walk: 10 `multibody` steps, planned and played open loop.
 
-Run: ``.venv/bin/python benchmarks/robots.py [--steps 10] [--modes multibody euler]``.
+Run: ``.venv/bin/python benchmarks/robots.py [--steps 10] [--modes multibody euler]
+[--robots g1 talos]`` (every packaged robot by default).
 The gait is MARI-3's default scaled to each robot (:func:`ezr.params.scaled_gait`); the
 table is the one on the documentation's robots page. Each walk goes through
 :mod:`ezr.walk`; "model load" is the robot's models (assembled once per process), "plan
@@ -24,13 +25,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=10)
     parser.add_argument("--modes", nargs="+", default=["multibody"])
+    parser.add_argument("--robots", nargs="+", choices=robot_names(), default=list(robot_names()))
     args = parser.parse_args()
     header = ("| robot | mode | gait | fell | distance | steady speed | Froude | ZMP inside | "
               "on edge | roll p-p | pitch p-p | foot tilt | plan ZMP RMS x/y | model load | "
               "plan time |")  # fmt: skip
     print(header)
     print("|---" * 15 + "|")
-    for name in robot_names():
+    for name in args.robots:
         t0 = time.perf_counter()
         robot = walk.models(name)
         loaded = time.perf_counter() - t0

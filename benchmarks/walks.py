@@ -1,14 +1,14 @@
 """The "walk anywhere" targets: the example walks on each robot, and heading after a push.
 
-Run: ``.venv/bin/python benchmarks/walks.py [--robots mari3 talos] [--walks arc sidestep]
-[--cases ideal hardware open-loop g1 heading commands] [--heading] [--figures DIR]``.
+Run: ``.venv/bin/python benchmarks/walks.py [--robots mari3 talos g1] [--walks arc sidestep]
+[--cases ideal hardware open-loop heading commands] [--heading] [--figures DIR]``.
 Every walk is one :func:`ezr.walk.run` of ``examples/walks/<walk>.toml`` on the robot's own defaults
 (:func:`ezr.robots.config`: its gait and step limits), ``multibody`` plan:
 
 1. ``ideal``: DCM stabilizer, ideal profile, on each robot;
 2. ``hardware``: DCM stabilizer, hardware profile (seed 0), on each robot;
-3. ``open-loop``: no stabilizer, ideal profile, the arc and the turn in place, MARI-3;
-4. ``g1``: the G1, as ``ideal`` (a walk that cannot be planned is a row with its error);
+3. ``open-loop``: no stabilizer, ideal profile, the arc and the turn in place, MARI-3
+   (a walk that cannot be planned is a row with its error);
 
 then ``heading`` (or ``--heading`` alone): the default straight walk, 6 steps, DCM,
 hardware profile, a forward push on the torso at mid single support of the middle step,
@@ -33,7 +33,7 @@ from ezr.provenance import print_provenance
 from ezr.sim.perturb import Perturbation
 
 WALKS = ("arc", "turn_in_place", "sidestep", "backward", "s_curve")
-CASES = ("ideal", "hardware", "open-loop", "g1", "heading", "commands")
+CASES = ("ideal", "hardware", "open-loop", "heading", "commands")
 COMMANDS = Path(__file__).resolve().parent.parent / "examples" / "commands"
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples" / "walks"
 # (metric, column, scale, format)
@@ -78,10 +78,10 @@ def misses(case: str, m: dict[str, Any]) -> list[str]:
     """The targets of ``case`` that the walk's metrics ``m`` miss, each with its value."""
     out = [f"fell at {m['fall_time_s']:.2f} s"] if m["fell"] else []
     inside = m["zmp_inside_support_ratio"]
-    floor = {"ideal": 0.99, "g1": 0.99, "hardware": 0.98}.get(case)
+    floor = {"ideal": 0.99, "hardware": 0.98}.get(case)
     if floor is not None and inside < floor:
         out.append(f"inside {inside * 100:.1f} %")
-    if case not in ("ideal", "g1"):
+    if case != "ideal":
         return out
     for key, bound, label, scale, unit in IDEAL_MAX:
         value = m.get(key)
@@ -127,9 +127,7 @@ def walk_table(cases: list[str], robot_names: list[str], walks: list[str]) -> No
     print("| " + " | ".join(columns) + " |")
     print("|---" * len(columns) + "|")
     for case in cases:
-        names = ["g1"] if case == "g1" else robot_names
-        if case == "open-loop":
-            names = [r for r in names if r == "mari3"]
+        names = [r for r in robot_names if case != "open-loop" or r == "mari3"]
         chosen = [w for w in walks if case != "open-loop" or w in ("arc", "turn_in_place")]
         for robot in names:
             for name in chosen:
@@ -210,7 +208,7 @@ def commands_table() -> None:
 def main() -> None:
     print_provenance()
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--robots", nargs="+", default=["mari3", "talos"])
+    parser.add_argument("--robots", nargs="+", default=["mari3", "talos", "g1"])
     parser.add_argument("--walks", nargs="+", choices=WALKS, default=list(WALKS))
     parser.add_argument("--cases", nargs="+", choices=CASES, default=list(CASES))
     parser.add_argument("--heading", action="store_true", help="only the push/heading study")
@@ -226,9 +224,6 @@ def main() -> None:
     mari3_talos = [case for case in ("ideal", "hardware", "open-loop") if case in cases]
     if mari3_talos:
         walk_table(mari3_talos, args.robots, args.walks)
-        print()
-    if "g1" in cases:  # reported apart: the G1 does not walk cleanly even straight
-        walk_table(["g1"], args.robots, args.walks)
         print()
     if "heading" in cases:
         heading_table()

@@ -51,7 +51,7 @@ def test_a_window_past_the_first_double_support_is_refused() -> None:
 
 
 def test_the_calibrated_model_moves_the_whole_robots_com_by_the_offset() -> None:
-    model = walk.models("g1_vendor").planning
+    model = walk.models("g1").planning
     cal = ComCalibration(_reference(1.5), 0.5, Z)  # type: ignore[arg-type]
     cal.offset = np.array([0.004, -0.003])
     data = mujoco.MjData(model)
@@ -73,9 +73,9 @@ def test_the_calibrated_model_moves_the_whole_robots_com_by_the_offset() -> None
 def test_in_a_walk_it_measures_the_links_com_errors(seed: int) -> None:
     # The G1 whose links' masses and CoMs are off (the hardware profile's draws, no noise):
     # the offset measured in its first double support is the true one at its posture.
-    models = walk.models("g1_vendor")
+    models = walk.models("g1")
     config = (
-        get_robot("g1_vendor")
+        get_robot("g1")
         .config()
         .replace(gait={"steps": 2}, planner={"iamr_mode": "multibody"}, stabilizer={"type": "dcm"})
     )

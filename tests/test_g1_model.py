@@ -38,7 +38,7 @@ SPHERES = ((-0.05, 0.025, -0.03), (-0.05, -0.025, -0.03), (0.12, 0.03, -0.03), (
 
 @pytest.fixture(scope="module")
 def g1():
-    return load_model(robot="g1_vendor")
+    return load_model(robot="g1")
 
 
 def _joint_class(name: str) -> str:

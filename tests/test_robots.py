@@ -132,11 +132,11 @@ def test_fk_of_ik_on_a_planned_walk(name):
             assert np.max(np.abs(sole - feet[k])) < 1e-6, (k, side)
 
 
-#: Robots that walk open loop. Not the G1 at its vendor's PD gains: its ankle servos
-#: (40 N·m/rad) are a fifth of the gravity stiffness about the ankles (m g l ≈ 200
-#: N·m/rad), so no plan stands it without feedback (tests/test_soft_servos.py walks it
-#: with the stabilizer).
-WALKING = ("g1", "mari3", "romeo", "talos")
+#: Robots that walk open loop. Not the G1 at its vendor's PD gains (``g1``): its ankle
+#: servos (40 N·m/rad) are a fifth of the gravity stiffness about the ankles (m g l ≈ 200
+#: N·m/rad), so no plan stands it without feedback; its kinematics and masses on stiff
+#: servos (``g1_stiff``) do.
+WALKING = ("g1_stiff", "mari3", "romeo", "talos")
 
 
 @pytest.mark.slow
@@ -183,24 +183,25 @@ def test_robots_own_stabilizer_gains_reach_their_configs() -> None:
             assert getattr(config.stabilizer, key) == value
     assert robots.config("talos").stabilizer.ankle_damping_nms_per_rad == 1200.0
     assert robots.config("talos").stabilizer.feedforward
-    assert not robots.config("g1").stabilizer.feedforward
-    assert robots.config("g1").stabilizer.swing_level_gain_per_s == 0.0
+    assert not robots.config("g1_stiff").stabilizer.feedforward
+    assert robots.config("g1_stiff").stabilizer.swing_level_gain_per_s == 0.0
+    assert robots.config("g1").stabilizer.feedforward
     assert robots.config("mari3").stabilizer.feedforward
     assert robots.config("mari3").stabilizer == Config().stabilizer
 
 
 #: (robot, profile, edge share at most): the stabilized 4-step walk of each robot on each
 #: profile, so that a change to shared control code is seen on all of them. The stiff G1
-#: rides an edge (26 % ideal, 22 % hardware); the soft one's 20 steps are tested below.
+#: rides an edge (26 % ideal, 22 % hardware); the G1's 20 steps are tested below.
 CLOSED_LOOP = [
     ("mari3", "ideal", 0.01),
     ("mari3", "hardware", 0.01),
     ("talos", "ideal", 0.01),
     ("talos", "hardware", 0.01),
-    ("g1", "ideal", 0.35),
-    ("g1", "hardware", 0.35),
-    ("g1_vendor", "ideal", 0.01),
-    ("g1_vendor", "hardware", 0.03),
+    ("g1_stiff", "ideal", 0.35),
+    ("g1_stiff", "hardware", 0.35),
+    ("g1", "ideal", 0.01),
+    ("g1", "hardware", 0.03),
     ("romeo", "ideal", 0.01),
     ("romeo", "hardware", 0.01),
 ]
@@ -225,11 +226,11 @@ def test_four_stabilized_steps_per_robot_and_profile(name: str, profile: str, ed
 
 
 @pytest.mark.slow
-def test_the_soft_g1_walks_twenty_steps_on_the_ideal_profile() -> None:
+def test_the_g1_walks_twenty_steps_on_the_ideal_profile() -> None:
     """Issue 25's ideal-profile targets, on the G1 at its vendor's drives."""
     from ezr import walk
 
-    config = robots.config("g1_vendor").replace(
+    config = robots.config("g1").replace(
         gait={"steps": 20}, planner={"iamr_mode": "multibody"}, stabilizer={"type": "dcm"}
     )
     m = walk.run(config).metrics
@@ -245,11 +246,11 @@ def test_the_soft_g1_walks_twenty_steps_on_the_ideal_profile() -> None:
 
 
 @pytest.mark.slow
-def test_the_soft_g1_walks_twenty_steps_on_a_hardware_draw() -> None:
+def test_the_g1_walks_twenty_steps_on_a_hardware_draw() -> None:
     """Issue 25's hardware-profile targets on one of the draws it walks (all of seeds 0-9 do)."""
     from ezr import walk
 
-    config = robots.config("g1_vendor").replace(
+    config = robots.config("g1").replace(
         gait={"steps": 20},
         planner={"iamr_mode": "multibody"},
         stabilizer={"type": "dcm"},

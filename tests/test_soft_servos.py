@@ -26,11 +26,11 @@ def test_roll_pitch_are_the_tilt_in_the_heading_frame(
 
 
 @pytest.fixture(scope="module")
-def g1_vendor_walk():  # type: ignore[no-untyped-def]
-    config = robots.config("g1_vendor").replace(
+def g1_walk():  # type: ignore[no-untyped-def]
+    config = robots.config("g1").replace(
         gait={"steps": 4}, planner={"iamr_mode": "multibody"}, stabilizer={"type": "dcm"}
     )
-    models = walk.models("g1_vendor")
+    models = walk.models("g1")
     planned = walk.plan(config, models)
     from ezr.sim.loop import _ClosedLoop
 
@@ -41,12 +41,12 @@ def g1_vendor_walk():  # type: ignore[no-untyped-def]
 def _dynamics(model, ref):  # type: ignore[no-untyped-def]
     from ezr.control.feedforward import inverse_dynamics
 
-    return inverse_dynamics(model, ref, robots.get_robot("g1_vendor").sole_sites)
+    return inverse_dynamics(model, ref, robots.get_robot("g1").sole_sites)
 
 
-def test_pelvis_inclination_turns_the_support_legs_hips_against_the_tilt(g1_vendor_walk) -> None:  # type: ignore[no-untyped-def]
-    model, ref = g1_vendor_walk
-    legs = robots.get_robot("g1_vendor").leg_joints
+def test_pelvis_inclination_turns_the_support_legs_hips_against_the_tilt(g1_walk) -> None:  # type: ignore[no-untyped-def]
+    model, ref = g1_walk
+    legs = robots.get_robot("g1").leg_joints
     pelvis = PelvisInclination(model, ref, legs, gain_per_s=10.0, max_offset_rad=0.05)
     x, y, z, w = Rotation.from_euler("ZYX", [0.4, 0.02, -0.01]).as_quat()
     quat = np.array([w, x, y, z])
@@ -68,12 +68,12 @@ def test_pelvis_inclination_turns_the_support_legs_hips_against_the_tilt(g1_vend
                           "left_hip_pitch_joint", *legs["left"][3:])}, 1.0, 0.1)  # fmt: skip
 
 
-def test_load_split_rows_are_the_soles_vertical_jacobians(g1_vendor_walk) -> None:  # type: ignore[no-untyped-def]
+def test_load_split_rows_are_the_soles_vertical_jacobians(g1_walk) -> None:  # type: ignore[no-untyped-def]
     # (J_L,z - J_R,z) over the plan's joints, against central differences of the soles'
     # heights at a double-support tick.
     import mujoco
 
-    model, ref = g1_vendor_walk
+    model, ref = g1_walk
     split = LoadSplit(ref, _dynamics(model, ref), 1.0, 0.0)
     k = int(np.flatnonzero(ref.support == 0)[400])
     names = list(ref.joint_names)
@@ -96,8 +96,8 @@ def test_load_split_rows_are_the_soles_vertical_jacobians(g1_vendor_walk) -> Non
     assert np.all(split.rows[ref.support != 0] == 0.0)
 
 
-def test_load_split_moves_weight_only_when_the_corrected_split_differs(g1_vendor_walk) -> None:  # type: ignore[no-untyped-def]
-    model, ref = g1_vendor_walk
+def test_load_split_moves_weight_only_when_the_corrected_split_differs(g1_walk) -> None:  # type: ignore[no-untyped-def]
+    model, ref = g1_walk
     split = LoadSplit(ref, _dynamics(model, ref), 1.0, 0.5)
     k = int(np.flatnonzero(ref.support == 0)[400])
     soles = np.stack([ref.foot_left[k], ref.foot_right[k]])
@@ -131,7 +131,7 @@ def test_the_g1_at_its_vendors_gains_walks_four_steps_with_the_stabilizer() -> N
     # ≈ 200 N·m/rad); its entry's soft-servo corrections walk it with `dcm`. Without the
     # pelvis and load-split corrections the same walk is 3.6 times further off its CoM
     # (12 mm RMS against 3.4).
-    base = robots.config("g1_vendor").replace(
+    base = robots.config("g1").replace(
         gait={"steps": 4}, planner={"iamr_mode": "multibody"}, stabilizer={"type": "dcm"}
     )
     done = walk.run(base)

@@ -4,7 +4,7 @@ A link's CoM a few millimetres off in the controller's model is a lean the plan 
 know of. On stiff servos the ankles carry it; on soft ones (the G1 at its vendor's
 gains) the feed-forward torques, computed on the model, are off by ``m g δ`` at the
 ankles (1-2 N·m: 2-3° of a 40 N·m/rad ankle servo) and hold the robot off its real
-balance. Measured (``g1_vendor``, hardware profile, seeds 3 and 5, which the links' CoM
+balance. Measured (``g1``, hardware profile, seeds 3 and 5, which the links' CoM
 errors fell): both walk with the feed-forward torques of the true model, and with those
 of the nominal model whose root CoM is moved by the robot's true offset.
 

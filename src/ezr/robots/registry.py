@@ -258,25 +258,40 @@ ROBOTS: dict[str, Robot] = {
         ik="heuristic17",
         source="src/ezr/robots/models/mari3/README.md",
     ),
+    # The G1 at its vendor's drive figures, with stabilizer gains derived from its soft
+    # servos (its README, "What holds it", measures each): feed-forward torques (without,
+    # the servos sag and it falls at 1.2 s); foot damping D = kp × 0.05 s = 2 N·m·s/rad
+    # up to 0.4 rad (the CoP at the toe under its weight); a 4 mm ZMP margin on its 6 cm
+    # sole; no CoM offset (through soft hips it makes the torso's pitch swing grow, a fall
+    # at 7.2 s with 1 cm); pelvis inclination control, the double support's load split by
+    # torque and swing-foot levelling (the soft legs tilt the pelvis and land 1-2 cm off);
+    # the plan following each landing (half-way, no hardware draw walks) and giving back
+    # 35 % of its shift a step (all ten hardware draws walk, against 9); the IMU's attitude
+    # through its gyro (unfiltered, 2 of 10 draws walk); the CoM offset calibrated in the
+    # first double support (8 of 10 draws walk without). The 20-step walk meets every
+    # ideal-profile target (the CoM 2.4 mm RMS from the plan as planned).
     "g1": Robot(
         name="g1",
-        title="Unitree G1, 29 joints, 33 kg, 1.3 m (example-robot-data URDF)",
+        title="Unitree G1, 29 joints, 33 kg, 1.3 m, its vendor's PD gains (example-robot-data)",
         model_dir="robots/models/g1",
         leg_joints=_G1_LEGS,
         source="src/ezr/robots/models/g1/README.md",
         builder="ezr.robots.urdf:build_g1",
         extra="robots",
-        # No feed-forward joint torques and no levelling of the swing foot: with either
-        # the G1 falls under `dcm` (at 4.0 s having turned 30° with feed-forward, at 6.4 s
-        # with levelling), without both it walks, though not cleanly (its foot rides an
-        # edge in 31 % of single support, as open loop; examples/robots.toml). And
-        # MARI-3's earlier footstep and foot-height limits (12 cm, 1 cm): with 18 cm and
-        # 2 cm it falls at 3.8 s, its foot rolling over an edge.
         stabilizer=(
-            ("feedforward", False),
-            ("swing_level_gain_per_s", 0.0),
             ("step_max_m", 0.12),
             ("max_height_offset_m", 0.01),
+            ("ankle_damping_nms_per_rad", 2.0),
+            ("max_ankle_offset_rad", 0.4),
+            ("zmp_margin_m", 0.004),
+            ("pelvis_gain_per_s", 5.0),
+            ("load_split_gain", 1.0),
+            ("load_feedback_gain", 0.5),
+            ("landing_follow", 1.0),
+            ("landing_return", 0.35),
+            ("max_com_offset_m", 0.0),
+            ("attitude_filter_s", 0.5),
+            ("com_calibration_s", 0.7),
         ),
     ),
     "talos": Robot(
@@ -327,48 +342,30 @@ ROBOTS["romeo"] = Robot(
     gait=(("foot_height_m", 0.02), ("swing_rise_s", 0.16), ("zmp_x_m", 0.03)),
 )
 
-# The G1 at its vendor's drive figures: the same robot, another model and its own gains,
-# each derived from the soft servos (its README, "What holds it", has the measurements):
-# - feed-forward on: without it the servos sag (knee 7.7°, ankle pitch 7.2° RMS behind
-#   the plan) and the robot falls at 1.2 s;
-# - foot damping from the ankle servo: an offset reaches the floor's torque at the rate
-#   kp / D, so D = 40 N·m/rad × 0.05 s = 2 N·m·s/rad (the default 150 is a 3.8 s time
-#   constant), and the CoP at the toe under its weight takes 324 N × 0.085 m / 40 N·m/rad
-#   = 0.69 rad, so the offset may reach 0.4 rad (the default 0.1 rad is 1.2 cm of CoP);
-# - a ZMP margin of 4 mm on its 6 cm sole (the default 15 mm leaves ±15 mm, and the
-#   plan's ZMP sits 10 mm inside the sole's center; 8 mm: 8 of 10 hardware draws walk);
-# - no CoM offset (max_com_offset_m 0): realized through soft hips, the IK's CoM
-#   correction makes the torso's pitch swing grow step after step until the robot falls
-#   (at 7.2 s with 1 cm; benchmarks/g1_vendor_study.toml): the ZMP is the ankles' and the
-#   footstep adjustment's;
-# - pelvis inclination control (5 /s), the double support's load split by torque (1,
-#   feedback 0.5) and swing-foot levelling at the default 15 /s: the soft legs tilt the
-#   pelvis and land 1-2 cm off;
-# - the plan following where each foot lands and settles (1; half-way, no hardware draw
-#   walks), and each step giving back 35 % of the plan's shift so far (the walk steers
-#   back onto its planned path: all ten hardware draws walk, the CoM 7-50 mm RMS from the
-#   plan but seed 3's 138, against 9 draws and 17-139 mm without);
-# - the IMU's attitude through its gyro (0.5 s): its quaternion's noise otherwise ends
-#   walks (unfiltered 2 of 10 hardware draws walk);
-# - the CoM offset measured over 0.7 s of the first double support, into the feed-forward
-#   torques: the links' CoM errors otherwise hold it off balance (8 of 10 draws walk
-#   without it).
-# The 20-step walk meets every ideal-profile target (the CoM 2.4 mm RMS from the plan as
-# planned); it walks all ten draws of the hardware profile.
-ROBOTS["g1_vendor"] = dataclasses.replace(
+# The G1's kinematics and masses on stiff position servos (300 N·m/rad per N·m of effort
+# limit, one box per sole): not the real robot's drives. Its purpose: the G1 played open
+# loop, as the paper plays its robot (the IAMR modes compared without feedback); at the
+# real gains no plan stands open loop (`g1`'s README).
+ROBOTS["g1_stiff"] = dataclasses.replace(
     ROBOTS["g1"],
-    name="g1_vendor",
-    title="Unitree G1 at its vendor's PD gains, armature and contact spheres",
-    model_dir="robots/models/g1_vendor",
-    source="src/ezr/robots/models/g1_vendor/README.md",
-    builder="ezr.robots.urdf:build_g1_vendor",
-    stabilizer=(("step_max_m", 0.12), ("max_height_offset_m", 0.01),
-                ("ankle_damping_nms_per_rad", 2.0), ("max_ankle_offset_rad", 0.4),
-                ("zmp_margin_m", 0.004), ("pelvis_gain_per_s", 5.0),
-                ("load_split_gain", 1.0), ("load_feedback_gain", 0.5),
-                ("landing_follow", 1.0), ("landing_return", 0.35), ("max_com_offset_m", 0.0),
-                ("attitude_filter_s", 0.5), ("com_calibration_s", 0.7)),
-)  # fmt: skip
+    name="g1_stiff",
+    title="Unitree G1 on stiff position servos, one box per sole (open-loop playback)",
+    model_dir="robots/models/g1_stiff",
+    source="src/ezr/robots/models/g1_stiff/README.md",
+    builder="ezr.robots.urdf:build_g1_stiff",
+    # No feed-forward joint torques and no levelling of the swing foot: with either
+    # the stiff G1 falls under `dcm` (at 4.0 s having turned 30° with feed-forward, at 6.4 s
+    # with levelling), without both it walks, though not cleanly (its foot rides an
+    # edge in 31 % of single support, as open loop; examples/robots.toml). And
+    # MARI-3's earlier footstep and foot-height limits (12 cm, 1 cm): with 18 cm and
+    # 2 cm it falls at 3.8 s, its foot rolling over an edge.
+    stabilizer=(
+        ("feedforward", False),
+        ("swing_level_gain_per_s", 0.0),
+        ("step_max_m", 0.12),
+        ("max_height_offset_m", 0.01),
+    ),
+)
 
 
 def robot_names() -> tuple[str, ...]:

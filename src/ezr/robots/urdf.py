@@ -5,7 +5,8 @@ leaves the rest to :mod:`ezr.robots.assembly` (the porting conventions' parts);
 :mod:`ezr.robots.port` builds any other biped from a declarative
 :class:`~ezr.robots.registry.UrdfPort` instead.
 
-The G1 and Talos adapters are registered as ``g1`` and ``talos`` (:mod:`ezr.robots`);
+The G1 and Talos adapters are registered as ``g1`` (``g1_stiff``) and ``talos``
+(:mod:`ezr.robots`);
 each model's README gives its choices.
 """
 
@@ -23,7 +24,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "build_g1",
-    "build_g1_vendor",
+    "build_g1_stiff",
     "build_talos",
     "example_robot_data",
     "velocity_limits",
@@ -43,7 +44,7 @@ _TALOS_SOLE_HALF = (0.11, 0.067)
 #: Each URDF robot's file in example-robot-data, by registry name.
 URDF_FILES = {
     "g1": "robots/g1_description/urdf/g1_29dof_rev_1_0.urdf",
-    "g1_vendor": "robots/g1_description/urdf/g1_29dof_rev_1_0.urdf",
+    "g1_stiff": "robots/g1_description/urdf/g1_29dof_rev_1_0.urdf",
     "talos": "robots/talos_data/robots/talos_reduced.urdf",
 }
 
@@ -82,37 +83,13 @@ def _spec(robot: str) -> tuple[mujoco.MjSpec, str]:
 
 
 def build_g1(scene: bool = True) -> mujoco.MjModel:
-    """The Unitree G1 (29 DOF, ``g1_29dof_rev_1_0.urdf``), assembled for the walk.
-
-    Stiff position servos (300 N·m/rad per N·m of effort limit, armature 0.03 kg·m²)
-    and one box per sole as its contact: the G1 ezr's stabilizer walks.
-    :func:`build_g1_vendor` is the G1 at the real robot's published drive figures.
-
-    Args:
-        scene: with the floor and the light (else the bare robot, still free-floating).
-
-    Returns:
-        The compiled model, with its ``stand`` keyframe.
-    """
-    feet = Feet.mirrored(
-        body={side: f"{side}_ankle_roll_link" for side in ("left", "right")},
-        center=_G1_SOLE_CENTER,
-        half=_G1_STIFF_SOLE_HALF,
-    )
-    spec, base = _spec("g1")
-    return assemble(
-        spec, scene=scene, base=base, feet=feet, torso="torso_link",
-        legs=get_robot("g1").leg_joints, drive=per_nm_drive(armature=0.03, kv_per_kp=0.02),
-    )  # fmt: skip
-
-
-def build_g1_vendor(scene: bool = True) -> mujoco.MjModel:
     """The Unitree G1 at its vendor's drive figures and its URDF's four contact spheres.
 
     Unitree's real-robot PD gains, Menagerie's armature and dry friction, the URDF's
     effort limits (:func:`ezr.robots.drives.g1_drive`), the four contact spheres per
     foot with the sole box as their outline, and a ``stand`` key whose servo targets
     carry the standing torques; the model's README cites every figure.
+    :func:`build_g1_stiff` is the same robot on stiff position servos.
 
     Args:
         scene: with the floor and the light.
@@ -126,10 +103,35 @@ def build_g1_vendor(scene: bool = True) -> mujoco.MjModel:
         half=_G1_SOLE_HALF,
         points=G1_CONTACT_POINTS,
     )
-    spec, base = _spec("g1_vendor")
+    spec, base = _spec("g1")
     return assemble(
         spec, scene=scene, base=base, feet=feet, torso="torso_link",
         legs=get_robot("g1").leg_joints, drive=g1_drive, hold=True,
+    )  # fmt: skip
+
+
+def build_g1_stiff(scene: bool = True) -> mujoco.MjModel:
+    """The G1's kinematics and masses on stiff position servos, one box per sole.
+
+    Servos at 300 N·m/rad per N·m of effort limit (armature 0.03 kg·m²), as stiff as
+    MARI-3's and Talos's: the G1 played open loop, as the paper plays its robot. Not the
+    real robot's drives (:func:`build_g1` is).
+
+    Args:
+        scene: with the floor and the light (else the bare robot, still free-floating).
+
+    Returns:
+        The compiled model, with its ``stand`` keyframe.
+    """
+    feet = Feet.mirrored(
+        body={side: f"{side}_ankle_roll_link" for side in ("left", "right")},
+        center=_G1_SOLE_CENTER,
+        half=_G1_STIFF_SOLE_HALF,
+    )
+    spec, base = _spec("g1_stiff")
+    return assemble(
+        spec, scene=scene, base=base, feet=feet, torso="torso_link",
+        legs=get_robot("g1").leg_joints, drive=per_nm_drive(armature=0.03, kv_per_kp=0.02),
     )  # fmt: skip
 
 
