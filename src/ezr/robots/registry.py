@@ -356,7 +356,7 @@ ROBOTS["g1_stiff"] = dataclasses.replace(
     # No feed-forward joint torques and no levelling of the swing foot: with either
     # the stiff G1 falls under `dcm` (at 4.0 s having turned 30° with feed-forward, at 6.4 s
     # with levelling), without both it walks, though not cleanly (its foot rides an
-    # edge in 31 % of single support, as open loop; examples/robots.toml). And
+    # edge in 25 % of single support, 32 % open loop; examples/robots.toml). And
     # MARI-3's earlier footstep and foot-height limits (12 cm, 1 cm): with 18 cm and
     # 2 cm it falls at 3.8 s, its foot rolling over an edge.
     stabilizer=(
