@@ -80,6 +80,37 @@ def test_shooting_meets_its_tolerance_and_a_warm_start_changes_only_the_work(mod
     np.testing.assert_allclose(off.com_support, cold.com_support, atol=1e-9)
 
 
+@pytest.mark.parametrize(
+    ("start", "jacobian"), [("warm", "lipm"), ("poor", "lipm"), ("poor", "differenced")]
+)
+def test_the_shooting_keeps_the_trajectory_of_the_rates_it_returns(start, jacobian):
+    """The samples the shooting keeps are, bit for bit, an integration from its answer."""
+    from ezr.planning import dynamics
+    from ezr.planning.dynamics_kernel import _rk4
+    from ezr.planning.shooting import CONVERGED, shoot
+    from ezr.planning.single_support import _params, _rates_of
+
+    config = Config().replace(planner={"iamr_mode": "euler"})
+    z, n, dt = config.robot.com_height_m, 400, config.planner.dt_s
+    th0, ph0 = dynamics.cartesian_to_spherical(-0.04, 0.07, z)
+    params = dynamics.switched(_params(config, [-0.04, 0.07, z], [0.0, 0.0]), None, None)
+    u = dynamics.input_series(None, n, None, None)
+    guess, d_xy = _rates_of(th0, ph0, z, [0.3, -0.1])
+    if start == "poor":
+        guess = guess + np.array([0.2, -0.2])
+    omega = np.sqrt(config.planner.gravity_mps2 / z)
+    jac0 = np.sinh(omega * n * dt) / omega * d_xy if jacobian == "lipm" else np.full((2, 2), np.nan)
+    kept_samples = np.full((n + 1, 6), np.nan)
+    r0, r1, _, evaluations, outcome, kept = shoot(
+        th0, ph0, guess, np.array([0.05, 0.06]), params, u, dt, n, 1e-6, 50, 1e-7, jac0,
+        kept_samples,
+    )  # fmt: skip
+    assert outcome == CONVERGED and evaluations > 1
+    fresh = _rk4(np.array([th0, ph0, r0, r1]), params, u, dt, n)
+    assert kept  # every step here reduced the residual: the last candidate is the answer
+    np.testing.assert_array_equal(kept_samples, fresh)
+
+
 def test_a_zero_phase_needs_no_shooting_and_no_warm_start():
     config = Config().replace(planner={"iamr_mode": "zero"})
     cold = _solve(config)

@@ -131,6 +131,22 @@ def _rk4(
     n: int,
 ) -> NDArray[np.float64]:
     out = np.empty((n + 1, 6))
+    _rk4_into(state0, params, u, dt, n, out)
+    return out
+
+
+@_jit
+def _rk4_into(
+    state0: NDArray[np.float64],
+    params: NDArray[np.float64],
+    u: NDArray[np.float64],
+    dt: float,
+    n: int,
+    out: NDArray[np.float64],
+) -> tuple[float, float]:
+    # _rk4's samples written into ``out`` ((n + 1, 6)), and the end position (x, y) as
+    # _rk4_end gives it (the same steps, so the same end): a shooting residual whose
+    # trajectory is kept.
     p = params.copy()
     th, ph, dth, dph = state0[0], state0[1], state0[2], state0[3]
     for i in range(n + 1):
@@ -147,7 +163,8 @@ def _rk4(
         if i == n:
             break
         th, ph, dth, dph = _rk4_step(th, ph, dth, dph, ddth, ddph, p, u, i, dt)
-    return out
+    x, y, _, _, _, _ = _ss_kinematics(th, ph, 0.0, 0.0, 0.0, 0.0, p[0])
+    return x, y
 
 
 @_jit

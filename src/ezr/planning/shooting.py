@@ -15,7 +15,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from ezr.planning.dynamics_kernel import _jit, _rk4_end
+from ezr.planning.dynamics_kernel import _jit, _rk4_end, _rk4_into
 
 __all__ = ["CONVERGED", "NOT_CONVERGED", "SINGULAR", "shoot"]
 
@@ -39,6 +39,19 @@ def _residual(
     state = np.empty(4)
     state[0], state[1], state[2], state[3] = th0, ph0, r0, r1
     x, y = _rk4_end(state, p, u, dt, n)
+    return x - end[0], y - end[1]
+
+
+@_jit
+def _residual_into(
+    th0: float, ph0: float, r0: float, r1: float, end: NDArray[np.float64],
+    p: NDArray[np.float64], u: NDArray[np.float64], dt: float, n: int,
+    out: NDArray[np.float64],
+) -> tuple[float, float]:  # fmt: skip
+    """:func:`_residual`, the trajectory's samples kept in ``out``."""
+    state = np.empty(4)
+    state[0], state[1], state[2], state[3] = th0, ph0, r0, r1
+    x, y = _rk4_into(state, p, u, dt, n, out)
     return x - end[0], y - end[1]
 
 
@@ -67,23 +80,26 @@ def _fd_jacobian(
 def shoot(
     th0: float, ph0: float, guess: NDArray[np.float64], end: NDArray[np.float64],
     p: NDArray[np.float64], u: NDArray[np.float64], dt: float, n: int, tol: float,
-    max_iter: int, fd_step: float, jac0: NDArray[np.float64],
-) -> tuple[float, float, float, int, int]:  # fmt: skip
+    max_iter: int, fd_step: float, jac0: NDArray[np.float64], out: NDArray[np.float64],
+) -> tuple[float, float, float, int, int, bool]:  # fmt: skip
     """Initial rates (θ̇0, φ̇0) from (θ0, φ0) whose trajectory ends at ``end``.
 
     Newton-Raphson steps with step halving. The Jacobian starts as ``jac0`` (the linear
     inverted pendulum's, exact where the IAMR is zero) and is updated by Broyden's rank-one
     rule from each step's residual change; where a step cannot reduce the residual it is
     formed by forward differences (two integrations) and the step retried. A ``jac0`` of
-    NaN starts from forward differences.
+    NaN starts from forward differences. Each integration at a candidate solution writes
+    its samples (θ, φ, θ̇, φ̇, θ̈, φ̈) into ``out`` ((n + 1, 6)); the differenced ones do not.
 
     Returns:
         The rates, the end-position residual's largest component [m], the residual
-        evaluations (RK4 integrations) and the outcome (:data:`CONVERGED`,
-        :data:`SINGULAR`, :data:`NOT_CONVERGED`).
+        evaluations (RK4 integrations), the outcome (:data:`CONVERGED`,
+        :data:`SINGULAR`, :data:`NOT_CONVERGED`) and whether ``out`` holds the returned
+        rates' trajectory (else a rejected candidate's).
     """
     r0, r1 = guess[0], guess[1]
-    e0, e1 = _residual(th0, ph0, r0, r1, end, p, u, dt, n)
+    e0, e1 = _residual_into(th0, ph0, r0, r1, end, p, u, dt, n, out)
+    kept = True
     evaluations = 1
     j00, j01, j10, j11 = jac0[0, 0], jac0[0, 1], jac0[1, 0], jac0[1, 1]
     differenced = not math.isfinite(j00 + j01 + j10 + j11)
@@ -95,7 +111,7 @@ def shoot(
             break
         finite = math.isfinite(j00 + j01 + j10 + j11)
         if not finite or _condition(j00, j01, j10, j11) > _MAX_CONDITION:
-            return r0, r1, max(abs(e0), abs(e1)), evaluations, SINGULAR
+            return r0, r1, max(abs(e0), abs(e1)), evaluations, SINGULAR, kept
         det = j00 * j11 - j01 * j10
         s0 = (-e0 * j11 + e1 * j01) / det
         s1 = (-e1 * j00 + e0 * j10) / det
@@ -103,7 +119,8 @@ def shoot(
         reduced = False
         for _halving in range(_HALVINGS):
             t0, t1 = r0 + s0, r1 + s1
-            f0, f1 = _residual(th0, ph0, t0, t1, end, p, u, dt, n)
+            f0, f1 = _residual_into(th0, ph0, t0, t1, end, p, u, dt, n, out)
+            kept = False
             evaluations += 1
             if math.isfinite(f0 + f1) and max(abs(f0), abs(f1)) < max(abs(e0), abs(e1)):
                 reduced = True
@@ -126,6 +143,7 @@ def shoot(
             j00, j01 = j00 + y0 * d0 / norm, j01 + y0 * d1 / norm
             j10, j11 = j10 + y1 * d0 / norm, j11 + y1 * d1 / norm
         r0, r1, e0, e1 = t0, t1, f0, f1
+        kept = True
     err = max(abs(e0), abs(e1))
     ok = math.isfinite(e0 + e1) and err <= tol
-    return r0, r1, err, evaluations, CONVERGED if ok else NOT_CONVERGED
+    return r0, r1, err, evaluations, CONVERGED if ok else NOT_CONVERGED, kept

@@ -105,8 +105,12 @@ def _finish(
     height: NDArray[np.float64] | None,
     zmp: NDArray[np.float64] | None,
     n: int,
+    traj: NDArray[np.float64] | None = None,
 ) -> SingleSupport:
-    traj = dynamics.integrate(state0, params, config.planner.dt_s, n, iamr_input, height, zmp)
+    # ``traj``: the samples from ``state0`` when the shooting kept them, else integrated.
+    if traj is None:
+        traj = dynamics.integrate(state0, params, config.planner.dt_s, n, iamr_input, height,
+                                  zmp)  # fmt: skip
     z = config.robot.com_height_m
     heights = None if height is None else height[0::2]
     kin = dynamics.com_kinematics(traj, z, heights)
@@ -279,9 +283,10 @@ def solve_single_support(
     # The LIPM's end position moves by sinh(ωT)/ω per unit of initial CoM velocity.
     omega = np.sqrt(planner.gravity_mps2 / z)
     lipm_jacobian = np.sinh(omega * n * dt) / omega * d_xy
-    r0, r1, err, evaluations, outcome = shoot(
+    samples = np.empty((n + 1, 6))
+    r0, r1, err, evaluations, outcome, kept = shoot(
         th0, ph0, guess, end, params, u, dt, n, planner.shooting_tol_m,
-        planner.shooting_max_iter, _FD_STEP, lipm_jacobian,
+        planner.shooting_max_iter, _FD_STEP, lipm_jacobian, samples,
     )  # fmt: skip
     if outcome == SINGULAR:
         raise ConvergenceError(
@@ -300,5 +305,6 @@ def solve_single_support(
             f"single_support_s={n * dt:g}"
         )
     state0 = np.array([th0, ph0, r0, r1])
-    ss = _finish(config, state0, params, evaluations, u[:, :2], height, zmp, n)
+    ss = _finish(config, state0, params, evaluations, u[:, :2], height, zmp, n,
+                 samples if kept else None)  # fmt: skip
     return replace(ss, correction=np.array([r0, r1]) - lipm_guess)
