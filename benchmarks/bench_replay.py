@@ -1,6 +1,7 @@
 """Size and writing time of the browser replay of a 10-step walk, per robot.
 
-Run: ``MUJOCO_GL=egl .venv/bin/python benchmarks/bench_replay.py``. For each robot, its
+Run: ``MUJOCO_GL=egl .venv/bin/python benchmarks/bench_replay.py [--robots g1]``. For each
+robot, its
 default 10-step walk (``multibody`` plan, ``dcm`` stabilizer, ideal profile) is planned
 and simulated once; then :func:`ezr.report.replay.write_replay` writes its replay (the plan
 as the ghost) three times: the first write includes loading the robot's model and reading
@@ -10,6 +11,7 @@ one. Targets: at most 20 MB and 10 s for a 10-step walk.
 
 from __future__ import annotations
 
+import argparse
 import os
 import tempfile
 import time
@@ -28,9 +30,12 @@ WRITES = 3
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--robots", nargs="+", choices=ROBOTS, default=list(ROBOTS))
+    args = parser.parse_args()
     print_provenance()
     print(f"{'robot':<8}{'walk s':>8}{'frames':>8}{'first write s':>15}{'write s':>9}{'MB':>7}")
-    for name in ROBOTS:
+    for name in args.robots:
         config = (
             get_robot(name)
             .config()
