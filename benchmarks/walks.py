@@ -14,8 +14,8 @@ then ``heading`` (or ``--heading`` alone): the default straight walk, 6 steps, D
 hardware profile, a forward push on the torso at mid single support of the middle step,
 seeds 0-4, with heading keeping (``heading_max_rad`` 0.35) and without (0); and
 ``commands``: ``examples/commands/forward_turn_side.toml`` walked by
-:func:`ezr.walk.run_commands` (MARI-3, ``multibody`` + DCM, ideal and hardware profiles),
-replanned at every touch-down.
+:func:`ezr.walk.run_commands` (each robot, ``multibody`` + DCM, ideal and hardware
+profiles), replanned at every touch-down.
 """
 
 from __future__ import annotations
@@ -177,27 +177,30 @@ def heading_table() -> None:
             )  # fmt: skip
 
 
-def commands_table() -> None:
+def commands_table(robot_names: list[str]) -> None:
     """The command schedule walked with online replanning, ideal and hardware profiles."""
     from ezr.control.replan import read_commands
 
     commands = read_commands(COMMANDS / "forward_turn_side.toml")
     print(
-        "| profile | fell | inside % | edge % | path travelled / commanded m | path error % "
-        "| final heading error deg | replans | replan mean / max ms | failed replans |"
+        "| robot | profile | fell | inside % | edge % | path travelled / commanded m "
+        "| path error % | final heading error deg | replans | replan mean / max ms "
+        "| failed replans |"
     )
-    print("|---" * 10 + "|")  # fmt: skip
-    for profile in ("ideal", "hardware"):
-        config = Config().replace(planner={"iamr_mode": "multibody"}, stabilizer={"type": "dcm"},
-                                  simulation={"profile": profile, "seed": 0})  # fmt: skip
+    print("|---" * 11 + "|")  # fmt: skip
+    for robot, profile in ((r, p) for r in robot_names for p in ("ideal", "hardware")):
+        config = robots.config(robot).replace(
+            planner={"iamr_mode": "multibody"}, stabilizer={"type": "dcm"},
+            simulation={"profile": profile, "seed": 0},
+        )  # fmt: skip
         done = walk.run_commands(config, commands)
-        if FIGURES is not None and profile == "hardware":
+        if FIGURES is not None and profile == "hardware" and robot == "mari3":
             from ezr.report.footstep_plots import plot_footsteps
 
             plot_footsteps(done.result, FIGURES / "commands.png")
         m, track = done.result.metrics(), done.result.meta["commands"]
         costs = [1000.0 * c for c in done.result.meta["replan_costs_s"]]
-        print(f"| {profile} | {'yes' if m['fell'] else 'no'} | "
+        print(f"| {robot} | {profile} | {'yes' if m['fell'] else 'no'} | "
               f"{100 * m['zmp_inside_support_ratio']:.1f} | {100 * m['zmp_on_edge_ratio']:.1f} | "
               f"{track['travelled_path_m']:.3f} / {track['commanded_path_m']:.3f} | "
               f"{100 * track['path_error_ratio']:.1f} | {track['heading_error_deg']:.2f} | "
@@ -229,7 +232,7 @@ def main() -> None:
         heading_table()
         print()
     if "commands" in cases:
-        commands_table()
+        commands_table(args.robots)
 
 
 if __name__ == "__main__":
