@@ -56,7 +56,7 @@ def cmd_plan(args: argparse.Namespace) -> None:
     config = _config(args)
     # The worker imports matplotlib while this process plans, then draws the plan while
     # this one checks it.
-    with FigureWorker() as worker, PatternFiles(args.out, worker, robot=config.robot.name) as files:
+    with FigureWorker() as worker, PatternFiles(args.out, worker) as files:
         modes = IAMR_MODES if args.all_modes else ()
         pattern, multibody = plan_and_check(config, modes, planned=files.planned)
         report = feasibility(pattern)

@@ -21,8 +21,11 @@ SNAPSHOTS = 10
 SNAPSHOT_PX = (160, 200)
 
 
-def _snapshot_poses(pattern: Pattern) -> tuple[NDArray[np.float64], list[float]]:
-    """The snapshot strip's poses (rows of the scene's ``qpos``) and their times [s]."""
+def _snapshot_frames(pattern: Pattern) -> tuple[list[NDArray[np.uint8]], list[float]]:
+    """The snapshot strip's frames (MuJoCo) and their times [s]."""
+    from ezr.report.render import render_poses
+    from ezr.robots.model import load_model
+
     assert pattern.q is not None and pattern.base_pos is not None
     assert pattern.base_quat is not None
     # Standing, then lift-off, mid-swing and touch-down of the first steps, then the end.
@@ -33,7 +36,10 @@ def _snapshot_poses(pattern: Pattern) -> tuple[NDArray[np.float64], list[float]]
     times = [*sorted(times)[: SNAPSHOTS - 2], singles[-1]["t_end"], float(pattern.t[-1])]
     idx = np.searchsorted(pattern.t, np.array(times) - 1e-9).clip(0, len(pattern) - 1)
     qpos = np.hstack([pattern.base_pos, pattern.base_quat, pattern.q])[idx]
-    return qpos, pattern.t[idx].tolist()
+    width, height = SNAPSHOT_PX
+    images = render_poses(load_model(robot=pattern.robot), qpos, width=width, height=height,
+                          shadows=False)  # fmt: skip
+    return images, pattern.t[idx].tolist()
 
 
 class PatternFiles:
@@ -44,25 +50,12 @@ class PatternFiles:
     done (:meth:`checked`); the folder appears only when every file is written (a
     failure leaves it as it was, :func:`ezr.io.staged_directory`). With ``staged=False``
     the files go straight into ``out_dir`` (a folder the caller stages) and the figures
-    are left queued in ``worker`` (the caller waits for them). The snapshots are
-    rendered in ``worker`` too; given ``robot``, its renderer is made there at once
-    (:func:`ezr.report.render.warm_renderer`: half a second on a CPU rasterizer, while
-    this process plans).
+    are left queued in ``worker`` (the caller waits for them).
     """
 
-    def __init__(
-        self,
-        out_dir: str | Path,
-        worker: FigureWorker,
-        staged: bool = True,
-        robot: str | None = None,
-    ) -> None:
+    def __init__(self, out_dir: str | Path, worker: FigureWorker, staged: bool = True) -> None:
         self._out = Path(out_dir)
         self._worker = worker
-        if robot is not None:
-            from ezr.report.render import warm_renderer
-
-            worker.submit(warm_renderer, robot, SNAPSHOT_PX)
         self._written: list[str] = []
         self._staging = staged_directory(self._out) if staged else None
         self._stage = self._out
@@ -109,7 +102,7 @@ class PatternFiles:
     def checked(self, pattern: Pattern, metrics: dict[str, Any] | None = None) -> None:
         """Write the checked pattern's data, multibody figure, snapshots and metrics."""
         from ezr.report import plots
-        from ezr.report.render import snapshot_strip
+        from ezr.report.render import save_snapshot_strip
 
         if "multibody_zmp" in pattern.extra:
             path = self._put("multibody_zmp.png")
@@ -117,10 +110,10 @@ class PatternFiles:
         pattern.save(self._put("pattern.npz"))
         pattern.save_csv(self._put("pattern.csv"))
         if pattern.q is not None:
-            qpos, times = _snapshot_poses(pattern)
+            images, times = _snapshot_frames(pattern)  # rendered here, MuJoCo
             title = f"Planned walk (kinematic replay), IAMR mode '{pattern.meta['iamr_mode']}'"
-            self._worker.submit(snapshot_strip, pattern.robot, qpos, SNAPSHOT_PX, times,
-                                self._put("snapshots.png"), title)  # fmt: skip
+            self._worker.submit(save_snapshot_strip, images, times, self._put("snapshots.png"),
+                                title)  # fmt: skip
         if metrics is not None:
             write_json(self._put("metrics.json"), metrics)
 

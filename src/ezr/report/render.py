@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -15,7 +14,7 @@ from ezr.errors import SimulationError
 if TYPE_CHECKING:
     import mujoco
 
-__all__ = ["render_poses", "save_snapshot_strip", "side_camera", "snapshot_strip", "warm_renderer"]
+__all__ = ["render_poses", "save_snapshot_strip", "side_camera"]
 
 
 def side_camera(lookat: Sequence[float], distance: float = 2.2) -> mujoco.MjvCamera:
@@ -56,90 +55,33 @@ def render_poses(
     Raises:
         SimulationError: no offscreen OpenGL context (set ``MUJOCO_GL=egl``).
     """
-    renderer = _renderer(model, width, height)
-    try:
-        return _render(model, renderer, qpos, shadows)
-    finally:
-        renderer.close()
-
-
-def _renderer(model: mujoco.MjModel, width: int, height: int) -> Any:
-    """An offscreen renderer of ``model``.
-
-    Raises:
-        SimulationError: no offscreen OpenGL context (set ``MUJOCO_GL=egl``).
-    """
     import mujoco
 
+    data = mujoco.MjData(model)
     try:
-        return mujoco.Renderer(model, height=height, width=width)
+        renderer = mujoco.Renderer(model, height=height, width=width)
     except Exception as exc:  # MuJoCo raises plain exceptions for GL failures
         raise SimulationError(
             f"offscreen rendering is not available ({exc}); set MUJOCO_GL=egl before "
             "importing mujoco"
         ) from exc
-
-
-def _render(
-    model: mujoco.MjModel, renderer: Any, qpos: NDArray[np.float64], shadows: bool
-) -> list[NDArray[np.uint8]]:
-    """:func:`render_poses` with a renderer made before."""
-    import mujoco
-
-    data = mujoco.MjData(model)
     images = []
-    for row in np.atleast_2d(qpos):
-        data.qpos[:] = row
-        mujoco.mj_forward(model, data)
-        com = data.subtree_com[1]
-        # Framed by the robot's size: MARI-3's CoM height of 0.56 m gives the look-at
-        # height of 0.5 m and the distance of 2.2 m.
-        lookat = [com[0], com[1], 0.9 * com[2]]
-        renderer.update_scene(data, camera=side_camera(lookat, distance=4.0 * com[2]))
-        if not shadows:
-            renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
-            renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
-        images.append(renderer.render().copy())
+    try:
+        for row in np.atleast_2d(qpos):
+            data.qpos[:] = row
+            mujoco.mj_forward(model, data)
+            com = data.subtree_com[1]
+            # Framed by the robot's size: MARI-3's CoM height of 0.56 m gives the look-at
+            # height of 0.5 m and the distance of 2.2 m.
+            lookat = [com[0], com[1], 0.9 * com[2]]
+            renderer.update_scene(data, camera=side_camera(lookat, distance=4.0 * com[2]))
+            if not shadows:
+                renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+                renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+            images.append(renderer.render().copy())
+    finally:
+        renderer.close()
     return images
-
-
-@functools.cache
-def _robot_renderer(robot: str, width: int, height: int) -> tuple[mujoco.MjModel, Any]:
-    """A packaged robot's scene and a renderer of it, kept for the process's later frames."""
-    from ezr.robots.model import load_model
-
-    model = load_model(robot=robot)
-    return model, _renderer(model, width, height)
-
-
-def warm_renderer(robot: str, size: tuple[int, int]) -> None:
-    """Make the robot's renderer of ``size`` (width, height) pixels and draw one frame.
-
-    The first frame costs most (the CPU rasterizer compiles its shaders then): a figure
-    worker does this while the walk is planned, and :func:`snapshot_strip` finds the
-    renderer ready (:class:`ezr.report.outputs.PatternFiles`).
-    """
-    model, renderer = _robot_renderer(robot, *size)
-    _render(model, renderer, model.qpos0, shadows=False)
-
-
-def snapshot_strip(
-    robot: str,
-    qpos: NDArray[np.float64],
-    size: tuple[int, int],
-    times: Sequence[float],
-    path: str | Path,
-    title: str,
-) -> Path:
-    """Render the packaged robot at each row of ``qpos`` and save the frames as a strip.
-
-    The frames, ``size`` (width, height) pixels without shadows, come from the process's
-    renderer of the robot (:func:`warm_renderer`), pixel for pixel as :func:`render_poses`
-    draws them; the strip is :func:`save_snapshot_strip`'s.
-    """
-    model, renderer = _robot_renderer(robot, *size)
-    images = _render(model, renderer, qpos, shadows=False)
-    return save_snapshot_strip(images, times, path, title)
 
 
 def save_snapshot_strip(

@@ -2,9 +2,8 @@
 
 A walk's figures are independent files, each a few tenths of a second of matplotlib: with
 two CPUs, a :class:`FigureWorker` writes some of them in a forked process while this one
-writes the rest (a walk's video renders here, a plan's snapshots there:
-:mod:`ezr.report.outputs`). A worker started before slow work that draws nothing
-(planning a walk) imports matplotlib during that work rather than after it.
+writes the rest (MuJoCo rendering stays here). A worker started before slow work that
+draws nothing (planning a walk) imports matplotlib during that work rather than after it.
 Where there is no ``fork`` or one CPU, or the worker cannot run, everything is written
 here, one after the other. The files are the same either way.
 """
