@@ -188,7 +188,7 @@ def test_shipped_specs_expand():
     # A bool axis (feed-forward off and on) gives distinct walks with their own settings.
     robots = [w for w in load_spec(EXAMPLES / "robots.toml").walks()
               if w.study == "feedforward"]  # fmt: skip
-    assert len(robots) == 6 and len({w.id for w in robots}) == 6
+    assert len(robots) == 8 and len({w.id for w in robots}) == 8  # four robots, off and on
     settings = {w.payload()["config"]["stabilizer"]["feedforward"] for w in robots}
     assert settings == {False, True}
 
