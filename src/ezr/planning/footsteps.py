@@ -205,6 +205,7 @@ def hip_to_sole(
     out = []
     for com, other_foot, across in boundaries:
         for foot, foot_side in ((design.sole_world, side), (other_foot, -side)):
-            hip = np.r_[com + foot_side * across, hip_z]
+            xy = com + foot_side * across
+            hip = np.array([xy[0], xy[1], hip_z])
             out.append(float(np.linalg.norm(hip - foot)))
     return out

@@ -221,7 +221,7 @@ def _lipm(
     return SingleSupport(
         spherical=traj,
         com_support=com,
-        iamr=dynamics.iamr(traj, params, u[:, :2]),
+        iamr=np.zeros((traj.shape[0], 3)),  # the pendulum's: no IAMR of its own, no input
         com_init_support=params[1:4].copy(),
         zmp_support=params[12:14].copy(),
         iterations=0,
