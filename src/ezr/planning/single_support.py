@@ -211,7 +211,6 @@ def _lipm(
     zmp_support: ArrayLike,
     n: int,
     params: NDArray[np.float64],
-    u: NDArray[np.float64],
     lipm_guess: NDArray[np.float64],
 ) -> SingleSupport:
     """The pendulum's phase in closed form (:mod:`ezr.planning.lipm_single`)."""
@@ -277,7 +276,7 @@ def solve_single_support(
     u = dynamics.input_series(iamr_input, n, height, zmp)
     lipm_guess, d_xy = _rates_of(th0, ph0, z, velocity_guess)
     if _pendulum(config, height, zmp, u):  # the boundary-value problem solved exactly
-        return _lipm(config, start, end, zmp_support, n, params, u, lipm_guess)
+        return _lipm(config, start, end, zmp_support, n, params, lipm_guess)
     guess = lipm_guess if correction is None else lipm_guess + np.asarray(correction, float)
     planner = config.planner
     # The LIPM's end position moves by sinh(ωT)/ω per unit of initial CoM velocity.
