@@ -144,9 +144,8 @@ def _rk4_into(
     n: int,
     out: NDArray[np.float64],
 ) -> tuple[float, float]:
-    # _rk4's samples written into ``out`` ((n + 1, 6)), and the end position (x, y) as
-    # _rk4_end gives it (the same steps, so the same end): a shooting residual whose
-    # trajectory is kept.
+    # _rk4's samples written into ``out`` ((n + 1, 6)), and the end position (x, y): the
+    # shooting's residual, its trajectory kept.
     p = params.copy()
     th, ph, dth, dph = state0[0], state0[1], state0[2], state0[3]
     for i in range(n + 1):
@@ -162,28 +161,6 @@ def _rk4_into(
         out[i, 5] = ddph
         if i == n:
             break
-        th, ph, dth, dph = _rk4_step(th, ph, dth, dph, ddth, ddph, p, u, i, dt)
-    x, y, _, _, _, _ = _ss_kinematics(th, ph, 0.0, 0.0, 0.0, 0.0, p[0])
-    return x, y
-
-
-@_jit
-def _rk4_end(
-    state0: NDArray[np.float64],
-    params: NDArray[np.float64],
-    u: NDArray[np.float64],
-    dt: float,
-    n: int,
-) -> tuple[float, float]:
-    # The end position (x, y) only: what the shooting solver needs, without the samples
-    # (the same steps as _rk4's, so the same end).
-    p = params.copy()
-    th, ph, dth, dph = state0[0], state0[1], state0[2], state0[3]
-    for i in range(n):
-        p[_IN_X] = u[i, 0]
-        p[_IN_Y] = u[i, 1]
-        _set_stage(p, u, i, False)
-        ddth, ddph = _accel(th, ph, dth, dph, p)
         th, ph, dth, dph = _rk4_step(th, ph, dth, dph, ddth, ddph, p, u, i, dt)
     x, y, _, _, _, _ = _ss_kinematics(th, ph, 0.0, 0.0, 0.0, 0.0, p[0])
     return x, y

@@ -15,7 +15,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from ezr.planning.dynamics_kernel import _jit, _rk4_end, _rk4_into
+from ezr.planning.dynamics_kernel import _jit, _rk4_into
 
 __all__ = ["CONVERGED", "NOT_CONVERGED", "SINGULAR", "shoot"]
 
@@ -32,23 +32,12 @@ _HALVINGS = 20
 
 
 @_jit
-def _residual(
-    th0: float, ph0: float, r0: float, r1: float, end: NDArray[np.float64],
-    p: NDArray[np.float64], u: NDArray[np.float64], dt: float, n: int,
-) -> tuple[float, float]:  # fmt: skip
-    state = np.empty(4)
-    state[0], state[1], state[2], state[3] = th0, ph0, r0, r1
-    x, y = _rk4_end(state, p, u, dt, n)
-    return x - end[0], y - end[1]
-
-
-@_jit
 def _residual_into(
     th0: float, ph0: float, r0: float, r1: float, end: NDArray[np.float64],
     p: NDArray[np.float64], u: NDArray[np.float64], dt: float, n: int,
     out: NDArray[np.float64],
 ) -> tuple[float, float]:  # fmt: skip
-    """:func:`_residual`, the trajectory's samples kept in ``out``."""
+    """The end position's miss of ``end`` from rates (r0, r1); the samples go into ``out``."""
     state = np.empty(4)
     state[0], state[1], state[2], state[3] = th0, ph0, r0, r1
     x, y = _rk4_into(state, p, u, dt, n, out)
@@ -71,8 +60,9 @@ def _fd_jacobian(
     end: NDArray[np.float64], p: NDArray[np.float64], u: NDArray[np.float64], dt: float,
     n: int, fd_step: float,
 ) -> tuple[float, float, float, float]:  # fmt: skip
-    a0, a1 = _residual(th0, ph0, r0 + fd_step, r1, end, p, u, dt, n)
-    b0, b1 = _residual(th0, ph0, r0, r1 + fd_step, end, p, u, dt, n)
+    scratch = np.empty((n + 1, 6))  # the differenced trajectories are not kept
+    a0, a1 = _residual_into(th0, ph0, r0 + fd_step, r1, end, p, u, dt, n, scratch)
+    b0, b1 = _residual_into(th0, ph0, r0, r1 + fd_step, end, p, u, dt, n, scratch)
     return (a0 - e0) / fd_step, (b0 - e0) / fd_step, (a1 - e1) / fd_step, (b1 - e1) / fd_step
 
 
