@@ -81,6 +81,7 @@ from ezr.control.feedback_kernel import (
 from ezr.control.heading import HeadingKeeper
 from ezr.control.phases import CLEARANCE_FULL_DS_S, landing_clearance, phase_timing, phases
 from ezr.control.plan_arrays import PlanArrays
+from ezr.control.plan_dynamics import PlanDynamics
 from ezr.control.reach import solve_within_reach
 from ezr.control.records import Reference, SensorRecord
 from ezr.control.soft_servos import load_split_on, soft_servo_corrections
@@ -175,6 +176,8 @@ class DcmStabilizer:
             self._feedforward = servo_offsets(dynamics, ref) if self.params.feedforward else None
         self._pelvis, self._load_split = soft_servo_corrections(ref, self.robot, self.params,
                                                                 self.model, dynamics)  # fmt: skip
+        self._dynamics = PlanDynamics(ref, self.robot.sole_sites, self._feedforward,
+                                      self._load_split)  # fmt: skip
         self._calibration, self._torque_model = None, self.model
         if self.params.com_calibration_s > 0.0:
             z_c = ref.gravity / self.omega**2
@@ -295,24 +298,11 @@ class DcmStabilizer:
         """The feed-forward torques and the load split's rows of ticks ``k0`` to ``stop``.
 
         From the plan's inverse dynamics on the controller's model (:attr:`model`, or
-        its calibrated copy once the CoM calibration has measured its offset); the new
+        its calibrated copy once the CoM calibration has measured its offset), computed
+        as the ticks come (:class:`~ezr.control.plan_dynamics.PlanDynamics`); the new
         torques taken over ``ramp`` ticks from the old.
         """
-        last = min(stop + 2, self.ref.t.shape[0])
-        if (self._feedforward is None and self._load_split is None) or last - k0 <= 2:
-            return
-        from ezr.control.feedforward import inverse_dynamics, servo_offsets
-
-        part = self.ref.rows(slice(k0, last))
-        dynamics = inverse_dynamics(self._torque_model, part, self.robot.sole_sites)
-        if self._feedforward is not None:
-            new = servo_offsets(dynamics, part)[: stop - k0]
-            if ramp > 0:
-                share = np.minimum(np.arange(1, stop - k0 + 1) / ramp, 1.0)[:, None]
-                new = self._feedforward[k0:stop] + share * (new - self._feedforward[k0:stop])
-            self._feedforward[k0:stop] = new
-        if self._load_split is not None:
-            self._load_split.refresh(k0, stop, part, dynamics)
+        self._dynamics.schedule(k0, stop, self._torque_model, ramp)
 
     def log(self, n: int | None = None) -> dict[str, _FloatArray]:
         """The internal signals of the first ``n`` ticks (all when omitted), by name."""
@@ -356,6 +346,7 @@ class DcmStabilizer:
             root = self.estimator.data.xmat[int(self.model.jnt_bodyid[0])]
             self._torque_model = self._calibration.calibrated(self.model, root)
             self._refresh_dynamics(k + 1, ref.t.shape[0], round(RAMP_S / self.dt))
+        self._dynamics(k)
         if self._heading is not None:  # the IMU's heading, for heading keeping only
             self._pelvis_yaw = float(quat_yaw(*record.imu_quat))
         support = int(ref.support[k])

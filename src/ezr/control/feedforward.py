@@ -58,6 +58,11 @@ class InverseDynamics:
     sole_z: _FloatArray
     left_share: _FloatArray
 
+    def rows(self, ticks: slice) -> InverseDynamics:
+        """The dynamics at some ticks only."""
+        return InverseDynamics(self.torque[ticks], self.wrench[ticks], self.qvel[ticks],
+                               self.sole_z[ticks], self.left_share[ticks])  # fmt: skip
+
 
 def _quat_rates(quat: _FloatArray, dt: float) -> _FloatArray:
     """Body-frame angular velocity from unit quaternions (w, x, y, z), central differences."""
@@ -83,6 +88,8 @@ def inverse_dynamics(
     model: mujoco.MjModel,
     ref: Reference,
     sole_sites: dict[str, str],
+    dt: float | None = None,
+    data: mujoco.MjData | None = None,
 ) -> InverseDynamics:
     """The joint torques and floor wrenches of the planned motion.
 
@@ -90,6 +97,8 @@ def inverse_dynamics(
         model: the controller's model of the robot (a free-floating pelvis, no floor).
         ref: the plan at the control ticks, with the pelvis pose.
         sole_sites: the sole site of each foot, by side (``left``, ``right``).
+        dt: the step of the differences [s] (default: the reference's first two ticks').
+        data: ``model``'s data to compute in (default: a new one).
 
     Raises:
         ConfigError: the model's root is not a free joint or a joint of the plan is not
@@ -105,7 +114,8 @@ def inverse_dynamics(
         raise ConfigError(f"plan joint {exc} is not a joint of the controller's model") from None
     qadr = model.jnt_qposadr[joints]
     vadr = model.jnt_dofadr[joints]
-    n, dt = ref.t.shape[0], float(ref.t[1] - ref.t[0])
+    n = ref.t.shape[0]
+    dt = float(ref.t[1] - ref.t[0]) if dt is None else dt
     qpos = np.tile(model.qpos0, (n, 1))
     qpos[:, 0:3] = ref.base_pos
     qpos[:, 3:7] = ref.base_quat
@@ -117,7 +127,7 @@ def inverse_dynamics(
     qacc = np.gradient(qvel, dt, axis=0)
 
     sites = [model.site(sole_sites[side]).id for side in ("left", "right")]
-    data = mujoco.MjData(model)
+    data = mujoco.MjData(model) if data is None else data
     force = np.empty((n, model.nv))
     jac = np.empty((n, 2, 6, model.nv))
     for k in range(n):

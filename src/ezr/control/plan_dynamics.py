@@ -1,0 +1,136 @@
+"""The stabilizer's tables from the plan's inverse dynamics, computed as the ticks come.
+
+The feed-forward torques (:func:`ezr.control.feedforward.servo_offsets`) and the load
+split's rows (:class:`ezr.control.soft_servos.LoadSplit`) follow the plan: when a stretch
+of it changes (a replan at a touch-down, the CoM calibration's corrected model from the
+first double support to the end of the walk), their rows must be computed again from the
+new motion's inverse dynamics. :class:`PlanDynamics` does not compute them when the plan
+changes but :data:`CHUNK_TICKS` rows at a time, when a control tick first reads one: a
+replan has the plan to make at once, the dynamics of its rows only tick by tick, and the
+calibration's refresh of the whole walk (some 10,000 rows, a quarter of a second at once)
+is spread over the walk instead of stalling one tick.
+
+Every row is the one the whole stretch computed at once gives, to the bit: a chunk's
+velocities and accelerations are the stretch's central differences, taken over the chunk
+with two ticks of margin on each side (one-sided at the stretch's own ends, as there), and
+the rest of the inverse dynamics is per row. A chunk reads the reference when it is
+computed; a replan overwrites it only from its own tick on, and every row before the
+current tick has been read, so the rows are those of the reference the stretch was
+scheduled on.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ezr.control.feedforward import inverse_dynamics, servo_offsets
+
+if TYPE_CHECKING:
+    import mujoco
+
+    from ezr.control.records import Reference
+    from ezr.control.soft_servos import LoadSplit
+
+__all__ = ["CHUNK_TICKS", "PlanDynamics"]
+
+#: Rows computed at once when a tick reads one that is not yet computed: a chunk's fixed
+#: cost (slicing, differences, the least-norm split) is shared by this many rows.
+CHUNK_TICKS = 50
+
+
+@dataclass
+class _Stretch:
+    """Rows ``first`` to ``stop``, from the plan's ticks ``first`` to ``last``; made to ``done``."""
+
+    first: int
+    stop: int
+    last: int
+    model: mujoco.MjModel
+    ramp: int
+    done: int
+    dt: float
+
+
+class PlanDynamics:
+    """The rows of the feed-forward torques and the load split, computed on demand.
+
+    Args:
+        ref: the reference whose arrays the plan's changes are written into.
+        sole_sites: each foot's sole site, by side.
+        feedforward: (K, nj) the feed-forward servo offsets, updated in place (or None).
+        load_split: the double support's load split, its rows updated (or None).
+        chunk: rows computed at once.
+    """
+
+    def __init__(
+        self,
+        ref: Reference,
+        sole_sites: dict[str, str],
+        feedforward: NDArray[np.float64] | None,
+        load_split: LoadSplit | None,
+        chunk: int = CHUNK_TICKS,
+    ) -> None:
+        self._ref, self._sites, self._chunk = ref, sole_sites, chunk
+        self._feedforward, self._load_split = feedforward, load_split
+        self._stretches: list[_Stretch] = []
+        self._data: tuple[mujoco.MjModel, mujoco.MjData] | None = None
+
+    def schedule(self, k0: int, stop: int, model: mujoco.MjModel, ramp: int = 0) -> None:
+        """Rows ``k0`` to ``stop`` are to come from the plan on ``model``.
+
+        The plan's ticks ``k0`` to ``stop`` and two more (the differences' margin) are the
+        stretch; its new feed-forward torques are taken over ``ramp`` ticks from the old.
+        Rows of earlier stretches from ``k0`` on are not computed.
+        """
+        last = min(stop + 2, self._ref.t.shape[0])
+        if (self._feedforward is None and self._load_split is None) or last - k0 <= 2:
+            return
+        if ramp > 0:  # the ramp starts from the old rows: those still owed are made now
+            for stretch in self._stretches:
+                self._compute(stretch, max(stretch.stop, stretch.done))
+        for stretch in self._stretches:
+            stretch.stop = min(stretch.stop, k0)
+        self._stretches = [s for s in self._stretches if s.done < s.stop]
+        dt = float(self._ref.t[k0 + 1] - self._ref.t[k0])  # as the whole stretch's
+        self._stretches.append(_Stretch(k0, stop, last, model, ramp, done=k0, dt=dt))
+
+    def __call__(self, k: int) -> None:
+        """Make row ``k`` (and the rest of its chunk) if it is owed."""
+        for stretch in self._stretches:
+            if stretch.done <= k < stretch.stop:
+                self._compute(stretch, min(max(k + 1, stretch.done + self._chunk), stretch.stop))
+                if stretch.done >= stretch.stop:
+                    self._stretches.remove(stretch)
+                return
+
+    def pending(self) -> int:
+        """Rows scheduled and not yet computed."""
+        return sum(s.stop - s.done for s in self._stretches)
+
+    def _compute(self, stretch: _Stretch, upto: int) -> None:
+        """Rows ``stretch.done`` to ``upto`` of a stretch."""
+        a, b = stretch.done, min(upto, stretch.stop)
+        if b <= a:
+            return
+        lo, hi = max(stretch.first, a - 2), min(stretch.last, b + 2)
+        part = self._ref.rows(slice(lo, hi))
+        if self._data is None or self._data[0] is not stretch.model:
+            import mujoco
+
+            self._data = stretch.model, mujoco.MjData(stretch.model)
+        dynamics = inverse_dynamics(stretch.model, part, self._sites, stretch.dt, self._data[1])
+        rows = slice(a - lo, b - lo)
+        if self._feedforward is not None:
+            new = servo_offsets(dynamics, part)[rows]
+            if stretch.ramp > 0:
+                ticks = np.arange(a - stretch.first + 1, b - stretch.first + 1)
+                share = np.minimum(ticks / stretch.ramp, 1.0)[:, None]
+                new = self._feedforward[a:b] + share * (new - self._feedforward[a:b])
+            self._feedforward[a:b] = new
+        if self._load_split is not None:
+            self._load_split.refresh(a, b, part.rows(rows), dynamics.rows(rows))
+        stretch.done = b
