@@ -7,8 +7,8 @@ first double support to the end of the walk), their rows must be computed again 
 new motion's inverse dynamics. :class:`PlanDynamics` does not compute them when the plan
 changes but :data:`CHUNK_TICKS` rows at a time, when a control tick first reads one: a
 replan has the plan to make at once, the dynamics of its rows only tick by tick, and the
-calibration's refresh of the whole walk (some 10,000 rows, a quarter of a second at once)
-is spread over the walk instead of stalling one tick.
+calibration's refresh of the whole walk (15,441 rows on the G1's 20-step walk) is spread
+over the walk instead of stalling one tick.
 
 Every row is the one the whole stretch computed at once gives, to the bit: a chunk's
 velocities and accelerations are the stretch's central differences, taken over the chunk
