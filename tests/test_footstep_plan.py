@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import ezr.robots as robots
@@ -389,6 +389,33 @@ def test_sole_distance_is_the_brute_force_distance(xy, yaw_a, yaw_b):
         assert got == 0.0 or got < spacing
     else:
         assert got == pytest.approx(apart, abs=spacing)
+
+
+@settings(max_examples=400)  # cheap: a few hundred poses near the support sole
+@given(st.lists(st.floats(-0.3, 0.3), min_size=2, max_size=2), st.floats(-3.2, 3.2),
+       st.floats(-3.2, 3.2), st.floats(0.0, 0.05))  # fmt: skip
+def test_the_gap_checks_shortcut_clears_only_soles_farther_than_the_gap(xy, yaw_a, yaw_b, gap):
+    # The separation along the support sole's axes is a lower bound of the distance: what
+    # it clears, the polygons' distance clears too (the check's verdicts are unchanged).
+    from ezr.planning.footstep_check import _apart_by_more
+
+    support = Footstep("right", 0.1, -0.05, math.degrees(yaw_a))
+    pose = np.array([[support.x_m + xy[0], support.y_m + xy[1], yaw_b]])
+    if _apart_by_more(pose, support, (0.22, 0.12), gap):
+        distance = sole_distance(sole_corners(pose[0], 0.22, 0.12),
+                                 sole_corners(support.pose, 0.22, 0.12))  # fmt: skip
+        assert float(distance) > gap
+
+
+def test_the_gap_checks_shortcut_takes_a_walks_steps() -> None:
+    from ezr.planning.footstep_check import _apart_by_more, _path_poses
+
+    _, gait, _, robot = _setup("mari3")
+    support = Footstep("right", 0.0, -gait.step_width_m / 2)
+    liftoff = Footstep("left", -0.1, gait.step_width_m / 2)
+    landing = Footstep("left", 0.1, gait.step_width_m / 2, 10.0)
+    path = _path_poses(liftoff, landing)
+    assert _apart_by_more(path, support, (robot.foot_length_m, robot.foot_width_m), 0.01)
 
 
 # --- random plans -----------------------------------------------------------------------

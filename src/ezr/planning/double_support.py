@@ -147,6 +147,28 @@ def fit_double_support(
     tau = np.asarray(tau, dtype=float).ravel()
     target = np.asarray(zmp_target, dtype=float).reshape(tau.size, 2)
     big_t = float(duration)
+    bc, zmp_rows, null, reduced = _fit_matrices(order, big_t, com_height, gravity, tau.tobytes())
+    k = np.arange(order + 1, dtype=float)
+    polys = []
+    for axis in range(2):
+        rhs = np.array([*s[:, axis], *e[:, axis]])
+        c_bc = np.linalg.lstsq(bc, rhs, rcond=None)[0]
+        y = np.linalg.lstsq(reduced, target[:, axis] - zmp_rows @ c_bc, rcond=None)[0]
+        c_sigma = c_bc + null @ y
+        polys.append(Polynomial(c_sigma / big_t**k))  # back to local time τ
+    return DoubleSupport(polys=(polys[0], polys[1]), duration=big_t)
+
+
+@functools.lru_cache(maxsize=64)
+def _fit_matrices(
+    order: int, big_t: float, com_height: float, gravity: float, tau_bytes: bytes
+) -> tuple[NDArray[np.float64], ...]:
+    """A fit's matrices, alike for a walk's double supports of one length.
+
+    The boundary conditions ``bc`` in scaled time, the point-mass ZMP's rows at the
+    samples, the conditions' null space ``N`` and the ZMP rows on it.
+    """
+    tau = np.frombuffer(tau_bytes, dtype=float)
     # In scaled time σ = τ/T: dp/dτ = (dp/dσ)/T, d²p/dτ² = (d²p/dσ²)/T².
     scale = np.array([1.0, 1.0 / big_t, 1.0 / big_t**2])[:, None]
     bc = np.vstack([_boundary_rows(0.0, order) * scale, _boundary_rows(1.0, order) * scale])
@@ -158,11 +180,7 @@ def fit_double_support(
     # Null space of the boundary conditions: c = c_bc + N y.
     _, sv, vt = np.linalg.svd(bc)
     null = vt[len(sv) :].T
-    polys = []
-    for axis in range(2):
-        rhs = np.array([*s[:, axis], *e[:, axis]])
-        c_bc = np.linalg.lstsq(bc, rhs, rcond=None)[0]
-        y = np.linalg.lstsq(zmp_rows @ null, target[:, axis] - zmp_rows @ c_bc, rcond=None)[0]
-        c_sigma = c_bc + null @ y
-        polys.append(Polynomial(c_sigma / big_t**k))  # back to local time τ
-    return DoubleSupport(polys=(polys[0], polys[1]), duration=big_t)
+    matrices = (bc, zmp_rows, null, zmp_rows @ null)
+    for matrix in matrices:
+        matrix.flags.writeable = False
+    return matrices

@@ -99,6 +99,34 @@ def sole_distance(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.
     return np.where(_overlap(a, b), 0.0, apart)
 
 
+def _apart_by_more(
+    poses: NDArray[np.float64], support: Footstep, size: tuple[float, float], threshold: float
+) -> bool:
+    """Whether soles at ``poses`` (K, 3) are all surely more than ``threshold`` from the support's.
+
+    A lower bound of two equal rectangles' distance: their separation along each one's
+    axes (the other's half extents projected on them; the largest of the four is the
+    distance where a corner is nearest an edge), less :data:`_BOUND_MARGIN`.
+    """
+    length, width = size
+    c, s = math.cos(support.yaw_rad), math.sin(support.yaw_rad)
+    dx, dy = poses[:, 0] - support.x_m, poses[:, 1] - support.y_m
+    along, across = c * dx + s * dy, -s * dx + c * dy  # in the support sole's frame
+    turn = poses[:, 2] - support.yaw_rad
+    cos_t, sin_t = np.cos(turn), np.sin(turn)
+    half_x = (length * np.abs(cos_t) + width * np.abs(sin_t) + length) / 2
+    half_y = (length * np.abs(sin_t) + width * np.abs(cos_t) + width) / 2
+    apart = np.max([np.abs(along) - half_x, np.abs(across) - half_y,
+                    np.abs(cos_t * along + sin_t * across) - half_x,
+                    np.abs(cos_t * across - sin_t * along) - half_y], axis=0)  # fmt: skip
+    return bool(np.all(apart > threshold + _BOUND_MARGIN))
+
+
+#: What :func:`_apart_by_more` keeps below its bound: far more than the distances'
+#: rounding, so that it clears only what the exact distance clears [m].
+_BOUND_MARGIN = 1e-9
+
+
 def _path_poses(liftoff: Footstep, landing: Footstep) -> NDArray[np.float64]:
     """(K, 3) the swing sole's poses from lift-off to landing: a line, the yaw linear."""
     length = math.hypot(landing.x_m - liftoff.x_m, landing.y_m - liftoff.y_m)
@@ -165,6 +193,10 @@ def _gap_problem(
 ) -> str | None:
     """The soles' clearance at the landing and along the swing path, or None."""
     size = (robot.foot_length_m, robot.foot_width_m)
+    path = None if liftoff is None else _path_poses(liftoff, landing)
+    poses = np.asarray(landing.pose, dtype=float)[None] if path is None else path
+    if _apart_by_more(poses, support, size, limits.min_gap_m - LIMIT_SLACK):
+        return None  # the steps of a walk: the polygons' distances are not needed
     fixed = sole_corners(support.pose, *size)
     gap = float(sole_distance(sole_corners(landing.pose, *size), fixed))
     if gap < limits.min_gap_m - LIMIT_SLACK:
@@ -173,9 +205,8 @@ def _gap_problem(
             f"the soles {apart}, closer than min_gap_m={limits.min_gap_m} ({what} and "
             "the support sole, {support})"
         )
-    if liftoff is None:
+    if path is None:
         return None
-    path = _path_poses(liftoff, landing)
     gaps = sole_distance(sole_corners(path, *size), fixed[None])
     worst = int(np.argmin(gaps))
     if gaps[worst] < limits.min_gap_m - LIMIT_SLACK:
