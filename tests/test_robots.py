@@ -190,6 +190,25 @@ def test_robots_own_stabilizer_gains_reach_their_configs() -> None:
     assert robots.config("mari3").stabilizer == Config().stabilizer
 
 
+def test_a_robot_that_cannot_stand_open_loop_says_why_and_its_demo_stabilizes(capsys) -> None:  # type: ignore[no-untyped-def]
+    from ezr.cli.commands import _warn_open_loop
+    from ezr.robots.registry import demo_stabilizer, open_loop_note
+
+    stabilizer, note = demo_stabilizer("g1", None)
+    assert stabilizer == "dcm" and "40 N·m/rad" in note and "g1_stiff" in note
+    assert note.endswith("its modes run with the DCM stabilizer")
+    assert demo_stabilizer("g1", "none") == ("none", open_loop_note("g1", "none"))
+    assert open_loop_note("g1", "none").startswith("g1 falls open loop by design")
+    assert demo_stabilizer("g1", "dcm") == ("dcm", "")
+    for name in ("mari3", "talos", "g1_stiff", "romeo"):  # they stand on their servos
+        assert demo_stabilizer(name, None) == ("none", "")
+    _warn_open_loop(robots.config("g1"))
+    assert "ezr: g1 falls open loop by design" in capsys.readouterr().err
+    _warn_open_loop(robots.config("g1").replace(stabilizer={"type": "dcm"}))
+    _warn_open_loop(robots.config("mari3"))
+    assert capsys.readouterr().err == ""
+
+
 #: (robot, profile, edge share at most): the stabilized 4-step walk of each robot on each
 #: profile, so that a change to shared control code is seen on all of them. The stiff G1
 #: rides an edge (26 % ideal, 22 % hardware); the G1's 20 steps are tested below.

@@ -36,6 +36,7 @@ FLOORS: dict[str, int] = {
     "ezr.provenance": 0,  # the commit and machine, for every table written
     "ezr.params": 1,
     "ezr.robots.registry": 1,  # the robot catalogue: data only, how figures reach a Config
+    "ezr.robots.port_spec": 1,  # what a URDF port states: data only, as the catalogue
     "ezr.config_file": 1,
     "ezr.pattern": 1,  # the planner's result type, read by every floor above
     "ezr.planning": 2,

@@ -22,7 +22,7 @@ from ezr.params import IAMR_MODES, Config
 from ezr.pattern import Pattern
 from ezr.report.side_by_side import FigureWorker
 from ezr.report.tables import comparison_md, format_table
-from ezr.robots.registry import get_robot
+from ezr.robots.registry import demo_stabilizer, get_robot
 
 __all__ = ["COMPARE_MODES", "compare", "demo", "simulate_pattern_file"]
 
@@ -321,7 +321,7 @@ def demo(
     steps: int = 10,
     progress: bool = True,
     robot: str = "mari3",
-    stabilizer: str = "none",
+    stabilizer: str | None = None,
     profile: str = "ideal",
     seed: int = 0,
     footsteps: str | Path | None = None,
@@ -334,16 +334,19 @@ def demo(
     once more with the DCM stabilizer (column
     ``multibody+dcm``, unless ``stabilizer`` is already ``dcm``); shows a progress bar on
     stderr while it works. ``robot`` is the packaged robot (:mod:`ezr.robots`);
-    ``stabilizer``, ``profile`` and ``seed`` as ``[stabilizer] type`` and
+    ``stabilizer`` (:func:`~ezr.robots.registry.demo_stabilizer` when None), ``profile``
+    and ``seed`` as ``[stabilizer] type`` and
     ``[simulation]``; ``footsteps``, a footstep list (CSV or TOML) walked instead of the
     straight walk (``[footsteps] file``; ``steps`` is then the list's).
 
     Returns:
         ``metrics`` (``{mode: metrics}``), ``table`` (:func:`format_table`),
-        ``out_dir`` and ``wall_time_s``.
+        ``out_dir``, ``wall_time_s`` and ``note`` (why the modes run with the stabilizer,
+        or why they fall; empty for neither).
     """
     if isinstance(steps, bool) or not isinstance(steps, int) or steps < 2:
         raise ConfigError(f"steps={steps!r} must be an integer >= 2")
+    stabilizer, note = demo_stabilizer(robot, stabilizer)
     config = (
         get_robot(robot)
         .config()
@@ -389,4 +392,5 @@ def demo(
         "table": format_table(metrics),
         "out_dir": str(out_dir),
         "wall_time_s": time.perf_counter() - start,
+        "note": note,
     }

@@ -46,6 +46,15 @@ def _config(args: argparse.Namespace) -> Config:
     return config
 
 
+def _warn_open_loop(config: Config) -> None:
+    """One line on stderr when the run is open loop on a robot that cannot stand so."""
+    from ezr.robots.registry import open_loop_note
+
+    note = open_loop_note(config.robot.name, config.stabilizer.type)
+    if note:
+        print(f"ezr: {note} (--stabilizer dcm walks it)", file=sys.stderr)
+
+
 def cmd_plan(args: argparse.Namespace) -> None:
     """Ezr plan: the pattern with joints, its multibody check, its files and figures."""
     from ezr.pipeline import plan_and_check
@@ -128,6 +137,7 @@ def cmd_compare(args: argparse.Namespace) -> None:
     from ezr.workflows import compare
 
     config = _config(args).replace(**loop_overrides(args))
+    _warn_open_loop(config)
     metrics = compare(config, args.out, modes=args.modes, video=args.video,
                       replay=not args.no_replay)  # fmt: skip
     print(format_table(metrics))
@@ -139,14 +149,17 @@ def cmd_demo(args: argparse.Namespace) -> None:
     from ezr.workflows import demo
 
     result = demo(args.out, steps=args.steps, progress=not args.no_progress,
-                  robot=args.robot or "mari3", stabilizer=args.stabilizer or "none",
+                  robot=args.robot or "mari3", stabilizer=args.stabilizer,
                   profile=args.profile or "ideal",
                   seed=0 if args.seed is None else args.seed,
                   footsteps=args.footsteps, replay=not args.no_replay)  # fmt: skip
     print(result["table"])
+    if result["note"]:
+        print(f"  {result['note']}")
+    stabilized = ", multibody+dcm" if "multibody+dcm" in result["metrics"] else ""
     print(
         f"  wrote {result['out_dir']} in {result['wall_time_s']:.1f} s (comparison.md, "
-        "metrics.json, torso_compare.png, euler/walk.mp4, per-mode figures, multibody+dcm)"
+        f"metrics.json, torso_compare.png, euler/walk.mp4, per-mode figures{stabilized})"
     )
 
 

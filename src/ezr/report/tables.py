@@ -115,6 +115,7 @@ def format_table(
 def comparison_md(metrics: Mapping[str, Mapping[str, Any]], config: Config) -> str:
     """``ezr compare``'s ``comparison.md``: the walk, the table and how to read it."""
     from ezr.provenance import source_line
+    from ezr.robots.registry import open_loop_note
 
     gait = config.gait
     fell = [m for m, v in metrics.items() if v.get("fell")]
@@ -142,6 +143,8 @@ def comparison_md(metrics: Mapping[str, Mapping[str, Any]], config: Config) -> s
     ]
     if fell:
         lines += [f"**The robot fell in mode(s): {', '.join(fell)}.**", ""]
+        note = open_loop_note(config.robot.name, config.stabilizer.type)
+        lines += [f"Why: {note}.", ""] if note else []
     lines += [
         "The `plan:` rows are the planned motion's own multibody ZMP (MuJoCo inverse "
         "dynamics of the joint pattern) against its reference in single support, the "

@@ -21,7 +21,8 @@ from numpy.typing import NDArray
 from ezr.errors import ConfigError, EzrError, SimulationError
 from ezr.params import RobotParams
 from ezr.robots import get_robot
-from ezr.robots.registry import ROBOTS, SIDES, Robot, UrdfPort
+from ezr.robots.port_spec import UrdfPort
+from ezr.robots.registry import ROBOTS, SIDES, Robot
 
 if TYPE_CHECKING:
     import mujoco

@@ -1,4 +1,4 @@
-"""Any biped from its URDF: a :class:`~ezr.robots.registry.UrdfPort` built for the walk.
+"""Any biped from its URDF: a :class:`~ezr.robots.port_spec.UrdfPort` built for the walk.
 
 :func:`build_port` reads from the URDF what it states and measures what it implies: the
 joints and their order, ranges and effort limits, the base (its root link, given a
@@ -22,7 +22,8 @@ from ezr.errors import ConfigError
 from ezr.params import GaitParams, RobotParams
 from ezr.robots.assembly import Feet, assemble, stand_posture
 from ezr.robots.drives import per_nm_drive
-from ezr.robots.registry import SIDES, Sole, UrdfPort
+from ezr.robots.port_spec import Sole, UrdfPort
+from ezr.robots.registry import SIDES
 from ezr.robots.urdf_reader import example_robot_data, urdf_spec
 
 if TYPE_CHECKING:

@@ -34,63 +34,13 @@ from ezr.params import (
     scaled_gait,
     scaled_limits,
 )
+from ezr.robots.port_spec import Sole, UrdfPort
 
-__all__ = ["ROBOTS", "Robot", "Sole", "UrdfPort", "config", "get_robot", "robot_names"]
+__all__ = ["ROBOTS", "Robot", "Sole", "UrdfPort", "config", "demo_stabilizer", "get_robot",
+           "open_loop_note", "robot_names"]  # fmt: skip
 
 #: The two sides, in the order the porting code visits them.
 SIDES = ("left", "right")
-
-
-@dataclass(frozen=True)
-class Sole:
-    """One sole's rectangle in its foot body: where it is and how large.
-
-    Attributes:
-        center: the sole's center, on its underside, in the foot body [m].
-        half: half its length (along the foot's x) and half its width [m].
-    """
-
-    center: tuple[float, float, float]
-    half: tuple[float, float]
-
-
-@dataclass(frozen=True)
-class UrdfPort:
-    """A biped described by its URDF and the few facts a URDF does not state.
-
-    Everything else is read from the URDF (:func:`ezr.robots.port.build_port`): the
-    joints and their order, ranges, effort and speed limits, masses and inertias, the
-    base (its root link), the soles (measured from the feet's collision geometry) and a
-    standing height chosen from the joint ranges and the default gait's reach.
-
-    Attributes:
-        urdf: the URDF file: a path, or ``example-robot-data:<path>`` for a file of the
-            ``example-robot-data`` package.
-        legs: per side (``"left"``, ``"right"``), the six leg joints from the hip down:
-            hip yaw, roll, pitch, knee, ankle pitch, roll.
-        torso: the link whose frame is the torso (where its IMU would be).
-        packages: ``package://NAME/`` folders the URDF's mesh paths use, by name
-            (``example-robot-data`` is known).
-        soles: per side, the sole rectangle, over the one measured from the foot.
-        efforts: per joint, the torque limit [N·m] over the URDF's; the one figure that
-            limits both the joint and its servo.
-        hip_ratio: the standing hips' height as a share of the straight leg's, over the
-            one chosen (:func:`ezr.robots.port.choose_hip_ratio`).
-        armature: every hinge's reflected rotor inertia [kg·m²] (a URDF has none).
-        kp_per_nm: servo stiffness per N·m of effort limit [1/rad].
-        kv_per_kp: servo damping as a share of its stiffness [s].
-    """
-
-    urdf: str
-    legs: Mapping[str, tuple[str, ...]]
-    torso: str
-    packages: Mapping[str, str] = field(default_factory=dict)
-    soles: Mapping[str, Sole] | None = None
-    efforts: Mapping[str, float] = field(default_factory=dict)
-    hip_ratio: float | None = None
-    armature: float = 0.03
-    kp_per_nm: float = 300.0
-    kv_per_kp: float = 0.02
 
 
 @dataclass(frozen=True)
@@ -127,6 +77,9 @@ class Robot:
             the stabilizer).
         gait: ``[gait]`` values of its own over the scaled default gait
             (:func:`ezr.params.scaled_gait`), as ``(name, value)`` pairs; each measured.
+        open_loop: why no plan stands it without feedback, for a robot whose servos
+            cannot (empty for one that walks open loop): ``ezr demo`` then runs its
+            modes with the DCM stabilizer, and an open-loop run says why it falls.
     """
 
     name: str
@@ -148,6 +101,7 @@ class Robot:
     extra: str | None = None
     stabilizer: tuple[tuple[str, Any], ...] = ()
     gait: tuple[tuple[str, Any], ...] = ()
+    open_loop: str = ""
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -293,6 +247,11 @@ ROBOTS: dict[str, Robot] = {
             ("attitude_filter_s", 0.5),
             ("com_calibration_s", 0.7),
         ),
+        open_loop=(
+            "at its vendor's PD gains it cannot stand without feedback: its ankle pitch "
+            "servos' 40 N·m/rad are a fifth of the gravity stiffness about the ankles (the "
+            "model's README); g1_stiff plays its plans open loop"
+        ),
     ),
     "talos": Robot(
         name="talos",
@@ -353,6 +312,7 @@ ROBOTS["g1_stiff"] = dataclasses.replace(
     model_dir="robots/models/g1_stiff",
     source="src/ezr/robots/models/g1_stiff/README.md",
     builder="ezr.robots.urdf:build_g1_stiff",
+    open_loop="",
     # No feed-forward joint torques and no levelling of the swing foot: with either
     # the stiff G1 falls under `dcm` (at 4.0 s having turned 30° with feed-forward, at 6.4 s
     # with levelling), without both it walks, though not cleanly (its foot rides an
@@ -366,6 +326,31 @@ ROBOTS["g1_stiff"] = dataclasses.replace(
         ("max_height_offset_m", 0.01),
     ),
 )
+
+
+def open_loop_note(name: str, stabilizer: str) -> str:
+    """Why a run of packaged robot ``name`` with ``stabilizer`` falls by design, or ``""``.
+
+    Only a robot that cannot stand without feedback (:attr:`Robot.open_loop`), run with
+    stabilizer ``none``, gets a note.
+    """
+    robot = ROBOTS.get(name)
+    if robot is None or not robot.open_loop or stabilizer != "none":
+        return ""
+    return f"{name} falls open loop by design: {robot.open_loop}"
+
+
+def demo_stabilizer(name: str, stabilizer: str | None) -> tuple[str, str]:
+    """The demo's stabilizer for robot ``name``, and the note that says why.
+
+    When not given: ``none`` (the paper's open-loop playback), or ``dcm`` for a robot
+    that cannot stand open loop (:attr:`Robot.open_loop`). The note: why the modes run
+    with the stabilizer, or why they fall (:func:`open_loop_note`); ``""`` for neither.
+    """
+    note = open_loop_note(name, stabilizer or "none")
+    if stabilizer is not None:
+        return stabilizer, note
+    return ("dcm", f"{note}; its modes run with the DCM stabilizer") if note else ("none", "")
 
 
 def robot_names() -> tuple[str, ...]:

@@ -3,7 +3,7 @@
 Each adapter gives what the URDF does not say (its leg joints, sole outline, drives) and
 leaves the rest to :mod:`ezr.robots.assembly` (the porting conventions' parts);
 :mod:`ezr.robots.port` builds any other biped from a declarative
-:class:`~ezr.robots.registry.UrdfPort` instead.
+:class:`~ezr.robots.port_spec.UrdfPort` instead.
 
 The G1 and Talos adapters are registered as ``g1`` (``g1_stiff``) and ``talos``
 (:mod:`ezr.robots`);
