@@ -6,14 +6,7 @@ inverse dynamics (:mod:`~ezr.robots.multibody`) and the compiled centroidal dyna
 (:mod:`~ezr.robots.centroidal`) are imported where they are used.
 """
 
-from ezr.robots.registry import (
-    ROBOTS,
-    Robot,
-    Sole,
-    UrdfPort,
-    config,
-    get_robot,
-    robot_names,
-)
+from ezr.robots.port_spec import Sole, UrdfPort
+from ezr.robots.registry import ROBOTS, Robot, config, get_robot, robot_names
 
 __all__ = ["ROBOTS", "Robot", "Sole", "UrdfPort", "config", "get_robot", "robot_names"]

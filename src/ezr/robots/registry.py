@@ -34,10 +34,10 @@ from ezr.params import (
     scaled_gait,
     scaled_limits,
 )
-from ezr.robots.port_spec import Sole, UrdfPort
+from ezr.robots.port_spec import UrdfPort
 
-__all__ = ["ROBOTS", "Robot", "Sole", "UrdfPort", "config", "demo_stabilizer", "get_robot",
-           "open_loop_note", "robot_names"]  # fmt: skip
+__all__ = ["ROBOTS", "Robot", "config", "demo_stabilizer", "get_robot", "open_loop_note",
+           "robot_names"]  # fmt: skip
 
 #: The two sides, in the order the porting code visits them.
 SIDES = ("left", "right")
