@@ -36,6 +36,10 @@ _G1_SOLE_CENTER = (0.035, 0.0, -0.035)
 _G1_SOLE_HALF = (0.085, 0.03)
 #: The stiff G1's sole box, its only contact (the rectangle of its spheres, rounded up).
 _G1_STIFF_SOLE_HALF = (0.09, 0.03)
+#: The stiff G1's sole contact (MuJoCo ``solref``: time constant [s], damping ratio),
+#: taken over the floor's (geom priority 1): at MuJoCo's default 0.02 s the robot bounces
+#: on its soles (a vertical mode of about 0.13 s, which the 0.11 s swing rise excites).
+_G1_STIFF_SOLREF = (0.005, 1.0)
 #: The Talos sole (its URDF's sole frame): center in the ankle-roll link, half sizes [m].
 _TALOS_SOLE_CENTER = (-0.0057, 0.0, -0.1074)
 _TALOS_SOLE_HALF = (0.11, 0.067)
@@ -115,7 +119,8 @@ def build_g1_stiff(scene: bool = True) -> mujoco.MjModel:
 
     Servos at 300 N·m/rad per N·m of effort limit (armature 0.03 kg·m²), as stiff as
     MARI-3's and Talos's: the G1 played open loop, as the paper plays its robot. Not the
-    real robot's drives (:func:`build_g1` is).
+    real robot's drives (:func:`build_g1` is). The sole boxes' contact is stiffer than
+    MuJoCo's default (time constant 5 ms, :data:`_G1_STIFF_SOLREF`; the model's README).
 
     Args:
         scene: with the floor and the light (else the bare robot, still free-floating).
@@ -129,10 +134,15 @@ def build_g1_stiff(scene: bool = True) -> mujoco.MjModel:
         half=_G1_STIFF_SOLE_HALF,
     )
     spec, base = _spec("g1_stiff")
-    return assemble(
+    model = assemble(
         spec, scene=scene, base=base, feet=feet, torso="torso_link",
         legs=get_robot("g1").leg_joints, drive=per_nm_drive(armature=0.03, kv_per_kp=0.02),
     )  # fmt: skip
+    for side in ("left", "right"):
+        sole = model.geom(f"{side}_foot_collision").id
+        model.geom_solref[sole] = _G1_STIFF_SOLREF
+        model.geom_priority[sole] = 1
+    return model
 
 
 def build_talos(scene: bool = True) -> mujoco.MjModel:
