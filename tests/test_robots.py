@@ -210,15 +210,13 @@ def test_a_robot_that_cannot_stand_open_loop_says_why_and_its_demo_stabilizes(ca
 
 
 #: (robot, profile, edge share at most): the stabilized 4-step walk of each robot on each
-#: profile, so that a change to shared control code is seen on all of them. The stiff G1
-#: rides an edge (26 % ideal, 22 % hardware); the G1's 20 steps are tested below.
+#: profile, so that a change to shared control code is seen on all of them (the G1's 20
+#: steps are tested below). The stiff G1 is the G1 played open loop: tested so, below.
 CLOSED_LOOP = [
     ("mari3", "ideal", 0.01),
     ("mari3", "hardware", 0.01),
     ("talos", "ideal", 0.01),
     ("talos", "hardware", 0.01),
-    ("g1_stiff", "ideal", 0.35),
-    ("g1_stiff", "hardware", 0.35),
     ("g1", "ideal", 0.01),
     ("g1", "hardware", 0.03),
     ("romeo", "ideal", 0.01),
@@ -242,6 +240,21 @@ def test_four_stabilized_steps_per_robot_and_profile(name: str, profile: str, ed
     assert metrics["zmp_on_edge_ratio"] <= edge
     if edge <= 0.01:
         assert metrics["zmp_inside_support_ratio"] >= 0.99
+
+
+@pytest.mark.slow
+def test_the_stiff_g1_plays_its_multibody_plan_open_loop() -> None:
+    # Its purpose: the G1's plan played without feedback. No flight and the foot flat: at
+    # MuJoCo's default 20 ms contact time constant it bounced on its soles (airborne
+    # 57 ms, tilt 3.8° in these four steps), at its model's 5 ms it does not.
+    from ezr import walk
+
+    config = robots.config("g1_stiff").replace(
+        gait={"steps": 4}, planner={"iamr_mode": "multibody"}
+    )
+    metrics = walk.run(config).metrics
+    assert not metrics["fell"] and metrics["airborne_s"] <= 0.01
+    assert metrics["foot_tilt_max_deg"] <= 2.0 and metrics["zmp_inside_support_ratio"] >= 0.97
 
 
 @pytest.mark.slow
