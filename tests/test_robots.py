@@ -183,7 +183,7 @@ def test_robots_own_stabilizer_gains_reach_their_configs() -> None:
             assert getattr(config.stabilizer, key) == value
     assert robots.config("talos").stabilizer.ankle_damping_nms_per_rad == 1200.0
     assert robots.config("talos").stabilizer.feedforward
-    assert not robots.config("g1_stiff").stabilizer.feedforward
+    assert robots.config("g1_stiff").stabilizer.feedforward
     assert robots.config("g1_stiff").stabilizer.swing_level_gain_per_s == 0.0
     assert robots.config("g1").stabilizer.feedforward
     assert robots.config("mari3").stabilizer.feedforward
@@ -211,12 +211,14 @@ def test_a_robot_that_cannot_stand_open_loop_says_why_and_its_demo_stabilizes(ca
 
 #: (robot, profile, edge share at most): the stabilized 4-step walk of each robot on each
 #: profile, so that a change to shared control code is seen on all of them (the G1's 20
-#: steps are tested below). The stiff G1 is the G1 played open loop: tested so, below.
+#: steps are tested below). The stiff G1 rides an edge (17 % ideal, 15 % hardware).
 CLOSED_LOOP = [
     ("mari3", "ideal", 0.01),
     ("mari3", "hardware", 0.01),
     ("talos", "ideal", 0.01),
     ("talos", "hardware", 0.01),
+    ("g1_stiff", "ideal", 0.25),
+    ("g1_stiff", "hardware", 0.25),
     ("g1", "ideal", 0.01),
     ("g1", "hardware", 0.03),
     ("romeo", "ideal", 0.01),

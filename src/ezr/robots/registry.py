@@ -313,14 +313,12 @@ ROBOTS["g1_stiff"] = dataclasses.replace(
     source="src/ezr/robots/models/g1_stiff/README.md",
     builder="ezr.robots.urdf:build_g1_stiff",
     open_loop="",
-    # No feed-forward joint torques and no levelling of the swing foot: with either
-    # the stiff G1 falls under `dcm` (at 4.0 s having turned 30° with feed-forward, at 6.4 s
-    # with levelling), without both it walks, though not cleanly (its foot rides an
-    # edge in 25 % of single support, 32 % open loop; examples/robots.toml). And
-    # MARI-3's earlier footstep and foot-height limits (12 cm, 1 cm): with 18 cm and
-    # 2 cm it falls at 3.8 s, its foot rolling over an edge.
+    # No levelling of the swing foot (with it the stiff G1 fell under `dcm` at 6.4 s) and
+    # MARI-3's earlier footstep and foot-height limits (12 cm, 1 cm: with 18 cm and 2 cm
+    # it fell at 3.8 s, its foot rolling over an edge). With its soles' 5 ms contact the
+    # feed-forward torques help (20 steps, ideal: walks, edge 19 %, against a fall at
+    # 8.9 s without; benchmarks/g1_targets.py --robot g1_stiff --rows ideal feedforward).
     stabilizer=(
-        ("feedforward", False),
         ("swing_level_gain_per_s", 0.0),
         ("step_max_m", 0.12),
         ("max_height_offset_m", 0.01),
