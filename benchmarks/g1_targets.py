@@ -3,8 +3,8 @@
 Run: ``.venv/bin/python benchmarks/g1_targets.py [--robot g1|g1_stiff] [--steps 20]
 [--seeds 5] [--rows ...]``.
 Rows (``--rows`` picks some): ``ideal`` (``multibody`` + ``dcm``, ideal profile),
-``feedforward`` (the same with the stabilizer's feed-forward torques, off in the stiff
-G1's defaults),
+``feedforward`` (the same with the stabilizer's feed-forward torques on, for a
+configuration that turns them off),
 ``hardware`` (the same on the hardware profile, one row per seed), ``open`` (open loop,
 ideal profile, ``multibody``, ``euler`` and ``zero``) and ``others`` (MARI-3 and Talos,
 10 steps ``multibody`` + ``dcm``, ideal profile, to show that they are unchanged) and
