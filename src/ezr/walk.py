@@ -271,7 +271,8 @@ def run_commands(
     (:class:`ezr.control.replan.Replanner`). The result's ``meta`` holds
     ``replan_costs_s`` (every replan's wall time), ``replan_failures`` (replans that
     left the last plan in place, and why) and ``commands`` (the tracking of
-    the command: :func:`ezr.control.replan.command_tracking`).
+    the command: :func:`ezr.control.replan.command_tracking`). The walk keeps the
+    schedule's timing (its touch-downs are the replans'): no step timing holds.
 
     Raises:
         ConfigError: no stabilizer (replanning reads its estimate), or the schedule
@@ -295,7 +296,7 @@ def run_commands(
     result = simulate_pattern(
         pattern,
         model=robot.scene,
-        stabilizer=make_stabilizer(config, robot),
+        stabilizer=make_stabilizer(config.replace(stabilizer={"step_hold_s": 0.0}), robot),
         profile=config.simulation.profile,
         seed=config.simulation.seed,
         video_path=video_path,

@@ -19,7 +19,9 @@ Every 1 ms control tick, from a :class:`~ezr.control.records.SensorRecord` only:
    with it: the ZMP by the step (ramped over the double support), the DCM by the offset
    that agrees with that ZMP (``ξ̇ = ω (ξ - p)``, stable solution) and the CoM by
    ``ċ = ω (ξ - c)``; the feedback below tracks the shifted plan. A DCM error the ankles
-   absorb moves nothing (the shifted plan is the plan, to the bit).
+   absorb moves nothing (the shifted plan is the plan, to the bit). An error toward the
+   support foot's outside, which no landing can take, holds the single support longer
+   instead (:mod:`ezr.control.step_timing`).
 3. **DCM feedback.** With the DCM error ``e = ξ - ξ_ref``, the corrected ZMP is
    ``p_d = p_ref + (1 + k/ω) e + k_i ∫e dt``, which makes ``ė = -k e`` on the pendulum
    ``ξ̇ = ω (ξ - p)``; ``p_d`` is then kept ``zmp_margin_m`` inside the support polygon of
@@ -54,12 +56,10 @@ Every 1 ms control tick, from a :class:`~ezr.control.records.SensorRecord` only:
    its sole's tilt as the IMU and encoders see it (``swing_level_gain_per_s``): when a
    push rolls the support foot onto an edge the robot turns with it, and the swing foot
    would come down on its own edge.
-
 8. **Soft servos** (:mod:`ezr.control.soft_servos`, off unless a robot turns them on).
 
-The controller holds its own (nominal) model of the robot; it never reads the
-simulator's state. Its internal signals are logged for the figures
-(:meth:`DcmStabilizer.log`).
+The controller holds its own (nominal) model of the robot; it never reads the simulator's
+state. Its internal signals are logged for the figures (:meth:`DcmStabilizer.log`).
 """
 
 from __future__ import annotations
@@ -87,6 +87,7 @@ from ezr.control.records import Reference, SensorRecord
 from ezr.control.soft_servos import load_split_on, soft_servo_corrections
 from ezr.control.stabilizer_log import LOG_KEYS, LOG_WIDTH, split_log
 from ezr.control.step_kernel import T_FOOT, T_SIZE, T_SUPPORT, StepGains
+from ezr.control.step_timing import StepHold, hold_reference
 from ezr.control.tick_kernel import adjust_and_feedback, damp_feet
 from ezr.params.loop import StabilizerParams
 from ezr.planning.frames import quat_yaw
@@ -95,14 +96,8 @@ from ezr.planning.support_polygon import clamp_to_feet
 if TYPE_CHECKING:
     import mujoco
 
-__all__ = [
-    "CLEARANCE_FULL_DS_S",
-    "LOG_KEYS",
-    "DcmStabilizer",
-    "clamp_to_feet",
-    "landing_clearance",
-    "phase_timing",
-]
+__all__ = ["CLEARANCE_FULL_DS_S", "LOG_KEYS", "DcmStabilizer", "clamp_to_feet",
+           "landing_clearance", "phase_timing"]  # fmt: skip
 
 _FloatArray = NDArray[np.float64]
 #: Time constant of the swing-height correction's return to zero after touch-down [s].
@@ -164,6 +159,7 @@ class DcmStabilizer:
         self.shrunk = np.maximum(self.foot_half - self.params.zmp_margin_m, 1e-3)
         self._reset_feedback()
         self._reset_step_adjustment(ref)
+        self._hold = StepHold(self.params, self.dt, self.omega) if self.params.step_hold_s else None
         self._pelvis_yaw = 0.0
         self._heading = (HeadingKeeper(ref, self.params.heading_max_rad)
                          if self.params.heading_max_rad > 0.0 else None)  # fmt: skip
@@ -263,7 +259,7 @@ class DcmStabilizer:
         self.plan_dcm, self.plan_zmp, self.plan_com = shifted["dcm"], shifted["zmp"], shifted["com"]
         self.plan_left, self.plan_right = shifted["foot_left"], shifted["foot_right"]
 
-    def replan(self, k0: int, stop: int | None = None) -> None:
+    def replan(self, k0: int, stop: int | None = None, retimed: bool = False) -> None:
         """Take a plan whose ticks ``k0`` to ``stop`` were replaced in the reference's arrays.
 
         The reference's arrays (``q``, ``com``, ``com_vel``, ``zmp``, the feet, the
@@ -272,6 +268,8 @@ class DcmStabilizer:
         support sequence is the same. The tables derived from them are refreshed from
         ``k0`` on; the estimator and the feedback keep their state, and the footstep
         adjustment's offsets are cleared (the new plan starts from where the feet are).
+        ``retimed``: the support sequence changed (a step timing hold,
+        :mod:`ezr.control.step_timing`): the phase timing is refreshed, the offsets kept.
         """
         ref = self.ref
         stop = ref.t.shape[0] if stop is None else stop
@@ -281,9 +279,12 @@ class DcmStabilizer:
         fresh = plan.table()
         self._plan[rows] = fresh[rows]
         self._shifted[rows] = fresh[rows]
-        # Every offset and the landing in progress start over (the support code is kept).
-        self.step_state[:T_SUPPORT] = 0.0
-        self.step_state[T_SUPPORT + 1 :] = 0.0
+        if retimed:
+            self._timing = phase_timing(ref.support, self.dt)
+            self._clearance = landing_clearance(self._timing, self.params.landing_clearance_m)
+        else:  # every offset and the landing in progress start over (not the support code)
+            self.step_state[:T_SUPPORT] = 0.0
+            self.step_state[T_SUPPORT + 1 :] = 0.0
         offset = ref.com[:, :2] - ref.base_pos[:, :2]
         # The derivatives of the new rows alone (across k0 the reference may jump a little:
         # differenced, the jump was a kick of the feed-forward torques at every touch-down).
@@ -367,6 +368,10 @@ class DcmStabilizer:
             self._pelvis(support, self.estimator.attitude.quat, ctrl)
         if self._load_split is not None:
             self._load_split(k, ref, desired, est.sole, est.normal_force, ctrl)
+        if self._hold is not None and self._hold(k, support, self._timing[k], est, plan_dcm[k],
+                                                 plan_zmp[k], self.shrunk):  # fmt: skip
+            hold_reference(ref, k + 1, self._hold.ticks, self.omega)
+            self.replan(k + 1, retimed=True)
 
         heights = self._heights  # the log row, in LOG_KEYS order:
         heights[0] = soles[0, 2] - ref.foot_left[k, 2]

@@ -95,6 +95,11 @@ class StabilizerParams:
             followed landings so far) each step gives back: the landing foot aims that
             much closer to its planned spot, so the walk steers back onto its planned
             path; 0 (the default): the shift stays.
+        step_hold_s: step timing (:mod:`ezr.control.step_timing`): a single support whose
+            DCM error toward the support foot's outside asks a landing more than
+            ``step_hold_margin_m`` past ``step_inward_m`` toward the support foot is held
+            this much longer, once [s]; 0 turns step timing off.
+        step_hold_margin_m: how far past ``step_inward_m`` that landing must be [m].
         step_filter_s: time constant of the low-pass filter on the adjustment (the DCM
             estimate's noise, multiplied by up to ``e^{ω t}``, would shake the foot) [s].
         feedforward: add the plan's inverse-dynamics joint torques to the servo targets
@@ -144,6 +149,8 @@ class StabilizerParams:
     step_ankle_share: float = 0.5
     step_freeze_s: float = 0.1
     step_filter_s: float = 0.005
+    step_hold_s: float = 0.4
+    step_hold_margin_m: float = 0.1
     landing_follow: float = 0.0
     landing_return: float = 0.0
     feedforward: bool = True
@@ -181,6 +188,8 @@ class StabilizerParams:
         "step_ankle_share": (0.0, 1.0),
         "step_freeze_s": (0.0, 1.0),
         "step_filter_s": (1e-3, 1.0),
+        "step_hold_s": (0.0, 2.0),
+        "step_hold_margin_m": (0.0, 1.0),
         "landing_follow": (0.0, 1.0),
         "landing_return": (0.0, 1.0),
         "pelvis_gain_per_s": (0.0, 200.0),
@@ -205,6 +214,11 @@ class StabilizerParams:
                 f"[stabilizer] type={self.type!r} is not valid: use one of {', '.join(STABILIZERS)}"
             )
         _check_table(self, self._RANGES)
+        if 0.0 < self.step_hold_s < 0.001:
+            raise ConfigError(
+                f"[stabilizer] step_hold_s={self.step_hold_s} is shorter than the 1 ms "
+                "control tick: use 0 (step timing off) or at least 0.001 s"
+            )
         if not isinstance(self.feedforward, bool):
             raise ConfigError(
                 f"[stabilizer] feedforward={self.feedforward!r} must be true or false"
