@@ -356,13 +356,14 @@ def test_the_levelled_swing_foot_stops_a_push_toward_the_support_foots_outside(w
     # walk): the support foot rolls onto its outer edge and the robot with it. The swing
     # foot, turned level from its measured tilt, lands flat and the walk goes on; left
     # tilted, it lands on its own edge and the robot falls. (On seed 0 both survive
-    # since the odometry keeps a pivoting foot's CoP on the floor.)
+    # since the odometry keeps a pivoting foot's CoP on the floor.) Without step timing:
+    # with its hold (ezr.control.step_timing) the unlevelled walk survives too.
     from ezr.sim.perturb import Perturbation
 
     push = Perturbation(push_force_n=140.0, push_direction_deg=270.0).push(walk6)
 
     def run(level: float):  # type: ignore[no-untyped-def]
-        gains = StabilizerParams(type="dcm", swing_level_gain_per_s=level)
+        gains = StabilizerParams(type="dcm", swing_level_gain_per_s=level, step_hold_s=0.0)
         return simulate(walk6, push=push, profile="hardware", seed=1,
                         stabilizer=DcmStabilizer(gains))  # fmt: skip
 
