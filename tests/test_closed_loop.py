@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ast
+import copy
 import dataclasses
 import inspect
 import typing
@@ -489,7 +490,8 @@ class _Recording:
         self.ticks: list[tuple[int, SensorRecord, np.ndarray]] = []  # type: ignore[type-arg]
 
     def start(self, reference) -> None:  # type: ignore[no-untyped-def]
-        self.reference = reference
+        # The plan as it came: a step timing hold rewrites the reference it was given.
+        self.reference = copy.deepcopy(reference)
         self.inner.start(reference)
 
     def __call__(self, k: int, record: SensorRecord, ctrl: np.ndarray) -> None:  # type: ignore[type-arg]
@@ -513,7 +515,7 @@ def test_the_stabilizer_replayed_on_its_sensor_records_alone_gives_the_same_targ
     replay = DcmStabilizer(params)
     replay.start(recording.reference)
     for k, record, expected in recording.ticks:
-        ctrl = np.array(recording.reference.q[k], dtype=float)
+        ctrl = np.array(replay.ref.q[k], dtype=float)  # its own plan, held as the other's
         replay(k, record, ctrl)
         np.testing.assert_array_equal(ctrl, expected)
     assert len(recording.ticks) == len(recording.reference.t)
