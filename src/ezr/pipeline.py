@@ -244,13 +244,18 @@ def plan(config: Config | None = None) -> Pattern:
 
 
 def plan_pattern(
-    config: Config | None = None, *, joints: bool = True, model: mujoco.MjModel | None = None
+    config: Config | None = None,
+    *,
+    joints: bool = True,
+    model: mujoco.MjModel | None = None,
+    planned: Callable[[Pattern], None] | None = None,
 ) -> Pattern:
     """Plan a walk and, with ``joints``, add its joint motion for the packaged model.
 
     The ``multibody`` IAMR mode always has its joint motion: its plan is iterated with it.
     Every joint motion is checked against the model's joint ranges
-    (:func:`check_joint_limits`).
+    (:func:`check_joint_limits`). ``planned`` is called with a one-body mode's plan
+    before its joint motion is solved (e.g. to start drawing it).
     """
     from ezr.robots.model import load_model
 
@@ -264,7 +269,10 @@ def plan_pattern(
 
         pattern = plan_multibody(config, model).pattern
     else:
-        pattern = add_joints(plan_one_pass(config), model)
+        pattern = plan_one_pass(config)
+        if planned is not None:
+            planned(pattern)
+        pattern = add_joints(pattern, model)
     check_joint_limits(pattern, model)  # the same model the joints were solved on
     return pattern
 
@@ -329,7 +337,8 @@ def plan_and_check(
             :data:`ezr.params.IAMR_MODES` for the all-modes table); ``config``'s own mode is
             always checked.
         planned: called with ``config``'s own pattern as soon as it is planned, before
-            its check (e.g. to start drawing it).
+            its check (e.g. to start drawing it); in a one-body mode also before its
+            joint motion is solved, with the plan alone.
 
     Returns:
         The pattern of ``config``'s own IAMR mode (with ``multibody_zmp`` and
@@ -343,7 +352,9 @@ def plan_and_check(
     results: dict[str, dict[str, Any]] = {}
     main: Pattern | None = None
     for mode in dict.fromkeys((own, *modes)):
-        pattern = plan_pattern(config.replace(planner={"iamr_mode": mode}), model=model)
+        early = planned if mode == own else None
+        pattern = plan_pattern(config.replace(planner={"iamr_mode": mode}), model=model,
+                               planned=early)  # fmt: skip
         if mode == own and planned is not None:
             planned(pattern)
         mb, metrics = multibody_check(pattern, model)

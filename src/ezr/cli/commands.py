@@ -68,10 +68,10 @@ def cmd_plan(args: argparse.Namespace) -> None:
     with FigureWorker() as worker, PatternFiles(args.out, worker) as files:
         modes = IAMR_MODES if args.all_modes else ()
         pattern, multibody = plan_and_check(config, modes, planned=files.planned)
+        files.checked(pattern)  # the snapshots to the worker before the feasibility report
         report = feasibility(pattern)
-        metrics = {"iamr_mode": config.planner.iamr_mode, "multibody_zmp": multibody,
-                   "feasibility": report.to_dict()}  # fmt: skip
-        files.checked(pattern, metrics)
+        files.write_metrics({"iamr_mode": config.planner.iamr_mode, "multibody_zmp": multibody,
+                             "feasibility": report.to_dict()})  # fmt: skip
     paths = files.paths
     print(pattern_summary(pattern))
     print(multibody_table(multibody))

@@ -91,31 +91,48 @@ class PatternFiles:
         return self._stage / name
 
     def planned(self, pattern: Pattern) -> None:
-        """Queue the figures of the plan itself: time series, plan view and joints."""
+        """Queue the figures of the plan itself: time series, plan view and joints.
+
+        Each figure is queued once, as soon as the pattern can draw it: called with the
+        plan alone, then again with its joint motion, it queues the joints' figure then.
+        """
         from ezr.report import plots
 
-        self._worker.submit(plots.plot_pattern_timeseries, pattern, self._put("pattern_time.png"))
-        self._worker.submit(plots.plot_pattern_xy, pattern, self._put("pattern_xy.png"))
-        if pattern.q is not None:
+        if "pattern_time.png" not in self._written:
+            path = self._put("pattern_time.png")
+            self._worker.submit(plots.plot_pattern_timeseries, pattern, path)
+            self._worker.submit(plots.plot_pattern_xy, pattern, self._put("pattern_xy.png"))
+        if pattern.q is not None and "joints.png" not in self._written:
             self._worker.submit(plots.plot_joints, pattern, self._put("joints.png"))
+            # The table is the plan's with its joints (the check adds no column to it).
+            self._worker.submit(Pattern.save_csv, pattern, self._put("pattern.csv"))
 
     def checked(self, pattern: Pattern, metrics: dict[str, Any] | None = None) -> None:
-        """Write the checked pattern's data, multibody figure, snapshots and metrics."""
+        """Write the checked pattern's data, multibody figure, snapshots and metrics.
+
+        The table (``pattern.csv``) is the plan's (:meth:`planned`, with its joints);
+        written here if it was not.
+        """
         from ezr.report import plots
         from ezr.report.render import save_snapshot_strip
 
         if "multibody_zmp" in pattern.extra:
             path = self._put("multibody_zmp.png")
             self._worker.submit(plots.plot_multibody_zmp, pattern, path)
-        pattern.save(self._put("pattern.npz"))
-        pattern.save_csv(self._put("pattern.csv"))
         if pattern.q is not None:
             images, times = _snapshot_frames(pattern)  # rendered here, MuJoCo
             title = f"Planned walk (kinematic replay), IAMR mode '{pattern.meta['iamr_mode']}'"
             self._worker.submit(save_snapshot_strip, images, times, self._put("snapshots.png"),
                                 title)  # fmt: skip
+        pattern.save(self._put("pattern.npz"))
+        if "pattern.csv" not in self._written:
+            pattern.save_csv(self._put("pattern.csv"))
         if metrics is not None:
-            write_json(self._put("metrics.json"), metrics)
+            self.write_metrics(metrics)
+
+    def write_metrics(self, metrics: dict[str, Any]) -> None:
+        """Write ``metrics.json``."""
+        write_json(self._put("metrics.json"), metrics)
 
 
 def write_pattern_outputs(

@@ -6,6 +6,7 @@ the path. Angles are shown in degrees, lengths in metres.
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -33,14 +34,26 @@ _LEFT_COLOR = "tab:blue"
 _RIGHT_COLOR = "tab:red"
 
 
-def _figure(*args: Any, **kwargs: Any) -> tuple[Figure, Any]:
-    import matplotlib
+def new_figure(*args: Any, figsize: tuple[float, float], **kwargs: Any) -> tuple[Figure, Any]:
+    """A figure of ``figsize`` [in] and its axes (``Figure.subplots``' arguments).
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    A plain :class:`~matplotlib.figure.Figure` drawn by Agg, without pyplot (whose import
+    and figure manager a written PNG does not need).
+    """
+    from matplotlib.figure import Figure
 
-    return plt.subplots(*args, **kwargs)
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(*args, **kwargs)
 
+
+#: zlib level of the PNGs written: 1 encodes a figure in about a third of the default
+#: level 6's time, for files about 25 % larger.
+PNG_COMPRESS_LEVEL = 1
+
+#: A title's height in its axes: given, matplotlib does not search the axes' tick labels
+#: for room above them at every draw (a tenth of a figure's time); our axes have none
+#: there, so the title is where that search puts it.
+TITLE_Y = 1.0
 
 #: Margins of a figure saved with ``tight=False``: left, right, bottom, top [in].
 MARGINS_IN = (0.75, 0.2, 0.5, 0.35)
@@ -53,8 +66,6 @@ def save_figure(fig: Figure, path: str | Path, tight: bool = True) -> Path:
     figure is drawn twice); without it the axes get fixed margins (:data:`MARGINS_IN`),
     for figures whose legends are inside their axes.
     """
-    import matplotlib.pyplot as plt
-
     if not tight:
         width, height = fig.get_size_inches()
         left, right, bottom, top = MARGINS_IN
@@ -62,12 +73,14 @@ def save_figure(fig: Figure, path: str | Path, tight: bool = True) -> Path:
                             top=1 - top / height, hspace=0.12)  # fmt: skip
 
     def write(tmp: Path) -> None:
-        fig.savefig(tmp, format="png", dpi=130, bbox_inches="tight" if tight else None)
+        fig.savefig(tmp, format="png", dpi=130, bbox_inches="tight" if tight else None,
+                    pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})  # fmt: skip
 
     try:
         return write_atomic(path, write)
     finally:
-        plt.close(fig)
+        if "matplotlib.pyplot" in sys.modules:  # a figure of pyplot's: let it go
+            sys.modules["matplotlib.pyplot"].close(fig)
 
 
 def shade_phases(ax: Axes, t: np.ndarray, support: np.ndarray, label: bool = True) -> None:
@@ -120,7 +133,7 @@ def plot_pattern_xy(pattern: Pattern, path: str | Path) -> Path:
     robot = pattern.config.robot
     span = np.ptp(np.vstack([pattern.foot_left[:, :2], pattern.foot_right[:, :2]]), axis=0)
     wide = span[0] >= 2.0 * span[1]  # a long straight walk, or a turning one
-    fig, ax = _figure(figsize=(10, 3.6) if wide else (7, 7))
+    fig, ax = new_figure(figsize=(10, 3.6) if wide else (7, 7))
     _foot_rectangles(ax, pattern, robot.foot_length_m, robot.foot_width_m)
     ax.plot(pattern.com_pos[:, 0], pattern.com_pos[:, 1], color="k", lw=1.5, label="CoM")
     ax.plot(pattern.zmp_ref[:, 0], pattern.zmp_ref[:, 1], color="tab:green", lw=1.0,
@@ -130,7 +143,7 @@ def plot_pattern_xy(pattern: Pattern, path: str | Path) -> Path:
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.set_title(f"EZR walking pattern, IAMR mode '{pattern.meta['iamr_mode']}'")
+    ax.set_title(f"EZR walking pattern, IAMR mode '{pattern.meta['iamr_mode']}'", y=TITLE_Y)
     ax.legend(loc="upper left", fontsize=8, ncols=4)
     ax.grid(alpha=0.3)
     return save_figure(fig, path, tight=False)
@@ -138,7 +151,7 @@ def plot_pattern_xy(pattern: Pattern, path: str | Path) -> Path:
 
 def plot_pattern_timeseries(pattern: Pattern, path: str | Path) -> Path:
     """CoM and ZMP reference x and y against time, feet x and z, phases shaded."""
-    fig, axes = _figure(3, 1, figsize=(10, 8), sharex=True)
+    fig, axes = new_figure(3, 1, figsize=(10, 8), sharex=True)
     t = pattern.t
     for ax, axis, name in ((axes[0], 0, "x"), (axes[1], 1, "y")):
         shade_phases(ax, t, pattern.support, label=axis == 0)
@@ -158,7 +171,8 @@ def plot_pattern_timeseries(pattern: Pattern, path: str | Path) -> Path:
     axes[2].set_xlabel("t [s]")
     axes[2].legend(loc="upper left", fontsize=8)
     axes[2].grid(alpha=0.3)
-    axes[0].set_title(f"CoM, ZMP reference and feet, IAMR mode '{pattern.meta['iamr_mode']}'")
+    mode = pattern.meta["iamr_mode"]
+    axes[0].set_title(f"CoM, ZMP reference and feet, IAMR mode '{mode}'", y=TITLE_Y)
     return save_figure(fig, path, tight=False)
 
 
@@ -168,7 +182,7 @@ def plot_joints(pattern: Pattern, path: str | Path) -> Path:
         raise ValueError("the pattern has no joint motion")
     names = [str(n) for n in pattern.joint_names]
     legs = get_robot(pattern.robot).leg_joints
-    fig, axes = _figure(2, 1, figsize=(10, 6.5), sharex=True)
+    fig, axes = new_figure(2, 1, figsize=(10, 6.5), sharex=True)
     for ax, side in zip(axes, ("right", "left"), strict=True):
         shade_phases(ax, pattern.t, pattern.support, label=side == "right")
         for name in legs[side]:
@@ -178,14 +192,15 @@ def plot_joints(pattern: Pattern, path: str | Path) -> Path:
         ax.legend(loc="upper left", fontsize=8, ncols=4)
         ax.grid(alpha=0.3)
     axes[1].set_xlabel("t [s]")
-    axes[0].set_title("Joint angles from the CoM-based inverse kinematics (heuristic (17))")
+    axes[0].set_title("Joint angles from the CoM-based inverse kinematics (heuristic (17))",
+                      y=TITLE_Y)  # fmt: skip
     return save_figure(fig, path, tight=False)
 
 
 def plot_multibody_zmp(pattern: Pattern, path: str | Path) -> Path:
     """ZMP reference against the ZMP of the whole multibody motion, x and y."""
     mb = pattern.extra["multibody_zmp"]
-    fig, axes = _figure(3, 1, figsize=(10, 8), sharex=True)
+    fig, axes = new_figure(3, 1, figsize=(10, 8), sharex=True)
     t = pattern.t
     for ax, axis in zip(axes[:2], (0, 1), strict=True):
         shade_phases(ax, t, pattern.support, label=axis == 0)
@@ -204,7 +219,6 @@ def plot_multibody_zmp(pattern: Pattern, path: str | Path) -> Path:
     axes[2].set_xlabel("t [s]")
     axes[2].legend(loc="upper left", fontsize=8, ncols=4)
     axes[2].grid(alpha=0.3)
-    axes[0].set_title(
-        f"Planned ZMP against the multibody motion, IAMR mode '{pattern.meta['iamr_mode']}'"
-    )
+    mode = pattern.meta["iamr_mode"]
+    axes[0].set_title(f"Planned ZMP against the multibody motion, IAMR mode '{mode}'", y=TITLE_Y)
     return save_figure(fig, path, tight=False)

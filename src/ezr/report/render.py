@@ -95,6 +95,7 @@ def save_snapshot_strip(
     from matplotlib.figure import Figure
 
     from ezr.io import write_atomic
+    from ezr.report.plots import PNG_COMPRESS_LEVEL
 
     height, width = images[0].shape[:2]
     gap = max(width // 20, 2)
@@ -109,4 +110,5 @@ def save_snapshot_strip(
         fig.text((k * (width + gap) + width / 2) / strip.shape[1], top + 0.02, f"t = {t:.2f} s",
                  ha="center", va="bottom", fontsize=8)  # fmt: skip
     fig.suptitle(title, fontsize=10, y=0.98, va="top")
-    return write_atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=dpi))
+    png = {"compress_level": PNG_COMPRESS_LEVEL}
+    return write_atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=dpi, pil_kwargs=png))

@@ -42,6 +42,20 @@ def _import_pyplot() -> None:
     import matplotlib.pyplot
 
 
+def _warm_up() -> None:
+    """Import what a figure needs and draw a small one (fonts loaded, caches filled)."""
+    import io
+
+    from ezr.report.plots import new_figure
+
+    _import_pyplot()
+    fig, ax = new_figure(figsize=(2.0, 1.0))
+    ax.plot([0.0, 1.0], [0.0, 1.0], label="x [m]")
+    ax.legend(loc="upper left", fontsize=8)
+    ax.set_title("t [s]", y=1.0)
+    fig.savefig(io.BytesIO(), format="png", dpi=30)
+
+
 class FigureWorker:
     """One forked process, matplotlib imported, that writes figures beside this one.
 
@@ -56,7 +70,7 @@ class FigureWorker:
         if _cpus() >= 2 and "fork" in multiprocessing.get_all_start_methods():
             context = multiprocessing.get_context("fork")
             self._pool = ProcessPoolExecutor(max_workers=1, mp_context=context)
-            self._pool.submit(_import_pyplot)  # forks now, imports there
+            self._pool.submit(_warm_up)  # forks now, imports and draws there
 
     def __enter__(self) -> FigureWorker:
         return self

@@ -32,7 +32,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial.transform import Rotation
 
 from ezr.errors import KinematicsError
 from ezr.planning.frames import rotation_vector
@@ -179,6 +178,8 @@ class LegIK:
             if pitch is None:
                 targets[:, col + 2] = turn  # rotation vectors (0, 0, sole yaw - ψ)
             else:
+                from scipy.spatial.transform import Rotation  # 0.1 s to import: pitched soles only
+
                 euler = np.column_stack([turn, pitch[:, side - 1]])
                 targets[:, col : col + 3] = Rotation.from_euler("ZY", euler).as_rotvec()
         return targets, heading
