@@ -29,7 +29,9 @@ import os as _os
 if not (_os.environ.get("DISPLAY") or _os.environ.get("WAYLAND_DISPLAY")):
     _os.environ.setdefault("MUJOCO_GL", "egl")
 
-from ezr import robots, walk
+from typing import TYPE_CHECKING
+
+from ezr import robots
 from ezr._version import __version__
 from ezr.config_file import config_from_dict, load_config
 from ezr.errors import (
@@ -42,11 +44,31 @@ from ezr.errors import (
 )
 from ezr.params import IAMR_MODES, Config, GaitParams, PlannerParams, RobotParams
 from ezr.pattern import Pattern
-from ezr.pipeline import plan
-from ezr.workflows import compare
+
+if TYPE_CHECKING:
+    from ezr import walk
+    from ezr.pipeline import plan
+    from ezr.workflows import compare
 
 #: Load a ``pattern.npz`` (:meth:`Pattern.load`).
 load_pattern = Pattern.load
+
+#: Names imported when first used (PEP 562): the planner and its numba kernels, MuJoCo's
+#: walk and the comparison cost a command that does not use them (``ezr robots``,
+#: ``ezr --help``) 0.3 s of imports.
+_LAZY = {"plan": ("ezr.pipeline", "plan"), "compare": ("ezr.workflows", "compare"),
+         "walk": ("ezr.walk", None)}  # fmt: skip
+
+
+def __getattr__(name: str) -> object:
+    import importlib
+
+    if name not in _LAZY:
+        raise AttributeError(f"module 'ezr' has no attribute {name!r}")
+    module, attribute = _LAZY[name]
+    value = importlib.import_module(module)
+    return value if attribute is None else getattr(value, attribute)
+
 
 __all__ = [
     "IAMR_MODES",
