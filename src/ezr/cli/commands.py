@@ -57,15 +57,17 @@ def _warn_open_loop(config: Config) -> None:
 
 def cmd_plan(args: argparse.Namespace) -> None:
     """Ezr plan: the pattern with joints, its multibody check, its files and figures."""
-    from ezr.pipeline import plan_and_check
     from ezr.report.outputs import PatternFiles, multibody_table, pattern_summary
     from ezr.report.side_by_side import FigureWorker
-    from ezr.sim.feasibility import feasibility
 
     config = _config(args)
     # The worker imports matplotlib while this process plans, then draws the plan while
-    # this one checks it.
+    # this one checks it; forked before the planner's imports (numba), which it does not
+    # use.
     with FigureWorker() as worker, PatternFiles(args.out, worker) as files:
+        from ezr.pipeline import plan_and_check
+        from ezr.sim.feasibility import feasibility
+
         modes = IAMR_MODES if args.all_modes else ()
         pattern, multibody = plan_and_check(config, modes, planned=files.planned)
         files.checked(pattern)  # the snapshots to the worker before the feasibility report

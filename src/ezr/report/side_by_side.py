@@ -3,7 +3,8 @@
 A walk's figures are independent files, each a few tenths of a second of matplotlib: with
 two CPUs, a :class:`FigureWorker` writes some of them in a forked process while this one
 writes the rest (MuJoCo rendering stays here). A worker started before slow work that
-draws nothing (planning a walk) imports matplotlib during that work rather than after it.
+draws nothing (planning a walk) imports matplotlib and draws a small figure during that
+work rather than after it (``ezr plan`` forks it before the planner's numba imports).
 Where there is no ``fork`` or one CPU, or the worker cannot run, everything is written
 here, one after the other. The files are the same either way.
 """
@@ -46,9 +47,11 @@ def _warm_up() -> None:
     """Import what a figure needs and draw a small one (fonts loaded, caches filled)."""
     import io
 
+    import matplotlib
+
     from ezr.report.plots import new_figure
 
-    _import_pyplot()
+    matplotlib.use("Agg")
     fig, ax = new_figure(figsize=(2.0, 1.0))
     ax.plot([0.0, 1.0], [0.0, 1.0], label="x [m]")
     ax.legend(loc="upper left", fontsize=8)
