@@ -257,24 +257,35 @@ def plan_pattern(
     (:func:`check_joint_limits`). ``planned`` is called with a one-body mode's plan
     before its joint motion is solved (e.g. to start drawing it).
     """
+    config = as_config(config)
+    if not (joints or config.planner.iamr_mode == "multibody"):
+        return plan_one_pass(config)
+    return _with_joints(config, model, planned)[0]
+
+
+def _with_joints(
+    config: Config, model: mujoco.MjModel | None, planned: Callable[[Pattern], None] | None
+) -> tuple[Pattern, mujoco.MjModel]:
+    """:func:`plan_pattern` with joints, and the model they were solved on.
+
+    A one-body plan is made (and given to ``planned``) before the model is loaded, so
+    that what starts from it does not wait for MuJoCo's import.
+    """
     from ezr.robots.model import load_model
 
-    config = as_config(config)
-    multibody = config.planner.iamr_mode == "multibody"
-    if not (joints or multibody):
-        return plan_one_pass(config)
-    model = load_model(robot=config.robot.name) if model is None else model
-    if multibody:
+    if config.planner.iamr_mode == "multibody":
         from ezr.consistency import plan_multibody
 
+        model = load_model(robot=config.robot.name) if model is None else model
         pattern = plan_multibody(config, model).pattern
     else:
         pattern = plan_one_pass(config)
         if planned is not None:
             planned(pattern)
+        model = load_model(robot=config.robot.name) if model is None else model
         pattern = add_joints(pattern, model)
     check_joint_limits(pattern, model)  # the same model the joints were solved on
-    return pattern
+    return pattern, model
 
 
 #: A planned joint may pass its range by this much (rounding of the IK's solution) [rad].
@@ -345,16 +356,14 @@ def plan_and_check(
         ``multibody_angmom_rate`` among its extra arrays), and the multibody ZMP metrics
         of each mode checked, the walk otherwise the same.
     """
-    from ezr.robots.model import load_model
-
-    model = load_model(robot=config.robot.name)
     own = config.planner.iamr_mode
     results: dict[str, dict[str, Any]] = {}
     main: Pattern | None = None
+    model: mujoco.MjModel | None = None  # loaded once, by the first plan
     for mode in dict.fromkeys((own, *modes)):
         early = planned if mode == own else None
-        pattern = plan_pattern(config.replace(planner={"iamr_mode": mode}), model=model,
-                               planned=early)  # fmt: skip
+        mode_config = config.replace(planner={"iamr_mode": mode})
+        pattern, model = _with_joints(mode_config, model, early)
         if mode == own and planned is not None:
             planned(pattern)
         mb, metrics = multibody_check(pattern, model)
