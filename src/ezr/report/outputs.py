@@ -110,8 +110,9 @@ class PatternFiles:
     def checked(self, pattern: Pattern, metrics: dict[str, Any] | None = None) -> None:
         """Write the checked pattern's data, multibody figure, snapshots and metrics.
 
-        The table (``pattern.csv``) is the plan's (:meth:`planned`, with its joints);
-        written here if it was not.
+        The snapshots are rendered here (MuJoCo), the rest written by the worker. The
+        table (``pattern.csv``) is the plan's (:meth:`planned`, with its joints); queued
+        here if it was not.
         """
         from ezr.report import plots
         from ezr.report.render import save_snapshot_strip
@@ -124,9 +125,9 @@ class PatternFiles:
             title = f"Planned walk (kinematic replay), IAMR mode '{pattern.meta['iamr_mode']}'"
             self._worker.submit(save_snapshot_strip, images, times, self._put("snapshots.png"),
                                 title)  # fmt: skip
-        pattern.save(self._put("pattern.npz"))
+        self._worker.submit(Pattern.save, pattern, self._put("pattern.npz"))
         if "pattern.csv" not in self._written:
-            pattern.save_csv(self._put("pattern.csv"))
+            self._worker.submit(Pattern.save_csv, pattern, self._put("pattern.csv"))
         if metrics is not None:
             self.write_metrics(metrics)
 
