@@ -1,12 +1,15 @@
 """Wall and CPU time of ``ezr plan`` from a fresh process, and the floor under it.
 
-Run: ``.venv/bin/python benchmarks/bench_cli.py [--runs 5] [--steps 2 20] [--against SRC]``
+Run: ``.venv/bin/python benchmarks/bench_cli.py [--runs 5] [--steps 2 20] [--against SRC]
+[--idle]``
 
 Each run is a new process (``python -m ezr.cli plan --steps N --out DIR``, numba's cache
 warm), timed by its wall clock and the CPU time it and its figure worker used (user and
 system, :func:`resource.getrusage` of the children). ``--against SRC`` runs a second
 source tree (another checkout's ``src``) alternately with this one, so that both see the
-same load on a shared machine. The floor is what any ``ezr plan`` pays before ezr's own
+same load on a shared machine; with ``--idle`` each round waits (at most two minutes) for
+the CPUs to be idle first, so that another job's bursts fall between rounds rather than
+in them. The floor is what any ``ezr plan`` pays before ezr's own
 work: Python, numpy, numba with one cached kernel loaded (numba's first load of cached
 code initializes its compiler target and imports ``scipy.linalg``), and MuJoCo with the
 robot's model compiled.
@@ -58,6 +61,26 @@ def _timed(argv: list[str], env: dict[str, str]) -> tuple[float, float]:
     return wall, cpu
 
 
+def _cpu_idle(seconds: float = 2.0) -> float:
+    """The CPUs' idle share over ``seconds`` (Linux ``/proc/stat``)."""
+
+    def read() -> tuple[int, int]:
+        with open("/proc/stat", encoding="ascii") as f:
+            ticks = [int(v) for v in f.readline().split()[1:]]
+        return ticks[3] + ticks[4], sum(ticks)
+
+    idle, total = read()
+    time.sleep(seconds)
+    idle2, total2 = read()
+    return (idle2 - idle) / max(total2 - total, 1)
+
+
+def _wait_idle(share: float = 0.95, most_s: float = 120.0) -> None:
+    start = time.perf_counter()
+    while _cpu_idle() < share and time.perf_counter() - start < most_s:
+        pass
+
+
 def _plan(src: Path, steps: int, out: Path) -> tuple[float, float]:
     env = {**os.environ, "PYTHONPATH": str(src)}
     argv = [sys.executable, "-m", "ezr.cli", "plan", "--steps", str(steps), "--out", str(out)]
@@ -85,22 +108,31 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=5, help="runs of each command")
     parser.add_argument("--steps", type=int, nargs="+", default=[2, 20], help="walks timed")
     parser.add_argument("--against", type=Path, help="a second source tree, run alternately")
+    parser.add_argument("--idle", action="store_true", help="start each round on idle CPUs")
     args = parser.parse_args()
     print_provenance()
     trees = {"this": SRC} | ({} if args.against is None else {"against": args.against})
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
         _floor(root)  # fills the floor kernel's cache
-        rows = {"floor": [_floor(root) for _ in range(args.runs)]}
+        rows: dict[str, list[tuple[float, float]]] = {"floor": []}
+        for _ in range(args.runs):
+            if args.idle:
+                _wait_idle()
+            rows["floor"].append(_floor(root))
         for src in trees.values():  # a warm-up run each
             _plan(src, args.steps[0], root / "warm")
         for steps in args.steps:
-            for _ in range(args.runs):
-                for name, src in trees.items():
+            for run in range(args.runs):
+                if args.idle:
+                    _wait_idle()
+                order = list(trees.items())
+                for name, src in order if run % 2 == 0 else order[::-1]:
                     rows.setdefault(f"`ezr plan --steps {steps}` ({name})", []).append(
                         _plan(src, steps, root / f"{name}-{steps}")
                     )
-    print(f"\n{args.runs} runs each, alternated\n")
+    when = ", each round on idle CPUs" if args.idle else ""
+    print(f"\n{args.runs} runs each, alternated{when}\n")
     print("| command | wall, min / median | CPU (user + system), min / median |")
     print("|---|---|---|")
     for label, runs in rows.items():

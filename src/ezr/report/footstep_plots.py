@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 
 from ezr.pattern import SUPPORT_DOUBLE
 from ezr.planning.frames import quat_yaw
-from ezr.report.plots import save_figure, sole_outline
+from ezr.report.plots import new_figure, save_figure, sole_outline
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -46,15 +46,10 @@ def _draw_soles(ax: Axes, result: SimulationResult, length: float, width: float)
 
 def plot_footsteps(result: SimulationResult, path: str | Path) -> Path:
     """Planned (dashed) and landed (solid) soles, CoM and ZMP paths; heading in time."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     robot = (result.meta.get("parameters") or {}).get("robot", {})
     length = float(robot.get("foot_length_m", 0.22))
     width = float(robot.get("foot_width_m", 0.12))
-    fig, (top, heading) = plt.subplots(2, 1, figsize=(8, 9), gridspec_kw={"height_ratios": [3, 1]})
+    fig, (top, heading) = new_figure(2, 1, figsize=(8, 9), gridspec_kw={"height_ratios": [3, 1]})
     _draw_soles(top, result, length, width)
     top.plot(result.com_ref[:, 0], result.com_ref[:, 1], color="0.4", lw=1.2, ls="--",
              label="CoM planned")  # fmt: skip

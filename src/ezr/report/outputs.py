@@ -110,9 +110,9 @@ class PatternFiles:
     def checked(self, pattern: Pattern, metrics: dict[str, Any] | None = None) -> None:
         """Write the checked pattern's data, multibody figure, snapshots and metrics.
 
-        The snapshots are rendered here (MuJoCo), the rest written by the worker. The
-        table (``pattern.csv``) is the plan's (:meth:`planned`, with its joints); queued
-        here if it was not.
+        The snapshots are rendered here (MuJoCo), the figures and data files written by
+        the worker. The table (``pattern.csv``) is the plan's (:meth:`planned`, with its
+        joints); queued here if it was not.
         """
         from ezr.report import plots
         from ezr.report.render import save_snapshot_strip

@@ -23,6 +23,9 @@ if TYPE_CHECKING:
 
 __all__ = [
     "MARGINS_IN",
+    "PNG_COMPRESS_LEVEL",
+    "TITLE_Y",
+    "new_figure",
     "plot_pattern_timeseries",
     "plot_pattern_xy",
     "save_figure",
@@ -46,8 +49,8 @@ def new_figure(*args: Any, figsize: tuple[float, float], **kwargs: Any) -> tuple
     return fig, fig.subplots(*args, **kwargs)
 
 
-#: zlib level of the PNGs written: 1 encodes a figure in about a third of the default
-#: level 6's time, for files about 25 % larger.
+#: zlib level of the PNGs written: 1 encodes a figure in 60 % of the default level 6's
+#: time (29-44 against 48-75 ms), for files 6-33 % larger.
 PNG_COMPRESS_LEVEL = 1
 
 #: A title's height in its axes: given, matplotlib does not search the axes' tick labels

@@ -36,11 +36,12 @@ def _run(jobs: Sequence[Job]) -> list[Any]:
     return [fn(*args) for fn, args in jobs]
 
 
-def _import_pyplot() -> None:
+def _import_matplotlib() -> None:
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot
+    import matplotlib.backends.backend_agg
+    import matplotlib.figure
 
 
 def _warm_up() -> None:
@@ -151,6 +152,6 @@ def write_side_by_side(here: Sequence[Job], beside: Sequence[Job]) -> list[Any]:
     """
     if not beside:
         return _run(here)
-    _import_pyplot()  # once, before the fork, for both
+    _import_matplotlib()  # once, before the fork, for both
     with FigureWorker() as started:
         return started.run(here, beside)

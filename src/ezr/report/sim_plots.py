@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ezr.pattern import SUPPORT_LEFT, SUPPORT_RIGHT
-from ezr.report.plots import save_figure, shade_phases
+from ezr.report.plots import new_figure, save_figure, shade_phases
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -46,12 +46,7 @@ _RIGHT = "tab:red"
 
 
 def _figure(*args: Any, **kwargs: Any) -> tuple[Figure, Any]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt.subplots(*args, **kwargs)
+    return new_figure(*args, **kwargs)
 
 
 def _label(result: SimulationResult) -> str:
