@@ -1,6 +1,7 @@
 """Replan cost: one online replan of a velocity-command walk, per IAMR mode and robot.
 
 Run: .venv/bin/python benchmarks/bench_replan.py [--robots mari3 g1 talos] [--modes ...]
+[--parts] (``--parts``: the best replan's parts, each timed inside it).
 
 A replan (:class:`ezr.control.replan.Replanner`) plans the next ``horizon_steps`` (3) of
 a command from a moving state at a touch-down: the footsteps
@@ -17,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from typing import Any
 
 import numpy as np
 
@@ -63,14 +65,71 @@ def best_ms(robot: str, mode: str, repeats: int) -> tuple[float, int]:
     return 1000.0 * min(times[1:]), samples
 
 
+#: The replan's parts ``--parts`` times: (module, attribute, label).
+PARTS = (
+    ("ezr.planning.footstep_velocity", "from_schedule", "footsteps"),
+    ("ezr.planning.layout", "footstep_layout", "layout"),
+    ("ezr.planning.planner", "plan", "planner"),
+    ("ezr.planning.planner", "_solve_singles", "planner: single supports"),
+    ("ezr.planning.planner", "_phase_list", "planner: double supports"),
+    ("ezr.consistency", "plan_multibody", "multibody iteration"),
+    ("ezr.control.replan", "Replanner._motion", "IK"),
+    ("ezr.control.dcm", "DcmStabilizer.replan", "stabilizer's tables"),
+)
+
+
+def parts_ms(robot: str, mode: str, repeats: int) -> tuple[float, dict[str, float]]:
+    """The best replan's time [ms] and its parts' (each timed inside it) [ms]."""
+    import importlib
+
+    spent: dict[str, float] = {}
+
+    def timed(function: Any, label: str) -> Any:
+        def wrapper(*args: Any, **kwargs: Any) -> Any:
+            t0 = time.perf_counter()
+            try:
+                return function(*args, **kwargs)
+            finally:
+                spent[label] = spent.get(label, 0.0) + time.perf_counter() - t0
+
+        return wrapper
+
+    for module_name, attribute, label in PARTS:
+        owner: Any = importlib.import_module(module_name)
+        *path, name = attribute.split(".")
+        for part in path:
+            owner = getattr(owner, part)
+        setattr(owner, name, timed(getattr(owner, name), label))
+    best: tuple[float, dict[str, float]] | None = None
+    for _ in range(repeats + 1):
+        replanner, k0 = _replanner_at_touchdown(robot, mode)
+        spent.clear()
+        t0 = time.perf_counter()
+        replanner(k0)
+        total = time.perf_counter() - t0
+        if best is None or total < best[0]:
+            best = (total, dict(spent))
+    assert best is not None
+    return 1000.0 * best[0], {k: 1000.0 * v for k, v in best[1].items()}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robots", nargs="+", default=["mari3", "g1", "talos"])
     parser.add_argument("--modes", nargs="+",
                         default=["zero", "euler", "euler_inertia_rate", "multibody"])  # fmt: skip
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--parts", action="store_true",
+                        help="time the replan's parts inside the best of the repeats")  # fmt: skip
     args = parser.parse_args()
     print_provenance()
+    if args.parts:
+        for robot in args.robots:
+            for mode in args.modes:
+                total, parts = parts_ms(robot, mode, args.repeats)
+                inside = ", ".join(f"{k} {v:.1f}" for k, v in parts.items())
+                print(f"{robot} {mode}: {total:.1f} ms; {inside}")
+        return
     print("| robot | IAMR mode | replan [ms] (best) | target [ms] | met |")
     print("|---|---|---|---|---|")
     for robot in args.robots:
