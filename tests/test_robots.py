@@ -209,6 +209,22 @@ def test_a_robot_that_cannot_stand_open_loop_says_why_and_its_demo_stabilizes(ca
     assert capsys.readouterr().err == ""
 
 
+def test_simulating_a_g1_pattern_open_loop_says_why_it_falls(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    import argparse
+
+    from ezr.cli.commands import _warn_open_loop_pattern
+    from ezr.pipeline import plan_pattern
+
+    config = robots.config("g1").replace(gait={"steps": 2}, planner={"iamr_mode": "zero"})
+    path = plan_pattern(config).save(tmp_path / "pattern.npz")
+    args = argparse.Namespace(pattern=path, config=None, stabilizer=None, profile=None, seed=None)
+    _warn_open_loop_pattern(args)
+    assert "ezr: g1 falls open loop by design" in capsys.readouterr().err
+    _warn_open_loop_pattern(argparse.Namespace(**{**vars(args), "stabilizer": "dcm"}))
+    _warn_open_loop_pattern(argparse.Namespace(**{**vars(args), "pattern": tmp_path / "none"}))
+    assert capsys.readouterr().err == ""
+
+
 #: (robot, profile, edge share at most): the stabilized 4-step walk of each robot on each
 #: profile, so that a change to shared control code is seen on all of them (the G1's 20
 #: steps are tested below). The stiff G1 rides an edge (17 % ideal, 15 % hardware).

@@ -7,7 +7,7 @@ import dataclasses
 import sys
 
 from ezr.config_file import load_config
-from ezr.errors import ConfigError
+from ezr.errors import ConfigError, EzrError
 from ezr.params import IAMR_MODES, Config
 from ezr.robots import get_robot, robot_names
 
@@ -53,6 +53,19 @@ def _warn_open_loop(config: Config) -> None:
     note = open_loop_note(config.robot.name, config.stabilizer.type)
     if note:
         print(f"ezr: {note} (--stabilizer dcm walks it)", file=sys.stderr)
+
+
+def _warn_open_loop_pattern(args: argparse.Namespace) -> None:
+    """:func:`_warn_open_loop` for ``ezr simulate --pattern``: its robot, the run's stabilizer."""
+    from ezr.pattern import Pattern
+
+    try:
+        config = Pattern.load(args.pattern).config
+    except (EzrError, OSError):  # an unreadable pattern: the simulation says why
+        return
+    if args.config is not None:
+        config = dataclasses.replace(config, stabilizer=load_config(args.config).stabilizer)
+    _warn_open_loop(config.replace(**loop_overrides(args)))
 
 
 def cmd_plan(args: argparse.Namespace) -> None:
@@ -107,6 +120,7 @@ def cmd_simulate(args: argparse.Namespace) -> None:
         )
         print(f"  wrote {args.out}")
         return
+    _warn_open_loop_pattern(args)
     live = None
     if args.viewer == "web":
         from ezr.report.live import LiveView
