@@ -125,6 +125,32 @@ def test_the_trigger_fires_on_an_error_toward_the_outside_once_per_support() -> 
     assert not fires(-large, 100)  # nor in double support
 
 
+@pytest.mark.parametrize("heading", [0.0, 0.5 * np.pi, -2.4])
+def test_the_trigger_measures_the_outside_along_the_turned_support_sole(heading: float) -> None:
+    # A walk turned by `heading`: the same errors in the sole's frame give the same verdicts,
+    # and an error along the heading (the next step's to take) never holds.
+    params = StabilizerParams(type="dcm")
+    support = np.repeat(np.array([0, 2, 0], dtype=np.int64), [200, 470, 230])
+    timing = phase_timing(support, DT)
+    c, s = np.cos(heading), np.sin(heading)
+
+    def world(x: float, y: float) -> np.ndarray:
+        return np.array([c * x - s * y, s * x + c * y])
+
+    sole = np.zeros((2, 3))
+    sole[0, :2], sole[1, :2] = world(0.0, 0.085), world(0.0, -0.085)
+    zmp_ref, dcm_ref, shrunk = world(0.0, -0.085), world(0.0, -0.03), np.array([0.09, 0.05])
+    k = 200 + 235
+
+    def fires(forward: float, left: float) -> bool:
+        hold = StepHold(params, DT, OMEGA)
+        est = _Estimate(dcm_ref + world(forward, left), sole)
+        return hold(k, 2, timing[k], est, dcm_ref, zmp_ref, shrunk, heading)  # type: ignore[arg-type]
+
+    assert fires(0.0, -0.12) and not fires(0.0, -0.02) and not fires(0.0, 0.12)
+    assert not fires(0.3, 0.0) and not fires(-0.3, 0.0)
+
+
 def test_step_hold_s_is_validated() -> None:
     with pytest.raises(ConfigError, match=r"step_hold_s=0.0005 is shorter than the 1 ms"):
         StabilizerParams(type="dcm", step_hold_s=0.0005)

@@ -368,8 +368,9 @@ class DcmStabilizer:
             self._pelvis(support, self.estimator.attitude.quat, ctrl)
         if self._load_split is not None:
             self._load_split(k, ref, desired, est.sole, est.normal_force, ctrl)
+        heading = 0.0 if ref.yaw is None or support == 0 else float(ref.yaw[k, support])
         if self._hold is not None and self._hold(k, support, self._timing[k], est, plan_dcm[k],
-                                                 plan_zmp[k], self.shrunk):  # fmt: skip
+                                                 plan_zmp[k], self.shrunk, heading):  # fmt: skip
             hold_reference(ref, k + 1, self._hold.ticks, self.omega)
             self.replan(k + 1, retimed=True)
 

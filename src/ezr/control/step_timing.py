@@ -134,6 +134,7 @@ class StepHold:
         dcm_ref: NDArray[np.float64],
         zmp_ref: NDArray[np.float64],
         shrunk: NDArray[np.float64],
+        heading: float = 0.0,
     ) -> bool:
         """Whether to hold the single support of tick ``k`` from tick ``k + 1`` on.
 
@@ -145,6 +146,8 @@ class StepHold:
             dcm_ref: (2,) the (shifted) plan's DCM, world [m].
             zmp_ref: (2,) the (shifted) plan's ZMP, world [m].
             shrunk: (2,) the sole's half length and width, shrunk by the ZMP margin [m].
+            heading: the support sole's planned heading [rad]: its outside is measured
+                along its own lateral axis.
         """
         if support == 0:
             return False
@@ -152,11 +155,15 @@ class StepHold:
         first = k - round(float(timing[P_ELAPSED]) / self._dt)
         if left <= self._p.step_freeze_s or first == self._held:
             return False
-        outward = 1.0 if support == 1 else -1.0  # the support foot's outside: +y on the left
-        error = outward * float(est.dcm[1] - dcm_ref[1])
+        # The support foot's outside: along the sole's +y on the left foot, -y on the right.
+        side = 1.0 if support == 1 else -1.0
+        out_x, out_y = -side * math.sin(heading), side * math.cos(heading)
+        error = out_x * float(est.dcm[0] - dcm_ref[0]) + out_y * float(est.dcm[1] - dcm_ref[1])
         if error <= 0.0:
             return False
-        room = outward * float(est.sole[support - 1, 1] - zmp_ref[1]) + float(shrunk[1])
+        sole = est.sole[support - 1]
+        room = out_x * float(sole[0] - zmp_ref[0]) + out_y * float(sole[1] - zmp_ref[1])
+        room += float(shrunk[1])
         p = self._p
         need = inward_need(error, room, float(left), float(timing[P_NEXT_DS]), self._omega,
                            p.step_ankle_share, p.step_deadband_m)  # fmt: skip
