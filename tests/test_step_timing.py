@@ -180,3 +180,29 @@ def test_talos_pushed_toward_the_support_foots_outside_walks_with_the_hold_only(
 
     assert not fell(StabilizerParams().step_hold_s)
     assert fell(0.0)
+
+
+@pytest.mark.slow
+def test_a_replanned_command_walk_follows_its_holds() -> None:
+    # MARI-3 walking 0.2 m/s forward, replanned at every touch-down, pushed 140 N to the
+    # right at mid single support of its second step on the right foot: held, the
+    # touch-downs to come move with the hold and their replans with them; on schedule it
+    # falls.
+    from ezr import robots, walk
+    from ezr.control.replan import Commands
+    from ezr.sim.loop import Push
+
+    commands = Commands(((0.2, 0.0, 0.0, 3.0),), horizon_steps=3)
+    push = Push(force=(0.0, -140.0, 0.0), start_s=2.3995)
+
+    def run(hold_s: float):  # type: ignore[no-untyped-def]
+        config = robots.config("mari3").replace(
+            planner={"iamr_mode": "multibody"}, stabilizer={"type": "dcm", "step_hold_s": hold_s},
+            simulation={"seed": 1},
+        )  # fmt: skip
+        return walk.run_commands(config, commands, push=push).result
+
+    held = run(StabilizerParams().step_hold_s)
+    assert not held.fell and not held.meta["replan_failures"]
+    assert abs(held.meta["commands"]["path_error_ratio"]) < 0.15
+    assert run(0.0).fell

@@ -263,6 +263,7 @@ def run_commands(
     *,
     video_path: str | Path | None = None,
     progress: SimProgress | None = None,
+    push: Push | None = None,
 ) -> Walk:
     """Walk a velocity command schedule, replanned online at every touch-down.
 
@@ -271,14 +272,16 @@ def run_commands(
     (:class:`ezr.control.replan.Replanner`). The result's ``meta`` holds
     ``replan_costs_s`` (every replan's wall time), ``replan_failures`` (replans that
     left the last plan in place, and why) and ``commands`` (the tracking of
-    the command: :func:`ezr.control.replan.command_tracking`). The walk keeps the
-    schedule's timing (its touch-downs are the replans'): no step timing holds.
+    the command: :func:`ezr.control.command_tracking.command_tracking`). A step timing
+    hold (:mod:`ezr.control.step_timing`) delays the touch-downs to come, and their
+    replans with them. ``push``: an external force during the walk.
 
     Raises:
         ConfigError: no stabilizer (replanning reads its estimate), or the schedule
             cannot be walked within the step limits.
     """
-    from ezr.control.replan import Replanner, command_tracking
+    from ezr.control.command_tracking import command_tracking
+    from ezr.control.replan import Replanner
     from ezr.errors import ConfigError
     from ezr.robots.leg_ik import make_ik
     from ezr.sim.simulate import simulate as simulate_pattern
@@ -296,11 +299,12 @@ def run_commands(
     result = simulate_pattern(
         pattern,
         model=robot.scene,
-        stabilizer=make_stabilizer(config.replace(stabilizer={"step_hold_s": 0.0}), robot),
+        stabilizer=make_stabilizer(config, robot),
         profile=config.simulation.profile,
         seed=config.simulation.seed,
         video_path=video_path,
         progress=progress,
+        push=push,
         replanner=replanner,
     )
     result.meta["replan_costs_s"] = list(replanner.costs_s)

@@ -160,6 +160,7 @@ class DcmStabilizer:
         self._reset_feedback()
         self._reset_step_adjustment(ref)
         self._hold = StepHold(self.params, self.dt, self.omega) if self.params.step_hold_s else None
+        self.holds: list[tuple[int, int]] = []  # (first tick held, ticks): what a replanner follows
         self._pelvis_yaw = 0.0
         self._heading = (HeadingKeeper(ref, self.params.heading_max_rad)
                          if self.params.heading_max_rad > 0.0 else None)  # fmt: skip
@@ -372,6 +373,7 @@ class DcmStabilizer:
         if self._hold is not None and self._hold(k, support, self._timing[k], est, plan_dcm[k],
                                                  plan_zmp[k], self.shrunk, heading):  # fmt: skip
             hold_reference(ref, k + 1, self._hold.ticks, self.omega)
+            self.holds.append((k + 1, self._hold.ticks))
             self.replan(k + 1, retimed=True)
 
         heights = self._heights  # the log row, in LOG_KEYS order:

@@ -34,7 +34,7 @@ from ezr.config_file import read_toml
 from ezr.errors import ConfigError, EzrError
 from ezr.params import Config
 from ezr.pattern import SUPPORT_DOUBLE, Pattern
-from ezr.planning.frames import near, quat_yaw, wrap_angle
+from ezr.planning.frames import near
 
 if TYPE_CHECKING:
     import mujoco
@@ -44,7 +44,7 @@ if TYPE_CHECKING:
     from ezr.planning.footstep_list import Foot, Footstep, FootstepPlan
     from ezr.robots.ik_protocol import InverseKinematics
 
-__all__ = ["Commands", "Replanner", "command_tracking", "read_commands"]
+__all__ = ["Commands", "Replanner", "read_commands"]
 
 _FloatArray = NDArray[np.float64]
 #: One command segment: vx [m/s], vy [m/s], wz [rad/s], duration [s].
@@ -155,6 +155,7 @@ class Replanner:
     # the rows it replaces and whether it is the last.
     _pending: tuple[Pattern, int, int, int, bool] | None = None
     _stabilizer: DcmStabilizer | None = None
+    _holds: int = 0  # the stabilizer's step timing holds followed so far
     _steps: int = 0
 
     # ------------------------------------------------------------------ planning
@@ -223,6 +224,7 @@ class Replanner:
 
     def __call__(self, k: int) -> None:
         """At a touch-down tick, replan the rest from the stabilizer's estimate."""
+        self._follow_holds()
         landed = self._touchdowns.get(k)
         if landed is None or self._stabilizer is None:
             return
@@ -233,6 +235,26 @@ class Replanner:
             self.failures.append((k, str(exc)))
             self._take_stale(k)
         self.costs_s.append(time.perf_counter() - wall)
+
+    def _follow_holds(self) -> None:
+        """Move the ticks this replanner holds past the stabilizer's new step timing holds.
+
+        A hold (:mod:`ezr.control.step_timing`) shifts the reference's rows from its first
+        tick on by its length: so do the touch-downs to come, the last plan's rows not yet
+        written and the rows the stabilizer has not taken.
+        """
+        stab = self._stabilizer
+        if stab is None or len(stab.holds) <= self._holds:
+            return
+        for k0, ticks in stab.holds[self._holds :]:
+            self._touchdowns = {t + ticks if t >= k0 else t: j for t, j in self._touchdowns.items()}
+            if self._pending is not None and self._pending[1] + self._pending[2] >= k0:
+                pattern, start, solved, window, final = self._pending
+                self._pending = (pattern, start + ticks, solved, window, final)
+            if self._stale is not None:
+                first, last = self._stale
+                self._stale = (first + ticks if first >= k0 else first, last + ticks)
+        self._holds = len(stab.holds)
 
     def _take_stale(self, k: int) -> None:
         """The stabilizer takes the last plan's rows from tick ``k`` on, if it has not yet.
@@ -362,39 +384,3 @@ class Replanner:
             target[k0 : k0 + m] = values[:m]
             if hold:
                 target[k0 + m :] = values[m - 1]
-
-
-def command_tracking(commands: Commands, result: Any) -> dict[str, Any]:
-    """How the walk followed the command: path length and heading against the command's.
-
-    The travelled path is the polyline through the feet's midpoint after every
-    touch-down (the stance the robot stood on, sway left out), from the start stance;
-    the heading is the pelvis's at the end of the run.
-
-    Args:
-        commands: the schedule.
-        result: the run's :class:`~ezr.sim.result.SimulationResult`.
-
-    Returns:
-        ``commanded_path_m``, ``travelled_path_m``, ``path_error_ratio`` (relative),
-        ``commanded_turn_deg``, ``heading_final_deg``, ``heading_error_deg``.
-    """
-    length, turn = commands.path()
-    feet = np.stack([result.sole_left[:, :2], result.sole_right[:, :2]])
-    marks = [0.5 * (feet[0, 0] + feet[1, 0])]
-    for row in result.landings:
-        i = min(int(np.searchsorted(result.t, row[0])), result.t.shape[0] - 1)
-        other = feet[1 if int(row[1]) == 1 else 0, i]
-        marks.append(0.5 * (row[7:9] + other))
-    marks.append(0.5 * (feet[0, -1] + feet[1, -1]))
-    travelled = float(np.sum(np.linalg.norm(np.diff(np.array(marks), axis=0), axis=1)))
-    heading = float(quat_yaw(*result.qpos[-1, 3:7]))
-    error = float(wrap_angle(heading - turn))
-    return {
-        "commanded_path_m": length,
-        "travelled_path_m": travelled,
-        "path_error_ratio": (travelled - length) / length if length > 0 else None,
-        "commanded_turn_deg": math.degrees(turn),
-        "heading_final_deg": math.degrees(turn + error),
-        "heading_error_deg": math.degrees(error),
-    }
