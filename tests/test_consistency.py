@@ -137,3 +137,33 @@ def test_short_multibody_walk_does_not_fall_in_closed_loop(short_walk):
     assert not metrics["fell"]
     assert metrics["iamr_mode"] == "multibody"
     assert metrics["foot_tilt_max_deg"] < 2.0
+
+
+def test_a_warm_start_and_judged_rows_converge_where_they_are_judged(model, short_walk):
+    """From its own L̇ the iteration stops at once; judged over its first half, from an L̇
+    a fifth off after it (as a replan has its last plan's), it converges there (the
+    robot's L̇ recomputed along its motion) in fewer passes than from rest, while the
+    rows after it are not held to the tolerance."""
+    from ezr.robots.centroidal import Centroidal
+
+    config = Config().replace(gait={"steps": 3})
+    pattern = short_walk.pattern
+    own = np.asarray(pattern.iamr[:, :2])
+    again = plan_multibody(config, model, iamr_start=own)
+    assert len(again.passes) == 1
+    np.testing.assert_allclose(again.pattern.com_pos, pattern.com_pos, atol=1e-6)
+
+    n, judged = len(pattern), len(pattern) // 2
+    start = own.copy()
+    start[judged:] *= 0.8
+    weight = config.robot.mass_kg * config.planner.gravity_mps2
+    tol = config.planner.multibody_tol_m
+    result = plan_multibody(config, model, iamr_start=start, judged=judged)
+    assert len(result.passes) < len(short_walk.passes)
+    p = result.pattern
+    lq = Centroidal(model).evaluate(p.t, np.hstack([p.base_pos, p.base_quat, p.q])).angmom_rate
+    change = np.abs(lq[:, :2] - p.iamr[:, :2]).max(axis=1) / weight
+    assert change[:judged].max() <= tol < change[judged:].max()
+    with pytest.raises(ValueError, match=r"iamr_start has shape \(5, 2\)"):
+        plan_multibody(config, model, iamr_start=np.zeros((5, 2)))
+    assert n > judged

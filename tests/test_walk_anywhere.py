@@ -242,3 +242,46 @@ def test_a_replan_that_fails_hands_over_the_rest_of_the_last_plan_with_its_joint
     assert [text for _, text in replanner.failures] == ["injected"]
     assert replanner._pending is None and replanner._stale is None
     assert _fk_error(models, ref, slice(first, stop)) < 1e-6
+
+
+def test_a_multibody_replan_starts_from_the_references_l_dot_and_judges_what_it_writes(
+    monkeypatch,
+):
+    """Its iteration starts from the L̇ the reference was planned with and judges its
+    change over the rows the stabilizer takes at once: fewer passes than from rest, those
+    rows as consistent as a whole plan's (the robot's L̇ along their joint motion)."""
+    import ezr.consistency as consistency
+    from ezr.robots.centroidal import Centroidal
+
+    seen = []
+    original = consistency.plan_multibody
+
+    def spy(config, model, layout, iamr_start=None, judged=None):
+        result = original(config, model, layout, iamr_start, judged)
+        seen.append((iamr_start is not None, judged, result))
+        return result
+
+    monkeypatch.setattr(consistency, "plan_multibody", spy)
+    passes, replans = {}, {}
+    for warm in (True, False):
+        replanner, stabilizer, models, touchdowns = _replanner_at_touchdown("multibody")
+        if not warm:
+            replanner._iamr = None  # as a replanner without the reference's L̇
+        k0, estimate = int(touchdowns[0]), stabilizer.estimator.estimate
+        estimate.sole[0], estimate.sole[1] = (
+            stabilizer.ref.foot_left[k0],
+            stabilizer.ref.foot_right[k0],
+        )
+        estimate.sole_yaw[:] = stabilizer.ref.yaw[k0, 1:]  # standing where planned
+        replanner(k0)
+        assert not replanner.failures
+        started, judged, result = seen[-1]
+        assert started == warm and judged is not None
+        passes[warm], replans[warm] = len(result.passes), (judged, result.pattern)
+    assert passes[True] < passes[False]
+    config = Config()
+    judged, p = replans[True]
+    qpos = np.hstack([p.base_pos, p.base_quat, p.q])
+    l_dot = Centroidal(models.planning).evaluate(p.t, qpos).angmom_rate[:judged, :2]
+    weight = config.robot.mass_kg * config.planner.gravity_mps2
+    assert np.abs(l_dot - p.iamr[:judged, :2]).max() / weight <= config.planner.multibody_tol_m

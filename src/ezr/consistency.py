@@ -63,7 +63,8 @@ class MultibodyPlan:
             ``iamr`` is the robot's L̇ it was planned with, and ``meta["multibody"]``
             records the iteration.
         passes: one dict per pass: ``pass``, ``iamr_change_m`` (``max |L̇ − u| / (m g)``
-            [m]), and the multibody ZMP error against ``zmp_ref`` in single support by the
+            [m]), and the multibody ZMP error against ``zmp_ref`` in single support (both
+            over the samples judged, :func:`plan_multibody`'s ``judged``) by the
             compiled centroidal dynamics: ``rms_x_m``, ``rms_y_m``, ``max_x_m``,
             ``max_y_m`` [m], and ``ik_iterations`` (mean Newton iterations per sample).
     """
@@ -108,7 +109,11 @@ class _Anderson:
 
 
 def plan_multibody(
-    config: Config, model: mujoco.MjModel | None = None, layout: Layout | None = None
+    config: Config,
+    model: mujoco.MjModel | None = None,
+    layout: Layout | None = None,
+    iamr_start: NDArray[np.float64] | None = None,
+    judged: int | None = None,
 ) -> MultibodyPlan:
     """Plan a walk whose own multibody ZMP is its reference (``multibody`` IAMR mode).
 
@@ -125,6 +130,10 @@ def plan_multibody(
             ``multibody_anderson_depth`` control the iteration.
         model: the robot's MuJoCo model (the packaged MARI-3 model when omitted).
         layout: the walk's footsteps and timing (default: the config's ``walk_layout``).
+        iamr_start: (N, 2) the first pass's IAMR input [N·m] (default zero, the LIPM): a
+            nearby plan's L̇, as a replan has it from the plan it replaces.
+        judged: the change is judged over the walk's first ``judged`` samples only (all
+            by default): a replan that keeps only those (:mod:`ezr.control.replan`).
 
     Returns:
         The consistent pattern, with joints, and the record of every pass.
@@ -150,7 +159,10 @@ def plan_multibody(
     update = _Anderson(planner.multibody_anderson_depth)
     layout = walk_layout(config) if layout is None else layout
     n = layout.timeline.samples()
-    u = np.zeros((n, 2))
+    u = np.zeros((n, 2)) if iamr_start is None else np.array(iamr_start, dtype=float)
+    if u.shape != (n, 2):
+        raise ValueError(f"iamr_start has shape {u.shape}: expected ({n}, 2)")
+    rows = slice(0, n if judged is None else judged)
     motion: IKResult | None = None
     passes: list[dict[str, Any]] = []
 
@@ -158,7 +170,7 @@ def plan_multibody(
         pattern = plan(config, iamr_input=u, layout=layout)
         try:
             motion, centroidal, change, exact = _solve_pass(
-                ik, dynamics, pattern, motion, u, weight, planner.multibody_tol_m
+                ik, dynamics, pattern, motion, u, weight, planner.multibody_tol_m, rows
             )
         except KinematicsError as exc:
             raise KinematicsError(
@@ -170,8 +182,8 @@ def plan_multibody(
                 "(no ZMP); the gait is too fast for the robot (lower stride_m or "
                 "foot_height_m, or lengthen single_support_s or swing_rise_s)"
             )
-        single = pattern.support != SUPPORT_DOUBLE
-        error = centroidal.zmp[single] - pattern.zmp_ref[single]
+        single = pattern.support[rows] != SUPPORT_DOUBLE
+        error = centroidal.zmp[rows][single] - pattern.zmp_ref[rows][single]
         passes.append({"pass": k, "iamr_change_m": change, **_stats(error)})
         if exact and change <= planner.multibody_tol_m:
             names = get_robot(config.robot.name).joint_names
@@ -197,6 +209,7 @@ def _solve_pass(
     u: NDArray[np.float64],
     weight: float,
     tol_m: float,
+    rows: slice,
 ) -> tuple[IKResult, Any, float, bool]:
     """One pass's joint motion and the robot's centroidal dynamics along it.
 
@@ -208,6 +221,7 @@ def _solve_pass(
         u: (N, 2) the IAMR input the pass was planned with [N·m].
         weight: the robot's weight m g [N].
         tol_m: ``multibody_tol_m`` [m].
+        rows: the samples whose change is judged.
 
     Returns:
         The joint motion, its centroidal dynamics, the change ``max |L̇ − u| / (m g)``
@@ -229,7 +243,7 @@ def _solve_pass(
     assert motion is not None
     for _ in range(2):
         centroidal = dynamics.evaluate(pattern.t, motion.qpos)
-        change = float(np.max(np.abs(centroidal.angmom_rate[:, :2] - u)) / weight)
+        change = float(np.max(np.abs(centroidal.angmom_rate[rows, :2] - u[rows])) / weight)
         if exact or change > tol_m:
             break
         # Within tolerance but stepped from too far: one more step, whose guess is now

@@ -17,6 +17,13 @@ Every replan's wall time is kept (:attr:`Replanner.costs_s`): it must fit inside
 support to run on a robot. A replan that fails (a step out of reach, an IK or shooting
 failure) leaves the last plan in place, as a robot's controller would, and is recorded
 (:attr:`Replanner.failures`).
+
+A ``multibody`` replan starts its iteration (:func:`ezr.consistency.plan_multibody`)
+from the robot's L̇ the reference was planned with at the same ticks (the first plan's,
+then each replan's over the rows it wrote), and judges its change over the rows the
+stabilizer takes at once (to the next touch-down): the rest, a closing step and a stop
+that every replan plans anew, are replanned before they are walked, so that judging
+them would only add passes (on MARI-3's command walk 3 passes a replan instead of 4).
 """
 
 from __future__ import annotations
@@ -31,6 +38,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ezr.config_file import read_toml
+from ezr.control.reference_rows import Motion, plan_window, splice, write_motion
 from ezr.errors import ConfigError, EzrError
 from ezr.params import Config
 from ezr.pattern import SUPPORT_DOUBLE, Pattern
@@ -51,8 +59,6 @@ _FloatArray = NDArray[np.float64]
 Segment = tuple[float, float, float, float]
 #: The most steps a replan looks ahead.
 MAX_HORIZON_STEPS = 20
-#: A plan's joint motion: joint angles, pelvis position and orientation (w, x, y, z).
-Motion = tuple[_FloatArray, _FloatArray, _FloatArray]
 
 
 @dataclass(frozen=True)
@@ -157,6 +163,8 @@ class Replanner:
     _stabilizer: DcmStabilizer | None = None
     _holds: int = 0  # the stabilizer's step timing holds followed so far
     _steps: int = 0
+    # ``multibody``: the robot's L̇ (x, y) the reference was planned with, at every tick.
+    _iamr: _FloatArray | None = None
 
     # ------------------------------------------------------------------ planning
     def _footsteps(
@@ -172,12 +180,17 @@ class Replanner:
                              robot=self.config.robot, landed=landed)  # fmt: skip
 
     def _pattern(
-        self, config: Config, rows: Any, start: _FloatArray | None, solved: int | None = None
-    ) -> tuple[Pattern, Motion]:
-        """The plan of ``rows`` from ``start`` and its joint motion.
+        self, config: Config, rows: Any, start: _FloatArray | None, solved: int | None = None,
+        k0: int = 0, kept: int | None = None,
+    ) -> tuple[Pattern, Motion]:  # fmt: skip
+        """The plan of ``rows`` from ``start`` at tick ``k0``, and its joint motion.
 
         The joint motion of its first ``solved`` samples (all when None; a ``multibody``
-        plan has all of its joint motion).
+        plan has all of its joint motion). A ``multibody`` replan (``kept``: the samples
+        written into the reference, None for all) starts its iteration from the L̇ the
+        reference was planned with, and judges its change over the ``kept`` samples:
+        the rest (the closing step's stop, which every replan plans anew) is replanned
+        before it is walked.
         """
         from ezr.consistency import plan_multibody
         from ezr.planning.layout import footstep_layout
@@ -185,7 +198,13 @@ class Replanner:
 
         layout = footstep_layout(config, rows, start)
         if config.planner.iamr_mode == "multibody":
-            pattern = plan_multibody(config, self.model, layout).pattern
+            warm = None
+            if self._iamr is not None:
+                n = layout.timeline.samples()
+                warm = np.zeros((n, 2))
+                known = self._iamr[k0 : k0 + n]
+                warm[: known.shape[0]] = known
+            pattern = plan_multibody(config, self.model, layout, warm, kept).pattern
             assert pattern.q is not None and pattern.base_pos is not None
             return pattern, (pattern.q, pattern.base_pos, np.asarray(pattern.base_quat))
         pattern = plan(config, layout=layout)
@@ -212,6 +231,8 @@ class Replanner:
             pattern = pattern.with_joints(q, names, base_pos, base_quat)
         if pattern.yaw is None:
             pattern.yaw = np.zeros((len(pattern), 3))
+        if self.config.planner.iamr_mode == "multibody":
+            self._iamr = np.array(pattern.iamr[:, :2])
         return pattern
 
     # ------------------------------------------------------------------ online
@@ -221,6 +242,11 @@ class Replanner:
         support = np.asarray(stabilizer.ref.support)
         ends = np.flatnonzero((support[:-1] != SUPPORT_DOUBLE) & (support[1:] == SUPPORT_DOUBLE))
         self._touchdowns = {int(e) + 1: j + 1 for j, e in enumerate(ends[:-1])}
+        if self._iamr is not None:  # the reference's ticks, standing (no L̇) past the plan
+            iamr = np.zeros((support.shape[0], 2))
+            m = min(iamr.shape[0], self._iamr.shape[0])
+            iamr[:m] = self._iamr[:m]
+            self._iamr = iamr
 
     def __call__(self, k: int) -> None:
         """At a touch-down tick, replan the rest from the stabilizer's estimate."""
@@ -247,6 +273,10 @@ class Replanner:
         if stab is None or len(stab.holds) <= self._holds:
             return
         for k0, ticks in stab.holds[self._holds :]:
+            if self._iamr is not None:  # as the reference's rows (step_timing.hold_reference)
+                held = self._iamr
+                held[k0 + ticks :] = held[k0 : held.shape[0] - ticks].copy()
+                held[k0 : k0 + ticks] = held[k0]
             self._touchdowns = {t + ticks if t >= k0 else t: j for t, j in self._touchdowns.items()}
             if self._pending is not None and self._pending[1] + self._pending[2] >= k0:
                 pattern, start, solved, window, final = self._pending
@@ -276,8 +306,8 @@ class Replanner:
             except EzrError as exc:
                 self.failures.append((k, f"the rest of the plan of tick {k0}: {exc}"))
                 return
-            self._splice(ref, pattern, k0, rows, final)
-            self._write_motion(ref, motion, k0 + rows.start, rows.stop - rows.start,
+            splice(ref, pattern, k0, rows, final)
+            write_motion(ref, motion, k0 + rows.start, rows.stop - rows.start,
                                final and rows.stop >= len(pattern))  # fmt: skip
         self._stabilizer.replan(max(k, stale[0]), stale[1])
 
@@ -310,7 +340,7 @@ class Replanner:
         ds = float(np.argmax(np.asarray(ref.support[k0:]) != SUPPORT_DOUBLE)) * stab.dt
         final = horizon + 1 >= left_steps
         config = self.config.replace(gait={"start_s": round(ds, 9)})
-        window = self._window(ref, k0, horizon + 1, final)
+        window = plan_window(ref, k0, horizon + 1, final)
         end = ref.t.shape[0] if final else k0 + window
         # The stabilizer's tables up to the next replan (two ticks of margin); the rest of
         # the new rows, and their joint motion, only if that replan fails (:meth:`__call__`).
@@ -319,10 +349,13 @@ class Replanner:
         # The rows the stabilizer takes now, two ticks more (it differences them), are
         # written with their joint motion; the rest when it takes them.
         solved = min(upto + 2, end) - k0
-        pattern, motion = self._pattern(config, plan.rows, start, None if final else solved)
+        pattern, motion = self._pattern(config, plan.rows, start, None if final else solved,
+                                        k0, None if final else solved)  # fmt: skip
         m = min(window, len(pattern), motion[0].shape[0])
-        self._splice(ref, pattern, k0, slice(0, m), final)
-        self._write_motion(ref, motion, k0, m, final and m >= len(pattern))
+        if self._iamr is not None:
+            self._iamr[k0 : k0 + m] = pattern.iamr[:m, :2]
+        splice(ref, pattern, k0, slice(0, m), final)
+        write_motion(ref, motion, k0, m, final and m >= len(pattern))
         self._pending = None if m >= min(window, len(pattern)) else (
             pattern, k0, m, window, final)  # fmt: skip
         stab.replan(k0, upto)
@@ -340,47 +373,3 @@ class Replanner:
             return Footstep(name, float(sole[i, 0]), float(sole[i, 1]), heading)
 
         return foot(0), foot(1)
-
-    @staticmethod
-    def _window(ref: Reference, k0: int, steps: int, final: bool) -> int:
-        """Ticks from ``k0`` through the end of the ``steps``-th single support (all if final)."""
-        n = ref.t.shape[0]
-        if final:
-            return n - k0
-        support = np.asarray(ref.support[k0:])
-        ends = np.flatnonzero((support[:-1] != SUPPORT_DOUBLE) & (support[1:] == SUPPORT_DOUBLE))
-        return int(ends[steps - 1]) + 1 if ends.size >= steps else n - k0
-
-    @staticmethod
-    def _splice(ref: Reference, pattern: Pattern, k0: int, rows: slice, final: bool) -> None:
-        """Write ``rows`` of the new plan (all but its joint motion) into the reference.
-
-        The plan's first row is tick ``k0``; with ``final`` and the plan's last row, that
-        row is held through the reference's end (standing after the walk).
-        """
-        into = slice(k0 + rows.start, k0 + rows.stop)
-        hold = final and rows.stop >= len(pattern)
-        arrays = (
-            (ref.com, pattern.com_pos), (ref.com_vel, pattern.com_vel), (ref.zmp, pattern.zmp_ref),
-            (ref.foot_left, pattern.foot_left), (ref.foot_right, pattern.foot_right),
-            (ref.yaw, pattern.headings), (ref.pitch, pattern.pitches),
-        )  # fmt: skip
-        for target, values in arrays:
-            if target is None:
-                continue
-            target[into] = np.asarray(values)[rows]
-            if hold:
-                target[into.stop :] = np.asarray(values)[-1]
-
-    @staticmethod
-    def _write_motion(ref: Reference, motion: Motion, k0: int, m: int, hold: bool) -> None:
-        """Write ``m`` rows of a joint motion into the reference from tick ``k0`` on.
-
-        With ``hold``, its last row is held through the reference's end.
-        """
-        q, base_pos, quat = (np.asarray(a) for a in motion)
-        quat = quat / np.linalg.norm(quat, axis=1, keepdims=True)
-        for target, values in ((ref.q, q), (ref.base_pos, base_pos), (ref.base_quat, quat)):
-            target[k0 : k0 + m] = values[:m]
-            if hold:
-                target[k0 + m :] = values[m - 1]
