@@ -22,8 +22,9 @@ A ``multibody`` replan starts its iteration (:func:`ezr.consistency.plan_multibo
 from the robot's L̇ the reference was planned with at the same ticks (the first plan's,
 then each replan's over the rows it wrote), and judges its change over the rows the
 stabilizer takes at once (to the next touch-down): the rest, a closing step and a stop
-that every replan plans anew, are replanned before they are walked, so that judging
-them would only add passes (on MARI-3's command walk 3 passes a replan instead of 4).
+that every replan plans anew, are replanned before they are walked (walked as they are
+only if that replan fails), so that judging them would only add passes (on MARI-3's
+command walk 3 passes a replan instead of 4).
 """
 
 from __future__ import annotations
