@@ -115,7 +115,7 @@ def lipm_com(
     bands[1, 0] = bands[1, -1] = 1.0  # standing: the CoM over the ZMP at both ends
     if com_start is not None:
         target[0] = com_start
-    result: NDArray[np.float64] = solve_banded((1, 1), bands, target)
+    result: NDArray[np.float64] = solve_banded((1, 1), bands, target, check_finite=False)
     return result
 
 
