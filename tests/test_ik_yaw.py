@@ -248,3 +248,20 @@ def test_a_yaw_of_the_wrong_shape_is_reported(name: str) -> None:
         ik.solve_pattern(t, com, left, right, yaw=np.zeros(4))
     with pytest.raises(KinematicsError, match=r"yaw contains non-finite values"):
         ik.solve_pattern(t, com, left, right, yaw=np.full((4, 3), np.nan))
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+@pytest.mark.parametrize("turned", [False, True])
+def test_a_series_solved_a_stretch_at_a_time_is_the_whole_solve_bit_for_bit(name, turned):
+    """Stretches of 1, 2 and 57 samples, an empty one, and the rest: each warm-started
+    from the samples before it (MARI-3's two, extrapolated) as the whole solve is."""
+    _, _, ik = _robot(name)
+    t, com, left, right, yaw = _turning(name)
+    yaw = yaw if turned else None
+    whole = ik.solve_pattern(t, com, left, right, yaw=yaw)
+    series = ik.series(t, com, left, right, yaw=yaw)
+    parts = [series.solve(stop) for stop in (1, 3, 60, 60, 10**6)]
+    assert series.done == series.n == len(t) and [len(p.t) for p in parts] == [1, 2, 57, 0, 140]
+    for field in ("q", "base_pos", "base_quat", "iterations"):
+        joined = np.concatenate([getattr(p, field) for p in parts])
+        assert np.array_equal(joined, getattr(whole, field)), field

@@ -50,6 +50,12 @@ class Heading:
         """(N, 3) vectors of the pelvis heading frame in world axes, ``R_z(ψ) v``."""
         return _rotate_z(v, self.cos, self.sin)
 
+    def rows(self, rows: slice) -> Heading:
+        """The heading of some samples only (its rotations sliced, not recomputed)."""
+        part = Heading.__new__(Heading)
+        part.psi, part.cos, part.sin = self.psi[rows], self.cos[rows], self.sin[rows]
+        return part
+
     def relative(self, yaw: _FloatArray) -> _FloatArray:
         """(N,) world yaws [rad] relative to the pelvis's, wrapped to [-π, π]."""
         return wrap_angle(yaw - self.psi)

@@ -40,6 +40,7 @@ from ezr.robots.ik_kernel import (
     sample_settings,
 )
 from ezr.robots.ik_protocol import MIN_KNEE_RAD, IKResult, level_quats
+from ezr.robots.ik_series import IKSeries, comik_series
 from ezr.robots.ik_steps import _newton_series, _solve_sample, failure
 from ezr.robots.tree import KinematicTree, _kinematics, kinematic_tree
 
@@ -93,11 +94,8 @@ class CoMIK:
         if model is None:
             model = load_model(scene=False)
         self.model = model
-        self.tol_m = float(tol_m)
-        self.max_iter = int(max_iter)
-        self.damped_iter = int(damped_iter)
-        self.max_step_rad = float(max_step_rad)
-        self.min_knee_rad = float(min_knee_rad)
+        self.tol_m, self.max_iter, self.damped_iter = float(tol_m), int(max_iter), int(damped_iter)
+        self.max_step_rad, self.min_knee_rad = float(max_step_rad), float(min_knee_rad)
         self.max_cond = float(max_cond)
         self._limits = (self.max_iter, self.damped_iter, self.min_knee_rad)
 
@@ -109,16 +107,13 @@ class CoMIK:
         self._tree = kinematic_tree(model)
         self._hmap = np.ascontiguousarray(HEURISTIC_MAP)
         key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "stand")
-        if key >= 0:
-            self.q_stand = model.key_qpos[key, 7:].copy()
-        else:
-            self.q_stand = expand_heuristic([0.0, -0.4, -0.4, 0.0, -0.4, -0.4])
+        bent = expand_heuristic([0.0, -0.4, -0.4, 0.0, -0.4, -0.4])  # without a keyframe
+        self.q_stand = model.key_qpos[key, 7:].copy() if key >= 0 else bent
         self._sample = sample_settings(self.tol_m, self.max_iter, self.max_step_rad,
                                        self.min_knee_rad, self._hmap)  # fmt: skip
         self._sample_target = self._sample["target"][0]
         self._tree_group = self._tree.group()
-        self._no_yaw = np.zeros(3)
-        self._level = np.zeros(2)
+        self._no_yaw, self._level = np.zeros(3), np.zeros(2)
 
     # ---------------------------------------------------------------- kinematics
     def _com_sites(self, q13: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
@@ -180,10 +175,12 @@ class CoMIK:
         t: _FloatArray | None,
         predict: bool,
         guesses: _FloatArray | None = None,
+        prior: _FloatArray | None = None,
     ) -> tuple[_FloatArray, NDArray[np.int64], _FloatArray]:
         guesses = np.zeros((0, 6)) if guesses is None else guesses
+        prior = np.zeros((0, 6)) if prior is None else prior
         q6, iters, sole, fail, status, err = _solve_series(
-            targets, q6_start, guesses, self.tol_m, self.max_iter, self.damped_iter,
+            targets, q6_start, guesses, prior, self.tol_m, self.max_iter, self.damped_iter,
             self.max_step_rad, self.min_knee_rad, predict, self._hmap, self._tree,
         )  # fmt: skip
         if fail >= 0:
@@ -301,6 +298,12 @@ class CoMIK:
         base_pos, base_quat = pelvis_pose(right, sole, heading)
         return IKResult(t=t, q=_expand_rows(q6, targets), base_pos=base_pos,
                         base_quat=base_quat, iterations=iters)  # fmt: skip
+
+    def series(self, t: ArrayLike, com_pos: ArrayLike, foot_left: ArrayLike,
+               foot_right: ArrayLike, *, yaw: ArrayLike | None = None,
+               pitch: ArrayLike | None = None) -> IKSeries:  # fmt: skip
+        """:meth:`solve_pattern` a stretch at a time (:mod:`ezr.robots.ik_series`)."""
+        return comik_series(self, t, com_pos, foot_left, foot_right, yaw, pitch)
 
     def solve_sample(
         self,

@@ -178,6 +178,7 @@ def _solve_series(
     targets: _FloatArray,
     q6_start: _FloatArray,
     guesses: _FloatArray,
+    prior: _FloatArray,
     tol: float,
     max_iter: int,
     damped_iter: int,
@@ -193,7 +194,9 @@ def _solve_series(
 
     Each sample starts from ``guesses[s]`` when ``guesses`` has a row per sample (e.g. the
     solution of a nearby motion), otherwise from the previous solutions (linearly
-    extrapolated with ``predict``), the first from ``q6_start``. A sample that Newton-Raphson
+    extrapolated with ``predict``), the first from ``q6_start``. ``prior`` (0 to 2 rows)
+    are the solutions before the first sample, as if the series went on from them (a
+    series solved a stretch at a time, :mod:`ezr.robots.ik_series`). A sample that Newton-Raphson
     does not solve in ``max_iter`` iterations (a straight knee, where the Jacobian loses
     rank, or a target out of reach) is solved again from the same start by
     Levenberg-Marquardt (:func:`_damped`, ``damped_iter`` iterations; 0: none); out of
@@ -215,13 +218,16 @@ def _solve_series(
     inv = np.empty((6, 6))
     dq = np.empty(6)
     start = np.empty(6)
+    before = prior.shape[0]
     for s in range(n):
         if per_sample:
             q[:] = guesses[s]
-        elif predict and s >= 2:
-            q[:] = 2.0 * q_out[s - 1] - q_out[s - 2]
-        elif s >= 1:
-            q[:] = q_out[s - 1]
+        elif predict and s + before >= 2:
+            last = q_out[s - 1] if s >= 1 else prior[before - 1]
+            second = q_out[s - 2] if s >= 2 else prior[before + s - 2]
+            q[:] = 2.0 * last - second
+        elif s + before >= 1:
+            q[:] = q_out[s - 1] if s >= 1 else prior[before - 1]
         start[:] = q
         status, it, err = _newton(
             ws, out, q, targets[s], tol, max_iter, max_step, scratch, inv, dq, hmap, tree,

@@ -15,10 +15,13 @@ The soles stay level and the pelvis upright (yaw only); without it (``None``) bo
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+if TYPE_CHECKING:
+    from ezr.robots.ik_series import IKSeries
 
 __all__ = ["MIN_KNEE_RAD", "IKResult", "InverseKinematics", "level_quats", "yaw_quats"]
 
@@ -90,6 +93,23 @@ class InverseKinematics(Protocol):
 
         Raises:
             KinematicsError: a sample is unreachable or singular.
+        """
+        ...
+
+    def series(
+        self,
+        t: ArrayLike,
+        com_pos: ArrayLike,
+        foot_left: ArrayLike,
+        foot_right: ArrayLike,
+        *,
+        yaw: ArrayLike | None = None,
+        pitch: ArrayLike | None = None,
+    ) -> IKSeries:
+        """:meth:`solve_pattern` without ``q_guess``, solved a stretch at a time.
+
+        The stretches together are that solve's rows, to the bit
+        (:mod:`ezr.robots.ik_series`).
         """
         ...
 

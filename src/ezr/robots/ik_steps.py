@@ -103,9 +103,10 @@ def _solve_sample(
     q6 = np.empty(6)
     for i in range(6):
         q6[i] = q_guess[_FREE[i]]
+    none = np.zeros((0, 6))
     q_out, _, sole, _, status, err = _solve_series(
-        target, q6, np.zeros((0, 6)), s.tol, s.max_iter, 0, s.max_step, s.min_knee, False,
-        s.hmap, tree,
+        target, q6, none, none, s.tol, s.max_iter, 0, s.max_step, s.min_knee, False, s.hmap,
+        tree,
     )  # fmt: skip
     q13 = np.empty(13)
     _expand_into(q_out[0], target[0], q13)

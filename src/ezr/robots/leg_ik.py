@@ -38,6 +38,7 @@ from ezr.planning.frames import rotation_vector
 from ezr.robots.heading import Heading, checked_pitch, checked_yaw, pelvis_quats
 from ezr.robots.ik import CoMIK
 from ezr.robots.ik_protocol import IKResult, InverseKinematics
+from ezr.robots.ik_series import IKSeries, legik_series
 from ezr.robots.leg_ik_kernel import turn_z, turned_sample
 from ezr.robots.leg_ik_solve import solve_series, step_series
 from ezr.robots.lumped import legs_only
@@ -218,6 +219,13 @@ class LegIK:
             gp = self._pelvis_under(targets[:, 0:3])
         p, q, iters = self._solve(targets, p0, q0, gp, gq, t)
         return self._assemble(t, p, q, iters, heading)
+
+    def series(
+        self, t: ArrayLike, com_pos: ArrayLike, foot_left: ArrayLike, foot_right: ArrayLike,
+        *, yaw: ArrayLike | None = None, pitch: ArrayLike | None = None,
+    ) -> IKSeries:  # fmt: skip
+        """:meth:`solve_pattern` a stretch at a time (:mod:`ezr.robots.ik_series`)."""
+        return legik_series(self, t, com_pos, foot_left, foot_right, yaw, pitch)
 
     def _pelvis_under(self, com: _FloatArray) -> _FloatArray:
         """The standing posture's pelvis position(s) moved under CoM target(s) [m]."""
