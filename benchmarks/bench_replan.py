@@ -1,7 +1,8 @@
 """Replan cost: one online replan of a velocity-command walk, per IAMR mode and robot.
 
 Run: .venv/bin/python benchmarks/bench_replan.py [--robots mari3 g1 talos] [--modes ...]
-[--parts] (``--parts``: the best replan's parts, each timed inside it).
+[--parts] (``--parts``: the best replan's parts, each timed inside it, and the IK of
+the next chunk of its joint motion, which a later tick solves).
 
 A replan (:class:`ezr.control.replan.Replanner`) plans the next ``horizon_steps`` (3) of
 a command from a moving state at a touch-down: the footsteps
@@ -23,7 +24,10 @@ from typing import Any
 import numpy as np
 
 from ezr import Config, robots, walk
-from ezr.control.replan import Commands, Replanner
+from ezr.control.commands import Commands
+from ezr.control.plan_dynamics import CHUNK_TICKS
+from ezr.control.reference_rows import AHEAD_TICKS
+from ezr.control.replan import Replanner
 from ezr.provenance import print_provenance
 from ezr.robots.leg_ik import make_ik
 from ezr.sim.loop import _ClosedLoop
@@ -73,7 +77,7 @@ PARTS = (
     ("ezr.planning.planner", "_solve_singles", "planner: single supports"),
     ("ezr.planning.planner", "_phase_list", "planner: double supports"),
     ("ezr.consistency", "plan_multibody", "multibody iteration"),
-    ("ezr.control.replan", "Replanner._motion", "IK"),
+    ("ezr.robots.ik_series", "IKSeries.solve", "IK of the first ticks"),
     ("ezr.control.dcm", "DcmStabilizer.replan", "stabilizer's tables"),
 )
 
@@ -107,6 +111,11 @@ def parts_ms(robot: str, mode: str, repeats: int) -> tuple[float, dict[str, floa
         t0 = time.perf_counter()
         replanner(k0)
         total = time.perf_counter() - t0
+        ahead = k0 + AHEAD_TICKS + CHUNK_TICKS  # a later tick: the next chunk's joints
+        if replanner._rows is not None and replanner._stabilizer is not None:
+            t0 = time.perf_counter()
+            replanner._rows.write(replanner._stabilizer.ref, ahead)
+            spent["then, in a later tick, the IK of a chunk"] = time.perf_counter() - t0
         if best is None or total < best[0]:
             best = (total, dict(spent))
     assert best is not None

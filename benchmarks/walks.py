@@ -179,7 +179,7 @@ def heading_table() -> None:
 
 def commands_table(robot_names: list[str]) -> None:
     """The command schedule walked with online replanning, ideal and hardware profiles."""
-    from ezr.control.replan import read_commands
+    from ezr.control.commands import read_commands
 
     commands = read_commands(COMMANDS / "forward_turn_side.toml")
     print(

@@ -189,7 +189,7 @@ def test_a_replanned_command_walk_follows_its_holds() -> None:
     # touch-downs to come move with the hold and their replans with them; on schedule it
     # falls.
     from ezr import robots, walk
-    from ezr.control.replan import Commands
+    from ezr.control.commands import Commands
     from ezr.sim.loop import Push
 
     commands = Commands(((0.2, 0.0, 0.0, 3.0),), horizon_steps=3)

@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 
 from ezr import Config, walk
+from ezr.control.commands import Commands, read_commands
 from ezr.control.heading import HeadingKeeper
-from ezr.control.replan import Commands, Replanner, read_commands
+from ezr.control.replan import Replanner
 from ezr.errors import ConfigError
 from ezr.planning.footstep_list import Footstep
 from ezr.sim.footprints import footstep_metrics, landings
@@ -225,8 +226,10 @@ def _fk_error(models, ref, rows):
 
 
 def test_a_replan_that_fails_hands_over_the_rest_of_the_last_plan_with_its_joints():
-    """A one-body replan solves the joints of the rows the stabilizer takes at once; when
-    the next replan fails, the rest of its plan goes in with its joints solved then."""
+    """A one-body replan solves the joints of the rows the stabilizer takes at once, as
+    the ticks come to them; when the next replan fails, the rest of its plan goes in with
+    its joints solved then."""
+    from ezr.control.reference_rows import AHEAD_TICKS
     from ezr.errors import KinematicsError
 
     replanner, stabilizer, models, touchdowns = _replanner_at_touchdown("euler")
@@ -236,6 +239,11 @@ def test_a_replan_that_fails_hands_over_the_rest_of_the_last_plan_with_its_joint
     assert replanner._pending is not None and replanner._stale is not None
     first, stop = replanner._pending[1] + replanner._pending[2], replanner._stale[1]
     assert first < stop  # joints not solved yet for these rows
+    ahead = k0 + AHEAD_TICKS + 1
+    assert _fk_error(models, ref, slice(k0, ahead)) < 1e-6  # the first ticks' at once
+    assert _fk_error(models, ref, slice(ahead, first)) > 1e-3  # the rest the plan's before
+    for k in range(k0 + 1, k1):  # the ticks to the next touch-down, as the loop calls it
+        replanner(k)
     assert _fk_error(models, ref, slice(k0, first)) < 1e-6
     replanner._pattern = lambda *args: (_ for _ in ()).throw(KinematicsError("injected"))
     replanner(k1)  # fails: the rest of the plan of k0 is taken

@@ -44,6 +44,10 @@ if TYPE_CHECKING:
 
 __all__ = ["MultibodyPlan", "plan_multibody"]
 
+_NO_ZMP = ("the planned motion needs the floor to pull (no ZMP); the gait is too fast for "
+           "the robot (lower stride_m or foot_height_m, or lengthen single_support_s or "
+           "swing_rise_s)")  # fmt: skip
+
 #: A pass's IK takes Newton steps from the last pass's joint motion until the residual
 #: of the guess is at most this [m] (the step's error is of second order in it) …
 _ONE_STEP_M = 1e-3
@@ -177,11 +181,7 @@ def plan_multibody(
                 f"{config.reach_hint()}, in pass {k} of the multibody iteration: {exc}"
             ) from exc
         if not np.all(np.isfinite(centroidal.zmp)):
-            raise ConvergenceError(
-                f"multibody iteration, pass {k}: the planned motion needs the floor to pull "
-                "(no ZMP); the gait is too fast for the robot (lower stride_m or "
-                "foot_height_m, or lengthen single_support_s or swing_rise_s)"
-            )
+            raise ConvergenceError(f"multibody iteration, pass {k}: {_NO_ZMP}")
         single = pattern.support[rows] != SUPPORT_DOUBLE
         error = centroidal.zmp[rows][single] - pattern.zmp_ref[rows][single]
         passes.append({"pass": k, "iamr_change_m": change, **_stats(error)})
@@ -191,8 +191,13 @@ def plan_multibody(
         if k >= 3 and change > passes[-2]["iamr_change_m"] > passes[-3]["iamr_change_m"]:
             break  # growing twice in a row: diverging
         u = update(u, centroidal.angmom_rate[:, :2])
+    raise _not_converged(passes, planner)
+
+
+def _not_converged(passes: list[dict[str, Any]], planner: PlannerParams) -> ConvergenceError:
+    """The error of an iteration that did not converge, with its change per pass."""
     history = ", ".join(f"{p['iamr_change_m'] * 1e3:.3g}" for p in passes)
-    raise ConvergenceError(
+    return ConvergenceError(
         f"multibody iteration did not converge: after {len(passes)} passes the IAMR still "
         f"changes by {passes[-1]['iamr_change_m'] * 1e3:.3g} mm of ZMP > multibody_tol_m="
         f"{planner.multibody_tol_m} m (change per pass [mm]: {history}); raise "

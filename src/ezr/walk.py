@@ -30,8 +30,8 @@ from ezr.pattern import Pattern
 if TYPE_CHECKING:
     import mujoco
 
+    from ezr.control.commands import Commands
     from ezr.control.dcm import DcmStabilizer
-    from ezr.control.replan import Commands
     from ezr.sim.loop import Push
     from ezr.sim.perturb import Perturbation
     from ezr.sim.result import SimulationResult

@@ -101,7 +101,7 @@ def simulate_commands(
         ConfigError: the commands file or the configuration is invalid.
         SimulationError: the simulation or the video failed.
     """
-    from ezr.control.replan import read_commands
+    from ezr.control.commands import read_commands
 
     commands = read_commands(commands_path)
     with staged_directory(out_dir) as stage:

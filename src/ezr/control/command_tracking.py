@@ -10,7 +10,7 @@ import numpy as np
 from ezr.planning.frames import quat_yaw, wrap_angle
 
 if TYPE_CHECKING:
-    from ezr.control.replan import Commands
+    from ezr.control.commands import Commands
 
 __all__ = ["command_tracking"]
 

@@ -81,7 +81,7 @@ from ezr.control.feedback_kernel import (
 from ezr.control.heading import HeadingKeeper
 from ezr.control.phases import CLEARANCE_FULL_DS_S, landing_clearance, phase_timing, phases
 from ezr.control.plan_arrays import PlanArrays
-from ezr.control.plan_dynamics import PlanDynamics
+from ezr.control.plan_dynamics import OffsetAcceleration, PlanDynamics
 from ezr.control.reach import solve_within_reach
 from ezr.control.records import Reference, SensorRecord
 from ezr.control.soft_servos import load_split_on, soft_servo_corrections
@@ -189,7 +189,6 @@ class DcmStabilizer:
 
     def _start_estimator(self, ref: Reference) -> None:
         """The estimator for the plan's pendulum height, at rest on the plan's first feet."""
-        n = ref.t.shape[0]
         sole_z = 0.5 * (ref.foot_left[0, 2] + ref.foot_right[0, 2])
         z_c = float(ref.com[0, 2] - sole_z) if self._com_height is None else self._com_height
         self.estimator = Estimator(
@@ -206,13 +205,7 @@ class DcmStabilizer:
             attitude_filter_s=self.params.attitude_filter_s,
         )
         self.estimator.reset(ref.foot_left[0], ref.foot_right[0])
-        # The plan's horizontal acceleration of the CoM relative to the pelvis: what the
-        # estimator adds to the pelvis's, which the IMU measures.
-        offset = ref.com[:, :2] - ref.base_pos[:, :2]
-        self._com_offset_acc = np.zeros_like(offset)
-        if n > 2:
-            rate = np.gradient(offset, self.dt, axis=0)
-            self._com_offset_acc = np.gradient(rate, self.dt, axis=0)
+        self._com_offset_acc = OffsetAcceleration(ref, self.dt)
 
     def _reset_feedback(self) -> None:
         """The feedback's and foot damping's gains and zeroed states."""
@@ -286,14 +279,9 @@ class DcmStabilizer:
         else:  # every offset and the landing in progress start over (not the support code)
             self.step_state[:T_SUPPORT] = 0.0
             self.step_state[T_SUPPORT + 1 :] = 0.0
-        offset = ref.com[:, :2] - ref.base_pos[:, :2]
         # The derivatives of the new rows alone (across k0 the reference may jump a little:
         # differenced, the jump was a kick of the feed-forward torques at every touch-down).
-        first, last = k0, min(stop + 2, ref.t.shape[0])
-        if last - first > 2:
-            rate = np.gradient(offset[first:last], self.dt, axis=0)
-            acc = np.gradient(rate, self.dt, axis=0)
-            self._com_offset_acc[k0:stop] = acc[k0 - first : stop - first]
+        self._com_offset_acc.schedule(k0, stop)
         self._refresh_dynamics(k0, stop)
 
     def _refresh_dynamics(self, k0: int, stop: int, ramp: int = 0) -> None:
@@ -343,7 +331,7 @@ class DcmStabilizer:
         (:mod:`ezr.control.tick_kernel`).
         """
         ref = self.ref
-        est = self.estimator.update(record, self._com_offset_acc[k])
+        est = self.estimator.update(record, self._com_offset_acc(k))
         if self._calibration is not None and self._calibration(k, est):
             root = self.estimator.data.xmat[int(self.model.jnt_bodyid[0])]
             self._torque_model = self._calibration.calibrated(self.model, root)

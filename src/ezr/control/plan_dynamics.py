@@ -134,3 +134,57 @@ class PlanDynamics:
         if self._load_split is not None:
             self._load_split.refresh(a, b, part.rows(rows), dynamics.rows(rows))
         stretch.done = b
+
+
+class OffsetAcceleration:
+    """The plan's horizontal acceleration of the CoM relative to the pelvis, at every tick.
+
+    What the estimator adds to the pelvis's acceleration (which the IMU measures) to have
+    the CoM's: ``com − pelvis`` of the reference twice differenced (numpy's gradient,
+    one-sided at the ends). The start computes every row; a replan's stretch
+    (:meth:`schedule`, its derivatives taken over its own rows: across its first tick the
+    reference may jump a little, and differenced the jump was a kick) is computed
+    :data:`CHUNK_TICKS` rows at a time as the ticks read them, each row the one the whole
+    stretch gives, to the bit (as :class:`PlanDynamics`'s: two ticks of margin).
+
+    Args:
+        ref: the reference.
+        dt: the control period [s].
+        chunk: rows computed at once.
+    """
+
+    def __init__(self, ref: Reference, dt: float, chunk: int = CHUNK_TICKS) -> None:
+        self._ref, self._dt, self._chunk = ref, dt, chunk
+        n = ref.t.shape[0]
+        self._rows: NDArray[np.float64] = np.zeros((n, 2))
+        self._stretches: list[list[int]] = []  # [first, stop, last, done]
+        if n > 2:
+            rate = np.gradient(ref.com[:, :2] - ref.base_pos[:, :2], dt, axis=0)
+            self._rows[:] = np.gradient(rate, dt, axis=0)
+
+    def schedule(self, k0: int, stop: int) -> None:
+        """Rows ``k0`` to ``stop`` are to come from the reference's ticks ``k0`` to ``stop + 2``."""
+        last = min(stop + 2, self._ref.t.shape[0])
+        if last - k0 <= 2:
+            return
+        for stretch in self._stretches:
+            stretch[1] = min(stretch[1], k0)
+        self._stretches = [s for s in self._stretches if s[3] < s[1]]
+        self._stretches.append([k0, stop, last, k0])
+
+    def __call__(self, k: int) -> NDArray[np.float64]:
+        """Row ``k`` (made with the rest of its chunk if it is owed)."""
+        for stretch in self._stretches:
+            first, stop, last, done = stretch
+            if done <= k < stop:
+                b = min(max(k + 1, done + self._chunk), stop)
+                lo, hi = max(first, done - 2), min(last, b + 2)
+                ref = self._ref
+                rate = np.gradient(ref.com[lo:hi, :2] - ref.base_pos[lo:hi, :2], self._dt, axis=0)
+                self._rows[done:b] = np.gradient(rate, self._dt, axis=0)[done - lo : b - lo]
+                stretch[3] = b
+                if b >= stop:
+                    self._stretches.remove(stretch)
+                break
+        row: NDArray[np.float64] = self._rows[k]
+        return row

@@ -1,6 +1,6 @@
 """Velocity commands, replanned online from the estimated state at every touch-down.
 
-A command schedule (:class:`Commands`: segments of forward, leftward and turning speed,
+A command schedule (:class:`~ezr.control.commands.Commands`: segments of forward, leftward and turning speed,
 then a stop) fixes the walk's timing: ``ceil(duration / step period)`` steps of the
 gait's single and double supports and a closing step, so the support sequence is known
 from the start and the first plan (:meth:`Replanner.first_pattern`) is the whole
@@ -32,15 +32,21 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ezr.config_file import read_toml
-from ezr.control.reference_rows import Motion, plan_window, splice, write_motion
-from ezr.errors import ConfigError, EzrError
+from ezr.control.commands import Commands, Segment
+from ezr.control.reference_rows import (
+    AHEAD_TICKS,
+    Motion,
+    MotionRows,
+    plan_window,
+    splice,
+    write_motion,
+)
+from ezr.errors import EzrError
 from ezr.params import Config
 from ezr.pattern import SUPPORT_DOUBLE, Pattern
 from ezr.planning.frames import near
@@ -51,92 +57,11 @@ if TYPE_CHECKING:
     from ezr.control.dcm import DcmStabilizer
     from ezr.control.records import Reference
     from ezr.planning.footstep_list import Foot, Footstep, FootstepPlan
-    from ezr.robots.ik_protocol import InverseKinematics
+    from ezr.robots.ik_protocol import IKSeries, InverseKinematics
 
-__all__ = ["Commands", "Replanner", "read_commands"]
+__all__ = ["Replanner"]
 
 _FloatArray = NDArray[np.float64]
-#: One command segment: vx [m/s], vy [m/s], wz [rad/s], duration [s].
-Segment = tuple[float, float, float, float]
-#: The most steps a replan looks ahead.
-MAX_HORIZON_STEPS = 20
-
-
-@dataclass(frozen=True)
-class Commands:
-    """A velocity command schedule and the replanning horizon.
-
-    Attributes:
-        segments: ``(vx_mps, vy_mps, wz_radps, duration_s)`` in order: forward and
-            leftward speed in the walk's heading frame [m/s], turning rate [rad/s], and
-            how long [s]; the walk stops after the last.
-        horizon_steps: steps each replan plans ahead (a closing step and the stop follow).
-    """
-
-    segments: tuple[Segment, ...]
-    horizon_steps: int = 3
-
-    def __post_init__(self) -> None:
-        h = self.horizon_steps
-        if isinstance(h, bool) or not isinstance(h, int) or not 1 <= h <= MAX_HORIZON_STEPS:
-            raise ConfigError(
-                f"horizon_steps={h!r} is not valid: use an integer in [1, {MAX_HORIZON_STEPS}]"
-            )
-
-    def path(self) -> tuple[float, float]:
-        """The command's path length [m] and total turn [rad], integrated exactly."""
-        length = sum(math.hypot(vx, vy) * duration for vx, vy, _, duration in self.segments)
-        turn = sum(wz * duration for _, _, wz, duration in self.segments)
-        return float(length), float(turn)
-
-    @property
-    def duration_s(self) -> float:
-        """The schedule's length [s]."""
-        return float(sum(s[3] for s in self.segments))
-
-    def after(self, t0: float, span: float = math.inf) -> tuple[Segment, ...]:
-        """The segments of the window ``[t0, t0 + span)`` of the schedule [s]."""
-        out, start = [], 0.0
-        for vx, vy, wz, duration in self.segments:
-            lo, hi = max(t0, start), min(t0 + span, start + duration)
-            if hi - lo > 1e-9:
-                out.append((vx, vy, wz, hi - lo))
-            start += duration
-        return tuple(out)
-
-
-def read_commands(path: str | Path) -> Commands:
-    """A command schedule from TOML: ``horizon_steps`` and ``[[segment]]`` tables.
-
-    Each ``[[segment]]`` has ``vx_mps``, ``vy_mps``, ``wz_radps`` (each 0 when omitted)
-    and ``duration_s``.
-
-    Raises:
-        ConfigError: the file is not valid TOML, a key is unknown or a value invalid.
-    """
-    data = read_toml(path, "commands file")
-    unknown = sorted(set(data) - {"segment", "horizon_steps"})
-    if unknown:
-        raise ConfigError(f"commands file: unknown key {unknown[0]!r}: valid are horizon_steps, "
-                          "[[segment]]")  # fmt: skip
-    tables = data.get("segment")
-    if not isinstance(tables, list) or not tables:
-        raise ConfigError("commands file: give at least one [[segment]] table")
-    keys = ("vx_mps", "vy_mps", "wz_radps", "duration_s")
-    segments = []
-    for i, table in enumerate(tables):
-        if not isinstance(table, dict):
-            raise ConfigError(f"commands file: segment {i + 1} must be a table")
-        bad = sorted(set(table) - set(keys))
-        if bad:
-            raise ConfigError(f"commands file: segment {i + 1} has unknown key {bad[0]!r}: "
-                              f"valid are {', '.join(keys)}")  # fmt: skip
-        if "duration_s" not in table:
-            raise ConfigError(f"commands file: segment {i + 1} needs duration_s")
-        segments.append(tuple(table.get(k, 0.0) for k in keys))
-    from ezr.planning.footstep_velocity import _checked
-
-    return Commands(tuple(_checked(segments)), data.get("horizon_steps", 3))
 
 
 @dataclass
@@ -166,6 +91,7 @@ class Replanner:
     _steps: int = 0
     # ``multibody``: the robot's L̇ (x, y) the reference was planned with, at every tick.
     _iamr: _FloatArray | None = None
+    _rows: MotionRows | None = None  # a one-body replan's joint motion still to write
 
     # ------------------------------------------------------------------ planning
     def _footsteps(
@@ -183,15 +109,16 @@ class Replanner:
     def _pattern(
         self, config: Config, rows: Any, start: _FloatArray | None, solved: int | None = None,
         k0: int = 0, kept: int | None = None,
-    ) -> tuple[Pattern, Motion]:  # fmt: skip
+    ) -> tuple[Pattern, Motion | IKSeries]:  # fmt: skip
         """The plan of ``rows`` from ``start`` at tick ``k0``, and its joint motion.
 
-        The joint motion of its first ``solved`` samples (all when None; a ``multibody``
-        plan has all of its joint motion). A ``multibody`` replan (``kept``: the samples
-        written into the reference, None for all) starts its iteration from the L̇ the
-        reference was planned with, and judges its change over the ``kept`` samples:
-        the rest (the closing step's stop, which every replan plans anew) is replanned
-        before it is walked.
+        The joint motion of all its samples when ``solved`` is None (a ``multibody`` plan
+        has all of its joint motion), else the series solve of its first ``solved``
+        samples, none solved yet (:mod:`ezr.robots.ik_series`). A ``multibody`` replan
+        (``kept``: the samples written into the reference, None for all) starts its
+        iteration from the L̇ the reference was planned with, and judges its change over
+        the ``kept`` samples: the rest (the closing step's stop, which every replan plans
+        anew) is replanned before it is walked.
         """
         from ezr.consistency import plan_multibody
         from ezr.planning.layout import footstep_layout
@@ -209,7 +136,13 @@ class Replanner:
             assert pattern.q is not None and pattern.base_pos is not None
             return pattern, (pattern.q, pattern.base_pos, np.asarray(pattern.base_quat))
         pattern = plan(config, layout=layout)
-        return pattern, self._motion(pattern, slice(0, solved))
+        if solved is None:
+            return pattern, self._motion(pattern, slice(0, None))
+        part = slice(0, solved)
+        pitch = None if pattern.pitch is None else pattern.pitch[part]
+        return pattern, self.ik.series(pattern.t[part], pattern.com_pos[part],
+                                       pattern.foot_left[part], pattern.foot_right[part],
+                                       yaw=pattern.headings[part], pitch=pitch)  # fmt: skip
 
     def _motion(self, pattern: Pattern, rows: slice, guess: Any = None) -> Motion:
         """The joint motion of ``rows`` of a one-body plan (from ``guess``, (N, nj) joints)."""
@@ -226,7 +159,9 @@ class Replanner:
 
         plan = self._footsteps(self.commands.segments, None, None)
         self._steps = plan.steps
-        pattern, (q, base_pos, base_quat) = self._pattern(self.config, plan.rows, None)
+        pattern, motion = self._pattern(self.config, plan.rows, None)
+        assert isinstance(motion, tuple)
+        q, base_pos, base_quat = motion
         if pattern.q is None:
             names = get_robot(self.config.robot.name).joint_names
             pattern = pattern.with_joints(q, names, base_pos, base_quat)
@@ -250,18 +185,33 @@ class Replanner:
             self._iamr = iamr
 
     def __call__(self, k: int) -> None:
-        """At a touch-down tick, replan the rest from the stabilizer's estimate."""
+        """Before tick ``k``: replan at a touch-down, write the joint motion ahead.
+
+        At a touch-down the rest is replanned from the stabilizer's estimate; at every
+        tick the last one-body replan's joint motion is written
+        :data:`~ezr.control.reference_rows.AHEAD_TICKS` ticks ahead
+        (:class:`~ezr.control.reference_rows.MotionRows`). A sample of that motion the
+        legs cannot reach is recorded as a failure; from it on the reference keeps the
+        joint motion it had (the plan before, at those ticks).
+        """
         self._follow_holds()
         landed = self._touchdowns.get(k)
-        if landed is None or self._stabilizer is None:
-            return
-        wall = time.perf_counter()
-        try:
-            self._replan(k, landed)
-        except EzrError as exc:  # the walk goes on with the last plan, as a robot's would
-            self.failures.append((k, str(exc)))
-            self._take_stale(k)
-        self.costs_s.append(time.perf_counter() - wall)
+        if landed is not None and self._stabilizer is not None:
+            wall = time.perf_counter()
+            try:
+                self._replan(k, landed)
+            except EzrError as exc:  # the walk goes on with the last plan, as a robot's would
+                self.failures.append((k, str(exc)))
+                self._take_stale(k)
+            self.costs_s.append(time.perf_counter() - wall)
+        rows = self._rows
+        if rows is not None and self._stabilizer is not None:
+            try:
+                if not rows.write(self._stabilizer.ref, k + AHEAD_TICKS):
+                    self._rows = None
+            except EzrError as exc:
+                self.failures.append((k, f"the joint motion of tick {rows.tick}'s plan: {exc}"))
+                self._rows = None
 
     def _follow_holds(self) -> None:
         """Move the ticks this replanner holds past the stabilizer's new step timing holds.
@@ -274,6 +224,9 @@ class Replanner:
         if stab is None or len(stab.holds) <= self._holds:
             return
         for k0, ticks in stab.holds[self._holds :]:
+            rows = self._rows
+            if rows is not None and rows.tick + rows.series.done >= k0:  # not yet written
+                rows.tick += ticks
             if self._iamr is not None:  # as the reference's rows (step_timing.hold_reference)
                 held = self._iamr
                 held[k0 + ticks :] = held[k0 : held.shape[0] - ticks].copy()
@@ -352,11 +305,20 @@ class Replanner:
         solved = min(upto + 2, end) - k0
         pattern, motion = self._pattern(config, plan.rows, start, None if final else solved,
                                         k0, None if final else solved)  # fmt: skip
-        m = min(window, len(pattern), motion[0].shape[0])
+        if isinstance(motion, tuple):
+            m = min(window, len(pattern), motion[0].shape[0])
+            splice(ref, pattern, k0, slice(0, m), final)
+            write_motion(ref, motion, k0, m, final and m >= len(pattern))
+            self._rows = None
+        else:  # the first ticks' joint motion now (before any row is written), the rest later
+            m = min(window, len(pattern), motion.n)
+            first = motion.solve(AHEAD_TICKS + 1)
+            splice(ref, pattern, k0, slice(0, m), final)
+            write_motion(ref, (first.q, first.base_pos, first.base_quat), k0, first.t.shape[0],
+                         False)  # fmt: skip
+            self._rows = MotionRows(motion, k0) if motion.done < motion.n else None
         if self._iamr is not None:
             self._iamr[k0 : k0 + m] = pattern.iamr[:m, :2]
-        splice(ref, pattern, k0, slice(0, m), final)
-        write_motion(ref, motion, k0, m, final and m >= len(pattern))
         self._pending = None if m >= min(window, len(pattern)) else (
             pattern, k0, m, window, final)  # fmt: skip
         stab.replan(k0, upto)

@@ -39,8 +39,8 @@ from ezr.robots.ik_kernel import (
     _solve_series,
     sample_settings,
 )
-from ezr.robots.ik_protocol import MIN_KNEE_RAD, IKResult, level_quats
-from ezr.robots.ik_series import IKSeries, comik_series
+from ezr.robots.ik_protocol import MIN_KNEE_RAD, IKResult, IKSeries, level_quats
+from ezr.robots.ik_series import comik_series
 from ezr.robots.ik_steps import _newton_series, _solve_sample, failure
 from ezr.robots.tree import KinematicTree, _kinematics, kinematic_tree
 

@@ -14,16 +14,15 @@ The soles stay level and the pelvis upright (yaw only); without it (``None``) bo
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Protocol
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-if TYPE_CHECKING:
-    from ezr.robots.ik_series import IKSeries
-
-__all__ = ["MIN_KNEE_RAD", "IKResult", "InverseKinematics", "level_quats", "yaw_quats"]
+__all__ = ["MIN_KNEE_RAD", "IKResult", "IKSeries", "InverseKinematics", "level_quats",
+           "yaw_quats"]  # fmt: skip
 
 _FloatArray = NDArray[np.float64]
 
@@ -57,6 +56,36 @@ class IKResult:
     def qpos(self) -> _FloatArray:
         """(N, 20) MuJoCo ``qpos`` rows: base position, base quaternion, joint angles."""
         return np.hstack([self.base_pos, self.base_quat, self.q])
+
+
+class IKSeries:
+    """The joint motion of a pattern's samples, solved a stretch at a time.
+
+    Args:
+        t: (N,) the samples' times [s].
+        rows: solves the samples of a slice, the ones before it solved.
+    """
+
+    def __init__(self, t: _FloatArray, rows: Callable[[slice], IKResult]) -> None:
+        self.t = t
+        self.done = 0
+        self._rows = rows
+
+    @property
+    def n(self) -> int:
+        """The pattern's samples."""
+        return int(self.t.shape[0])
+
+    def solve(self, stop: int) -> IKResult:
+        """The samples from :attr:`done` to ``stop`` (at most the last).
+
+        Raises:
+            KinematicsError: a sample is unreachable or singular; the series stops there.
+        """
+        rows = slice(self.done, min(max(stop, self.done), self.n))
+        result = self._rows(rows)
+        self.done = rows.stop
+        return result
 
 
 class InverseKinematics(Protocol):

@@ -2,7 +2,8 @@
 
 :meth:`ezr.robots.ik.CoMIK.series` and :meth:`ezr.robots.leg_ik.LegIK.series` set up the
 series solve of :meth:`~ezr.robots.ik_protocol.InverseKinematics.solve_pattern` (its
-targets and headings for every sample) and :meth:`IKSeries.solve` solves the next
+targets and headings for every sample) and
+:meth:`IKSeries.solve <ezr.robots.ik_protocol.IKSeries.solve>` solves the next
 stretch of it, each sample warm-started from the samples before as in the whole solve
 (the compiled series solves carry their last solutions over): the stretches together
 are the whole solve's rows, to the bit. An online replan (:mod:`ezr.control.replan`)
@@ -11,57 +12,57 @@ solves its plan's joint motion so, as the control ticks come to it.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ezr.robots import heading as _heading
 from ezr.robots.heading import checked_pitch, checked_targets, checked_yaw, pelvis_pose
-from ezr.robots.ik_protocol import IKResult
+from ezr.robots.ik_protocol import IKResult, IKSeries
 
 if TYPE_CHECKING:
-    from ezr.robots.ik import CoMIK
-    from ezr.robots.leg_ik import LegIK
+    from ezr.robots.heading import Heading
 
-__all__ = ["IKSeries", "comik_series", "legik_series"]
+__all__ = ["CoMIKParts", "LegIKParts", "comik_series", "legik_series"]
 
 _FloatArray = NDArray[np.float64]
 
 
-class IKSeries:
-    """The joint motion of a pattern's samples, solved a stretch at a time.
+class CoMIKParts(Protocol):
+    """What the series of :class:`ezr.robots.ik.CoMIK` calls (its series solve)."""
 
-    Args:
-        t: (N,) the samples' times [s].
-        rows: solves the samples of a slice, the ones before it solved.
-    """
+    def _start(self, q0: ArrayLike | None) -> _FloatArray: ...
 
-    def __init__(self, t: _FloatArray, rows: Callable[[slice], IKResult]) -> None:
-        self.t = t
-        self.done = 0
-        self._rows = rows
+    def _run(
+        self, targets: _FloatArray, q6_start: _FloatArray, t: _FloatArray | None,
+        predict: bool, guesses: _FloatArray | None = None, prior: _FloatArray | None = None,
+    ) -> tuple[_FloatArray, NDArray[np.int64], _FloatArray]: ...  # fmt: skip
 
-    @property
-    def n(self) -> int:
-        """The pattern's samples."""
-        return int(self.t.shape[0])
 
-    def solve(self, stop: int) -> IKResult:
-        """The samples from :attr:`done` to ``stop`` (at most the last).
+class LegIKParts(Protocol):
+    """What the series of :class:`ezr.robots.leg_ik.LegIK` calls (its series solve)."""
 
-        Raises:
-            KinematicsError: a sample is unreachable or singular; the series stops there.
-        """
-        rows = slice(self.done, min(max(stop, self.done), self.n))
-        result = self._rows(rows)
-        self.done = rows.stop
-        return result
+    q_stand: _FloatArray
+    _no_guess_p: _FloatArray
+    _no_guess_q: _FloatArray
+
+    def _targets(self, com_pos: ArrayLike, foot_left: ArrayLike, foot_right: ArrayLike,
+                 yaw: _FloatArray | None = None, pitch: _FloatArray | None = None,
+                 ) -> tuple[_FloatArray, Heading | None]: ...  # fmt: skip
+
+    def _pelvis_under(self, com: _FloatArray) -> _FloatArray: ...
+
+    def _solve(self, targets: _FloatArray, p0: _FloatArray, q0: _FloatArray, gp: _FloatArray,
+               gq: _FloatArray, t: _FloatArray | None,
+               ) -> tuple[_FloatArray, _FloatArray, NDArray[np.int64]]: ...  # fmt: skip
+
+    def _assemble(self, t: _FloatArray, p: _FloatArray, q: _FloatArray,
+                  iters: NDArray[np.int64], heading: Heading | None) -> IKResult: ...  # fmt: skip
 
 
 def comik_series(
-    ik: CoMIK,
+    ik: CoMIKParts,
     t: ArrayLike,
     com_pos: ArrayLike,
     foot_left: ArrayLike,
@@ -95,7 +96,7 @@ def comik_series(
 
 
 def legik_series(
-    ik: LegIK,
+    ik: LegIKParts,
     t: ArrayLike,
     com_pos: ArrayLike,
     foot_left: ArrayLike,

@@ -37,8 +37,8 @@ from ezr.errors import KinematicsError
 from ezr.planning.frames import rotation_vector
 from ezr.robots.heading import Heading, checked_pitch, checked_yaw, pelvis_quats
 from ezr.robots.ik import CoMIK
-from ezr.robots.ik_protocol import IKResult, InverseKinematics
-from ezr.robots.ik_series import IKSeries, legik_series
+from ezr.robots.ik_protocol import IKResult, IKSeries, InverseKinematics
+from ezr.robots.ik_series import legik_series
 from ezr.robots.leg_ik_kernel import turn_z, turned_sample
 from ezr.robots.leg_ik_solve import solve_series, step_series
 from ezr.robots.lumped import legs_only
