@@ -269,10 +269,10 @@ class DcmStabilizer:
         stop = ref.t.shape[0] if stop is None else stop
         rows = slice(k0, stop)
         self.dcm_ref[rows] = ref.com[rows, :2] + ref.com_vel[rows, :2] / self.omega
-        plan = PlanArrays(self.dcm_ref, ref.zmp, ref.com, ref.foot_left, ref.foot_right)
-        fresh = plan.table()
-        self._plan[rows] = fresh[rows]
-        self._shifted[rows] = fresh[rows]
+        fresh = PlanArrays(self.dcm_ref[rows], ref.zmp[rows], ref.com[rows], ref.foot_left[rows],
+                           ref.foot_right[rows]).table()  # fmt: skip
+        self._plan[rows] = fresh
+        self._shifted[rows] = fresh
         if retimed:
             self._timing = phase_timing(ref.support, self.dt)
             self._clearance = landing_clearance(self._timing, self.params.landing_clearance_m)

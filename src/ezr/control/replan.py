@@ -1,21 +1,22 @@
 """Velocity commands, replanned online from the estimated state at every touch-down.
 
-A command schedule (:class:`~ezr.control.commands.Commands`: segments of forward, leftward and turning speed,
-then a stop) fixes the walk's timing: ``ceil(duration / step period)`` steps of the
-gait's single and double supports and a closing step, so the support sequence is known
-from the start and the first plan (:meth:`Replanner.first_pattern`) is the whole
-schedule's, from standing. At every touch-down (the first tick of a double support
-after a step), :class:`Replanner` plans the next ``horizon_steps`` of the schedule again
+A command schedule (:class:`~ezr.control.commands.Commands`: segments of forward,
+leftward and turning speed, then a stop) fixes the walk's timing: ``ceil(duration / step
+period)`` steps of the gait's single and double supports and a closing step, so the
+support sequence is known from the start and the first plan
+(:meth:`Replanner.first_pattern`) is the whole schedule's, from standing. At every
+touch-down (the first tick of a double support after a step), :class:`Replanner` plans
+the next ``horizon_steps`` of the schedule again
 (:func:`ezr.planning.footstep_velocity.from_schedule` from the soles where the robot
 stands, a closing step after them, and the stop), from the stabilizer's **estimate** of
-the CoM position and velocity and of the two soles' poses (never the simulator's
-state: it sees the stabilizer's estimator only), with the planner of the config's IAMR
-mode and the robot's IK, and writes that plan into the reference from the touch-down
-on, through the end of its last full step (a plan's stop is only walked at the end of
-the schedule); the stabilizer then refreshes its tables (:meth:`DcmStabilizer.replan`).
-Every replan's wall time is kept (:attr:`Replanner.costs_s`): it must fit inside a double
-support to run on a robot. A replan that fails (a step out of reach, an IK or shooting
-failure) leaves the last plan in place, as a robot's controller would, and is recorded
+the CoM position and velocity and of the two soles' poses (never the simulator's state:
+it sees the stabilizer's estimator only), with the planner of the config's IAMR mode and
+the robot's IK, and writes that plan into the reference from the touch-down on, through
+the end of its last full step (a plan's stop is only walked at the end of the schedule);
+the stabilizer then refreshes its tables (:meth:`DcmStabilizer.replan`). Every replan's
+wall time is kept (:attr:`Replanner.costs_s`): it must fit inside a double support to
+run on a robot. A replan that fails (a step out of reach, an IK or shooting failure)
+leaves the last plan in place, as a robot's controller would, and is recorded
 (:attr:`Replanner.failures`).
 
 A ``multibody`` replan starts its iteration (:func:`ezr.consistency.plan_multibody`)

@@ -30,7 +30,7 @@ from ezr.params import Config
 from ezr.planning.footstep_list import Footstep
 from ezr.planning.footsteps import StepDesign, design_steps, hip_to_sole
 from ezr.planning.frames import rotation, to_world, wrap_angle
-from ezr.planning.lipm_boundaries import lipm_boundaries, lipm_com
+from ezr.planning.lipm_boundaries import lipm_boundaries, lipm_coms
 
 __all__ = ["Layout", "Timeline", "check_reach", "footstep_layout", "straight_layout"]
 
@@ -228,14 +228,13 @@ def _moving_start_zmp(
     dt = config.planner.dt_s
     guess = start[0] - config.robot.com_height_m / config.planner.gravity_mps2 * start[2]
 
-    def velocity(first: _FloatArray) -> _FloatArray:
-        com = lipm_com(config, starts, m_ss, [first, *refs[1:]], shift, start[0])
-        result: _FloatArray = (com[1] - com[0]) / dt
-        return result
-
-    base = velocity(guess)
-    gain = velocity(guess + 1.0) - base  # per axis: the path's weight is the same on both
-    return guess + (start[1] - base) / gain
+    # Both solutions in one solve; the velocity at the start of each.
+    coms = lipm_coms(config, starts, m_ss, [[first, *refs[1:]] for first in (guess, guess + 1.0)],
+                     shift, start[0])  # fmt: skip
+    base, moved = ((com[1] - com[0]) / dt for com in coms)
+    gain = moved - base  # per axis: the path's weight is the same on both
+    result: _FloatArray = guess + (start[1] - base) / gain
+    return result
 
 
 def check_reach(config: Config, layout: Layout) -> None:

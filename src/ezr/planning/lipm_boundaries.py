@@ -16,9 +16,9 @@ from numpy.typing import NDArray
 from ezr.params import Config
 from ezr.planning.footsteps import StepDesign
 from ezr.planning.frames import to_support, to_world
-from ezr.planning.swing import smoothstep
+from ezr.planning.sampling import zmp_path_samples
 
-__all__ = ["lipm_boundaries", "lipm_com", "zmp_ends", "zmp_travels"]
+__all__ = ["lipm_boundaries", "lipm_com", "lipm_coms", "zmp_ends", "zmp_travels"]
 
 
 def zmp_travels(config: Config, designs: list[StepDesign]) -> list[NDArray[np.float64]] | None:
@@ -58,19 +58,15 @@ def _zmp_path(
 
     In single support it is constant, or moves at a constant rate heel to toe.
     """
-    path = np.empty((n, 2))
     ends = [0, *[i + m for i, m in zip(starts, m_ss, strict=True)]]
     begins = [*starts, n - 1]
     arrive, leave = zmp_ends(refs, travels)
-    for k, (a, b) in enumerate(zip(ends, begins, strict=True)):
-        blend = smoothstep((np.arange(a, b + 1) - a) / max(b - a, 1))[0][:, None]
-        path[a : b + 1] = (1.0 - blend) * leave[k] + blend * arrive[k + 1]
-        if k < len(starts):
-            if travels is None:
-                path[b : b + m_ss[k] + 1] = refs[k + 1]
-            else:
-                s = (np.arange(m_ss[k] + 1) / m_ss[k])[:, None]
-                path[b : b + m_ss[k] + 1] = arrive[k + 1] + s * travels[k]
+    moving = np.zeros((0, 2)) if travels is None else np.array(travels)
+    index = np.array(ends, dtype=np.int64), np.array(begins, dtype=np.int64)
+    path: NDArray[np.float64] = zmp_path_samples(
+        n, *index, np.array(leave), np.array(arrive), np.array(refs), moving,
+        np.array(m_ss, dtype=np.int64),
+    )  # fmt: skip
     return path
 
 
@@ -100,23 +96,43 @@ def lipm_com(
         travels: each single support's heel-to-toe ZMP travel (:func:`zmp_travels`);
             None holds the ZMP at its reference.
     """
+    return lipm_coms(config, starts, m_ss, [refs], shift, com_start, travels)[0]
+
+
+def lipm_coms(
+    config: Config,
+    starts: list[int],
+    m_ss: list[int],
+    ref_sets: list[list[NDArray[np.float64]]],
+    shift: NDArray[np.float64],
+    com_start: NDArray[np.float64] | None = None,
+    travels: list[NDArray[np.float64]] | None = None,
+) -> list[NDArray[np.float64]]:
+    """:func:`lipm_com` of several sets of references, in one banded solve.
+
+    Each (N, 2) CoM is the one :func:`lipm_com` gives for its set, to the bit (the
+    matrix is factored once, and each column solved as alone).
+    """
     from scipy.linalg import solve_banded
 
     z, g, dt = config.robot.com_height_m, config.planner.gravity_mps2, config.planner.dt_s
     n = shift.shape[0]
-    target = _zmp_path(n, starts, m_ss, refs, travels)
-    target[:, 0] += shift[:, 1]
-    target[:, 1] -= shift[:, 0]
+    targets = []
+    for refs in ref_sets:
+        target = _zmp_path(n, starts, m_ss, refs, travels)
+        target[:, 0] += shift[:, 1]
+        target[:, 1] -= shift[:, 0]
+        if com_start is not None:
+            target[0] = com_start
+        targets.append(target)
     c = z / (g * dt * dt)
     bands = np.zeros((3, n))
     bands[0, 2:] = -c
     bands[1, 1:-1] = 1.0 + 2.0 * c
     bands[2, :-2] = -c
     bands[1, 0] = bands[1, -1] = 1.0  # standing: the CoM over the ZMP at both ends
-    if com_start is not None:
-        target[0] = com_start
-    result: NDArray[np.float64] = solve_banded((1, 1), bands, target, check_finite=False)
-    return result
+    result = solve_banded((1, 1), bands, np.hstack(targets), check_finite=False)
+    return [result[:, 2 * k : 2 * k + 2] for k in range(len(ref_sets))]
 
 
 def lipm_boundaries(

@@ -6,7 +6,8 @@ first two derivatives by Horner's rule (:func:`poly_samples`, the derivative
 coefficients formed as :func:`numpy.polynomial.polynomial.polyder` forms them), the
 quintic smoothstep and its derivatives (:func:`smoothstep_samples`), and the swing
 foot's position, velocity and acceleration (:func:`swing_samples`, the formulas of
-:mod:`ezr.planning.swing`).
+:mod:`ezr.planning.swing`), and the whole walk's ZMP path between the feet
+(:func:`zmp_path_samples`, :mod:`ezr.planning.lipm_boundaries`').
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from numpy.typing import NDArray
 
 from ezr.planning.dynamics_kernel import _jit
 
-__all__ = ["poly_samples", "smoothstep_samples", "swing_samples"]
+__all__ = ["poly_samples", "smoothstep_samples", "swing_samples", "zmp_path_samples"]
 
 
 @_jit
@@ -102,3 +103,36 @@ def swing_samples(
         for order in range(3):
             out[j, order, 2] += lift[order]
     return out
+
+
+@_jit
+def zmp_path_samples(
+    n: int, ends: NDArray[np.int64], begins: NDArray[np.int64], leave: NDArray[np.float64],
+    arrive: NDArray[np.float64], refs: NDArray[np.float64], travels: NDArray[np.float64],
+    m_ss: NDArray[np.int64],
+) -> NDArray[np.float64]:  # fmt: skip
+    """(n, 2) the ZMP path: a smoothstep from each reference to the next between the feet.
+
+    Between sample ``ends[k]`` and ``begins[k]`` the path runs from ``leave[k]`` to
+    ``arrive[k + 1]``; the single support ``k`` from ``begins[k]`` holds ``refs[k + 1]``
+    for ``m_ss[k]`` samples, or moves from ``arrive[k + 1]`` by ``travels[k]`` when
+    ``travels`` has a row per single support.
+    """
+    path = np.empty((n, 2))
+    moving = travels.shape[0] > 0
+    for k in range(ends.size):
+        a, b = ends[k], begins[k]
+        span = max(b - a, 1)
+        for i in range(a, b + 1):
+            blend = _smoothstep((i - a) / span)[0]
+            for axis in range(2):
+                path[i, axis] = (1.0 - blend) * leave[k, axis] + blend * arrive[k + 1, axis]
+        if k < m_ss.size:
+            m = m_ss[k]
+            for j in range(m + 1):
+                for axis in range(2):
+                    if moving:
+                        path[b + j, axis] = arrive[k + 1, axis] + (j / m) * travels[k, axis]
+                    else:
+                        path[b + j, axis] = refs[k + 1, axis]
+    return path
