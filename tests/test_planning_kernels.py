@@ -131,3 +131,24 @@ def test_an_unreachable_end_is_a_convergence_error_naming_the_residual():
     config = Config().replace(planner={"shooting_max_iter": 1})
     with pytest.raises(ConvergenceError, match="did not converge: end-position residual"):
         solve_single_support(config, [-0.04, 0.07], [0.9, 0.06], [0.0, 0.0], [0.3, -0.1])
+
+
+@pytest.mark.parametrize("n", [2, 3, 7, 3400])
+def test_the_tridiagonal_solve_is_lapacks_to_the_bit(n):
+    """Against scipy's solve_banded (LAPACK dgtsv): the LIPM's system, whose first row
+    pivots, and random ones that interchange rows here and there."""
+    from scipy.linalg import solve_banded
+
+    from ezr.planning.sampling import tridiagonal_solve
+
+    rng = np.random.default_rng(n)
+    c = 0.3 / (9.81 * 1e-6)
+    lipm = np.zeros((3, n))
+    lipm[0, 2:], lipm[1, 1:-1], lipm[2, :-2] = -c, 1.0 + 2.0 * c, -c
+    lipm[1, 0] = lipm[1, -1] = 1.0
+    for bands in (lipm, rng.normal(size=(3, n)), rng.normal(size=(3, n))):
+        rhs = rng.normal(size=(n, 3))
+        mine = tridiagonal_solve(bands[2, :-1].copy(), bands[1].copy(), bands[0, 1:].copy(), rhs)
+        np.testing.assert_array_equal(mine, solve_banded((1, 1), bands, rhs))
+    with pytest.raises(ZeroDivisionError, match="singular"):
+        tridiagonal_solve(np.zeros(n - 1), np.zeros(n), np.zeros(n - 1), np.ones((n, 1)))

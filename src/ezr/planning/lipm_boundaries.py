@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 from ezr.params import Config
 from ezr.planning.footsteps import StepDesign
 from ezr.planning.frames import to_support, to_world
-from ezr.planning.sampling import zmp_path_samples
+from ezr.planning.sampling import tridiagonal_solve, zmp_path_samples
 
 __all__ = ["lipm_boundaries", "lipm_com", "lipm_coms", "zmp_ends", "zmp_travels"]
 
@@ -111,10 +111,9 @@ def lipm_coms(
     """:func:`lipm_com` of several sets of references, in one banded solve.
 
     Each (N, 2) CoM is the one :func:`lipm_com` gives for its set, to the bit (the
-    matrix is factored once, and each column solved as alone).
+    matrix is factored once, and each column solved as alone), by
+    :func:`ezr.planning.sampling.tridiagonal_solve`.
     """
-    from scipy.linalg import solve_banded
-
     z, g, dt = config.robot.com_height_m, config.planner.gravity_mps2, config.planner.dt_s
     n = shift.shape[0]
     targets = []
@@ -126,12 +125,11 @@ def lipm_coms(
             target[0] = com_start
         targets.append(target)
     c = z / (g * dt * dt)
-    bands = np.zeros((3, n))
-    bands[0, 2:] = -c
-    bands[1, 1:-1] = 1.0 + 2.0 * c
-    bands[2, :-2] = -c
-    bands[1, 0] = bands[1, -1] = 1.0  # standing: the CoM over the ZMP at both ends
-    result = solve_banded((1, 1), bands, np.hstack(targets), check_finite=False)
+    lower, upper = np.full(n - 1, -c), np.full(n - 1, -c)
+    diagonal = np.full(n, 1.0 + 2.0 * c)
+    diagonal[0] = diagonal[-1] = 1.0  # standing: the CoM over the ZMP at both ends
+    upper[0] = lower[-1] = 0.0
+    result = tridiagonal_solve(lower, diagonal, upper, np.hstack(targets))
     return [result[:, 2 * k : 2 * k + 2] for k in range(len(ref_sets))]
 
 
