@@ -28,6 +28,7 @@ dynamics between these positions (shooting), starting from the LIPM velocities.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -74,6 +75,10 @@ class StepDesign:
     swing_from_yaw: float = 0.0
     swing_to_yaw: float = 0.0
     single_support_s: float | None = None
+
+
+#: A point or vector, (x, y) or (x, y, z) [m].
+_Point = Sequence[float] | NDArray[np.float64]
 
 
 def _side(support: str) -> float:
@@ -189,7 +194,7 @@ def _check_reach(config: Config, designs: list[StepDesign]) -> None:
 def hip_to_sole(
     config: Config,
     design: StepDesign,
-    boundaries: tuple[tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]], ...],
+    boundaries: Sequence[tuple[_Point, _Point, _Point]],
 ) -> list[float]:
     """Each leg's hip-to-sole distance at a single support's boundaries [m].
 
@@ -203,9 +208,10 @@ def hip_to_sole(
     hip_z = robot.com_height_m - robot.com_above_hip_m
     side = _side(design.support)
     out = []
-    for com, other_foot, across in boundaries:
+    for com, other_foot, across in boundaries:  # in floats: a few 3-vectors, called per step
         for foot, foot_side in ((design.sole_world, side), (other_foot, -side)):
-            xy = com + foot_side * across
-            hip = np.array([xy[0], xy[1], hip_z])
-            out.append(float(np.linalg.norm(hip - foot)))
+            dx = float(com[0]) + foot_side * float(across[0]) - float(foot[0])
+            dy = float(com[1]) + foot_side * float(across[1]) - float(foot[1])
+            dz = hip_z - float(foot[2])
+            out.append(math.sqrt(dx * dx + dy * dy + dz * dz))
     return out

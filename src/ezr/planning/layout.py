@@ -19,6 +19,7 @@ footsteps' geometry.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -29,7 +30,7 @@ from ezr.errors import ConfigError
 from ezr.params import Config
 from ezr.planning.footstep_list import Footstep
 from ezr.planning.footsteps import StepDesign, design_steps, hip_to_sole
-from ezr.planning.frames import rotation, to_world, wrap_angle
+from ezr.planning.frames import rotation
 from ezr.planning.lipm_boundaries import lipm_boundaries, lipm_coms
 
 __all__ = ["Layout", "Timeline", "check_reach", "footstep_layout", "straight_layout"]
@@ -249,17 +250,19 @@ def check_reach(config: Config, layout: Layout) -> None:
     """
     robot = config.robot
     limit = 0.98 * robot.leg_length_m
-    half = np.array([0.0, robot.hip_width_m / 2])
+    half = robot.hip_width_m / 2
     for d in layout.designs:
-        boundaries = tuple(
-            (d.sole_world[:2] + to_world(d.yaw, com_local), other,
-             rotation(d.yaw + 0.5 * wrap_angle(other_yaw - d.yaw)) @ half)
-            for com_local, other, other_yaw in (
-                (d.com_start_support, d.swing_from_world, d.swing_from_yaw),
-                (d.com_end_support, d.swing_to_world, d.swing_to_yaw),
-            )
-        )  # fmt: skip
-        reach = max(hip_to_sole(config, d, boundaries))
+        c, s = math.cos(d.yaw), math.sin(d.yaw)
+        boundaries = []
+        for (x, y), other, other_yaw in (
+            (d.com_start_support, d.swing_from_world, d.swing_from_yaw),
+            (d.com_end_support, d.swing_to_world, d.swing_to_yaw),
+        ):  # fmt: skip
+            turn = other_yaw - d.yaw
+            heading = d.yaw + 0.5 * (turn - 2.0 * math.pi * round(turn / (2.0 * math.pi)))
+            com = (d.sole_world[0] + c * x - s * y, d.sole_world[1] + s * x + c * y)
+            boundaries.append((com, other, (-math.sin(heading) * half, math.cos(heading) * half)))
+        reach = max(hip_to_sole(config, d, tuple(boundaries)))
         if reach > limit:
             raise ConfigError(
                 f"step {d.index + 1} (on the {d.support} foot) is out of reach: it "
