@@ -293,3 +293,27 @@ def test_a_multibody_replan_starts_from_the_references_l_dot_and_judges_what_it_
     l_dot = Centroidal(models.planning).evaluate(p.t, qpos).angmom_rate[:judged, :2]
     weight = config.robot.mass_kg * config.planner.gravity_mps2
     assert np.abs(l_dot - p.iamr[:judged, :2]).max() / weight <= config.planner.multibody_tol_m
+
+
+def test_a_later_stretch_of_joint_motion_out_of_reach_is_a_failure_not_a_crash():
+    """The joint motion written as the ticks come: a stretch the legs cannot reach is a
+    replan failure, and the reference keeps the joint motion it had from there on."""
+    from ezr.control.reference_rows import AHEAD_TICKS
+    from ezr.errors import KinematicsError
+
+    replanner, stabilizer, _, touchdowns = _replanner_at_touchdown("zero")
+    ref, k0 = stabilizer.ref, int(touchdowns[0])
+    replanner(k0)
+    rows = replanner._rows
+    assert rows is not None and not replanner.failures
+    kept = ref.q[k0 + AHEAD_TICKS + 1 :].copy()
+
+    def out_of_reach(stop):
+        raise KinematicsError("IK failed at t=1.2345 s (sample 99): out of the legs' reach")
+
+    rows.series.solve = out_of_reach
+    replanner(k0 + 1)
+    assert replanner._rows is None
+    assert [k for k, _ in replanner.failures] == [k0 + 1]
+    assert f"tick {k0}'s plan" in replanner.failures[0][1]
+    np.testing.assert_array_equal(ref.q[k0 + AHEAD_TICKS + 1 :], kept)
