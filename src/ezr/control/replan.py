@@ -25,7 +25,10 @@ then each replan's over the rows it wrote), and judges its change over the rows 
 stabilizer takes at once (to the next touch-down): the rest, a closing step and a stop
 that every replan plans anew, are replanned before they are walked (walked as they are
 only if that replan fails), so that judging them would only add passes (on MARI-3's
-command walk 3 passes a replan instead of 4).
+command walk mostly 3 passes a replan instead of 4). A one-body replan writes its CoM,
+ZMP and feet at once and its joint motion as the control ticks come to it
+(:class:`~ezr.control.reference_rows.MotionRows`), before every tick
+:data:`~ezr.control.reference_rows.AHEAD_TICKS` ahead.
 """
 
 from __future__ import annotations
