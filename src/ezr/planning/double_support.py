@@ -147,13 +147,16 @@ def fit_double_support(
     tau = np.asarray(tau, dtype=float).ravel()
     target = np.asarray(zmp_target, dtype=float).reshape(tau.size, 2)
     big_t = float(duration)
-    bc_pinv, zmp_rows, null, reduced_pinv, k = _fit_matrices(
-        order, big_t, com_height, gravity, tau.tobytes()
-    )
-    c_bc = bc_pinv @ np.vstack([s, e])  # both axes at once, (order + 1, 2)
-    c_sigma = c_bc + null @ (reduced_pinv @ (target - zmp_rows @ c_bc))
-    coef = c_sigma / big_t ** k[:, None]  # back to local time τ
-    return DoubleSupport(polys=(Polynomial(coef[:, 0]), Polynomial(coef[:, 1])), duration=big_t)
+    bc, zmp_rows, null, reduced = _fit_matrices(order, big_t, com_height, gravity, tau.tobytes())
+    k = np.arange(order + 1, dtype=float)
+    polys = []
+    for axis in range(2):
+        rhs = np.array([*s[:, axis], *e[:, axis]])
+        c_bc = np.linalg.lstsq(bc, rhs, rcond=None)[0]
+        y = np.linalg.lstsq(reduced, target[:, axis] - zmp_rows @ c_bc, rcond=None)[0]
+        c_sigma = c_bc + null @ y
+        polys.append(Polynomial(c_sigma / big_t**k))  # back to local time τ
+    return DoubleSupport(polys=(polys[0], polys[1]), duration=big_t)
 
 
 @functools.lru_cache(maxsize=64)
@@ -162,10 +165,8 @@ def _fit_matrices(
 ) -> tuple[NDArray[np.float64], ...]:
     """A fit's matrices, alike for a walk's double supports of one length.
 
-    The pseudo-inverse of the boundary conditions ``bc`` in scaled time (their
-    least-norm solution), the point-mass ZMP's rows at the samples, the conditions' null
-    space ``N``, the pseudo-inverse of the ZMP rows on it (the least-squares fit) and the
-    coefficients' powers.
+    The boundary conditions ``bc`` in scaled time, the point-mass ZMP's rows at the
+    samples, the conditions' null space ``N`` and the ZMP rows on it.
     """
     tau = np.frombuffer(tau_bytes, dtype=float)
     # In scaled time σ = τ/T: dp/dτ = (dp/dσ)/T, d²p/dτ² = (d²p/dσ²)/T².
@@ -179,7 +180,7 @@ def _fit_matrices(
     # Null space of the boundary conditions: c = c_bc + N y.
     _, sv, vt = np.linalg.svd(bc)
     null = vt[len(sv) :].T
-    matrices = (np.linalg.pinv(bc), zmp_rows, null, np.linalg.pinv(zmp_rows @ null), k)
+    matrices = (bc, zmp_rows, null, zmp_rows @ null)
     for matrix in matrices:
         matrix.flags.writeable = False
     return matrices
