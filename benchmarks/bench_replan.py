@@ -75,7 +75,7 @@ PARTS = (
     ("ezr.planning.layout", "footstep_layout", "layout"),
     ("ezr.planning.planner", "plan", "planner"),
     ("ezr.planning.planner", "_solve_singles", "planner: single supports"),
-    ("ezr.planning.planner", "_phase_list", "planner: double supports"),
+    ("ezr.planning.planner", "_Joins.__call__", "planner: double supports"),
     ("ezr.consistency", "plan_multibody", "multibody iteration"),
     ("ezr.robots.ik_series", "IKSeries.solve", "IK of the first ticks"),
     ("ezr.control.dcm", "DcmStabilizer.replan", "stabilizer's tables"),

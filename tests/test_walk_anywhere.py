@@ -317,3 +317,27 @@ def test_a_later_stretch_of_joint_motion_out_of_reach_is_a_failure_not_a_crash()
     assert [k for k, _ in replanner.failures] == [k0 + 1]
     assert f"tick {k0}'s plan" in replanner.failures[0][1]
     np.testing.assert_array_equal(ref.q[k0 + AHEAD_TICKS + 1 :], kept)
+
+
+@pytest.mark.parametrize("mode", ["zero", "euler"])
+def test_a_plan_sampled_up_to_a_sample_is_the_whole_plan_there(mode):
+    """`plan(upto=)`: the phases that begin before the sample are the whole plan's, to the
+    bit (a one-body replan samples only the rows it writes)."""
+    from ezr.planning.footstep_velocity import from_schedule
+    from ezr.planning.layout import footstep_layout
+    from ezr.planning.planner import plan
+
+    config = Config().replace(planner={"iamr_mode": mode})
+    rows = from_schedule(config.gait, config.footsteps.limits, ((0.2, 0.0, 0.3, 2.4),)).rows
+    layout = footstep_layout(config, rows)
+    whole = plan(config, layout=layout)
+    dt = config.planner.dt_s
+    upto = round(whole.phases[1]["t_end"] / dt) + 4  # into the double support after a step
+    part = plan(config, layout=layout, upto=upto)
+    ends = [round(p["t_end"] / dt) for p in part.phases]
+    assert ends[-1] >= upto > ends[-2] and len(part.phases) < len(whole.phases)
+    for name in ("com_pos", "com_vel", "zmp_ref", "foot_left", "foot_right", "headings"):
+        np.testing.assert_array_equal(
+            getattr(part, name)[: ends[-1]], getattr(whole, name)[: ends[-1]]
+        )
+    assert not np.array_equal(part.com_pos, whole.com_pos)  # the rest is not sampled

@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -87,9 +88,9 @@ class Replanner:
     failures: list[tuple[int, str]] = field(default_factory=list)
     _touchdowns: dict[int, int] = field(default_factory=dict)
     _stale: tuple[int, int] | None = None  # rows of the plan the stabilizer has not taken
-    # The last plan's rows not yet written: the plan, its first tick, the rows written,
-    # the rows it replaces and whether it is the last.
-    _pending: tuple[Pattern, int, int, int, bool] | None = None
+    # The last plan's rows not yet written: the whole plan (made when they are), its first
+    # tick, the rows written, the rows it replaces and whether it is the last.
+    _pending: tuple[Callable[[], Pattern], int, int, int, bool] | None = None
     _stabilizer: DcmStabilizer | None = None
     _holds: int = 0  # the stabilizer's step timing holds followed so far
     _steps: int = 0
@@ -113,12 +114,14 @@ class Replanner:
     def _pattern(
         self, config: Config, rows: Any, start: _FloatArray | None, solved: int | None = None,
         k0: int = 0, kept: int | None = None,
-    ) -> tuple[Pattern, Motion | IKSeries]:  # fmt: skip
-        """The plan of ``rows`` from ``start`` at tick ``k0``, and its joint motion.
+    ) -> tuple[Pattern, Motion | IKSeries, Callable[[], Pattern]]:  # fmt: skip
+        """The plan of ``rows`` from ``start`` at tick ``k0``, its joint motion, the whole plan.
 
         The joint motion of all its samples when ``solved`` is None (a ``multibody`` plan
         has all of its joint motion), else the series solve of its first ``solved``
-        samples, none solved yet (:mod:`ezr.robots.ik_series`). A ``multibody`` replan
+        samples, none solved yet (:mod:`ezr.robots.ik_series`); a one-body plan is then
+        sampled only so far (:func:`ezr.planning.planner.plan`'s ``upto``), the whole plan
+        made by the callable returned (when the next replan fails). A ``multibody`` replan
         (``kept``: the samples written into the reference, None for all) starts its
         iteration from the L̇ the reference was planned with, and judges its change over
         the ``kept`` samples: the rest (the closing step's stop, which every replan plans
@@ -138,15 +141,18 @@ class Replanner:
                 warm[: known.shape[0]] = known
             pattern = plan_multibody(config, self.model, layout, warm, kept).pattern
             assert pattern.q is not None and pattern.base_pos is not None
-            return pattern, (pattern.q, pattern.base_pos, np.asarray(pattern.base_quat))
-        pattern = plan(config, layout=layout)
+            motion = (pattern.q, pattern.base_pos, np.asarray(pattern.base_quat))
+            return pattern, motion, lambda: pattern
         if solved is None:
-            return pattern, self._motion(pattern, slice(0, None))
+            pattern = plan(config, layout=layout)
+            return pattern, self._motion(pattern, slice(0, None)), lambda: pattern
+        pattern = plan(config, layout=layout, upto=solved)
         part = slice(0, solved)
         pitch = None if pattern.pitch is None else pattern.pitch[part]
-        return pattern, self.ik.series(pattern.t[part], pattern.com_pos[part],
-                                       pattern.foot_left[part], pattern.foot_right[part],
-                                       yaw=pattern.headings[part], pitch=pitch)  # fmt: skip
+        series = self.ik.series(pattern.t[part], pattern.com_pos[part], pattern.foot_left[part],
+                                pattern.foot_right[part], yaw=pattern.headings[part],
+                                pitch=pitch)  # fmt: skip
+        return pattern, series, lambda: plan(config, layout=layout)
 
     def _motion(self, pattern: Pattern, rows: slice, guess: Any = None) -> Motion:
         """The joint motion of ``rows`` of a one-body plan (from ``guess``, (N, nj) joints)."""
@@ -163,7 +169,7 @@ class Replanner:
 
         plan = self._footsteps(self.commands.segments, None, None)
         self._steps = plan.steps
-        pattern, motion = self._pattern(self.config, plan.rows, None)
+        pattern, motion, _ = self._pattern(self.config, plan.rows, None)
         assert isinstance(motion, tuple)
         q, base_pos, base_quat = motion
         if pattern.q is None:
@@ -256,10 +262,11 @@ class Replanner:
         stale, self._stale = self._stale, None
         ref = self._stabilizer.ref
         if self._pending is not None:
-            pattern, k0, solved, window, final = self._pending
+            whole, k0, solved, window, final = self._pending
             self._pending = None
-            rows = slice(solved, min(window, len(pattern)))
             try:
+                pattern = whole()
+                rows = slice(solved, min(window, len(pattern)))
                 motion = self._motion(pattern, rows, ref.q[k0 + rows.start : k0 + rows.stop])
             except EzrError as exc:
                 self.failures.append((k, f"the rest of the plan of tick {k0}: {exc}"))
@@ -307,8 +314,9 @@ class Replanner:
         # The rows the stabilizer takes now, two ticks more (it differences them), are
         # written with their joint motion; the rest when it takes them.
         solved = min(upto + 2, end) - k0
-        pattern, motion = self._pattern(config, plan.rows, start, None if final else solved,
-                                        k0, None if final else solved)  # fmt: skip
+        pattern, motion, whole = self._pattern(config, plan.rows, start,
+                                               None if final else solved, k0,
+                                               None if final else solved)  # fmt: skip
         if isinstance(motion, tuple):
             m = min(window, len(pattern), motion[0].shape[0])
             splice(ref, pattern, k0, slice(0, m), final)
@@ -324,7 +332,7 @@ class Replanner:
         if self._iamr is not None:
             self._iamr[k0 : k0 + m] = pattern.iamr[:m, :2]
         self._pending = None if m >= min(window, len(pattern)) else (
-            pattern, k0, m, window, final)  # fmt: skip
+            whole, k0, m, window, final)  # fmt: skip
         stab.replan(k0, upto)
         self._stale = (upto, end) if upto < end else None
 

@@ -29,7 +29,7 @@ from ezr.planning.footsteps import StepDesign
 from ezr.planning.frames import to_support, to_world, wrap_angle
 from ezr.planning.layout import Layout, Timeline, footstep_layout, straight_layout
 from ezr.planning.lipm_boundaries import lipm_boundaries, zmp_ends, zmp_travels
-from ezr.planning.single_support import SingleSupport, solve_single_support
+from ezr.planning.single_support import SingleSupport, single_meta, solve_single_support
 from ezr.planning.swing import smoothstep, swing_trajectory
 
 __all__ = ["plan", "sample_count", "walk_layout"]
@@ -69,6 +69,7 @@ def plan(
     config: Config | None = None,
     iamr_input: ArrayLike | None = None,
     layout: Layout | None = None,
+    upto: int | None = None,
 ) -> Pattern:
     """Plan a walk from standing to standing: straight, or on a footstep plan.
 
@@ -84,6 +85,10 @@ def plan(
             reported ``zmp_ref`` to the ZMP that CoM motion has with this IAMR.
         layout: the walk's footsteps and timing (default: :func:`walk_layout` of the
             config), e.g. a replanned walk's that starts from a moving state.
+        upto: sample only the phases that begin before this sample (every boundary is
+            solved all the same): the samples before it are the whole plan's, to the bit,
+            the later ones are left as they start (an online replan that keeps only its
+            first rows, :mod:`ezr.control.replan`).
 
     Returns:
         The sampled pattern, without joint angles (see :mod:`ezr.robots.ik`).
@@ -115,12 +120,14 @@ def plan(
     fit = config.planner.iamr_mode == "multibody" or layout.fit_double_supports
     ends = zmp_ends(layout.refs, zmp_travels(config, designs))
     joins = _Joins(config, ends, u, weight, fit)
-    phases = _phase_list(layout, designs, singles, joins)
+    phases = _phase_list(layout, designs, singles)
     samples = _Samples(config, layout, ends)
     i0 = 0
     for idx, (kind, item) in enumerate(phases):
+        if upto is not None and i0 >= upto:
+            break
         if kind == "double":
-            i0 += samples.double(i0, item, final=idx == len(phases) - 1, u=u)
+            i0 += samples.double(i0, joins(*item), final=idx == len(phases) - 1, u=u)
         else:
             assert i0 == starts[item]
             i0 += samples.single(i0, designs[item], singles[item], m_ss[item])
@@ -216,25 +223,27 @@ def _phase_list(
     layout: Layout,
     designs: list[StepDesign],
     singles: list[SingleSupport],
-    transition: _Joins,
 ) -> list[tuple[str, Any]]:
-    """The walk's phases in order: ("double", DoubleSupport) or ("single", index)."""
+    """The walk's phases in order: ("double", its join's arguments) or ("single", index).
+
+    A double support is joined (:class:`_Joins`) when it is sampled.
+    """
     timeline = layout.timeline
     starts, m_ss = timeline.starts(), timeline.single_samples()
     first = _world_state(designs[0], singles[0], 0)
     phases: list[tuple[str, Any]] = [
-        ("double", transition(layout.standing_start, first, timeline.start_s, 0, 0))
+        ("double", (layout.standing_start, first, timeline.start_s, 0, 0))
     ]
     for k, (d, ss) in enumerate(zip(designs, singles, strict=True)):
         phases.append(("single", k))
         i_end = starts[k] + m_ss[k]
         if k + 1 < len(designs):
             nxt = _world_state(designs[k + 1], singles[k + 1], 0)
-            between = transition(_world_state(d, ss, -1), nxt, timeline.double_s[k], i_end, k + 1)
+            between = (_world_state(d, ss, -1), nxt, timeline.double_s[k], i_end, k + 1)
             phases.append(("double", between))
     i_end = starts[-1] + m_ss[-1]
-    stop = transition(_world_state(designs[-1], singles[-1], -1), layout.standing_end,
-                      timeline.stop_s, i_end, len(designs))  # fmt: skip
+    stop = (_world_state(designs[-1], singles[-1], -1), layout.standing_end, timeline.stop_s,
+            i_end, len(designs))  # fmt: skip
     phases.append(("double", stop))
     return phases
 
@@ -332,7 +341,7 @@ class _Samples:
         self.current[d.support] = d.sole_world.copy()
         self.current[swing_side] = d.swing_to_world.copy()
         self.current_yaw[swing_side] = start_yaw + turn
-        self.meta_phases.append(_single_meta(i0, m, dt, d, ss))
+        self.meta_phases.append(single_meta(i0, m, dt, d, ss))
         return m
 
     def headings(self) -> NDArray[np.float64] | None:
@@ -374,24 +383,3 @@ class _Samples:
             yaw=self.headings(),
             pitch=self.roll.pitches(),
         )
-
-
-def _single_meta(i0: int, m: int, dt: float, d: StepDesign, ss: SingleSupport) -> dict[str, Any]:
-    """A single support's entry in the pattern's ``phases`` meta."""
-    th0, ph0, dth0, dph0 = ss.spherical[0, :4]
-    return {
-        "kind": "single",
-        "t_start": i0 * dt,
-        "t_end": (i0 + m) * dt,
-        "support": d.support,
-        "sole_center": d.sole_world.tolist(),
-        "sole_yaw": d.yaw,
-        "zmp_support": d.zmp_support.tolist(),
-        "com_init_support": ss.com_init_support.tolist(),
-        "com_end_support": d.com_end_support.tolist(),
-        "theta0": float(th0),
-        "phi0": float(ph0),
-        "dtheta0": float(dth0),
-        "dphi0": float(dph0),
-        "shooting_evaluations": ss.iterations,
-    }

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -21,7 +22,10 @@ from ezr.planning.height import stance_height
 from ezr.planning.lipm_single import lipm_phase
 from ezr.planning.shooting import NOT_CONVERGED, SINGULAR, shoot
 
-__all__ = ["SingleSupport", "integrate_single_support", "solve_single_support"]
+if TYPE_CHECKING:
+    from ezr.planning.footsteps import StepDesign
+
+__all__ = ["SingleSupport", "integrate_single_support", "single_meta", "solve_single_support"]
 
 #: Finite-difference step of the shooting Jacobian [rad/s].
 _FD_STEP = 1e-7
@@ -307,3 +311,24 @@ def solve_single_support(
     ss = _finish(config, state0, params, evaluations, u[:, :2], height, zmp, n,
                  samples if kept else None)  # fmt: skip
     return replace(ss, correction=np.array([r0, r1]) - lipm_guess)
+
+
+def single_meta(i0: int, m: int, dt: float, d: StepDesign, ss: SingleSupport) -> dict[str, Any]:
+    """A single support's entry in the pattern's ``phases`` meta."""
+    th0, ph0, dth0, dph0 = ss.spherical[0, :4]
+    return {
+        "kind": "single",
+        "t_start": i0 * dt,
+        "t_end": (i0 + m) * dt,
+        "support": d.support,
+        "sole_center": d.sole_world.tolist(),
+        "sole_yaw": d.yaw,
+        "zmp_support": d.zmp_support.tolist(),
+        "com_init_support": ss.com_init_support.tolist(),
+        "com_end_support": d.com_end_support.tolist(),
+        "theta0": float(th0),
+        "phi0": float(ph0),
+        "dtheta0": float(dth0),
+        "dphi0": float(dph0),
+        "shooting_evaluations": ss.iterations,
+    }
