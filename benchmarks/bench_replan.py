@@ -7,12 +7,14 @@ the next chunk of its joint motion, which a later tick solves).
 A replan (:class:`ezr.control.replan.Replanner`) plans the next ``horizon_steps`` (3) of
 a command from a moving state at a touch-down: the footsteps
 (:func:`ezr.planning.footstep_velocity.from_schedule`), the layout with its moving
-start, the plan of the IAMR mode with its joint motion (the IK; the ``multibody``
-iteration with the robot model), and the stabilizer's tables over the new rows (its
-feed-forward torques included). Timed here on the first touch-down of a 0.2 m/s walk
-turning at 0.3 rad/s, from the plan's own state, best of several repeats after a
-warm-up; the target is to fit inside a double support (0.2 s on MARI-3): one-body modes
-at most 5 ms, ``multibody`` 100 ms (G1 and Talos 300 ms).
+start, the plan of the IAMR mode (a one-body one sampled as far as the rows the
+stabilizer takes at once, and the joint motion of the first ticks, the rest as the ticks
+come; the ``multibody`` iteration with the robot model), and the stabilizer's tables
+over the new rows (its feed-forward torques computed as the ticks read them). Timed here
+on the first touch-down of a 0.2 m/s walk turning at 0.3 rad/s, from the plan's own
+state, best of several repeats after a warm-up; the target is to fit inside a double
+support (0.2 s on MARI-3): one-body modes at most 5 ms, ``multibody`` 100 ms (G1 and
+Talos 300 ms).
 """
 
 from __future__ import annotations
