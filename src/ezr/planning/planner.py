@@ -116,18 +116,25 @@ def plan(
             own[i0 : i0 + m + 1] = to_world(d.yaw, ss.iamr[:, :2])
         designs = lipm_boundaries(config, designs, starts, m_ss, layout.refs, own / weight,
                                   layout.com_start)  # fmt: skip
-        singles = _solve_singles(config, designs, starts, m_ss, u)
+        singles = _solve_singles(config, designs, starts, m_ss, u, _needed(starts, m_ss, upto))
     fit = config.planner.iamr_mode == "multibody" or layout.fit_double_supports
     ends = zmp_ends(layout.refs, zmp_travels(config, designs))
     joins = _Joins(config, ends, u, weight, fit)
-    phases = _phase_list(layout, designs, singles)
+    phases = _phase_list(layout)
     samples = _Samples(config, layout, ends)
+
+    def state(at: Any) -> NDArray[np.float64]:  # a standing state, or (phase, sample)'s
+        ss = at if isinstance(at, np.ndarray) else None
+        return ss if ss is not None else _world_state(designs[at[0]], singles[at[0]], at[1])
+
     i0 = 0
     for idx, (kind, item) in enumerate(phases):
         if upto is not None and i0 >= upto:
             break
         if kind == "double":
-            i0 += samples.double(i0, joins(*item), final=idx == len(phases) - 1, u=u)
+            start, end, duration, first, k = item
+            ds = joins(state(start), state(end), duration, first, k)
+            i0 += samples.double(i0, ds, final=idx == len(phases) - 1, u=u)
         else:
             assert i0 == starts[item]
             i0 += samples.single(i0, designs[item], singles[item], m_ss[item])
@@ -145,15 +152,19 @@ def _solve_singles(
     starts: list[int],
     m_ss: list[int],
     u: NDArray[np.float64],
+    needed: int | None = None,
 ) -> list[SingleSupport]:
     """Every single support's boundary-value problem, in its sole's turned frame.
 
     Each starts from the LIPM's initial velocity corrected as the same side's step before
     needed (in a steady walk the two are alike): fewer integrations to the same solution.
+    Only the first ``needed`` (all when None): a plan sampled part of the way.
     """
     singles: list[SingleSupport] = []
     travel = np.array([config.gait.zmp_travel_m, 0.0])  # along the support sole
     for k, (d, i0, m) in enumerate(zip(designs, starts, m_ss, strict=True)):
+        if needed is not None and k >= needed:
+            break
         before = singles[k - 2] if k >= 2 and designs[k - 2].support == d.support else None
         singles.append(solve_single_support(
             config, d.com_start_support, d.com_end_support, d.zmp_support,
@@ -219,31 +230,32 @@ class _Joins:
         return plan_double_support(start, end, T, com_height=z, gravity=g, mid_zmp=mid)
 
 
-def _phase_list(
-    layout: Layout,
-    designs: list[StepDesign],
-    singles: list[SingleSupport],
-) -> list[tuple[str, Any]]:
+def _needed(starts: list[int], m_ss: list[int], upto: int | None) -> int | None:
+    """The single supports needed up to ``upto``: those a double support begun before joins."""
+    if upto is None:
+        return None
+    return 1 + sum(1 for i, m in zip(starts[:-1], m_ss[:-1], strict=True) if i + m < upto)
+
+
+def _phase_list(layout: Layout) -> list[tuple[str, Any]]:
     """The walk's phases in order: ("double", its join's arguments) or ("single", index).
 
-    A double support is joined (:class:`_Joins`) when it is sampled.
+    A double support's ends are standing states or ``(single support, sample)``, made
+    into states and joined (:class:`_Joins`) when it is sampled.
     """
     timeline = layout.timeline
     starts, m_ss = timeline.starts(), timeline.single_samples()
-    first = _world_state(designs[0], singles[0], 0)
+    count = len(layout.designs)
     phases: list[tuple[str, Any]] = [
-        ("double", (layout.standing_start, first, timeline.start_s, 0, 0))
+        ("double", (layout.standing_start, (0, 0), timeline.start_s, 0, 0))
     ]
-    for k, (d, ss) in enumerate(zip(designs, singles, strict=True)):
+    for k in range(count):
         phases.append(("single", k))
-        i_end = starts[k] + m_ss[k]
-        if k + 1 < len(designs):
-            nxt = _world_state(designs[k + 1], singles[k + 1], 0)
-            between = (_world_state(d, ss, -1), nxt, timeline.double_s[k], i_end, k + 1)
+        if k + 1 < count:
+            between = ((k, -1), (k + 1, 0), timeline.double_s[k], starts[k] + m_ss[k], k + 1)
             phases.append(("double", between))
-    i_end = starts[-1] + m_ss[-1]
-    stop = (_world_state(designs[-1], singles[-1], -1), layout.standing_end, timeline.stop_s,
-            i_end, len(designs))  # fmt: skip
+    stop = ((count - 1, -1), layout.standing_end, timeline.stop_s,
+            starts[-1] + m_ss[-1], count)  # fmt: skip
     phases.append(("double", stop))
     return phases
 
