@@ -49,10 +49,47 @@ class _Stretch:
     first: int
     stop: int
     last: int
-    model: mujoco.MjModel
-    ramp: int
     done: int
-    dt: float
+    model: mujoco.MjModel | None = None
+    ramp: int = 0
+    dt: float = 0.0
+
+    def margins(self, upto: int) -> tuple[int, int, int]:
+        """The rows to make next, to ``upto`` at most, and the plan's ticks they read from.
+
+        Two ticks of margin on each side (central differences twice), none past the
+        stretch's own ends (one-sided there, as the whole stretch's).
+        """
+        b = min(upto, self.stop)
+        return b, max(self.first, self.done - 2), min(self.last, b + 2)
+
+
+class _Stretches:
+    """A table's stretches still owed, newest last (a newer one replaces the rows it covers)."""
+
+    def __init__(self, chunk: int) -> None:
+        self.chunk = chunk
+        self.owed: list[_Stretch] = []
+
+    def add(self, stretch: _Stretch) -> None:
+        """Owe ``stretch``; earlier stretches' rows from its first on are not made."""
+        for older in self.owed:
+            older.stop = min(older.stop, stretch.first)
+        self.owed = [s for s in self.owed if s.done < s.stop]
+        self.owed.append(stretch)
+
+    def due(self, k: int) -> tuple[_Stretch, int] | None:
+        """The stretch owing row ``k``, and how far to make it (a chunk at least)."""
+        for stretch in self.owed:
+            if stretch.done <= k < stretch.stop:
+                return stretch, min(max(k + 1, stretch.done + self.chunk), stretch.stop)
+        return None
+
+    def made(self, stretch: _Stretch, b: int) -> None:
+        """Rows to ``b`` of ``stretch`` are made."""
+        stretch.done = b
+        if b >= stretch.stop:
+            self.owed.remove(stretch)
 
 
 class PlanDynamics:
@@ -74,9 +111,9 @@ class PlanDynamics:
         load_split: LoadSplit | None,
         chunk: int = CHUNK_TICKS,
     ) -> None:
-        self._ref, self._sites, self._chunk = ref, sole_sites, chunk
+        self._ref, self._sites = ref, sole_sites
         self._feedforward, self._load_split = feedforward, load_split
-        self._stretches: list[_Stretch] = []
+        self._stretches = _Stretches(chunk)
         self._data: tuple[mujoco.MjModel, mujoco.MjData] | None = None
 
     def schedule(self, k0: int, stop: int, model: mujoco.MjModel, ramp: int = 0) -> None:
@@ -90,33 +127,29 @@ class PlanDynamics:
         if (self._feedforward is None and self._load_split is None) or last - k0 <= 2:
             return
         if ramp > 0:  # the ramp starts from the old rows: those still owed are made now
-            for stretch in self._stretches:
+            for stretch in self._stretches.owed:
                 self._compute(stretch, max(stretch.stop, stretch.done))
-        for stretch in self._stretches:
-            stretch.stop = min(stretch.stop, k0)
-        self._stretches = [s for s in self._stretches if s.done < s.stop]
         dt = float(self._ref.t[k0 + 1] - self._ref.t[k0])  # as the whole stretch's
-        self._stretches.append(_Stretch(k0, stop, last, model, ramp, done=k0, dt=dt))
+        self._stretches.add(_Stretch(k0, stop, last, k0, model, ramp, dt))
 
     def __call__(self, k: int) -> None:
         """Make row ``k`` (and the rest of its chunk) if it is owed."""
-        for stretch in self._stretches:
-            if stretch.done <= k < stretch.stop:
-                self._compute(stretch, min(max(k + 1, stretch.done + self._chunk), stretch.stop))
-                if stretch.done >= stretch.stop:
-                    self._stretches.remove(stretch)
-                return
+        due = self._stretches.due(k)
+        if due is not None:
+            self._compute(*due)
+            self._stretches.made(due[0], due[0].done)
 
     def pending(self) -> int:
         """Rows scheduled and not yet computed."""
-        return sum(s.stop - s.done for s in self._stretches)
+        return sum(s.stop - s.done for s in self._stretches.owed)
 
     def _compute(self, stretch: _Stretch, upto: int) -> None:
         """Rows ``stretch.done`` to ``upto`` of a stretch."""
-        a, b = stretch.done, min(upto, stretch.stop)
+        a = stretch.done
+        b, lo, hi = stretch.margins(upto)
         if b <= a:
             return
-        lo, hi = max(stretch.first, a - 2), min(stretch.last, b + 2)
+        assert stretch.model is not None
         part = self._ref.rows(slice(lo, hi))
         if self._data is None or self._data[0] is not stretch.model:
             import mujoco
@@ -154,10 +187,10 @@ class OffsetAcceleration:
     """
 
     def __init__(self, ref: Reference, dt: float, chunk: int = CHUNK_TICKS) -> None:
-        self._ref, self._dt, self._chunk = ref, dt, chunk
+        self._ref, self._dt = ref, dt
         n = ref.t.shape[0]
         self._rows: NDArray[np.float64] = np.zeros((n, 2))
-        self._stretches: list[list[int]] = []  # [first, stop, last, done]
+        self._stretches = _Stretches(chunk)
         if n > 2:
             rate = np.gradient(ref.com[:, :2] - ref.base_pos[:, :2], dt, axis=0)
             self._rows[:] = np.gradient(rate, dt, axis=0)
@@ -165,26 +198,18 @@ class OffsetAcceleration:
     def schedule(self, k0: int, stop: int) -> None:
         """Rows ``k0`` to ``stop`` are to come from the reference's ticks ``k0`` to ``stop + 2``."""
         last = min(stop + 2, self._ref.t.shape[0])
-        if last - k0 <= 2:
-            return
-        for stretch in self._stretches:
-            stretch[1] = min(stretch[1], k0)
-        self._stretches = [s for s in self._stretches if s[3] < s[1]]
-        self._stretches.append([k0, stop, last, k0])
+        if last - k0 > 2:
+            self._stretches.add(_Stretch(k0, stop, last, k0))
 
     def __call__(self, k: int) -> NDArray[np.float64]:
         """Row ``k`` (made with the rest of its chunk if it is owed)."""
-        for stretch in self._stretches:
-            first, stop, last, done = stretch
-            if done <= k < stop:
-                b = min(max(k + 1, done + self._chunk), stop)
-                lo, hi = max(first, done - 2), min(last, b + 2)
-                ref = self._ref
-                rate = np.gradient(ref.com[lo:hi, :2] - ref.base_pos[lo:hi, :2], self._dt, axis=0)
-                self._rows[done:b] = np.gradient(rate, self._dt, axis=0)[done - lo : b - lo]
-                stretch[3] = b
-                if b >= stop:
-                    self._stretches.remove(stretch)
-                break
+        due = self._stretches.due(k)
+        if due is not None:
+            stretch, upto = due
+            a, (b, lo, hi) = stretch.done, stretch.margins(upto)
+            ref = self._ref
+            rate = np.gradient(ref.com[lo:hi, :2] - ref.base_pos[lo:hi, :2], self._dt, axis=0)
+            self._rows[a:b] = np.gradient(rate, self._dt, axis=0)[a - lo : b - lo]
+            self._stretches.made(stretch, b)
         row: NDArray[np.float64] = self._rows[k]
         return row
