@@ -1,8 +1,9 @@
 """Replan cost: one online replan of a velocity-command walk, per IAMR mode and robot.
 
 Run: .venv/bin/python benchmarks/bench_replan.py [--robots mari3 g1 talos] [--modes ...]
-[--parts] (``--parts``: the best replan's parts, each timed inside it, and the IK of
-the next chunk of its joint motion, which a later tick solves).
+[--parts] (``--parts``: the best replan's parts, each timed inside it, the IK of the
+next chunk of its joint motion, which a later tick solves, and a ``multibody`` replan's
+change per pass as it replans and from rest).
 
 A replan (:class:`ezr.control.replan.Replanner`) plans the next ``horizon_steps`` (3) of
 a command from a moving state at a touch-down: the footsteps
@@ -124,6 +125,38 @@ def parts_ms(robot: str, mode: str, repeats: int) -> tuple[float, dict[str, floa
     return 1000.0 * best[0], {k: 1000.0 * v for k, v in best[1].items()}
 
 
+def multibody_passes(robot: str) -> dict[str, list[float]]:
+    """A ``multibody`` replan's change per pass [mm], over the rows it judges.
+
+    As it replans (from the L̇ the reference was planned with), and from rest (the
+    replanner without it); the iteration's record of its passes
+    (:class:`ezr.consistency.MultibodyPlan`).
+    """
+    import ezr.consistency as consistency
+
+    original = consistency.plan_multibody
+    seen: list[list[float]] = []
+
+    def spy(config: Config, model: Any, layout: Any, start: Any = None, judged: Any = None) -> Any:
+        result = original(config, model, layout, start, judged)
+        seen.append([1000.0 * p["iamr_change_m"] for p in result.passes])
+        return result
+
+    consistency.plan_multibody = spy  # type: ignore[assignment]
+    out = {}
+    try:
+        for label, warm in (("as it replans", True), ("from rest", False)):
+            replanner, k0 = _replanner_at_touchdown(robot, "multibody")
+            if not warm:
+                replanner._iamr = None
+            seen.clear()
+            replanner(k0)
+            out[label] = seen[-1]
+    finally:
+        consistency.plan_multibody = original
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robots", nargs="+", default=["mari3", "g1", "talos"])
@@ -140,6 +173,10 @@ def main() -> None:
                 total, parts = parts_ms(robot, mode, args.repeats)
                 inside = ", ".join(f"{k} {v:.1f}" for k, v in parts.items())
                 print(f"{robot} {mode}: {total:.1f} ms; {inside}")
+                if mode == "multibody":
+                    for label, changes in multibody_passes(robot).items():
+                        shown = ", ".join(f"{c:.3g}" for c in changes)
+                        print(f"  {label}: change per pass {shown} mm")
         return
     print("| robot | IAMR mode | replan [ms] (best) | target [ms] | met |")
     print("|---|---|---|---|---|")
