@@ -124,8 +124,9 @@ def plan(
     samples = _Samples(config, layout, ends)
 
     def state(at: Any) -> NDArray[np.float64]:  # a standing state, or (phase, sample)'s
-        ss = at if isinstance(at, np.ndarray) else None
-        return ss if ss is not None else _world_state(designs[at[0]], singles[at[0]], at[1])
+        if isinstance(at, np.ndarray):
+            return at
+        return _world_state(designs[at[0]], singles[at[0]], at[1])
 
     i0 = 0
     for idx, (kind, item) in enumerate(phases):
