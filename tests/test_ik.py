@@ -217,3 +217,25 @@ def test_the_small_solver_is_lapacks_solution_and_refuses_a_singular_matrix():
         np.testing.assert_allclose(x, np.linalg.solve(a, b), rtol=1e-12, atol=1e-12)
     singular = np.ones((15, 15))
     assert not solve_into(singular, np.ones(15), np.empty((15, 15)), np.empty(15))
+
+
+def test_the_small_reductions_are_numbas_array_expressions_to_the_bit():
+    import numba
+
+    from ezr.robots.small_linalg import copy_into, max_abs, sum_squares
+
+    @numba.njit
+    def as_array_expressions(v):
+        return np.max(np.abs(v)), np.sum(v * v)
+
+    rng = np.random.default_rng(3)
+    for n in (1, 6, 15):
+        v = rng.normal(size=n) * 10.0 ** rng.uniform(-8, 3, size=n)
+        top, squares = as_array_expressions(v)
+        assert max_abs(v) == top
+        assert sum_squares(v) == squares  # summed in order, as numba sums
+        dst = np.empty(n)
+        copy_into(dst, v)
+        assert np.array_equal(dst, v)
+    assert np.isnan(max_abs(np.array([1.0, np.nan, 2.0])))  # as np.max: NaN propagates
+    assert max_abs(np.array([-3.0, np.inf])) == np.inf

@@ -46,6 +46,15 @@ _ss_kinematics_vh = _jit(_generated.ss_kinematics_vh)
 
 
 @_jit
+def _store(out: NDArray[np.float64], i: int, values: tuple[float, ...]) -> None:
+    # Element by element: a tuple assigned to a row (``out[i] = values``) makes numba
+    # compile its shape-mismatch error message, string formatting and all (2.6 s of a
+    # cold start, for an error these fixed widths cannot raise).
+    for j in range(len(values)):
+        out[i, j] = values[j]
+
+
+@_jit
 def _accel(
     th: float, ph: float, dth: float, dph: float, p: NDArray[np.float64]
 ) -> tuple[float, float]:
@@ -174,15 +183,16 @@ def _kinematics_many(
     out = np.empty((traj.shape[0], 6))
     for i in range(traj.shape[0]):
         if heights.shape[0] == 1:
-            out[i] = _ss_kinematics(
+            row = _ss_kinematics(
                 traj[i, 0], traj[i, 1], traj[i, 2], traj[i, 3], traj[i, 4], traj[i, 5],
                 heights[0, 0],
             )  # fmt: skip
         else:
-            out[i] = _ss_kinematics_vh(
+            row = _ss_kinematics_vh(
                 traj[i, 0], traj[i, 1], traj[i, 2], traj[i, 3], traj[i, 4], traj[i, 5],
                 heights[i, 0], heights[i, 1], heights[i, 2],
             )  # fmt: skip
+        _store(out, i, row)
     return out
 
 
@@ -195,15 +205,16 @@ def _iamr_many(
     for i in range(traj.shape[0]):
         _set_stage(p, u, i, False)
         if p[_VARIABLE] == 0.0:
-            out[i] = _ss_iamr(
+            row = _ss_iamr(
                 traj[i, 0], traj[i, 1], traj[i, 2], traj[i, 3], traj[i, 4], traj[i, 5],
                 p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9],
                 p[10], p[11], p[12], p[13], p[14], p[15], u[i, 0], u[i, 1],
             )  # fmt: skip
         else:
-            out[i] = _ss_iamr_vh(
+            row = _ss_iamr_vh(
                 traj[i, 0], traj[i, 1], traj[i, 2], traj[i, 3], traj[i, 4], traj[i, 5],
                 p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9],
                 p[10], p[11], p[12], p[13], p[14], p[15], u[i, 0], u[i, 1], p[18], p[19],
             )  # fmt: skip
+        _store(out, i, row)
     return out

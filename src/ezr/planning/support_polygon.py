@@ -285,8 +285,9 @@ def _double_support_hulls(
         if m == 0 or not _all_inside(pts, vertices, m):
             vertices, m = convex_hull(pts)
             m = _drop_nearly_collinear(pts, vertices, m)
-        for k in range(m):
-            poly[i, k] = pts[vertices[k]]
+        for k in range(m):  # by coordinate: a row assigned compiles numba's error message
+            poly[i, k, 0] = pts[vertices[k], 0]
+            poly[i, k, 1] = pts[vertices[k], 1]
 
 
 def support_polygons(

@@ -141,7 +141,9 @@ def centroidal(
             else:
                 xp, wp, ap = _row(xpos[p]), _row(omega[p]), _row(alpha[p])
                 _put(xpos[b], origin)
-                xmat[b] = rot
+                for i in range(3):  # a loop: a slice assignment compiles an error message
+                    for c in range(3):
+                        xmat[b, i, c] = rot[i, c]
                 _put(omega[b], wp)
                 _put(alpha[b], ap)
                 _put(acc[b], _rigid(_row(acc[p]), ap, wp, _sub(origin, xp)))

@@ -9,7 +9,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from ezr.robots.small_linalg import damped_step, inverse_into
+from ezr.robots.small_linalg import copy_into, damped_step, inverse_into, max_abs, sum_squares
 from ezr.robots.tree import KinematicTree, _kinematics_into, _workspace
 
 _FloatArray = NDArray[np.float64]
@@ -221,30 +221,30 @@ def _solve_series(
     before = prior.shape[0]
     for s in range(n):
         if per_sample:
-            q[:] = guesses[s]
+            copy_into(q, guesses[s])
         elif predict and s + before >= 2:
             last = q_out[s - 1] if s >= 1 else prior[before - 1]
             second = q_out[s - 2] if s >= 2 else prior[before + s - 2]
-            q[:] = 2.0 * last - second
+            for i in range(6):
+                q[i] = 2.0 * last[i] - second[i]
         elif s + before >= 1:
-            q[:] = q_out[s - 1] if s >= 1 else prior[before - 1]
-        start[:] = q
+            copy_into(q, q_out[s - 1] if s >= 1 else prior[before - 1])
+        copy_into(start, q)
         status, it, err = _newton(
             ws, out, q, targets[s], tol, max_iter, max_step, scratch, inv, dq, hmap, tree,
         )  # fmt: skip
         if status != _STATUS_OK and damped_iter > 0:
-            q[:] = start
+            copy_into(q, start)
             status, it, err = _damped(ws, out, q, targets[s], tol, damped_iter, max_step,
                                       hmap, tree)  # fmt: skip
         if status == _STATUS_OK:
             iters[s] = it
-            sole[s] = rs
+            copy_into(sole[s], rs)
             if _knees_straight(q, targets[s], min_knee):  # hyperextended (min_knee 0)
                 status = _STATUS_KNEE_STRAIGHT
+        copy_into(q_out[s], q)
         if status != _STATUS_OK:
-            q_out[s] = q
             return q_out, iters, sole, s, status, err
-        q_out[s] = q
     return q_out, iters, sole, -1, _STATUS_OK, 0.0
 
 
@@ -275,7 +275,7 @@ def _newton(
         _residual_jacobian_into(
             ws, out, q, target, hmap, tree,
         )  # fmt: skip
-        err = np.max(np.abs(res))
+        err = max_abs(res)
         if err < tol:
             return _STATUS_OK, it, err
         if it == max_iter or not np.isfinite(err):
@@ -286,7 +286,7 @@ def _newton(
             dq[i] = 0.0
             for c in range(6):
                 dq[i] += inv[i, c] * res[c]
-        step = np.max(np.abs(dq))
+        step = max_abs(dq)
         scale = max_step / step if step > max_step else 1.0
         for i in range(6):
             q[i] -= scale * dq[i]
@@ -320,16 +320,16 @@ def _damped(
     mu = 1e-3
     _unbend(q, target)  # an extrapolated start may be hyperextended
     _residual_jacobian_into(ws, out, q, target, hmap, tree)
-    cost = np.sum(res * res)
+    cost = sum_squares(res)
     err = np.inf
     for it in range(max_iter + 1):
-        err = np.max(np.abs(res))
+        err = max_abs(res)
         if err < tol:
             return _STATUS_OK, it, err
         if it == max_iter or not np.isfinite(err):
             break
         dx, ok = damped_step(jac, res, mu)
-        step = np.max(np.abs(dx))
+        step = max_abs(dx)
         if not ok or step < 1e-14 or mu > 1e6:
             break
         scale = max_step / step if step > max_step else 1.0
@@ -337,9 +337,9 @@ def _damped(
             trial[i] = q[i] - scale * dx[i]
         _unbend(trial, target)
         _residual_jacobian_into(ws, out, trial, target, hmap, tree)
-        trial_cost = np.sum(res * res)
+        trial_cost = sum_squares(res)
         if trial_cost < cost:
-            q[:] = trial
+            copy_into(q, trial)
             cost = trial_cost
             mu = max(mu / 3.0, 1e-12)
         else:  # back to q: ``out`` is always at q here

@@ -28,7 +28,9 @@ from ezr.robots.ik_kernel import (
     _residual_jacobian_into,
     _solve_series,
 )
-from ezr.robots.small_linalg import damped_step, inverse_into, norm1
+from ezr.robots.small_linalg import (
+    copy_into, damped_step, inverse_into, max_abs, norm1, sum_squares,
+)  # fmt: skip
 from ezr.robots.tree import KinematicTree, _workspace, tree_views
 
 __all__ = ["failure"]
@@ -159,24 +161,24 @@ def _newton_series(
         _residual_jacobian_into(
             ws, out, g, targets[s], hmap, tree,
         )  # fmt: skip
-        residual[s] = np.max(np.abs(res))
+        residual[s] = max_abs(res)
         ok = inverse_into(jac, scratch, inv)
         if _knees_straight(g, targets[s], min_knee):
             status[s] = _STATUS_KNEE_STRAIGHT
             continue
         if not ok or norm1(jac) * norm1(inv) > max_cond:  # near a straight knee: damped
-            step, ok = damped_step(jac, res, np.sum(res * res))
+            step, ok = damped_step(jac, res, sum_squares(res))
             if not ok:
                 status[s] = _STATUS_ILL_CONDITIONED
                 continue
-            dq[:] = step
+            copy_into(dq, step)
         else:
             for i in range(6):
                 dq[i] = 0.0
                 for c in range(6):
                     dq[i] += inv[i, c] * res[c]
         scale = 1.0
-        step = np.max(np.abs(dq))
+        step = max_abs(dq)
         if step > max_step:
             scale = max_step / step
         for i in range(6):

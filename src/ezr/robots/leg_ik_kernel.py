@@ -55,9 +55,10 @@ def turned_sample(
     """
     cos, sin = np.cos(yaw[0]), np.sin(yaw[0])
     targets = np.zeros((1, 15))
-    targets[0, 0:3] = turn_z(com, cos, -sin)
-    targets[0, 3:6] = turn_z(foot_right, cos, -sin)
-    targets[0, 9:12] = turn_z(foot_left, cos, -sin)
+    for start, point in ((0, com), (3, foot_right), (9, foot_left)):
+        turned = turn_z(point, cos, -sin)
+        for i in range(3):  # a loop: a slice assignment compiles numba's error message
+            targets[0, start + i] = turned[i]
     two_pi = 2.0 * np.pi
     for col, sole_yaw in ((8, yaw[2]), (14, yaw[1])):  # rotation vectors (0, 0, yaw - ψ)
         rel = sole_yaw - yaw[0]

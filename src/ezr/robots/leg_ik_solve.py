@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ezr.robots.leg_ik_kernel import _residual_jacobian_into, _workspace
-from ezr.robots.small_linalg import damped_step, solve_into
+from ezr.robots.small_linalg import copy_into, damped_step, max_abs, solve_into, sum_squares
 from ezr.robots.tree import KinematicTree, tree_views
 
 __all__ = ["solve_series", "step_series"]
@@ -42,7 +42,7 @@ def _newton(
     err = np.inf
     for it in range(max_iter + 1):
         _residual_jacobian_into(p, q, target, tree, ws)
-        err = np.max(np.abs(res))
+        err = max_abs(res)
         if err < tol:
             return True, it, err
         if it == max_iter or not np.isfinite(err):
@@ -77,7 +77,7 @@ def _move(
     p: _FloatArray, q: _FloatArray, dx: _FloatArray, legs: NDArray[np.int64], max_step: float
 ) -> None:
     """``p``, ``q`` moved by ``-dx`` (15,), clipped to ``max_step``, in place."""
-    step = np.max(np.abs(dx))
+    step = max_abs(dx)
     scale = max_step / step if step > max_step else 1.0
     for i in range(3):
         p[i] -= scale * dx[i]
@@ -106,28 +106,30 @@ def _damped(
     p0, q0 = p.copy(), q.copy()
     mu = 1e-3
     _residual_jacobian_into(p, q, target, tree, ws)
-    cost = np.sum(res * res)
+    cost = sum_squares(res)
     for it in range(max_iter + 1):
-        err = np.max(np.abs(res))
+        err = max_abs(res)
         if err < tol:
             return True, it, err
         if it == max_iter or not np.isfinite(err):
             break
         dx, ok = damped_step(jac, res, mu)
-        if not ok or np.max(np.abs(dx)) < 1e-14 or mu > 1e6:
+        if not ok or max_abs(dx) < 1e-14 or mu > 1e6:
             break
-        p0[:], q0[:] = p, q
+        copy_into(p0, p)
+        copy_into(q0, q)
         _move(p, q, dx, legs, max_step)
         _residual_jacobian_into(p, q, target, tree, ws)
-        trial_cost = np.sum(res * res)
+        trial_cost = sum_squares(res)
         if trial_cost < cost:
             cost = trial_cost
             mu = max(mu / 3.0, 1e-12)
         else:
-            p[:], q[:] = p0, q0
+            copy_into(p, p0)
+            copy_into(q, q0)
             _residual_jacobian_into(p, q, target, tree, ws)
             mu *= 4.0
-    return False, max_iter, np.max(np.abs(res))
+    return False, max_iter, max_abs(res)
 
 
 @numba.njit(cache=True)
@@ -167,18 +169,20 @@ def solve_series(
     ws = _workspace(tree[0].shape[0], q.shape[0], legs)
     for s in range(n):
         if per_sample:
-            p[:] = guesses_p[s]
-            q[:] = guesses_q[s]
-        p_retry[:], q_retry[:] = p, q
+            copy_into(p, guesses_p[s])
+            copy_into(q, guesses_q[s])
+        copy_into(p_retry, p)
+        copy_into(q_retry, q)
         done, iters[s], err = _newton(p, q, targets[s], legs, tol, max_iter, max_step, tree, ws)
         if not done and damped_iter > 0:
-            p[:], q[:] = p_retry, q_retry
+            copy_into(p, p_retry)
+            copy_into(q, q_retry)
             done, iters[s], err = _damped(p, q, targets[s], legs, tol, damped_iter, max_step,
                                           tree, ws)  # fmt: skip
         if not done:
             return p_out, q_out, iters, s, err
-        p_out[s] = p
-        q_out[s] = q
+        copy_into(p_out[s], p)
+        copy_into(q_out[s], q)
     return p_out, q_out, iters, -1, 0.0
 
 
@@ -208,9 +212,9 @@ def step_series(
     for s in range(n):
         p, q = p_out[s], q_out[s]
         _residual_jacobian_into(p, q, targets[s], tree, ws)
-        residual[s] = np.max(np.abs(res))
+        residual[s] = max_abs(res)
         if not _apply_step(p, q, res, jac, legs, max_step):
-            dx, ok = damped_step(jac, res, np.sum(res * res))
+            dx, ok = damped_step(jac, res, sum_squares(res))
             if not ok:
                 raise np.linalg.LinAlgError("the leg Jacobian is singular")
             _move(p, q, dx, legs, max_step)

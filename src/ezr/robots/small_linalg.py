@@ -10,7 +10,10 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["damped_step", "inverse", "inverse_into", "norm1", "solve_into"]
+__all__ = [
+    "copy_into", "damped_step", "inverse", "inverse_into", "max_abs", "norm1", "solve_into",
+    "sum_squares",
+]  # fmt: skip
 
 _FloatArray = NDArray[np.float64]
 
@@ -105,6 +108,43 @@ def solve_into(a: _FloatArray, b: _FloatArray, m: _FloatArray, x: _FloatArray) -
             acc -= m[r, c] * x[c]
         x[r] = acc / m[r, r]
     return True
+
+
+@numba.njit(cache=True)
+def copy_into(dst: _FloatArray, src: _FloatArray) -> None:
+    """``dst[:] = src`` for vectors of one length, as a loop.
+
+    An array assigned to a slice makes numba compile its shape-mismatch message (string
+    formatting and all: 2.6 s of a cold start); a loop has no message to build.
+    """
+    for i in range(dst.shape[0]):
+        dst[i] = src[i]
+
+
+@numba.njit(cache=True)
+def max_abs(v: _FloatArray) -> float:
+    """``np.max(np.abs(v))`` of a non-empty vector (NaN if it holds one), as a loop.
+
+    The loop compiles in a fraction of what the array expression and numba's reduction
+    take (a second of a cold start); the value is the same.
+    """
+    best = 0.0
+    for x in v:
+        a = abs(x)
+        if a != a:
+            return a
+        if a > best:
+            best = a
+    return best
+
+
+@numba.njit(cache=True)
+def sum_squares(v: _FloatArray) -> float:
+    """``np.sum(v * v)`` of a vector, as numba sums it: in order, one product at a time."""
+    total = 0.0
+    for x in v:
+        total += x * x
+    return total
 
 
 @numba.njit(cache=True)
