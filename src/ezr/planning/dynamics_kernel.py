@@ -22,10 +22,20 @@ try:
     def _jit(fn: F) -> F:
         return cast(F, numba.njit(cache=True, fastmath=False)(fn))
 
+    def _inline(fn: F) -> F:
+        """A small helper, compiled into each kernel that calls it rather than on its own.
+
+        Each function compiled on its own costs a cold start 0.1-0.2 s of numba's fixed
+        work (its pipeline, wrapper and cache entry) whatever its size.
+        """
+        return cast(F, numba.njit(cache=True, fastmath=False, inline="always")(fn))
+
 except ImportError:  # pragma: no cover - numba is a declared dependency
 
     def _jit(fn: F) -> F:
         return fn
+
+    _inline = _jit
 
 
 #: Indices in the packed parameter vector: the ZMP reference (X, Y), the IAMR input
@@ -45,7 +55,7 @@ _ss_iamr_vh = _jit(_generated.ss_iamr_vh)
 _ss_kinematics_vh = _jit(_generated.ss_kinematics_vh)
 
 
-@_jit
+@_inline
 def _store(out: NDArray[np.float64], i: int, values: tuple[float, ...]) -> None:
     # Element by element: a tuple assigned to a row (``out[i] = values``) makes numba
     # compile its shape-mismatch error message, string formatting and all (2.6 s of a
@@ -72,7 +82,7 @@ def _accel(
     return (a22 * b1 - a12 * b2) / det, (a11 * b2 - a21 * b1) / det
 
 
-@_jit
+@_inline
 def _midpoint(u: NDArray[np.float64], i: int, axis: int) -> float:
     # Cubic Lagrange interpolation of the input at t_i + dt/2: centred on samples
     # i-1 … i+2, one-sided in the first and last intervals; linear for fewer than 4 samples.
@@ -87,7 +97,7 @@ def _midpoint(u: NDArray[np.float64], i: int, axis: int) -> float:
     return (-u[i - 1, axis] + 9.0 * u[i, axis] + 9.0 * u[i + 1, axis] - u[i + 2, axis]) / 16.0
 
 
-@_jit
+@_inline
 def _set_stage(p: NDArray[np.float64], u: NDArray[np.float64], i: int, mid: bool) -> None:
     """A variable height's (z, ż, z̈) and a moving ZMP into the parameters.
 

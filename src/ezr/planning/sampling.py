@@ -15,13 +15,13 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ezr.planning.dynamics_kernel import _jit
+from ezr.planning.dynamics_kernel import _inline, _jit
 
 __all__ = ["poly_samples", "smoothstep_samples", "swing_samples", "tridiagonal_solve",
            "zmp_path_samples"]  # fmt: skip
 
 
-@_jit
+@_inline
 def _horner(c: NDArray[np.float64], x: float) -> float:
     value = c[c.size - 1]
     for i in range(c.size - 2, -1, -1):
@@ -52,7 +52,7 @@ def poly_samples(coef: NDArray[np.float64], tau: NDArray[np.float64]) -> NDArray
     return out
 
 
-@_jit
+@_inline
 def _smoothstep(u: float) -> tuple[float, float, float]:
     u = min(max(u, 0.0), 1.0)
     u2 = u * u

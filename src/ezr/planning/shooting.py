@@ -15,7 +15,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from ezr.planning.dynamics_kernel import _jit, _rk4_into
+from ezr.planning.dynamics_kernel import _inline, _jit, _rk4_into
 
 __all__ = ["CONVERGED", "NOT_CONVERGED", "SINGULAR", "shoot"]
 
@@ -44,7 +44,7 @@ def _residual_into(
     return x - end[0], y - end[1]
 
 
-@_jit
+@_inline
 def _condition(a: float, b: float, c: float, d: float) -> float:
     """2-norm condition number of [[a, b], [c, d]] (its singular values' ratio)."""
     s = a * a + b * b + c * c + d * d
@@ -54,7 +54,7 @@ def _condition(a: float, b: float, c: float, d: float) -> float:
     return math.inf if low == 0.0 else high / low
 
 
-@_jit
+@_inline
 def _fd_jacobian(
     th0: float, ph0: float, r0: float, r1: float, e0: float, e1: float,
     end: NDArray[np.float64], p: NDArray[np.float64], u: NDArray[np.float64], dt: float,

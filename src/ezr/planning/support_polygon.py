@@ -43,7 +43,9 @@ _CORNER_SIGNS = ((-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0))
 _COLLINEAR_M2 = 1e-15
 
 
-@numba.njit(cache=True)
+# Helpers marked ``inline="always"`` are compiled into their callers, not on their own
+# (each function of its own costs a cold start 0.1-0.2 s of numba's fixed work).
+@numba.njit(cache=True, inline="always")
 def _cross(o: _FloatArray, a: _FloatArray, b: _FloatArray) -> float:  # pragma: no cover
     """The z component of ``(a - o) × (b - o)`` of 2-D points: > 0 when o, a, b turn left."""
     return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
@@ -94,7 +96,7 @@ def sole_boxes(
     return out
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _lexicographic_order(points: _FloatArray) -> NDArray[np.int64]:  # pragma: no cover
     """The indices of the (P, 2) points sorted by x, then y (a stable insertion sort)."""
     order = np.empty(points.shape[0], dtype=np.int64)
@@ -109,7 +111,7 @@ def _lexicographic_order(points: _FloatArray) -> NDArray[np.int64]:  # pragma: n
     return order
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def convex_hull(points: _FloatArray) -> tuple[NDArray[np.int64], int]:  # pragma: no cover
     """The convex hull of (P, 2) points, P >= 3: Andrew's monotone chain.
 
@@ -137,7 +139,7 @@ def convex_hull(points: _FloatArray) -> tuple[NDArray[np.int64], int]:  # pragma
     return hull, m - 1  # the last point repeats the first
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _inside(point: _FloatArray, hull: _FloatArray, m: int) -> bool:  # pragma: no cover
     """Whether ``point`` lies inside or on the counter-clockwise polygon ``hull[:m]``."""
     for i in range(m):
@@ -225,7 +227,7 @@ def clamp_to_feet(
                  np.asarray(half, dtype=float), support, heading)  # fmt: skip
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _drop_nearly_collinear(
     points: _FloatArray, vertices: NDArray[np.int64], m: int
 ) -> int:  # pragma: no cover - compiled
@@ -249,7 +251,7 @@ def _drop_nearly_collinear(
     return m
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _all_inside(
     points: _FloatArray, vertices: NDArray[np.int64], m: int
 ) -> bool:  # pragma: no cover - compiled
