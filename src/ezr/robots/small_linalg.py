@@ -17,9 +17,6 @@ __all__ = [
 
 _FloatArray = NDArray[np.float64]
 
-# The helpers marked ``inline="always"`` are compiled into each kernel that calls them:
-# a function compiled on its own costs a cold start 0.1-0.2 s of numba's fixed work.
-
 
 @numba.njit(cache=True)
 def inverse(a: _FloatArray) -> tuple[_FloatArray, bool]:
@@ -44,7 +41,7 @@ def _pivot(m: _FloatArray, col: int) -> int:
     return piv if big != 0.0 and np.isfinite(big) else -1
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def inverse_into(a: _FloatArray, m: _FloatArray, inv: _FloatArray) -> bool:
     """Invert ``a`` into ``inv`` by Gauss-Jordan elimination with partial pivoting.
 
@@ -79,7 +76,7 @@ def inverse_into(a: _FloatArray, m: _FloatArray, inv: _FloatArray) -> bool:
     return True
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def solve_into(a: _FloatArray, b: _FloatArray, m: _FloatArray, x: _FloatArray) -> bool:
     """Solve ``a x = b`` into ``x`` by Gaussian elimination with partial pivoting.
 
@@ -113,7 +110,7 @@ def solve_into(a: _FloatArray, b: _FloatArray, m: _FloatArray, x: _FloatArray) -
     return True
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def copy_into(dst: _FloatArray, src: _FloatArray) -> None:
     """``dst[:] = src`` for vectors of one length, as a loop.
 
@@ -124,7 +121,7 @@ def copy_into(dst: _FloatArray, src: _FloatArray) -> None:
         dst[i] = src[i]
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def max_abs(v: _FloatArray) -> float:
     """``np.max(np.abs(v))`` of a non-empty vector (NaN if it holds one), as a loop.
 
@@ -141,7 +138,7 @@ def max_abs(v: _FloatArray) -> float:
     return best
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def sum_squares(v: _FloatArray) -> float:
     """``np.sum(v * v)`` of a vector, as numba sums it: in order, one product at a time."""
     total = 0.0
@@ -150,7 +147,7 @@ def sum_squares(v: _FloatArray) -> float:
     return total
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def norm1(a: _FloatArray) -> float:
     """The 1-norm of a matrix: its largest column sum of absolute values."""
     best = 0.0
