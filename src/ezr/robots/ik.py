@@ -105,7 +105,7 @@ class CoMIK:
                 f"model joints are {names}: expected a free joint followed by {JOINT_NAMES}"
             )
         self._tree = kinematic_tree(model)
-        self._hmap = np.ascontiguousarray(HEURISTIC_MAP)
+        self._hmap = np.array(HEURISTIC_MAP, dtype=np.float64)  # writable: the online solve's type
         key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "stand")
         bent = expand_heuristic([0.0, -0.4, -0.4, 0.0, -0.4, -0.4])  # without a keyframe
         self.q_stand = model.key_qpos[key, 7:].copy() if key >= 0 else bent

@@ -24,14 +24,17 @@ _FREE = (_R_HIP_ROLL, _R_HIP_PITCH, _R_ANKLE_PITCH, _L_HIP_ROLL, _L_HIP_PITCH, _
 #: The online solve's settings and scratch (:func:`_solve_sample`), one record: ``tol``
 #: the residual tolerance [m]; ``max_iter`` the most Newton-Raphson iterations;
 #: ``max_step`` the largest step of any joint [rad]; ``min_knee`` the least knee bend
-#: [rad]; ``hmap`` (13, 6) the
-#: heuristic map from ``Q`` to the 13 joints; ``target`` (1, 10) scratch for the target
-#: (``P = [P_CR, P_LR]`` [m], the two hip yaws and the two soles' pitches [rad],
-#: :func:`_solve_series`).
+#: [rad]; ``damped_iter`` 0 and ``predict`` false (a tick's time is bounded: no damped
+#: fallback, nothing to extrapolate from); ``hmap`` (13, 6) the heuristic map from ``Q`` to
+#: the 13 joints; ``target`` (1, 10) the target (``P = [P_CR, P_LR]`` [m], the two hip yaws
+#: and the two soles' pitches [rad], :func:`_solve_series`). The online solve hands
+#: :func:`_solve_series` ``hmap`` and ``target`` viewed as plain arrays and the scalars as
+#: typed fields, so that it runs the planning solve's compiled code rather than a second
+#: specialization (fixed-shape fields and literal constants are other types to numba).
 SAMPLE_DTYPE = np.dtype(
-    [("tol", np.float64), ("max_iter", np.int64), ("max_step", np.float64),
-     ("min_knee", np.float64), ("hmap", np.float64, (13, 6)),
-     ("target", np.float64, (1, 10))],
+    [("tol", np.float64), ("max_iter", np.int64), ("damped_iter", np.int64),
+     ("max_step", np.float64), ("min_knee", np.float64), ("predict", np.bool_),
+     ("hmap", np.float64, (13, 6)), ("target", np.float64, (1, 10))],
     align=True,
 )  # fmt: skip
 

@@ -29,9 +29,14 @@ from ezr.robots.ik_kernel import (
     _solve_series,
 )
 from ezr.robots.small_linalg import (
-    copy_into, damped_step, inverse_into, max_abs, norm1, sum_squares,
+    copy_into,
+    damped_step,
+    inverse_into,
+    max_abs,
+    norm1,
+    sum_squares,
 )  # fmt: skip
-from ezr.robots.tree import KinematicTree, _workspace, tree_views
+from ezr.robots.tree import KinematicTree, _workspace, tree_arrays
 
 __all__ = ["failure"]
 
@@ -90,7 +95,7 @@ def _solve_sample(
     """
     s = settings_group[0]
     target = s.target
-    tree = tree_views(tree_group)
+    tree = tree_arrays(tree_group)
     cos, sin = np.cos(yaw[0]), np.sin(yaw[0])
     for i in range(3):
         target[0, i] = com[i] - foot_right[i]
@@ -107,8 +112,8 @@ def _solve_sample(
         q6[i] = q_guess[_FREE[i]]
     none = np.zeros((0, 6))
     q_out, _, sole, _, status, err = _solve_series(
-        target, q6, none, none, s.tol, s.max_iter, 0, s.max_step, s.min_knee, False, s.hmap,
-        tree,
+        target.reshape(target.shape), q6, none, none, s.tol, s.max_iter, s.damped_iter,
+        s.max_step, s.min_knee, s.predict, s.hmap.reshape(s.hmap.shape), tree,
     )  # fmt: skip
     q13 = np.empty(13)
     _expand_into(q_out[0], target[0], q13)
