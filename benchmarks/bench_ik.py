@@ -1,7 +1,8 @@
 """Speed of the CoM-based IK: a 20-step walk-like motion sampled at 1 ms.
 
 Run: ``.venv/bin/python benchmarks/bench_ik.py``. Prints microseconds per sample and the
-total time; the first call (numba compilation / cache load) is reported separately.
+total time, and the stabilizer's online solve of one sample (the Python call included);
+the first call (numba compilation / cache load) is reported separately.
 """
 
 from __future__ import annotations
@@ -71,6 +72,15 @@ def main() -> None:
         ik.solve(com[k] - right[k], left[k] - right[k])
     single = (time.perf_counter() - start) / 200
     print(f"single solve() from the stand keyframe: {single * 1e6:.1f} us")
+    # The stabilizer's online solve: each sample from the previous sample's solution.
+    q = result.q
+    best = np.inf
+    for _ in range(5):
+        start = time.perf_counter()
+        for k in range(1, 2001):
+            ik.solve_sample(com[k], left[k], right[k], q[k - 1])
+        best = min(best, (time.perf_counter() - start) / 2000)
+    print(f"online solve_sample() from the previous sample: {best * 1e6:.2f} us (best of 5)")
 
 
 if __name__ == "__main__":
