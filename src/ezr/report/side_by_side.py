@@ -94,12 +94,23 @@ class FigureWorker:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
 
-    def submit(self, fn: Callable[..., Any], *args: Any) -> None:
-        """Queue ``fn(*args)`` in the worker (run here at once without one)."""
+    def submit(self, fn: Callable[..., Any], *args: Any) -> Future[Any] | None:
+        """Queue ``fn(*args)`` in the worker (run here at once without one).
+
+        Returns:
+            The job's future in the worker, None where it ran here.
+        """
         if self._pool is None:
             self._done.append(fn(*args))
-        else:
-            self._queued.append(((fn, args), self._pool.submit(fn, *args)))
+            return None
+        future = self._pool.submit(fn, *args)
+        self._queued.append(((fn, args), future))
+        return future
+
+    @property
+    def beside(self) -> bool:
+        """Whether the jobs run in a worker process (two CPUs and ``fork``)."""
+        return self._pool is not None
 
     def wait(self) -> list[Any]:
         """Wait for every job submitted so far; their results, in submission order.

@@ -10,6 +10,8 @@ does not solve.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numba
 import numpy as np
 from numpy.typing import NDArray
@@ -36,7 +38,7 @@ from ezr.robots.small_linalg import (
     norm1,
     sum_squares,
 )  # fmt: skip
-from ezr.robots.tree import KinematicTree, _workspace, tree_arrays
+from ezr.robots.tree import KinematicTree, _workspace
 
 __all__ = ["failure"]
 
@@ -74,6 +76,28 @@ def failure(
 
 
 @numba.njit(cache=True)
+def _tree_arrays(group: Any) -> KinematicTree:  # pragma: no cover - compiled
+    """The tree of a :meth:`KinematicTree.group`, its fields viewed as plain arrays.
+
+    The kernels compiled for the planning's tree (plain arrays of any shape) then serve
+    it too: the fields themselves (:func:`tree_views`) are fixed-shape types, a second
+    compilation of every kernel they reach (about 8 s of a cold start for the CoM-based
+    IK). ``reshape`` to its own shape views a field as a plain array, without a copy.
+    """
+    t = group[0]
+    return KinematicTree(_plain(t.parent), _plain(t.body_pos), _plain(t.body_rot),
+                         _plain(t.body_jnt), _plain(t.jnt_axis), _plain(t.jnt_pos),
+                         _plain(t.mass), _plain(t.ipos), _plain(t.site_body),
+                         _plain(t.site_pos))  # fmt: skip
+
+
+@numba.njit(cache=True, inline="always")
+def _plain(field: Any) -> Any:  # pragma: no cover - compiled
+    """A record's array field viewed as a plain C array (the same memory)."""
+    return field.reshape(field.shape)
+
+
+@numba.njit(cache=True)
 def _solve_sample(
     com: _FloatArray,
     foot_left: _FloatArray,
@@ -95,7 +119,7 @@ def _solve_sample(
     """
     s = settings_group[0]
     target = s.target
-    tree = tree_arrays(tree_group)
+    tree = _tree_arrays(tree_group)
     cos, sin = np.cos(yaw[0]), np.sin(yaw[0])
     for i in range(3):
         target[0, i] = com[i] - foot_right[i]
@@ -183,9 +207,9 @@ def _newton_series(
                 for c in range(6):
                     dq[i] += inv[i, c] * res[c]
         scale = 1.0
-        step = max_abs(dq)
-        if step > max_step:
-            scale = max_step / step
+        largest = max_abs(dq)
+        if largest > max_step:
+            scale = max_step / largest
         for i in range(6):
             q_out[s, i] = g[i] - scale * dq[i]
         for i in range(3):

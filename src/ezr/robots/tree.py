@@ -20,7 +20,7 @@ from ezr.errors import KinematicsError
 if TYPE_CHECKING:
     import mujoco
 
-__all__ = ["KinematicTree", "kinematic_tree", "tree_arrays", "tree_views"]
+__all__ = ["KinematicTree", "kinematic_tree", "tree_views"]
 
 _FloatArray = NDArray[np.float64]
 _IntArray = NDArray[np.int64]
@@ -81,28 +81,6 @@ def tree_views(group: Any) -> KinematicTree:  # pragma: no cover - compiled
     t = group[0]
     return KinematicTree(t.parent, t.body_pos, t.body_rot, t.body_jnt, t.jnt_axis, t.jnt_pos,
                          t.mass, t.ipos, t.site_body, t.site_pos)  # fmt: skip
-
-
-@numba.njit(cache=True)
-def tree_arrays(group: Any) -> KinematicTree:  # pragma: no cover - compiled
-    """The tree of a :meth:`KinematicTree.group`, its fields viewed as plain arrays.
-
-    The kernels compiled for the planning's tree (plain arrays of any shape) then serve
-    it too: the fields themselves (:func:`tree_views`) are fixed-shape types, a second
-    compilation of every kernel they reach (about 8 s of a cold start for the CoM-based
-    IK). ``reshape`` to its own shape views a field as a plain array, without a copy.
-    """
-    t = group[0]
-    return KinematicTree(_plain(t.parent), _plain(t.body_pos), _plain(t.body_rot),
-                         _plain(t.body_jnt), _plain(t.jnt_axis), _plain(t.jnt_pos),
-                         _plain(t.mass), _plain(t.ipos), _plain(t.site_body),
-                         _plain(t.site_pos))  # fmt: skip
-
-
-@numba.njit(cache=True, inline="always")
-def _plain(field: Any) -> Any:  # pragma: no cover - compiled
-    """A record's array field viewed as a plain C array (the same memory)."""
-    return field.reshape(field.shape)
 
 
 @numba.njit(cache=True)
