@@ -8,7 +8,6 @@ from pathlib import Path
 import pytest
 
 from ezr import robots
-from ezr.cli.commands import _ik_compiled_beside
 from ezr.pipeline import plan_one_pass
 from ezr.report.side_by_side import FigureWorker
 from ezr.robots.warm import cache_is_cold
@@ -45,5 +44,5 @@ def test_nothing_is_compiled_beside_a_warm_cache_or_a_multibody_plan():
     with FigureWorker() as worker:
         for mode in ("euler", "multibody"):
             config = robots.config("mari3").replace(planner={"iamr_mode": mode})
-            assert _ik_compiled_beside(config, worker, planned) is planned
+            assert worker.ik_compiled_beside(config, planned) is planned
         assert worker.wait() == []

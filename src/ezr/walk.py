@@ -119,12 +119,18 @@ class Walk:
         return {"multibody_zmp": self.check, **self.result.metrics()}
 
 
-def plan(config: Config, robot: Models | None = None) -> Planned:
+def plan(
+    config: Config,
+    robot: Models | None = None,
+    planned: Callable[[Pattern], None] | None = None,
+) -> Planned:
     """Plan ``config``'s walk with its joint motion and check it against the whole robot.
 
     Args:
         config: the parameters.
         robot: the robot's models (:func:`models` of ``config.robot.name`` when None).
+        planned: called with a one-body mode's plan before its joint motion is solved
+            (:func:`ezr.pipeline.plan_pattern`).
 
     Raises:
         ConfigError, ConvergenceError, KinematicsError: the walk cannot be planned; the
@@ -133,7 +139,7 @@ def plan(config: Config, robot: Models | None = None) -> Planned:
     from ezr.pipeline import multibody_check, plan_pattern, with_multibody
 
     robot = models(config.robot.name) if robot is None else robot
-    pattern = plan_pattern(config, model=robot.planning)
+    pattern = plan_pattern(config, model=robot.planning, planned=planned)
     mb, check = multibody_check(pattern, robot.planning)
     return Planned(with_multibody(pattern, mb), check)
 

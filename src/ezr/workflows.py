@@ -295,7 +295,10 @@ class _Compare:
         self.report(i, 0.0, f"{label}: planning")
         planned = self.planned.get(mode)
         if planned is None:
-            planned = walk.plan(self.config.replace(planner={"iamr_mode": mode}), self.robot)
+            config = self.config.replace(planner={"iamr_mode": mode})
+            # The first plan's IK kernels compile beside it on a first run (cold cache).
+            hook = None if self.planned else self.worker.ik_compiled_beside(config, lambda _: None)
+            planned = walk.plan(config, self.robot, hook)
             write_pattern_outputs(planned.pattern, folder, worker=self.worker)
             self.planned[mode] = planned
 

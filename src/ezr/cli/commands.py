@@ -5,17 +5,11 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import sys
-from collections.abc import Callable
-from typing import TYPE_CHECKING
 
 from ezr.config_file import load_config
 from ezr.errors import ConfigError, EzrError
 from ezr.params import IAMR_MODES, Config
 from ezr.robots import get_robot, robot_names
-
-if TYPE_CHECKING:
-    from ezr.pattern import Pattern
-    from ezr.report.side_by_side import FigureWorker
 
 
 def loop_overrides(args: argparse.Namespace) -> dict[str, dict[str, object]]:
@@ -88,7 +82,7 @@ def cmd_plan(args: argparse.Namespace) -> None:
         from ezr.sim.feasibility import feasibility
 
         modes = IAMR_MODES if args.all_modes else ()
-        planned = _ik_compiled_beside(config, worker, files.planned)
+        planned = worker.ik_compiled_beside(config, files.planned)
         pattern, multibody = plan_and_check(config, modes, planned=planned)
         files.checked(pattern)  # the snapshots to the worker before the feasibility report
         report = feasibility(pattern)
@@ -99,30 +93,6 @@ def cmd_plan(args: argparse.Namespace) -> None:
     print(multibody_table(multibody))
     print(report.summary())
     print(f"  wrote {len(paths)} files to {args.out}: {', '.join(p.name for p in paths)}")
-
-
-def _ik_compiled_beside(
-    config: Config, worker: FigureWorker, planned: Callable[[Pattern], None]
-) -> Callable[[Pattern], None]:
-    """``planned``, and on a cold numba cache the IK's kernels compiled in ``worker``.
-
-    A one-body plan is handed to ``planned`` before its joint motion is solved: on a first
-    run the IK's kernels compile beside the planner's (:mod:`ezr.robots.warm`), and the
-    call waits for them there, so that the IK loads them from the cache. (A ``multibody``
-    plan solves its joints inside the plan: nothing is compiled beside it.)
-    """
-    from ezr.robots.warm import cache_is_cold, warm_ik
-
-    if not worker.beside or config.planner.iamr_mode == "multibody" or not cache_is_cold():
-        return planned
-    warming = worker.submit(warm_ik, config.robot.name)
-
-    def then_wait(pattern: Pattern) -> None:
-        planned(pattern)
-        if warming is not None and pattern.q is None:
-            warming.result()
-
-    return then_wait
 
 
 def cmd_simulate(args: argparse.Namespace) -> None:

@@ -17,7 +17,11 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from types import TracebackType
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from ezr.params import Config
+    from ezr.pattern import Pattern
 
 __all__ = ["FigureWorker", "Job", "write_side_by_side"]
 
@@ -111,6 +115,30 @@ class FigureWorker:
     def beside(self) -> bool:
         """Whether the jobs run in a worker process (two CPUs and ``fork``)."""
         return self._pool is not None
+
+    def ik_compiled_beside(
+        self, config: Config, planned: Callable[[Pattern], None]
+    ) -> Callable[[Pattern], None]:
+        """``planned``, and on a cold numba cache the IK's kernels compiled in this worker.
+
+        A one-body plan is handed to ``planned`` before its joint motion is solved: on a
+        first run the IK's kernels compile here beside the planner's
+        (:mod:`ezr.robots.warm`), and the returned callable waits for them there, so that
+        the IK loads them from the cache. A ``multibody`` plan solves its joints inside the
+        plan: nothing is compiled beside it.
+        """
+        from ezr.robots.warm import cache_is_cold, warm_ik
+
+        if not self.beside or config.planner.iamr_mode == "multibody" or not cache_is_cold():
+            return planned
+        warming = self.submit(warm_ik, config.robot.name)
+
+        def then_wait(pattern: Pattern) -> None:
+            planned(pattern)
+            if warming is not None and pattern.q is None:
+                warming.result()
+
+        return then_wait
 
     def wait(self) -> list[Any]:
         """Wait for every job submitted so far; their results, in submission order.

@@ -1,11 +1,12 @@
 """Compiling a robot's IK kernels beside the planner's, on a command's first run.
 
 The first command after an install compiles every kernel it calls, one after the other
-(numba caches them on disk for the next run). ``ezr plan`` compiles the planner's
-kernels, then the IK's; the two sets share no kernel, so on a cold cache the IK's can be
-compiled in another process while the planner's are compiled here
-(:func:`warm_ik` in :class:`ezr.report.side_by_side.FigureWorker`): the IK then loads them
-from the cache. On a warm cache nothing is done.
+(numba caches them on disk for the next run): a plan's kernels, then the IK's. The two
+sets share no kernel, so on a cold cache the IK's compile in the figure worker while the
+planner's compile in the command's process
+(:meth:`ezr.report.side_by_side.FigureWorker.ik_compiled_beside`, used by ``ezr plan``
+and the comparisons of ``ezr demo`` and ``ezr compare``): the IK then loads them from the
+cache. On a warm cache nothing is done.
 """
 
 from __future__ import annotations
