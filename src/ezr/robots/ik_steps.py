@@ -37,7 +37,7 @@ from ezr.robots.small_linalg import (
     max_abs,
     norm1,
     sum_squares,
-)  # fmt: skip
+)
 from ezr.robots.tree import KinematicTree, _workspace
 
 __all__ = ["failure"]
@@ -80,9 +80,9 @@ def _tree_arrays(group: Any) -> KinematicTree:  # pragma: no cover - compiled
     """The tree of a :meth:`KinematicTree.group`, its fields viewed as plain arrays.
 
     The kernels compiled for the planning's tree (plain arrays of any shape) then serve
-    it too: the fields themselves (:func:`tree_views`) are fixed-shape types, a second
-    compilation of every kernel they reach (about 8 s of a cold start for the CoM-based
-    IK). ``reshape`` to its own shape views a field as a plain array, without a copy.
+    it too: the fields themselves (``tree_views``) are fixed-shape types, a second
+    compilation of every kernel they reach. ``reshape`` to its own shape views a field as
+    a plain array, without a copy.
     """
     t = group[0]
     return KinematicTree(_plain(t.parent), _plain(t.body_pos), _plain(t.body_rot),
