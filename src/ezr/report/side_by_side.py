@@ -136,7 +136,10 @@ class FigureWorker:
         def then_wait(pattern: Pattern) -> None:
             planned(pattern)
             if warming is not None and pattern.q is None:
-                warming.result()
+                try:
+                    warming.result()
+                except BrokenProcessPool:  # the worker died: the IK compiles here instead
+                    pass
 
         return then_wait
 
