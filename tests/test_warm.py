@@ -1,23 +1,28 @@
-"""The IK's kernels compiled beside the planner's on a cold numba cache (ezr.robots.warm)."""
+"""Kernels compiled beside a command on a cold numba cache (ezr.robots.warm), and the
+figure worker's backlog shared with this process."""
 
+import multiprocessing
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
 
 from ezr import robots
 from ezr.pipeline import plan_one_pass
+from ezr.report import side_by_side
 from ezr.report.side_by_side import FigureWorker
+from ezr.robots import warm
 from ezr.robots.warm import cache_is_cold
 
 _CHILD = """
 import sys
-from ezr.robots.warm import cache_is_cold, warm_ik
+from ezr.robots.warm import cache_is_cold, stabilizer_is_cold, warm_ik
 before = cache_is_cold()
 warm_ik(sys.argv[1])
-print(before, cache_is_cold())
+print(before, cache_is_cold(), stabilizer_is_cold())
 """
 
 
@@ -31,7 +36,7 @@ def test_an_empty_cache_is_cold_and_warming_compiles_the_ik_into_it(tmp_path: Pa
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
     out = subprocess.run([sys.executable, "-c", _CHILD, "mari3"], env=env, check=True,
                          capture_output=True, text=True).stdout.split()  # fmt: skip
-    assert out == ["True", "True"]  # the planner's kernels are not compiled by it
+    assert out == ["True", "True", "True"]  # nor the planner's or stabilizer's kernels
     index = list(tmp_path.rglob("ik_kernel._solve_series-*.nbi"))
     assert index, "the IK's series solve is not in the cache"
     assert not list(tmp_path.rglob("dynamics_kernel.*.nbi"))
@@ -44,5 +49,55 @@ def test_nothing_is_compiled_beside_a_warm_cache_or_a_multibody_plan():
     with FigureWorker() as worker:
         for mode in ("euler", "multibody"):
             config = robots.config("mari3").replace(planner={"iamr_mode": mode})
-            assert worker.ik_compiled_beside(config, planned) is planned
+            assert worker.compiled_beside(config, planned) is planned
         assert worker.wait() == []
+
+
+def test_warming_the_stabilizer_walks_its_config_closed_loop_for_two_steps(monkeypatch):
+    import ezr.walk as walk
+
+    seen = []
+
+    def simulate(pattern, config, **kwargs):
+        seen.append((pattern.meta["steps"], pattern.meta["iamr_mode"], config.stabilizer.type))
+
+    monkeypatch.setattr(walk, "simulate", simulate)
+    config = robots.config("mari3").replace(stabilizer={"type": "dcm"}, gait={"steps": 10})
+    warm.warm_stabilizer(config.replace(planner={"iamr_mode": "zero"}))
+    assert seen == [(2, "zero", "dcm")]
+
+
+def test_only_a_stabilized_run_after_open_loop_ones_is_compiled_beside():
+    from ezr.workflows import _Compare
+
+    config = robots.config("mari3")
+    dcm = config.replace(stabilizer={"type": "dcm"})
+    with FigureWorker() as worker:
+
+        def later(runs):
+            return _Compare(config, set(), None, runs, False, worker).stabilized_later
+
+        assert later([("euler", "euler", config), ("euler+dcm", "euler", dcm)]) is dcm
+        assert later([("euler", "euler", dcm), ("zero", "zero", dcm)]) is None
+        assert later([("euler", "euler", config), ("zero", "zero", config)]) is None
+
+
+def _slow(k: int) -> tuple[int, int]:
+    time.sleep(0.2)
+    return k, os.getpid()
+
+
+_BESIDE = side_by_side._cpus() >= 2 and "fork" in multiprocessing.get_all_start_methods()
+
+
+@pytest.mark.skipif(not _BESIDE, reason="no worker: one CPU or no fork")
+def test_waiting_takes_the_jobs_the_worker_has_not_started_from_the_back():
+    with FigureWorker() as worker:
+        worker.wait()  # the worker's start
+        for k in range(6):
+            worker.submit(_slow, k)
+        results = worker.wait()
+    assert [k for k, _ in results] == list(range(6))
+    where = [pid == os.getpid() for _, pid in results]
+    assert not where[0] and where[-1]  # the first in the worker, the last here
+    assert where == sorted(where)  # the worker's from the front, this process's from the back

@@ -75,11 +75,9 @@ def _planned_check(out_dir: Path) -> dict[str, Any]:
         stored = json.loads(previous.read_text())
     except (OSError, ValueError):
         return {}
-    return (
-        {k: v for k, v in stored.items() if k == "multibody_zmp"}
-        if isinstance(stored, dict)
-        else {}
-    )
+    if not isinstance(stored, dict):
+        return {}
+    return {k: v for k, v in stored.items() if k == "multibody_zmp"}
 
 
 def simulate_commands(
@@ -246,7 +244,7 @@ def compare(
     # One figure worker for the whole job: each run's figures are drawn while the next
     # run is planned and simulated; the folder is committed once they are all written.
     with staged_directory(out_dir) as stage, FigureWorker() as worker:
-        job = _Compare(config, _video_modes(video, modes), progress, len(runs), replay, worker)
+        job = _Compare(config, _video_modes(video, modes), progress, runs, replay, worker)
         for i, (label, mode, run_config) in enumerate(runs):
             job.run(i, label, mode, run_config, stage / label)
         worker.submit(plot_torso_compare, job.results, stage / "torso_compare.png")
@@ -269,17 +267,16 @@ class _Compare:
         config: Config,
         filmed: set[str],
         progress: JobProgress | None,
-        runs: int,
+        runs: list[tuple[str, str, Config]],
         replay: bool,
         worker: FigureWorker,
     ) -> None:
-        self.robot = walk.models(config.robot.name)
-        self.worker = worker
-        self.replay = replay
-        self.config = config
-        self.filmed = filmed
-        self.progress = progress
-        self.share = 1.0 / runs
+        self.robot, self.worker, self.replay = walk.models(config.robot.name), worker, replay
+        self.config, self.filmed, self.progress = config, filmed, progress
+        self.share = 1.0 / len(runs)
+        # A stabilized run after open-loop ones: its kernels can compile beside those.
+        later = [c for _, _, c in runs[1:] if c.stabilizer.type != "none"]
+        self.stabilized_later = later[0] if later and runs[0][2].stabilizer.type == "none" else None
         self.planned: dict[str, walk.Planned] = {}
         self.results: dict[str, Any] = {}
         self.metrics: dict[str, dict[str, Any]] = {}
@@ -296,8 +293,9 @@ class _Compare:
         planned = self.planned.get(mode)
         if planned is None:
             config = self.config.replace(planner={"iamr_mode": mode})
-            # The first plan's IK kernels compile beside it on a first run (cold cache).
-            hook = None if self.planned else self.worker.ik_compiled_beside(config, lambda _: None)
+            # On a cold cache the IK (and a later run's stabilizer) compile beside it.
+            hook = None if self.planned else self.worker.compiled_beside(
+                config, lambda _: None, self.stabilized_later)  # fmt: skip
             planned = walk.plan(config, self.robot, hook)
             write_pattern_outputs(planned.pattern, folder, worker=self.worker)
             self.planned[mode] = planned
@@ -305,6 +303,8 @@ class _Compare:
         def sim_progress(done: float, total: float) -> None:
             self.report(i, 0.1 + 0.7 * done / max(total, 1e-12), f"{label}: simulating")
 
+        if run_config.stabilizer.type != "none":
+            self.worker.stabilizer_compiled()
         result, _ = walk.simulate(
             planned.pattern,
             run_config,

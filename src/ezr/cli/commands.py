@@ -82,7 +82,7 @@ def cmd_plan(args: argparse.Namespace) -> None:
         from ezr.sim.feasibility import feasibility
 
         modes = IAMR_MODES if args.all_modes else ()
-        planned = worker.ik_compiled_beside(config, files.planned)
+        planned = worker.compiled_beside(config, files.planned)
         pattern, multibody = plan_and_check(config, modes, planned=planned)
         files.checked(pattern)  # the snapshots to the worker before the feasibility report
         report = feasibility(pattern)

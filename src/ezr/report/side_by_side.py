@@ -64,6 +64,14 @@ def _warm_up() -> None:
     fig.savefig(io.BytesIO(), format="png", dpi=30)
 
 
+def _finished(future: Future[Any]) -> None:
+    """Wait for a compilation in the worker; one the worker died in is left to this process."""
+    try:
+        future.result()
+    except BrokenProcessPool:
+        pass
+
+
 class FigureWorker:
     """One forked process, matplotlib imported, that writes figures beside this one.
 
@@ -75,6 +83,8 @@ class FigureWorker:
         self._pool: ProcessPoolExecutor | None = None
         self._done: list[Any] = []
         self._queued: list[tuple[Job, Future[Any]]] = []
+        self._stabilizer: Future[Any] | None = None  # compiled beside
+        self._compiling: set[Future[Any]] = set()  # jobs that compile kernels
         if _cpus() >= 2 and "fork" in multiprocessing.get_all_start_methods():
             context = multiprocessing.get_context("fork")
             self._pool = ProcessPoolExecutor(max_workers=1, mp_context=context)
@@ -116,50 +126,82 @@ class FigureWorker:
         """Whether the jobs run in a worker process (two CPUs and ``fork``)."""
         return self._pool is not None
 
-    def ik_compiled_beside(
-        self, config: Config, planned: Callable[[Pattern], None]
+    def compiled_beside(
+        self,
+        config: Config,
+        planned: Callable[[Pattern], None],
+        stabilized: Config | None = None,
     ) -> Callable[[Pattern], None]:
-        """``planned``, and on a cold numba cache the IK's kernels compiled in this worker.
+        """``planned``, and on a cold numba cache kernels compiled in this worker.
 
         A one-body plan is handed to ``planned`` before its joint motion is solved: on a
         first run the IK's kernels compile here beside the planner's
         (:mod:`ezr.robots.warm`), and the returned callable waits for them there, so that
         the IK loads them from the cache. A ``multibody`` plan solves its joints inside the
         plan: nothing is compiled beside it.
+
+        With ``stabilized``, the config of a later run with the DCM stabilizer while the
+        first runs open loop, the stabilizer's kernels compile here next, once the plan is
+        made (its kernels cached); :meth:`stabilizer_compiled` waits for them.
         """
-        from ezr.robots.warm import cache_is_cold, warm_ik
+        from ezr.robots.warm import cache_is_cold, stabilizer_is_cold, warm_ik, warm_stabilizer
 
         if not self.beside or config.planner.iamr_mode == "multibody" or not cache_is_cold():
             return planned
-        warming = self.submit(warm_ik, config.robot.name)
+        warming = self._compile(warm_ik, config.robot.name)
 
         def then_wait(pattern: Pattern) -> None:
             planned(pattern)
-            if warming is not None and pattern.q is None:
-                try:
-                    warming.result()
-                except BrokenProcessPool:  # the worker died: the IK compiles here instead
-                    pass
+            if stabilized is not None and stabilizer_is_cold():
+                short = stabilized.replace(planner={"iamr_mode": config.planner.iamr_mode})
+                self._stabilizer = self._compile(warm_stabilizer, short)
+            if pattern.q is None:
+                _finished(warming)
 
         return then_wait
+
+    def _compile(self, fn: Callable[..., Any], *args: Any) -> Future[Any]:
+        """Queue a compilation in the worker (:meth:`wait` drops it if not yet started)."""
+        assert self._pool is not None
+        future = self._pool.submit(fn, *args)
+        self._queued.append(((fn, args), future))
+        self._compiling.add(future)
+        return future
+
+    def stabilizer_compiled(self) -> None:
+        """Wait for the stabilizer's kernels :meth:`compiled_beside` compiles (if it does)."""
+        if self._stabilizer is not None:
+            _finished(self._stabilizer)
+            self._stabilizer = None
 
     def wait(self) -> list[Any]:
         """Wait for every job submitted so far; their results, in submission order.
 
-        A job the worker could not run (it died) is run here.
+        While the worker takes its queue from the front, this process takes the jobs it has
+        not started from the back, so that both draw a backlog; a compilation not yet
+        started is dropped (it is worth its time only beside other work). A job the worker
+        could not run (it died) is run here.
 
         Raises:
             Exception: whatever a job raised (a worker's exception is raised here).
         """
         done, queued = self._done, self._queued
         self._done, self._queued = [], []
-        for (fn, args), future in queued:
+        results: list[Any] = [None] * len(queued)
+        taken = len(queued)  # the jobs from this one on are taken here
+        while taken > 0 and queued[taken - 1][1].cancel():
+            taken -= 1
+            (fn, args), future = queued[taken]
+            if future not in self._compiling:
+                results[taken] = fn(*args)
+        for k, ((fn, args), future) in enumerate(queued[:taken]):
             try:
-                done.append(future.result())
+                results[k] = future.result()
             except BrokenProcessPool:  # the worker died (not a job's exception): run here
                 self._pool = None
-                done.append(fn(*args))
-        return done
+                results[k] = None if future in self._compiling else fn(*args)
+        self._compiling.clear()
+        return done + results
 
     def run(self, here: Sequence[Job], beside: Sequence[Job]) -> list[Any]:
         """Run ``beside`` in the worker while ``here`` runs in this process.

@@ -1,38 +1,66 @@
-"""Compiling a robot's IK kernels beside the planner's, on a command's first run.
+"""Compiling kernels beside the command's process, on a command's first run.
 
 The first command after an install compiles every kernel it calls, one after the other
-(numba caches them on disk for the next run): a plan's kernels, then the IK's. The two
-sets share no kernel, so on a cold cache the IK's compile in the figure worker while the
-planner's compile in the command's process
-(:meth:`ezr.report.side_by_side.FigureWorker.ik_compiled_beside`, used by ``ezr plan``
-and the comparisons of ``ezr demo`` and ``ezr compare``): the IK then loads them from the
-cache. On a warm cache nothing is done.
+(numba caches them on disk for the next run). Two sets are compiled in the figure worker
+instead, while the command's process does other work
+(:meth:`ezr.report.side_by_side.FigureWorker.compiled_beside`), and are then loaded from
+the cache:
+
+- the IK's, beside the planner's (``ezr plan`` and the first plan of ``ezr demo`` and
+  ``ezr compare``): the two sets share no kernel;
+- the DCM stabilizer's, beside the open-loop runs of a comparison whose later run is
+  stabilized (``ezr demo``'s ``multibody+dcm``): a short closed-loop walk planned once the
+  first plan has cached the planner's kernels.
+
+On a warm cache nothing is done.
 """
 
 from __future__ import annotations
 
 import os
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-__all__ = ["cache_is_cold", "warm_ik"]
+if TYPE_CHECKING:
+    from ezr.params import Config
+
+__all__ = ["cache_is_cold", "stabilizer_is_cold", "warm_ik", "warm_stabilizer"]
+
+#: The steps of the walk :func:`warm_stabilizer` runs closed loop.
+_WARM_STEPS = 2
 
 
-def cache_is_cold() -> bool:
-    """Whether numba's cache holds none of the planner's compiled code (a first run).
+def _not_cached(kernel: Any) -> bool:
+    """Whether a numba dispatcher's index file is missing from the cache.
 
-    Judged by the index file of the planner's RK4 kernel, which every plan calls; where
-    numba's cache does not say where that file is, the cache is taken as warm.
+    Where numba's cache does not say where that file is, it is taken as present.
     """
-    from ezr.planning import dynamics_kernel
-
-    kernel: Any = dynamics_kernel._rk4_into  # a numba dispatcher
     try:
         index = kernel._cache._cache_file._index_path
     except AttributeError:  # another numba's cache layout, or no cache: nothing to do
         return False
     return not os.path.exists(index)
+
+
+def cache_is_cold() -> bool:
+    """Whether numba's cache holds none of the planner's compiled code (a first run).
+
+    Judged by the index file of the planner's RK4 kernel, which every plan calls.
+    """
+    from ezr.planning import dynamics_kernel
+
+    return _not_cached(dynamics_kernel._rk4_into)
+
+
+def stabilizer_is_cold() -> bool:
+    """Whether numba's cache holds none of the DCM stabilizer's compiled code.
+
+    Judged by the index file of the kernel every control tick calls.
+    """
+    from ezr.control import tick_kernel
+
+    return _not_cached(tick_kernel.adjust_and_feedback)
 
 
 def warm_ik(robot: str) -> None:
@@ -57,5 +85,23 @@ def warm_ik(robot: str) -> None:
         left = three * data.site("left_sole").xpos
         right = three * data.site("right_sole").xpos
         make_ik(model, robot).solve_pattern(np.arange(3) * 0.001, com, left, right)
+    except Exception:  # the command meets it again, with its own error
+        return
+
+
+def warm_stabilizer(config: Config) -> None:
+    """Compile the DCM stabilizer's kernels into numba's cache: a short walk, closed loop.
+
+    ``config``'s robot, mode, stabilizer and simulation profile on a straight walk of
+    :data:`_WARM_STEPS` steps, so that the kernels compile for the argument types of
+    ``config``'s walks. Its planner's and IK's kernels are loaded from the cache where the
+    command has compiled them.
+    """
+    from ezr import walk
+
+    try:
+        short = config.replace(gait={"steps": _WARM_STEPS}, footsteps={"walk": "straight"})
+        models = walk.models(config.robot.name)
+        walk.simulate(walk.plan(short, models).pattern, short, robot=models)
     except Exception:  # the command meets it again, with its own error
         return
