@@ -101,3 +101,17 @@ def test_waiting_takes_the_jobs_the_worker_has_not_started_from_the_back():
     where = [pid == os.getpid() for _, pid in results]
     assert not where[0] and where[-1]  # the first in the worker, the last here
     assert where == sorted(where)  # the worker's from the front, this process's from the back
+
+
+def test_the_checks_kernels_warm_on_the_plan_alone_with_the_checks_argument_types():
+    import numba
+    import numpy as np
+
+    from ezr.pipeline import multibody_check, plan_pattern, support_margin
+
+    config = robots.config("mari3").replace(gait={"steps": 2})
+    alone = plan_one_pass(config)  # what warm_check sees: no joints yet
+    assert alone.q is None
+    assert np.all(np.isfinite(support_margin(alone, alone.zmp_ref)))
+    mb, _ = multibody_check(plan_pattern(config))
+    assert numba.typeof(alone.zmp_ref) == numba.typeof(mb.zmp)

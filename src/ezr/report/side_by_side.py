@@ -137,14 +137,21 @@ class FigureWorker:
         A one-body plan is handed to ``planned`` before its joint motion is solved: on a
         first run the IK's kernels compile here beside the planner's
         (:mod:`ezr.robots.warm`), and the returned callable waits for them there, so that
-        the IK loads them from the cache. A ``multibody`` plan solves its joints inside the
-        plan: nothing is compiled beside it.
+        the IK loads them from the cache (while it waits, this process compiles the plan
+        check's support-polygon kernels). A ``multibody`` plan solves its joints inside
+        the plan: nothing is compiled beside it.
 
         With ``stabilized``, the config of a later run with the DCM stabilizer while the
         first runs open loop, the stabilizer's kernels compile here next, once the plan is
         made (its kernels cached); :meth:`stabilizer_compiled` waits for them.
         """
-        from ezr.robots.warm import cache_is_cold, stabilizer_is_cold, warm_ik, warm_stabilizer
+        from ezr.robots.warm import (
+            cache_is_cold,
+            stabilizer_is_cold,
+            warm_check,
+            warm_ik,
+            warm_stabilizer,
+        )
 
         if not self.beside or config.planner.iamr_mode == "multibody" or not cache_is_cold():
             return planned
@@ -156,6 +163,8 @@ class FigureWorker:
                 short = stabilized.replace(planner={"iamr_mode": config.planner.iamr_mode})
                 self._stabilizer = self._compile(warm_stabilizer, short)
             if pattern.q is None:
+                if not warming.done():
+                    warm_check(pattern)  # meanwhile, here
                 _finished(warming)
 
         return then_wait

@@ -7,7 +7,8 @@ instead, while the command's process does other work
 the cache:
 
 - the IK's, beside the planner's (``ezr plan`` and the first plan of ``ezr demo`` and
-  ``ezr compare``): the two sets share no kernel;
+  ``ezr compare``): the two sets share no kernel; while the command's process waits for
+  them it compiles the plan check's support-polygon kernels on the plan alone;
 - the DCM stabilizer's, beside the open-loop runs of a comparison whose later run is
   stabilized (``ezr demo``'s ``multibody+dcm``): a short closed-loop walk planned once the
   first plan has cached the planner's kernels.
@@ -24,8 +25,9 @@ import numpy as np
 
 if TYPE_CHECKING:
     from ezr.params import Config
+    from ezr.pattern import Pattern
 
-__all__ = ["cache_is_cold", "stabilizer_is_cold", "warm_ik", "warm_stabilizer"]
+__all__ = ["cache_is_cold", "stabilizer_is_cold", "warm_check", "warm_ik", "warm_stabilizer"]
 
 #: The steps of the walk :func:`warm_stabilizer` runs closed loop.
 _WARM_STEPS = 2
@@ -86,6 +88,21 @@ def warm_ik(robot: str) -> None:
         right = three * data.site("right_sole").xpos
         make_ik(model, robot).solve_pattern(np.arange(3) * 0.001, com, left, right)
     except Exception:  # the command meets it again, with its own error
+        return
+
+
+def warm_check(pattern: Pattern) -> None:
+    """Compile the plan check's support-polygon kernels: the plan's own ZMP margin.
+
+    The multibody check measures its ZMP against the planned support polygon
+    (:func:`ezr.pipeline.support_margin`); the plan's reference ZMP gives those kernels
+    the same argument types before the joint motion is solved.
+    """
+    from ezr.pipeline import support_margin
+
+    try:
+        support_margin(pattern, pattern.zmp_ref)
+    except Exception:  # the check meets it again, with its own error
         return
 
 
