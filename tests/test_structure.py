@@ -47,6 +47,7 @@ FLOORS: dict[str, int] = {
     "ezr.report": 6,
     "ezr.walk": 7,
     "ezr.pipeline": 7,  # plan -> check -> simulate for one walk, as ezr.walk
+    "ezr.warm": 7,  # a first run's kernels compiled beside its work: plans and walks
     "ezr.workflows": 8,
     "ezr.sweep": 8,
     "ezr.cli": 9,

@@ -1,4 +1,4 @@
-"""Kernels compiled beside a command on a cold numba cache (ezr.robots.warm), and the
+"""Kernels compiled beside a command on a cold numba cache (ezr.warm), and the
 figure worker's backlog shared with this process."""
 
 import multiprocessing
@@ -10,16 +10,15 @@ from pathlib import Path
 
 import pytest
 
-from ezr import robots
+from ezr import robots, warm
 from ezr.pipeline import plan_one_pass
 from ezr.report import side_by_side
 from ezr.report.side_by_side import FigureWorker
-from ezr.robots import warm
-from ezr.robots.warm import cache_is_cold
+from ezr.warm import KernelsBeside, cache_is_cold, stabilized_after_open_loop
 
 _CHILD = """
 import sys
-from ezr.robots.warm import cache_is_cold, stabilizer_is_cold, warm_ik
+from ezr.warm import cache_is_cold, stabilizer_is_cold, warm_ik
 before = cache_is_cold()
 warm_ik(sys.argv[1])
 print(before, cache_is_cold(), stabilizer_is_cold())
@@ -49,7 +48,7 @@ def test_nothing_is_compiled_beside_a_warm_cache_or_a_multibody_plan():
     with FigureWorker() as worker:
         for mode in ("euler", "multibody"):
             config = robots.config("mari3").replace(planner={"iamr_mode": mode})
-            assert worker.compiled_beside(config, planned) is planned
+            assert KernelsBeside(worker).around_first_plan(config, planned) is planned
         assert worker.wait() == []
 
 
@@ -68,18 +67,12 @@ def test_warming_the_stabilizer_walks_its_config_closed_loop_for_two_steps(monke
 
 
 def test_only_a_stabilized_run_after_open_loop_ones_is_compiled_beside():
-    from ezr.workflows import _Compare
-
     config = robots.config("mari3")
     dcm = config.replace(stabilizer={"type": "dcm"})
-    with FigureWorker() as worker:
-
-        def later(runs):
-            return _Compare(config, set(), None, runs, False, worker).stabilized_later
-
-        assert later([("euler", "euler", config), ("euler+dcm", "euler", dcm)]) is dcm
-        assert later([("euler", "euler", dcm), ("zero", "zero", dcm)]) is None
-        assert later([("euler", "euler", config), ("zero", "zero", config)]) is None
+    assert stabilized_after_open_loop([config, config, dcm]) is dcm
+    assert stabilized_after_open_loop([dcm, dcm]) is None  # the first run needs it at once
+    assert stabilized_after_open_loop([config, config]) is None
+    assert stabilized_after_open_loop([]) is None
 
 
 def _slow(k: int) -> tuple[int, int]:

@@ -23,6 +23,7 @@ from ezr.pattern import Pattern
 from ezr.report.side_by_side import FigureWorker
 from ezr.report.tables import comparison_md, format_table
 from ezr.robots.registry import demo_stabilizer, get_robot
+from ezr.warm import KernelsBeside, stabilized_after_open_loop
 
 __all__ = ["COMPARE_MODES", "compare", "demo", "simulate_pattern_file"]
 
@@ -272,11 +273,10 @@ class _Compare:
         worker: FigureWorker,
     ) -> None:
         self.robot, self.worker, self.replay = walk.models(config.robot.name), worker, replay
+        self.beside = KernelsBeside(worker)
         self.config, self.filmed, self.progress = config, filmed, progress
         self.share = 1.0 / len(runs)
-        # A stabilized run after open-loop ones: its kernels can compile beside those.
-        later = [c for _, _, c in runs[1:] if c.stabilizer.type != "none"]
-        self.stabilized_later = later[0] if later and runs[0][2].stabilizer.type == "none" else None
+        self.stabilized_later = stabilized_after_open_loop([c for _, _, c in runs])
         self.planned: dict[str, walk.Planned] = {}
         self.results: dict[str, Any] = {}
         self.metrics: dict[str, dict[str, Any]] = {}
@@ -294,7 +294,7 @@ class _Compare:
         if planned is None:
             config = self.config.replace(planner={"iamr_mode": mode})
             # On a cold cache the IK (and a later run's stabilizer) compile beside it.
-            hook = None if self.planned else self.worker.compiled_beside(
+            hook = None if self.planned else self.beside.around_first_plan(
                 config, lambda _: None, self.stabilized_later)  # fmt: skip
             planned = walk.plan(config, self.robot, hook)
             write_pattern_outputs(planned.pattern, folder, worker=self.worker)
@@ -304,7 +304,7 @@ class _Compare:
             self.report(i, 0.1 + 0.7 * done / max(total, 1e-12), f"{label}: simulating")
 
         if run_config.stabilizer.type != "none":
-            self.worker.stabilizer_compiled()
+            self.beside.stabilizer_compiled()
         result, _ = walk.simulate(
             planned.pattern,
             run_config,

@@ -80,9 +80,10 @@ def cmd_plan(args: argparse.Namespace) -> None:
     with FigureWorker() as worker, PatternFiles(args.out, worker) as files:
         from ezr.pipeline import plan_and_check
         from ezr.sim.feasibility import feasibility
+        from ezr.warm import KernelsBeside
 
         modes = IAMR_MODES if args.all_modes else ()
-        planned = worker.compiled_beside(config, files.planned)
+        planned = KernelsBeside(worker).around_first_plan(config, files.planned)
         pattern, multibody = plan_and_check(config, modes, planned=planned)
         files.checked(pattern)  # the snapshots to the worker before the feasibility report
         report = feasibility(pattern)

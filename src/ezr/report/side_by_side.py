@@ -17,11 +17,7 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from types import TracebackType
-from typing import TYPE_CHECKING, Any
-
-if TYPE_CHECKING:
-    from ezr.params import Config
-    from ezr.pattern import Pattern
+from typing import Any
 
 __all__ = ["FigureWorker", "Job", "write_side_by_side"]
 
@@ -64,14 +60,6 @@ def _warm_up() -> None:
     fig.savefig(io.BytesIO(), format="png", dpi=30)
 
 
-def _finished(future: Future[Any]) -> None:
-    """Wait for a compilation in the worker; one the worker died in is left to this process."""
-    try:
-        future.result()
-    except BrokenProcessPool:
-        pass
-
-
 class FigureWorker:
     """One forked process, matplotlib imported, that writes figures beside this one.
 
@@ -83,8 +71,7 @@ class FigureWorker:
         self._pool: ProcessPoolExecutor | None = None
         self._done: list[Any] = []
         self._queued: list[tuple[Job, Future[Any]]] = []
-        self._stabilizer: Future[Any] | None = None  # compiled beside
-        self._compiling: set[Future[Any]] = set()  # jobs that compile kernels
+        self._compiling: set[Future[Any]] = set()  # jobs of compile()
         if _cpus() >= 2 and "fork" in multiprocessing.get_all_start_methods():
             context = multiprocessing.get_context("fork")
             self._pool = ProcessPoolExecutor(max_workers=1, mp_context=context)
@@ -126,62 +113,26 @@ class FigureWorker:
         """Whether the jobs run in a worker process (two CPUs and ``fork``)."""
         return self._pool is not None
 
-    def compiled_beside(
-        self,
-        config: Config,
-        planned: Callable[[Pattern], None],
-        stabilized: Config | None = None,
-    ) -> Callable[[Pattern], None]:
-        """``planned``, and on a cold numba cache kernels compiled in this worker.
+    def compile(self, fn: Callable[..., Any], *args: Any) -> Future[Any] | None:
+        """Queue a job that only fills numba's cache, in the worker (None without one).
 
-        A one-body plan is handed to ``planned`` before its joint motion is solved: on a
-        first run the IK's kernels compile here beside the planner's
-        (:mod:`ezr.robots.warm`), and the returned callable waits for them there, so that
-        the IK loads them from the cache (while it waits, this process compiles the plan
-        check's support-polygon kernels). A ``multibody`` plan solves its joints inside
-        the plan: nothing is compiled beside it.
-
-        With ``stabilized``, the config of a later run with the DCM stabilizer while the
-        first runs open loop, the stabilizer's kernels compile here next, once the plan is
-        made (its kernels cached); :meth:`stabilizer_compiled` waits for them.
+        It is worth its time only beside other work: :meth:`wait` drops it if the worker
+        has not started it, and runs it nowhere if the worker died.
         """
-        from ezr.robots.warm import (
-            cache_is_cold,
-            stabilizer_is_cold,
-            warm_check,
-            warm_ik,
-            warm_stabilizer,
-        )
-
-        if not self.beside or config.planner.iamr_mode == "multibody" or not cache_is_cold():
-            return planned
-        warming = self._compile(warm_ik, config.robot.name)
-
-        def then_wait(pattern: Pattern) -> None:
-            planned(pattern)
-            if stabilized is not None and stabilizer_is_cold():
-                short = stabilized.replace(planner={"iamr_mode": config.planner.iamr_mode})
-                self._stabilizer = self._compile(warm_stabilizer, short)
-            if pattern.q is None:
-                if not warming.done():
-                    warm_check(pattern)  # meanwhile, here
-                _finished(warming)
-
-        return then_wait
-
-    def _compile(self, fn: Callable[..., Any], *args: Any) -> Future[Any]:
-        """Queue a compilation in the worker (:meth:`wait` drops it if not yet started)."""
-        assert self._pool is not None
+        if self._pool is None:
+            return None
         future = self._pool.submit(fn, *args)
         self._queued.append(((fn, args), future))
         self._compiling.add(future)
         return future
 
-    def stabilizer_compiled(self) -> None:
-        """Wait for the stabilizer's kernels :meth:`compiled_beside` compiles (if it does)."""
-        if self._stabilizer is not None:
-            _finished(self._stabilizer)
-            self._stabilizer = None
+    @staticmethod
+    def finished(future: Future[Any]) -> None:
+        """Wait for a job of :meth:`compile`; one the worker died in is not run here."""
+        try:
+            future.result()
+        except BrokenProcessPool:
+            pass
 
     def wait(self) -> list[Any]:
         """Wait for every job submitted so far; their results, in submission order.

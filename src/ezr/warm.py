@@ -1,10 +1,9 @@
-"""Compiling kernels beside the command's process, on a command's first run.
+"""Kernels compiled beside a command's work, on its first run after an install.
 
 The first command after an install compiles every kernel it calls, one after the other
-(numba caches them on disk for the next run). Two sets are compiled in the figure worker
-instead, while the command's process does other work
-(:meth:`ezr.report.side_by_side.FigureWorker.compiled_beside`), and are then loaded from
-the cache:
+(numba caches them on disk for the next run). On a cold cache :class:`KernelsBeside` has
+two sets compiled in the figure worker instead, while the command's process does other
+work, and then loaded from the cache:
 
 - the IK's, beside the planner's (``ezr plan`` and the first plan of ``ezr demo`` and
   ``ezr compare``): the two sets share no kernel; while the command's process waits for
@@ -24,10 +23,22 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:
+    from collections.abc import Callable, Sequence
+    from concurrent.futures import Future
+
     from ezr.params import Config
     from ezr.pattern import Pattern
+    from ezr.report.side_by_side import FigureWorker
 
-__all__ = ["cache_is_cold", "stabilizer_is_cold", "warm_check", "warm_ik", "warm_stabilizer"]
+__all__ = [
+    "KernelsBeside",
+    "cache_is_cold",
+    "stabilized_after_open_loop",
+    "stabilizer_is_cold",
+    "warm_check",
+    "warm_ik",
+    "warm_stabilizer",
+]
 
 #: The steps of the walk :func:`warm_stabilizer` runs closed loop.
 _WARM_STEPS = 2
@@ -114,7 +125,7 @@ def warm_stabilizer(config: Config) -> None:
     ``config``'s walks. Its planner's and IK's kernels are loaded from the cache where the
     command has compiled them.
     """
-    from ezr import walk
+    import ezr.walk as walk
 
     try:
         short = config.replace(gait={"steps": _WARM_STEPS}, footsteps={"walk": "straight"})
@@ -122,3 +133,63 @@ def warm_stabilizer(config: Config) -> None:
         walk.simulate(walk.plan(short, models).pattern, short, robot=models)
     except Exception:  # the command meets it again, with its own error
         return
+
+
+def stabilized_after_open_loop(runs: Sequence[Config]) -> Config | None:
+    """The first stabilized run's config after a first run open loop (None if none).
+
+    Its stabilizer's kernels can compile beside the open-loop runs before it.
+    """
+    if not runs or runs[0].stabilizer.type != "none":
+        return None
+    return next((c for c in runs[1:] if c.stabilizer.type != "none"), None)
+
+
+class KernelsBeside:
+    """The kernels a command's first run compiles in its figure worker (module docstring)."""
+
+    def __init__(self, worker: FigureWorker) -> None:
+        self._worker = worker
+        self._stabilizer: Future[Any] | None = None
+
+    def around_first_plan(
+        self,
+        config: Config,
+        planned: Callable[[Pattern], None],
+        stabilized: Config | None = None,
+    ) -> Callable[[Pattern], None]:
+        """``planned``, and on a cold numba cache kernels compiled in the worker.
+
+        A one-body plan is handed to ``planned`` before its joint motion is solved: on a
+        first run the IK's kernels compile in the worker beside the planner's, and the
+        returned callable waits for them there, so that the IK loads them from the cache
+        (while it waits, this process compiles the plan check's support-polygon kernels).
+        A ``multibody`` plan solves its joints inside the plan: nothing is compiled beside
+        it.
+
+        With ``stabilized``, the config of a later run with the DCM stabilizer while the
+        first runs open loop, the stabilizer's kernels compile in the worker next, once the
+        plan is made (its kernels cached); :meth:`stabilizer_compiled` waits for them.
+        """
+        worker = self._worker
+        if not worker.beside or config.planner.iamr_mode == "multibody" or not cache_is_cold():
+            return planned
+        warming = worker.compile(warm_ik, config.robot.name)
+
+        def then_wait(pattern: Pattern) -> None:
+            planned(pattern)
+            if stabilized is not None and stabilizer_is_cold():
+                short = stabilized.replace(planner={"iamr_mode": config.planner.iamr_mode})
+                self._stabilizer = worker.compile(warm_stabilizer, short)
+            if pattern.q is None and warming is not None:
+                if not warming.done():
+                    warm_check(pattern)  # meanwhile, here
+                worker.finished(warming)
+
+        return then_wait
+
+    def stabilizer_compiled(self) -> None:
+        """Wait for the stabilizer's kernels :meth:`around_first_plan` compiles, if it does."""
+        if self._stabilizer is not None:
+            self._worker.finished(self._stabilizer)
+            self._stabilizer = None
