@@ -178,6 +178,21 @@ def test_save_load_round_trip_and_determinism(tmp_path, default_config, patterns
     assert len(csv.read_text().splitlines()) == len(p) + 1
 
 
+def test_the_same_pattern_saves_the_same_bytes_in_numpys_layout(tmp_path, patterns):
+    import zipfile
+
+    p = patterns["euler"]
+    first = p.save(tmp_path / "a.npz").read_bytes()
+    with zipfile.ZipFile(tmp_path / "a.npz") as archive:
+        stamps = {info.date_time for info in archive.infolist()}
+        names = set(archive.namelist())
+    assert stamps == {(1980, 1, 1, 0, 0, 0)}  # no clock in the file
+    assert names == {f"{name}.npy" for name in ("meta", *p.arrays())}
+    assert p.save(tmp_path / "b.npz").read_bytes() == first
+    with np.load(tmp_path / "b.npz", allow_pickle=False) as loaded:
+        np.testing.assert_array_equal(loaded["com_pos"], p.com_pos)
+
+
 def test_loading_a_missing_or_incomplete_file_is_an_ezr_error(tmp_path):
     from ezr.errors import EzrError
 
