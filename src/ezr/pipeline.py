@@ -8,6 +8,7 @@ These functions join the planner (:mod:`ezr.planning.planner`), the robot model
 from __future__ import annotations
 
 import dataclasses
+import functools
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -271,21 +272,30 @@ def _with_joints(
     A one-body plan is made (and given to ``planned``) before the model is loaded, so
     that what starts from it does not wait for MuJoCo's import.
     """
-    from ezr.robots.model import load_model
-
     if config.planner.iamr_mode == "multibody":
         from ezr.consistency import plan_multibody
 
-        model = load_model(robot=config.robot.name) if model is None else model
+        model = _planning_model(config.robot.name) if model is None else model
         pattern = plan_multibody(config, model).pattern
     else:
         pattern = plan_one_pass(config)
         if planned is not None:
             planned(pattern)
-        model = load_model(robot=config.robot.name) if model is None else model
+        model = _planning_model(config.robot.name) if model is None else model
         pattern = add_joints(pattern, model)
     check_joint_limits(pattern, model)  # the same model the joints were solved on
     return pattern, model
+
+
+@functools.cache
+def _planning_model(robot: str) -> mujoco.MjModel:
+    """The packaged robot's model this process's plans solve their joints on, loaded once.
+
+    Planning reads it and changes nothing; a copy per plan is 46 ms for the G1's.
+    """
+    from ezr.robots.model import load_model
+
+    return load_model(robot=robot)
 
 
 #: A planned joint may pass its range by this much (rounding of the IK's solution) [rad].
