@@ -78,3 +78,21 @@ def test_every_default_plan_keeps_its_joints_in_range():
 def test_plan_refuses_what_is_not_a_config():
     with pytest.raises(ConfigError, match=r"config=5 is not a Config"):
         plan(5)  # type: ignore[arg-type]
+
+
+def test_plans_share_the_robots_model_and_leave_it_as_it_was():
+    from ezr import pipeline
+
+    model = pipeline._planning_model("mari3")
+    assert pipeline._planning_model("mari3") is model  # loaded once per process
+
+    def saved() -> bytes:
+        buffer = np.zeros(mujoco.mj_sizeModel(model), dtype=np.uint8)
+        mujoco.mj_saveModel(model, None, buffer)
+        return buffer.tobytes()
+
+    before = saved()
+    for mode in ("euler", "multibody"):
+        pipeline.plan_pattern(robots.config("mari3").replace(
+            gait={"steps": 2}, planner={"iamr_mode": mode}))  # fmt: skip
+    assert saved() == before
