@@ -108,3 +108,44 @@ def test_the_checks_kernels_warm_on_the_plan_alone_with_the_checks_argument_type
     assert np.all(np.isfinite(support_margin(alone, alone.zmp_ref)))
     mb, _ = multibody_check(plan_pattern(config))
     assert numba.typeof(alone.zmp_ref) == numba.typeof(mb.zmp)
+
+
+class _Recording:
+    """A worker that records the compilations queued in it (each done at once)."""
+
+    beside = True
+
+    def __init__(self):
+        self.compiled = []
+
+    def compile(self, fn, *args):
+        from concurrent.futures import Future
+
+        self.compiled.append(fn.__name__)
+        done = Future()
+        done.set_result(None)
+        return done
+
+    def finished(self, future):
+        future.result()
+
+
+def test_a_cold_first_plan_compiles_the_ik_then_a_later_stabilizer_once(monkeypatch):
+    import dataclasses
+
+    import numpy as np
+
+    monkeypatch.setattr(warm, "cache_is_cold", lambda: True)
+    monkeypatch.setattr(warm, "stabilizer_is_cold", lambda: True)
+    worker = _Recording()
+    beside = KernelsBeside(worker)
+    config = robots.config("mari3").replace(gait={"steps": 2})
+    seen = []
+    hook = beside.around_first_plan(config, seen.append, config.replace(stabilizer={"type": "dcm"}))
+    alone = plan_one_pass(config)
+    hook(alone)  # the plan, before its joints
+    hook(dataclasses.replace(alone, q=np.zeros((len(alone), 13))))  # again, with them
+    assert worker.compiled == ["warm_ik", "warm_stabilizer"]
+    assert len(seen) == 2
+    beside.stabilizer_compiled()
+    beside.stabilizer_compiled()  # nothing left to wait for

@@ -178,13 +178,14 @@ class KernelsBeside:
 
         def then_wait(pattern: Pattern) -> None:
             planned(pattern)
+            if pattern.q is not None or warming is None:  # called again with the joints
+                return
             if stabilized is not None and stabilizer_is_cold():
                 short = stabilized.replace(planner={"iamr_mode": config.planner.iamr_mode})
                 self._stabilizer = worker.compile(warm_stabilizer, short)
-            if pattern.q is None and warming is not None:
-                if not warming.done():
-                    warm_check(pattern)  # meanwhile, here
-                worker.finished(warming)
+            if not warming.done():
+                warm_check(pattern)  # meanwhile, here
+            worker.finished(warming)
 
         return then_wait
 
