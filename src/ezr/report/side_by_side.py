@@ -5,8 +5,11 @@ two CPUs, a :class:`FigureWorker` writes some of them in a forked process while 
 writes the rest (MuJoCo rendering stays here). A worker started before slow work that
 draws nothing (planning a walk) imports matplotlib and draws a small figure during that
 work rather than after it (``ezr plan`` forks it before the planner's numba imports).
-Where there is no ``fork`` or one CPU, or the worker cannot run, everything is written
-here, one after the other. The files are the same either way.
+Waiting for the worker, this process takes the jobs it has not started from the back of
+its queue, so that a backlog is written by both. The worker also runs jobs that only fill
+numba's cache on a first run (:meth:`FigureWorker.compile`, :mod:`ezr.warm`). Where there
+is no ``fork`` or one CPU, or the worker cannot run, everything is written here, one after
+the other. The files are the same either way.
 """
 
 from __future__ import annotations
