@@ -300,6 +300,51 @@ def test_video_falls_back_to_gif_when_mp4_fails(
     assert not list(tmp_path.glob(".*")), "partial files left behind"
 
 
+def test_a_video_recorded_then_rendered_shows_the_frames_rendered_during_the_run(
+    walk3: Pattern, tmp_path
+) -> None:
+    import imageio.v3 as iio
+
+    from ezr.robots.model import load_model
+    from ezr.sim.video import FrameRecorder, write_video
+
+    short = _standing(walk3, 0.3)
+    simulate(short, video_path=tmp_path / "during.mp4", video_fps=10)
+    frames = FrameRecorder(10)
+    simulate(short, frames=frames)
+    poses = frames.poses()
+    nq = load_model(scene=True).nq
+    assert poses.shape == (len(iio.imread(tmp_path / "during.mp4")), nq)  # the same frames
+    after = write_video("mari3", poses, tmp_path / "after.mp4", 10)
+    assert after == tmp_path / "after.mp4"
+    during, rendered = iio.imread(tmp_path / "during.mp4"), iio.imread(after)
+    assert rendered.shape == during.shape
+    # The same poses, a time step apart at most, through the same encoder.
+    assert np.abs(rendered.astype(int) - during.astype(int)).mean() < 2.0
+
+
+def test_a_video_rendered_after_the_run_is_an_mp4_or_an_error(
+    walk3: Pattern, tmp_path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import imageio.v2 as imageio
+
+    from ezr.robots.model import load_model
+    from ezr.sim.video import write_video
+
+    real = imageio.get_writer
+
+    def no_ffmpeg(uri, *args, **kwargs):
+        if kwargs.get("format") == "FFMPEG":
+            raise RuntimeError("ffmpeg is not available")
+        return real(uri, *args, **kwargs)
+
+    monkeypatch.setattr(imageio, "get_writer", no_ffmpeg)
+    stand = load_model(scene=True).key("stand").qpos
+    with pytest.raises(SimulationError, match=r"walk\.mp4"):
+        write_video("mari3", stand[None, :], tmp_path / "walk.mp4", 10)
+    assert not list(tmp_path.iterdir()), "a file left behind"
+
+
 def test_model_without_floor_is_refused(walk3: Pattern) -> None:
     from ezr.robots.model import load_model
 

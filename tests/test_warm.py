@@ -149,3 +149,15 @@ def test_a_cold_first_plan_compiles_the_ik_then_a_later_stabilizer_once(monkeypa
     assert len(seen) == 2
     beside.stabilizer_compiled()
     beside.stabilizer_compiled()  # nothing left to wait for
+
+
+def test_a_worker_forked_after_an_opengl_context_is_not_given_rendering(monkeypatch):
+    from ezr.sim import gl
+
+    monkeypatch.setattr(gl, "_made", False)
+    with FigureWorker() as worker:
+        assert worker.renders == worker.beside  # forked before any context here
+    gl.note_context()
+    assert gl.context_made()
+    with FigureWorker() as worker:
+        assert not worker.renders  # its first frame would never return

@@ -32,6 +32,7 @@ if TYPE_CHECKING:
 
     from ezr.control.commands import Commands
     from ezr.control.dcm import DcmStabilizer
+    from ezr.report.side_by_side import FigureWorker
     from ezr.sim.loop import Push
     from ezr.sim.perturb import Perturbation
     from ezr.sim.result import SimulationResult
@@ -51,6 +52,8 @@ __all__ = [
 
 #: ``progress(t_done_s, t_total_s)`` of the simulation, about every 0.1 s simulated.
 SimProgress = Callable[[float, float], None]
+#: Frame rate of a walk's video [1/s].
+VIDEO_FPS = 30.0
 
 
 @dataclass(frozen=True)
@@ -169,6 +172,7 @@ def simulate(
     video_path: str | Path | None = None,
     progress: SimProgress | None = None,
     watch: FrameWatch | None = None,
+    worker: FigureWorker | None = None,
 ) -> tuple[SimulationResult, Push | None]:
     """Play ``pattern`` in MuJoCo with ``config``'s stabilizer and simulation profile.
 
@@ -180,6 +184,10 @@ def simulate(
         video_path: write a video of the walk here.
         progress: called as ``progress(t_done_s, t_total_s)``.
         watch: called as ``watch(data, t)`` before every control step (a live view).
+        worker: the video is rendered there after the simulation, its frames' poses
+            recorded during it (where the worker renders:
+            :attr:`ezr.report.side_by_side.FigureWorker.renders`,
+            MP4 is written and there is no perturbation).
 
     Returns:
         The measurements and the push applied (None without one).
@@ -190,6 +198,7 @@ def simulate(
     """
     from ezr.sim.profile import get_profile
     from ezr.sim.simulate import simulate as simulate_pattern
+    from ezr.sim.video import FrameRecorder, mp4_writes
 
     config = pattern.config if config is None else config
     robot = models(pattern.robot) if robot is None else robot
@@ -216,6 +225,8 @@ def simulate(
         )
     scene = robot.scene if perturb is None else perturb.apply(robot.scene)
     push = None if perturb is None else perturb.push(pattern, scene)
+    later = worker is not None and worker.renders and perturb is None and mp4_writes()
+    frames = FrameRecorder(VIDEO_FPS) if later and video_path is not None else None
     result = simulate_pattern(
         pattern,
         model=scene,
@@ -223,11 +234,25 @@ def simulate(
         profile=profile,
         seed=config.simulation.seed,
         push=push,
-        video_path=video_path,
+        video_path=None if frames is not None else video_path,
+        video_fps=VIDEO_FPS,
         progress=progress,
         watch=watch,
+        frames=frames,
     )
+    if frames is not None and worker is not None and video_path is not None:
+        _render_beside(worker, frames, pattern.robot, result, Path(video_path).with_suffix(".mp4"))
     return result, push
+
+
+def _render_beside(
+    worker: FigureWorker, frames: Any, robot: str, result: SimulationResult, path: Path
+) -> None:
+    """Queue the video of ``frames`` (a :class:`~ezr.sim.video.FrameRecorder`) in ``worker``."""
+    from ezr.sim.video import write_video
+
+    worker.submit(write_video, robot, frames.poses(), path, VIDEO_FPS)
+    result.meta["video_path"] = str(path)
 
 
 def run(

@@ -311,6 +311,7 @@ class _Compare:
             robot=self.robot,
             video_path=folder / "walk.mp4" if label in self.filmed else None,
             progress=sim_progress,
+            worker=self.worker,  # the video rendered there, after the simulation
         )
         self.report(i, 0.8, f"{label}: writing")
         self.metrics[label] = _write_run(result, folder, {"multibody_zmp": planned.check},

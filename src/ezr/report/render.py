@@ -10,6 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ezr.errors import SimulationError
+from ezr.sim.gl import note_context
 
 if TYPE_CHECKING:
     import mujoco
@@ -58,6 +59,7 @@ def render_poses(
     import mujoco
 
     data = mujoco.MjData(model)
+    note_context()
     try:
         renderer = mujoco.Renderer(model, height=height, width=width)
     except Exception as exc:  # MuJoCo raises plain exceptions for GL failures

@@ -22,6 +22,8 @@ from concurrent.futures.process import BrokenProcessPool
 from types import TracebackType
 from typing import Any
 
+from ezr.sim.gl import context_made
+
 __all__ = ["FigureWorker", "Job", "write_side_by_side"]
 
 #: A figure to write: a module-level function and its arguments (picklable).
@@ -79,6 +81,7 @@ class FigureWorker:
             context = multiprocessing.get_context("fork")
             self._pool = ProcessPoolExecutor(max_workers=1, mp_context=context)
             self._pool.submit(_warm_up)  # forks now, imports and draws there
+        self._renders = self._pool is not None and not context_made()
 
     def __enter__(self) -> FigureWorker:
         return self
@@ -110,6 +113,14 @@ class FigureWorker:
         future = self._pool.submit(fn, *args)
         self._queued.append(((fn, args), future))
         return future
+
+    @property
+    def renders(self) -> bool:
+        """Whether jobs that render (OpenGL) may run in the worker.
+
+        Only where it was forked before this process made a context (:mod:`ezr.sim.gl`).
+        """
+        return self._renders
 
     @property
     def beside(self) -> bool:

@@ -50,7 +50,7 @@ from ezr.sim.loop import (
 from ezr.sim.measure import measurements
 from ezr.sim.profile import Profile, get_profile
 from ezr.sim.result import METRIC_KEYS, ZMP_EDGE_BAND_M, ZMP_EDGE_TOL_M, SimulationResult
-from ezr.sim.video import _Video, view
+from ezr.sim.video import FrameRecorder, _Video, view
 
 if TYPE_CHECKING:
     from collections.abc import Callable
@@ -150,7 +150,7 @@ def _fall_reason(loop: _ClosedLoop, raw: dict[str, NDArray[np.float64]], k: int)
 def _run(
     loop: _ClosedLoop,
     raw: dict[str, NDArray[np.float64]],
-    video: _Video | None,
+    video: _Video | FrameRecorder | None,
     progress: ProgressCallback | None,
     stop_on_fall: bool,
     watch: FrameWatch | None = None,
@@ -209,6 +209,7 @@ def simulate(
     stop_on_fall: bool = True,
     replanner: Replanning | None = None,
     watch: FrameWatch | None = None,
+    frames: FrameRecorder | None = None,
 ) -> SimulationResult:
     """Run the pattern in closed loop on the MuJoCo model and measure the walk.
 
@@ -235,6 +236,9 @@ def simulate(
             (:class:`ezr.control.replan.Replanner`; needs ``stabilizer``).
         watch: called as ``watch(data, t)`` before every control step (a live view,
             :class:`ezr.report.live.LiveView`); it must not change ``data``.
+        frames: records the poses of a video's frames, to render after the run
+            (:func:`ezr.sim.video.write_video`), instead of ``video_path``'s rendering
+            during it.
 
     Returns:
         The measurements. A fall (torso tilt above 30° or CoM below 60 % of the
@@ -250,7 +254,7 @@ def simulate(
     if isinstance(profile, str):
         profile = get_profile(profile)
     loop = _ClosedLoop(pattern, model, stabilizer, profile, seed, push, replanner)
-    video = None
+    video: _Video | FrameRecorder | None = frames
     if video_path is not None:
         video = _Video(loop.model, Path(video_path), video_fps)
     raw = _raw_records(loop)
@@ -259,7 +263,7 @@ def simulate(
         n, fall_time, fall_reason = _run(loop, raw, video, progress, stop_on_fall, watch)
         ok = True
     finally:
-        video_file = video.close(keep=ok) if video is not None else None
+        video_file = video.close(keep=ok) if isinstance(video, _Video) else None
     fell = fall_time is not None
     meta = _meta(pattern, loop, stabilizer)
     meta["fall_reason"] = fall_reason

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import functools
 import math
 import os
 import sys
@@ -10,22 +11,32 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+from numpy.typing import NDArray
+
 from ezr.errors import SimulationError
 from ezr.io import Aborted, abort_requested
 from ezr.pattern import Pattern
+from ezr.sim.gl import note_context
 from ezr.sim.loop import Stabilizer, _ClosedLoop
 
 if TYPE_CHECKING:
     import mujoco
 
-__all__ = ["view"]
+__all__ = ["FrameRecorder", "mp4_writes", "view", "write_video"]
 
 
 class _Video:
     """Offscreen frames of a camera tracking the pelvis, streamed to MP4 (GIF fallback)."""
 
     def __init__(
-        self, model: mujoco.MjModel, path: Path, fps: float, width: int = 640, height: int = 360
+        self,
+        model: mujoco.MjModel,
+        path: Path,
+        fps: float,
+        width: int = 640,
+        height: int = 360,
+        fallback: bool = True,
     ) -> None:
         import mujoco
 
@@ -38,6 +49,7 @@ class _Video:
         # not touched.
         render_model = copy.copy(model)
         render_model.vis.quality.offsamples = 0
+        note_context()
         try:
             self.renderer = mujoco.Renderer(render_model, height=height, width=width)
         except Exception as exc:
@@ -64,6 +76,7 @@ class _Video:
         self.tmp = path.with_name(f".{path.stem}-partial{path.suffix}")
         self.writer: Any = None
         self.frames = 0
+        self.fallback = fallback  # a GIF where MP4 writing fails (else an error)
         self._open(path.suffix.lower() != ".gif")
 
     def _open(self, mp4: bool) -> None:
@@ -81,6 +94,10 @@ class _Video:
                 )  # fmt: skip
                 return
             except Exception as exc:
+                if not self.fallback:
+                    raise SimulationError(
+                        f"writing video {str(self.path)!r} failed: {exc}"
+                    ) from exc
                 print(f"ezr: MP4 writing failed ({exc}); writing a GIF instead", file=sys.stderr)
         self.path = self.target.with_suffix(".gif")
         self.tmp = self.path.with_name(f".{self.path.stem}-partial.gif")
@@ -91,6 +108,10 @@ class _Video:
         if t + 1e-9 < self.next_t:
             return
         self.next_t = (t if self.next_t == -math.inf else self.next_t) + self.period
+        self.frame(data)
+
+    def frame(self, data: mujoco.MjData) -> None:
+        """Render ``data`` as the next frame."""
         pelvis = data.xpos[self.pelvis]
         com = data.subtree_com[self.pelvis]
         # Framed by the robot's size (MARI-3: look-at height 0.5 m, distance 2.8 m).
@@ -103,7 +124,7 @@ class _Video:
         except Exception as exc:
             if abort_requested():  # the encoder was stopped by the same signal as we were
                 raise Aborted("terminated while writing the video") from None
-            if self.frames == 0 and self.path.suffix == ".mp4":
+            if self.frames == 0 and self.path.suffix == ".mp4" and self.fallback:
                 self._discard()
                 self._open(False)
                 self.writer.append_data(frame)
@@ -133,6 +154,81 @@ class _Video:
             raise SimulationError(f"writing video {str(self.path)!r} failed: {exc}") from exc
         os.replace(self.tmp, self.path)
         return self.path
+
+
+class FrameRecorder:
+    """The poses of a video's frames, recorded as a walk is simulated, rendered after it.
+
+    A frame is due at the same times as :class:`_Video`'s (the first tick, then every
+    ``1 / fps``); :func:`write_video` renders them, e.g. in another process while this
+    one goes on.
+    """
+
+    def __init__(self, fps: float) -> None:
+        if fps <= 0:
+            raise SimulationError(f"video_fps={fps} must be > 0")
+        self.fps = float(fps)
+        self._period = 1.0 / self.fps
+        self._next_t = -math.inf
+        self._qpos: list[Any] = []
+
+    def maybe_frame(self, data: mujoco.MjData, t: float) -> None:
+        """Record the pose if a frame is due at time ``t`` [s]."""
+        if t + 1e-9 < self._next_t:
+            return
+        self._next_t = (t if self._next_t == -math.inf else self._next_t) + self._period
+        self._qpos.append(data.qpos.copy())
+
+    def poses(self) -> NDArray[np.float64]:
+        """(K, nq) the recorded poses."""
+        return np.array(self._qpos)
+
+
+def write_video(robot: str, qpos: NDArray[np.float64], path: Path, fps: float) -> Path | None:
+    """Render recorded poses of ``robot`` on its floor into the MP4 video ``path``.
+
+    Each pose's kinematics are computed from its ``qpos`` on the packaged scene (a frame
+    rendered during the simulation shows those of the time step before). No GIF is
+    written instead where MP4 writing fails (the caller named the file): it is an error.
+
+    Returns:
+        ``path``, or None for no poses (no file).
+
+    Raises:
+        SimulationError: no offscreen rendering, or the video could not be written.
+    """
+    import mujoco
+
+    from ezr.robots.model import load_model
+
+    model = load_model(scene=True, robot=robot)
+    data = mujoco.MjData(model)
+    video = _Video(model, path, fps, fallback=False)
+    written = False
+    try:
+        for row in qpos:
+            data.qpos[:] = row
+            mujoco.mj_forward(model, data)
+            video.frame(data)
+        written = True
+    finally:
+        out = video.close(keep=written)
+    return out
+
+
+@functools.cache
+def mp4_writes() -> bool:
+    """Whether this process can write MP4 (imageio's ffmpeg runs); checked once."""
+    import subprocess
+
+    try:
+        import imageio_ffmpeg
+
+        exe = imageio_ffmpeg.get_ffmpeg_exe()
+        subprocess.run([exe, "-version"], check=True, capture_output=True, timeout=30)
+    except Exception:
+        return False
+    return True
 
 
 def _has_display() -> bool:
