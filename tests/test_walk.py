@@ -102,3 +102,34 @@ def test_the_steady_speed_is_the_gaits_not_the_walks_average():
     assert m["froude"] == pytest.approx(m["steady_speed_mps"] ** 2 / (g * leg), rel=1e-3)
     short = walk.run(Config().replace(gait={"steps": 4})).metrics
     assert short["steady_speed_mps"] is None and short["froude"] is None
+
+
+class _Renders:
+    """A worker that renders: it keeps the jobs queued in it, to run them here."""
+
+    renders = True
+
+    def __init__(self):
+        self.jobs = []
+
+    def submit(self, fn, *args):
+        self.jobs.append((fn, args))
+
+
+def test_a_worker_that_renders_gets_the_video_after_the_walk(done, tmp_path):
+    import imageio.v3 as iio
+
+    from ezr.sim.video import write_video
+
+    worker = _Renders()
+    result, _ = walk.simulate(done.pattern, video_path=tmp_path / "walk.mp4", worker=worker)
+    assert result.meta["video_path"] == str(tmp_path / "walk.mp4")
+    assert not (tmp_path / "walk.mp4").exists()  # not rendered during the walk
+    [(fn, args)] = worker.jobs
+    assert fn is write_video and args[0] == done.pattern.robot
+    assert fn(*args) == tmp_path / "walk.mp4"
+    frames = iio.imread(tmp_path / "walk.mp4")
+    assert len(frames) == len(args[1]) == int(result.t[-1] * 30) + 1  # 30 a second
+    plain, _ = walk.simulate(done.pattern)
+    for name, value in plain.arrays().items():
+        np.testing.assert_array_equal(getattr(result, name), value, err_msg=name)

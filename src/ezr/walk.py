@@ -225,8 +225,8 @@ def simulate(
         )
     scene = robot.scene if perturb is None else perturb.apply(robot.scene)
     push = None if perturb is None else perturb.push(pattern, scene)
-    later = worker is not None and worker.renders and perturb is None and mp4_writes()
-    frames = FrameRecorder(VIDEO_FPS) if later and video_path is not None else None
+    later = video_path is not None and worker is not None and worker.renders
+    frames = FrameRecorder(VIDEO_FPS) if later and perturb is None and mp4_writes() else None
     result = simulate_pattern(
         pattern,
         model=scene,
