@@ -279,19 +279,23 @@ def test_viewer_without_display_says_so(walk3: Pattern, monkeypatch: pytest.Monk
         view(walk3)
 
 
-def test_video_falls_back_to_gif_when_mp4_fails(
-    walk3: Pattern, tmp_path, monkeypatch: pytest.MonkeyPatch
-) -> None:
+@pytest.fixture
+def no_ffmpeg(monkeypatch: pytest.MonkeyPatch) -> None:
+    """imageio's MP4 writer fails (as without a working ffmpeg); its GIF writer works."""
     import imageio.v2 as imageio
 
     real = imageio.get_writer
 
-    def no_ffmpeg(uri, *args, **kwargs):
+    def writer(uri, *args, **kwargs):
         if kwargs.get("format") == "FFMPEG":
             raise RuntimeError("ffmpeg is not available")
         return real(uri, *args, **kwargs)
 
-    monkeypatch.setattr(imageio, "get_writer", no_ffmpeg)
+    monkeypatch.setattr(imageio, "get_writer", writer)
+
+
+@pytest.mark.usefixtures("no_ffmpeg")
+def test_video_falls_back_to_gif_when_mp4_fails(walk3: Pattern, tmp_path) -> None:
     result = simulate(_standing(walk3, 0.1), video_path=tmp_path / "walk.mp4", video_fps=5)
     gif = tmp_path / "walk.gif"
     assert result.meta["video_path"] == str(gif)
@@ -323,22 +327,11 @@ def test_a_video_recorded_then_rendered_shows_the_frames_rendered_during_the_run
     assert np.abs(rendered.astype(int) - during.astype(int)).mean() < 2.0
 
 
-def test_a_video_rendered_after_the_run_is_an_mp4_or_an_error(
-    walk3: Pattern, tmp_path, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    import imageio.v2 as imageio
-
+@pytest.mark.usefixtures("no_ffmpeg")
+def test_a_video_rendered_after_the_run_is_an_mp4_or_an_error(tmp_path) -> None:
     from ezr.robots.model import load_model
     from ezr.sim.video import write_video
 
-    real = imageio.get_writer
-
-    def no_ffmpeg(uri, *args, **kwargs):
-        if kwargs.get("format") == "FFMPEG":
-            raise RuntimeError("ffmpeg is not available")
-        return real(uri, *args, **kwargs)
-
-    monkeypatch.setattr(imageio, "get_writer", no_ffmpeg)
     stand = load_model(scene=True).key("stand").qpos
     with pytest.raises(SimulationError, match=r"walk\.mp4"):
         write_video("mari3", stand[None, :], tmp_path / "walk.mp4", 10)

@@ -28,6 +28,7 @@ from ezr.report.replay_scene import (
     scene,
     shape_bodies,
 )
+from ezr.sim.video import FrameClock
 
 if TYPE_CHECKING:
     import mujoco
@@ -76,7 +77,7 @@ class LiveView:
         self._page = _WAITING
         self._replay: bytes | None = None
         self._blocks: list[dict[str, Any]] = []
-        self._next_t = -np.inf
+        self._frame_clock = FrameClock(self.fps)
         self._clock: tuple[float, float] | None = None
         self._model: mujoco.MjModel | None = None
         self._pattern: Pattern | None = None
@@ -124,9 +125,8 @@ class LiveView:
 
     def __call__(self, data: mujoco.MjData, t: float) -> None:
         """Record a frame of the running simulation if one is due at time ``t`` [s]."""
-        if t + 1e-9 < self._next_t or self._model is None or self._pattern is None:
+        if self._model is None or self._pattern is None or not self._frame_clock.due(t):
             return
-        self._next_t = (t if self._next_t == -np.inf else self._next_t) + 1.0 / self.fps
         qpos = data.qpos.copy()[None, :]
         ghost = planned_qpos(self._pattern, np.array([t]))
         block = {

@@ -23,7 +23,22 @@ from ezr.sim.loop import Stabilizer, _ClosedLoop
 if TYPE_CHECKING:
     import mujoco
 
-__all__ = ["FrameRecorder", "mp4_writes", "view", "write_video"]
+__all__ = ["FrameClock", "FrameRecorder", "mp4_writes", "view", "write_video"]
+
+
+class FrameClock:
+    """When a video's frames are due: at the first tick, then every ``1 / fps`` of walk."""
+
+    def __init__(self, fps: float) -> None:
+        self._period = 1.0 / fps
+        self._next_t = -math.inf
+
+    def due(self, t: float) -> bool:
+        """Whether a frame is due at time ``t`` [s] (then the next one is counted from it)."""
+        if t + 1e-9 < self._next_t:
+            return False
+        self._next_t = (t if self._next_t == -math.inf else self._next_t) + self._period
+        return True
 
 
 class _Video:
@@ -69,8 +84,7 @@ class _Video:
         self.camera.azimuth = 135.0
         self.camera.elevation = -12.0
         self.fps = float(fps)
-        self.period = 1.0 / self.fps
-        self.next_t = -math.inf
+        self.clock = FrameClock(self.fps)
         self.target = path
         self.path = path
         self.tmp = path.with_name(f".{path.stem}-partial{path.suffix}")
@@ -105,10 +119,8 @@ class _Video:
 
     def maybe_frame(self, data: mujoco.MjData, t: float) -> None:
         """Render a frame if one is due at time ``t`` [s]."""
-        if t + 1e-9 < self.next_t:
-            return
-        self.next_t = (t if self.next_t == -math.inf else self.next_t) + self.period
-        self.frame(data)
+        if self.clock.due(t):
+            self.frame(data)
 
     def frame(self, data: mujoco.MjData) -> None:
         """Render ``data`` as the next frame."""
@@ -159,8 +171,8 @@ class _Video:
 class FrameRecorder:
     """The poses of a video's frames, recorded as a walk is simulated, rendered after it.
 
-    A frame is due at the same times as :class:`_Video`'s (the first tick, then every
-    ``1 / fps``); :func:`write_video` renders them, e.g. in another process while this
+    A frame is due at the same times as a video's rendered during the walk
+    (:class:`FrameClock`); :func:`write_video` renders them, e.g. in another process while this
     one goes on.
     """
 
@@ -168,16 +180,13 @@ class FrameRecorder:
         if fps <= 0:
             raise SimulationError(f"video_fps={fps} must be > 0")
         self.fps = float(fps)
-        self._period = 1.0 / self.fps
-        self._next_t = -math.inf
+        self._clock = FrameClock(self.fps)
         self._qpos: list[Any] = []
 
     def maybe_frame(self, data: mujoco.MjData, t: float) -> None:
         """Record the pose if a frame is due at time ``t`` [s]."""
-        if t + 1e-9 < self._next_t:
-            return
-        self._next_t = (t if self._next_t == -math.inf else self._next_t) + self._period
-        self._qpos.append(data.qpos.copy())
+        if self._clock.due(t):
+            self._qpos.append(data.qpos.copy())
 
     def poses(self) -> NDArray[np.float64]:
         """(K, nq) the recorded poses."""
