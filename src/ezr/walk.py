@@ -37,6 +37,7 @@ if TYPE_CHECKING:
     from ezr.sim.perturb import Perturbation
     from ezr.sim.result import SimulationResult
     from ezr.sim.simulate import FrameWatch
+    from ezr.sim.video import FrameRecorder
 
 __all__ = [
     "Models",
@@ -186,8 +187,8 @@ def simulate(
         watch: called as ``watch(data, t)`` before every control step (a live view).
         worker: the video is rendered there after the simulation, its frames' poses
             recorded during it (where the worker renders:
-            :attr:`ezr.report.side_by_side.FigureWorker.renders`,
-            MP4 is written and there is no perturbation).
+            :attr:`ezr.report.side_by_side.FigureWorker.renders`, MP4 is written, and
+            the scene is the packaged one, unperturbed).
 
     Returns:
         The measurements and the push applied (None without one).
@@ -198,7 +199,6 @@ def simulate(
     """
     from ezr.sim.profile import get_profile
     from ezr.sim.simulate import simulate as simulate_pattern
-    from ezr.sim.video import FrameRecorder, mp4_writes
 
     config = pattern.config if config is None else config
     robot = models(pattern.robot) if robot is None else robot
@@ -225,8 +225,7 @@ def simulate(
         )
     scene = robot.scene if perturb is None else perturb.apply(robot.scene)
     push = None if perturb is None else perturb.push(pattern, scene)
-    later = video_path is not None and worker is not None and worker.renders
-    frames = FrameRecorder(VIDEO_FPS) if later and perturb is None and mp4_writes() else None
+    frames = _recorder(worker, video_path, robot is models(pattern.robot) and perturb is None)
     result = simulate_pattern(
         pattern,
         model=scene,
@@ -245,10 +244,25 @@ def simulate(
     return result, push
 
 
+def _recorder(
+    worker: FigureWorker | None, video_path: str | Path | None, packaged: bool
+) -> FrameRecorder | None:
+    """A recorder of the video's frames, where the video is rendered in ``worker``.
+
+    Rendered there on the packaged scene: only where that is the one simulated
+    (``packaged``), the worker renders and MP4 is written; else None.
+    """
+    from ezr.sim.video import FrameRecorder, mp4_writes
+
+    if video_path is None or worker is None or not worker.renders or not packaged:
+        return None
+    return FrameRecorder(VIDEO_FPS) if mp4_writes() else None
+
+
 def _render_beside(
-    worker: FigureWorker, frames: Any, robot: str, result: SimulationResult, path: Path
+    worker: FigureWorker, frames: FrameRecorder, robot: str, result: SimulationResult, path: Path
 ) -> None:
-    """Queue the video of ``frames`` (a :class:`~ezr.sim.video.FrameRecorder`) in ``worker``."""
+    """Queue the video of ``frames`` in ``worker``; the result names its file."""
     from ezr.sim.video import write_video
 
     worker.submit(write_video, robot, frames.poses(), path, VIDEO_FPS)
