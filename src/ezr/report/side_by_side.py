@@ -135,8 +135,8 @@ class FigureWorker:
         """
         if self._pool is None:
             return None
-        future = self._pool.submit(fn, *args)
-        self._queued.append(((fn, args), future))
+        future = self.submit(fn, *args)
+        assert future is not None  # queued in the worker
         self._compiling.add(future)
         return future
 
