@@ -70,6 +70,27 @@ def test_the_snapshot_strip_places_its_frames_pixel_for_pixel(tmp_path):
     assert np.all(bottom[:, 16 : 16 + gap] == 255)
 
 
+def test_frames_without_shadows_are_rendered_without_a_shadow_map_and_are_the_same():
+    import mujoco
+
+    from ezr.report.render import render_poses, side_camera
+    from ezr.robots.model import load_model
+
+    model = load_model(robot="mari3")
+    shadow_map = model.vis.quality.shadowsize
+    [frame] = render_poses(model, model.qpos0[None], width=64, height=80, shadows=False)
+    assert model.vis.quality.shadowsize == shadow_map  # the caller's model as it was
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    com = data.subtree_com[1]
+    with mujoco.Renderer(model, height=80, width=64) as renderer:  # the shadow map allocated
+        renderer.update_scene(data, camera=side_camera([com[0], com[1], 0.9 * com[2]],
+                                                       distance=4.0 * com[2]))  # fmt: skip
+        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+        assert np.array_equal(frame, renderer.render())
+
+
 def test_a_comparison_whose_figure_fails_leaves_no_folder(default_config, tmp_path, monkeypatch):
     """The comparison's figures are drawn in the worker while it goes on; one that fails
     fails the whole job, and nothing of it is left."""

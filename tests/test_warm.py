@@ -88,12 +88,37 @@ def test_waiting_takes_the_jobs_the_worker_has_not_started_from_the_back():
     with FigureWorker() as worker:
         worker.wait()  # the worker's start
         for k in range(6):
-            worker.submit(_slow, k)
+            worker.submit(_slow, k, draws=False)
         results = worker.wait()
     assert [k for k, _ in results] == list(range(6))
     where = [pid == os.getpid() for _, pid in results]
     assert not where[0] and where[-1]  # the first in the worker, the last here
     assert where == sorted(where)  # the worker's from the front, this process's from the back
+
+
+_DRAWS_CHILD = """
+import os, sys, time
+from ezr.report.side_by_side import FigureWorker
+
+def job(k):
+    time.sleep(0.1)
+    return os.getpid()
+
+with FigureWorker() as worker:
+    worker.wait()  # the worker's start
+    for k in range(4):
+        worker.submit(job, k)  # a figure, by default
+    worker.submit(job, 4, draws=False)
+    pids = worker.wait()
+print("matplotlib" in sys.modules, [pid == os.getpid() for pid in pids])
+"""
+
+
+@pytest.mark.skipif(not _BESIDE, reason="no worker: one CPU or no fork")
+def test_a_process_without_matplotlib_leaves_the_figures_to_the_worker():
+    done = subprocess.run([sys.executable, "-c", _DRAWS_CHILD], capture_output=True,
+                          text=True, check=True)  # fmt: skip
+    assert done.stdout.split("\n")[0] == "False [False, False, False, False, True]"
 
 
 def test_the_checks_kernels_warm_on_the_plan_alone_with_the_checks_argument_types():

@@ -265,7 +265,7 @@ def _render_beside(
     """Queue the video of ``frames`` in ``worker``; the result names its file."""
     from ezr.sim.video import write_video
 
-    worker.submit(write_video, robot, frames.poses(), path, VIDEO_FPS)
+    worker.submit(write_video, robot, frames.poses(), path, VIDEO_FPS, draws=False)
     result.meta["video_path"] = str(path)
 
 

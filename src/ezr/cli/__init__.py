@@ -7,18 +7,20 @@ on stderr and exit status 2; Ctrl-C exits 130 and SIGTERM 143, leaving nothing b
 
 from __future__ import annotations
 
+import gc
 import os
 import signal
 import sys
 import threading
 from collections.abc import Sequence
+from typing import NoReturn
 
 from ezr.cli.parser import EXIT_ERROR, build_parser
 from ezr.cli.signals import Terminated, on_sigterm
 from ezr.errors import EzrError
 from ezr.io import Aborted, abort_requested, check_out_dir, clear_abort
 
-__all__ = ["build_parser", "main"]
+__all__ = ["build_parser", "main", "run"]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -75,6 +77,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         if in_main_thread:
             signal.signal(signal.SIGTERM, previous)
     return 0
+
+
+def run() -> NoReturn:
+    """The ``ezr`` console script: :func:`main`, then exit with its status.
+
+    What is still alive is frozen out of the garbage collector first: the interpreter's
+    teardown would otherwise search every object numba, MuJoCo and matplotlib made for
+    reference cycles, only to free memory the exit frees anyway (0.13 s of
+    ``ezr plan``'s 2.1 s). Every file is written and closed by then.
+    """
+    status = main()
+    gc.freeze()
+    sys.exit(status)
 
 
 #: Set to show the traceback of an internal error instead of its one line.

@@ -1,7 +1,5 @@
 """``python -m ezr.cli``: the ``ezr`` command."""
 
-import sys
+from ezr.cli import run
 
-from ezr.cli import main
-
-sys.exit(main())
+run()

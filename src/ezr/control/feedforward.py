@@ -130,14 +130,17 @@ def inverse_dynamics(
     data = mujoco.MjData(model) if data is None else data
     force = np.empty((n, model.nv))
     jac = np.empty((n, 2, 6, model.nv))
+    # The data's arrays and the functions looked up once: the loop is a tenth of a
+    # second of Python around MuJoCo's calls on a 20-step plan.
+    pos, vel, acc, frc = data.qpos, data.qvel, data.qacc, data.qfrc_inverse
+    inverse, jac_site = mujoco.mj_inverse, mujoco.mj_jacSite
+    (left, right), left_jac, right_jac = sites, jac[:, 0], jac[:, 1]
     for k in range(n):
-        data.qpos[:] = qpos[k]
-        data.qvel[:] = qvel[k]
-        data.qacc[:] = qacc[k]
-        mujoco.mj_inverse(model, data)
-        force[k] = data.qfrc_inverse
-        for f, site in enumerate(sites):
-            mujoco.mj_jacSite(model, data, jac[k, f, :3], jac[k, f, 3:], site)
+        pos[:], vel[:], acc[:] = qpos[k], qvel[k], qacc[k]
+        inverse(model, data)
+        force[k] = frc
+        jac_site(model, data, left_jac[k, :3], left_jac[k, 3:], left)
+        jac_site(model, data, right_jac[k, :3], right_jac[k, 3:], right)
 
     # Weighted least norm: w = W Aᵀ (A W Aᵀ)⁻¹ f_b with A = [J_L,bᵀ  J_R,bᵀ] (6 × 12).
     share = left_share(ref)

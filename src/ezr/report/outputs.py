@@ -105,7 +105,7 @@ class PatternFiles:
         if pattern.q is not None and "joints.png" not in self._written:
             self._worker.submit(plots.plot_joints, pattern, self._put("joints.png"))
             # The table is the plan's with its joints (the check adds no column to it).
-            self._worker.submit(Pattern.save_csv, pattern, self._put("pattern.csv"))
+            self._worker.submit(Pattern.save_csv, pattern, self._put("pattern.csv"), draws=False)
 
     def checked(self, pattern: Pattern, metrics: dict[str, Any] | None = None) -> None:
         """Write the checked pattern's data, multibody figure, snapshots and metrics.
@@ -125,9 +125,9 @@ class PatternFiles:
             title = f"Planned walk (kinematic replay), IAMR mode '{pattern.meta['iamr_mode']}'"
             self._worker.submit(save_snapshot_strip, images, times, self._put("snapshots.png"),
                                 title)  # fmt: skip
-        self._worker.submit(Pattern.save, pattern, self._put("pattern.npz"))
+        self._worker.submit(Pattern.save, pattern, self._put("pattern.npz"), draws=False)
         if "pattern.csv" not in self._written:
-            self._worker.submit(Pattern.save_csv, pattern, self._put("pattern.csv"))
+            self._worker.submit(Pattern.save_csv, pattern, self._put("pattern.csv"), draws=False)
         if metrics is not None:
             self.write_metrics(metrics)
 

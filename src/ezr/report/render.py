@@ -60,6 +60,10 @@ def render_poses(
 
     data = mujoco.MjData(model)
     note_context()
+    quality = model.vis.quality
+    shadow_map = quality.shadowsize
+    if not shadows:  # no shadow map to allocate: 0.05-0.08 s of a renderer's 0.16-0.2 s
+        quality.shadowsize = 0
     try:
         renderer = mujoco.Renderer(model, height=height, width=width)
     except Exception as exc:  # MuJoCo raises plain exceptions for GL failures
@@ -67,6 +71,8 @@ def render_poses(
             f"offscreen rendering is not available ({exc}); set MUJOCO_GL=egl before "
             "importing mujoco"
         ) from exc
+    finally:
+        quality.shadowsize = shadow_map
     images = []
     try:
         for row in np.atleast_2d(qpos):

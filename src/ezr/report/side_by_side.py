@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import sys
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
@@ -77,6 +78,7 @@ class FigureWorker:
         self._done: list[Any] = []
         self._queued: list[tuple[Job, Future[Any]]] = []
         self._compiling: set[Future[Any]] = set()  # jobs of compile()
+        self._drawing: set[Future[Any]] = set()  # jobs that draw with matplotlib
         if _cpus() >= 2 and "fork" in multiprocessing.get_all_start_methods():
             context = multiprocessing.get_context("fork")
             self._pool = ProcessPoolExecutor(max_workers=1, mp_context=context)
@@ -101,8 +103,16 @@ class FigureWorker:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
 
-    def submit(self, fn: Callable[..., Any], *args: Any) -> Future[Any] | None:
+    def submit(self, fn: Callable[..., Any], *args: Any, draws: bool = True) -> Future[Any] | None:
         """Queue ``fn(*args)`` in the worker (run here at once without one).
+
+        Args:
+            fn: a module-level function (picklable).
+            *args: its arguments (picklable).
+            draws: whether the job draws with matplotlib. :meth:`wait` takes such a job
+                here only where this process has imported matplotlib itself: the worker
+                imported it at its start, and here the first figure would pay the import
+                (0.35 s, against the 0.07 s of ``ezr plan``'s snapshot strip).
 
         Returns:
             The job's future in the worker, None where it ran here.
@@ -112,6 +122,8 @@ class FigureWorker:
             return None
         future = self._pool.submit(fn, *args)
         self._queued.append(((fn, args), future))
+        if draws:
+            self._drawing.add(future)
         return future
 
     @property
@@ -135,7 +147,7 @@ class FigureWorker:
         """
         if self._pool is None:
             return None
-        future = self.submit(fn, *args)
+        future = self.submit(fn, *args, draws=False)
         assert future is not None  # queued in the worker
         self._compiling.add(future)
         return future
@@ -152,7 +164,8 @@ class FigureWorker:
         """Wait for every job submitted so far; their results, in submission order.
 
         While the worker takes its queue from the front, this process takes the jobs it has
-        not started from the back, so that both draw a backlog; a compilation not yet
+        not started from the back, so that both draw a backlog (but those that draw, until
+        this process has imported matplotlib: :meth:`submit`); a compilation not yet
         started is dropped (it is worth its time only beside other work). A job the worker
         could not run (it died) is run here.
 
@@ -162,19 +175,27 @@ class FigureWorker:
         done, queued = self._done, self._queued
         self._done, self._queued = [], []
         results: list[Any] = [None] * len(queued)
-        taken = len(queued)  # the jobs from this one on are taken here
-        while taken > 0 and queued[taken - 1][1].cancel():
-            taken -= 1
-            (fn, args), future = queued[taken]
+        taken_here: set[int] = set()
+        draws_here = "matplotlib.backends.backend_agg" in sys.modules
+        for k in reversed(range(len(queued))):
+            (fn, args), future = queued[k]
+            if future in self._drawing and not draws_here:
+                continue  # left to the worker, which has matplotlib
+            if not future.cancel():
+                break  # the worker has started it, and every job before it
+            taken_here.add(k)
             if future not in self._compiling:
-                results[taken] = fn(*args)
-        for k, ((fn, args), future) in enumerate(queued[:taken]):
+                results[k] = fn(*args)
+        for k, ((fn, args), future) in enumerate(queued):
+            if k in taken_here:
+                continue
             try:
                 results[k] = future.result()
             except BrokenProcessPool:  # the worker died (not a job's exception): run here
                 self._pool = None
                 results[k] = None if future in self._compiling else fn(*args)
         self._compiling.clear()
+        self._drawing.clear()
         return done + results
 
     def run(self, here: Sequence[Job], beside: Sequence[Job]) -> list[Any]:

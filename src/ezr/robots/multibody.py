@@ -268,22 +268,22 @@ def _floor_wrench(
     qvel, qacc = motion_derivatives(model, t, qpos)
     inv_model = _inverse_model(model)
     data = mujoco.MjData(inv_model)
-    force = np.zeros((n, 3))
-    moment_o = np.zeros((n, 3))
-    origin = np.zeros((n, 3))
-    com = np.zeros((n, 3))
-    rot = np.zeros(9)
+    root = np.empty((n, 6))  # the generalized force on the free joint
+    com = np.empty((n, 3))
+    rot = np.empty((n, 9))
+    # The data's arrays and the functions looked up once, the rotations applied after
+    # the loop (the same products): a tenth of a second of Python on a 20-step plan.
+    pos, vel, acc = data.qpos, data.qvel, data.qacc
+    frc, subtree_com = data.qfrc_inverse, data.subtree_com
+    inverse, quat2mat = mujoco.mj_inverse, mujoco.mju_quat2Mat
     for k in range(n):
-        data.qpos[:] = qpos[k]
-        data.qvel[:] = qvel[k]
-        data.qacc[:] = qacc[k]
-        mujoco.mj_inverse(inv_model, data)
-        mujoco.mju_quat2Mat(rot, qpos[k, 3:7])
-        force[k] = data.qfrc_inverse[0:3]
-        moment_o[k] = rot.reshape(3, 3) @ data.qfrc_inverse[3:6]
-        origin[k] = data.qpos[0:3]
-        com[k] = data.subtree_com[0]
-    return force, moment_o, origin, com
+        pos[:], vel[:], acc[:] = qpos[k], qvel[k], qacc[k]
+        inverse(inv_model, data)
+        quat2mat(rot[k], qpos[k, 3:7])
+        root[k] = frc[:6]
+        com[k] = subtree_com[0]
+    moment_o = (rot.reshape(n, 3, 3) @ root[:, 3:6, None])[..., 0]
+    return root[:, :3].copy(), moment_o, qpos[:, :3].copy(), com
 
 
 def _inverse_model(model: mujoco.MjModel) -> mujoco.MjModel:
