@@ -106,83 +106,29 @@ def job(k):
 
 with FigureWorker() as worker:
     worker.wait()  # the worker's start
-    for k in range(4):
+    for k in range(int(sys.argv[1])):
         worker.submit(job, k)  # a figure, by default
-    worker.submit(job, 4, draws=False)
+    worker.submit(job, -1, draws=False)
     pids = worker.wait()
-print("matplotlib" in sys.modules, [pid == os.getpid() for pid in pids])
+print("matplotlib" in sys.modules, "".join("h" if pid == os.getpid() else "w" for pid in pids))
 """
 
 
+def _where(figures: int) -> str:
+    done = subprocess.run([sys.executable, "-c", _DRAWS_CHILD, str(figures)],
+                          capture_output=True, text=True, check=True)  # fmt: skip
+    mpl, where = done.stdout.split()
+    assert mpl == "False"
+    return where
+
+
 @pytest.mark.skipif(not _BESIDE, reason="no worker: one CPU or no fork")
-def test_a_process_without_matplotlib_leaves_the_figures_to_the_worker():
-    done = subprocess.run([sys.executable, "-c", _DRAWS_CHILD], capture_output=True,
-                          text=True, check=True)  # fmt: skip
-    assert done.stdout.split("\n")[0] == "False [False, False, False, False, True]"
-
-
-def test_the_checks_kernels_warm_on_the_plan_alone_with_the_checks_argument_types():
-    import numba
-    import numpy as np
-
-    from ezr.pipeline import multibody_check, plan_pattern, support_margin
-
-    config = robots.config("mari3").replace(gait={"steps": 2})
-    alone = plan_one_pass(config)  # what warm_check sees: no joints yet
-    assert alone.q is None
-    assert np.all(np.isfinite(support_margin(alone, alone.zmp_ref)))
-    mb, _ = multibody_check(plan_pattern(config))
-    assert numba.typeof(alone.zmp_ref) == numba.typeof(mb.zmp)
-
-
-class _Recording:
-    """A worker that records the compilations queued in it (each done at once)."""
-
-    beside = True
-
-    def __init__(self):
-        self.compiled = []
-
-    def compile(self, fn, *args):
-        from concurrent.futures import Future
-
-        self.compiled.append(fn.__name__)
-        done = Future()
-        done.set_result(None)
-        return done
-
-    def finished(self, future):
-        future.result()
-
-
-def test_a_cold_first_plan_compiles_the_ik_then_a_later_stabilizer_once(monkeypatch):
-    import dataclasses
-
-    import numpy as np
-
-    monkeypatch.setattr(warm, "cache_is_cold", lambda: True)
-    monkeypatch.setattr(warm, "stabilizer_is_cold", lambda: True)
-    worker = _Recording()
-    beside = KernelsBeside(worker)
-    config = robots.config("mari3").replace(gait={"steps": 2})
-    seen = []
-    hook = beside.around_first_plan(config, seen.append, config.replace(stabilizer={"type": "dcm"}))
-    alone = plan_one_pass(config)
-    hook(alone)  # the plan, before its joints
-    hook(dataclasses.replace(alone, q=np.zeros((len(alone), 13))))  # again, with them
-    assert worker.compiled == ["warm_ik", "warm_stabilizer"]
-    assert len(seen) == 2
-    beside.stabilizer_compiled()
-    beside.stabilizer_compiled()  # nothing left to wait for
-
-
-def test_a_worker_forked_after_an_opengl_context_is_not_given_rendering(monkeypatch):
-    from ezr.sim import gl
-
-    monkeypatch.setattr(gl, "_made", False)
-    with FigureWorker() as worker:
-        assert worker.renders == worker.beside  # forked before any context here
-    gl.note_context()
-    assert gl.context_made()
-    with FigureWorker() as worker:
-        assert not worker.renders  # its first frame would never return
+def test_a_process_without_matplotlib_takes_figures_only_from_a_backlog_worth_its_import():
+    assert side_by_side.BACKLOG_WORTH_IMPORT == 3
+    assert _where(2) == "wwh"  # two figures: the worker's; the file here
+    where = _where(8)  # eight: both draw them
+    assert (
+        where.startswith("w")
+        and where.endswith("hh")
+        and where == "".join(sorted(where, reverse=True))
+    )

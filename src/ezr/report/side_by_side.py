@@ -30,6 +30,12 @@ __all__ = ["FigureWorker", "Job", "write_side_by_side"]
 #: A figure to write: a module-level function and its arguments (picklable).
 Job = tuple[Callable[..., Any], tuple[Any, ...]]
 
+#: The backlog of figures (jobs not started) for which this process, without matplotlib,
+#: imports it to draw some of them: the import costs it 0.35 s, one to five of the
+#: worker's figures (0.07-0.3 s each). ``ezr plan`` leaves two at most (its 2-step plan:
+#: 0.08 s sooner without taking them), ``ezr demo`` fifteen (2 s later without).
+BACKLOG_WORTH_IMPORT = 3
+
 
 def _cpus() -> int:
     try:
@@ -110,9 +116,9 @@ class FigureWorker:
             fn: a module-level function (picklable).
             *args: its arguments (picklable).
             draws: whether the job draws with matplotlib. :meth:`wait` takes such a job
-                here only where this process has imported matplotlib itself: the worker
-                imported it at its start, and here the first figure would pay the import
-                (0.35 s, against the 0.07 s of ``ezr plan``'s snapshot strip).
+                here only where this process has imported matplotlib itself or the
+                backlog is worth the import (:data:`BACKLOG_WORTH_IMPORT`): the worker
+                imported it at its start.
 
         Returns:
             The job's future in the worker, None where it ran here.
@@ -164,8 +170,8 @@ class FigureWorker:
         """Wait for every job submitted so far; their results, in submission order.
 
         While the worker takes its queue from the front, this process takes the jobs it has
-        not started from the back, so that both draw a backlog (but those that draw, until
-        this process has imported matplotlib: :meth:`submit`); a compilation not yet
+        not started from the back, so that both draw a backlog (one of figures only once it is
+        worth importing matplotlib here: :meth:`submit`); a compilation not yet
         started is dropped (it is worth its time only beside other work). A job the worker
         could not run (it died) is run here.
 
@@ -176,7 +182,10 @@ class FigureWorker:
         self._done, self._queued = [], []
         results: list[Any] = [None] * len(queued)
         taken_here: set[int] = set()
-        draws_here = "matplotlib.backends.backend_agg" in sys.modules
+        backlog = sum(1 for _, f in queued if f in self._drawing and not (f.running() or f.done()))
+        draws_here = (
+            "matplotlib.backends.backend_agg" in sys.modules or backlog >= BACKLOG_WORTH_IMPORT
+        )
         for k in reversed(range(len(queued))):
             (fn, args), future = queued[k]
             if future in self._drawing and not draws_here:
