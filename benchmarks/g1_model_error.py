@@ -1,7 +1,8 @@
 """Which part of the controller's model error fells the soft G1 on the hardware profile.
 
-Run: ``.venv/bin/python benchmarks/g1_model_error.py [--seeds 3 5] [--steps 20]``
-(about 2 minutes). ``g1``'s default gait, ``multibody`` + ``dcm``, on the hardware
+Run: ``.venv/bin/python benchmarks/g1_model_error.py [--seeds 3 5] [--steps 20]
+[--grid MM ...]`` (about 2 minutes; with ``--grid``, ``k`` shifts make ``k²`` walks a
+seed instead). ``g1``'s default gait, ``multibody`` + ``dcm``, on the hardware
 profile's draws ``--seeds``; the simulated robot has the draw's link mass and CoM errors
 (:func:`ezr.sim.loop.simulated_model`), the controller the nominal model, except where a
 row gives it the draw's true robot (its model, rebuilt from the same draw):
@@ -17,7 +18,9 @@ row gives it the draw's true robot (its model, rebuilt from the same draw):
 * ``root moved by the true offset``: the nominal model with its root body's CoM moved so
   that the whole robot's moves by the true offset, from the start;
 * ``calibration given the true offset``: the calibration as in the entry, its measured
-  offset replaced by the true one.
+  offset replaced by the true one;
+* with ``--grid``, ``calibration given the true offset + (dx, dy)`` for every pair of the
+  shifts (mm): how much the walk turns on the calibration's precision.
 
 It prints the true and the measured offsets, and per row: fell, ZMP inside and on the
 edge, foot tilt.
@@ -139,6 +142,13 @@ def _partial_rows(  # type: ignore[no-untyped-def]
     moved = walk.Models(cal.calibrated(models.planning, np.eye(3).ravel()), models.scene)
     yield "root moved by the true offset", _walk(config, models, moved, seed)  # upright root
 
+    entry = config.replace(stabilizer={"com_calibration_s": 0.7})
+    yield "calibration given the true offset", _given(entry, models, offset, seed)
+
+
+def _given(config, models, offset: np.ndarray, seed: int) -> str:  # type: ignore[no-untyped-def]
+    """The walk with the calibration's measured offset replaced by ``offset``."""
+
     def given(original: Callable) -> Callable:
         def call(self: ComCalibration, k: int, est: estimator.Estimate) -> bool:
             ended = original(self, k, est)
@@ -148,22 +158,43 @@ def _partial_rows(  # type: ignore[no-untyped-def]
 
         return call
 
-    entry = config.replace(stabilizer={"com_calibration_s": 0.7})
     with _patched(calibration.ComCalibration, "__call__", given):
-        yield "calibration given the true offset", _walk(entry, models, models, seed)
+        return _walk(config, models, models, seed)
+
+
+def _grid_rows(seed: int, steps: int, shifts_mm: list[float]) -> Iterator[tuple[str, str]]:
+    models = walk.models(ROBOT)
+    config = (
+        get_robot(ROBOT)
+        .config()
+        .replace(
+            gait={"steps": steps}, planner={"iamr_mode": "multibody"}, stabilizer={"type": "dcm"}
+        )
+    )
+    true = simulated_model(models.planning, HARDWARE, np.random.default_rng(seed))
+    data = mujoco.MjData(models.scene)
+    mujoco.mj_resetDataKeyframe(models.scene, data, 0)
+    offset = (_com(true, data.qpos) - _com(models.planning, data.qpos))[:2]
+    for dx in shifts_mm:
+        for dy in shifts_mm:
+            shifted = offset + 1e-3 * np.array([dx, dy])
+            label = f"calibration given the true offset + ({dx:+.1f}, {dy:+.1f}) mm"
+            yield label, _given(config, models, shifted, seed)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", nargs="*", type=int, default=[3, 5])
     parser.add_argument("--steps", type=int, default=20)
+    parser.add_argument("--grid", nargs="*", type=float, default=[], metavar="MM")
     args = parser.parse_args()
     print_provenance()
     print(f"\n{ROBOT}, {args.steps} steps, multibody + dcm, hardware profile\n")
     print("| seed | controller | fell | inside % | edge % | tilt deg |")
     print("|---|---|---|---|---|---|")
     for seed in args.seeds:
-        for label, cells in _rows(seed, args.steps):
+        rows = _grid_rows(seed, args.steps, args.grid) if args.grid else _rows(seed, args.steps)
+        for label, cells in rows:
             if "|" in cells:
                 print(f"| {seed} | {label} | {cells} |", flush=True)
             else:

@@ -45,6 +45,27 @@ def test_it_measures_the_offset_of_a_pendulum_that_accelerates() -> None:
     np.testing.assert_allclose(cal.offset, delta, atol=1e-6)
 
 
+def test_ticks_off_one_foot_leave_both_the_mean_and_its_acceleration() -> None:
+    # The pendulum leans hard onto one foot for 0.1 s of the window (the other unloaded,
+    # its ZMP the loaded foot's alone): those ticks leave the mean of p − c and the mean
+    # c̈ alike, which is then each run's change of velocity over its length.
+    ref, delta = _reference(1.5), np.array([0.004, -0.003])
+    quiet, lean = np.array([0.2, -0.3]), np.array([0.2, 1.5])
+    cal = ComCalibration(ref, 0.7, Z)  # type: ignore[arg-type]
+    est = Estimate()
+    vel, com = np.zeros(2), np.zeros(2)
+    for k in range(1000):
+        off = 500 <= k < 600
+        acc = lean if off else quiet
+        est.contact[:] = (True, not off)
+        est.com[:2], est.com_vel[:] = com, vel
+        est.zmp[:] = com + delta - (Z / G) * acc + (np.array([0.0, 0.05]) if off else 0.0)
+        cal(k, est)
+        com, vel = com + vel * DT, vel + acc * DT
+    assert cal.done
+    np.testing.assert_allclose(cal.offset, delta, atol=1e-9)
+
+
 def test_a_window_past_the_first_double_support_is_refused() -> None:
     with pytest.raises(SimulationError, match=r"com_calibration_s=0\.9 .* at most 0\.800 s"):
         ComCalibration(_reference(1.0), 0.9, Z)  # type: ignore[arg-type]

@@ -11,9 +11,14 @@ of the nominal model whose root CoM is moved by the robot's true offset.
 What can be measured while both feet carry the robot and its angular momentum is small:
 the floor's ZMP is where the real CoM's pendulum puts it, ``p = c + δ − (z/g) c̈``, so
 ``δ = p − c + (z/g) c̈`` with ``p`` the measured ZMP (F/T), ``c`` the estimated CoM of
-the model and the window's mean ``c̈`` its change of estimated velocity over its length.
-:class:`ComCalibration` averages ``δ`` over a window of the first double support (from
-:data:`SETTLE_S`); then the controller takes a model whose root body's CoM moves the
+the model and the mean ``c̈`` the change of estimated velocity over the ticks averaged.
+:class:`ComCalibration` averages ``δ`` over the ticks of a window of the first double
+support (from :data:`SETTLE_S`) on which both feet carry the robot: a foot too lightly
+loaded to count leaves the ZMP to the other (off by its share), and the mean ``c̈`` is
+taken over the same ticks, each run's change of velocity over its length (the G1's
+hardware draw 3 leans onto one foot for 54 of its 700 ticks: with the whole window's
+acceleration its offset was (−0.60, +1.01) mm from the true one, with its runs'
+(−0.41, −0.07) mm). Then the controller takes a model whose root body's CoM moves the
 robot's by ``δ`` (:meth:`ComCalibration.calibrated`), for its feed-forward torques and
 the load split, taken over :data:`RAMP_S`. The estimate is left as it is: the plan and
 the IK are the nominal model's, whose posture puts the model's CoM on the plan; a
@@ -76,10 +81,14 @@ class ComCalibration:
                 f"({ds_end * dt:.3f} s): use at most {ds_end * dt - SETTLE_S:.3f} s"
             )
         self._z_over_g = com_height_m / ref.gravity
-        self._span_s = max(self.last - 1 - self.first, 1) * dt  # first to last tick
-        self._v0 = np.zeros(2)
+        self._dt = dt
         self._sum = np.zeros(2)
         self._count = 0
+        # The window's runs of ticks on both feet: their velocity changes and lengths.
+        self._run: tuple[int, _FloatArray] | None = None  # the open run's first tick, ċ
+        self._last: tuple[int, _FloatArray] = (0, np.zeros(2))  # its latest tick, ċ
+        self._dv = np.zeros(2)
+        self._ticks = 0
         self.offset = np.zeros(2)
         self.done = False
 
@@ -91,21 +100,34 @@ class ComCalibration:
         """
         if self.done:
             return False
-        if k == self.first:
-            self._v0[:] = est.com_vel
-        if self.first <= k < self.last and est.contact[0] and est.contact[1]:
+        if self.first <= k < self.last:
             zmp = est.zmp
-            if math.isfinite(zmp[0]) and math.isfinite(zmp[1]):
+            if (est.contact[0] and est.contact[1] and math.isfinite(zmp[0])
+                    and math.isfinite(zmp[1])):  # fmt: skip
                 self._sum += zmp - est.com[:2]
                 self._count += 1
+                if self._run is None:
+                    self._run = (k, est.com_vel.copy())
+                self._last = (k, est.com_vel.copy())
+            else:
+                self._close_run()
         if k < self.last - 1:
             return False
+        self._close_run()
         if self._count:
-            # The window's mean c̈ is its change of velocity over its length.
-            mean_acc = (est.com_vel - self._v0) / self._span_s
+            # The mean c̈ over the ticks averaged: each run's change of velocity over its
+            # length (one run, the whole window, where both feet carry the robot).
+            mean_acc = self._dv / (self._ticks * self._dt) if self._ticks else 0.0
             self.offset = self._sum / self._count + self._z_over_g * mean_acc
         self.done = True
         return True
+
+    def _close_run(self) -> None:
+        if self._run is not None:
+            (start, v_start), (end, v_end) = self._run, self._last
+            self._dv += v_end - v_start
+            self._ticks += end - start
+            self._run = None
 
     def calibrated(self, model: mujoco.MjModel, root_xmat: _FloatArray) -> mujoco.MjModel:
         """A copy of ``model`` whose root body's CoM moves the robot's by :attr:`offset`.
