@@ -112,7 +112,8 @@ class _Renders:
     def __init__(self):
         self.jobs = []
 
-    def submit(self, fn, *args):
+    def submit(self, fn, *args, draws=True):
+        assert not draws  # a video: the process that waits may take it
         self.jobs.append((fn, args))
 
 
