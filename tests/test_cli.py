@@ -33,6 +33,13 @@ def test_plan_writes_pattern_figures_and_metrics(tmp_path, capsys):
     m = metrics["multibody_zmp"]["zero"]
     assert {"rms_x_m", "rms_y_m", "max_x_m", "max_y_m", "double_support_margin_min_m"} <= set(m)
     assert np.isfinite(m["rms_x_m"])
+    # The data alone: the same bytes, no figures.
+    data = tmp_path / "data"
+    args = ["plan", "--steps", "3", "--iamr", "zero", "--no-figures", "--out", str(data)]
+    assert main(args) == 0
+    assert {p.name for p in data.iterdir()} == {"pattern.npz", "pattern.csv", "metrics.json"}
+    for name in ("pattern.npz", "pattern.csv", "metrics.json"):
+        assert (data / name).read_bytes() == (out / name).read_bytes(), name
 
 
 @pytest.mark.slow

@@ -77,7 +77,11 @@ def cmd_plan(args: argparse.Namespace) -> None:
     # The worker imports matplotlib while this process plans, then draws the plan while
     # this one checks it; forked before the planner's imports (numba), which it does not
     # use.
-    with FigureWorker() as worker, PatternFiles(args.out, worker) as files:
+    figures = not args.no_figures
+    with (
+        FigureWorker(warm=figures) as worker,
+        PatternFiles(args.out, worker, figures=figures) as files,
+    ):
         from ezr.pipeline import plan_and_check
         from ezr.sim.feasibility import feasibility
         from ezr.warm import KernelsBeside

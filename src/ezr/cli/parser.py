@@ -152,7 +152,8 @@ def build_parser() -> argparse.ArgumentParser:
             "multibody motion (MuJoCo inverse dynamics) against the reference, for the "
             "plan's IAMR mode (every mode with --all-modes). Writes DIR/pattern.npz, "
             "DIR/pattern.csv, DIR/metrics.json and figures (pattern_xy, pattern_time, "
-            "joints, snapshots, multibody_zmp .png) and prints a summary."
+            "joints, snapshots, multibody_zmp .png; none with --no-figures) and prints a "
+            "summary."
         ),
     )
     _add_config_args(p)
@@ -166,6 +167,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--all-modes",
         action="store_true",
         help="also plan and check the same walk in every other IAMR mode (the table)",
+    )
+    p.add_argument(
+        "--no-figures",
+        action="store_true",
+        help="write the data only (pattern.npz, pattern.csv, metrics.json): no figures or "
+        "snapshots",
     )
     p.add_argument("--out", type=_out_dir, required=True, metavar="DIR", help="output folder")
     p.set_defaults(func=cmd_plan)

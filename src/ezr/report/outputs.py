@@ -50,12 +50,16 @@ class PatternFiles:
     done (:meth:`checked`); the folder appears only when every file is written (a
     failure leaves it as it was, :func:`ezr.io.staged_directory`). With ``staged=False``
     the files go straight into ``out_dir`` (a folder the caller stages) and the figures
-    are left queued in ``worker`` (the caller waits for them).
+    are left queued in ``worker`` (the caller waits for them). With ``figures=False``
+    only the data files and the metrics are written (no figures, no snapshots).
     """
 
-    def __init__(self, out_dir: str | Path, worker: FigureWorker, staged: bool = True) -> None:
+    def __init__(
+        self, out_dir: str | Path, worker: FigureWorker, staged: bool = True, figures: bool = True
+    ) -> None:
         self._out = Path(out_dir)
         self._worker = worker
+        self._figures = figures
         self._written: list[str] = []
         self._staging = staged_directory(self._out) if staged else None
         self._stage = self._out
@@ -98,6 +102,8 @@ class PatternFiles:
         """
         from ezr.report import plots
 
+        if not self._figures:
+            return
         if "pattern_time.png" not in self._written:
             path = self._put("pattern_time.png")
             self._worker.submit(plots.plot_pattern_timeseries, pattern, path)
@@ -117,10 +123,10 @@ class PatternFiles:
         from ezr.report import plots
         from ezr.report.render import save_snapshot_strip
 
-        if "multibody_zmp" in pattern.extra:
+        if "multibody_zmp" in pattern.extra and self._figures:
             path = self._put("multibody_zmp.png")
             self._worker.submit(plots.plot_multibody_zmp, pattern, path)
-        if pattern.q is not None:
+        if pattern.q is not None and self._figures:
             images, times = _snapshot_frames(pattern)  # rendered here, MuJoCo
             title = f"Planned walk (kinematic replay), IAMR mode '{pattern.meta['iamr_mode']}'"
             self._worker.submit(save_snapshot_strip, images, times, self._put("snapshots.png"),

@@ -56,6 +56,10 @@ def _import_matplotlib() -> None:
     import matplotlib.figure
 
 
+def _fork() -> None:
+    """The first job of a worker that is not warmed up: it only makes the fork happen."""
+
+
 def _warm_up() -> None:
     """Import what a figure needs and draw a small one (fonts loaded, caches filled)."""
     import io
@@ -76,10 +80,11 @@ class FigureWorker:
     """One forked process, matplotlib imported, that writes figures beside this one.
 
     The fork happens when the worker is made; use it as a context manager so that it ends
-    with the work. With one CPU or no ``fork``, every job runs here.
+    with the work. With one CPU or no ``fork``, every job runs here. ``warm``: import
+    matplotlib and draw a small figure in the worker at once (for work that will draw).
     """
 
-    def __init__(self) -> None:
+    def __init__(self, warm: bool = True) -> None:
         self._pool: ProcessPoolExecutor | None = None
         self._done: list[Any] = []
         self._queued: list[tuple[Job, Future[Any]]] = []
@@ -88,7 +93,7 @@ class FigureWorker:
         if _cpus() >= 2 and "fork" in multiprocessing.get_all_start_methods():
             context = multiprocessing.get_context("fork")
             self._pool = ProcessPoolExecutor(max_workers=1, mp_context=context)
-            self._pool.submit(_warm_up)  # forks now, imports and draws there
+            self._pool.submit(_warm_up if warm else _fork)  # forks now
         self._renders = self._pool is not None and not context_made()
 
     def __enter__(self) -> FigureWorker:
