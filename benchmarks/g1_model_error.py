@@ -74,7 +74,9 @@ def _walk(config, models, stabilizer_models, seed: int) -> str:  # type: ignore[
             f"{100 * m['zmp_on_edge_ratio']:.1f} | {m['foot_tilt_max_deg']:.2f}")  # fmt: skip
 
 
-def _rows(seed: int, steps: int) -> Iterator[tuple[str, str]]:
+def _draw(seed: int, steps: int):  # type: ignore[no-untyped-def]
+    """The models, the walk's config, the draw's true robot and its CoM offset at the stand
+    posture."""
     models = walk.models(ROBOT)
     config = (
         get_robot(ROBOT)
@@ -87,6 +89,11 @@ def _rows(seed: int, steps: int) -> Iterator[tuple[str, str]]:
     data = mujoco.MjData(models.scene)
     mujoco.mj_resetDataKeyframe(models.scene, data, 0)
     offset = (_com(true, data.qpos) - _com(models.planning, data.qpos))[:2]
+    return models, config, true, offset
+
+
+def _rows(seed: int, steps: int) -> Iterator[tuple[str, str]]:
+    models, config, true, offset = _draw(seed, steps)
     yield "true offset at the stand posture [mm]", str(np.round(1000 * offset, 2))
     measured: list[np.ndarray] = []
 
@@ -163,18 +170,7 @@ def _given(config, models, offset: np.ndarray, seed: int) -> str:  # type: ignor
 
 
 def _grid_rows(seed: int, steps: int, shifts_mm: list[float]) -> Iterator[tuple[str, str]]:
-    models = walk.models(ROBOT)
-    config = (
-        get_robot(ROBOT)
-        .config()
-        .replace(
-            gait={"steps": steps}, planner={"iamr_mode": "multibody"}, stabilizer={"type": "dcm"}
-        )
-    )
-    true = simulated_model(models.planning, HARDWARE, np.random.default_rng(seed))
-    data = mujoco.MjData(models.scene)
-    mujoco.mj_resetDataKeyframe(models.scene, data, 0)
-    offset = (_com(true, data.qpos) - _com(models.planning, data.qpos))[:2]
+    models, config, _, offset = _draw(seed, steps)
     for dx in shifts_mm:
         for dy in shifts_mm:
             shifted = offset + 1e-3 * np.array([dx, dy])
