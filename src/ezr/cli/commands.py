@@ -74,9 +74,9 @@ def cmd_plan(args: argparse.Namespace) -> None:
     from ezr.report.side_by_side import FigureWorker
 
     config = _config(args)
-    # The worker imports matplotlib while this process plans, then draws the plan while
-    # this one checks it; forked before the planner's imports (numba), which it does not
-    # use.
+    # The worker imports matplotlib while this process plans (not for --no-figures), then
+    # draws the plan while this one checks it; forked before the planner's imports
+    # (numba), which it does not use.
     figures = not args.no_figures
     with (
         FigureWorker(warm=figures) as worker,
