@@ -304,6 +304,15 @@ def test_video_falls_back_to_gif_when_mp4_fails(walk3: Pattern, tmp_path) -> Non
     assert not list(tmp_path.glob(".*")), "partial files left behind"
 
 
+def test_a_video_and_recorded_frames_at_once_are_refused(tmp_path):
+    from ezr.sim.video import FrameRecorder
+
+    pattern = plan_pattern(Config().replace(gait={"steps": 2}))
+    with pytest.raises(SimulationError, match=r"video_path=.* and frames: give one"):
+        simulate(pattern, video_path=tmp_path / "walk.mp4", frames=FrameRecorder(10))
+    assert not list(tmp_path.iterdir())  # refused before any work
+
+
 def test_a_video_recorded_then_rendered_shows_the_frames_rendered_during_the_run(
     walk3: Pattern, tmp_path
 ) -> None:

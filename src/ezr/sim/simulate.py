@@ -248,8 +248,13 @@ def simulate(
         PatternError: the pattern's arrays or meta are invalid (non-finite joint
             targets, wrong shapes, time not increasing, …).
         SimulationError: the pattern has no joint angles, the model does not fit it, or
-            the simulation became unstable.
+            the simulation became unstable; ``video_path`` and ``frames`` are both given.
     """
+    if video_path is not None and frames is not None:
+        raise SimulationError(
+            f"video_path={str(video_path)!r} and frames: give one (a video rendered during "
+            "the run, or its frames' poses recorded to render after it)"
+        )
     wall0 = time.perf_counter()
     if isinstance(profile, str):
         profile = get_profile(profile)
