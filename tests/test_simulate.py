@@ -310,7 +310,7 @@ def test_a_video_and_recorded_frames_at_once_are_refused(tmp_path):
     pattern = plan_pattern(Config().replace(gait={"steps": 2}))
     with pytest.raises(SimulationError, match=r"video_path=.* and frames: give one"):
         simulate(pattern, video_path=tmp_path / "walk.mp4", frames=FrameRecorder(10))
-    assert not list(tmp_path.iterdir())  # refused before any work
+    assert not list(tmp_path.iterdir())  # refused before the run: nothing written
 
 
 def test_a_video_recorded_then_rendered_shows_the_frames_rendered_during_the_run(

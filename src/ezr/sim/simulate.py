@@ -195,6 +195,20 @@ def _run(
     return n, fall_time, fall_reason
 
 
+def _video(
+    model: mujoco.MjModel, video_path: str | Path | None, fps: float, frames: FrameRecorder | None
+) -> _Video | FrameRecorder | None:
+    """The run's video rendered during it, its frames recorded for after it, or None."""
+    if video_path is None:
+        return frames
+    if frames is not None:
+        raise SimulationError(
+            f"video_path={str(video_path)!r} and frames: give one (a video rendered during "
+            "the run, or its frames' poses recorded to render after it)"
+        )
+    return _Video(model, Path(video_path), fps)
+
+
 def simulate(
     pattern: Pattern,
     *,
@@ -250,18 +264,11 @@ def simulate(
         SimulationError: the pattern has no joint angles, the model does not fit it, or
             the simulation became unstable; ``video_path`` and ``frames`` are both given.
     """
-    if video_path is not None and frames is not None:
-        raise SimulationError(
-            f"video_path={str(video_path)!r} and frames: give one (a video rendered during "
-            "the run, or its frames' poses recorded to render after it)"
-        )
     wall0 = time.perf_counter()
     if isinstance(profile, str):
         profile = get_profile(profile)
     loop = _ClosedLoop(pattern, model, stabilizer, profile, seed, push, replanner)
-    video: _Video | FrameRecorder | None = frames
-    if video_path is not None:
-        video = _Video(loop.model, Path(video_path), video_fps)
+    video = _video(loop.model, video_path, video_fps, frames)
     raw = _raw_records(loop)
     ok = False
     try:
