@@ -123,3 +123,81 @@ def test_a_push_above_the_com_on_a_rigid_body_acts_as_its_moment(patterns) -> No
     assert twice.ankle_n == pytest.approx(at_com.ankle_n / 2)
     with pytest.raises(ConfigError, match="push_height_m=0"):
         push_bound(pattern, push, HALF, push_height_m=0.0)
+
+
+def _dcm_at_second_landing(pattern, push: Push, magnitude: float, e_s: float, e_n: float,  # type: ignore[no-untyped-def]
+                           t_down: float, t_double: float, t_single: float) -> float:  # fmt: skip
+    """The DCM along the push when the support foot lands again, with the ZMP held on the
+    stance sole's edge to the first touch-down, on the farther of the two soles' edges in
+    the double support and on the landed sole's edge in its single support (c̈ = ω² (c -
+    p) + f/m along the push, integrated by scipy)."""
+    meta = pattern.meta
+    k0 = int(np.searchsorted(pattern.t, push.start_s))
+    stance = pattern.foot_right if int(pattern.support[k0]) != SUPPORT_LEFT else pattern.foot_left
+    omega = math.sqrt(meta["gravity"] / (pattern.com_pos[k0, 2] - stance[k0, 2]))
+    d = np.asarray(push.force[:2]) / math.hypot(*push.force[:2])
+    t_end = push.start_s + push.duration_s
+
+    def zmp(t: float) -> float:
+        if t < t_down:
+            return e_s
+        return max(e_s, e_n) if t < t_down + t_double else e_n
+
+    def rhs(t, y):  # type: ignore[no-untyped-def]
+        f = magnitude / meta["mass"] if t < t_end else 0.0
+        return [y[1], omega**2 * (y[0] - zmp(t)) + f]
+
+    y0 = [pattern.com_pos[k0, :2] @ d, pattern.com_vel[k0, :2] @ d]
+    t_land = t_down + t_double + t_single
+    sol = solve_ivp(rhs, (push.start_s, t_land), y0, t_eval=[t_land], rtol=1e-11, atol=1e-13,
+                    max_step=1e-3)  # fmt: skip
+    return float(sol.y[0, -1] + sol.y[1, -1] / omega)
+
+
+@pytest.mark.parametrize("second_support_s", [None, 0.12])
+@pytest.mark.parametrize("heading_deg", [0, 90, 180, 270])
+def test_two_steps_catch_up_to_where_the_second_landing_holds_the_dcm(  # type: ignore[no-untyped-def]
+    patterns, heading_deg, second_support_s
+) -> None:
+    pattern = patterns["euler"]
+    start, phase = _mid_single(pattern)  # on the right foot
+    h = math.radians(heading_deg)
+    d = np.array([round(math.cos(h)), round(math.sin(h))], dtype=float)
+    push = Push(force=(d[0], d[1], 0.0), start_s=start, duration_s=0.1)
+    bound = push_bound(pattern, push, HALF, step_max_m=STEP_MAX, step_inward_m=STEP_IN,
+                       second_support_s=second_support_s)  # fmt: skip
+    assert bound.two_steps_n >= bound.step_n >= bound.ankle_n > 0.0
+    i = pattern.phases.index(phase)
+    double, single = pattern.phases[i + 1], pattern.phases[i + 2]
+    t_single = single["t_end"] - single["t_start"] if second_support_s is None else second_support_s
+
+    def far(foot, t: float, outward: float) -> float:  # type: ignore[no-untyped-def]
+        """The sole's farthest reach along d at t, moved as the adjustment allows."""
+        k = min(int(np.searchsorted(pattern.t, t)), len(pattern.t) - 1)
+        move = STEP_MAX * abs(d[0]) + (STEP_MAX if d[1] * outward > 0 else STEP_IN) * abs(d[1])
+        return float(foot[k, :2] @ d + HALF[0] * abs(d[0]) + HALF[1] * abs(d[1]) + move)
+
+    k0 = int(np.searchsorted(pattern.t, start))
+    e_s = float(pattern.foot_right[k0, :2] @ d + HALF[0] * abs(d[0]) + HALF[1] * abs(d[1]))
+    e_n = far(pattern.foot_left, phase["t_end"], +1.0)
+    e_f = max(e_n, far(pattern.foot_right, single["t_end"], -1.0))
+    args = (e_s, e_n, phase["t_end"], double["t_end"] - double["t_start"], t_single)
+    if bound.two_steps_n > bound.step_n:  # the second landing holds the DCM on its edge
+        assert _dcm_at_second_landing(pattern, push, bound.two_steps_n, *args) == pytest.approx(
+            e_f, abs=1e-6
+        )
+    else:  # ... or a step at most is what stops more
+        assert _dcm_at_second_landing(pattern, push, bound.step_n, *args) >= e_f - 1e-6
+
+
+def test_toward_the_support_foots_outside_a_second_step_helps_only_if_it_comes_soon(patterns) -> None:  # type: ignore[no-untyped-def]
+    pattern = patterns["euler"]
+    start, _ = _mid_single(pattern)  # on the right foot: -y is its outside
+    push = Push(force=(0.0, -1.0, 0.0), start_s=start)
+    planned = push_bound(pattern, push, HALF, step_max_m=STEP_MAX, step_inward_m=STEP_IN)
+    soon = push_bound(pattern, push, HALF, step_max_m=STEP_MAX, step_inward_m=STEP_IN,
+                      second_support_s=0.05)  # fmt: skip
+    assert planned.two_steps_n == planned.step_n == planned.ankle_n
+    assert soon.two_steps_n > soon.ankle_n
+    with pytest.raises(ConfigError, match="second_support_s=-0.1"):
+        push_bound(pattern, push, HALF, second_support_s=-0.1)

@@ -21,21 +21,33 @@ sole), ``u̇ = ω u + F/(m ω)`` during the push of length ``T`` and ``u̇ = ω 
   ``e_s + u(T) e^{ωτ} ≤ e_n``, so ``F ≤ ((e_n - e_s) e^{-ωτ} - u₀ e^{ωT}) m ω² /
   (e^{ωT} - 1)``.
 
-The bound is the larger of the two. A push at height ``h`` above the sole on a robot
+- **Ankles and two steps**: the first step lands as above; in the double support that
+  follows the ZMP is held on the farther of the two soles' edges along ``d``, ``e_d =
+  max(e_s, e_n)``, for ``T_d``; in the landed foot's single support of ``T_1`` on its edge
+  ``e_n``; then the support foot steps, onto a sole whose farthest edge along ``d`` is
+  ``e_2`` (its planned landing moved by as much as the adjustment allows), and the DCM
+  must be inside the support polygon then, ``ξ ≤ e_f = max(e_n, e_2)``: going back through
+  the phases, ``F ≤ (u_m e^{-ωτ} - u₀ e^{ωT}) m ω² / (e^{ωT} - 1)`` with ``u_m = e_d - e_s
+  + (e_n - e_d + (e_f - e_n) e^{-ωT_1}) e^{-ωT_d}``. Toward the support foot's outside
+  the first step lands on the inside, ``e_n < e_s``: its single support lets the DCM run
+  on from ``e_n``, and the second step helps only if that support is short.
+
+The bound is the largest of the three. A push at height ``h`` above the sole on a robot
 that tips as one rigid body about the sole's edge (its ankles saturated) acts as
 ``F h / z_c`` on the CoM (the moment about the edge: ``m z_c² θ̈ = m g z_c θ + F h``), so
 ``push_height_m`` divides the bound by ``h / z_c``; a robot that bends at its joints lies
-between the two. Either is an upper bound: a real robot's ZMP reaches the edge late
-(estimation, servos) and the leg must reach the step; a second step adds at most a
-share ``1 / (e^{ωT_step} - 1)`` of its reach (about 9 % at a 0.6 s step), a cross-over
-step or the upper body's angular momentum (a hip strategy) is outside the model.
+between the two. Each is an upper bound: a real robot's ZMP reaches the edge late
+(estimation, servos) and the leg must reach the step; a cross-over step (the swing foot
+landing beyond the support foot, along ``d``) is the one-step bound with a larger
+``step_inward_m``; the upper body's angular momentum (a hip strategy) is outside the
+model.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -61,12 +73,15 @@ class PushBound:
             planned place to stop the push's own force (0 if the ankles suffice); toward
             the support foot's outside this is a cross-over step [m].
         support: the support foot at the push's start, ``left`` or ``right``.
+        two_steps_n: the largest force the ankles and two adjusted steps can stop (never
+            below ``step_n``; ``step_n`` when the walk plans no second step) [N].
     """
 
     ankle_n: float
     step_n: float
     step_needed_m: float
     support: str
+    two_steps_n: float = 0.0
 
 
 def _extent(half: np.ndarray, d: np.ndarray) -> float:
@@ -83,6 +98,7 @@ def push_bound(
     step_max_m: float = 0.0,
     step_inward_m: float = 0.0,
     push_height_m: float | None = None,
+    second_support_s: float | None = None,
 ) -> PushBound:
     """The largest push of ``push``'s direction, start and length the walk can stop.
 
@@ -98,6 +114,8 @@ def push_bound(
         step_inward_m: ... and this far toward the support foot [m].
         push_height_m: the push's height above the support sole, on a robot tipping as
             one rigid body [m]; None: at the CoM (the pendulum's own bound).
+        second_support_s: the first landed foot's single support before the second step
+            [s]; None: the plan's.
 
     Raises:
         ConfigError: the push has no horizontal direction, or does not lie within one
@@ -120,6 +138,8 @@ def push_bound(
         )
     if push_height_m is not None and not push_height_m > 0.0:
         raise ConfigError(f"push_height_m={push_height_m} must be > 0 (above the sole)")
+    if second_support_s is not None and not second_support_s >= 0.0:
+        raise ConfigError(f"second_support_s={second_support_s} must be >= 0 [s]")
     meta = pattern.meta
     mass, gravity = float(meta["mass"]), float(meta["gravity"])
     k0 = int(np.searchsorted(pattern.t, t0))
@@ -136,10 +156,9 @@ def push_bound(
     # The landing foot's adjustment box: x within ±step_max, y outward step_max, inward
     # step_inward (the swing foot's outward side is away from the support foot).
     outward = 1.0 if stance_code == SUPPORT_RIGHT else -1.0
-    y_range = sorted((outward * step_max_m, -outward * step_inward_m))
-    reach = max(dx * d[0] + dy * d[1] for dx in (-step_max_m, step_max_m) for dy in y_range)
+    reach = _reach(d, outward, step_max_m, step_inward_m)
     e_planned = float(swing[k_down, :2] @ d) + _extent(half, d)
-    e_n = e_planned + max(reach, 0.0)
+    e_n = e_planned + reach
     growth = math.exp(omega * push.duration_s)
     tau = phase["t_end"] - t_end
     scale = mass * omega**2  # force on the CoM per metre of DCM error
@@ -152,4 +171,60 @@ def push_bound(
     dcm_down = e_s + u_end * math.exp(omega * tau)  # along d, at touch-down
     needed = max(dcm_down - e_planned, 0.0) if u_end > 0.0 else 0.0
     side = "left" if stance_code == SUPPORT_LEFT else "right"
-    return PushBound(ankle_n=ankle, step_n=step_n, step_needed_m=needed, support=side)
+    # Two steps: the DCM at the first touch-down that the second one still captures.
+    after = _second_step(pattern, phase, stance, d, half, -outward, step_max_m, step_inward_m)
+    two = step_n
+    if after is not None:
+        t_double, t_single, e_2 = after
+        t_single = t_single if second_support_s is None else second_support_s
+        e_d, e_f = max(e_s, e_n), max(e_n, e_2)
+        u_m = (
+            e_d
+            - e_s
+            + (e_n - e_d + (e_f - e_n) * math.exp(-omega * t_single)) * math.exp(-omega * t_double)
+        )
+        two = max(step_n, (u_m * math.exp(-omega * tau) - u0 * growth) * scale / (growth - 1.0))
+    return PushBound(ankle_n=ankle, step_n=step_n, step_needed_m=needed, support=side,
+                     two_steps_n=float(two))  # fmt: skip
+
+
+def _reach(d: np.ndarray, outward: float, step_max_m: float, step_inward_m: float) -> float:
+    """How far along ``d`` a landing may move (never less than 0).
+
+    x within ±step_max, y step_max outward (``outward`` the sign of the landing foot's
+    outside in y) and step_inward inward.
+    """
+    y_range = sorted((outward * step_max_m, -outward * step_inward_m))
+    best = max(dx * d[0] + dy * d[1] for dx in (-step_max_m, step_max_m) for dy in y_range)
+    return max(best, 0.0)
+
+
+def _second_step(
+    pattern: Pattern,
+    phase: dict[str, Any],
+    stance: np.ndarray,
+    d: np.ndarray,
+    half: np.ndarray,
+    outward: float,
+    step_max_m: float,
+    step_inward_m: float,
+) -> tuple[float, float, float] | None:
+    """What follows the push's single support, for a second step.
+
+    Returns the double support's and the next single support's durations [s], and how
+    far along ``d`` the support foot's next sole reaches when it lands, moved by as much
+    as the adjustment allows (``outward`` the sign of its outside in y) [m]; None if the
+    walk plans no further single support.
+    """
+    phases = pattern.phases
+    i = phases.index(phase)
+    if i + 2 >= len(phases) or phases[i + 2]["kind"] != "single":
+        return None
+    double, single = phases[i + 1], phases[i + 2]
+    k_land = min(int(np.searchsorted(pattern.t, single["t_end"])), len(pattern.t) - 1)
+    e_2 = float(stance[k_land, :2] @ d) + _extent(half, d)
+    return (
+        double["t_end"] - double["t_start"],
+        single["t_end"] - single["t_start"],
+        e_2 + _reach(d, outward, step_max_m, step_inward_m),
+    )
