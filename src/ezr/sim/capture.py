@@ -121,25 +121,8 @@ def push_bound(
         ConfigError: the push has no horizontal direction, or does not lie within one
             single support of the walk.
     """
-    force = np.asarray(push.force[:2], dtype=float)
-    magnitude = float(np.hypot(*force))
-    if magnitude == 0.0:
-        raise ConfigError(f"push force={push.force}: a bound needs a horizontal direction")
-    d = force / magnitude
+    magnitude, d, phase = _checked(pattern, push, push_height_m, second_support_s)
     t0, t_end = push.start_s, push.start_s + push.duration_s
-    phase = next(
-        (p for p in pattern.phases if p["kind"] == "single" and p["t_start"] <= t0 < p["t_end"]),
-        None,
-    )
-    if phase is None or t_end > phase["t_end"]:
-        raise ConfigError(
-            f"push start_s={t0:.3f}, duration_s={push.duration_s}: a bound needs a push "
-            f"within one single support of the walk"
-        )
-    if push_height_m is not None and not push_height_m > 0.0:
-        raise ConfigError(f"push_height_m={push_height_m} must be > 0 (above the sole)")
-    if second_support_s is not None and not second_support_s >= 0.0:
-        raise ConfigError(f"second_support_s={second_support_s} must be >= 0 [s]")
     meta = pattern.meta
     mass, gravity = float(meta["mass"]), float(meta["gravity"])
     k0 = int(np.searchsorted(pattern.t, t0))
@@ -186,6 +169,35 @@ def push_bound(
         two = max(step_n, (u_m * math.exp(-omega * tau) - u0 * growth) * scale / (growth - 1.0))
     return PushBound(ankle_n=ankle, step_n=step_n, step_needed_m=needed, support=side,
                      two_steps_n=float(two))  # fmt: skip
+
+
+def _checked(
+    pattern: Pattern, push: Push, push_height_m: float | None, second_support_s: float | None
+) -> tuple[float, np.ndarray, dict[str, Any]]:
+    """The push's magnitude [N], its horizontal direction and its single support.
+
+    Raises:
+        ConfigError: as :func:`push_bound` says, or a height or support time out of range.
+    """
+    force = np.asarray(push.force[:2], dtype=float)
+    magnitude = float(np.hypot(*force))
+    if magnitude == 0.0:
+        raise ConfigError(f"push force={push.force}: a bound needs a horizontal direction")
+    t0, t_end = push.start_s, push.start_s + push.duration_s
+    phase = next(
+        (p for p in pattern.phases if p["kind"] == "single" and p["t_start"] <= t0 < p["t_end"]),
+        None,
+    )
+    if phase is None or t_end > phase["t_end"]:
+        raise ConfigError(
+            f"push start_s={t0:.3f}, duration_s={push.duration_s}: a bound needs a push "
+            f"within one single support of the walk"
+        )
+    if push_height_m is not None and not push_height_m > 0.0:
+        raise ConfigError(f"push_height_m={push_height_m} must be > 0 (above the sole)")
+    if second_support_s is not None and not second_support_s >= 0.0:
+        raise ConfigError(f"second_support_s={second_support_s} must be >= 0 [s]")
+    return magnitude, force / magnitude, phase
 
 
 def _reach(d: np.ndarray, outward: float, step_max_m: float, step_inward_m: float) -> float:
