@@ -190,7 +190,7 @@ def test_two_steps_catch_up_to_where_the_second_landing_holds_the_dcm(  # type: 
         assert _dcm_at_second_landing(pattern, push, bound.step_n, *args) >= e_f - 1e-6
 
 
-def test_toward_the_support_foots_outside_a_second_step_helps_only_if_it_comes_soon(patterns) -> None:  # type: ignore[no-untyped-def]
+def test_outward_a_second_step_helps_only_if_it_comes_soon(patterns) -> None:  # type: ignore[no-untyped-def]
     pattern = patterns["euler"]
     start, _ = _mid_single(pattern)  # on the right foot: -y is its outside
     push = Push(force=(0.0, -1.0, 0.0), start_s=start)
@@ -199,5 +199,5 @@ def test_toward_the_support_foots_outside_a_second_step_helps_only_if_it_comes_s
                       second_support_s=0.05)  # fmt: skip
     assert planned.two_steps_n == planned.step_n == planned.ankle_n
     assert soon.two_steps_n > soon.ankle_n
-    with pytest.raises(ConfigError, match="second_support_s=-0.1"):
+    with pytest.raises(ConfigError, match=r"second_support_s=-0\.1"):
         push_bound(pattern, push, HALF, second_support_s=-0.1)
