@@ -18,12 +18,12 @@ from its own reference (the multibody ZMP error of its last pass). It changes no
 from __future__ import annotations
 
 import argparse
-import time
 from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
 
+from bench_multibody import best
 from ezr import robots, walk
 from ezr.consistency import _Anderson, _solve_pass, plan_multibody
 from ezr.errors import ConvergenceError
@@ -75,16 +75,6 @@ def coarse_then_fine(config: Config, model: Any, coarse_s: float) -> tuple[Patte
     raise ConvergenceError(f"the 1 ms iteration from the {coarse_s * 1e3:g} ms plan: {k} passes")
 
 
-def _best(fn: Any, repeats: int) -> float:
-    fn()
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robots", nargs="+", default=["g1", "talos", "mari3"])
@@ -103,7 +93,7 @@ def main() -> None:
         model = walk.models(robot).planning
         shipped = plan_multibody(config, model)
         base = shipped.pattern
-        t_ship = _best(lambda c=config, m=model: plan_multibody(c, m), args.repeats)
+        t_ship = best(lambda c=config, m=model: plan_multibody(c, m), args.repeats)
         single = base.support != SUPPORT_DOUBLE
         own = max(max(p["max_x_m"], p["max_y_m"]) for p in shipped.passes[-1:])
         for ms in args.coarse_ms:
@@ -112,7 +102,7 @@ def main() -> None:
             except ConvergenceError as exc:
                 print(f"| {robot} | {ms:g} ms | {t_ship:.3f} | did not converge: {exc} |")
                 continue
-            t_fast = _best(lambda c=config, m=model, h=ms: coarse_then_fine(c, m, h * 1e-3),
+            t_fast = best(lambda c=config, m=model, h=ms: coarse_then_fine(c, m, h * 1e-3),
                            args.repeats)  # fmt: skip
             com = np.max(np.abs(fine.com_pos - base.com_pos)) * 1e3
             zmp = np.max(np.abs(fine.zmp_ref[single] - base.zmp_ref[single])) * 1e3
