@@ -81,7 +81,7 @@ class PushBound:
     step_n: float
     step_needed_m: float
     support: str
-    two_steps_n: float = 0.0
+    two_steps_n: float
 
 
 def _extent(half: np.ndarray, d: np.ndarray) -> float:
