@@ -7,11 +7,12 @@ foot: :class:`ezr.sim.perturb.Perturbation`). Every ``--every`` ticks from the p
 start to ``--until`` [s] (or the fall) it prints, along the push: the support, the
 stabilizer's desired ZMP, the measured ZMP and the plan's, the DCM estimate and its
 reference, each from the current support sole's center (the rear one's in double
-support); the support ankle's pitch offset and the floor torque about its sole
-center; how far along the push the measured ZMP is from the support ankle's pitch axis
-and the torque that asks of the ankle (the foot's normal force times it, the foot's own
-inertia neglected) against the ankle pitch actuator's limit; and the ZMP's margin inside
-the support polygon.
+support); the support ankle's offset and the floor torque about its sole center, both
+about the horizontal axis across the push; how far along the push the measured ZMP is
+from the support ankle's joint across it (pitch for a push closer to forward or
+backward, roll otherwise) and the torque that asks of the joint (the foot's normal force
+times it, the foot's own inertia neglected) against its actuator's limit; and the ZMP's
+margin inside the support polygon.
 """
 
 from __future__ import annotations
@@ -24,7 +25,9 @@ import numpy as np
 from ezr import robots, walk
 from ezr.pattern import SUPPORT_LEFT
 from ezr.provenance import print_provenance
+from ezr.robots.registry import get_robot
 from ezr.sim.perturb import Perturbation
+from ezr.sim.result import SimulationResult
 
 
 def main() -> None:
@@ -49,7 +52,11 @@ def main() -> None:
     assert applied is not None
     d = np.array([np.cos(np.radians(args.direction)), np.sin(np.radians(args.direction))])
     scene = walk.models(args.robot).scene
-    limit = {side: _ankle_pitch_limit(scene, side) for side in ("left", "right")}
+    across = np.array([-d[1], d[0]])  # the horizontal axis across the push
+    pitch = abs(d[0]) >= abs(d[1])
+    ankle_joint = {side: scene.joint(get_robot(args.robot).leg_joints[side][4 if pitch else 5]).id
+                   for side in ("left", "right")}  # fmt: skip
+    limit = {side: _torque_limit(scene, joint) for side, joint in ankle_joint.items()}
     print(f"{args.robot}, {args.profile} seed {args.seed}: {args.force:g} N at "
           f"{args.direction:g}° from {applied.start_s:.3f} s for {applied.duration_s:g} s; "
           f"fell: {r.fall_time if r.fell else 'no'}")  # fmt: skip
@@ -64,7 +71,7 @@ def main() -> None:
         end = min(end, r.fall_time)
     k0, k1 = np.searchsorted(r.t, [applied.start_s, end])
     for k in range(int(k0), int(k1), args.every):
-        side = _support_side(int(r.support[k]), r, k)
+        side = _support_side(int(r.support[k]), r, k, d)
         i = 0 if side == "left" else 1
         sole = (r.sole_left if side == "left" else r.sole_right)[k, :2]
 
@@ -73,28 +80,31 @@ def main() -> None:
 
         data.qpos[:] = r.qpos[k]
         mujoco.mj_kinematics(scene, data)
-        ankle = data.xanchor[scene.joint(f"{side}_ankle_pitch_joint").id, :2]
+        ankle = data.xanchor[ankle_joint[side], :2]
         lever = float((r.zmp[k, :2] - ankle) @ d)
         normal = float((r.grf_left if side == "left" else r.grf_right)[k])
         print(f"| {r.t[k]:.3f} | {'double' if r.support[k] == 0 else side} "
               f"| {along(c['zmp_desired'][k])} | {along(r.zmp[k])} | {along(r.zmp_ref[k])} "
               f"| {along(c['dcm'][k])} | {along(c['dcm_ref'][k])} "
-              f"| {c['ankle_offset'][k, i, 1]:+.3f} | {c['ankle_torque'][k, i, 1]:+.1f} "
-              f"| {1e3 * lever:.1f} | {normal * lever:.1f} ({limit[side]:.0f}) "
+              f"| {float(c['ankle_offset'][k, i] @ across):+.3f} "
+              f"| {float(c['ankle_torque'][k, i] @ across):+.1f} "
+              f"| {1e3 * lever:.1f} | {normal * lever:.1f} ({limit[side]}) "
               f"| {1e3 * r.zmp_margin[k]:.1f} |")  # fmt: skip
 
 
-def _support_side(code: int, r: object, k: int) -> str:
-    """The support foot's side; in double support the rear one along x."""
+def _support_side(code: int, r: SimulationResult, k: int, d: np.ndarray) -> str:
+    """The support foot's side; in double support the rear one along the push ``d``."""
     if code != 0:
         return "left" if code == SUPPORT_LEFT else "right"
-    left, right = r.sole_left[k, 0], r.sole_right[k, 0]  # type: ignore[attr-defined]
-    return "left" if left < right else "right"
+    return "left" if float((r.sole_left[k, :2] - r.sole_right[k, :2]) @ d) < 0.0 else "right"
 
 
-def _ankle_pitch_limit(model: mujoco.MjModel, side: str) -> float:
-    """The ankle pitch actuator's torque limit [N·m]."""
-    return float(model.actuator_forcerange[model.actuator(f"{side}_ankle_pitch_joint").id, 1])
+def _torque_limit(model: mujoco.MjModel, joint: int) -> str:
+    """The torque limit of the actuator on ``joint`` [N·m], or ``none``."""
+    on = np.flatnonzero(model.actuator_trnid[:, 0] == joint)
+    if on.size == 0 or not model.actuator_forcelimited[on[0]]:
+        return "none"
+    return f"{float(model.actuator_forcerange[on[0], 1]):.0f}"
 
 
 if __name__ == "__main__":
