@@ -27,7 +27,7 @@ from ezr.pattern import Pattern
 from ezr.pipeline import plan_pattern
 from ezr.provenance import print_provenance
 from ezr.robots.model import load_model
-from ezr.sim.capture import push_bound
+from ezr.sim.capture import AnkleReach, ankle_reach, push_bound
 from ezr.sim.perturb import Perturbation, push_body
 
 #: The landed foot's single supports (before the second step) of the two-step bounds [s].
@@ -88,6 +88,7 @@ def main(robot: str, forces: list[float]) -> None:
         bounds = " | ".join(f"{n:.0f}" for n in order)
         print(f"| {label} | {bounds} | " + " | ".join(steps) + " |")
     _two_steps(pattern, half, gains.zmp_margin_m, limits)
+    _ankle_torque(pattern, half, gains.zmp_margin_m, limits, ankle_reach(model, robot))
 
 
 def _two_steps(
@@ -105,6 +106,32 @@ def _two_steps(
                              **limits) for t in SECOND_SUPPORTS_S]  # fmt: skip
         cells = " | ".join(f"{b.two_steps_n:.0f}" for b in bounds)
         print(f"| {label} | {bounds[0].step_n:.0f} | {cells} |")
+
+
+def _ankle_torque(
+    pattern: Pattern,
+    half: tuple[float, float],
+    margin: float,
+    limits: dict[str, float],
+    reach: AnkleReach,
+) -> None:
+    """The bounds with each sole's CoP where the ankle's torque can hold it, inside the margin."""
+    (ax, ay), (pitch, roll) = reach.offset_m, reach.torque_nm
+    print(f"\nthe ankle's torque (axes {1e3 * ax:+.1f}, {1e3 * ay:+.1f} mm from the sole "
+          f"center, pitch / roll limits {pitch:g} / {roll:g} N·m), inside the margin, at the "
+          "CoM:")  # fmt: skip
+    print("| push | ankles [N] | + one step [N] | + two steps [N] "
+          "| the same on the whole sole's CoP [N] |")  # fmt: skip
+    print("|---|---|---|---|---|")
+    for heading, label in DIRECTIONS.items():
+        push = Perturbation(push_force_n=1.0, push_direction_deg=heading).push(pattern)
+        assert push is not None
+        weak = push_bound(pattern, push, half, zmp_margin_m=margin, ankles=reach, **limits)
+        sole = push_bound(pattern, push, half, zmp_margin_m=margin, **limits)
+        print(
+            f"| {label} | {weak.ankle_n:.0f} | {weak.step_n:.0f} | {weak.two_steps_n:.0f} "
+            f"| {sole.ankle_n:.0f} / {sole.step_n:.0f} / {sole.two_steps_n:.0f} |"
+        )
 
 
 if __name__ == "__main__":

@@ -7,7 +7,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from ezr.errors import ConfigError
-from ezr.pattern import SUPPORT_LEFT
+from ezr.pattern import SUPPORT_LEFT, Pattern
 from ezr.sim.capture import push_bound
 from ezr.sim.loop import Push
 
@@ -21,7 +21,9 @@ def _mid_single(pattern, side: str = "right") -> tuple[float, dict]:  # type: ig
     return 0.5 * (phase["t_start"] + phase["t_end"]), phase
 
 
-def _best_controller(pattern, push: Push, magnitude: float) -> tuple[float, float, float]:  # type: ignore[no-untyped-def]
+def _best_controller(
+    pattern: Pattern, push: Push, magnitude: float, half: tuple[float, float] = HALF
+) -> tuple[float, float, float]:
     """The DCM along the push at its end and at touch-down, and the stance sole's far
     edge, with the ZMP held on that edge from the push's start (c̈ = ω² (c - p) + f/m,
     integrated by scipy)."""
@@ -31,7 +33,7 @@ def _best_controller(pattern, push: Push, magnitude: float) -> tuple[float, floa
     stance = (pattern.foot_left if left else pattern.foot_right)[k0]
     omega = math.sqrt(meta["gravity"] / (pattern.com_pos[k0, 2] - stance[2]))
     d = np.asarray(push.force[:2]) / math.hypot(*push.force[:2])
-    edge = stance[:2] + np.sign(d) * np.asarray(HALF)  # axis-aligned pushes only
+    edge = stance[:2] + np.sign(d) * np.asarray(half)  # axis-aligned pushes only
     f = magnitude * d / meta["mass"]
     t_end = push.start_s + push.duration_s
     t_down = next(p["t_end"] for p in pattern.phases if p["t_start"] <= push.start_s < p["t_end"])
@@ -201,3 +203,35 @@ def test_outward_a_second_step_helps_only_if_it_comes_soon(patterns) -> None:  #
     assert soon.two_steps_n > soon.ankle_n
     with pytest.raises(ConfigError, match=r"second_support_s=-0\.1"):
         push_bound(pattern, push, HALF, second_support_s=-0.1)
+
+
+def test_a_weak_ankle_stops_the_cop_where_its_torque_runs_out(patterns) -> None:  # type: ignore[no-untyped-def]
+    from ezr.sim.capture import AnkleReach
+
+    pattern = patterns["euler"]
+    start, _ = _mid_single(pattern)
+    weight = pattern.meta["mass"] * pattern.meta["gravity"]
+    weak = AnkleReach(offset_m=(-0.03, 0.0), torque_nm=(40.0, 1e6))  # forward reach 72 mm
+    reach = -0.03 + 40.0 / weight
+    assert reach < HALF[0] < 0.03 + 40.0 / weight  # short of the toe, past the heel
+    forward = Push(force=(1.0, 0.0, 0.0), start_s=start)
+    bound = push_bound(pattern, forward, HALF, ankles=weak)
+    # The best controller with the ZMP on the torque's edge: the DCM reaches it as the push ends.
+    k0 = int(np.searchsorted(pattern.t, start))
+    short = (reach, HALF[1])
+    end_in, _, edge = _best_controller(pattern, forward, 0.999 * bound.ankle_n, half=short)
+    end_out, _, _ = _best_controller(pattern, forward, 1.001 * bound.ankle_n, half=short)
+    assert end_in < edge < end_out
+    assert edge == pytest.approx(pattern.foot_right[k0, 0] + reach)
+    assert bound.ankle_n < push_bound(pattern, forward, HALF).ankle_n
+    backward = Push(force=(-1.0, 0.0, 0.0), start_s=start)  # the heel is within its reach
+    assert push_bound(pattern, backward, HALF, ankles=weak) == push_bound(pattern, backward, HALF)
+
+
+def test_the_ankle_reach_of_the_packaged_robots() -> None:
+    from ezr.robots.model import load_model
+    from ezr.sim.capture import ankle_reach
+
+    mari3 = ankle_reach(load_model(scene=False), "mari3")
+    assert mari3.offset_m == pytest.approx((0.0, 0.0), abs=1e-9)  # the ankle over the sole center
+    assert mari3.torque_nm == (100.0, 80.0)

@@ -32,6 +32,13 @@ sole), ``u̇ = ω u + F/(m ω)`` during the push of length ``T`` and ``u̇ = ω 
   the first step lands on the inside, ``e_n < e_s``: its single support lets the DCM run
   on from ``e_n``, and the second step helps only if that support is short.
 
+With ``ankles`` (:class:`AnkleReach`) each sole reaches no farther than the ankle's torque
+limits let the CoP go under the robot's weight ``m g``: ``a_x - τ_p / (m g) ≤ x ≤ a_x +
+τ_p / (m g)`` from the ankle's axes at ``(a_x, a_y)`` (``τ_p`` the pitch limit; ``y`` with
+the roll limit), where that is short of the sole's edge; a soft, weak ankle leaves part
+of the sole out of reach (the G1's 35 N·m ankle pitch, 35 mm behind its sole center: 72 of
+the 85 mm to its toe).
+
 The bound is the largest of the three. A push at height ``h`` above the sole on a robot
 that tips as one rigid body about the sole's edge (its ankles saturated) acts as
 ``F h / z_c`` on the CoM (the moment about the edge: ``m z_c² θ̈ = m g z_c θ + F h``), so
@@ -55,10 +62,12 @@ from ezr.errors import ConfigError
 from ezr.pattern import SUPPORT_LEFT, SUPPORT_RIGHT
 
 if TYPE_CHECKING:
+    import mujoco
+
     from ezr.pattern import Pattern
     from ezr.sim.loop import Push
 
-__all__ = ["PushBound", "push_bound"]
+__all__ = ["AnkleReach", "PushBound", "ankle_reach", "push_bound"]
 
 
 @dataclass(frozen=True)
@@ -84,9 +93,66 @@ class PushBound:
     two_steps_n: float
 
 
-def _extent(half: np.ndarray, d: np.ndarray) -> float:
-    """How far a level, forward-facing box of half sizes ``half`` reaches along ``d``."""
-    return float(half[0] * abs(d[0]) + half[1] * abs(d[1]))
+@dataclass(frozen=True)
+class AnkleReach:
+    """What an ankle's torque lets its sole's CoP reach (:func:`ankle_reach` reads a model's).
+
+    Attributes:
+        offset_m: where the ankle's pitch and roll axes cross the sole, from its center,
+            in its axes (x forward, y to the left) [m].
+        torque_nm: the ankle pitch and roll actuators' torque limits [N·m].
+    """
+
+    offset_m: tuple[float, float]
+    torque_nm: tuple[float, float]
+
+
+def ankle_reach(model: mujoco.MjModel, robot: str) -> AnkleReach:
+    """The right ankle's :class:`AnkleReach` of a packaged robot's model, standing.
+
+    The axes' point is the ankle pitch joint's anchor, taken into the sole site's axes at
+    the standing keyframe; a joint whose actuator has no force limit reaches the whole
+    sole (an infinite limit).
+    """
+    import mujoco
+
+    from ezr.robots.registry import get_robot
+
+    spec = get_robot(robot)
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key(spec.stand_key).id)
+    mujoco.mj_kinematics(model, data)
+    site = model.site(spec.sole_sites["right"]).id
+    pitch, roll = (model.joint(spec.leg_joints["right"][i]).id for i in (4, 5))
+    offset = data.site_xmat[site].reshape(3, 3).T @ (data.xanchor[pitch] - data.site_xpos[site])
+
+    def limit(joint: int) -> float:
+        on = np.flatnonzero(model.actuator_trnid[:, 0] == joint)
+        limited = on.size and model.actuator_forcelimited[on[0]]
+        return float(model.actuator_forcerange[on[0], 1]) if limited else math.inf
+
+    return AnkleReach((float(offset[0]), float(offset[1])), (limit(pitch), limit(roll)))
+
+
+def _cop_box(
+    foot_half_m: tuple[float, float], margin: float, ankle: AnkleReach | None, weight: float
+) -> np.ndarray:
+    """(4,) where the CoP may be on a sole, from its center: x from, x to, y from, y to."""
+    hx, hy = (max(h - margin, 0.0) for h in foot_half_m)
+    box = np.array([-hx, hx, -hy, hy])
+    if ankle is not None:
+        (ax, ay), (tp, tr) = ankle.offset_m, ankle.torque_nm
+        reach = np.array([ax - tp / weight, ax + tp / weight, ay - tr / weight, ay + tr / weight])
+        box = np.array([max(box[0], reach[0]), min(box[1], reach[1]),
+                        max(box[2], reach[2]), min(box[3], reach[3])])  # fmt: skip
+    return box
+
+
+def _extent(box: np.ndarray, d: np.ndarray) -> float:
+    """How far a level, forward-facing sole's CoP box (:func:`_cop_box`) reaches along ``d``."""
+    return float(
+        (box[1] if d[0] >= 0 else box[0]) * d[0] + (box[3] if d[1] >= 0 else box[2]) * d[1]
+    )
 
 
 def push_bound(
@@ -99,6 +165,7 @@ def push_bound(
     step_inward_m: float = 0.0,
     push_height_m: float | None = None,
     second_support_s: float | None = None,
+    ankles: AnkleReach | None = None,
 ) -> PushBound:
     """The largest push of ``push``'s direction, start and length the walk can stop.
 
@@ -116,6 +183,8 @@ def push_bound(
             one rigid body [m]; None: at the CoM (the pendulum's own bound).
         second_support_s: the first landed foot's single support before the second step
             [s]; None: the plan's.
+        ankles: the ankles' reach under the robot's weight (every sole's); None: the
+            whole sole.
 
     Raises:
         ConfigError: the push has no horizontal direction, or does not lie within one
@@ -132,7 +201,7 @@ def push_bound(
     k_down = min(int(np.searchsorted(pattern.t, phase["t_end"])), len(pattern.t) - 1)
     z_c = float(pattern.com_pos[k0, 2] - stance[k0, 2])
     omega = math.sqrt(gravity / z_c)
-    half = np.maximum(np.asarray(foot_half_m, dtype=float) - zmp_margin_m, 0.0)
+    half = _cop_box(foot_half_m, zmp_margin_m, ankles, mass * gravity)
     dcm0 = pattern.com_pos[k0, :2] + pattern.com_vel[k0, :2] / omega
     e_s = float(stance[k0, :2] @ d) + _extent(half, d)
     u0 = float(dcm0 @ d) - e_s
@@ -158,17 +227,29 @@ def push_bound(
     after = _second_step(pattern, phase, stance, d, half, -outward, step_max_m, step_inward_m)
     two = step_n
     if after is not None:
-        t_double, t_single, e_2 = after
-        t_single = t_single if second_support_s is None else second_support_s
-        e_d, e_f = max(e_s, e_n), max(e_n, e_2)
-        u_m = (
-            e_d
-            - e_s
-            + (e_n - e_d + (e_f - e_n) * math.exp(-omega * t_single)) * math.exp(-omega * t_double)
-        )
+        u_m = _two_step_room(e_s, e_n, after, omega, second_support_s)
         two = max(step_n, (u_m * math.exp(-omega * tau) - u0 * growth) * scale / (growth - 1.0))
     return PushBound(ankle_n=ankle, step_n=step_n, step_needed_m=needed, support=side,
                      two_steps_n=float(two))  # fmt: skip
+
+
+def _two_step_room(
+    e_s: float,
+    e_n: float,
+    after: tuple[float, float, float],
+    omega: float,
+    second_support_s: float | None,
+) -> float:
+    """``u_m``, the two steps' room [m].
+
+    How far past the stance sole's edge ``e_s`` the DCM may be at the first touch-down
+    for the second step to capture it (``after``: :func:`_second_step`'s).
+    """
+    t_double, t_single, e_2 = after
+    t_single = t_single if second_support_s is None else second_support_s
+    e_d, e_f = max(e_s, e_n), max(e_n, e_2)
+    inner = (e_n - e_d + (e_f - e_n) * math.exp(-omega * t_single)) * math.exp(-omega * t_double)
+    return e_d - e_s + inner
 
 
 def _checked(
