@@ -119,10 +119,13 @@ def test_load_split_moves_weight_only_when_the_corrected_split_differs(g1_walk) 
 
 def test_soft_servo_settings_are_checked() -> None:
     for name in ("pelvis_gain_per_s", "max_pelvis_offset_rad", "load_split_gain",
-                 "load_feedback_gain"):  # fmt: skip
+                 "load_feedback_gain", "swing_attitude_share"):  # fmt: skip
         with pytest.raises(ConfigError, match=name):
             StabilizerParams(**{name: -1.0})
+    with pytest.raises(ConfigError, match="swing_attitude_share"):
+        StabilizerParams(swing_attitude_share=1.5)
     assert math.isclose(StabilizerParams().pelvis_gain_per_s, 0.0)  # off unless turned on
+    assert math.isclose(StabilizerParams().swing_attitude_share, 0.0)
 
 
 @pytest.mark.slow
@@ -142,3 +145,44 @@ def test_the_g1_at_its_vendors_gains_walks_four_steps_with_the_stabilizer() -> N
     bare = walk.run(base.replace(stabilizer={"pelvis_gain_per_s": 0.0, "load_split_gain": 0.0,
                                              "load_feedback_gain": 0.0}))  # fmt: skip
     assert bare.metrics["com_rms_error_m"] > 2.0 * metrics["com_rms_error_m"]
+
+
+@pytest.mark.parametrize(
+    ("roll", "pitch", "left"), [(0.0, 0.06, 0.1), (0.04, 0.0, 0.35), (-0.03, 0.05, 0.35)]
+)
+def test_the_swing_legs_hips_turned_back_keep_its_foot_where_an_upright_pelvis_puts_it(  # type: ignore[no-untyped-def]
+    g1_walk, roll: float, pitch: float, left: float
+) -> None:
+    # On a tilted pelvis the swing sole (from the swing hip's anchor) moves by about the
+    # leg's length times the tilt; with the swing hips turned back by the tilt, a pitch
+    # leaves a tenth of that, a roll a third (the G1's hip roll axis comes after its hip
+    # pitch, turned with the flexed thigh, and crosses the leg elsewhere).
+    import mujoco
+
+    model, ref = g1_walk
+    legs = robots.get_robot("g1").leg_joints
+    pelvis = PelvisInclination(model, ref, legs, gain_per_s=0.0, max_offset_rad=0.1,
+                               swing_share=1.0)  # fmt: skip
+    k = int(np.flatnonzero(ref.support == 1)[100])  # left support: the right leg swings
+    names = list(ref.joint_names)
+    qadr = model.jnt_qposadr[[model.joint(n).id for n in names]]
+    data = mujoco.MjData(model)
+    hip, sole = model.joint("right_hip_pitch_joint").id, model.site("right_sole").id
+
+    def swing_sole(tilt: tuple[float, float], q: np.ndarray) -> np.ndarray:
+        x, y, z, w = Rotation.from_euler("ZYX", [0.0, tilt[1], tilt[0]]).as_quat()
+        data.qpos[:] = model.qpos0
+        data.qpos[3:7], data.qpos[qadr] = (w, x, y, z), q
+        mujoco.mj_kinematics(model, data)
+        return data.site_xpos[sole] - data.xanchor[hip]
+
+    upright = swing_sole((0.0, 0.0), ref.q[k])
+    x, y, z, w = Rotation.from_euler("ZYX", [0.0, pitch, roll]).as_quat()
+    ctrl = np.zeros(len(names))
+    pelvis(1, np.array([w, x, y, z]), ctrl)
+    support = [names.index(n) for n in legs["left"]]
+    assert np.all(ctrl[support] == 0.0)  # no gain: the support leg untouched
+    tilted = np.linalg.norm(swing_sole((roll, pitch), ref.q[k]) - upright)
+    turned = np.linalg.norm(swing_sole((roll, pitch), ref.q[k] + ctrl) - upright)
+    assert tilted > 0.5 * 0.5 * math.hypot(roll, pitch)  # half a metre of leg, at least half
+    assert turned < left * tilted

@@ -9,7 +9,10 @@ N·m/rad at the hips, 40 at the ankles) neither holds:
    an upright pelvis, lands off (19 mm short and 17 mm out). The pelvis's roll and pitch
    as the IMU measures them, in its heading's frame, are integrated into the support
    legs' hip roll and pitch targets, ``δ̇ = k θ`` (``pelvis_gain_per_s``), at most
-   ``max_pelvis_offset_rad``.
+   ``max_pelvis_offset_rad``. The swing leg turns with the pelvis: a forward pitch of 4°
+   after a 40 N push put the G1's swing foot 5 cm short of its landing spot. Its hip roll
+   and pitch targets are turned back by the tilt itself, ``-s θ``
+   (``swing_attitude_share``), so that its thigh keeps the world angle the plan gave it.
 2. **Load split** (:class:`LoadSplit`). In double support a stiff robot's legs move the
    ZMP between the feet through their lengths (foot force difference control); soft legs
    are springs and the weight goes over as their torques say. The planned feed-forward
@@ -70,6 +73,7 @@ class PelvisInclination:
         leg_joints: each leg's joints by side, from the hip down: yaw, roll, pitch, ….
         gain_per_s: ``k`` [1/s].
         max_offset_rad: the largest hip offset [rad].
+        swing_share: ``s``, the share of the tilt the swing leg's hips are turned back by.
     """
 
     def __init__(
@@ -79,6 +83,7 @@ class PelvisInclination:
         leg_joints: dict[str, tuple[str, ...]],
         gain_per_s: float,
         max_offset_rad: float,
+        swing_share: float = 0.0,
     ) -> None:
         names = list(ref.joint_names)
         self.columns = np.array(
@@ -89,10 +94,15 @@ class PelvisInclination:
              for s in ("left", "right")])  # fmt: skip
         self.rate = gain_per_s * float(ref.t[1] - ref.t[0])
         self.limit = max_offset_rad
+        self.swing_share = swing_share
         self.offset = np.zeros(2)  # roll, pitch [rad]
 
     def __call__(self, support: int, imu_quat: _FloatArray, ctrl: _FloatArray) -> None:
-        """Integrate the pelvis's tilt and add the offsets to the support legs' hips."""
+        """Integrate the pelvis's tilt into the support legs' hips; turn the swing leg's back.
+
+        The support legs' hips get the integrated offsets; the swing leg's are turned back
+        by ``swing_share`` of the tilt itself.
+        """
         roll, pitch = quat_roll_pitch(*map(float, imu_quat))
         limit = self.limit
         self.offset[0] = min(max(self.offset[0] + self.rate * roll, -limit), limit)
@@ -100,6 +110,8 @@ class PelvisInclination:
         for i, code in ((0, 1), (1, 2)):
             if support == 0 or support == code:
                 ctrl[self.columns[i]] += self.signs[i] * self.offset
+            elif self.swing_share > 0.0:
+                ctrl[self.columns[i]] -= self.swing_share * self.signs[i] * np.array([roll, pitch])
 
 
 def _share(p: _FloatArray, left: _FloatArray, right: _FloatArray) -> float:
@@ -178,9 +190,10 @@ def soft_servo_corrections(
     ``dynamics``: the plan's inverse dynamics, needed where the load split is on.
     """
     pelvis = None
-    if params.pelvis_gain_per_s > 0.0:
+    if params.pelvis_gain_per_s > 0.0 or params.swing_attitude_share > 0.0:
         pelvis = PelvisInclination(model, ref, robot.leg_joints, params.pelvis_gain_per_s,
-                                   params.max_pelvis_offset_rad)  # fmt: skip
+                                   params.max_pelvis_offset_rad,
+                                   params.swing_attitude_share)  # fmt: skip
     split = None
     if load_split_on(params):
         assert dynamics is not None
