@@ -119,21 +119,21 @@ def test_load_split_moves_weight_only_when_the_corrected_split_differs(g1_walk) 
 
 def test_soft_servo_settings_are_checked() -> None:
     for name in ("pelvis_gain_per_s", "max_pelvis_offset_rad", "load_split_gain",
-                 "load_feedback_gain", "swing_attitude_share"):  # fmt: skip
+                 "load_feedback_gain", "swing_pitch_share"):  # fmt: skip
         with pytest.raises(ConfigError, match=name):
             StabilizerParams(**{name: -1.0})
-    with pytest.raises(ConfigError, match="swing_attitude_share"):
-        StabilizerParams(swing_attitude_share=1.5)
+    with pytest.raises(ConfigError, match="swing_pitch_share"):
+        StabilizerParams(swing_pitch_share=1.5)
     assert math.isclose(StabilizerParams().pelvis_gain_per_s, 0.0)  # off unless turned on
-    assert math.isclose(StabilizerParams().swing_attitude_share, 0.0)
+    assert math.isclose(StabilizerParams().swing_pitch_share, 0.0)
 
 
 @pytest.mark.slow
 def test_the_g1_at_its_vendors_gains_walks_four_steps_with_the_stabilizer() -> None:
     # At Unitree's PD gains the G1 cannot stand open loop (ankle 40 N·m/rad against m g l
     # ≈ 200 N·m/rad); its entry's soft-servo corrections walk it with `dcm`. Without the
-    # pelvis and load-split corrections the same walk is 3.6 times further off its CoM
-    # (12 mm RMS against 3.4).
+    # pelvis, swing-hip and load-split corrections the same walk is 5 times further off
+    # its CoM (3.4 mm RMS against 0.7).
     base = robots.config("g1").replace(
         gait={"steps": 4}, planner={"iamr_mode": "multibody"}, stabilizer={"type": "dcm"}
     )
@@ -143,20 +143,19 @@ def test_the_g1_at_its_vendors_gains_walks_four_steps_with_the_stabilizer() -> N
     assert metrics["zmp_inside_support_ratio"] > 0.99
     assert metrics["com_rms_error_m"] < 0.01
     bare = walk.run(base.replace(stabilizer={"pelvis_gain_per_s": 0.0, "load_split_gain": 0.0,
-                                             "load_feedback_gain": 0.0}))  # fmt: skip
+                                             "load_feedback_gain": 0.0,
+                                             "swing_pitch_share": 0.0}))  # fmt: skip
     assert bare.metrics["com_rms_error_m"] > 2.0 * metrics["com_rms_error_m"]
 
 
-@pytest.mark.parametrize(
-    ("roll", "pitch", "left"), [(0.0, 0.06, 0.1), (0.04, 0.0, 0.35), (-0.03, 0.05, 0.35)]
-)
-def test_the_swing_legs_hips_turned_back_keep_its_foot_where_an_upright_pelvis_puts_it(  # type: ignore[no-untyped-def]
-    g1_walk, roll: float, pitch: float, left: float
+@pytest.mark.parametrize("pitch", [0.06, -0.04])
+def test_the_swing_hip_turned_back_keeps_its_foot_where_an_upright_pelvis_puts_it(  # type: ignore[no-untyped-def]
+    g1_walk, pitch: float
 ) -> None:
-    # On a tilted pelvis the swing sole (from the swing hip's anchor) moves by about the
-    # leg's length times the tilt; with the swing hips turned back by the tilt, a pitch
-    # leaves a tenth of that, a roll a third (the G1's hip roll axis comes after its hip
-    # pitch, turned with the flexed thigh, and crosses the leg elsewhere).
+    # On a pitched pelvis the swing sole (from the swing hip's anchor) moves by about the
+    # leg's length times the pitch; with the swing hip pitch turned back by it, by a tenth
+    # of that at most. The pelvis's roll is left to the support legs.
+    roll = 0.0
     import mujoco
 
     model, ref = g1_walk
@@ -184,5 +183,9 @@ def test_the_swing_legs_hips_turned_back_keep_its_foot_where_an_upright_pelvis_p
     assert np.all(ctrl[support] == 0.0)  # no gain: the support leg untouched
     tilted = np.linalg.norm(swing_sole((roll, pitch), ref.q[k]) - upright)
     turned = np.linalg.norm(swing_sole((roll, pitch), ref.q[k] + ctrl) - upright)
-    assert tilted > 0.5 * 0.5 * math.hypot(roll, pitch)  # half a metre of leg, at least half
-    assert turned < left * tilted
+    assert tilted > 0.5 * 0.5 * abs(pitch)  # half a metre of leg, at least half of it
+    assert turned < 0.1 * tilted
+    x, y, z, w = Rotation.from_euler("ZYX", [0.0, pitch, 0.05]).as_quat()
+    rolled = np.zeros(len(names))
+    pelvis(1, np.array([w, x, y, z]), rolled)
+    assert rolled[names.index("right_hip_roll_joint")] == 0.0  # no roll on the swing hip

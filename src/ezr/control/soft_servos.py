@@ -10,9 +10,11 @@ N·m/rad at the hips, 40 at the ankles) neither holds:
    as the IMU measures them, in its heading's frame, are integrated into the support
    legs' hip roll and pitch targets, ``δ̇ = k θ`` (``pelvis_gain_per_s``), at most
    ``max_pelvis_offset_rad``. The swing leg turns with the pelvis: a forward pitch of 4°
-   after a 40 N push put the G1's swing foot 5 cm short of its landing spot. Its hip roll
-   and pitch targets are turned back by the tilt itself, ``-s θ``
-   (``swing_attitude_share``), so that its thigh keeps the world angle the plan gave it.
+   after a 40 N push put the G1's swing foot 5 cm short of its landing spot. Its hip
+   pitch target is turned back by the pitch itself, ``-s θ_y`` (``swing_pitch_share``),
+   so that its thigh keeps the pitch the plan gave it in the world. Not its roll: the
+   G1's hip roll axis comes after its hip pitch, turned with the flexed thigh, and
+   turning it back yawed the landings (the S-curve's steps 3.4° off their yaw).
 2. **Load split** (:class:`LoadSplit`). In double support a stiff robot's legs move the
    ZMP between the feet through their lengths (foot force difference control); soft legs
    are springs and the weight goes over as their torques say. The planned feed-forward
@@ -73,7 +75,7 @@ class PelvisInclination:
         leg_joints: each leg's joints by side, from the hip down: yaw, roll, pitch, ….
         gain_per_s: ``k`` [1/s].
         max_offset_rad: the largest hip offset [rad].
-        swing_share: ``s``, the share of the tilt the swing leg's hips are turned back by.
+        swing_share: ``s``, the share of the pitch the swing leg's hip is turned back by.
     """
 
     def __init__(
@@ -100,8 +102,8 @@ class PelvisInclination:
     def __call__(self, support: int, imu_quat: _FloatArray, ctrl: _FloatArray) -> None:
         """Integrate the pelvis's tilt into the support legs' hips; turn the swing leg's back.
 
-        The support legs' hips get the integrated offsets; the swing leg's are turned back
-        by ``swing_share`` of the tilt itself.
+        The support legs' hips get the integrated offsets; the swing leg's hip pitch is
+        turned back by ``swing_share`` of the pitch itself.
         """
         roll, pitch = quat_roll_pitch(*map(float, imu_quat))
         limit = self.limit
@@ -111,7 +113,7 @@ class PelvisInclination:
             if support == 0 or support == code:
                 ctrl[self.columns[i]] += self.signs[i] * self.offset
             elif self.swing_share > 0.0:
-                ctrl[self.columns[i]] -= self.swing_share * self.signs[i] * np.array([roll, pitch])
+                ctrl[self.columns[i, 1]] -= self.swing_share * self.signs[i, 1] * pitch
 
 
 def _share(p: _FloatArray, left: _FloatArray, right: _FloatArray) -> float:
@@ -190,10 +192,10 @@ def soft_servo_corrections(
     ``dynamics``: the plan's inverse dynamics, needed where the load split is on.
     """
     pelvis = None
-    if params.pelvis_gain_per_s > 0.0 or params.swing_attitude_share > 0.0:
+    if params.pelvis_gain_per_s > 0.0 or params.swing_pitch_share > 0.0:
         pelvis = PelvisInclination(model, ref, robot.leg_joints, params.pelvis_gain_per_s,
                                    params.max_pelvis_offset_rad,
-                                   params.swing_attitude_share)  # fmt: skip
+                                   params.swing_pitch_share)  # fmt: skip
     split = None
     if load_split_on(params):
         assert dynamics is not None

@@ -110,9 +110,9 @@ class StabilizerParams:
             integrated at this rate into the support legs' hip roll and pitch targets
             [1/s]; 0 (the default) turns it off.
         max_pelvis_offset_rad: the largest hip offset of pelvis inclination control [rad].
-        swing_attitude_share: the swing leg's hip roll and pitch targets are turned back by
-            this share of the pelvis's measured roll and pitch (:mod:`ezr.control.soft_servos`),
-            so that on a tilted pelvis the swing foot still goes where the plan puts it in
+        swing_pitch_share: the swing leg's hip pitch target is turned back by this share
+            of the pelvis's measured pitch (:mod:`ezr.control.soft_servos`), so that on a
+            pelvis pitched by a push the swing foot still goes where the plan puts it in
             the world; 0 (the default) turns it off.
         load_split_gain: double support's load split by joint torques for soft servos
             (:mod:`ezr.control.soft_servos`): the share of the difference between the
@@ -160,7 +160,7 @@ class StabilizerParams:
     feedforward: bool = True
     pelvis_gain_per_s: float = 0.0
     max_pelvis_offset_rad: float = 0.2
-    swing_attitude_share: float = 0.0
+    swing_pitch_share: float = 0.0
     load_split_gain: float = 0.0
     load_feedback_gain: float = 0.0
     heading_max_rad: float = 0.0
@@ -199,7 +199,7 @@ class StabilizerParams:
         "landing_return": (0.0, 1.0),
         "pelvis_gain_per_s": (0.0, 200.0),
         "max_pelvis_offset_rad": (0.0, 0.5),
-        "swing_attitude_share": (0.0, 1.0),
+        "swing_pitch_share": (0.0, 1.0),
         "load_split_gain": (0.0, 3.0),
         "load_feedback_gain": (0.0, 3.0),
         "heading_max_rad": (0.0, 1.0),

@@ -239,7 +239,7 @@ ROBOTS: dict[str, Robot] = {
             ("max_ankle_offset_rad", 0.4),
             ("zmp_margin_m", 0.004),
             ("pelvis_gain_per_s", 5.0),
-            ("swing_attitude_share", 1.0),
+            ("swing_pitch_share", 1.0),
             ("load_split_gain", 1.0),
             ("load_feedback_gain", 0.5),
             ("landing_follow", 1.0),
