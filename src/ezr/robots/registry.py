@@ -222,8 +222,11 @@ ROBOTS: dict[str, Robot] = {
     # the plan following each landing (half-way, no hardware draw walks) and giving back
     # 35 % of its shift a step (all ten hardware draws walk, against 9); the IMU's attitude
     # through its gyro (unfiltered, 2 of 10 draws walk); the CoM offset calibrated in the
-    # first double support (8 of 10 draws walk without). The 20-step walk meets every
-    # ideal-profile target (the CoM 2.4 mm RMS from the plan as planned).
+    # first double support (8 of 10 draws walk without); the swing hip's pitch turned back
+    # by the pelvis's pitch (a pushed pelvis put the swing foot 5 cm short; without it
+    # draw 3's ZMP is inside 96.7 %, with it 99.7 %, and the backward pushes survived go
+    # from 10-20 N to 50-60 N and more). The 20-step walk meets every ideal-profile target
+    # (the CoM 1.2 mm RMS from the plan as planned).
     "g1": Robot(
         name="g1",
         title="Unitree G1, 29 joints, 33 kg, 1.3 m, its vendor's PD gains (example-robot-data)",
