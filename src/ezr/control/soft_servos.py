@@ -67,7 +67,7 @@ def _axis_sign(model: mujoco.MjModel, joint: str, axis: int) -> float:
 
 
 class PelvisInclination:
-    """The pelvis held upright through the support legs' hips (module docstring, 1).
+    """The pelvis held upright, the swing hip turned back with it (module docstring, 1).
 
     Args:
         model: the controller's model of the robot.
