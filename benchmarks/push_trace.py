@@ -26,6 +26,7 @@ from ezr import robots, walk
 from ezr.pattern import SUPPORT_LEFT
 from ezr.provenance import print_provenance
 from ezr.robots.registry import get_robot
+from ezr.sim.capture import ankle_reach
 from ezr.sim.perturb import Perturbation
 from ezr.sim.result import SimulationResult
 
@@ -56,7 +57,8 @@ def main() -> None:
     pitch = abs(d[0]) >= abs(d[1])
     ankle_joint = {side: scene.joint(get_robot(args.robot).leg_joints[side][4 if pitch else 5]).id
                    for side in ("left", "right")}  # fmt: skip
-    limit = {side: _torque_limit(scene, joint) for side, joint in ankle_joint.items()}
+    torque = ankle_reach(scene, args.robot).torque_nm[0 if pitch else 1]  # the two sides alike
+    limit = "none" if torque == np.inf else f"{torque:.0f}"
     print(f"{args.robot}, {args.profile} seed {args.seed}: {args.force:g} N at "
           f"{args.direction:g}° from {applied.start_s:.3f} s for {applied.duration_s:g} s; "
           f"fell: {r.fall_time if r.fell else 'no'}")  # fmt: skip
@@ -88,7 +90,7 @@ def main() -> None:
               f"| {along(c['dcm'][k])} | {along(c['dcm_ref'][k])} "
               f"| {float(c['ankle_offset'][k, i] @ across):+.3f} "
               f"| {float(c['ankle_torque'][k, i] @ across):+.1f} "
-              f"| {1e3 * lever:.1f} | {normal * lever:.1f} ({limit[side]}) "
+              f"| {1e3 * lever:.1f} | {normal * lever:.1f} ({limit}) "
               f"| {1e3 * r.zmp_margin[k]:.1f} |")  # fmt: skip
 
 
@@ -97,14 +99,6 @@ def _support_side(code: int, r: SimulationResult, k: int, d: np.ndarray) -> str:
     if code != 0:
         return "left" if code == SUPPORT_LEFT else "right"
     return "left" if float((r.sole_left[k, :2] - r.sole_right[k, :2]) @ d) < 0.0 else "right"
-
-
-def _torque_limit(model: mujoco.MjModel, joint: int) -> str:
-    """The torque limit of the actuator on ``joint`` [N·m], or ``none``."""
-    on = np.flatnonzero(model.actuator_trnid[:, 0] == joint)
-    if on.size == 0 or not model.actuator_forcelimited[on[0]]:
-        return "none"
-    return f"{float(model.actuator_forcerange[on[0], 1]):.0f}"
 
 
 if __name__ == "__main__":

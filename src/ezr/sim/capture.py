@@ -201,15 +201,15 @@ def push_bound(
     k_down = min(int(np.searchsorted(pattern.t, phase["t_end"])), len(pattern.t) - 1)
     z_c = float(pattern.com_pos[k0, 2] - stance[k0, 2])
     omega = math.sqrt(gravity / z_c)
-    half = _cop_box(foot_half_m, zmp_margin_m, ankles, mass * gravity)
+    box = _cop_box(foot_half_m, zmp_margin_m, ankles, mass * gravity)
     dcm0 = pattern.com_pos[k0, :2] + pattern.com_vel[k0, :2] / omega
-    e_s = float(stance[k0, :2] @ d) + _extent(half, d)
+    e_s = float(stance[k0, :2] @ d) + _extent(box, d)
     u0 = float(dcm0 @ d) - e_s
     # The landing foot's adjustment box: x within ±step_max, y outward step_max, inward
     # step_inward (the swing foot's outward side is away from the support foot).
     outward = 1.0 if stance_code == SUPPORT_RIGHT else -1.0
     reach = _reach(d, outward, step_max_m, step_inward_m)
-    e_planned = float(swing[k_down, :2] @ d) + _extent(half, d)
+    e_planned = float(swing[k_down, :2] @ d) + _extent(box, d)
     e_n = e_planned + reach
     growth = math.exp(omega * push.duration_s)
     tau = phase["t_end"] - t_end
@@ -224,7 +224,7 @@ def push_bound(
     needed = max(dcm_down - e_planned, 0.0) if u_end > 0.0 else 0.0
     side = "left" if stance_code == SUPPORT_LEFT else "right"
     # Two steps: the DCM at the first touch-down that the second one still captures.
-    after = _second_step(pattern, phase, stance, d, half, -outward, step_max_m, step_inward_m)
+    after = _second_step(pattern, phase, stance, d, box, -outward, step_max_m, step_inward_m)
     two = step_n
     if after is not None:
         u_m = _two_step_room(e_s, e_n, after, omega, second_support_s)
@@ -297,7 +297,7 @@ def _second_step(
     phase: dict[str, Any],
     stance: np.ndarray,
     d: np.ndarray,
-    half: np.ndarray,
+    box: np.ndarray,
     outward: float,
     step_max_m: float,
     step_inward_m: float,
@@ -315,7 +315,7 @@ def _second_step(
         return None
     double, single = phases[i + 1], phases[i + 2]
     k_land = min(int(np.searchsorted(pattern.t, single["t_end"])), len(pattern.t) - 1)
-    e_2 = float(stance[k_land, :2] @ d) + _extent(half, d)
+    e_2 = float(stance[k_land, :2] @ d) + _extent(box, d)
     return (
         double["t_end"] - double["t_start"],
         single["t_end"] - single["t_start"],
