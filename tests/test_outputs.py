@@ -102,3 +102,38 @@ def test_a_comparison_whose_figure_fails_leaves_no_folder(default_config, tmp_pa
         compare(default_config.replace(gait={"steps": 2}), tmp_path / "out", modes=("zero",),
                 replay=False)  # fmt: skip
     assert not (tmp_path / "out").exists()
+
+
+def test_a_figure_drawn_on_a_prepared_one_is_the_same_file(checked, tmp_path, monkeypatch):
+    monkeypatch.setattr(plots, "_PREPARED", {})
+    draws = (plots.plot_pattern_timeseries, plots.plot_pattern_xy, plots.plot_joints,
+             plots.plot_multibody_zmp)  # fmt: skip
+    new = [draw(checked, tmp_path / f"new{k}.png") for k, draw in enumerate(draws)]
+    plots.prepare_figures(plots.PLAN_LAYOUTS)
+    assert sum(map(len, plots._PREPARED.values())) == len(plots.PLAN_LAYOUTS)
+    prepared = [draw(checked, tmp_path / f"prepared{k}.png") for k, draw in enumerate(draws)]
+    assert sum(map(len, plots._PREPARED.values())) == 1  # the unused plan view
+    for a, b in zip(new, prepared, strict=True):
+        assert a.read_bytes() == b.read_bytes()
+
+
+@pytest.mark.parametrize("tight", [False, True])
+@pytest.mark.parametrize("transparent", [False, True])
+def test_a_png_has_the_pixels_and_metadata_matplotlib_writes(tmp_path, tight, transparent):
+    from PIL import Image
+
+    def figure():
+        fig, ax = plots.new_figure(figsize=(3.0, 2.0))
+        ax.plot([0.0, 1.0], [0.0, 2.0], label="x [m]")
+        ax.legend(loc="upper left")
+        if transparent:
+            fig.patch.set_alpha(0.0)
+        return fig
+
+    bbox = "tight" if tight else None
+    figure().savefig(tmp_path / "mpl.png", format="png", dpi=130, bbox_inches=bbox)
+    plots.write_png(figure(), tmp_path / "ezr.png", dpi=130, tight=tight)
+    mpl, ours = Image.open(tmp_path / "mpl.png"), Image.open(tmp_path / "ezr.png")
+    assert ours.mode == ("RGBA" if transparent else "RGB")  # no alpha where all opaque
+    assert mpl.info == ours.info  # the software and dpi
+    assert np.array_equal(np.asarray(mpl.convert("RGBA")), np.asarray(ours.convert("RGBA")))

@@ -106,16 +106,16 @@ def job(k):
 
 with FigureWorker() as worker:
     worker.wait()  # the worker's start
-    for k in range(int(sys.argv[1])):
-        worker.submit(job, k)  # a figure, by default
-    worker.submit(job, -1, draws=False)
+    for k, kind in enumerate(sys.argv[1]):  # "d" a figure, "f" a data file
+        worker.submit(job, k, draws=kind == "d")
     pids = worker.wait()
 print("matplotlib" in sys.modules, "".join("h" if pid == os.getpid() else "w" for pid in pids))
 """
 
 
-def _where(figures: int) -> str:
-    done = subprocess.run([sys.executable, "-c", _DRAWS_CHILD, str(figures)],
+def _where(jobs: str) -> str:
+    """Where each of ``jobs`` ran ("w" the worker, "h" here): "d" a figure, "f" a file."""
+    done = subprocess.run([sys.executable, "-c", _DRAWS_CHILD, jobs],
                           capture_output=True, text=True, check=True)  # fmt: skip
     mpl, where = done.stdout.split()
     assert mpl == "False"
@@ -125,10 +125,17 @@ def _where(figures: int) -> str:
 @pytest.mark.skipif(not _BESIDE, reason="no worker: one CPU or no fork")
 def test_a_process_without_matplotlib_takes_figures_only_from_a_backlog_worth_its_import():
     assert side_by_side.BACKLOG_WORTH_IMPORT == 3
-    assert _where(2) == "wwh"  # two figures: the worker's; the file here
-    where = _where(8)  # eight: both draw them
+    assert _where("ddf") == "wwh"  # two figures: the worker's; the file here
+    where = _where("d" * 8 + "f")  # eight: both draw them
     assert (
         where.startswith("w")
         and where.endswith("hh")
         and where == "".join(sorted(where, reverse=True))
     )
+
+
+@pytest.mark.skipif(not _BESIDE, reason="no worker: one CPU or no fork")
+def test_the_worker_draws_before_it_writes_a_file_this_process_can_write():
+    # Queued behind a figure, a file waits for a worker with nothing to draw; this
+    # process, waiting, writes it while the worker draws the figure queued after it.
+    assert _where("dfd") == "whw"

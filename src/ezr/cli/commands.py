@@ -71,15 +71,16 @@ def _warn_open_loop_pattern(args: argparse.Namespace) -> None:
 def cmd_plan(args: argparse.Namespace) -> None:
     """Ezr plan: the pattern with joints, its multibody check, its files and figures."""
     from ezr.report.outputs import PatternFiles, multibody_table, pattern_summary
+    from ezr.report.plots import PLAN_LAYOUTS
     from ezr.report.side_by_side import FigureWorker
 
     config = _config(args)
-    # The worker imports matplotlib while this process plans (not for --no-figures), then
-    # draws the plan while this one checks it; forked before the planner's imports
-    # (numba), which it does not use.
+    # The worker imports matplotlib and makes the figures ahead while this process plans
+    # (not for --no-figures), then draws the plan while this one checks it; forked before
+    # the planner's imports (numba), which it does not use.
     figures = not args.no_figures
     with (
-        FigureWorker(warm=figures) as worker,
+        FigureWorker(warm=figures, layouts=PLAN_LAYOUTS) as worker,
         PatternFiles(args.out, worker, figures=figures) as files,
     ):
         from ezr.pipeline import plan_and_check

@@ -103,7 +103,7 @@ def save_snapshot_strip(
     from matplotlib.figure import Figure
 
     from ezr.io import write_atomic
-    from ezr.report.plots import PNG_COMPRESS_LEVEL
+    from ezr.report.plots import write_png
 
     height, width = images[0].shape[:2]
     gap = max(width // 20, 2)
@@ -118,5 +118,4 @@ def save_snapshot_strip(
         fig.text((k * (width + gap) + width / 2) / strip.shape[1], top + 0.02, f"t = {t:.2f} s",
                  ha="center", va="bottom", fontsize=8)  # fmt: skip
     fig.suptitle(title, fontsize=10, y=0.98, va="top")
-    png = {"compress_level": PNG_COMPRESS_LEVEL}
-    return write_atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=dpi, pil_kwargs=png))
+    return write_atomic(path, lambda tmp: write_png(fig, tmp, dpi=dpi))
