@@ -120,3 +120,36 @@ def test_past_the_straight_leg_the_leg_ik_names_the_residual_left(name: str) -> 
         ik.solve_pattern(np.zeros(1), com[None], left[None], right[None])
     left_over = float(re.search(r"residual of ([0-9.e-]+)", str(caught.value)).group(1))
     assert 0.0 < left_over <= 1e-3
+
+
+def test_a_series_whose_samples_need_the_fallback_is_one_series_with_it_inside(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # Two Newton-Raphson iterations leave the first samples unsolved: Levenberg-Marquardt
+    # (compiled apart, run from the series' driver) solves them and the series goes on
+    # from them, by Newton-Raphson again where two iterations do.
+    from ezr.robots import ik_damped
+
+    ik = CoMIK(load_model(scene=False), max_iter=2)
+    calls = []
+    damped = ik_damped._damped_sample
+
+    def counted(*args):  # type: ignore[no-untyped-def]
+        calls.append(args[1])
+        return damped(*args)
+
+    monkeypatch.setattr(ik_damped, "_damped_sample", counted)
+    bends = np.linspace(0.4, 0.05, 8)
+    targets = np.zeros((len(bends), 10))
+    for k, bend in enumerate(bends):
+        targets[k, :3], targets[k, 3:6] = ik.fk(expand_heuristic(_heuristic_q6(bend)))
+    start = ik._start(None)
+    q6, iters, _ = ik._run(targets, start, np.arange(len(bends)) * 1e-3, True)
+    assert len(calls) == 2 and iters.max() > 2  # the fallback ran, twice
+    for k, q in enumerate(q6):  # FK(IK(x)) = x at every sample, the fallback's included
+        got_cr, got_lr = ik.fk(expand_heuristic(q))
+        np.testing.assert_allclose(np.r_[got_cr, got_lr], targets[k, :6], atol=1e-9)
+    # Each sample solved alone from the samples before it gives the series' row, bit for bit.
+    for k in range(len(bends)):
+        alone, _, _ = ik._run(targets[k : k + 1], start, None, True, None, q6[max(k - 2, 0) : k])
+        assert np.array_equal(alone[0], q6[k])

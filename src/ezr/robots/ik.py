@@ -31,12 +31,12 @@ from ezr.errors import KinematicsError
 from ezr.robots import heading as _heading
 from ezr.robots.heading import checked_pitch, checked_targets, checked_yaw, pelvis_pose
 from ezr.robots.heuristic import HEURISTIC_MAP, expand_heuristic, reduce_heuristic
+from ezr.robots.ik_damped import solve_series
 from ezr.robots.ik_kernel import (
     _FREE,
     _STATUS_OK,
     _expand_rows,
     _residual_jacobian,
-    _solve_series,
     sample_settings,
 )
 from ezr.robots.ik_protocol import MIN_KNEE_RAD, IKResult, IKSeries, level_quats
@@ -179,7 +179,7 @@ class CoMIK:
     ) -> tuple[_FloatArray, NDArray[np.int64], _FloatArray]:
         guesses = np.zeros((0, 6)) if guesses is None else guesses
         prior = np.zeros((0, 6)) if prior is None else prior
-        q6, iters, sole, fail, status, err = _solve_series(
+        q6, iters, sole, fail, status, err = solve_series(
             targets, q6_start, guesses, prior, self.tol_m, self.max_iter, self.damped_iter,
             self.max_step_rad, self.min_knee_rad, predict, self._hmap, self._tree,
         )  # fmt: skip

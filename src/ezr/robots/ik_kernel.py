@@ -9,7 +9,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from ezr.robots.small_linalg import copy_into, damped_step, inverse_into, max_abs, sum_squares
+from ezr.robots.small_linalg import copy_into, inverse_into, max_abs
 from ezr.robots.tree import KinematicTree, _kinematics_into, _workspace
 
 _FloatArray = NDArray[np.float64]
@@ -24,16 +24,16 @@ _FREE = (_R_HIP_ROLL, _R_HIP_PITCH, _R_ANKLE_PITCH, _L_HIP_ROLL, _L_HIP_PITCH, _
 #: The online solve's settings and scratch (:func:`_solve_sample`), one record: ``tol``
 #: the residual tolerance [m]; ``max_iter`` the most Newton-Raphson iterations;
 #: ``max_step`` the largest step of any joint [rad]; ``min_knee`` the least knee bend
-#: [rad]; ``damped_iter`` 0 and ``predict`` false (a tick's time is bounded: no damped
-#: fallback, nothing to extrapolate from); ``hmap`` (13, 6) the heuristic map from ``Q`` to
+#: [rad]; ``predict`` false (nothing to extrapolate from; a tick's time is bounded, so the
+#: planning solves' damped fallback is not run); ``hmap`` (13, 6) the heuristic map from ``Q`` to
 #: the 13 joints; ``target`` (1, 10) the target (``P = [P_CR, P_LR]`` [m], the two hip yaws
 #: and the two soles' pitches [rad], :func:`_solve_series`). The online solve hands
 #: :func:`_solve_series` ``hmap`` and ``target`` viewed as plain arrays and the scalars as
 #: typed fields, so that it runs the planning solve's compiled code rather than a second
 #: specialization (fixed-shape fields and literal constants are other types to numba).
 SAMPLE_DTYPE = np.dtype(
-    [("tol", np.float64), ("max_iter", np.int64), ("damped_iter", np.int64),
-     ("max_step", np.float64), ("min_knee", np.float64), ("predict", np.bool_),
+    [("tol", np.float64), ("max_iter", np.int64), ("max_step", np.float64),
+     ("min_knee", np.float64), ("predict", np.bool_),
      ("hmap", np.float64, (13, 6)), ("target", np.float64, (1, 10))],
     align=True,
 )  # fmt: skip
@@ -184,13 +184,12 @@ def _solve_series(
     prior: _FloatArray,
     tol: float,
     max_iter: int,
-    damped_iter: int,
     max_step: float,
     min_knee: float,
     predict: bool,
     hmap: _FloatArray,
     tree: KinematicTree,
-) -> tuple[_FloatArray, NDArray[np.int64], _FloatArray, int, int, float]:
+) -> tuple[_FloatArray, NDArray[np.int64], _FloatArray, int, int, float, _FloatArray]:
     """Warm-started Newton-Raphson over a series of targets (N, 10): ``P``, hip yaws, pitches.
 
     ``P`` is in the pelvis's axes (the world's when the pelvis faces +x).
@@ -199,14 +198,15 @@ def _solve_series(
     solution of a nearby motion), otherwise from the previous solutions (linearly
     extrapolated with ``predict``), the first from ``q6_start``. ``prior`` (0 to 2 rows)
     are the solutions before the first sample, as if the series went on from them (a
-    series solved a stretch at a time, :mod:`ezr.robots.ik_series`). A sample that Newton-Raphson
-    does not solve in ``max_iter`` iterations (a straight knee, where the Jacobian loses
-    rank, or a target out of reach) is solved again from the same start by
-    Levenberg-Marquardt (:func:`_damped`, ``damped_iter`` iterations; 0: none); out of
-    reach, its residual is then the distance to the closest posture the legs reach.
+    series solved a stretch at a time, :mod:`ezr.robots.ik_series`). The series stops at a
+    sample that Newton-Raphson does not solve in ``max_iter`` iterations (a straight
+    knee, where the Jacobian loses rank, or a target out of reach) or whose knee is
+    straighter than ``min_knee``; the planning solves try the first kind again by
+    Levenberg-Marquardt (:func:`ezr.robots.ik_damped.solve_series`).
 
     Returns ``Q (N, 6)``, ``iterations (N,)``, ``right sole in the pelvis frame (N, 3)``,
-    the index of the first failed sample (-1 if none), its status code and its residual.
+    the index of the first failed sample (-1 if none), its status code, its residual and
+    the ``Q`` its solve started from.
     """
     n = targets.shape[0]
     q_out = np.zeros((n, 6))
@@ -236,10 +236,6 @@ def _solve_series(
         status, it, err = _newton(
             ws, out, q, targets[s], tol, max_iter, max_step, scratch, inv, dq, hmap, tree,
         )  # fmt: skip
-        if status != _STATUS_OK and damped_iter > 0:
-            copy_into(q, start)
-            status, it, err = _damped(ws, out, q, targets[s], tol, damped_iter, max_step,
-                                      hmap, tree)  # fmt: skip
         if status == _STATUS_OK:
             iters[s] = it
             copy_into(sole[s], rs)
@@ -247,8 +243,8 @@ def _solve_series(
                 status = _STATUS_KNEE_STRAIGHT
         copy_into(q_out[s], q)
         if status != _STATUS_OK:
-            return q_out, iters, sole, s, status, err
-    return q_out, iters, sole, -1, _STATUS_OK, 0.0
+            return q_out, iters, sole, s, status, err, start
+    return q_out, iters, sole, -1, _STATUS_OK, 0.0, start
 
 
 @numba.njit(cache=True, inline="always")
@@ -294,58 +290,4 @@ def _newton(
         for i in range(6):
             q[i] -= scale * dq[i]
         _unbend(q, target)
-    return _STATUS_NO_CONVERGENCE, max_iter, err
-
-
-@numba.njit(cache=True)
-def _damped(
-    ws: tuple[_FloatArray, ...],
-    out: tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray, _FloatArray],
-    q: _FloatArray,
-    target: _FloatArray,
-    tol: float,
-    max_iter: int,
-    max_step: float,
-    hmap: _FloatArray,
-    tree: KinematicTree,
-) -> tuple[int, int, float]:
-    """Levenberg-Marquardt from ``q`` (updated) to ``target``, as :func:`_newton` returns.
-
-    Steps of ``(JᵀJ + μ I) dx = Jᵀ r`` [rad], kept when they lower ``‖r‖²``; the damping
-    ``μ`` [m²] is divided by 3 after a kept step and multiplied by 4 after a refused one
-    (from 1e-3). A reachable target converges as under Newton-Raphson, straight knee
-    included; for one out of reach the iterates settle on the least-squares posture, the
-    leg straight, and stop when their step falls below 1e-14 rad or ``μ`` passes 1e6.
-    ``out`` is left at ``q``.
-    """
-    res, jac = out[1], out[2]
-    trial = np.empty(6)
-    mu = 1e-3
-    _unbend(q, target)  # an extrapolated start may be hyperextended
-    _residual_jacobian_into(ws, out, q, target, hmap, tree)
-    cost = sum_squares(res)
-    err = np.inf
-    for it in range(max_iter + 1):
-        err = max_abs(res)
-        if err < tol:
-            return _STATUS_OK, it, err
-        if it == max_iter or not np.isfinite(err):
-            break
-        dx, ok = damped_step(jac, res, mu)
-        step = max_abs(dx)
-        if not ok or step < 1e-14 or mu > 1e6:
-            break
-        scale = max_step / step if step > max_step else 1.0
-        for i in range(6):
-            trial[i] = q[i] - scale * dx[i]
-        _unbend(trial, target)
-        _residual_jacobian_into(ws, out, trial, target, hmap, tree)
-        trial_cost = sum_squares(res)
-        if trial_cost < cost:
-            copy_into(q, trial)
-            cost = trial_cost
-            mu = max(mu / 3.0, 1e-12)
-        else:  # back to q: ``out`` is always at q here
-            _residual_jacobian_into(ws, out, q, target, hmap, tree)
-            mu *= 4.0
     return _STATUS_NO_CONVERGENCE, max_iter, err

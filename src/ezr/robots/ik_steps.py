@@ -135,9 +135,9 @@ def _solve_sample(
     for i in range(6):
         q6[i] = q_guess[_FREE[i]]
     none = np.zeros((0, 6))
-    q_out, _, sole, _, status, err = _solve_series(
-        target.reshape(target.shape), q6, none, none, s.tol, s.max_iter, s.damped_iter,
-        s.max_step, s.min_knee, s.predict, s.hmap.reshape(s.hmap.shape), tree,
+    q_out, _, sole, _, status, err, _ = _solve_series(
+        target.reshape(target.shape), q6, none, none, s.tol, s.max_iter, s.max_step,
+        s.min_knee, s.predict, s.hmap.reshape(s.hmap.shape), tree,
     )  # fmt: skip
     q13 = np.empty(13)
     _expand_into(q_out[0], target[0], q13)
