@@ -153,3 +153,44 @@ def test_a_series_whose_samples_need_the_fallback_is_one_series_with_it_inside(
     for k in range(len(bends)):
         alone, _, _ = ik._run(targets[k : k + 1], start, None, True, None, q6[max(k - 2, 0) : k])
         assert np.array_equal(alone[0], q6[k])
+
+
+@pytest.mark.parametrize("name", ["g1", "talos"])
+def test_a_leg_ik_series_whose_samples_need_the_fallback_goes_on_from_them(
+    name: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from ezr.robots import leg_ik_solve
+    from ezr.robots.leg_ik import LegIK
+
+    calls = []
+    damped = leg_ik_solve._damped_sample
+
+    def counted(*args):  # type: ignore[no-untyped-def]
+        calls.append(args[2])
+        return damped(*args)
+
+    monkeypatch.setattr(leg_ik_solve, "_damped_sample", counted)
+    samples = [_leg_targets(name, bend) for bend in np.linspace(0.6, 0.05, 6)]
+    model, robot = samples[0][0], samples[0][1]
+    ik = LegIK(model, robot, max_iter=2)
+    com = np.array([s[2] for s in samples])
+    left, right = np.array([s[3][0] for s in samples]), np.array([s[3][1] for s in samples])
+    targets, _ = ik._targets(com, left, right)
+    p0, q0 = ik._pelvis_under(targets[0, 0:3]), ik.q_stand[7:].copy()
+    t = np.arange(len(samples)) * 1e-3
+    p, q, iters = ik._solve(targets, p0, q0, ik._no_guess_p, ik._no_guess_q, t)
+    assert calls and iters.max() > 2  # the fallback ran
+    result = ik._assemble(t, p, q, iters, None)
+    data = mujoco.MjData(model)
+    columns = [model.jnt_qposadr[model.joint(j).id] for j in robot.joint_names]
+    for k in range(len(samples)):  # FK(IK(x)) = x at every sample, the fallback's included
+        data.qpos[0:7] = np.r_[result.base_pos[k], result.base_quat[k]]
+        data.qpos[columns] = result.q[k]
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        np.testing.assert_allclose(data.subtree_com[0], com[k], atol=1e-8)
+    # Each sample solved alone from the sample before gives the series' row, bit for bit.
+    for k in range(1, len(samples)):
+        p_k, q_k, _ = ik._solve(targets[k : k + 1], p[k - 1], q[k - 1], ik._no_guess_p,
+                                ik._no_guess_q, t[k : k + 1])  # fmt: skip
+        assert np.array_equal(p_k[0], p[k]) and np.array_equal(q_k[0], q[k])

@@ -63,27 +63,21 @@ def solve_series(
     the index of the first failed sample (-1 if none), its status code and its residual
     (its ``Q`` the last iterate: Levenberg-Marquardt's where it ran).
     """
+    part = _solve_series(targets, q6_start, guesses, prior, tol, max_iter, max_step,
+                         min_knee, predict, hmap, tree)  # fmt: skip
+    if part[3] < 0 or damped_iter == 0 or part[4] not in _NEWTON_FAILED:
+        return part[:6]  # the whole series at once
     n = targets.shape[0]
     per_sample = guesses.shape[0] == n
-    whole: tuple[_FloatArray, NDArray[np.int64], _FloatArray] | None = None
+    q6, iters, sole = np.zeros((n, 6)), np.zeros(n, dtype=np.int64), np.zeros((n, 3))
     done = 0
     while True:
-        rows = slice(done, None)
-        q_part, it_part, sole_part, fail, status, err, start = _solve_series(
-            targets[rows], q6_start, guesses[rows] if per_sample else guesses, prior, tol,
-            max_iter, max_step, min_knee, predict, hmap, tree,
-        )  # fmt: skip
-        retry = damped_iter > 0 and status in _NEWTON_FAILED
-        if whole is None and (fail < 0 or not retry):
-            return q_part, it_part, sole_part, fail, status, err  # the whole series at once
-        if whole is None:
-            whole = np.zeros((n, 6)), np.zeros(n, dtype=np.int64), np.zeros((n, 3))
-        q6, iters, sole = whole
-        q6[rows], iters[rows], sole[rows] = q_part, it_part, sole_part
+        q_part, it_part, sole_part, fail, status, err, start = part
+        q6[done:], iters[done:], sole[done:] = q_part, it_part, sole_part
         if fail < 0:
             return q6, iters, sole, -1, _STATUS_OK, 0.0
         at = done + fail
-        if retry:
+        if status in _NEWTON_FAILED:
             q6[at], iters[at], sole[at], status, err = _damped_sample(
                 start, targets[at], tol, damped_iter, max_step, min_knee, hmap, tree,
             )  # fmt: skip
@@ -93,6 +87,11 @@ def solve_series(
         done = at + 1
         if done == n:
             return q6, iters, sole, -1, _STATUS_OK, 0.0
+        rest = slice(done, None)
+        part = _solve_series(
+            targets[rest], q6_start, guesses[rest] if per_sample else guesses, prior, tol,
+            max_iter, max_step, min_knee, predict, hmap, tree,
+        )  # fmt: skip
 
 
 @numba.njit(cache=True)

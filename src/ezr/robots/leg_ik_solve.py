@@ -132,7 +132,6 @@ def _damped(
     return False, max_iter, max_abs(res)
 
 
-@numba.njit(cache=True)
 def solve_series(
     targets: _FloatArray,
     p_start: _FloatArray,
@@ -151,11 +150,63 @@ def solve_series(
     Each sample starts from the previous solution, or from its row of the guesses when
     they have one per sample. A sample Newton-Raphson does not solve (its Jacobian
     singular at a straight knee, or out of reach) is solved again from the same start by
-    :func:`_damped` (``damped_iter`` iterations; 0: none). ``tree_group`` is the tree as
-    one record (:meth:`~ezr.robots.tree.KinematicTree.group`: called on every tick online).
+    :func:`_damped` (``damped_iter`` iterations; 0: none), and the series goes on from
+    its solution. The fallback is compiled apart (:func:`_damped_sample`, only when a walk
+    first needs it; 2.2 s of the G1's IK on a first run after an install). ``tree_group``
+    is the tree as one record (:meth:`~ezr.robots.tree.KinematicTree.group`).
 
     Returns pelvis positions (N, 3), hinges (N, nj), iterations (N,), the first sample
     that did not converge (-1 if none) and its residual.
+    """
+    part = _newton_series(targets, p_start, q_start, guesses_p, guesses_q, legs, tol,
+                          max_iter, max_step, tree_group)  # fmt: skip
+    if part[3] < 0 or damped_iter == 0:
+        return part[:5]  # the whole series at once
+    n = targets.shape[0]
+    per_sample = guesses_q.shape[0] == n
+    p_out, q_out = np.empty((n, 3)), np.empty((n, q_start.shape[0]))
+    iters = np.zeros(n, dtype=np.int64)
+    done = 0
+    while True:
+        p_part, q_part, it_part, fail, err, p_retry, q_retry = part
+        p_out[done:], q_out[done:], iters[done:] = p_part, q_part, it_part
+        if fail < 0:
+            return p_out, q_out, iters, -1, 0.0
+        at = done + fail
+        solved, iters[at], err = _damped_sample(
+            p_retry, q_retry, targets[at], legs, tol, damped_iter, max_step, tree_group,
+        )  # fmt: skip
+        if not solved:
+            return p_out, q_out, iters, at, err
+        p_out[at], q_out[at] = p_retry, q_retry
+        done = at + 1
+        if done == n:
+            return p_out, q_out, iters, -1, 0.0
+        rest = slice(done, None)
+        part = _newton_series(
+            targets[rest], p_retry, q_retry, guesses_p[rest] if per_sample else guesses_p,
+            guesses_q[rest] if per_sample else guesses_q, legs, tol, max_iter, max_step,
+            tree_group,
+        )  # fmt: skip
+
+
+@numba.njit(cache=True)
+def _newton_series(
+    targets: _FloatArray,
+    p_start: _FloatArray,
+    q_start: _FloatArray,
+    guesses_p: _FloatArray,
+    guesses_q: _FloatArray,
+    legs: NDArray[np.int64],
+    tol: float,
+    max_iter: int,
+    max_step: float,
+    tree_group: NDArray[np.void],
+) -> tuple[_FloatArray, _FloatArray, NDArray[np.int64], int, float, _FloatArray, _FloatArray]:
+    """:func:`solve_series` without the fallback: it stops at a sample it does not solve.
+
+    Returns :func:`solve_series`' values, then the pelvis position and hinges that sample
+    started from.
     """
     tree = tree_views(tree_group)
     n = targets.shape[0]
@@ -174,16 +225,28 @@ def solve_series(
         copy_into(p_retry, p)
         copy_into(q_retry, q)
         done, iters[s], err = _newton(p, q, targets[s], legs, tol, max_iter, max_step, tree, ws)
-        if not done and damped_iter > 0:
-            copy_into(p, p_retry)
-            copy_into(q, q_retry)
-            done, iters[s], err = _damped(p, q, targets[s], legs, tol, damped_iter, max_step,
-                                          tree, ws)  # fmt: skip
         if not done:
-            return p_out, q_out, iters, s, err
+            return p_out, q_out, iters, s, err, p_retry, q_retry
         copy_into(p_out[s], p)
         copy_into(q_out[s], q)
-    return p_out, q_out, iters, -1, 0.0
+    return p_out, q_out, iters, -1, 0.0, p_retry, q_retry
+
+
+@numba.njit(cache=True)
+def _damped_sample(
+    p: _FloatArray,
+    q: _FloatArray,
+    target: _FloatArray,
+    legs: NDArray[np.int64],
+    tol: float,
+    max_iter: int,
+    max_step: float,
+    tree_group: NDArray[np.void],
+) -> tuple[bool, int, float]:
+    """:func:`_damped` for one sample from ``p``, ``q`` (updated): solved, iterations, residual."""
+    tree = tree_views(tree_group)
+    ws = _workspace(tree[0].shape[0], q.shape[0], legs)
+    return _damped(p, q, target, legs, tol, max_iter, max_step, tree, ws)
 
 
 @numba.njit(cache=True)
