@@ -139,3 +139,27 @@ def test_the_worker_draws_before_it_writes_a_file_this_process_can_write():
     # Queued behind a figure, a file waits for a worker with nothing to draw; this
     # process, waiting, writes it while the worker draws the figure queued after it.
     assert _where("dfd") == "whw"
+
+
+_PARENT = os.getpid()
+
+
+def _dies_beside(k: int) -> tuple[int, int]:
+    """A job that kills the worker's process (and runs anywhere else)."""
+    if os.getpid() != _PARENT:
+        os._exit(1)
+    return k, os.getpid()
+
+
+@pytest.mark.skipif(not _BESIDE, reason="no worker: one CPU or no fork")
+def test_the_jobs_of_a_worker_that_died_are_run_here():
+    with FigureWorker() as worker:
+        worker.submit(_slow, 0)
+        worker.submit(_dies_beside, 1)
+        for k in (2, 3, 4):
+            worker.submit(_slow, k, draws=k != 4)
+        time.sleep(1.5)  # the worker's start, job 0, and its death at job 1
+        results = worker.wait()
+    assert [k for k, _ in results] == [0, 1, 2, 3, 4]
+    assert results[0][1] != os.getpid()  # the worker's, before it died
+    assert all(pid == os.getpid() for _, pid in results[1:])
