@@ -33,23 +33,24 @@ SHIPPED = single_support.shoot
 def _presolving(factor: int, jacobian: bool, counts: dict[str, int]) -> Callable[..., Any]:
     """The shooting with a coarse pre-solve; integrations counted in ``counts``."""
 
-    def shoot(th0, ph0, guess, end, p, u, dt, n, tol, max_iter, fd_step, jac0, out):  # type: ignore[no-untyped-def]
+    def shoot(th0, ph0, guess, end, p, u, dt, n, tol, max_iter, fd_step, jac0, out, vh):  # type: ignore[no-untyped-def]
         f = next((f for f in (factor, 5, 4, 2) if n % f == 0), 1)  # the grid divides n
         if f > 1:
             nc, uc = n // f, np.ascontiguousarray(u[::f])
             coarse = np.empty((nc + 1, 6))
             r0, r1, _, evaluations, _, _ = SHIPPED(
-                th0, ph0, guess, end, p, uc, dt * f, nc, tol, max_iter, fd_step, jac0, coarse
+                th0, ph0, guess, end, p, uc, dt * f, nc, tol, max_iter, fd_step, jac0, coarse, vh
             )
             counts["coarse"] += evaluations
             guess = np.array([r0, r1])
             if jacobian:
-                e0, e1 = shooting._residual_into(th0, ph0, r0, r1, end, p, uc, dt * f, nc, coarse)
+                e0, e1 = shooting._residual_into(th0, ph0, r0, r1, end, p, uc, dt * f, nc, coarse,
+                                                 vh)  # fmt: skip
                 j = shooting._fd_jacobian(th0, ph0, r0, r1, e0, e1, end, p, uc, dt * f, nc,
-                                          fd_step)  # fmt: skip
+                                          fd_step, vh)  # fmt: skip
                 jac0 = np.array([[j[0], j[1]], [j[2], j[3]]])
                 counts["coarse"] += 3
-        result = SHIPPED(th0, ph0, guess, end, p, u, dt, n, tol, max_iter, fd_step, jac0, out)
+        result = SHIPPED(th0, ph0, guess, end, p, u, dt, n, tol, max_iter, fd_step, jac0, out, vh)
         counts["fine"] += result[3]
         return result
 

@@ -103,10 +103,10 @@ def test_the_shooting_keeps_the_trajectory_of_the_rates_it_returns(start, jacobi
     kept_samples = np.full((n + 1, 6), np.nan)
     r0, r1, _, evaluations, outcome, kept = shoot(
         th0, ph0, guess, np.array([0.05, 0.06]), params, u, dt, n, 1e-6, 50, 1e-7, jac0,
-        kept_samples,
+        kept_samples, None,
     )  # fmt: skip
     assert outcome == CONVERGED and evaluations > 1
-    fresh = _rk4(np.array([th0, ph0, r0, r1]), params, u, dt, n)
+    fresh = _rk4(np.array([th0, ph0, r0, r1]), params, u, dt, n, None)
     assert kept  # every step here reduced the residual: the last candidate is the answer
     np.testing.assert_array_equal(kept_samples, fresh)
 

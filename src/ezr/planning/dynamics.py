@@ -180,6 +180,15 @@ def input_series(
     return u
 
 
+def height_switch(params: NDArray[np.float64]) -> bool | None:
+    """The compiled kernels' ``vh`` argument for ``params`` (:func:`switched`'s).
+
+    None at a constant height, True at a variable one: a walk at constant height never
+    compiles the variable height's kernels (0.9 s of a first run after an install).
+    """
+    return None if params[_VARIABLE] == 0.0 else True
+
+
 def switched(
     params: NDArray[np.float64], height: ArrayLike | None = None, zmp: ArrayLike | None = None
 ) -> NDArray[np.float64]:
@@ -210,7 +219,7 @@ def accelerations(
     p[_IN_X], p[_IN_Y] = np.asarray(iamr_input, dtype=float).reshape(2)
     if height is not None:
         p[0], p[_DZ], p[_DDZ] = np.asarray(height, dtype=float).reshape(3)
-    return _accel(th, ph, dth, dph, p)
+    return _accel(th, ph, dth, dph, p, height_switch(p))
 
 
 def integrate(
@@ -243,7 +252,8 @@ def integrate(
     """
     s0 = np.asarray(state0, dtype=float).reshape(4)
     u = input_series(iamr_input, int(n), height, zmp)
-    return _rk4(s0, switched(params, height, zmp), u, float(dt), int(n))
+    p = switched(params, height, zmp)
+    return _rk4(s0, p, u, float(dt), int(n), height_switch(p))
 
 
 def com_kinematics(
@@ -259,7 +269,7 @@ def com_kinematics(
         heights = np.array([[float(com_height), 0.0, 0.0]])
     else:
         heights = np.ascontiguousarray(height, dtype=float).reshape(traj.shape[0], 3)
-    return _kinematics_many(traj, heights)
+    return _kinematics_many(traj, heights, None if height is None else True)
 
 
 def iamr(
@@ -276,7 +286,8 @@ def iamr(
     """
     traj = np.ascontiguousarray(traj, dtype=float)
     u = input_series(iamr_input, traj.shape[0] - 1, height)
-    return _iamr_many(traj, switched(params, height), u)
+    p = switched(params, height)
+    return _iamr_many(traj, p, u, height_switch(p))
 
 
 def cartesian_to_spherical(x: float, y: float, com_height: float) -> tuple[float, float]:

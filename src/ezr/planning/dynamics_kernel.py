@@ -66,9 +66,11 @@ def _store(out: NDArray[np.float64], i: int, values: tuple[float, ...]) -> None:
 
 @_jit
 def _accel(
-    th: float, ph: float, dth: float, dph: float, p: NDArray[np.float64]
+    th: float, ph: float, dth: float, dph: float, p: NDArray[np.float64], vh: bool | None
 ) -> tuple[float, float]:
-    if p[_VARIABLE] == 0.0:
+    # ``vh`` None (a walk at constant height): the variable height's system is never
+    # compiled (numba drops the branch before typing); True: chosen by the parameters.
+    if vh is None or p[_VARIABLE] == 0.0:
         a11, a12, a21, a22, b1, b2 = _ss_system(
             th, ph, dth, dph, p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9],
             p[10], p[11], p[12], p[13], p[14], p[15], p[16], p[17],
@@ -115,7 +117,7 @@ def _set_stage(p: NDArray[np.float64], u: NDArray[np.float64], i: int, mid: bool
 @_jit
 def _rk4_step(
     th: float, ph: float, dth: float, dph: float, ddth: float, ddph: float,
-    p: NDArray[np.float64], u: NDArray[np.float64], i: int, dt: float,
+    p: NDArray[np.float64], u: NDArray[np.float64], i: int, dt: float, vh: bool | None,
 ) -> tuple[float, float, float, float]:  # fmt: skip
     """One RK4 step from sample ``i`` (its accelerations ``ddth``, ``ddph`` given)."""
     k1 = (dth, dph, ddth, ddph)
@@ -123,15 +125,15 @@ def _rk4_step(
     p[_IN_Y] = _midpoint(u, i, 1)
     _set_stage(p, u, i, True)
     a2 = _accel(th + 0.5 * dt * k1[0], ph + 0.5 * dt * k1[1],
-                dth + 0.5 * dt * k1[2], dph + 0.5 * dt * k1[3], p)  # fmt: skip
+                dth + 0.5 * dt * k1[2], dph + 0.5 * dt * k1[3], p, vh)  # fmt: skip
     k2 = (dth + 0.5 * dt * k1[2], dph + 0.5 * dt * k1[3], a2[0], a2[1])
     a3 = _accel(th + 0.5 * dt * k2[0], ph + 0.5 * dt * k2[1],
-                dth + 0.5 * dt * k2[2], dph + 0.5 * dt * k2[3], p)  # fmt: skip
+                dth + 0.5 * dt * k2[2], dph + 0.5 * dt * k2[3], p, vh)  # fmt: skip
     k3 = (dth + 0.5 * dt * k2[2], dph + 0.5 * dt * k2[3], a3[0], a3[1])
     p[_IN_X] = u[i + 1, 0]
     p[_IN_Y] = u[i + 1, 1]
     _set_stage(p, u, i + 1, False)
-    a4 = _accel(th + dt * k3[0], ph + dt * k3[1], dth + dt * k3[2], dph + dt * k3[3], p)
+    a4 = _accel(th + dt * k3[0], ph + dt * k3[1], dth + dt * k3[2], dph + dt * k3[3], p, vh)
     k4 = (dth + dt * k3[2], dph + dt * k3[3], a4[0], a4[1])
     return (
         th + dt / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
@@ -148,9 +150,10 @@ def _rk4(
     u: NDArray[np.float64],
     dt: float,
     n: int,
+    vh: bool | None,
 ) -> NDArray[np.float64]:
     out = np.empty((n + 1, 6))
-    _rk4_into(state0, params, u, dt, n, out)
+    _rk4_into(state0, params, u, dt, n, out, vh)
     return out
 
 
@@ -162,6 +165,7 @@ def _rk4_into(
     dt: float,
     n: int,
     out: NDArray[np.float64],
+    vh: bool | None,
 ) -> tuple[float, float]:
     # _rk4's samples written into ``out`` ((n + 1, 6)), and the end position (x, y): the
     # shooting's residual, its trajectory kept.
@@ -171,7 +175,7 @@ def _rk4_into(
         p[_IN_X] = u[i, 0]
         p[_IN_Y] = u[i, 1]
         _set_stage(p, u, i, False)
-        ddth, ddph = _accel(th, ph, dth, dph, p)
+        ddth, ddph = _accel(th, ph, dth, dph, p, vh)
         out[i, 0] = th
         out[i, 1] = ph
         out[i, 2] = dth
@@ -180,19 +184,20 @@ def _rk4_into(
         out[i, 5] = ddph
         if i == n:
             break
-        th, ph, dth, dph = _rk4_step(th, ph, dth, dph, ddth, ddph, p, u, i, dt)
+        th, ph, dth, dph = _rk4_step(th, ph, dth, dph, ddth, ddph, p, u, i, dt, vh)
     x, y, _, _, _, _ = _ss_kinematics(th, ph, 0.0, 0.0, 0.0, 0.0, p[0])
     return x, y
 
 
 @_jit
 def _kinematics_many(
-    traj: NDArray[np.float64], heights: NDArray[np.float64]
+    traj: NDArray[np.float64], heights: NDArray[np.float64], vh: bool | None
 ) -> NDArray[np.float64]:
-    # heights: (1, 3) a constant height, or (len(traj), 3) (z, ż, z̈) at every sample.
+    # heights: (1, 3) a constant height (``vh`` None), or (len(traj), 3) (z, ż, z̈) at
+    # every sample.
     out = np.empty((traj.shape[0], 6))
     for i in range(traj.shape[0]):
-        if heights.shape[0] == 1:
+        if vh is None or heights.shape[0] == 1:
             row = _ss_kinematics(
                 traj[i, 0], traj[i, 1], traj[i, 2], traj[i, 3], traj[i, 4], traj[i, 5],
                 heights[0, 0],
@@ -208,13 +213,14 @@ def _kinematics_many(
 
 @_jit
 def _iamr_many(
-    traj: NDArray[np.float64], params: NDArray[np.float64], u: NDArray[np.float64]
-) -> NDArray[np.float64]:
+    traj: NDArray[np.float64], params: NDArray[np.float64], u: NDArray[np.float64],
+    vh: bool | None,
+) -> NDArray[np.float64]:  # fmt: skip
     out = np.empty((traj.shape[0], 3))
     p = params.copy()
     for i in range(traj.shape[0]):
         _set_stage(p, u, i, False)
-        if p[_VARIABLE] == 0.0:
+        if vh is None or p[_VARIABLE] == 0.0:
             row = _ss_iamr(
                 traj[i, 0], traj[i, 1], traj[i, 2], traj[i, 3], traj[i, 4], traj[i, 5],
                 p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9],

@@ -35,12 +35,12 @@ _HALVINGS = 20
 def _residual_into(
     th0: float, ph0: float, r0: float, r1: float, end: NDArray[np.float64],
     p: NDArray[np.float64], u: NDArray[np.float64], dt: float, n: int,
-    out: NDArray[np.float64],
+    out: NDArray[np.float64], vh: bool | None,
 ) -> tuple[float, float]:  # fmt: skip
     """The end position's miss of ``end`` from rates (r0, r1); the samples go into ``out``."""
     state = np.empty(4)
     state[0], state[1], state[2], state[3] = th0, ph0, r0, r1
-    x, y = _rk4_into(state, p, u, dt, n, out)
+    x, y = _rk4_into(state, p, u, dt, n, out, vh)
     return x - end[0], y - end[1]
 
 
@@ -58,11 +58,11 @@ def _condition(a: float, b: float, c: float, d: float) -> float:
 def _fd_jacobian(
     th0: float, ph0: float, r0: float, r1: float, e0: float, e1: float,
     end: NDArray[np.float64], p: NDArray[np.float64], u: NDArray[np.float64], dt: float,
-    n: int, fd_step: float,
+    n: int, fd_step: float, vh: bool | None,
 ) -> tuple[float, float, float, float]:  # fmt: skip
     scratch = np.empty((n + 1, 6))  # the differenced trajectories are not kept
-    a0, a1 = _residual_into(th0, ph0, r0 + fd_step, r1, end, p, u, dt, n, scratch)
-    b0, b1 = _residual_into(th0, ph0, r0, r1 + fd_step, end, p, u, dt, n, scratch)
+    a0, a1 = _residual_into(th0, ph0, r0 + fd_step, r1, end, p, u, dt, n, scratch, vh)
+    b0, b1 = _residual_into(th0, ph0, r0, r1 + fd_step, end, p, u, dt, n, scratch, vh)
     return (a0 - e0) / fd_step, (b0 - e0) / fd_step, (a1 - e1) / fd_step, (b1 - e1) / fd_step
 
 
@@ -71,6 +71,7 @@ def shoot(
     th0: float, ph0: float, guess: NDArray[np.float64], end: NDArray[np.float64],
     p: NDArray[np.float64], u: NDArray[np.float64], dt: float, n: int, tol: float,
     max_iter: int, fd_step: float, jac0: NDArray[np.float64], out: NDArray[np.float64],
+    vh: bool | None,
 ) -> tuple[float, float, float, int, int, bool]:  # fmt: skip
     """Initial rates (θ̇0, φ̇0) from (θ0, φ0) whose trajectory ends at ``end``.
 
@@ -80,6 +81,7 @@ def shoot(
     formed by forward differences (two integrations) and the step retried. A ``jac0`` of
     NaN starts from forward differences. Each integration at a candidate solution writes
     its samples (θ, φ, θ̇, φ̇, θ̈, φ̈) into ``out`` ((n + 1, 6)); the differenced ones do not.
+    ``vh``: None where the height is constant (:func:`ezr.planning.dynamics.height_switch`).
 
     Returns:
         The rates, the end-position residual's largest component [m], the residual
@@ -88,13 +90,14 @@ def shoot(
         rates' trajectory (else a rejected candidate's).
     """
     r0, r1 = guess[0], guess[1]
-    e0, e1 = _residual_into(th0, ph0, r0, r1, end, p, u, dt, n, out)
+    e0, e1 = _residual_into(th0, ph0, r0, r1, end, p, u, dt, n, out, vh)
     kept = True
     evaluations = 1
     j00, j01, j10, j11 = jac0[0, 0], jac0[0, 1], jac0[1, 0], jac0[1, 1]
     differenced = not math.isfinite(j00 + j01 + j10 + j11)
     if differenced:
-        j00, j01, j10, j11 = _fd_jacobian(th0, ph0, r0, r1, e0, e1, end, p, u, dt, n, fd_step)
+        j00, j01, j10, j11 = _fd_jacobian(th0, ph0, r0, r1, e0, e1, end, p, u, dt, n, fd_step,
+                                          vh)  # fmt: skip
         evaluations += 2
     for _ in range(max_iter):
         if max(abs(e0), abs(e1)) <= _INNER * tol:
@@ -109,7 +112,7 @@ def shoot(
         reduced = False
         for _halving in range(_HALVINGS):
             t0, t1 = r0 + s0, r1 + s1
-            f0, f1 = _residual_into(th0, ph0, t0, t1, end, p, u, dt, n, out)
+            f0, f1 = _residual_into(th0, ph0, t0, t1, end, p, u, dt, n, out, vh)
             kept = False
             evaluations += 1
             if math.isfinite(f0 + f1) and max(abs(f0), abs(f1)) < max(abs(e0), abs(e1)):
@@ -120,7 +123,7 @@ def shoot(
             break  # as close as the integration resolves, and within the tolerance
         if not reduced and not differenced:  # the updated Jacobian misleads: difference it
             j00, j01, j10, j11 = _fd_jacobian(th0, ph0, r0, r1, e0, e1, end, p, u, dt, n,
-                                              fd_step)  # fmt: skip
+                                              fd_step, vh)  # fmt: skip
             evaluations += 2
             differenced = True
             continue

@@ -290,6 +290,7 @@ def solve_single_support(
     r0, r1, err, evaluations, outcome, kept = shoot(
         th0, ph0, guess, end, params, u, dt, n, planner.shooting_tol_m,
         planner.shooting_max_iter, _FD_STEP, lipm_jacobian, samples,
+        dynamics.height_switch(params),
     )  # fmt: skip
     if outcome == SINGULAR:
         raise ConvergenceError(
