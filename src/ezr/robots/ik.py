@@ -41,7 +41,7 @@ from ezr.robots.ik_kernel import (
 )
 from ezr.robots.ik_protocol import MIN_KNEE_RAD, IKResult, IKSeries, level_quats
 from ezr.robots.ik_series import comik_series
-from ezr.robots.ik_steps import _newton_series, _solve_sample, failure
+from ezr.robots.ik_steps import _solve_sample, failure, newton_series
 from ezr.robots.tree import KinematicTree, _kinematics, kinematic_tree
 
 if TYPE_CHECKING:
@@ -380,7 +380,7 @@ class CoMIK:
         targets, heading = _heading.heuristic_targets(
             com, left, right, checked_yaw(yaw, n), checked_pitch(pitch, n)
         )
-        q6, sole, residual, fail, status = _newton_series(
+        q6, sole, residual, fail, status = newton_series(
             targets, np.ascontiguousarray(qg[:, list(_FREE)]), self.max_step_rad,
             self.min_knee_rad, self.max_cond, self._hmap, self._tree,
         )  # fmt: skip

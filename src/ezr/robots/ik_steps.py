@@ -3,7 +3,7 @@
 :func:`_solve_sample` is :meth:`ezr.robots.ik.CoMIK.solve_sample`'s, the stabilizer's
 tick (the series solve :func:`ezr.robots.ik_kernel._solve_series`, Newton-Raphson only:
 a tick's time is bounded, so the damped fallback of the planning solves is left out);
-:func:`_newton_series` the ``multibody`` iteration's step
+:func:`newton_series` the ``multibody`` iteration's step
 (:meth:`~ezr.robots.ik.CoMIK.newton_step`); :func:`failure` the error of a sample either
 does not solve.
 """
@@ -31,7 +31,6 @@ from ezr.robots.ik_kernel import (
     _solve_series,
 )
 from ezr.robots.small_linalg import (
-    copy_into,
     damped_step,
     inverse_into,
     max_abs,
@@ -40,7 +39,7 @@ from ezr.robots.small_linalg import (
 )
 from ezr.robots.tree import KinematicTree, _workspace
 
-__all__ = ["failure"]
+__all__ = ["failure", "newton_series"]
 
 _FloatArray = NDArray[np.float64]
 
@@ -155,8 +154,11 @@ def _wrap(angle: float) -> float:
     return angle - (2.0 * np.pi) * np.round(angle / (2.0 * np.pi))
 
 
-@numba.njit(cache=True)
-def _newton_series(
+#: :func:`_newton_series`' mark of a sample whose step is damped (:func:`_damped_steps`).
+_STATUS_DAMP = 4
+
+
+def newton_series(
     targets: _FloatArray,
     guesses: _FloatArray,
     max_step: float,
@@ -172,7 +174,54 @@ def _newton_series(
     and the first sample whose guess is singular (a knee bent less than ``min_knee``, or
     a Jacobian singular even damped; -1 if none) with its status code. A guess whose
     Jacobian's condition passes ``max_cond`` (a knee near straight) takes the damped step
-    of :func:`_damped` instead of Newton's.
+    of :func:`ezr.robots.small_linalg.damped_step` instead of Newton's, compiled apart
+    (:func:`_damped_steps`: a walk whose knees stay bent never compiles it).
+    """
+    q_out, sole, residual, status = _newton_series(
+        targets, guesses, max_step, min_knee, max_cond, hmap, tree,
+    )  # fmt: skip
+    damp = np.flatnonzero(status == _STATUS_DAMP)
+    if damp.size:
+        _damped_steps(targets, guesses, damp, max_step, hmap, tree, q_out, sole, status)
+    failed = np.flatnonzero(status != _STATUS_OK)
+    if failed.size:
+        return q_out, sole, residual, int(failed[0]), int(status[failed[0]])
+    return q_out, sole, residual, -1, _STATUS_OK
+
+
+@numba.njit(cache=True, inline="always")
+def _take_step(
+    q_out: _FloatArray, sole: _FloatArray, s: int, g: _FloatArray, dq: _FloatArray,
+    rs: _FloatArray, jac_sole: _FloatArray, max_step: float,
+) -> None:  # fmt: skip
+    """Sample ``s``'s step ``dq`` from ``g``, clipped to ``max_step``, into its rows."""
+    scale = 1.0
+    largest = max_abs(dq)
+    if largest > max_step:
+        scale = max_step / largest
+    for i in range(6):
+        q_out[s, i] = g[i] - scale * dq[i]
+    for i in range(3):
+        acc = rs[i]
+        for c in range(6):
+            acc -= jac_sole[i, c] * scale * dq[c]  # to first order, like the step
+        sole[s, i] = acc
+
+
+@numba.njit(cache=True)
+def _newton_series(
+    targets: _FloatArray,
+    guesses: _FloatArray,
+    max_step: float,
+    min_knee: float,
+    max_cond: float,
+    hmap: _FloatArray,
+    tree: KinematicTree,
+) -> tuple[_FloatArray, _FloatArray, _FloatArray, NDArray[np.int64]]:
+    """:func:`newton_series`' Newton steps: the rows and every sample's status.
+
+    A sample whose step is to be damped is left to :func:`_damped_steps`
+    (:data:`_STATUS_DAMP`).
     """
     n = targets.shape[0]
     q_out = np.empty((n, 6))
@@ -196,28 +245,41 @@ def _newton_series(
             status[s] = _STATUS_KNEE_STRAIGHT
             continue
         if not ok or norm1(jac) * norm1(inv) > max_cond:  # near a straight knee: damped
-            step, ok = damped_step(jac, res, sum_squares(res))
-            if not ok:
-                status[s] = _STATUS_ILL_CONDITIONED
-                continue
-            copy_into(dq, step)
-        else:
-            for i in range(6):
-                dq[i] = 0.0
-                for c in range(6):
-                    dq[i] += inv[i, c] * res[c]
-        scale = 1.0
-        largest = max_abs(dq)
-        if largest > max_step:
-            scale = max_step / largest
+            status[s] = _STATUS_DAMP
+            continue
         for i in range(6):
-            q_out[s, i] = g[i] - scale * dq[i]
-        for i in range(3):
-            acc = rs[i]
+            dq[i] = 0.0
             for c in range(6):
-                acc -= jac_sole[i, c] * scale * dq[c]  # to first order, like the step
-            sole[s, i] = acc
-    for s in range(n):
-        if status[s] != _STATUS_OK:
-            return q_out, sole, residual, s, status[s]
-    return q_out, sole, residual, -1, _STATUS_OK
+                dq[i] += inv[i, c] * res[c]
+        _take_step(q_out, sole, s, g, dq, rs, jac_sole, max_step)
+    return q_out, sole, residual, status
+
+
+@numba.njit(cache=True)
+def _damped_steps(
+    targets: _FloatArray,
+    guesses: _FloatArray,
+    rows: NDArray[np.int64],
+    max_step: float,
+    hmap: _FloatArray,
+    tree: KinematicTree,
+    q_out: _FloatArray,
+    sole: _FloatArray,
+    status: NDArray[np.int64],
+) -> None:
+    """The damped step (damping ``‖r‖²``) of each sample in ``rows``, into its rows.
+
+    A step singular even damped is :data:`~ezr.robots.ik_kernel._STATUS_ILL_CONDITIONED`.
+    """
+    ws = _workspace(tree.parent.shape[0])
+    out = _outputs()
+    res, jac, rs, jac_sole = out[1], out[2], out[3], out[4]
+    for s in rows:
+        g = guesses[s]
+        _residual_jacobian_into(ws, out, g, targets[s], hmap, tree)
+        step, ok = damped_step(jac, res, sum_squares(res))
+        if not ok:
+            status[s] = _STATUS_ILL_CONDITIONED
+            continue
+        _take_step(q_out, sole, s, g, step, rs, jac_sole, max_step)
+        status[s] = _STATUS_OK
