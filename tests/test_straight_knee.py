@@ -122,6 +122,19 @@ def test_past_the_straight_leg_the_leg_ik_names_the_residual_left(name: str) -> 
     assert 0.0 < left_over <= 1e-3
 
 
+def _counted(monkeypatch: pytest.MonkeyPatch, module: object, name: str) -> list[object]:
+    """The calls of ``module.name`` from now on (the function still runs)."""
+    calls: list[object] = []
+    function = getattr(module, name)
+
+    def counted(*args):  # type: ignore[no-untyped-def]
+        calls.append(args)
+        return function(*args)
+
+    monkeypatch.setattr(module, name, counted)
+    return calls
+
+
 def test_a_series_whose_samples_need_the_fallback_is_one_series_with_it_inside(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
@@ -131,14 +144,7 @@ def test_a_series_whose_samples_need_the_fallback_is_one_series_with_it_inside(
     from ezr.robots import ik_damped
 
     ik = CoMIK(load_model(scene=False), max_iter=2)
-    calls = []
-    damped = ik_damped._damped_sample
-
-    def counted(*args):  # type: ignore[no-untyped-def]
-        calls.append(args[1])
-        return damped(*args)
-
-    monkeypatch.setattr(ik_damped, "_damped_sample", counted)
+    calls = _counted(monkeypatch, ik_damped, "_damped_sample")
     bends = np.linspace(0.4, 0.05, 8)
     targets = np.zeros((len(bends), 10))
     for k, bend in enumerate(bends):
@@ -162,14 +168,7 @@ def test_a_leg_ik_series_whose_samples_need_the_fallback_goes_on_from_them(
     from ezr.robots import leg_ik_solve
     from ezr.robots.leg_ik import LegIK
 
-    calls = []
-    damped = leg_ik_solve._damped_sample
-
-    def counted(*args):  # type: ignore[no-untyped-def]
-        calls.append(args[2])
-        return damped(*args)
-
-    monkeypatch.setattr(leg_ik_solve, "_damped_sample", counted)
+    calls = _counted(monkeypatch, leg_ik_solve, "_damped_sample")
     samples = [_leg_targets(name, bend) for bend in np.linspace(0.6, 0.05, 6)]
     model, robot = samples[0][0], samples[0][1]
     ik = LegIK(model, robot, max_iter=2)
